@@ -1,0 +1,23 @@
+//! dynlift: predict a box-lifting motion by inverse-dynamics optimisation under dynamic joint
+//! strength and find the worker's strength percentile (Xiang, Zaman, Rakshit & Yang 2019,
+//! Multibody Syst Dyn 46:63–76). The method is described in `docs/METHOD.md`.
+//!
+//! Data flows one way: task → model → formulation → solver → solution → report. The science
+//! (model, dynamics, strength, motion) knows nothing about files, the CLI or the solver.
+
+pub mod error;
+pub mod model;
+pub mod dynamics;
+pub mod strength;
+pub mod motion;
+pub mod solver;
+
+pub use error::{Error, Result};
+
+/// Standard gravity used everywhere in dynlift, m/s².
+pub const GRAVITY_M_S2: f64 = 9.81;
+
+/// The scalar type the science is written over: `f64` for values, num-dual's dual numbers for
+/// exact derivatives from the same code.
+pub trait Real: num_dual::DualNum<Primitive = f64> + Copy {}
+impl<T: num_dual::DualNum<Primitive = f64> + Copy> Real for T {}
