@@ -1,1 +1,39 @@
-//! (being written)
+//! Kinematics and inverse dynamics of the model with the box load and the ground reaction
+//! (SPEC §3), generic over the scalar type so that exact derivatives come from the same code.
+//!
+//! - [`kinematics`]: planar forward kinematics of points, velocities and accelerations.
+//! - [`newton_euler`]: the fast planar recursive Newton–Euler inverse dynamics.
+//! - [`ground`]: GRF and ZMP, applied to the foot so the global DOF are balanced.
+
+pub mod ground;
+pub mod kinematics;
+pub mod newton_euler;
+
+pub use ground::{FootPart, GroundReaction};
+pub use kinematics::{body_motion, body_points, BodyMotion, BodyPoints, JointState};
+
+use crate::model::{Model, NDOF};
+use crate::Real;
+
+/// Result of inverse dynamics at one time point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InverseDynamics<T> {
+    /// Generalised forces with the GRF applied (global entries ≈ 0: the residuals), N / N·m.
+    pub tau: [T; NDOF],
+    /// Generalised forces with nothing touching the ground, N / N·m.
+    pub tau_free: [T; NDOF],
+    /// Ground reaction and ZMP.
+    pub grf: GroundReaction<T>,
+}
+
+/// Joint torques, GRF and ZMP of a state with a box of `box_mass_kg` at the hands.
+pub fn inverse_dynamics<T: Real>(
+    model: &Model,
+    state: &JointState<T>,
+    box_mass_kg: T,
+) -> InverseDynamics<T> {
+    let motion = body_motion(model, state);
+    let tau_free = newton_euler::generalized_forces(model, &motion, box_mass_kg);
+    let (tau, grf) = ground::balance(model, &motion, &tau_free);
+    InverseDynamics { tau, tau_free, grf }
+}
