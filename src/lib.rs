@@ -7,6 +7,7 @@
 
 pub mod dynamics;
 pub mod error;
+pub mod lifting;
 pub mod model;
 pub mod motion;
 pub mod solver;

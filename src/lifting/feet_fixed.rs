@@ -1,0 +1,99 @@
+//! The `reduced` formulation's closed-form kinematics (SPEC §5): with both feet flat and fixed
+//! (ankle above z = 0, heel and MTP on the ground), the global DOF (z, y, β) and the foot angles
+//! follow from the six spline-driven joints q1…q6. Written over the scalar type so derivatives
+//! through it are exact.
+
+use crate::dynamics::JointState;
+use crate::model::{Model, NDOF};
+use crate::Real;
+use std::f64::consts::PI;
+
+/// Number of spline-driven joints in the reduced formulation (spine, shoulder, elbow, hip, knee,
+/// ankle = DOF 3…8).
+pub const NFREE: usize = 6;
+/// Index of the first free joint in the 10-DOF state.
+pub const FIRST_FREE: usize = 3;
+
+/// The full 10-DOF state from the free joints' angles, velocities and accelerations (rad, rad/s,
+/// rad/s²; order spine, shoulder, elbow, hip, knee, ankle), feet flat with the ankle at z = 0.
+pub fn full_state<T: Real>(
+    model: &Model,
+    q: &[T; NFREE],
+    qd: &[T; NFREE],
+    qdd: &[T; NFREE],
+) -> JointState<T> {
+    let phi = model.foot.flat_ankle_angle_rad;
+    let l_sh = model.segment(crate::model::SegmentId::Shank).length_m;
+    let l_th = model.segment(crate::model::SegmentId::Thigh).length_m;
+    let (hip_j, knee_j, ankle_j) = (3, 4, 5);
+    // Shank: ψ_hf = ψ_sh − π/2 + q6 with the hind foot fixed at ψ_hf = π/2 + φ.
+    let psi_sh = -q[ankle_j] + (PI + phi);
+    let w_sh = -qd[ankle_j];
+    let a_sh = -qdd[ankle_j];
+    let psi_th = psi_sh - q[knee_j];
+    let w_th = w_sh - qd[knee_j];
+    let a_th = a_sh - qdd[knee_j];
+    let (s_sh, c_sh) = psi_sh.sin_cos();
+    let (s_th, c_th) = psi_th.sin_cos();
+    // hip = ankle − L_sh·d(ψ_sh) − L_th·d(ψ_th), d = [sin, cos], ḋ = ψ̇·[cos, −sin].
+    let hip_z = -(s_sh * l_sh) - s_th * l_th;
+    let hip_y = -(c_sh * l_sh) - c_th * l_th + model.foot.ankle_height_m;
+    let v_z = -(c_sh * w_sh * l_sh) - c_th * w_th * l_th;
+    let v_y = s_sh * w_sh * l_sh + s_th * w_th * l_th;
+    let acc_z =
+        -((c_sh * a_sh - s_sh * w_sh * w_sh) * l_sh) - (c_th * a_th - s_th * w_th * w_th) * l_th;
+    let acc_y =
+        (s_sh * a_sh + c_sh * w_sh * w_sh) * l_sh + (s_th * a_th + c_th * w_th * w_th) * l_th;
+    let zero = T::from(0.0);
+    let mut s = JointState {
+        q: [zero; NDOF],
+        qd: [zero; NDOF],
+        qdd: [zero; NDOF],
+    };
+    s.q[0] = hip_z;
+    s.q[1] = hip_y - model.hip_height_m;
+    s.qd[0] = v_z;
+    s.qd[1] = v_y;
+    s.qdd[0] = acc_z;
+    s.qdd[1] = acc_y;
+    // Thigh: ψ_th = π + β + q4.
+    s.q[2] = psi_th - q[hip_j] - PI;
+    s.qd[2] = w_th - qd[hip_j];
+    s.qdd[2] = a_th - qdd[hip_j];
+    s.q[FIRST_FREE..FIRST_FREE + NFREE].copy_from_slice(q);
+    s.qd[FIRST_FREE..FIRST_FREE + NFREE].copy_from_slice(qd);
+    s.qdd[FIRST_FREE..FIRST_FREE + NFREE].copy_from_slice(qdd);
+    // Toes flat: ψ_ff = ψ_hf + q7 = π/2 with ψ_hf = π/2 + φ.
+    s.q[9] = T::from(-phi);
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::kinematics::body_motion;
+    use crate::model::{SegmentId, SubjectSpec};
+
+    #[test]
+    fn feet_stay_flat_and_still() {
+        let model = Model::new(&SubjectSpec::male(1.75, 75.0)).unwrap();
+        let q: [f64; 6] = [0.6, -0.4, -0.8, -1.2, 1.4, 0.2];
+        let qd: [f64; 6] = [0.5, -1.0, 0.7, 1.2, -0.9, 0.4];
+        let qdd: [f64; 6] = [2.0, 1.0, -3.0, 0.5, 4.0, -2.0];
+        let s = full_state(&model, &q, &qd, &qdd);
+        let m = body_motion(&model, &s);
+        for p in [
+            m.landmark(&model.heel),
+            m.distal(&model, SegmentId::HindFoot),
+            m.distal(&model, SegmentId::ForeFoot),
+        ] {
+            assert!(p.p[1].abs() < 1e-12, "sole point off the ground: {:?}", p.p);
+            for k in 0..2 {
+                assert!(p.v[k].abs() < 1e-12 && p.a[k].abs() < 1e-12, "{p:?}");
+            }
+        }
+        let ankle = m.segment(SegmentId::HindFoot).proximal;
+        assert!(ankle.p[0].abs() < 1e-12);
+        assert!((ankle.p[1] - model.foot.ankle_height_m).abs() < 1e-12);
+    }
+}

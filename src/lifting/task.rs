@@ -1,0 +1,404 @@
+//! The task a user gives: who lifts what, from where to where, in how long, through which
+//! postures, against which strength database, with which solver settings. Read from a TOML
+//! file (docs/TASK_FORMAT.md) and checked field by field before any solve.
+
+use crate::error::{check_range, Error, Result};
+use crate::model::{Dof, Model, SubjectSpec};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Largest box weight accepted, N (≈ 100 kg; beyond it no lift is plausible).
+pub const MAX_BOX_WEIGHT_N: f64 = 1000.0;
+/// Allowed lift duration, s.
+pub const DURATION_RANGE_S: (f64, f64) = (0.2, 10.0);
+
+/// A hand (grip centre) position: forward distance from the ankle and height above the ground.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HandPosition {
+    /// Forward distance in front of the ankle joint, m.
+    pub z_m: f64,
+    /// Height above the ground, m.
+    pub y_m: f64,
+}
+
+/// The box.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    /// Box weight, N (0–1000). Its mass is weight / g.
+    pub weight_n: f64,
+    /// Front-to-back size of the box, m; the collision radius is half of it (default 0.30).
+    #[serde(default = "default_box_depth")]
+    pub depth_m: f64,
+}
+
+fn default_box_depth() -> f64 {
+    0.30
+}
+
+/// The lift: duration and hand positions at start and end.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LiftSpec {
+    /// Duration T, s.
+    pub duration_s: f64,
+    /// Hand position at t = 0.
+    pub hand_start: HandPosition,
+    /// Hand position at t = T.
+    pub hand_end: HandPosition,
+}
+
+/// A posture: angles of the six spline-driven body joints in degrees (model sign, see
+/// `dynlift model`). Any may be absent; absent ones are not tracked.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Posture {
+    /// q1, deg (+ = flexion).
+    pub spine_deg: Option<f64>,
+    /// q2, deg (+ = extension).
+    pub shoulder_deg: Option<f64>,
+    /// q3, deg (+ = extension).
+    pub elbow_deg: Option<f64>,
+    /// q4, deg (+ = extension).
+    pub hip_deg: Option<f64>,
+    /// q5, deg (+ = flexion).
+    pub knee_deg: Option<f64>,
+    /// q6, deg (+ = plantarflexion; the flat foot under a vertical shank is the model's φ_f).
+    pub ankle_deg: Option<f64>,
+}
+
+/// The six spline-driven joints, in the order of [`Posture::angles_rad`].
+pub const POSTURE_JOINTS: [Dof; 6] = [
+    Dof::Spine,
+    Dof::Shoulder,
+    Dof::Elbow,
+    Dof::Hip,
+    Dof::Knee,
+    Dof::Ankle,
+];
+
+impl Posture {
+    /// Angles in radians, `None` where absent, in [`POSTURE_JOINTS`] order.
+    pub fn angles_rad(&self) -> [Option<f64>; 6] {
+        [
+            self.spine_deg,
+            self.shoulder_deg,
+            self.elbow_deg,
+            self.hip_deg,
+            self.knee_deg,
+            self.ankle_deg,
+        ]
+        .map(|a| a.map(f64::to_radians))
+    }
+
+    /// A posture from six angles in radians.
+    pub fn from_rad(q: [f64; 6]) -> Posture {
+        let d = q.map(f64::to_degrees);
+        Posture {
+            spine_deg: Some(d[0]),
+            shoulder_deg: Some(d[1]),
+            elbow_deg: Some(d[2]),
+            hip_deg: Some(d[3]),
+            knee_deg: Some(d[4]),
+            ankle_deg: Some(d[5]),
+        }
+    }
+
+    /// True when no angle is given.
+    pub fn is_empty(&self) -> bool {
+        self.angles_rad().iter().all(Option::is_none)
+    }
+}
+
+/// Measured or predicted postures to track (SPEC §5 item 8).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PostureSpec {
+    /// Tracking tolerance ε, rad (default 0.1).
+    #[serde(default = "default_tolerance")]
+    pub tolerance_rad: f64,
+    /// How the postures were obtained (free text, kept with the results).
+    #[serde(default)]
+    pub source: String,
+    /// Posture at t = 0.
+    #[serde(default)]
+    pub start: Posture,
+    /// Posture at t = T/2.
+    #[serde(default)]
+    pub mid: Posture,
+    /// Posture at t = T.
+    #[serde(default)]
+    pub end: Posture,
+}
+
+fn default_tolerance() -> f64 {
+    0.1
+}
+
+impl Default for PostureSpec {
+    fn default() -> Self {
+        PostureSpec {
+            tolerance_rad: default_tolerance(),
+            source: String::new(),
+            start: Posture::default(),
+            mid: Posture::default(),
+            end: Posture::default(),
+        }
+    }
+}
+
+/// Which strength database to use.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StrengthSpec {
+    /// A built-in name (`default-male`, `static-male`) or a path relative to the task file.
+    #[serde(default = "default_database")]
+    pub database: String,
+}
+
+fn default_database() -> String {
+    "default-male".to_string()
+}
+
+impl Default for StrengthSpec {
+    fn default() -> Self {
+        StrengthSpec {
+            database: default_database(),
+        }
+    }
+}
+
+/// How the motion is parameterised (SPEC §5).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Formulation {
+    /// Feet flat and fixed exactly; global DOF and foot angles in closed form from the six
+    /// spline-driven joints.
+    #[default]
+    Reduced,
+    /// All 10 DOF as splines; feet contact as equality constraints at the grid points.
+    Paper,
+}
+
+/// Optimisation settings of a task (all optional; defaults documented in docs/TASK_FORMAT.md).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OptimisationSpec {
+    /// Parameterisation.
+    pub formulation: Formulation,
+    /// B-spline control points per DOF (4–20; default 5).
+    pub control_points: usize,
+    /// Time grid points for constraints and quadrature (odd, 5–401; default 31).
+    pub grid_points: usize,
+    /// Solver backend: "sqp" (default, pure Rust) or "ipopt" (needs the `ipopt` feature).
+    pub backend: String,
+    /// Iteration cap of one solve.
+    pub max_iterations: usize,
+    /// Wall-time cap of one solve, s.
+    pub max_time_s: f64,
+}
+
+impl Default for OptimisationSpec {
+    fn default() -> Self {
+        OptimisationSpec {
+            formulation: Formulation::Reduced,
+            control_points: 5,
+            grid_points: 31,
+            backend: "sqp".to_string(),
+            max_iterations: 300,
+            max_time_s: 30.0,
+        }
+    }
+}
+
+/// A lifting task as the user gives it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Task {
+    /// Short name used for output files (default: the file stem).
+    #[serde(default)]
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// The worker.
+    pub subject: SubjectSpec,
+    /// The box.
+    #[serde(rename = "box")]
+    pub box_: BoxSpec,
+    /// The lift.
+    pub lift: LiftSpec,
+    /// Postures to track.
+    #[serde(default)]
+    pub postures: PostureSpec,
+    /// Strength database.
+    #[serde(default)]
+    pub strength: StrengthSpec,
+    /// Optimisation settings.
+    #[serde(default)]
+    pub optimisation: OptimisationSpec,
+    /// Directory of the task file (for relative paths); not part of the file.
+    #[serde(skip)]
+    pub base_dir: Option<PathBuf>,
+}
+
+impl Task {
+    /// Read and check a task file.
+    pub fn from_file(path: &Path) -> Result<Task> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let source = path.display().to_string();
+        let mut task = Task::from_toml_str(&text, &source)?;
+        if task.name.is_empty() {
+            task.name = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "task".into());
+        }
+        task.base_dir = path.parent().map(Path::to_path_buf);
+        task.validate(&source)?;
+        Ok(task)
+    }
+
+    /// Parse a task from TOML text (`source_name` names it in errors) and check it.
+    pub fn from_toml_str(text: &str, source_name: &str) -> Result<Task> {
+        let task: Task = toml::from_str(text)
+            .map_err(|e| Error::input(source_name, "toml", e.to_string().trim_end().to_string()))?;
+        task.validate(source_name)?;
+        Ok(task)
+    }
+
+    /// Box mass, kg.
+    pub fn box_mass_kg(&self) -> f64 {
+        self.box_.weight_n / crate::GRAVITY_M_S2
+    }
+
+    /// Check every field against its allowed range, and the geometry against the subject's
+    /// reach, before any solve.
+    pub fn validate(&self, source: &str) -> Result<()> {
+        self.subject.validate(&format!("{source}: [subject]"))?;
+        check_range(
+            source,
+            "box.weight_n",
+            self.box_.weight_n,
+            0.0,
+            MAX_BOX_WEIGHT_N,
+            "N",
+        )?;
+        check_range(source, "box.depth_m", self.box_.depth_m, 0.0, 1.0, "m")?;
+        let (lo, hi) = DURATION_RANGE_S;
+        check_range(source, "lift.duration_s", self.lift.duration_s, lo, hi, "s")?;
+        for (name, h) in [
+            ("lift.hand_start", self.lift.hand_start),
+            ("lift.hand_end", self.lift.hand_end),
+        ] {
+            check_range(source, &format!("{name}.z_m"), h.z_m, -1.0, 1.5, "m")?;
+            check_range(source, &format!("{name}.y_m"), h.y_m, 0.0, 2.5, "m")?;
+        }
+        check_range(
+            source,
+            "postures.tolerance_rad",
+            self.postures.tolerance_rad,
+            1e-4,
+            1.0,
+            "rad",
+        )?;
+        let o = &self.optimisation;
+        if !(4..=20).contains(&o.control_points) {
+            return Err(Error::input(
+                source,
+                "optimisation.control_points",
+                format!("{} is outside the allowed range 4–20", o.control_points),
+            ));
+        }
+        if !(5..=401).contains(&o.grid_points) || o.grid_points.is_multiple_of(2) {
+            return Err(Error::input(
+                source,
+                "optimisation.grid_points",
+                format!(
+                    "{} must be odd and within 5–401 (Simpson quadrature)",
+                    o.grid_points
+                ),
+            ));
+        }
+        if !matches!(o.backend.as_str(), "sqp" | "ipopt") {
+            return Err(Error::input(
+                source,
+                "optimisation.backend",
+                format!(
+                    "unknown backend {:?}; allowed: \"sqp\", \"ipopt\"",
+                    o.backend
+                ),
+            ));
+        }
+        check_range(
+            source,
+            "optimisation.max_time_s",
+            o.max_time_s,
+            0.01,
+            3600.0,
+            "s",
+        )?;
+        if o.max_iterations == 0 || o.max_iterations > 100_000 {
+            return Err(Error::input(
+                source,
+                "optimisation.max_iterations",
+                format!("{} is outside the allowed range 1–100000", o.max_iterations),
+            ));
+        }
+        let model = Model::new(&self.subject)?;
+        self.validate_geometry(&model, source)
+    }
+
+    /// Hand targets within reach and postures within joint limits.
+    pub fn validate_geometry(&self, model: &Model, source: &str) -> Result<()> {
+        // Reach: the grip centre can be no farther from the ankle than the fully extended
+        // chain ankle → hip → shoulder → grip.
+        let seg = |id| model.segment(id).length_m;
+        use crate::model::SegmentId as S;
+        let ankle = [0.0, model.foot.ankle_height_m];
+        let reach =
+            seg(S::Shank) + seg(S::Thigh) + seg(S::Spine) + seg(S::UpperArm) + seg(S::Forearm);
+        for (name, h) in [
+            ("lift.hand_start", self.lift.hand_start),
+            ("lift.hand_end", self.lift.hand_end),
+        ] {
+            let d = (h.z_m - ankle[0]).hypot(h.y_m - ankle[1]);
+            if d > reach {
+                return Err(Error::input(
+                    source,
+                    name,
+                    format!(
+                        "the hand target is {d:.3} m from the ankle, beyond this subject's reach of {reach:.3} m"
+                    ),
+                ));
+            }
+        }
+        for (name, p) in [
+            ("postures.start", &self.postures.start),
+            ("postures.mid", &self.postures.mid),
+            ("postures.end", &self.postures.end),
+        ] {
+            for (k, a) in p.angles_rad().iter().enumerate() {
+                if let Some(a) = a {
+                    let dof = POSTURE_JOINTS[k];
+                    let (lo, hi) = model.joint_limits[dof.index()];
+                    let tol = self.postures.tolerance_rad;
+                    if !a.is_finite() || *a < lo - tol || *a > hi + tol {
+                        return Err(Error::input(
+                            source,
+                            format!("{name}.{}_deg", dof.name()),
+                            format!(
+                                "{:.1}° is outside the joint's range {:.1}°–{:.1}° (model sign)",
+                                a.to_degrees(),
+                                lo.to_degrees(),
+                                hi.to_degrees()
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
