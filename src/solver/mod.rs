@@ -1,1 +1,471 @@
-//! (being written)
+//! Our nonlinear-programming interface ([`Nlp`]) and the backends behind it.
+//!
+//! The lifting formulation implements [`Nlp`] once; [`solve`] runs it with the backend chosen in
+//! [`SolverSettings`]:
+//! - [`Backend::Sqp`] (default): the pure-Rust SQP of `sqp-craft-solver` 0.17 (dense damped
+//!   BFGS, L1-merit line search, elastic mode) with the `sqp-craft-activeset` Goldfarb–Idnani QP.
+//! - [`Backend::Ipopt`]: the system Ipopt (Debian `coinor-libipopt-dev`, 3.11) through a small
+//!   hand-written C FFI, with a limited-memory Hessian; needs cargo feature `ipopt`.
+//!
+//! The problem is
+//!
+//! ```text
+//! minimise f(x)  subject to  c_L ≤ c(x) ≤ c_U,  x_L ≤ x ≤ x_U
+//! ```
+//!
+//! with a fixed sparse Jacobian structure. Whatever the backend says, [`Solution`] also carries
+//! the largest bound violation at the returned point computed here by evaluating the problem
+//! again, so "feasible" never rests on a solver's status word alone (SPEC §6).
+//!
+//! Multiplier sign convention (both backends, Ipopt's): the Lagrangian is
+//! L = f + λᵀc + νᵀx, so at a KKT point ∇f + Jᵀλ + ν = 0; λ_i ≥ 0 when row i sits at its upper
+//! bound, ≤ 0 at its lower bound (free sign for equalities); likewise ν for variable bounds.
+//!
+//! The solver knows nothing about lifting. See `docs/SOLVERS.md`.
+
+mod derivative_check;
+mod evaluator;
+#[cfg(feature = "ipopt")]
+mod ipopt;
+mod sqp;
+pub mod test_problems;
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::time::Instant;
+
+pub use derivative_check::{check_derivatives, DerivativeCheck};
+
+/// A smooth nonlinear program with a sparse constraint Jacobian.
+///
+/// All callbacks are infallible; a point where the problem is undefined is signalled by
+/// writing a non-finite value (NaN), which the backends treat as "undefined here" (a line
+/// search then shortens its step). Output slices always have exactly the required length and
+/// arbitrary prior content: write every entry.
+pub trait Nlp {
+    /// Number of variables n (≥ 1).
+    fn n_vars(&self) -> usize;
+    /// Number of constraint rows m (≥ 0).
+    fn n_cons(&self) -> usize;
+    /// Variable bounds x_L, x_U (length n); ±`f64::INFINITY` for none.
+    fn var_bounds(&self, lower: &mut [f64], upper: &mut [f64]);
+    /// Constraint bounds c_L, c_U (length m); ±`f64::INFINITY` for none, `lower == upper` for an
+    /// equality.
+    fn con_bounds(&self, lower: &mut [f64], upper: &mut [f64]);
+    /// Objective f(x).
+    fn objective(&mut self, x: &[f64]) -> f64;
+    /// Objective gradient ∇f(x) (length n).
+    fn gradient(&mut self, x: &[f64], grad: &mut [f64]);
+    /// Constraint values c(x) (length m).
+    fn constraints(&mut self, x: &[f64], c: &mut [f64]);
+    /// Sparse Jacobian structure as (row, col) pairs, fixed for the problem's lifetime. It must
+    /// hold every entry that can be nonzero anywhere; order is free; duplicate pairs are summed.
+    fn jacobian_structure(&self) -> Vec<(usize, usize)>;
+    /// Jacobian values ∂c_row/∂x_col in the order of [`jacobian_structure`](Self::jacobian_structure).
+    fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]);
+
+    /// Several quantities at the same `x` in one call; each `Some` output must be written.
+    /// Backends always call this (never the single methods), asking for exactly what they
+    /// need: values (f and c together) at trial points, derivatives (∇f and J together) at
+    /// accepted points. The default calls the single methods; override it to share work
+    /// (e.g. compute the dynamics once per x).
+    fn evaluate_all(
+        &mut self,
+        x: &[f64],
+        objective: Option<&mut f64>,
+        gradient: Option<&mut [f64]>,
+        constraints: Option<&mut [f64]>,
+        jacobian_values: Option<&mut [f64]>,
+    ) {
+        if let Some(f) = objective {
+            *f = self.objective(x);
+        }
+        if let Some(g) = gradient {
+            self.gradient(x, g);
+        }
+        if let Some(c) = constraints {
+            self.constraints(x, c);
+        }
+        if let Some(j) = jacobian_values {
+            self.jacobian_values(x, j);
+        }
+    }
+}
+
+/// Which optimiser runs the problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Backend {
+    /// Pure-Rust SQP (sqp-craft 0.17, damped BFGS, active-set QP, elastic mode). Default.
+    #[default]
+    Sqp,
+    /// Ipopt (interior point, limited-memory Hessian) via the system library; only with cargo
+    /// feature `ipopt` (otherwise [`solve`] returns [`SolveStatus::Failed`]).
+    Ipopt,
+}
+
+impl Backend {
+    /// Stable lowercase name ("sqp", "ipopt").
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Backend::Sqp => "sqp",
+            Backend::Ipopt => "ipopt",
+        }
+    }
+
+    /// Whether this build can run the backend (Ipopt needs the `ipopt` feature).
+    pub fn is_available(self) -> bool {
+        match self {
+            Backend::Sqp => true,
+            Backend::Ipopt => cfg!(feature = "ipopt"),
+        }
+    }
+}
+
+/// A backend-specific option value (see [`SolverSettings::ipopt_options`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum OptionValue {
+    /// An integer option.
+    Int(i32),
+    /// A real option.
+    Num(f64),
+    /// A string option.
+    Str(String),
+}
+
+/// Settings of one solve. Defaults (see [`Default`]): SQP backend, 500 iterations, no time
+/// limit, optimality tolerance 1e-6, constraint tolerance 1e-6, silent, elastic mode on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolverSettings {
+    /// The optimiser.
+    pub backend: Backend,
+    /// Largest number of major iterations (SQP steps / Ipopt iterations). Default 500.
+    pub max_iterations: usize,
+    /// Wall-clock budget for the solve, s; `f64::INFINITY` for none (default).
+    pub max_time_s: f64,
+    /// Optimality tolerance. SQP: absolute stationarity ‖∇f + Jᵀλ + ν‖∞ and complementarity;
+    /// Ipopt: its (scaled) overall NLP error `tol`. Default 1e-6.
+    pub tolerance: f64,
+    /// Largest absolute bound violation of any constraint row or variable accepted at
+    /// convergence, in the rows' units. SQP: `feasibility_tolerance`; Ipopt: `constr_viol_tol`.
+    /// Default 1e-6.
+    pub constraint_tolerance: f64,
+    /// Let the backend print its iteration log (Ipopt print level 5, SQP progress lines on
+    /// stderr). Default false.
+    pub verbose: bool,
+    /// SQP only: solve every step QP in ℓ1-elastic mode, so an inconsistent linearisation
+    /// never stops the solve and an infeasible problem ends as `LocallyInfeasible`. Default true.
+    pub sqp_elastic_mode: bool,
+    /// Ipopt only: extra options passed verbatim after ours (e.g. `("mu_strategy",
+    /// Str("adaptive"))`). An option Ipopt rejects makes the solve `Failed`. Default none.
+    pub ipopt_options: Vec<(String, OptionValue)>,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        Self {
+            backend: Backend::Sqp,
+            max_iterations: 500,
+            max_time_s: f64::INFINITY,
+            tolerance: 1e-6,
+            constraint_tolerance: 1e-6,
+            verbose: false,
+            sqp_elastic_mode: true,
+            ipopt_options: Vec::new(),
+        }
+    }
+}
+
+/// How a solve ended, in our words (the backend's own word is [`Solution::backend_status`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum SolveStatus {
+    /// The backend reports a first-order KKT point within the tolerances.
+    Converged,
+    /// Ipopt only: stopped at its looser "acceptable" tolerances (`Solved_To_Acceptable_Level`
+    /// or `Feasible_Point_Found`). Check [`Solution::max_constraint_violation`].
+    Acceptable,
+    /// The backend stopped at a point that minimises the constraint violation locally without
+    /// reaching feasibility (SQP elastic `locally_infeasible` or `linear_infeasible`; Ipopt
+    /// `Infeasible_Problem_Detected`). Not a proof of global infeasibility.
+    LocallyInfeasible,
+    /// The iteration (or callback) budget ran out.
+    MaxIterations,
+    /// The time budget ran out.
+    MaxTime,
+    /// Anything else: the backend failed, was unavailable, rejected the problem, or a callback
+    /// panicked. The string says why.
+    Failed(String),
+}
+
+impl SolveStatus {
+    /// True for [`SolveStatus::Converged`] only.
+    pub fn is_converged(&self) -> bool {
+        matches!(self, SolveStatus::Converged)
+    }
+}
+
+/// Result of [`solve`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution {
+    /// Our status.
+    pub status: SolveStatus,
+    /// The backend's own status word (e.g. "converged", "Solve_Succeeded").
+    pub backend_status: String,
+    /// Which backend ran.
+    pub backend: Backend,
+    /// The returned point (x0, clipped into the bounds, if the backend produced none).
+    pub x: Vec<f64>,
+    /// f(x), evaluated by us at `x`.
+    pub objective: f64,
+    /// Constraint multipliers λ (length m, sign convention in the module docs), if the backend
+    /// gave them.
+    pub constraint_multipliers: Option<Vec<f64>>,
+    /// Variable-bound multipliers ν (length n, same convention), if the backend gave them.
+    pub bound_multipliers: Option<Vec<f64>>,
+    /// Major iterations taken.
+    pub iterations: usize,
+    /// Number of [`Nlp::evaluate_all`] calls made for the backend (values or derivatives).
+    pub evaluations: usize,
+    /// Wall-clock time of the whole call, s.
+    pub solve_time_s: f64,
+    /// Largest absolute bound violation of any constraint row or variable at `x`, computed by
+    /// us by evaluating the problem at `x` (in the rows' units; NaN if c(x) is not finite).
+    pub max_constraint_violation: f64,
+}
+
+impl Solution {
+    /// True if the status is `Converged` and our own violation check at `x` is within `tol`.
+    pub fn is_feasible_optimum(&self, tol: f64) -> bool {
+        self.status.is_converged() && self.max_constraint_violation <= tol
+    }
+}
+
+/// A start point with optional multipliers from an earlier solve (same convention as
+/// [`Solution`]). The SQP backend uses only `x` (its BFGS matrix starts afresh); Ipopt uses the
+/// multipliers, when both are given, for a warm-started interior point.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct WarmStart {
+    /// Start point (length n).
+    pub x: Vec<f64>,
+    /// Constraint multipliers λ (length m).
+    pub constraint_multipliers: Option<Vec<f64>>,
+    /// Variable-bound multipliers ν (length n).
+    pub bound_multipliers: Option<Vec<f64>>,
+}
+
+impl WarmStart {
+    /// A warm start from a previous solution: its point and multipliers.
+    pub fn from_solution(solution: &Solution) -> Self {
+        Self {
+            x: solution.x.clone(),
+            constraint_multipliers: solution.constraint_multipliers.clone(),
+            bound_multipliers: solution.bound_multipliers.clone(),
+        }
+    }
+}
+
+/// Solve `nlp` from `x0` with `settings`. Never panics: a bad problem, an unavailable backend or
+/// a panicking callback gives [`SolveStatus::Failed`]. `x0` is clipped into the variable bounds.
+pub fn solve(nlp: &mut dyn Nlp, x0: &[f64], settings: &SolverSettings) -> Solution {
+    let warm = WarmStart {
+        x: x0.to_vec(),
+        ..WarmStart::default()
+    };
+    solve_warm(nlp, &warm, settings)
+}
+
+/// [`solve`] from a [`WarmStart`] (point and, for Ipopt, multipliers).
+pub fn solve_warm(nlp: &mut dyn Nlp, warm: &WarmStart, settings: &SolverSettings) -> Solution {
+    let began = Instant::now();
+    let fail = |x: Vec<f64>, reason: String| BackendResult {
+        status: SolveStatus::Failed(reason.clone()),
+        backend_status: reason,
+        x,
+        constraint_multipliers: None,
+        bound_multipliers: None,
+        iterations: 0,
+        evaluations: 0,
+    };
+    let outcome = catch_unwind(AssertUnwindSafe(|| -> Result<BackendResult, String> {
+        let problem = ProblemData::new(&*nlp, &warm.x, settings)?;
+        let result = match settings.backend {
+            Backend::Sqp => sqp::solve(nlp, &problem, warm, settings),
+            #[cfg(feature = "ipopt")]
+            Backend::Ipopt => ipopt::solve(nlp, &problem, warm, settings),
+            #[cfg(not(feature = "ipopt"))]
+            Backend::Ipopt => Err("the Ipopt backend needs cargo feature \"ipopt\"".to_string()),
+        };
+        Ok(result.unwrap_or_else(|reason| fail(problem.x0.clone(), reason)))
+    }));
+    let result = match outcome {
+        Ok(Ok(r)) => r,
+        Ok(Err(reason)) => fail(warm.x.clone(), reason),
+        Err(panic) => fail(warm.x.clone(), format!("panic: {}", panic_message(&*panic))),
+    };
+    finish(nlp, result, settings.backend, began)
+}
+
+/// What a backend returns before we check the point ourselves.
+pub(crate) struct BackendResult {
+    pub status: SolveStatus,
+    pub backend_status: String,
+    pub x: Vec<f64>,
+    pub constraint_multipliers: Option<Vec<f64>>,
+    pub bound_multipliers: Option<Vec<f64>>,
+    pub iterations: usize,
+    pub evaluations: usize,
+}
+
+/// The validated static data of a problem: sizes, bounds, Jacobian structure, start point.
+pub(crate) struct ProblemData {
+    pub n: usize,
+    pub m: usize,
+    pub x_lower: Vec<f64>,
+    pub x_upper: Vec<f64>,
+    pub c_lower: Vec<f64>,
+    pub c_upper: Vec<f64>,
+    pub structure: Vec<(usize, usize)>,
+    /// The start point clipped into the bounds.
+    pub x0: Vec<f64>,
+}
+
+impl ProblemData {
+    fn new(nlp: &dyn Nlp, x0: &[f64], settings: &SolverSettings) -> Result<Self, String> {
+        let (n, m) = (nlp.n_vars(), nlp.n_cons());
+        if n == 0 {
+            return Err("the problem has no variables".into());
+        }
+        if x0.len() != n {
+            return Err(format!(
+                "start point has {} entries, the problem {n}",
+                x0.len()
+            ));
+        }
+        if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
+            return Err(format!("start point entry {i} is {}", x0[i]));
+        }
+        for (name, v) in [
+            ("tolerance", settings.tolerance),
+            ("constraint_tolerance", settings.constraint_tolerance),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} must be finite and > 0, got {v}"));
+            }
+        }
+        if settings.max_time_s.is_nan() || settings.max_time_s < 0.0 {
+            return Err(format!(
+                "max_time_s must be ≥ 0 (or infinite), got {}",
+                settings.max_time_s
+            ));
+        }
+        let (mut x_lower, mut x_upper) = (vec![0.0; n], vec![0.0; n]);
+        nlp.var_bounds(&mut x_lower, &mut x_upper);
+        let (mut c_lower, mut c_upper) = (vec![0.0; m], vec![0.0; m]);
+        nlp.con_bounds(&mut c_lower, &mut c_upper);
+        check_bounds(&x_lower, &x_upper, "variable")?;
+        check_bounds(&c_lower, &c_upper, "constraint")?;
+        let structure = nlp.jacobian_structure();
+        if let Some(&(r, c)) = structure.iter().find(|&&(r, c)| r >= m || c >= n) {
+            return Err(format!(
+                "Jacobian structure entry ({r}, {c}) is outside the {m} × {n} matrix"
+            ));
+        }
+        let x0 = x0
+            .iter()
+            .zip(x_lower.iter().zip(&x_upper))
+            .map(|(&v, (&l, &u))| v.clamp(l, u))
+            .collect();
+        Ok(Self {
+            n,
+            m,
+            x_lower,
+            x_upper,
+            c_lower,
+            c_upper,
+            structure,
+            x0,
+        })
+    }
+}
+
+fn check_bounds(lower: &[f64], upper: &[f64], what: &str) -> Result<(), String> {
+    for (i, (&l, &u)) in lower.iter().zip(upper).enumerate() {
+        let ok = !l.is_nan() && !u.is_nan() && l <= u && l < f64::INFINITY && u > f64::NEG_INFINITY;
+        if !ok {
+            return Err(format!(
+                "{what} bound {i}: lower {l}, upper {u}; need lower ≤ upper, no NaN"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Largest violation of `lower ≤ v ≤ upper` (0 when all hold; NaN if a value is not finite).
+pub(crate) fn bound_violation(v: &[f64], lower: &[f64], upper: &[f64]) -> f64 {
+    let mut worst = 0.0_f64;
+    for ((&x, &l), &u) in v.iter().zip(lower).zip(upper) {
+        if !x.is_finite() {
+            return f64::NAN;
+        }
+        worst = worst.max(l - x).max(x - u);
+    }
+    worst
+}
+
+/// Evaluate f and c at the backend's point ourselves and assemble the [`Solution`].
+fn finish(nlp: &mut dyn Nlp, r: BackendResult, backend: Backend, began: Instant) -> Solution {
+    let check = catch_unwind(AssertUnwindSafe(|| {
+        let (n, m) = (nlp.n_vars(), nlp.n_cons());
+        if r.x.len() != n {
+            return (f64::NAN, f64::NAN);
+        }
+        let (mut xl, mut xu) = (vec![0.0; n], vec![0.0; n]);
+        nlp.var_bounds(&mut xl, &mut xu);
+        let (mut cl, mut cu) = (vec![0.0; m], vec![0.0; m]);
+        nlp.con_bounds(&mut cl, &mut cu);
+        let mut f = f64::NAN;
+        let mut c = vec![f64::NAN; m];
+        nlp.evaluate_all(&r.x, Some(&mut f), None, Some(&mut c), None);
+        let viol = bound_violation(&r.x, &xl, &xu).max(bound_violation(&c, &cl, &cu));
+        // f64::max ignores NaN; keep a NaN from c visible.
+        let viol = if c.iter().all(|v| v.is_finite()) {
+            viol
+        } else {
+            f64::NAN
+        };
+        (f, viol)
+    }));
+    let (objective, max_constraint_violation, status) = match check {
+        Ok((f, v)) => (f, v, r.status),
+        Err(panic) => (
+            f64::NAN,
+            f64::NAN,
+            SolveStatus::Failed(format!(
+                "panic while evaluating the returned point: {}",
+                panic_message(&*panic)
+            )),
+        ),
+    };
+    Solution {
+        status,
+        backend_status: r.backend_status,
+        backend,
+        x: r.x,
+        objective,
+        constraint_multipliers: r.constraint_multipliers,
+        bound_multipliers: r.bound_multipliers,
+        iterations: r.iterations,
+        evaluations: r.evaluations,
+        solve_time_s: began.elapsed().as_secs_f64(),
+        max_constraint_violation,
+    }
+}
+
+/// The message of a caught panic payload.
+pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic payload".to_string()
+    }
+}

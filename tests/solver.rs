@@ -1,0 +1,410 @@
+//! The `Nlp` backends on problems with known answers, their status mapping, caps, warm start,
+//! failure containment and the derivative checker.
+
+use dynlift::solver::test_problems::{
+    CircleLinear, DiskRosenbrock, Hs071, Infeasible, TrackingProblem, WeightedNorm,
+};
+use dynlift::solver::{
+    check_derivatives, solve, solve_warm, Backend, Nlp, SolveStatus, SolverSettings, WarmStart,
+};
+
+/// Every backend this build can run.
+fn backends() -> Vec<Backend> {
+    let mut b = vec![Backend::Sqp];
+    if cfg!(feature = "ipopt") {
+        b.push(Backend::Ipopt);
+    }
+    b
+}
+
+fn settings(backend: Backend) -> SolverSettings {
+    SolverSettings {
+        backend,
+        ..SolverSettings::default()
+    }
+}
+
+/// ‖∇f + Jᵀλ + ν‖∞ at the solution with its multipliers (our sign convention).
+fn stationarity(nlp: &mut dyn Nlp, s: &dynlift::solver::Solution) -> f64 {
+    let n = nlp.n_vars();
+    let mut g = vec![0.0; n];
+    nlp.gradient(&s.x, &mut g);
+    let structure = nlp.jacobian_structure();
+    let mut jv = vec![0.0; structure.len()];
+    nlp.jacobian_values(&s.x, &mut jv);
+    let lambda = s.constraint_multipliers.as_ref().expect("multipliers");
+    let nu = s.bound_multipliers.as_ref().expect("bound multipliers");
+    for (&(r, c), &v) in structure.iter().zip(&jv) {
+        g[c] += v * lambda[r];
+    }
+    g.iter()
+        .zip(nu)
+        .map(|(a, b)| (a + b).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn hs071_reaches_the_known_optimum() {
+    for b in backends() {
+        let s = solve(&mut Hs071, &Hs071::START, &settings(b));
+        assert_eq!(
+            s.status,
+            SolveStatus::Converged,
+            "{b:?}: {}",
+            s.backend_status
+        );
+        assert!(
+            (s.objective - Hs071::OPTIMUM).abs() < 1e-6,
+            "{b:?}: {}",
+            s.objective
+        );
+        for (a, e) in s.x.iter().zip(Hs071::X_STAR) {
+            assert!((a - e).abs() < 1e-5, "{b:?}: {:?}", s.x);
+        }
+        assert!(s.max_constraint_violation < 1e-6);
+        assert!(stationarity(&mut Hs071, &s) < 1e-5, "{b:?}");
+        assert!(s.iterations > 0 && s.evaluations >= s.iterations);
+    }
+}
+
+#[test]
+fn bounded_rosenbrock_in_the_unit_disk() {
+    for b in backends() {
+        let s = solve(&mut DiskRosenbrock, &DiskRosenbrock::START, &settings(b));
+        assert_eq!(
+            s.status,
+            SolveStatus::Converged,
+            "{b:?}: {}",
+            s.backend_status
+        );
+        for (a, e) in s.x.iter().zip(DiskRosenbrock::X_STAR) {
+            assert!((a - e).abs() < 1e-5, "{b:?}: {:?}", s.x);
+        }
+        // Active constraint: x² + y² = 1, with a positive multiplier (upper bound).
+        assert!((s.x[0].powi(2) + s.x[1].powi(2) - 1.0).abs() < 1e-6);
+        assert!(s.constraint_multipliers.as_ref().unwrap()[0] > 0.0);
+        assert!(stationarity(&mut DiskRosenbrock, &s) < 1e-5, "{b:?}");
+    }
+}
+
+#[test]
+fn equality_constrained_problems_hit_the_analytic_kkt_point() {
+    for b in backends() {
+        let s = solve(&mut CircleLinear, &CircleLinear::START, &settings(b));
+        assert_eq!(
+            s.status,
+            SolveStatus::Converged,
+            "{b:?}: {}",
+            s.backend_status
+        );
+        for (a, e) in s.x.iter().zip(CircleLinear::X_STAR) {
+            assert!((a - e).abs() < 1e-6, "{b:?}: {:?}", s.x);
+        }
+        let lambda = s.constraint_multipliers.as_ref().unwrap()[0];
+        assert!(
+            (lambda - CircleLinear::LAMBDA).abs() < 1e-6,
+            "{b:?}: λ = {lambda}"
+        );
+
+        let s = solve(&mut WeightedNorm, &[0.0; 3], &settings(b));
+        assert_eq!(
+            s.status,
+            SolveStatus::Converged,
+            "{b:?}: {}",
+            s.backend_status
+        );
+        for (a, e) in s.x.iter().zip(WeightedNorm::X_STAR) {
+            assert!((a - e).abs() < 1e-6, "{b:?}: {:?}", s.x);
+        }
+        assert!((s.objective - 6.0 / 11.0).abs() < 1e-7);
+        let lambda = s.constraint_multipliers.as_ref().unwrap()[0];
+        assert!(
+            (lambda - WeightedNorm::LAMBDA).abs() < 1e-6,
+            "{b:?}: λ = {lambda}"
+        );
+    }
+}
+
+#[test]
+fn an_infeasible_problem_is_reported_locally_infeasible() {
+    for b in backends() {
+        let s = solve(&mut Infeasible, &Infeasible::START, &settings(b));
+        eprintln!("{b:?}: {s:?}");
+        assert_eq!(
+            s.status,
+            SolveStatus::LocallyInfeasible,
+            "{b:?}: {}",
+            s.backend_status
+        );
+        // Our own check agrees: the returned point violates a row by a clear margin
+        // (the least violation is (3 − √2)/... > 0.1 in some row).
+        assert!(
+            s.max_constraint_violation > 0.1,
+            "{b:?}: {}",
+            s.max_constraint_violation
+        );
+    }
+}
+
+#[test]
+fn lifting_shaped_problem_is_solved_feasibly() {
+    let mut p = TrackingProblem::new();
+    assert_eq!(p.n_vars(), 50);
+    assert_eq!(p.n_cons(), 504);
+    let x0 = p.start();
+    let mut objectives = Vec::new();
+    for b in backends() {
+        let s = solve(&mut p, &x0, &settings(b));
+        assert_eq!(
+            s.status,
+            SolveStatus::Converged,
+            "{b:?}: {}",
+            s.backend_status
+        );
+        assert!(s.max_constraint_violation < 1e-6, "{b:?}");
+        // Some inequalities are active (the references leave the feasible region).
+        let mut c = vec![0.0; p.n_cons()];
+        p.constraints(&s.x, &mut c);
+        let active = c[..500].iter().filter(|&&v| v > 0.6 - 1e-6).count();
+        assert!(active > 0, "{b:?}: no active inequality");
+        assert!(stationarity(&mut p, &s) < 1e-4, "{b:?}");
+        objectives.push(s.objective);
+    }
+    for f in &objectives {
+        assert!(
+            (f - objectives[0]).abs() <= 1e-5 * objectives[0].abs(),
+            "{objectives:?}"
+        );
+    }
+}
+
+#[test]
+fn iteration_and_time_caps_are_reported_as_such() {
+    for b in backends() {
+        let s = solve(
+            &mut DiskRosenbrock,
+            &DiskRosenbrock::START,
+            &SolverSettings {
+                max_iterations: 2,
+                ..settings(b)
+            },
+        );
+        assert_eq!(
+            s.status,
+            SolveStatus::MaxIterations,
+            "{b:?}: {}",
+            s.backend_status
+        );
+        assert!(s.iterations <= 2);
+        let mut p = TrackingProblem::new();
+        let x0 = p.start();
+        let s = solve(
+            &mut p,
+            &x0,
+            &SolverSettings {
+                max_time_s: 1e-3,
+                ..settings(b)
+            },
+        );
+        assert_eq!(
+            s.status,
+            SolveStatus::MaxTime,
+            "{b:?}: {}",
+            s.backend_status
+        );
+        assert_eq!(s.x.len(), 50);
+    }
+}
+
+#[test]
+fn warm_start_from_the_optimum_takes_very_few_iterations() {
+    for b in backends() {
+        let mut p = TrackingProblem::new();
+        let x0 = p.start();
+        let cold = solve(&mut p, &x0, &settings(b));
+        assert_eq!(cold.status, SolveStatus::Converged);
+        let warm = solve_warm(&mut p, &WarmStart::from_solution(&cold), &settings(b));
+        assert_eq!(
+            warm.status,
+            SolveStatus::Converged,
+            "{b:?}: {}",
+            warm.backend_status
+        );
+        assert!(
+            warm.iterations <= 5 && warm.iterations * 3 < cold.iterations.max(3),
+            "{b:?}: warm {} vs cold {} iterations",
+            warm.iterations,
+            cold.iterations
+        );
+        assert!((warm.objective - cold.objective).abs() <= 1e-6 * cold.objective.abs());
+    }
+}
+
+/// A correct problem with one Jacobian entry deliberately wrong.
+struct WrongEntry(Hs071);
+
+impl Nlp for WrongEntry {
+    fn n_vars(&self) -> usize {
+        self.0.n_vars()
+    }
+    fn n_cons(&self) -> usize {
+        self.0.n_cons()
+    }
+    fn var_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        self.0.var_bounds(l, u)
+    }
+    fn con_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        self.0.con_bounds(l, u)
+    }
+    fn objective(&mut self, x: &[f64]) -> f64 {
+        self.0.objective(x)
+    }
+    fn gradient(&mut self, x: &[f64], g: &mut [f64]) {
+        self.0.gradient(x, g)
+    }
+    fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
+        self.0.constraints(x, c)
+    }
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        self.0.jacobian_structure()
+    }
+    fn jacobian_values(&mut self, x: &[f64], v: &mut [f64]) {
+        self.0.jacobian_values(x, v);
+        v[6] *= 1.01; // ∂c₁/∂x₂ off by 1 %
+    }
+}
+
+/// The tracking problem with one structure entry left out.
+struct MissingEntry(TrackingProblem);
+
+impl MissingEntry {
+    /// Grid point 20, DOF 0, its second active control point: nonzero at every x.
+    const DROPPED: usize = 20 * 10 * 8 + 1;
+}
+
+impl Nlp for MissingEntry {
+    fn n_vars(&self) -> usize {
+        self.0.n_vars()
+    }
+    fn n_cons(&self) -> usize {
+        self.0.n_cons()
+    }
+    fn var_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        self.0.var_bounds(l, u)
+    }
+    fn con_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        self.0.con_bounds(l, u)
+    }
+    fn objective(&mut self, x: &[f64]) -> f64 {
+        self.0.objective(x)
+    }
+    fn gradient(&mut self, x: &[f64], g: &mut [f64]) {
+        self.0.gradient(x, g)
+    }
+    fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
+        self.0.constraints(x, c)
+    }
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        let mut s = self.0.jacobian_structure();
+        s.remove(Self::DROPPED);
+        s
+    }
+    fn jacobian_values(&mut self, x: &[f64], v: &mut [f64]) {
+        let mut full = vec![0.0; v.len() + 1];
+        self.0.jacobian_values(x, &mut full);
+        full.remove(Self::DROPPED);
+        v.copy_from_slice(&full);
+    }
+}
+
+#[test]
+fn derivative_check_passes_correct_problems_and_flags_wrong_ones() {
+    let x = [1.3, 4.1, 3.7, 1.9];
+    let good = check_derivatives(&mut Hs071, &x, 1e-6);
+    assert!(good.passes(1e-6), "{good:?}");
+    let bad = check_derivatives(&mut WrongEntry(Hs071), &x, 1e-6);
+    assert!(!bad.passes(1e-6));
+    assert_eq!(bad.worst_jacobian_entry, Some((1, 2)));
+    assert!(bad.max_jacobian_rel_error > 1e-2);
+    assert!(bad.max_gradient_rel_error < 1e-6);
+
+    let mut p = TrackingProblem::new();
+    let x: Vec<f64> = (0..50).map(|i| 0.4 * (i as f64 * 0.7).sin()).collect();
+    let good = check_derivatives(&mut p, &x, 1e-6);
+    assert!(good.passes(1e-6), "{good:?}");
+    let missing = check_derivatives(&mut MissingEntry(TrackingProblem::new()), &x, 1e-6);
+    assert!(!missing.passes(1e-6));
+    assert_eq!(missing.entries_outside_structure.len(), 1, "{missing:?}");
+    for prob in [
+        &mut DiskRosenbrock as &mut dyn Nlp,
+        &mut CircleLinear,
+        &mut WeightedNorm,
+        &mut Infeasible,
+    ] {
+        let x = vec![0.3; prob.n_vars()];
+        let r = check_derivatives(prob, &x, 1e-6);
+        assert!(r.passes(1e-6), "{r:?}");
+    }
+}
+
+/// A problem whose objective panics once x[0] > 2.
+struct Panicky;
+
+impl Nlp for Panicky {
+    fn n_vars(&self) -> usize {
+        1
+    }
+    fn n_cons(&self) -> usize {
+        0
+    }
+    fn var_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        l[0] = -10.0;
+        u[0] = 10.0;
+    }
+    fn con_bounds(&self, _: &mut [f64], _: &mut [f64]) {}
+    fn objective(&mut self, x: &[f64]) -> f64 {
+        assert!(x[0] <= 2.0, "deliberate panic in the objective");
+        (x[0] - 5.0).powi(2)
+    }
+    fn gradient(&mut self, x: &[f64], g: &mut [f64]) {
+        g[0] = 2.0 * (x[0] - 5.0);
+    }
+    fn constraints(&mut self, _: &[f64], _: &mut [f64]) {}
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        Vec::new()
+    }
+    fn jacobian_values(&mut self, _: &[f64], _: &mut [f64]) {}
+}
+
+#[test]
+fn panics_and_bad_problems_become_failed_never_a_panic() {
+    for b in backends() {
+        let s = solve(&mut Panicky, &[0.0], &settings(b));
+        match &s.status {
+            SolveStatus::Failed(why) => assert!(why.contains("deliberate panic"), "{b:?}: {why}"),
+            other => panic!("{b:?}: {other:?}"),
+        }
+        // Wrong start length.
+        let s = solve(&mut Hs071, &[1.0, 2.0], &settings(b));
+        assert!(matches!(s.status, SolveStatus::Failed(_)), "{b:?}");
+    }
+    // A backend not compiled in.
+    if !Backend::Ipopt.is_available() {
+        let s = solve(&mut Hs071, &Hs071::START, &settings(Backend::Ipopt));
+        assert!(matches!(s.status, SolveStatus::Failed(ref w) if w.contains("ipopt")));
+    }
+}
+
+#[test]
+fn start_points_outside_the_bounds_are_clipped() {
+    for b in backends() {
+        let s = solve(&mut Hs071, &[0.0, 9.0, 9.0, 0.0], &settings(b));
+        assert_eq!(
+            s.status,
+            SolveStatus::Converged,
+            "{b:?}: {}",
+            s.backend_status
+        );
+        assert!((s.objective - Hs071::OPTIMUM).abs() < 1e-6);
+    }
+}
