@@ -5,12 +5,12 @@
 //! Data flows one way: task → model → formulation → solver → solution → report. The science
 //! (model, dynamics, strength, motion) knows nothing about files, the CLI or the solver.
 
+pub mod dynamics;
 pub mod error;
 pub mod model;
-pub mod dynamics;
-pub mod strength;
 pub mod motion;
 pub mod solver;
+pub mod strength;
 
 pub use error::{Error, Result};
 

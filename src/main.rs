@@ -10,9 +10,9 @@ fn main() -> ExitCode {
         Err(err) => {
             eprintln!("dynlift: error: {err:#}");
             // Bad input (a file, field or flag out of range) exits 2; other failures exit 1.
-            let input = err
-                .chain()
-                .any(|cause| matches!(cause.downcast_ref::<dynlift::Error>(), Some(e) if e.is_input()));
+            let input = err.chain().any(
+                |cause| matches!(cause.downcast_ref::<dynlift::Error>(), Some(e) if e.is_input()),
+            );
             ExitCode::from(if input { 2 } else { 1 })
         }
     }

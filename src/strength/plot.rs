@@ -1,0 +1,1 @@
+//! Plots of strength surfaces (being written).

@@ -1,0 +1,93 @@
+//! The strength surface kinds: SPEC §4's logistic surface, Anderson et al. (2007)'s
+//! body-size-normalised form, and a constant (static strength).
+
+use crate::Real;
+
+/// A peak-torque surface τ(q, ω) ≥ 0 of one joint direction, one side or as stated by its
+/// database entry; q is the anatomical flexion angle (rad), ω the velocity in the entry's
+/// convention (rad/s).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum Surface {
+    /// SPEC §4: τ = c1 + c2·L(q; c3, c4) + c5·L(ω; c6, c7) + c8·L(q; c3, c4)·L(ω; c6, c7), N·m
+    /// for the database's reference body (c3, c4 in rad; c6, c7 in rad/s).
+    Logistic {
+        /// c1…c8.
+        c: [f64; 8],
+    },
+    /// Anderson, Madigan & Nussbaum (2007): τ = C1·m·g·h·cos(C2·(q − C3))·f(ω), ω the
+    /// shortening velocity; f as in `reference/strength.md` (C4, C5 in rad/s: torque falls to 75 %
+    /// and 50 % of isometric; C6 the eccentric factor). Body size enters through m·g·h.
+    #[serde(rename = "anderson2007")]
+    Anderson2007 {
+        /// C1…C6.
+        c: [f64; 6],
+    },
+    /// Static strength: the same torque at every angle and velocity, N·m for the reference body.
+    Constant {
+        /// Peak torque, N·m.
+        torque_nm: f64,
+    },
+}
+
+/// The logistic bell of SPEC §4, L(x; a, b) = 4·e^(−(x−a)/b) / (1 + e^(−(x−a)/b))²: 1 at x = a,
+/// symmetric, width b. Evaluated as a function of |x − a| so it never overflows.
+#[inline]
+pub fn logistic_bell<T: Real>(x: T, a: f64, b: f64) -> T {
+    let u = (x - a) / b;
+    let u = if u.re() < 0.0 { -u } else { u };
+    let e = (-u).exp();
+    let d = e + 1.0;
+    e * 4.0 / (d * d)
+}
+
+impl Surface {
+    /// Short name of the kind as written in database files.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Surface::Logistic { .. } => "logistic",
+            Surface::Anderson2007 { .. } => "anderson2007",
+            Surface::Constant { .. } => "constant",
+        }
+    }
+
+    /// Peak torque (N·m, ≥ 0) at angle `q` (rad) and velocity `w` (rad/s, the surface's
+    /// convention). `reference_scale` multiplies logistic and constant surfaces (body-size
+    /// ratio to the reference body); `m_g_h` (N·m) is the body's mass × g × stature, used by
+    /// the Anderson form. Negative values of a surface are returned as 0.
+    #[inline]
+    pub fn peak_torque<T: Real>(&self, q: T, w: T, reference_scale: f64, m_g_h: f64) -> T {
+        let value = match self {
+            Surface::Logistic { c } => {
+                let lq = logistic_bell(q, c[2], c[3]);
+                let lv = logistic_bell(w, c[5], c[6]);
+                (lq * c[1] + lv * c[4] + lq * lv * c[7] + c[0]) * reference_scale
+            }
+            Surface::Anderson2007 { c } => {
+                let angle_term = ((q - c[2]) * c[1]).cos();
+                angle_term * anderson_velocity_factor(w, c[3], c[4], c[5]) * (c[0] * m_g_h)
+            }
+            Surface::Constant { torque_nm } => T::from(torque_nm * reference_scale),
+        };
+        if value.re() > 0.0 {
+            value
+        } else {
+            T::from(0.0)
+        }
+    }
+}
+
+/// Anderson et al. (2007)'s torque–velocity factor f(ω), ω the shortening velocity (rad/s):
+/// concentric (ω ≥ 0) (2·C4·C5 + ω·(C5 − 3·C4)) / (2·C4·C5 + ω·(2·C5 − 4·C4)); eccentric the
+/// same in −ω times (1 − C6·ω). f(0) = 1, f(C4) = 0.75, f(C5) = 0.5.
+#[inline]
+pub fn anderson_velocity_factor<T: Real>(w: T, c4: f64, c5: f64, c6: f64) -> T {
+    let a = 2.0 * c4 * c5;
+    let b = c5 - 3.0 * c4;
+    let c = 2.0 * c5 - 4.0 * c4;
+    if w.re() >= 0.0 {
+        (w * b + a) / (w * c + a)
+    } else {
+        (-w * b + a) / (-w * c + a) * (-w * c6 + 1.0)
+    }
+}
