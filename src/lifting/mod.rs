@@ -2,6 +2,10 @@
 //! constraints, exact Jacobians) and the independent feasibility check.
 
 pub mod feet_fixed;
+pub mod formulation;
+pub mod predict;
 pub mod task;
 
+pub use formulation::{Family, Goal, LiftProblem};
+pub use predict::{predict, PredictOptions, Prediction, PredictionStatus};
 pub use task::{Formulation, HandPosition, Posture, Task};

@@ -197,6 +197,9 @@ pub struct OptimisationSpec {
     pub max_iterations: usize,
     /// Wall-time cap of one solve, s.
     pub max_time_s: f64,
+    /// Paper formulation: how far heel, MTP and toe may leave their ground positions at a grid
+    /// point, m (default 0.005; exact equalities over-determine the problem, SPEC §5).
+    pub contact_tolerance_m: f64,
 }
 
 impl Default for OptimisationSpec {
@@ -208,6 +211,7 @@ impl Default for OptimisationSpec {
             backend: "sqp".to_string(),
             max_iterations: 300,
             max_time_s: 30.0,
+            contact_tolerance_m: 0.005,
         }
     }
 }

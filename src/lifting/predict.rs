@@ -1,0 +1,348 @@
+//! One motion prediction: build the problem, solve it, and check the answer ourselves. A result
+//! is called feasible only after every constraint has been recomputed by our own code at the
+//! returned point and found within [`FEASIBILITY_TOLERANCE`].
+
+use super::formulation::{Family, Goal, LiftProblem, PointQuantities, STRENGTH_JOINTS};
+use super::task::Task;
+use crate::error::Result;
+use crate::model::NDOF;
+use crate::solver::{self, Backend, SolveStatus, SolverSettings};
+use crate::strength::StrengthDb;
+use serde::Serialize;
+
+/// Largest constraint violation our check accepts, in each row's own unit (dimensionless
+/// strength ratio, m, rad, N, m²).
+pub const FEASIBILITY_TOLERANCE: f64 = 1e-5;
+/// A strength ratio within this of 0 or 1 counts as an active limit.
+pub const ACTIVE_LIMIT_TOLERANCE: f64 = 1e-3;
+
+/// How a prediction ended, in dynlift's own words.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind", content = "detail")]
+pub enum PredictionStatus {
+    /// The solver converged and our check found every constraint satisfied.
+    Feasible,
+    /// The solver claimed convergence but our check found a violated constraint.
+    ConvergedButViolated,
+    /// The solver found no feasible point (locally infeasible).
+    Infeasible,
+    /// The iteration or time cap was reached.
+    Capped,
+    /// The solver failed.
+    Failed(String),
+}
+
+/// A strength limit that binds over a span of the lift.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ActiveLimit {
+    /// Joint name (e.g. "hip").
+    pub joint: String,
+    /// Anatomical direction of the binding torque (e.g. "hip extension").
+    pub direction: String,
+    /// Which limit: "upper" (model-positive torque) or "lower".
+    pub limit: String,
+    /// Start of the span, s.
+    pub start_s: f64,
+    /// End of the span, s.
+    pub end_s: f64,
+}
+
+/// Options of one prediction.
+#[derive(Clone, Debug)]
+pub struct PredictOptions {
+    /// Solver settings (iteration and time caps come from the task unless overridden).
+    pub solver: SolverSettings,
+    /// Samples per grid interval for the between-grid-point check and the outputs.
+    pub dense_factor: usize,
+}
+
+impl PredictOptions {
+    /// The task's own settings.
+    pub fn from_task(task: &Task) -> Result<Self> {
+        let o = &task.optimisation;
+        let backend = match o.backend.as_str() {
+            "ipopt" => Backend::Ipopt,
+            _ => Backend::Sqp,
+        };
+        Ok(PredictOptions {
+            solver: SolverSettings {
+                backend,
+                max_iterations: o.max_iterations,
+                max_time_s: o.max_time_s,
+                ..SolverSettings::default()
+            },
+            dense_factor: 4,
+        })
+    }
+}
+
+/// The outcome of one prediction.
+#[derive(Clone, Debug, Serialize)]
+pub struct Prediction {
+    /// Our status.
+    pub status: PredictionStatus,
+    /// The backend's own word.
+    pub solver_status: String,
+    /// Backend name.
+    pub backend: String,
+    /// z-score of the strength limits.
+    pub z: f64,
+    /// Objective (normalised effort integral, s; or z for the minimum-z goal).
+    pub objective: f64,
+    /// Effort integral at the point, s.
+    pub effort: f64,
+    /// Solver iterations.
+    pub iterations: usize,
+    /// Full problem evaluations (with derivatives).
+    pub evaluations: usize,
+    /// Wall time of the solve, s.
+    pub solve_time_s: f64,
+    /// Design variables and constraint rows.
+    pub n_vars: usize,
+    /// Number of constraint rows.
+    pub n_cons: usize,
+    /// Largest violation per constraint family on the grid (our check).
+    pub violations: Vec<(Family, f64)>,
+    /// Largest strength/ZMP/angle/collision violation between grid points (dense samples;
+    /// reported, not part of the feasibility verdict, which is on the grid as formulated).
+    pub dense_violations: Vec<(Family, f64)>,
+    /// Strength limits binding over a span.
+    pub active_limits: Vec<ActiveLimit>,
+    /// Whether a strength surface was evaluated outside its valid range at a grid point.
+    pub strength_out_of_range: bool,
+    /// The design point.
+    pub x: Vec<f64>,
+}
+
+impl Prediction {
+    /// True when our own check found the point feasible.
+    pub fn is_feasible(&self) -> bool {
+        self.status == PredictionStatus::Feasible
+    }
+
+    /// The family with the largest violation, and its value.
+    pub fn worst_violation(&self) -> (Family, f64) {
+        self.violations
+            .iter()
+            .copied()
+            .fold((Family::JointAngle, 0.0), |a, b| if b.1 > a.1 { b } else { a })
+    }
+}
+
+/// Solve `problem` from `x0` and check the result.
+pub fn solve_problem(problem: &mut LiftProblem, x0: &[f64], options: &PredictOptions) -> Prediction {
+    let sol = solver::solve(problem, x0, &options.solver);
+    let x = if sol.x.len() == x0.len() {
+        sol.x.clone()
+    } else {
+        x0.to_vec()
+    };
+    let violations = problem.violations(&x);
+    let worst = violations.iter().map(|v| v.1).fold(0.0, f64::max);
+    let status = match &sol.status {
+        SolveStatus::Converged | SolveStatus::Acceptable if worst <= FEASIBILITY_TOLERANCE => {
+            PredictionStatus::Feasible
+        }
+        SolveStatus::Converged | SolveStatus::Acceptable => PredictionStatus::ConvergedButViolated,
+        SolveStatus::LocallyInfeasible => PredictionStatus::Infeasible,
+        SolveStatus::MaxIterations | SolveStatus::MaxTime => PredictionStatus::Capped,
+        SolveStatus::Failed(why) => PredictionStatus::Failed(why.clone()),
+    };
+    let dense = dense_check(problem, &x, options.dense_factor);
+    let points = problem.evaluate_points(&x);
+    let effort = effort_integral(problem, &points);
+    let strength_out_of_range = points.iter().any(|p| p.strength_out_of_range);
+    let active_limits = active_limits(problem, &x, options.dense_factor);
+    Prediction {
+        status,
+        solver_status: sol.backend_status.clone(),
+        backend: options.solver.backend.as_str().to_string(),
+        z: problem.z_at(&x),
+        objective: sol.objective,
+        effort,
+        iterations: sol.iterations,
+        evaluations: problem.evaluations,
+        solve_time_s: sol.solve_time_s,
+        n_vars: solver::Nlp::n_vars(problem),
+        n_cons: solver::Nlp::n_cons(problem),
+        violations,
+        dense_violations: dense,
+        active_limits,
+        strength_out_of_range,
+        x,
+    }
+}
+
+/// Predict the effort-optimal motion of `task` at z-score `z`, from `warm` if given.
+pub fn predict(task: &Task, z: f64, options: &PredictOptions, warm: Option<&[f64]>) -> Result<Prediction> {
+    let mut problem = super::formulation::problem_for_task(task, Goal::Effort { z })?;
+    let x0 = match warm {
+        Some(w) if w.len() == solver::Nlp::n_vars(&problem) => w.to_vec(),
+        _ => problem.initial_guess(z),
+    };
+    Ok(solve_problem(&mut problem, &x0, options))
+}
+
+fn effort_integral(problem: &LiftProblem, points: &[PointQuantities<f64>]) -> f64 {
+    let w = crate::motion::quadrature_weights(points.len(), problem.duration_s)
+        .expect("grid validated with the task");
+    points.iter().zip(&w).map(|(p, w)| w * p.effort).sum()
+}
+
+fn dense_times(problem: &LiftProblem, factor: usize) -> Vec<f64> {
+    let n = (problem.n_points() - 1) * factor.max(1) + 1;
+    (0..n)
+        .map(|i| problem.duration_s * i as f64 / (n - 1) as f64)
+        .collect()
+}
+
+/// Largest violation of the per-point families at `factor` samples per grid interval.
+fn dense_check(problem: &LiftProblem, x: &[f64], factor: usize) -> Vec<(Family, f64)> {
+    let times = dense_times(problem, factor);
+    let Ok(points) = problem.quantities_at(x, &times) else {
+        return Vec::new();
+    };
+    let mut worst = [0.0f64; 5];
+    let fsr = (problem.sole_ground[0][0], problem.sole_ground[2][0]);
+    for p in &points {
+        for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
+            let (lo, hi) = p.limits[k];
+            let r = (p.tau[dof.index()] - lo) / (hi - lo);
+            worst[0] = worst[0].max((-r).max(r - 1.0).max(0.0));
+            let (ql, qh) = problem.model.joint_limits[dof.index()];
+            let q = p.state.q[dof.index()];
+            worst[1] = worst[1].max((ql - q).max(q - qh).max(0.0));
+        }
+        worst[2] = worst[2].max((fsr.0 - p.zmp).max(p.zmp - fsr.1).max(0.0));
+        worst[3] = worst[3].max((-p.grf[1]).max(0.0));
+        for c in p.collision {
+            worst[4] = worst[4].max((-c).max(0.0));
+        }
+    }
+    vec![
+        (Family::Strength, worst[0]),
+        (Family::JointAngle, worst[1]),
+        (Family::Zmp, worst[2]),
+        (Family::VerticalGrf, worst[3]),
+        (Family::Collision, worst[4]),
+    ]
+}
+
+/// Spans over which a strength limit binds (ratio within [`ACTIVE_LIMIT_TOLERANCE`] of 0 or 1),
+/// from dense samples.
+pub fn active_limits(problem: &LiftProblem, x: &[f64], factor: usize) -> Vec<ActiveLimit> {
+    let times = dense_times(problem, factor);
+    let Ok(points) = problem.quantities_at(x, &times) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
+        let anatomy = problem.model.joint_anatomy(*dof).expect("body joint");
+        for upper in [true, false] {
+            let mut start: Option<f64> = None;
+            for (i, p) in points.iter().enumerate() {
+                let (lo, hi) = p.limits[k];
+                let r = (p.tau[dof.index()] - lo) / (hi - lo);
+                let on = if upper {
+                    r >= 1.0 - ACTIVE_LIMIT_TOLERANCE
+                } else {
+                    r <= ACTIVE_LIMIT_TOLERANCE
+                };
+                let t = times[i];
+                match (on, start) {
+                    (true, None) => start = Some(t),
+                    (false, Some(s)) => {
+                        out.push(limit(anatomy, upper, s, times[i - 1]));
+                        start = None;
+                    }
+                    _ => {}
+                }
+            }
+            if let Some(s) = start {
+                out.push(limit(anatomy, upper, s, *times.last().expect("times")));
+            }
+        }
+    }
+    out.sort_by(|a, b| a.start_s.total_cmp(&b.start_s));
+    out
+}
+
+fn limit(anatomy: &crate::model::JointAnatomy, upper: bool, start_s: f64, end_s: f64) -> ActiveLimit {
+    ActiveLimit {
+        joint: anatomy.dof.name().to_string(),
+        direction: anatomy.direction_name(if upper { 1.0 } else { -1.0 }),
+        limit: if upper { "upper" } else { "lower" }.to_string(),
+        start_s,
+        end_s,
+    }
+}
+
+/// Sampled time series of a predicted motion for output files and figures.
+#[derive(Clone, Debug, Serialize)]
+pub struct TimeSeries {
+    /// Times, s.
+    pub t: Vec<f64>,
+    /// Coordinates of all DOF per sample.
+    pub q: Vec<[f64; NDOF]>,
+    /// Velocities.
+    pub qd: Vec<[f64; NDOF]>,
+    /// Accelerations.
+    pub qdd: Vec<[f64; NDOF]>,
+    /// Torques (GRF applied), N·m; global entries are residuals.
+    pub tau: Vec<[f64; NDOF]>,
+    /// Dynamic strength limits (lower, upper) at the prediction's z of the six limited joints.
+    pub dynamic_limits: Vec<[(f64, f64); 6]>,
+    /// Static strength limits at the same z (constant surfaces), if a static database exists.
+    pub static_limits: Option<Vec<[(f64, f64); 6]>>,
+    /// GRF horizontal and vertical, N.
+    pub grf: Vec<[f64; 2]>,
+    /// ZMP forward position, m.
+    pub zmp: Vec<f64>,
+    /// Foot support region, heel and toe positions, m.
+    pub fsr: (f64, f64),
+    /// Hand (grip) position per sample, m.
+    pub hand: Vec<[f64; 2]>,
+}
+
+/// Sample the predicted motion of `problem` at x on `n` evenly spaced times.
+pub fn time_series(problem: &LiftProblem, x: &[f64], n: usize, static_db: Option<&StrengthDb>) -> Result<TimeSeries> {
+    let n = n.max(2);
+    let times: Vec<f64> = (0..n)
+        .map(|i| problem.duration_s * i as f64 / (n - 1) as f64)
+        .collect();
+    let points = problem.quantities_at(x, &times)?;
+    let z = problem.z_at(x);
+    let static_limits = static_db.map(|db| {
+        points
+            .iter()
+            .map(|p| {
+                std::array::from_fn(|k| {
+                    let (dof, joint) = STRENGTH_JOINTS[k];
+                    let a = problem.model.joint_anatomy(dof).expect("body joint");
+                    let i = dof.index();
+                    let l = db.limits(
+                        joint,
+                        &problem.body,
+                        a.flexion_angle(p.state.q[i]),
+                        a.flexion_velocity(p.state.qd[i]),
+                        z,
+                    );
+                    (l.lower, l.upper)
+                })
+            })
+            .collect()
+    });
+    Ok(TimeSeries {
+        t: times,
+        q: points.iter().map(|p| p.state.q).collect(),
+        qd: points.iter().map(|p| p.state.qd).collect(),
+        qdd: points.iter().map(|p| p.state.qdd).collect(),
+        tau: points.iter().map(|p| p.tau).collect(),
+        dynamic_limits: points.iter().map(|p| p.limits).collect(),
+        static_limits,
+        grf: points.iter().map(|p| p.grf).collect(),
+        zmp: points.iter().map(|p| p.zmp).collect(),
+        fsr: (problem.sole_ground[0][0], problem.sole_ground[2][0]),
+        hand: points.iter().map(|p| p.hand).collect(),
+    })
+}
