@@ -1,0 +1,172 @@
+//! `dynlift strength …` end to end: outputs, files, exit codes.
+
+use std::process::Command;
+
+fn dynlift(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_dynlift"))
+        .args(args)
+        .output()
+        .expect("run dynlift");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("dynlift-strength-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn percentile_and_z() {
+    let (code, out, _) = dynlift(&["strength", "percentile", "-0.25"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("40.13 %"), "{out}");
+    let (code, out, _) = dynlift(&["strength", "z", "80.51", "--json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!((v["z"].as_f64().unwrap() - 0.86).abs() < 1e-3);
+    let (code, _, err) = dynlift(&["strength", "z", "100"]);
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
+fn show_json_and_at() {
+    let (code, out, err) = dynlift(&[
+        "strength",
+        "show",
+        "--json",
+        "--percentile",
+        "50",
+        "--at",
+        "joint=hip,q=0.5,v=-1.0",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["entries"].as_array().unwrap().len(), 12);
+    let at = &v["at"][0];
+    assert_eq!(at["upper_direction"], "extension");
+    assert!(at["upper_nm"].as_f64().unwrap() > 0.0 && at["lower_nm"].as_f64().unwrap() < 0.0);
+    let (code, _, err) = dynlift(&["strength", "show", "--at", "joint=neck,q=0"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("neck"), "{err}");
+}
+
+#[test]
+fn bad_database_file_exits_2_naming_file_and_field() {
+    let good = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/strength/default-male.toml"
+    ))
+    .unwrap();
+    let path = tmp("bad.toml");
+    std::fs::write(&path, good.replacen("cv = 0.33", "cv = 1.5", 1)).unwrap();
+    let (code, _, err) = dynlift(&["strength", "show", "--db", path.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("bad.toml") && err.contains("cv"), "{err}");
+}
+
+#[test]
+fn fit_writes_a_loadable_database_and_rejects_short_data() {
+    // Synthetic knee-flexion dynamometer data from a known logistic surface.
+    let c = [10.0, 60.0, 0.6, 0.5, 30.0, -0.4, 2.5, 40.0];
+    let bell = |x: f64, a: f64, b: f64| {
+        let e = (-(x - a) / b).exp();
+        4.0 * e / (1.0 + e).powi(2)
+    };
+    let mut csv = String::from("angle_deg,velocity_rad_s,torque_nm,sd_nm\n");
+    for i in 0..12 {
+        for k in 0..9 {
+            let q = (5.0 + 10.0 * i as f64).to_radians();
+            let v = -4.0 + k as f64;
+            let t = c[0]
+                + c[1] * bell(q, c[2], c[3])
+                + c[4] * bell(v, c[5], c[6])
+                + c[7] * bell(q, c[2], c[3]) * bell(v, c[5], c[6]);
+            csv.push_str(&format!("{},{v},{t},{}\n", q.to_degrees(), 0.2 * t));
+        }
+    }
+    let data = tmp("dyno.csv");
+    std::fs::write(&data, &csv).unwrap();
+    let out = tmp("knee.toml");
+    let (code, stdout, err) = dynlift(&[
+        "strength",
+        "fit",
+        "--data",
+        data.to_str().unwrap(),
+        "--joint",
+        "knee",
+        "--direction",
+        "positive",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("RMSE") && stdout.contains("R²"), "{stdout}");
+    let db = dynlift::strength::StrengthDb::from_file(&out).unwrap();
+    let e = db.entry(dynlift::strength::StrengthJoint::Knee, true);
+    assert_eq!(e.direction.name(), "flexion");
+    assert!((e.cv - 0.2).abs() < 1e-9);
+
+    let short = tmp("short.csv");
+    let few: String = csv.lines().take(8).map(|l| format!("{l}\n")).collect();
+    std::fs::write(&short, few).unwrap();
+    let (code, _, err) = dynlift(&[
+        "strength",
+        "fit",
+        "--data",
+        short.to_str().unwrap(),
+        "--joint",
+        "knee",
+        "--direction",
+        "positive",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("short.csv") && err.contains("rows"), "{err}");
+    let (code, _, err) = dynlift(&[
+        "strength",
+        "fit",
+        "--data",
+        data.to_str().unwrap(),
+        "--joint",
+        "knee",
+        "--direction",
+        "plantarflexion",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
+fn plot_writes_svg_and_png() {
+    if dynlift::strength::plot::find_system_font().is_none() {
+        eprintln!("no system font: skipping");
+        return;
+    }
+    let dir = tmp("plots");
+    let (code, _, err) = dynlift(&[
+        "strength",
+        "plot",
+        "--db",
+        "static-male",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for ext in ["svg", "png"] {
+        let f = dir.join(format!("hip_extension.{ext}"));
+        assert!(
+            std::fs::metadata(&f)
+                .map(|m| m.len() > 1000)
+                .unwrap_or(false),
+            "{}",
+            f.display()
+        );
+    }
+}
