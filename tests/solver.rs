@@ -224,6 +224,10 @@ fn warm_start_from_the_optimum_takes_very_few_iterations() {
         let cold = solve(&mut p, &x0, &settings(b));
         assert_eq!(cold.status, SolveStatus::Converged);
         let warm = solve_warm(&mut p, &WarmStart::from_solution(&cold), &settings(b));
+        eprintln!(
+            "{b:?}: cold {} iterations, warm {}",
+            cold.iterations, warm.iterations
+        );
         assert_eq!(
             warm.status,
             SolveStatus::Converged,
@@ -406,5 +410,72 @@ fn start_points_outside_the_bounds_are_clipped() {
             s.backend_status
         );
         assert!((s.objective - Hs071::OPTIMUM).abs() < 1e-6);
+    }
+}
+
+#[cfg(feature = "ipopt")]
+mod ipopt_only {
+    use super::*;
+    use dynlift::solver::OptionValue;
+
+    #[test]
+    fn ipopt_reports_its_own_status_words() {
+        let s = solve(&mut Hs071, &Hs071::START, &settings(Backend::Ipopt));
+        assert_eq!(s.backend_status, "Solve_Succeeded");
+        let s = solve(
+            &mut Infeasible,
+            &Infeasible::START,
+            &settings(Backend::Ipopt),
+        );
+        assert_eq!(s.backend_status, "Infeasible_Problem_Detected");
+        let s = solve(
+            &mut Hs071,
+            &Hs071::START,
+            &SolverSettings {
+                max_iterations: 1,
+                ..settings(Backend::Ipopt)
+            },
+        );
+        assert_eq!(s.backend_status, "Maximum_Iterations_Exceeded");
+    }
+
+    #[test]
+    fn a_rejected_option_is_failed_not_a_crash() {
+        let s = solve(
+            &mut Hs071,
+            &Hs071::START,
+            &SolverSettings {
+                ipopt_options: vec![("no_such_option".into(), OptionValue::Int(3))],
+                ..settings(Backend::Ipopt)
+            },
+        );
+        assert!(matches!(s.status, SolveStatus::Failed(ref w) if w.contains("no_such_option")));
+        // Extra options are applied: a user-set iteration cap overrides ours.
+        let s = solve(
+            &mut Hs071,
+            &Hs071::START,
+            &SolverSettings {
+                ipopt_options: vec![("max_iter".into(), OptionValue::Int(2))],
+                ..settings(Backend::Ipopt)
+            },
+        );
+        assert_eq!(s.status, SolveStatus::MaxIterations);
+    }
+
+    #[test]
+    fn concurrent_solves_from_several_threads_are_safe() {
+        let handles: Vec<_> = (0..4)
+            .map(|_| {
+                std::thread::spawn(|| {
+                    let mut p = TrackingProblem::new();
+                    let x0 = p.start();
+                    solve(&mut p, &x0, &settings(Backend::Ipopt))
+                })
+            })
+            .collect();
+        for h in handles {
+            let s = h.join().unwrap();
+            assert_eq!(s.status, SolveStatus::Converged);
+        }
     }
 }
