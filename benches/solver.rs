@@ -1,4 +1,4 @@
-//! The lifting-shaped problem (50 variables, 504 constraints, 4 000 Jacobian nonzeros) solved
+//! The lifting-shaped problem (50 variables, 504 constraints, 4 005 Jacobian nonzeros) solved
 //! from the same start by each available backend, plus one derivative check.
 
 use criterion::{criterion_group, criterion_main, Criterion};
