@@ -670,28 +670,37 @@ impl LiftProblem {
         (lo, hi)
     }
 
-    /// An initial design point: the tracked postures (or a generic squat-to-stand when absent)
-    /// at start, middle and end, held at the ends; z at `z0` for the minimum-z goal.
+    /// An initial design point: the tracked postures where given, otherwise a generic squat
+    /// start and upright end whose arms are solved in closed form to put the hands on their
+    /// targets (in front of the knees: the collision circles make the side of the legs the
+    /// hands start on a topological choice the optimiser cannot undo); z at `z0` for the
+    /// minimum-z goal.
     pub fn initial_guess(&self, z0: f64) -> Vec<f64> {
         let phi = self.model.foot.flat_ankle_angle_rad;
-        // A generic lift: squatting start, half-way middle, upright end (rad, model sign).
+        // A generic lift: squatting start, upright end (rad, model sign); arms set below.
         let generic: [[f64; 6]; 3] = [
-            [0.6, -0.3, -0.2, -1.5, 1.8, phi - 0.35],
-            [0.4, -0.3, -0.3, -0.8, 0.9, phi - 0.15],
+            [0.7, -0.6, -0.3, -1.5, 1.8, phi - 0.35],
+            [0.4, -0.5, -0.5, -0.8, 0.9, phi - 0.15],
             [0.0, -0.4, -0.6, 0.0, 0.0, phi],
         ];
         let mut key: [[f64; 6]; 3] = generic;
-        for p in 0..3 {
-            for j in 0..6 {
-                if let Some(v) = self.postures[p][j] {
-                    key[p][j] = v;
+        for (p, ends) in [(0, Some(0)), (1, None), (2, Some(1))] {
+            if let Some(e) = ends {
+                key[p] = reach_hand(&self.model, key[p], self.hand_targets[e]);
+            }
+        }
+        key[1] = std::array::from_fn(|j| 0.5 * (key[0][j] + key[2][j]));
+        for (p, posture) in key.iter_mut().enumerate() {
+            for (j, v) in posture.iter_mut().enumerate() {
+                if let Some(target) = self.postures[p][j] {
+                    *v = target;
                 }
             }
         }
         let nf = self.n_free_per_dof();
         let mut x = Vec::with_capacity(self.n_vars());
         // Free numbers per DOF: start, interior …, end. Interior numbers follow the middle
-        // posture, shaped so the curve passes near it.
+        // posture on a quadratic through (0, start), (½, mid), (1, end).
         let free_for = |start: f64, mid: f64, end: f64| -> Vec<f64> {
             (0..nf)
                 .map(|f| {
@@ -701,7 +710,6 @@ impl LiftProblem {
                         end
                     } else {
                         let s = f as f64 / (nf - 1) as f64;
-                        // Quadratic through (0, start), (½, mid), (1, end).
                         let a = 2.0 * start - 4.0 * mid + 2.0 * end;
                         let b = -3.0 * start + 4.0 * mid - end;
                         a * s * s + b * s + start
@@ -869,4 +877,34 @@ pub fn load_strength(task: &Task) -> Result<StrengthDb> {
         ));
     }
     StrengthDb::from_file(&path)
+}
+
+/// A posture (six free joints, feet flat) with the shoulder and elbow solved in closed form so
+/// that the grip centre lies on `hand` (elbow flexed, pointing back), flexing the trunk further
+/// while the target is out of the arm's reach. Returns `base` unchanged if no trunk flexion
+/// within the joint range brings the target within reach.
+pub fn reach_hand(model: &Model, base: [f64; 6], hand: [f64; 2]) -> [f64; 6] {
+    let l1 = model.segment(SegmentId::UpperArm).length_m;
+    let l2 = model.segment(SegmentId::Forearm).length_m;
+    let (_, spine_max) = model.joint_limits[Dof::Spine.index()];
+    let mut posture = base;
+    let zero = [0.0; NFREE];
+    while posture[0] <= spine_max {
+        let s = feet_fixed::full_state(model, &posture, &zero, &zero);
+        let m = body_motion(model, &s);
+        let shoulder = m.distal(model, SegmentId::Spine).p;
+        let psi_spine = m.segment(SegmentId::Spine).psi;
+        let r = [hand[0] - shoulder[0], hand[1] - shoulder[1]];
+        let d = r[0].hypot(r[1]);
+        if d <= 0.97 * (l1 + l2) && d >= (l1 - l2).abs() + 1e-3 {
+            let gamma = ((l1 * l1 + l2 * l2 - d * d) / (2.0 * l1 * l2)).clamp(-1.0, 1.0).acos();
+            let alpha = ((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d)).clamp(-1.0, 1.0).acos();
+            let psi_ua = r[0].atan2(r[1]) + alpha;
+            posture[1] = psi_ua - psi_spine - std::f64::consts::PI;
+            posture[2] = -(std::f64::consts::PI - gamma);
+            return posture;
+        }
+        posture[0] += 0.05;
+    }
+    base
 }

@@ -146,6 +146,7 @@ pub(crate) fn solve(
         stationarity_tolerance: settings.tolerance,
         complementarity_tolerance: settings.tolerance,
         elastic_mode: settings.sqp_elastic_mode,
+        qp_max_iterations: 5000,
         ..SqpOptions::default()
     };
     let options = Options {
