@@ -5,9 +5,12 @@
 //! - [`newton_euler`]: the fast planar recursive Newton–Euler inverse dynamics.
 //! - [`ground`]: GRF and ZMP, applied to the foot so the global DOF are balanced.
 
+pub mod derivatives;
+pub mod energy;
 pub mod ground;
 pub mod kinematics;
 pub mod newton_euler;
+pub mod recursive_lagrangian;
 
 pub use ground::{FootPart, GroundReaction};
 pub use kinematics::{body_motion, body_points, BodyMotion, BodyPoints, JointState};
