@@ -58,8 +58,8 @@ fn jacobian_matches_central_differences() {
             }
             let (op, om) = (outputs(&plus), outputs(&minus));
             let mut exact = [0.0; NDOF + 3];
-            for i in 0..NDOF {
-                exact[i] = jac.d_tau[i][j];
+            for (e, row) in exact.iter_mut().zip(&jac.d_tau) {
+                *e = row[j];
             }
             exact[NDOF] = jac.d_grf[0][j];
             exact[NDOF + 1] = jac.d_grf[1][j];
