@@ -149,8 +149,11 @@ fn de_leva(sex: Sex) -> [DeLeva; 8] {
     let l = [
         0.1168, 0.3055, 0.1618, 0.1545, 0.0495, 0.2425, 0.2493, 0.1482,
     ];
+    // de Leva's rounded female fractions sum to 99.99 % (head + trunk + 2 × limbs); normalise
+    // so the segments always add up to the body mass.
+    let total = m[HEAD] + m[TRUNK] + 2.0 * (m[UPPER_ARM..].iter().sum::<f64>());
     std::array::from_fn(|i| DeLeva {
-        mass: m[i] / 100.0,
+        mass: m[i] / total,
         com: c[i] / 100.0,
         r_trans: r[i] / 100.0,
         length: l[i],
