@@ -1,17 +1,222 @@
-//! `dynlift model` and `dynlift inverse-dynamics` (being written).
+//! `dynlift model` and `dynlift inverse-dynamics`: parse, call the library, print.
+
+use anyhow::Context;
+use dynlift::error::check_range;
+use dynlift::io::id_report::{format_id_csv, inverse_dynamics_series};
+use dynlift::io::model_json::model_report;
+use dynlift::io::motion_csv::read_motion_csv;
+use dynlift::model::{Model, Sex, SubjectSpec};
+use dynlift::GRAVITY_M_S2;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+/// Sex selecting de Leva's mass and COM fractions.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default)]
+pub enum SexArg {
+    /// Male table (default).
+    #[default]
+    Male,
+    /// Female table.
+    Female,
+}
+
+/// The subject flags shared by both commands.
+#[derive(clap::Args, Debug)]
+pub struct SubjectArgs {
+    /// Stature, m (1.2–2.3).
+    #[arg(long, allow_negative_numbers = true)]
+    stature: f64,
+    /// Body mass, kg (30–250).
+    #[arg(long, allow_negative_numbers = true)]
+    mass: f64,
+    /// Sex (selects de Leva's segment fractions).
+    #[arg(long, value_enum, default_value_t = SexArg::Male)]
+    sex: SexArg,
+}
+
+impl SubjectArgs {
+    fn model(&self) -> anyhow::Result<Model> {
+        let spec = SubjectSpec {
+            sex: match self.sex {
+                SexArg::Male => Sex::Male,
+                SexArg::Female => Sex::Female,
+            },
+            ..SubjectSpec::male(self.stature, self.mass)
+        };
+        spec.validate("command line (--stature, --mass)")?;
+        Ok(Model::new(&spec)?)
+    }
+}
 
 /// Arguments of `dynlift model`.
 #[derive(clap::Args, Debug)]
-pub struct ModelArgs {}
+pub struct ModelArgs {
+    #[command(flatten)]
+    subject: SubjectArgs,
+    /// Print the model as one JSON object (the model exchange format, docs/MODEL.md).
+    #[arg(long)]
+    json: bool,
+}
 
 /// Arguments of `dynlift inverse-dynamics`.
 #[derive(clap::Args, Debug)]
-pub struct InverseDynamicsArgs {}
-
-pub fn run_model(_args: ModelArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`dynlift model` is not implemented yet")
+pub struct InverseDynamicsArgs {
+    #[command(flatten)]
+    subject: SubjectArgs,
+    /// Weight of the box held at the hands, N (0–2000).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    box_weight: f64,
+    /// Motion CSV: time_s and the 10 DOF in SI units (docs/MODEL.md).
+    #[arg(long)]
+    motion: PathBuf,
+    /// Print the result as JSON instead of CSV.
+    #[arg(long)]
+    json: bool,
+    /// Write inverse_dynamics.csv and inverse_dynamics.json into this directory.
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
-pub fn run_inverse_dynamics(_args: InverseDynamicsArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`dynlift inverse-dynamics` is not implemented yet")
+pub fn run_model(args: ModelArgs) -> anyhow::Result<()> {
+    let model = args.subject.model()?;
+    let report = model_report(&model);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
+    let mut o = String::new();
+    let s = &report.subject;
+    writeln!(
+        o,
+        "Subject: stature {:.3} m, mass {:.2} kg, {:?}",
+        s.stature_m, s.mass_kg, s.sex
+    )?;
+    writeln!(
+        o,
+        "Standing hip height {:.4} m; segment mass total {:.3} kg; standing COM z {:.4} m, y {:.4} m",
+        report.hip_height_m, report.total_mass_kg, report.standing_com_m[0], report.standing_com_m[1]
+    )?;
+    writeln!(
+        o,
+        "\nSegments (arms and legs: both sides; COM from the proximal joint)"
+    )?;
+    writeln!(
+        o,
+        "  {:<10} {:>9} {:>9} {:>10} {:>10} {:>12}",
+        "segment", "length m", "mass kg", "COM along", "COM perp", "I_com kg·m²"
+    )?;
+    for g in &report.segments {
+        writeln!(
+            o,
+            "  {:<10} {:>9.4} {:>9.3} {:>10.4} {:>10.4} {:>12.5}",
+            g.name, g.length_m, g.mass_kg, g.com_along_m, g.com_perp_m, g.inertia_com_kg_m2
+        )?;
+    }
+    writeln!(
+        o,
+        "\nDH table (T = Rz(θ)·Tz(d)·Tx(a)·Rx(α); joint variable adds to d or θ)"
+    )?;
+    writeln!(
+        o,
+        "  {:<9} {:<9} {:>9} {:>8} {:>8} {:>9}  from",
+        "dof", "type", "θ deg", "d m", "a m", "α deg"
+    )?;
+    for r in &report.dh {
+        writeln!(
+            o,
+            "  {:<9} {:<9} {:>9.2} {:>8.4} {:>8.4} {:>9.2}  {}",
+            r.dof,
+            r.joint_type,
+            r.theta_rad.to_degrees(),
+            r.d_m,
+            r.a_m,
+            r.alpha_rad.to_degrees(),
+            r.parent_frame
+        )?;
+    }
+    writeln!(
+        o,
+        "\nJoints: limits (model sign, deg) and what positive means"
+    )?;
+    for j in &report.joints {
+        let lim = match (j.lower_deg, j.upper_deg) {
+            (Some(l), Some(u)) => format!("{l:>8.1} … {u:>7.1} deg"),
+            _ => "   unbounded        ".to_string(),
+        };
+        let anat = match (j.flexion_sign, j.neutral_rad) {
+            (Some(sg), Some(n)) => format!(
+                "; anatomical flexion = {}(q {} {:.1}°)",
+                if sg > 0.0 { "+" } else { "−" },
+                if n < 0.0 { "+" } else { "−" },
+                n.to_degrees().abs()
+            ),
+            _ => String::new(),
+        };
+        writeln!(
+            o,
+            "  {:<9} {lim}  + = {}, − = {}{anat}",
+            j.dof, j.positive, j.negative
+        )?;
+    }
+    let f = &report.foot;
+    writeln!(
+        o,
+        "\nFoot: ankle height {:.4} m, heel {:.4} m behind the ankle, MTP {:.4} m in front, toe {:.4} m beyond the MTP; flat-foot ankle angle {:.2}°",
+        f.ankle_height_m, f.heel_to_ankle_m, f.ankle_to_mtp_m, f.mtp_to_toe_m, f.flat_ankle_angle_rad.to_degrees()
+    )?;
+    writeln!(
+        o,
+        "\nLandmarks (segment frame: along, perp; standing position z, y), m"
+    )?;
+    for l in report.landmarks.iter().chain(&report.collision_circles) {
+        let r = l
+            .radius_m
+            .map_or(String::new(), |r| format!("  radius {r:.4}"));
+        writeln!(
+            o,
+            "  {:<15} {:<10} {:>8.4} {:>8.4}   z {:>8.4} y {:>8.4}{r}",
+            l.name, l.segment, l.along_m, l.perp_m, l.standing_m[0], l.standing_m[1]
+        )?;
+    }
+    print!("{o}");
+    Ok(())
+}
+
+pub fn run_inverse_dynamics(args: InverseDynamicsArgs) -> anyhow::Result<()> {
+    let model = args.subject.model()?;
+    check_range(
+        "command line",
+        "--box-weight",
+        args.box_weight,
+        0.0,
+        2000.0,
+        "N",
+    )?;
+    let motion = read_motion_csv(&args.motion)?;
+    let records = inverse_dynamics_series(&model, &motion, args.box_weight / GRAVITY_M_S2);
+    let json = serde_json::json!({
+        "format": "dynlift-inverse-dynamics",
+        "version": 1,
+        "subject": model.subject,
+        "box_weight_n": args.box_weight,
+        "velocities": motion.velocities,
+        "accelerations": motion.accelerations,
+        "joints": dynlift::model::Dof::BODY.map(|d| d.name()),
+        "records": records,
+    });
+    if let Some(dir) = &args.out {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let csv = dir.join("inverse_dynamics.csv");
+        std::fs::write(&csv, format_id_csv(&records))
+            .with_context(|| format!("writing {}", csv.display()))?;
+        let js = dir.join("inverse_dynamics.json");
+        std::fs::write(&js, serde_json::to_string_pretty(&json)?)
+            .with_context(|| format!("writing {}", js.display()))?;
+        eprintln!("wrote {} and {}", csv.display(), js.display());
+    } else if args.json {
+        println!("{}", serde_json::to_string_pretty(&json)?);
+    } else {
+        print!("{}", format_id_csv(&records));
+    }
+    Ok(())
 }

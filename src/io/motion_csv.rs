@@ -1,0 +1,360 @@
+//! The motion CSV format: one row per time sample, a header naming the columns (any order).
+//!
+//! - `time_s`: time, s, strictly increasing.
+//! - the 10 coordinates by DOF name: `z`, `y` (m), `beta`, `spine`, `shoulder`, `elbow`, `hip`,
+//!   `knee`, `ankle`, `mtp` (rad, model sign; see docs/MODEL.md).
+//! - optional velocities `<dof>_vel` (m/s or rad/s) and accelerations `<dof>_acc` (m/s² or
+//!   rad/s²), each set all-or-nothing.
+//!
+//! Derivatives that are not given come from a not-a-knot cubic spline through the samples,
+//! differentiated analytically: velocities from the coordinates; accelerations from the
+//! velocity columns if given, else the second derivative of the coordinate spline. Lines
+//! starting with `#` and blank lines are ignored.
+
+use super::spline::{spline_derivatives, MIN_SPLINE_SAMPLES};
+use crate::dynamics::JointState;
+use crate::error::{Error, Result};
+use crate::model::{Dof, NDOF};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Name of the time column.
+pub const TIME_COLUMN: &str = "time_s";
+
+/// Name of the velocity column of a DOF, e.g. `knee_vel`.
+pub fn velocity_column(dof: Dof) -> String {
+    format!("{}_vel", dof.name())
+}
+
+/// Name of the acceleration column of a DOF, e.g. `knee_acc`.
+pub fn acceleration_column(dof: Dof) -> String {
+    format!("{}_acc", dof.name())
+}
+
+/// Where a motion's velocities or accelerations came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DerivativeSource {
+    /// Read from the file's columns.
+    Columns,
+    /// Differentiated from a not-a-knot cubic spline through the samples.
+    Spline,
+}
+
+/// A sampled motion: times and full joint states.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotionSamples {
+    /// Sample times, s.
+    pub time_s: Vec<f64>,
+    /// The state at each time.
+    pub states: Vec<JointState<f64>>,
+    /// Source of the velocities.
+    pub velocities: DerivativeSource,
+    /// Source of the accelerations.
+    pub accelerations: DerivativeSource,
+}
+
+/// Read a motion CSV file (see the module documentation for the format).
+pub fn read_motion_csv(path: &Path) -> Result<MotionSamples> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_motion_csv(&text, &path.display().to_string())
+}
+
+/// What a column holds.
+#[derive(Clone, Copy, PartialEq)]
+enum Col {
+    Time,
+    Q(usize),
+    Qd(usize),
+    Qdd(usize),
+}
+
+fn column_kind(name: &str) -> Option<Col> {
+    if name == TIME_COLUMN {
+        return Some(Col::Time);
+    }
+    for d in Dof::ALL {
+        if name == d.name() {
+            return Some(Col::Q(d.index()));
+        }
+        if name == velocity_column(d) {
+            return Some(Col::Qd(d.index()));
+        }
+        if name == acceleration_column(d) {
+            return Some(Col::Qdd(d.index()));
+        }
+    }
+    None
+}
+
+fn required_columns() -> String {
+    let mut s = TIME_COLUMN.to_string();
+    for d in Dof::ALL {
+        s.push_str(", ");
+        s.push_str(d.name());
+    }
+    s
+}
+
+/// Parse motion CSV text; `source_name` (the file) is named in every error.
+pub fn parse_motion_csv(text: &str, source_name: &str) -> Result<MotionSamples> {
+    let err = |field: String, msg: String| Error::input(source_name, field, msg);
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let (header_line, header) = lines.next().ok_or_else(|| {
+        err(
+            "header".into(),
+            format!("empty file; expected a header with {}", required_columns()),
+        )
+    })?;
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let mut kinds = Vec::with_capacity(names.len());
+    for (k, name) in names.iter().enumerate() {
+        let kind = column_kind(name).ok_or_else(|| {
+            err(
+                format!("line {header_line}, column {}", k + 1),
+                format!(
+                    "unknown column `{name}`; allowed: {}, and optional <dof>_vel, <dof>_acc",
+                    required_columns()
+                ),
+            )
+        })?;
+        if kinds.contains(&kind) {
+            return Err(err(
+                format!("line {header_line}"),
+                format!("column `{name}` appears twice"),
+            ));
+        }
+        kinds.push(kind);
+    }
+    let missing = |want: &dyn Fn(usize) -> Col, label: &dyn Fn(Dof) -> String| -> Vec<String> {
+        Dof::ALL
+            .into_iter()
+            .filter(|d| !kinds.contains(&want(d.index())))
+            .map(label)
+            .collect()
+    };
+    let mut missing_q = missing(&Col::Q, &|d| d.name().to_string());
+    if !kinds.contains(&Col::Time) {
+        missing_q.insert(0, TIME_COLUMN.to_string());
+    }
+    if !missing_q.is_empty() {
+        return Err(err(
+            format!("line {header_line} (header)"),
+            format!(
+                "missing column(s) {}; required: {}",
+                missing_q.join(", "),
+                required_columns()
+            ),
+        ));
+    }
+    let mut have = [false; 2];
+    for (slot, (want, label)) in [
+        (
+            &Col::Qd as &dyn Fn(usize) -> Col,
+            &velocity_column as &dyn Fn(Dof) -> String,
+        ),
+        (&Col::Qdd, &acceleration_column),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let miss = missing(want, label);
+        have[slot] = miss.len() < NDOF;
+        if have[slot] && !miss.is_empty() {
+            return Err(err(
+                format!("line {header_line} (header)"),
+                format!(
+                    "missing column(s) {}: give all ten or none",
+                    miss.join(", ")
+                ),
+            ));
+        }
+    }
+
+    let mut time_s = Vec::new();
+    let mut states = Vec::new();
+    for (line, row) in lines {
+        let cells: Vec<&str> = row.split(',').map(str::trim).collect();
+        if cells.len() != names.len() {
+            return Err(err(
+                format!("line {line}"),
+                format!(
+                    "{} cells, but the header has {} columns",
+                    cells.len(),
+                    names.len()
+                ),
+            ));
+        }
+        let mut s = JointState::at_rest([0.0; NDOF]);
+        let mut t = 0.0;
+        for (k, cell) in cells.iter().enumerate() {
+            let field = || format!("line {line}, column {}", names[k]);
+            let v: f64 = cell
+                .parse()
+                .map_err(|_| err(field(), format!("`{cell}` is not a number")))?;
+            if !v.is_finite() {
+                return Err(err(field(), format!("{cell} is not a finite number")));
+            }
+            match kinds[k] {
+                Col::Time => t = v,
+                Col::Q(i) => s.q[i] = v,
+                Col::Qd(i) => s.qd[i] = v,
+                Col::Qdd(i) => s.qdd[i] = v,
+            }
+        }
+        if let Some(&prev) = time_s.last() {
+            if t <= prev {
+                return Err(err(
+                    format!("line {line}, column {TIME_COLUMN}"),
+                    format!("time {t} s is not after the previous sample's {prev} s; time must increase strictly"),
+                ));
+            }
+        }
+        time_s.push(t);
+        states.push(s);
+    }
+    let need_spline = !(have[0] && have[1]);
+    let min = if need_spline { MIN_SPLINE_SAMPLES } else { 1 };
+    if time_s.len() < min {
+        return Err(err(
+            "rows".into(),
+            format!(
+                "{} sample(s); at least {min} are needed{}",
+                time_s.len(),
+                if need_spline {
+                    " to differentiate by a cubic spline"
+                } else {
+                    ""
+                }
+            ),
+        ));
+    }
+    let spline_of = |states: &mut Vec<JointState<f64>>, from_velocity: bool| {
+        for i in 0..NDOF {
+            let y: Vec<f64> = states
+                .iter()
+                .map(|s| if from_velocity { s.qd[i] } else { s.q[i] })
+                .collect();
+            let (d1, d2) = spline_derivatives(&time_s, &y);
+            for (k, s) in states.iter_mut().enumerate() {
+                if from_velocity {
+                    s.qdd[i] = d1[k];
+                } else {
+                    if !have[0] {
+                        s.qd[i] = d1[k];
+                    }
+                    if !have[1] {
+                        s.qdd[i] = d2[k];
+                    }
+                }
+            }
+        }
+    };
+    if have[0] && !have[1] {
+        spline_of(&mut states, true);
+    } else if need_spline {
+        spline_of(&mut states, false);
+    }
+    let src = |given: bool| {
+        if given {
+            DerivativeSource::Columns
+        } else {
+            DerivativeSource::Spline
+        }
+    };
+    Ok(MotionSamples {
+        time_s,
+        states,
+        velocities: src(have[0]),
+        accelerations: src(have[1]),
+    })
+}
+
+/// The motion as CSV text with coordinates, velocities and accelerations (full precision).
+pub fn format_motion_csv(time_s: &[f64], states: &[JointState<f64>]) -> String {
+    let mut out = String::from(TIME_COLUMN);
+    for d in Dof::ALL {
+        write!(out, ",{}", d.name()).unwrap();
+    }
+    for d in Dof::ALL {
+        write!(out, ",{}", velocity_column(d)).unwrap();
+    }
+    for d in Dof::ALL {
+        write!(out, ",{}", acceleration_column(d)).unwrap();
+    }
+    out.push('\n');
+    for (t, s) in time_s.iter().zip(states) {
+        write!(out, "{t}").unwrap();
+        for v in s.q.iter().chain(&s.qd).chain(&s.qdd) {
+            write!(out, ",{v}").unwrap();
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Write a motion CSV file (see [`format_motion_csv`]).
+pub fn write_motion_csv(path: &Path, time_s: &[f64], states: &[JointState<f64>]) -> Result<()> {
+    std::fs::write(path, format_motion_csv(time_s, states)).map_err(|e| Error::io(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn samples() -> (Vec<f64>, Vec<JointState<f64>>) {
+        let t: Vec<f64> = (0..=40).map(|k| 0.025 * k as f64).collect();
+        let states = t
+            .iter()
+            .map(|&t| {
+                let mut s = JointState::at_rest([0.0; NDOF]);
+                for i in 0..NDOF {
+                    let w = 1.0 + i as f64 * 0.3;
+                    s.q[i] = 0.1 * i as f64 + (w * t).sin();
+                    s.qd[i] = w * (w * t).cos();
+                    s.qdd[i] = -w * w * (w * t).sin();
+                }
+                s
+            })
+            .collect();
+        (t, states)
+    }
+
+    #[test]
+    fn written_motion_reads_back_exactly() {
+        let (t, states) = samples();
+        let m = parse_motion_csv(&format_motion_csv(&t, &states), "mem").unwrap();
+        assert_eq!(m.time_s, t);
+        assert_eq!(m.states, states);
+        assert_eq!(m.velocities, DerivativeSource::Columns);
+        assert_eq!(m.accelerations, DerivativeSource::Columns);
+    }
+
+    #[test]
+    fn missing_derivatives_come_from_the_spline() {
+        let (t, states) = samples();
+        let full = format_motion_csv(&t, &states);
+        // Keep time + coordinates only (the first 11 columns), and reorder two of them.
+        let text: String = full
+            .lines()
+            .map(|l| {
+                let mut c: Vec<&str> = l.split(',').take(11).collect();
+                c.swap(3, 7);
+                c.join(",") + "\n"
+            })
+            .collect();
+        let m = parse_motion_csv(&text, "mem").unwrap();
+        assert_eq!(m.velocities, DerivativeSource::Spline);
+        for (a, b) in m.states.iter().zip(&states) {
+            for i in 0..NDOF {
+                assert!((a.q[i] - b.q[i]).abs() < 1e-15);
+                assert!((a.qd[i] - b.qd[i]).abs() < 2e-3, "qd {i}");
+                assert!((a.qdd[i] - b.qdd[i]).abs() < 0.2, "qdd {i}");
+            }
+        }
+    }
+}
