@@ -1,0 +1,36 @@
+//! Per-time-point cost of the inverse dynamics: NE values (target ≤ 1 µs), NE values + full
+//! 30-column Jacobian by dual numbers (target ≤ 10 µs), and the recursive Lagrangian reference.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dynlift::dynamics::derivatives::inverse_dynamics_jacobian;
+use dynlift::dynamics::recursive_lagrangian::inverse_dynamics_rl;
+use dynlift::dynamics::{inverse_dynamics, JointState};
+use dynlift::model::{Model, SubjectSpec, NDOF};
+use std::hint::black_box;
+
+fn state(model: &Model) -> JointState<f64> {
+    let mut s = JointState::at_rest(model.standing_posture());
+    for i in 0..NDOF {
+        s.q[i] += 0.1 * (i as f64 - 4.0);
+        s.qd[i] = 0.3 * (i as f64).sin();
+        s.qdd[i] = 1.5 * (i as f64).cos();
+    }
+    s
+}
+
+fn bench(c: &mut Criterion) {
+    let model = Model::new(&SubjectSpec::male(1.808, 82.17)).unwrap();
+    let s = state(&model);
+    c.bench_function("ne_values", |b| {
+        b.iter(|| inverse_dynamics(black_box(&model), black_box(&s), black_box(10.0)))
+    });
+    c.bench_function("ne_values_and_jacobian", |b| {
+        b.iter(|| inverse_dynamics_jacobian(black_box(&model), black_box(&s), black_box(10.0)))
+    });
+    c.bench_function("rl_values", |b| {
+        b.iter(|| inverse_dynamics_rl(black_box(&model), black_box(&s), black_box(10.0)))
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
