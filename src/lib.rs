@@ -11,6 +11,8 @@ pub mod dynamics;
 pub mod strength;
 pub mod motion;
 pub mod solver;
+pub mod niosh;
+pub mod posture;
 
 pub use error::{Error, Result};
 

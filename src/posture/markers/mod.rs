@@ -1,0 +1,1 @@
+//! Motion-capture import (being written).
