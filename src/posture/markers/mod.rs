@@ -1,1 +1,135 @@
-//! Motion-capture import (being written).
+//! Motion-capture import: read a marker trial (C3D, OpenSim TRC, OptiTrack Motive CSV), fill
+//! short gaps, low-pass filter (zero-lag Butterworth), project one side's markers onto the
+//! sagittal plane and turn them into the model's joint angles, segment lengths and lift events.
+//!
+//! The steps are separate public functions so each can be tested on its own; [`import_trial`]
+//! chains them for the CLI (`dynlift posture from-markers`). Coordinates are metres inside;
+//! the readers convert millimetres and centimetres (see [`units`]).
+
+pub mod angles;
+pub mod c3d;
+pub mod events;
+pub mod filter;
+pub mod gaps;
+pub mod import;
+pub mod motive;
+pub mod names;
+pub mod sagittal;
+pub mod segments;
+pub mod trc;
+pub mod units;
+
+pub use angles::{
+    joint_angles_from_markers, MarkerModelConstants, PlanarLandmarks, PostureFromMarkers,
+};
+pub use events::{detect_lift_events, EventSettings, LiftEvents};
+pub use filter::ZeroLagButterworth;
+pub use gaps::{fill_gaps, GapFill};
+pub use import::{
+    import_trial, read_trial, EventRequest, ImportOptions, ImportedTrial, MarkerFormat,
+};
+pub use names::{Landmark, MarkerMap, Side};
+pub use sagittal::{detect_sagittal_frame, SagittalFrame, SignedAxis};
+pub use segments::{estimate_segment_lengths, MarkerSegmentLengths};
+pub use units::LengthUnit;
+
+use std::collections::BTreeMap;
+
+/// A marker trial as read from a file: a uniform frame rate, one time per frame and, per marker
+/// name, one 3-D position per frame (NaN where the marker was not seen).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MarkerTrial {
+    /// Frame rate, Hz.
+    pub rate_hz: f64,
+    /// Time of each frame, s (as the file gives it, or frame index / rate).
+    pub times_s: Vec<f64>,
+    /// The number the file gives its first frame (TRC and C3D count from 1, Motive from 0), so
+    /// that errors name frames as the user's software shows them.
+    pub first_frame: i64,
+    /// Positions per marker name, in the lab's axes, in `units`; NaN = missing sample.
+    pub markers: BTreeMap<String, Vec<[f64; 3]>>,
+    /// Length unit of `markers`.
+    pub units: LengthUnit,
+    /// Where the trial came from (file path), for error messages.
+    pub source: String,
+}
+
+impl MarkerTrial {
+    /// Number of frames.
+    pub fn frame_count(&self) -> usize {
+        self.times_s.len()
+    }
+
+    /// The frame number as the file counts it, for frame index `i` (0-based).
+    pub fn frame_number(&self, i: usize) -> i64 {
+        self.first_frame + i as i64
+    }
+
+    /// Marker names, sorted.
+    pub fn marker_names(&self) -> Vec<&str> {
+        self.markers.keys().map(String::as_str).collect()
+    }
+
+    /// Convert the coordinates to metres (no-op if already in metres).
+    pub fn into_metres(mut self) -> Self {
+        let s = self.units.to_metres();
+        if s != 1.0 {
+            for track in self.markers.values_mut() {
+                for p in track.iter_mut() {
+                    for c in p.iter_mut() {
+                        *c *= s;
+                    }
+                }
+            }
+            self.units = LengthUnit::Metres;
+        }
+        self
+    }
+
+    /// Check that the trial has frames, a positive rate and increasing times.
+    pub fn validate(&self) -> crate::Result<()> {
+        use crate::Error;
+        if self.times_s.is_empty() {
+            return Err(Error::input(
+                &self.source,
+                "frames",
+                "the file holds no frames",
+            ));
+        }
+        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0) {
+            return Err(Error::input(
+                &self.source,
+                "frame rate",
+                format!(
+                    "{} Hz is not a valid frame rate; expected > 0 Hz",
+                    self.rate_hz
+                ),
+            ));
+        }
+        for (name, track) in &self.markers {
+            if track.len() != self.times_s.len() {
+                return Err(Error::input(
+                    &self.source,
+                    format!("marker {name}"),
+                    format!("{} samples for {} frames", track.len(), self.times_s.len()),
+                ));
+            }
+        }
+        if let Some(i) = self
+            .times_s
+            .windows(2)
+            .position(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+        {
+            return Err(Error::input(
+                &self.source,
+                format!("frame {}", self.frame_number(i + 1)),
+                format!(
+                    "time {} s does not increase from {} s",
+                    self.times_s[i + 1],
+                    self.times_s[i]
+                ),
+            ));
+        }
+        Ok(())
+    }
+}

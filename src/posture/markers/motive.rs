@@ -1,0 +1,220 @@
+//! OptiTrack Motive CSV export:
+//!
+//! ```text
+//! Format Version,1.23,Take Name,lift01,…,Export Frame Rate,120.000000,…,Length Units,Meters,…
+//! (blank)
+//! ,Type,Marker,Marker,Marker,…            (or "Type,,Marker,…")
+//! ,Name,Skeleton:RSHO,Skeleton:RSHO,…
+//! ,ID,1,1,1,…
+//! ,,Position,Position,Position,…
+//! Frame,Time (Seconds),X,Y,Z,X,Y,Z,…
+//! 0,0.000000,0.1021,1.4310,0.0213,…
+//! ```
+//!
+//! Motive's world is Y up. The header rows are found by their labels ("Name", "Type",
+//! "Position", and the row that starts with "Frame"), wherever the label sits in the first two
+//! columns. Only "Position" columns are read (rotations, marker quality and errors are skipped);
+//! a name that appears under several types (e.g. a rigid-body marker and a marker) is read from
+//! its first "Marker" columns. Empty cells are missing samples.
+
+use super::{LengthUnit, MarkerTrial};
+use crate::{Error, Result};
+use std::collections::BTreeMap;
+
+fn split_csv(line: &str) -> Vec<String> {
+    // Motive does not quote fields except where a name holds a comma; handle simple quotes.
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    for ch in line.trim_end_matches(['\r', '\n']).chars() {
+        match ch {
+            '"' => quoted = !quoted,
+            ',' if !quoted => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(ch),
+        }
+    }
+    out.push(cur);
+    out.into_iter().map(|s| s.trim().to_string()).collect()
+}
+
+fn row_label(row: &[String]) -> String {
+    row.iter()
+        .take(2)
+        .find(|s| !s.is_empty())
+        .map(|s| s.to_ascii_lowercase())
+        .unwrap_or_default()
+}
+
+/// Read a Motive CSV export's text. Returns the trial (coordinates as in the file, Y up) and the
+/// unit the metadata line declares ("Length Units"), if any.
+pub fn read_motive_csv(text: &str, source: &str) -> Result<(MarkerTrial, Option<LengthUnit>)> {
+    let not_motive = |why: &str| {
+        Error::input(
+            source,
+            "format",
+            format!("not an OptiTrack Motive CSV export: {why}"),
+        )
+    };
+    let lines: Vec<&str> = text.lines().collect();
+    let meta = split_csv(
+        lines
+            .first()
+            .ok_or_else(|| not_motive("the file is empty"))?,
+    );
+    if !meta
+        .first()
+        .is_some_and(|s| s.eq_ignore_ascii_case("format version"))
+    {
+        return Err(not_motive(
+            "the first line does not start with \"Format Version\"",
+        ));
+    }
+    let meta_value = |key: &str| -> Option<&str> {
+        meta.iter()
+            .position(|s| s.eq_ignore_ascii_case(key))
+            .and_then(|i| meta.get(i + 1))
+            .map(String::as_str)
+    };
+    let declared_units = match meta_value("Length Units") {
+        Some(u) => Some(LengthUnit::parse(u).ok_or_else(|| {
+            Error::input(
+                source,
+                "Length Units",
+                format!("unknown unit \"{u}\"; expected Meters, Centimeters or Millimeters"),
+            )
+        })?),
+        None => None,
+    };
+    let meta_rate = meta_value("Export Frame Rate")
+        .or_else(|| meta_value("Capture Frame Rate"))
+        .and_then(|v| v.parse::<f64>().ok());
+
+    // Header rows up to the "Frame" row.
+    let header_end = lines
+        .iter()
+        .position(|l| {
+            split_csv(l)
+                .first()
+                .is_some_and(|s| s.eq_ignore_ascii_case("frame"))
+        })
+        .ok_or_else(|| not_motive("no header row starting with \"Frame\""))?;
+    let rows: Vec<Vec<String>> = lines[1..header_end].iter().map(|l| split_csv(l)).collect();
+    let find = |label: &str| rows.iter().find(|r| row_label(r) == label);
+    let names = find("name").ok_or_else(|| not_motive("no \"Name\" header row"))?;
+    let types = find("type");
+    let kinds = rows
+        .iter()
+        .find(|r| r.iter().any(|s| s.eq_ignore_ascii_case("position")))
+        .ok_or_else(|| not_motive("no \"Position\" header row"))?;
+    let axes = split_csv(lines[header_end]);
+
+    // Column → (name, axis) for position columns; first "Marker"-typed block wins per name.
+    let mut columns: BTreeMap<String, [Option<usize>; 3]> = BTreeMap::new();
+    let mut chosen_type: BTreeMap<String, String> = BTreeMap::new();
+    for (j, axis_label) in axes.iter().enumerate().skip(2) {
+        let kind = kinds.get(j).map(String::as_str).unwrap_or("");
+        if !kind.eq_ignore_ascii_case("position") {
+            continue;
+        }
+        let axis = match axis_label.to_ascii_uppercase().as_str() {
+            "X" => 0,
+            "Y" => 1,
+            "Z" => 2,
+            _ => continue,
+        };
+        let name = names.get(j).cloned().unwrap_or_default();
+        if name.is_empty() {
+            continue;
+        }
+        let ty = types
+            .and_then(|t| t.get(j).cloned())
+            .unwrap_or_else(|| "Marker".into());
+        match chosen_type.get(&name) {
+            Some(prev) if prev != &ty => {
+                // Prefer plain markers over rigid-body/bone (solved) markers of the same name.
+                if !ty.eq_ignore_ascii_case("marker") || prev.eq_ignore_ascii_case("marker") {
+                    continue;
+                }
+                columns.insert(name.clone(), [None; 3]);
+                chosen_type.insert(name.clone(), ty);
+            }
+            Some(_) => {}
+            None => {
+                chosen_type.insert(name.clone(), ty);
+            }
+        }
+        let slot = columns.entry(name).or_insert([None; 3]);
+        if slot[axis].is_none() {
+            slot[axis] = Some(j);
+        }
+    }
+    let columns: Vec<(String, [usize; 3])> = columns
+        .into_iter()
+        .filter_map(|(n, c)| Some((n, [c[0]?, c[1]?, c[2]?])))
+        .collect();
+    if columns.is_empty() {
+        return Err(not_motive("no marker position (X, Y, Z) columns"));
+    }
+
+    let mut times = Vec::new();
+    let mut first_frame = None;
+    let mut tracks: Vec<Vec<[f64; 3]>> = vec![Vec::new(); columns.len()];
+    for (lineno, line) in lines.iter().enumerate().skip(header_end + 1) {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f = split_csv(line);
+        let at = |col: &str| format!("line {}, {col}", lineno + 1);
+        let frame: i64 = f[0].parse().map_err(|_| {
+            Error::input(
+                source,
+                at("Frame"),
+                format!("\"{}\" is not a frame number", f[0]),
+            )
+        })?;
+        let time: f64 = f
+            .get(1)
+            .and_then(|s| s.parse().ok())
+            .ok_or_else(|| Error::input(source, at("Time"), "missing or not a number"))?;
+        first_frame.get_or_insert(frame);
+        times.push(time);
+        for ((name, cols), track) in columns.iter().zip(tracks.iter_mut()) {
+            let mut p = [f64::NAN; 3];
+            for k in 0..3 {
+                match f.get(cols[k]).map(String::as_str) {
+                    None | Some("") => {}
+                    Some(s) => {
+                        p[k] = s.parse().map_err(|_| {
+                            Error::input(
+                                source,
+                                at(&format!("marker {name} {}", ["X", "Y", "Z"][k])),
+                                format!("\"{s}\" is not a number"),
+                            )
+                        })?;
+                    }
+                }
+            }
+            if p.iter().any(|c| !c.is_finite()) {
+                p = [f64::NAN; 3];
+            }
+            track.push(p);
+        }
+    }
+    let rate_hz = match meta_rate {
+        Some(r) => r,
+        None if times.len() >= 2 => (times.len() - 1) as f64 / (times[times.len() - 1] - times[0]),
+        None => return Err(not_motive("no frame rate in the metadata line")),
+    };
+    let markers = columns.into_iter().map(|(n, _)| n).zip(tracks).collect();
+    Ok((
+        MarkerTrial {
+            rate_hz,
+            times_s: times,
+            first_frame: first_frame.unwrap_or(0),
+            markers,
+            units: declared_units.unwrap_or(LengthUnit::Metres),
+            source: source.to_string(),
+        },
+        declared_units,
+    ))
+}
