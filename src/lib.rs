@@ -5,14 +5,15 @@
 //! Data flows one way: task → model → formulation → solver → solution → report. The science
 //! (model, dynamics, strength, motion) knows nothing about files, the CLI or the solver.
 
-pub mod error;
-pub mod model;
 pub mod dynamics;
-pub mod strength;
+pub mod error;
+pub mod lifting;
+pub mod model;
 pub mod motion;
 pub mod solver;
 pub mod niosh;
 pub mod posture;
+pub mod strength;
 
 pub use error::{Error, Result};
 
