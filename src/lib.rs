@@ -10,9 +10,9 @@ pub mod error;
 pub mod lifting;
 pub mod model;
 pub mod motion;
-pub mod solver;
 pub mod niosh;
 pub mod posture;
+pub mod solver;
 pub mod strength;
 
 pub use error::{Error, Result};

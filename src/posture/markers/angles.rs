@@ -59,6 +59,26 @@ pub struct MarkerModelConstants {
     pub pelvis_rotation_rad: f64,
 }
 
+/// de Leva (1996, male): the share of the model's forearm link (elbow → grip at the hand's
+/// centre of mass) that lies beyond the wrist: 0.79·0.0495 / (0.1545 + 0.79·0.0495) of
+/// stature-relative lengths (hand COM at 79 % of the hand from the wrist).
+pub const WRIST_TO_GRIP_SHARE_OF_FOREARM_LINK: f64 = 0.79 * 0.0495 / (0.1545 + 0.79 * 0.0495);
+
+impl MarkerModelConstants {
+    /// The constants of a built model: its hip height and flat-foot ankle offset, the grip
+    /// [`WRIST_TO_GRIP_SHARE_OF_FOREARM_LINK`] of its forearm link beyond the wrist, pelvis
+    /// upright (β = 0).
+    pub fn from_model(model: &crate::model::Model) -> Self {
+        Self {
+            hip_height_m: model.hip_height_m,
+            flat_foot_ankle_offset_rad: model.foot.flat_ankle_angle_rad,
+            wrist_to_grip_m: WRIST_TO_GRIP_SHARE_OF_FOREARM_LINK
+                * model.segment(crate::model::SegmentId::Forearm).length_m,
+            pelvis_rotation_rad: 0.0,
+        }
+    }
+}
+
 /// Generalised coordinates of one frame recovered from markers.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PostureFromMarkers {
