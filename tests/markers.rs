@@ -252,10 +252,15 @@ fn write_motive_csv(trial: &MarkerTrial) -> String {
 /// A minimal C3D writer (Intel byte order, float points in mm, POINT group only), written from
 /// the C3D specification independently of the `c3dio` reader.
 fn write_c3d(trial: &MarkerTrial) -> Vec<u8> {
+    write_c3d_as(trial, false)
+}
+
+/// As [`write_c3d`]; `integer` writes 16-bit integer points with a 0.1 mm scale instead.
+fn write_c3d_as(trial: &MarkerTrial, integer: bool) -> Vec<u8> {
     let names: Vec<&String> = trial.markers.keys().collect();
     let n_pts = names.len();
     let n_frames = trial.frame_count();
-    let scale: f32 = -0.1;
+    let scale: f32 = if integer { 0.1 } else { -0.1 };
     // Parameter section.
     let mut p: Vec<u8> = vec![0x01, 0x50, 0, 84];
     let group_id: i8 = 1;
@@ -331,12 +336,25 @@ fn write_c3d(trial: &MarkerTrial) -> Vec<u8> {
         for nm in &names {
             let q = trial.markers[*nm][i];
             let missing = q.iter().any(|c| !c.is_finite());
-            for c in q {
-                let v = if missing { 0.0 } else { (c * 1000.0) as f32 };
-                d.extend_from_slice(&v.to_le_bytes());
+            if integer {
+                for c in q {
+                    let v = if missing {
+                        0
+                    } else {
+                        (c * 1000.0 / 0.1).round() as i16
+                    };
+                    d.extend_from_slice(&v.to_le_bytes());
+                }
+                let residual: i16 = if missing { -1 } else { 0 };
+                d.extend_from_slice(&residual.to_le_bytes());
+            } else {
+                for c in q {
+                    let v = if missing { 0.0 } else { (c * 1000.0) as f32 };
+                    d.extend_from_slice(&v.to_le_bytes());
+                }
+                let residual: f32 = if missing { -1.0 } else { 0.0 };
+                d.extend_from_slice(&residual.to_le_bytes());
             }
-            let residual: f32 = if missing { -1.0 } else { 0.0 };
-            d.extend_from_slice(&residual.to_le_bytes());
         }
     }
     d.resize(d.len().div_ceil(512) * 512, 0);
@@ -521,6 +539,36 @@ fn c3d_fixture_recovers_angles() {
     let im = check_file_import(&fixture("lift.c3d"), &truth, 2e-5, &model);
     assert_eq!(im.file_units, LengthUnit::Millimetres);
     assert_eq!(im.format, MarkerFormat::C3d);
+}
+
+#[test]
+fn integer_c3d_with_missing_samples_and_left_side() {
+    let model = model();
+    let truth = synthetic_lift(&model);
+    let mut trial = to_trial(&truth, &LAB_Z_UP);
+    trial.markers = std::mem::take(&mut trial.markers)
+        .into_iter()
+        .map(|(n, t)| (n.replacen('R', "L", 1), t))
+        .collect();
+    for i in 70..73 {
+        trial.markers.get_mut("LELB").unwrap()[i] = [f64::NAN; 3];
+    }
+    let path = temp_file("int.c3d", &write_c3d_as(&trial, true));
+    let (read, _, units, _) = read_trial(&path, None, None).unwrap();
+    assert_eq!(units, LengthUnit::Millimetres);
+    assert!(
+        read.markers["LELB"][71][0].is_nan(),
+        "negative residual = missing"
+    );
+    assert!((read.markers["LKNE"][5][2] - trial.markers["LKNE"][5][2]).abs() < 6e-5);
+    let mut o = options(&model);
+    o.side = Side::Left;
+    let im = import_trial(&path, &o).unwrap();
+    assert_eq!(im.gaps_filled[0].marker, "LELB");
+    // 0.1 mm quantisation: errors of order 1e-4 rad, larger in the interpolated gap.
+    let err = max_angle_error(&im, &truth);
+    eprintln!("integer C3D: max error {err:e} rad");
+    assert!(err < 2e-3, "{err}");
 }
 
 #[test]
