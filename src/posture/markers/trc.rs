@@ -76,6 +76,15 @@ pub fn read_trc(text: &str, source: &str) -> Result<(MarkerTrial, Option<LengthU
     if names.is_empty() {
         return Err(not_trc("no marker names"));
     }
+    for (i, n) in names.iter().enumerate() {
+        if names[..i].contains(n) {
+            return Err(Error::input(
+                source,
+                "marker names",
+                format!("the name \"{n}\" appears more than once"),
+            ));
+        }
+    }
     if let Some(n) = header
         .get("nummarkers")
         .and_then(|v| v.parse::<usize>().ok())
