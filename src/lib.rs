@@ -11,6 +11,8 @@ pub mod io;
 pub mod lifting;
 pub mod model;
 pub mod motion;
+pub mod niosh;
+pub mod posture;
 pub mod solver;
 pub mod strength;
 
