@@ -192,7 +192,11 @@ impl LiftProblem {
             Formulation::Reduced => ((3..9).collect(), (3..9).collect()),
             Formulation::Paper => ((0..NDOF).collect(), (3..NDOF).collect()),
         };
-        let n_contact = if o.formulation == Formulation::Paper { 5 } else { 0 };
+        let n_contact = if o.formulation == Formulation::Paper {
+            5
+        } else {
+            0
+        };
         let rows_per_point = angle_dofs.len() + 6 + 1 + 1 + 7 + n_contact;
         let mid = (o.grid_points - 1) / 2;
         let postures = [
@@ -292,7 +296,13 @@ impl LiftProblem {
     }
 
     /// Per-point quantities from the spline DOF values at one time (any scalar).
-    pub fn point_quantities<T: Real>(&self, q: &[T], qd: &[T], qdd: &[T], z: T) -> PointQuantities<T> {
+    pub fn point_quantities<T: Real>(
+        &self,
+        q: &[T],
+        qd: &[T],
+        qdd: &[T],
+        z: T,
+    ) -> PointQuantities<T> {
         let state = match self.formulation {
             Formulation::Reduced => {
                 let f = |v: &[T]| -> [T; NFREE] { std::array::from_fn(|i| v[i]) };
@@ -429,7 +439,14 @@ impl LiftProblem {
     }
 
     /// Values at grid point k of the spline DOF (q, q̇, q̈) from control points.
-    fn spline_values(&self, k: usize, ctrl: &[f64], q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+    fn spline_values(
+        &self,
+        k: usize,
+        ctrl: &[f64],
+        q: &mut [f64],
+        qd: &mut [f64],
+        qdd: &mut [f64],
+    ) {
         self.grid.eval_dofs(k, ctrl, q, qd, qdd);
     }
 
@@ -520,7 +537,8 @@ impl LiftProblem {
         let mut rows = vec![D::<N>::from(0.0); rpp];
         let mut hand_rows: [Option<D<N>>; 4] = [None; 4];
         let mut posture_vals: Vec<Option<D<N>>> = vec![None; self.posture_rows.len()];
-        let mut per_point_cols: Vec<(usize, usize, Vec<usize>)> = Vec::with_capacity(self.n_points());
+        let mut per_point_cols: Vec<(usize, usize, Vec<usize>)> =
+            Vec::with_capacity(self.n_points());
         for k in 0..self.n_points() {
             self.spline_values(k, &ctrl, &mut q, &mut qd, &mut qdd);
             let seed = |v: f64, dir: usize| D::<N>::from(v).derivative(dir);
@@ -624,7 +642,8 @@ impl LiftProblem {
             }
             for (a, i) in row.range().enumerate() {
                 let f = self.zev.free_index(i);
-                out[d * count + (f - f_lo)] += gq * row.values[a] + gqd * row.d1[a] + gqdd * row.d2[a];
+                out[d * count + (f - f_lo)] +=
+                    gq * row.values[a] + gqd * row.d1[a] + gqdd * row.d2[a];
             }
         }
         if self.z_index().is_some() {
@@ -719,8 +738,8 @@ impl LiftProblem {
         };
         match self.formulation {
             Formulation::Reduced => {
-                for j in 0..6 {
-                    x.extend(free_for(key[0][j], key[1][j], key[2][j]));
+                for ((s, m), e) in key[0].iter().zip(&key[1]).zip(&key[2]) {
+                    x.extend(free_for(*s, *m, *e));
                 }
             }
             Formulation::Paper => {
@@ -752,7 +771,12 @@ impl LiftProblem {
             values.extend_from_slice(&rows);
         }
         let last = points.len() - 1;
-        values.extend_from_slice(&[points[0].hand[0], points[0].hand[1], points[last].hand[0], points[last].hand[1]]);
+        values.extend_from_slice(&[
+            points[0].hand[0],
+            points[0].hand[1],
+            points[last].hand[0],
+            points[last].hand[1],
+        ]);
         let ctrl = self.control_points(x);
         let nd = self.n_spline_dofs();
         let (mut q, mut qd, mut qdd) = (vec![0.0; nd], vec![0.0; nd], vec![0.0; nd]);
@@ -771,7 +795,10 @@ impl LiftProblem {
             } else {
                 (lo - v).max(v - hi).max(0.0)
             };
-            let slot = worst.iter_mut().find(|(f, _)| f == fam).expect("family listed");
+            let slot = worst
+                .iter_mut()
+                .find(|(f, _)| f == fam)
+                .expect("family listed");
             slot.1 = slot.1.max(viol);
         }
         worst
@@ -897,8 +924,12 @@ pub fn reach_hand(model: &Model, base: [f64; 6], hand: [f64; 2]) -> [f64; 6] {
         let r = [hand[0] - shoulder[0], hand[1] - shoulder[1]];
         let d = r[0].hypot(r[1]);
         if d <= 0.97 * (l1 + l2) && d >= (l1 - l2).abs() + 1e-3 {
-            let gamma = ((l1 * l1 + l2 * l2 - d * d) / (2.0 * l1 * l2)).clamp(-1.0, 1.0).acos();
-            let alpha = ((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d)).clamp(-1.0, 1.0).acos();
+            let gamma = ((l1 * l1 + l2 * l2 - d * d) / (2.0 * l1 * l2))
+                .clamp(-1.0, 1.0)
+                .acos();
+            let alpha = ((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d))
+                .clamp(-1.0, 1.0)
+                .acos();
             let psi_ua = r[0].atan2(r[1]) + alpha;
             posture[1] = psi_ua - psi_spine - std::f64::consts::PI;
             posture[2] = -(std::f64::consts::PI - gamma);

@@ -125,12 +125,19 @@ impl Prediction {
         self.violations
             .iter()
             .copied()
-            .fold((Family::JointAngle, 0.0), |a, b| if b.1 > a.1 { b } else { a })
+            .fold(
+                (Family::JointAngle, 0.0),
+                |a, b| if b.1 > a.1 { b } else { a },
+            )
     }
 }
 
 /// Solve `problem` from `x0` and check the result.
-pub fn solve_problem(problem: &mut LiftProblem, x0: &[f64], options: &PredictOptions) -> Prediction {
+pub fn solve_problem(
+    problem: &mut LiftProblem,
+    x0: &[f64],
+    options: &PredictOptions,
+) -> Prediction {
     let sol = solver::solve(problem, x0, &options.solver);
     let x = if sol.x.len() == x0.len() {
         sol.x.clone()
@@ -174,7 +181,12 @@ pub fn solve_problem(problem: &mut LiftProblem, x0: &[f64], options: &PredictOpt
 }
 
 /// Predict the effort-optimal motion of `task` at z-score `z`, from `warm` if given.
-pub fn predict(task: &Task, z: f64, options: &PredictOptions, warm: Option<&[f64]>) -> Result<Prediction> {
+pub fn predict(
+    task: &Task,
+    z: f64,
+    options: &PredictOptions,
+    warm: Option<&[f64]>,
+) -> Result<Prediction> {
     let mut problem = super::formulation::problem_for_task(task, Goal::Effort { z })?;
     let x0 = match warm {
         Some(w) if w.len() == solver::Nlp::n_vars(&problem) => w.to_vec(),
@@ -267,7 +279,12 @@ pub fn active_limits(problem: &LiftProblem, x: &[f64], factor: usize) -> Vec<Act
     out
 }
 
-fn limit(anatomy: &crate::model::JointAnatomy, upper: bool, start_s: f64, end_s: f64) -> ActiveLimit {
+fn limit(
+    anatomy: &crate::model::JointAnatomy,
+    upper: bool,
+    start_s: f64,
+    end_s: f64,
+) -> ActiveLimit {
     ActiveLimit {
         joint: anatomy.dof.name().to_string(),
         direction: anatomy.direction_name(if upper { 1.0 } else { -1.0 }),
@@ -305,7 +322,12 @@ pub struct TimeSeries {
 }
 
 /// Sample the predicted motion of `problem` at x on `n` evenly spaced times.
-pub fn time_series(problem: &LiftProblem, x: &[f64], n: usize, static_db: Option<&StrengthDb>) -> Result<TimeSeries> {
+pub fn time_series(
+    problem: &LiftProblem,
+    x: &[f64],
+    n: usize,
+    static_db: Option<&StrengthDb>,
+) -> Result<TimeSeries> {
     let n = n.max(2);
     let times: Vec<f64> = (0..n)
         .map(|i| problem.duration_s * i as f64 / (n - 1) as f64)
