@@ -12,6 +12,7 @@ pub mod lifting;
 pub mod model;
 pub mod motion;
 pub mod niosh;
+pub mod percentile;
 pub mod posture;
 pub mod solver;
 pub mod strength;

@@ -54,6 +54,8 @@ pub struct SegmentMotion<T> {
     pub psi_d: T,
     /// ψ̈, rad/s².
     pub psi_dd: T,
+    /// sin ψ and cos ψ, computed once (every point on the segment needs them).
+    pub sin_cos_psi: (T, T),
     /// The proximal joint.
     pub proximal: PointMotion<T>,
 }
@@ -78,7 +80,7 @@ impl<T: Real> SegmentMotion<T> {
     /// Motion of a point fixed on the segment at (`along`, `perp`) from its proximal joint, m.
     #[inline]
     pub fn point(&self, along: f64, perp: f64) -> PointMotion<T> {
-        let (s, c) = self.psi.sin_cos();
+        let (s, c) = self.sin_cos_psi;
         // r = along·d + perp·n with d = [s, c], n = [c, −s]; ṙ = ψ̇·(along·n − perp·d);
         // r̈ = ψ̈·(along·n − perp·d) − ψ̇²·r.
         let r = [s * along + c * perp, c * along - s * perp];
@@ -156,6 +158,7 @@ pub fn body_motion<T: Real>(model: &Model, state: &JointState<T>) -> BodyMotion<
         psi: zero,
         psi_d: zero,
         psi_dd: zero,
+        sin_cos_psi: (zero, zero),
         proximal: hip,
     };
     let mut segments = [blank; NSEG];
@@ -170,8 +173,10 @@ pub fn body_motion<T: Real>(model: &Model, state: &JointState<T>) -> BodyMotion<
                 (ps.psi, ps.psi_d, ps.psi_dd, prox)
             }
         };
+        let psi = base + offset + q[j];
         segments[k] = SegmentMotion {
-            psi: base + offset + q[j],
+            psi,
+            sin_cos_psi: psi.sin_cos(),
             psi_d: base_d + qd[j],
             psi_dd: base_dd + qdd[j],
             proximal,

@@ -35,8 +35,17 @@ pub fn inverse_dynamics<T: Real>(
     state: &JointState<T>,
     box_mass_kg: T,
 ) -> InverseDynamics<T> {
-    let motion = body_motion(model, state);
-    let tau_free = newton_euler::generalized_forces(model, &motion, box_mass_kg);
-    let (tau, grf) = ground::balance(model, &motion, &tau_free);
+    inverse_dynamics_of_motion(model, &body_motion(model, state), box_mass_kg)
+}
+
+/// [`inverse_dynamics`] from an already computed [`body_motion`] (saves the kinematics pass
+/// when the caller needs the motion too).
+pub fn inverse_dynamics_of_motion<T: Real>(
+    model: &Model,
+    motion: &BodyMotion<T>,
+    box_mass_kg: T,
+) -> InverseDynamics<T> {
+    let tau_free = newton_euler::generalized_forces(model, motion, box_mass_kg);
+    let (tau, grf) = ground::balance(model, motion, &tau_free);
     InverseDynamics { tau, tau_free, grf }
 }

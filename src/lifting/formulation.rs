@@ -9,7 +9,7 @@
 
 use super::feet_fixed::{self, NFREE};
 use super::task::{Formulation, Task, POSTURE_JOINTS};
-use crate::dynamics::{body_motion, inverse_dynamics, JointState};
+use crate::dynamics::{body_motion, inverse_dynamics_of_motion, JointState};
 use crate::error::{Error, Result};
 use crate::model::{Dof, Model, SegmentId, NDOF};
 use crate::motion::{quadrature_weights, uniform_grid, GridBasis, ZeroEndVelocity};
@@ -151,6 +151,9 @@ pub struct LiftProblem {
     pub formulation: Formulation,
     /// What is minimised.
     pub goal: Goal,
+    /// Which of the six strength-limited joints have their limit enforced (all by default;
+    /// the per-joint "required z" enforces one at a time).
+    pub strength_mask: [bool; 6],
     /// Feet contact tolerance of the paper formulation, m.
     pub contact_tolerance_m: f64,
     /// Sole points (heel, MTP, toe) of the flat feet with the ankle at z = 0, `[z, y]`, m.
@@ -233,6 +236,7 @@ impl LiftProblem {
             tolerance_rad: task.postures.tolerance_rad,
             formulation: o.formulation,
             goal,
+            strength_mask: [true; 6],
             contact_tolerance_m: o.contact_tolerance_m,
             sole_ground,
             grid,
@@ -315,7 +319,7 @@ impl LiftProblem {
             },
         };
         let motion = body_motion(&self.model, &state);
-        let id = inverse_dynamics(&self.model, &state, T::from(self.box_mass_kg));
+        let id = inverse_dynamics_of_motion(&self.model, &motion, T::from(self.box_mass_kg));
         let zero = T::from(0.0);
         let mut limits = [(zero, zero); 6];
         let mut out = false;
@@ -400,8 +404,12 @@ impl LiftProblem {
             let (lo, hi) = self.model.joint_limits[i];
             b.push((Family::JointAngle, lo, hi));
         }
-        for _ in 0..6 {
-            b.push((Family::Strength, 0.0, 1.0));
+        for limited in self.strength_mask {
+            if limited {
+                b.push((Family::Strength, 0.0, 1.0));
+            } else {
+                b.push((Family::Strength, f64::NEG_INFINITY, f64::INFINITY));
+            }
         }
         b.push((Family::Zmp, self.sole_ground[0][0], self.sole_ground[2][0]));
         b.push((Family::VerticalGrf, MIN_VERTICAL_GRF_N, f64::INFINITY));
@@ -514,17 +522,32 @@ impl LiftProblem {
         }
         self.evaluations += 1;
         let eval = match self.formulation {
-            Formulation::Reduced => self.evaluate_dual::<19>(x),
-            Formulation::Paper => self.evaluate_dual::<31>(x),
+            Formulation::Reduced => self.evaluate_with_derivatives::<7>(x),
+            Formulation::Paper => self.evaluate_with_derivatives::<11>(x),
         };
         self.cache = Some(eval);
     }
 
-    /// Evaluation with dual numbers of N = 3·(spline DOF) + 1 directions.
-    fn evaluate_dual<const N: usize>(&self, x: &[f64]) -> Evaluation {
-        type D<const N: usize> = DualSVec64<N>;
+    /// Outputs of one grid point in a fixed order: the per-point rows, then the effort, then
+    /// the hand z and y.
+    fn point_outputs<T: Real>(&self, q: &[T], qd: &[T], qdd: &[T], z: T, out: &mut Vec<T>) {
+        let p = self.point_quantities(q, qd, qdd, z);
+        out.clear();
+        out.resize(self.rows_per_point, T::from(0.0));
+        self.point_rows(&p, out);
+        out.push(p.effort);
+        out.push(p.hand[0]);
+        out.push(p.hand[1]);
+    }
+
+    /// Evaluation with exact derivatives. Each grid point is evaluated in three passes of dual
+    /// numbers with M = (spline DOF) + 1 directions, seeded in q (and z), q̇ and q̈ in turn:
+    /// narrow duals stay in registers, which measured ≈ 3× faster than one pass 3·nd + 1 wide.
+    fn evaluate_with_derivatives<const M: usize>(&self, x: &[f64]) -> Evaluation {
+        type D<const M: usize> = DualSVec64<M>;
         let nd = self.n_spline_dofs();
-        debug_assert_eq!(N, 3 * nd + 1);
+        debug_assert_eq!(M, nd + 1);
+        let nder = 3 * nd + 1;
         let ctrl = self.control_points(x);
         let z = self.z_at(x);
         let n = x.len();
@@ -533,47 +556,73 @@ impl LiftProblem {
         let mut jac = Vec::with_capacity(self.nnz());
         let mut effort_integral = 0.0;
         let (mut q, mut qd, mut qdd) = (vec![0.0; nd], vec![0.0; nd], vec![0.0; nd]);
-        let rpp = self.rows_per_point;
-        let mut rows = vec![D::<N>::from(0.0); rpp];
-        let mut hand_rows: [Option<D<N>>; 4] = [None; 4];
-        let mut posture_vals: Vec<Option<D<N>>> = vec![None; self.posture_rows.len()];
+        let n_out = self.rows_per_point + 3;
+        // values[o] and grads[o * nder ..] of output o at the current point.
+        let mut values = vec![0.0; n_out];
+        let mut grads = vec![0.0; n_out * nder];
+        let mut outs: Vec<D<M>> = Vec::with_capacity(n_out);
+        let mut hand_rows: Vec<(usize, f64, Vec<f64>)> = Vec::with_capacity(4);
+        let mut posture_vals: Vec<Option<(f64, Vec<f64>)>> = vec![None; self.posture_rows.len()];
         let mut per_point_cols: Vec<(usize, usize, Vec<usize>)> =
             Vec::with_capacity(self.n_points());
+        let mut buf = Vec::new();
+        let has_z = self.z_index().is_some();
         for k in 0..self.n_points() {
             self.spline_values(k, &ctrl, &mut q, &mut qd, &mut qdd);
-            let seed = |v: f64, dir: usize| D::<N>::from(v).derivative(dir);
-            let dq: Vec<D<N>> = (0..nd).map(|j| seed(q[j], j)).collect();
-            let dqd: Vec<D<N>> = (0..nd).map(|j| seed(qd[j], nd + j)).collect();
-            let dqdd: Vec<D<N>> = (0..nd).map(|j| seed(qdd[j], 2 * nd + j)).collect();
-            let dz = if self.z_index().is_some() {
-                seed(z, 3 * nd)
-            } else {
-                D::<N>::from(z)
-            };
-            let pq = self.point_quantities(&dq, &dqd, &dqdd, dz);
-            self.point_rows(&pq, &mut rows);
+            grads.iter_mut().for_each(|g| *g = 0.0);
+            for pass in 0..3 {
+                let lift = |v: &[f64], seeded: bool| -> Vec<D<M>> {
+                    (0..nd)
+                        .map(|j| {
+                            let d = D::<M>::from(v[j]);
+                            if seeded {
+                                d.derivative(j)
+                            } else {
+                                d
+                            }
+                        })
+                        .collect()
+                };
+                let dq = lift(&q, pass == 0);
+                let dqd = lift(&qd, pass == 1);
+                let dqdd = lift(&qdd, pass == 2);
+                let dz = if has_z && pass == 0 {
+                    D::<M>::from(z).derivative(nd)
+                } else {
+                    D::<M>::from(z)
+                };
+                self.point_outputs(&dq, &dqd, &dqdd, dz, &mut outs);
+                for (o, v) in outs.iter().enumerate() {
+                    values[o] = v.re;
+                    if let Some(eps) = v.eps.0.as_ref() {
+                        let g = &mut grads[o * nder..(o + 1) * nder];
+                        for j in 0..nd {
+                            g[pass * nd + j] = eps[j];
+                        }
+                        if pass == 0 {
+                            g[3 * nd] = eps[nd];
+                        }
+                    }
+                }
+            }
             let cols = self.local_columns(k);
-            let chain = |v: &D<N>, out: &mut Vec<f64>| self.chain(k, &cols, v, out);
-            // Objective.
+            let rpp = self.rows_per_point;
+            // Objective (effort is output rpp).
             let w = self.weights[k];
-            effort_integral += w * pq.effort.re;
-            let mut buf = Vec::new();
-            chain(&pq.effort, &mut buf);
+            effort_integral += w * values[rpp];
+            self.chain(k, &cols, &grads[rpp * nder..(rpp + 1) * nder], &mut buf);
             for (c, g) in cols.2.iter().zip(&buf) {
                 gradient[*c] += w * g;
             }
-            for r in rows.iter() {
-                cons.push(r.re);
-                chain(r, &mut buf);
+            for r in 0..rpp {
+                cons.push(values[r]);
+                self.chain(k, &cols, &grads[r * nder..(r + 1) * nder], &mut buf);
                 jac.extend_from_slice(&buf);
             }
-            if k == 0 {
-                hand_rows[0] = Some(pq.hand[0]);
-                hand_rows[1] = Some(pq.hand[1]);
-            }
-            if k == self.n_points() - 1 {
-                hand_rows[2] = Some(pq.hand[0]);
-                hand_rows[3] = Some(pq.hand[1]);
+            if k == 0 || k == self.n_points() - 1 {
+                for o in [rpp + 1, rpp + 2] {
+                    hand_rows.push((k, values[o], grads[o * nder..(o + 1) * nder].to_vec()));
+                }
             }
             for (p, &(pk, j, _)) in self.posture_rows.iter().enumerate() {
                 if pk == k {
@@ -582,24 +631,24 @@ impl LiftProblem {
                         Formulation::Reduced => j,
                         Formulation::Paper => POSTURE_JOINTS[j].index(),
                     };
-                    posture_vals[p] = Some(dq[d]);
+                    let mut g = vec![0.0; nder];
+                    g[d] = 1.0;
+                    posture_vals[p] = Some((q[d], g));
                 }
             }
             per_point_cols.push(cols);
         }
-        let last = self.n_points() - 1;
-        let mut buf = Vec::new();
-        for (i, v) in hand_rows.iter().enumerate() {
-            let v = v.expect("hand rows are set at the end points");
-            let k = if i < 2 { 0 } else { last };
-            cons.push(v.re);
-            self.chain(k, &per_point_cols[k], &v, &mut buf);
+        for (k, v, g) in &hand_rows {
+            cons.push(*v);
+            self.chain(*k, &per_point_cols[*k], g, &mut buf);
             jac.extend_from_slice(&buf);
         }
         for (p, &(k, _, _)) in self.posture_rows.iter().enumerate() {
-            let v = posture_vals[p].expect("posture rows are set at their points");
-            cons.push(v.re);
-            self.chain(k, &per_point_cols[k], &v, &mut buf);
+            let (v, g) = posture_vals[p]
+                .as_ref()
+                .expect("posture rows are set at their points");
+            cons.push(*v);
+            self.chain(k, &per_point_cols[k], g, &mut buf);
             jac.extend_from_slice(&buf);
         }
         let objective = self.objective_of(effort_integral, z);
@@ -618,25 +667,16 @@ impl LiftProblem {
         }
     }
 
-    /// Chain the dual derivatives of a per-point value (w.r.t. q, q̇, q̈ of the spline DOF and
-    /// z) through the basis row of grid point k to the point's local columns.
-    fn chain<const N: usize>(
-        &self,
-        k: usize,
-        cols: &(usize, usize, Vec<usize>),
-        v: &DualSVec64<N>,
-        out: &mut Vec<f64>,
-    ) {
+    /// Chain the derivatives of a per-point value w.r.t. (q, q̇, q̈) of the spline DOF and z
+    /// (`grad`, length 3·nd + 1) through the basis row of grid point k to its local columns.
+    fn chain(&self, k: usize, cols: &(usize, usize, Vec<usize>), grad: &[f64], out: &mut Vec<f64>) {
         let (f_lo, count, ref c) = *cols;
         out.clear();
         out.resize(c.len(), 0.0);
-        let Some(eps) = v.eps.0.as_ref() else {
-            return;
-        };
         let nd = self.n_spline_dofs();
         let row = self.grid.row(k);
         for d in 0..nd {
-            let (gq, gqd, gqdd) = (eps[d], eps[nd + d], eps[2 * nd + d]);
+            let (gq, gqd, gqdd) = (grad[d], grad[nd + d], grad[2 * nd + d]);
             if gq == 0.0 && gqd == 0.0 && gqdd == 0.0 {
                 continue;
             }
@@ -647,7 +687,7 @@ impl LiftProblem {
             }
         }
         if self.z_index().is_some() {
-            out[nd * count] = eps[3 * nd];
+            out[nd * count] = grad[3 * nd];
         }
     }
 

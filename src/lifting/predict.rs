@@ -220,7 +220,9 @@ fn dense_check(problem: &LiftProblem, x: &[f64], factor: usize) -> Vec<(Family, 
         for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
             let (lo, hi) = p.limits[k];
             let r = (p.tau[dof.index()] - lo) / (hi - lo);
-            worst[0] = worst[0].max((-r).max(r - 1.0).max(0.0));
+            if problem.strength_mask[k] {
+                worst[0] = worst[0].max((-r).max(r - 1.0).max(0.0));
+            }
             let (ql, qh) = problem.model.joint_limits[dof.index()];
             let q = p.state.q[dof.index()];
             worst[1] = worst[1].max((ql - q).max(q - qh).max(0.0));
@@ -249,6 +251,9 @@ pub fn active_limits(problem: &LiftProblem, x: &[f64], factor: usize) -> Vec<Act
     };
     let mut out = Vec::new();
     for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
+        if !problem.strength_mask[k] {
+            continue;
+        }
         let anatomy = problem.model.joint_anatomy(*dof).expect("body joint");
         for upper in [true, false] {
             let mut start: Option<f64> = None;

@@ -1,0 +1,443 @@
+//! The subject-specific strength percentile (SPEC §6) and the questions asked next: the
+//! heaviest box at a given strength (max weight), the share of the population able to do a
+//! task (percent capable), and which joint limits the lift.
+//!
+//! Three searches for z*, the smallest z-score at which the lift is feasible:
+//! - [`Method::Direct`]: z as a design variable; minimise z subject to every constraint, then
+//!   the effort-optimal motion at z*;
+//! - [`Method::Bisect`]: bisection on feasibility of the effort-optimal problem;
+//! - [`Method::Enumerate`]: the paper's rule, raising z by a fixed step from the lower bound
+//!   until a solve converges to a point our check calls feasible.
+
+use crate::error::{Error, Result};
+use crate::lifting::formulation::{problem_for_task, Family, Goal, Z_BOUNDS};
+use crate::lifting::predict::{solve_problem, ActiveLimit, PredictOptions, Prediction};
+use crate::lifting::Task;
+use crate::solver::Nlp;
+use crate::strength::{percentile_from_z, StrengthJoint};
+use serde::Serialize;
+use std::time::Instant;
+
+/// How to search for z*.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Minimise z with z as a design variable.
+    Direct,
+    /// Bisection on feasibility.
+    Bisect,
+    /// Raise z by a fixed step until feasible (the paper's rule).
+    Enumerate,
+}
+
+impl Method {
+    /// Name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Direct => "direct",
+            Method::Bisect => "bisect",
+            Method::Enumerate => "enumerate",
+        }
+    }
+}
+
+/// Settings of a percentile search.
+#[derive(Clone, Debug)]
+pub struct SearchSettings {
+    /// Which search.
+    pub method: Method,
+    /// Lowest z searched (default −3: strength stays positive for CV ≤ 0.33).
+    pub z_low: f64,
+    /// Highest z searched (default 5).
+    pub z_high: f64,
+    /// Step of the enumeration (default 0.01).
+    pub step: f64,
+    /// Bisection tolerance on z (default 0.005).
+    pub tolerance: f64,
+    /// Options of each solve.
+    pub predict: PredictOptions,
+    /// Also compute each joint's own required z (six more solves).
+    pub per_joint: bool,
+}
+
+impl SearchSettings {
+    /// Defaults for a task (its solver settings), with the given method.
+    pub fn for_task(task: &Task, method: Method) -> Result<Self> {
+        Ok(SearchSettings {
+            method,
+            z_low: Z_BOUNDS.0,
+            z_high: Z_BOUNDS.1,
+            step: 0.01,
+            tolerance: 0.005,
+            predict: PredictOptions::from_task(task)?,
+            per_joint: false,
+        })
+    }
+}
+
+/// The outcome of a percentile search.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum SearchStatus {
+    /// z* found inside the search range.
+    Found,
+    /// Feasible already at the lower bound: z* ≤ z_low.
+    FeasibleAtLowerBound,
+    /// Not feasible at the upper bound: no strength percentile up to z_high makes the lift
+    /// possible; `blocking` is the constraint family violated most there.
+    InfeasibleAtUpperBound {
+        /// The most violated constraint family at z_high.
+        blocking: Family,
+        /// Its violation, in the row's unit.
+        violation: f64,
+    },
+    /// The search could not decide (every solve failed numerically).
+    Failed {
+        /// Why.
+        reason: String,
+    },
+}
+
+/// A joint's own required z: the smallest z at which the lift is feasible when only this
+/// joint's strength limit is enforced (the others unlimited).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct JointRequirement {
+    /// Joint name.
+    pub joint: String,
+    /// Required z, or `None` if the search did not find one.
+    pub z: Option<f64>,
+}
+
+/// Result of a percentile search.
+#[derive(Clone, Debug, Serialize)]
+pub struct PercentileResult {
+    /// Task name.
+    pub task: String,
+    /// Method used.
+    pub method: Method,
+    /// Outcome.
+    pub status: SearchStatus,
+    /// z* (for `FeasibleAtLowerBound`, the lower bound).
+    pub z: Option<f64>,
+    /// 100·Φ(z*), %.
+    pub percentile: Option<f64>,
+    /// Share of the population strong enough, 100·(1 − Φ(z*)), %.
+    pub capable_percent: Option<f64>,
+    /// Number of optimisations run.
+    pub solves: usize,
+    /// Wall time, s.
+    pub time_s: f64,
+    /// The effort-optimal motion at z* (checked feasible by us), if found.
+    pub prediction: Option<Prediction>,
+    /// Strength limits binding at z*.
+    pub limiting: Vec<ActiveLimit>,
+    /// Each joint's own required z (when asked for).
+    pub per_joint: Vec<JointRequirement>,
+}
+
+/// Find the strength percentile of a task.
+pub fn find_percentile(task: &Task, settings: &SearchSettings) -> Result<PercentileResult> {
+    if settings.z_low.is_nan() || settings.z_high.is_nan() || settings.z_low >= settings.z_high {
+        return Err(Error::input(
+            "percentile search",
+            "z range",
+            format!(
+                "z_low {} must be below z_high {}",
+                settings.z_low, settings.z_high
+            ),
+        ));
+    }
+    let start = Instant::now();
+    let mut search = Search {
+        task,
+        settings,
+        solves: 0,
+    };
+    let (status, z, prediction) = match settings.method {
+        Method::Direct => search.direct()?,
+        Method::Bisect => search.bisect()?,
+        Method::Enumerate => search.enumerate()?,
+    };
+    let per_joint = if settings.per_joint && z.is_some() {
+        search.per_joint()?
+    } else {
+        Vec::new()
+    };
+    let limiting = prediction
+        .as_ref()
+        .map(|p| p.active_limits.clone())
+        .unwrap_or_default();
+    Ok(PercentileResult {
+        task: task.name.clone(),
+        method: settings.method,
+        status,
+        percentile: z.map(percentile_from_z),
+        capable_percent: z.map(|z| 100.0 - percentile_from_z(z)),
+        z,
+        solves: search.solves,
+        time_s: start.elapsed().as_secs_f64(),
+        prediction,
+        limiting,
+        per_joint,
+    })
+}
+
+struct Search<'a> {
+    task: &'a Task,
+    settings: &'a SearchSettings,
+    solves: usize,
+}
+
+type Outcome = (SearchStatus, Option<f64>, Option<Prediction>);
+
+impl Search<'_> {
+    /// Effort-optimal solve at z, warm-started from `warm` (spline variables) if given.
+    fn solve_at(&mut self, z: f64, warm: Option<&[f64]>) -> Result<Prediction> {
+        let mut problem = problem_for_task(self.task, Goal::Effort { z })?;
+        let x0 = match warm {
+            Some(w) if w.len() == problem.n_vars() => w.to_vec(),
+            _ => problem.initial_guess(z),
+        };
+        self.solves += 1;
+        Ok(solve_problem(&mut problem, &x0, &self.settings.predict))
+    }
+
+    /// Feasibility at z: a cold solve, and a warm one from `warm` if the cold one fails.
+    fn feasible_at(&mut self, z: f64, warm: Option<&[f64]>) -> Result<Prediction> {
+        let p = self.solve_at(z, None)?;
+        if p.is_feasible() || warm.is_none() {
+            return Ok(p);
+        }
+        let q = self.solve_at(z, warm)?;
+        Ok(if q.is_feasible() { q } else { p })
+    }
+
+    fn infeasible_at_top(&mut self) -> Result<Outcome> {
+        let top = self.solve_at(self.settings.z_high, None)?;
+        if top.is_feasible() {
+            return Err(Error::Numerical(format!(
+                "the task is feasible at z = {} but the search found no z*",
+                self.settings.z_high
+            )));
+        }
+        let (blocking, violation) = top.worst_violation();
+        Ok((
+            SearchStatus::InfeasibleAtUpperBound {
+                blocking,
+                violation,
+            },
+            None,
+            None,
+        ))
+    }
+
+    /// Minimise z, then the effort-optimal motion at z*.
+    fn direct(&mut self) -> Result<Outcome> {
+        let mut problem = problem_for_task(self.task, Goal::MinZ)?;
+        let mut best: Option<Prediction> = None;
+        // Deterministic starts: z0 high (feasible side), then low.
+        for z0 in [2.0, 0.0] {
+            let x0 = problem.initial_guess(z0);
+            self.solves += 1;
+            let p = solve_problem(&mut problem, &x0, &self.settings.predict);
+            if p.is_feasible() && best.as_ref().is_none_or(|b| p.z < b.z) {
+                best = Some(p);
+            }
+        }
+        let Some(min) = best else {
+            // The direct formulation found no feasible point: decide by bisection.
+            return self.bisect();
+        };
+        let z = min.z.max(self.settings.z_low);
+        if min.z <= self.settings.z_low + 1e-9 {
+            let at = self.effort_at(z, &min.x)?;
+            return Ok((SearchStatus::FeasibleAtLowerBound, Some(z), at));
+        }
+        let at = self.effort_at(z, &min.x)?;
+        Ok((SearchStatus::Found, Some(z), at))
+    }
+
+    /// The effort-optimal motion at z*, warm-started from the minimum-z point. At z* the
+    /// feasible set can be a single point, where the effort solve may stall; it is then tried
+    /// at z* + 0.002 and z* + 0.01 (the prediction says which z it is for).
+    fn effort_at(&mut self, z: f64, min_z_x: &[f64]) -> Result<Option<Prediction>> {
+        let warm = &min_z_x[..min_z_x.len() - 1];
+        let mut last = None;
+        for dz in [0.0, 0.002, 0.01] {
+            let p = self.solve_at(z + dz, Some(warm))?;
+            if p.is_feasible() {
+                return Ok(Some(p));
+            }
+            last = Some(p);
+        }
+        Ok(last)
+    }
+
+    fn bisect(&mut self) -> Result<Outcome> {
+        let (lo, hi) = (self.settings.z_low, self.settings.z_high);
+        let top = self.feasible_at(hi, None)?;
+        if !top.is_feasible() {
+            let (blocking, violation) = top.worst_violation();
+            return Ok((
+                SearchStatus::InfeasibleAtUpperBound {
+                    blocking,
+                    violation,
+                },
+                None,
+                None,
+            ));
+        }
+        let bottom = self.feasible_at(lo, Some(&top.x))?;
+        if bottom.is_feasible() {
+            return Ok((SearchStatus::FeasibleAtLowerBound, Some(lo), Some(bottom)));
+        }
+        let (mut lo, mut hi, mut best) = (lo, hi, top);
+        while hi - lo > self.settings.tolerance {
+            let mid = 0.5 * (lo + hi);
+            let p = self.feasible_at(mid, Some(&best.x))?;
+            if p.is_feasible() {
+                hi = mid;
+                best = p;
+            } else {
+                lo = mid;
+            }
+        }
+        Ok((SearchStatus::Found, Some(hi), Some(best)))
+    }
+
+    fn enumerate(&mut self) -> Result<Outcome> {
+        let step = self.settings.step;
+        if step.is_nan() || step <= 0.0 {
+            return Err(Error::input(
+                "percentile search",
+                "step",
+                format!("{step} must be positive"),
+            ));
+        }
+        let (lo, hi) = (self.settings.z_low, self.settings.z_high);
+        let n = ((hi - lo) / step).ceil() as usize;
+        for i in 0..=n {
+            let z = (lo + step * i as f64).min(hi);
+            let p = self.solve_at(z, None)?;
+            if p.is_feasible() {
+                let status = if i == 0 {
+                    SearchStatus::FeasibleAtLowerBound
+                } else {
+                    SearchStatus::Found
+                };
+                return Ok((status, Some(z), Some(p)));
+            }
+        }
+        self.infeasible_at_top()
+    }
+
+    /// Each joint's own required z: minimum z with only that joint's limit enforced.
+    fn per_joint(&mut self) -> Result<Vec<JointRequirement>> {
+        let mut out = Vec::new();
+        for (k, joint) in StrengthJoint::ALL.iter().enumerate() {
+            let mut problem = problem_for_task(self.task, Goal::MinZ)?;
+            problem.strength_mask = [false; 6];
+            problem.strength_mask[k] = true;
+            let x0 = problem.initial_guess(0.0);
+            self.solves += 1;
+            let p = solve_problem(&mut problem, &x0, &self.settings.predict);
+            out.push(JointRequirement {
+                joint: joint.name().to_string(),
+                z: p.is_feasible().then_some(p.z),
+            });
+        }
+        Ok(out)
+    }
+}
+
+/// The heaviest box (N) a worker of z-score `z` can lift in the task, by bisection on the box
+/// weight between 0 and `max_weight_n` to `tolerance_n`, with the motion at that weight.
+pub fn max_weight(
+    task: &Task,
+    z: f64,
+    options: &PredictOptions,
+    max_weight_n: f64,
+    tolerance_n: f64,
+) -> Result<MaxWeightResult> {
+    let start = Instant::now();
+    let mut solves = 0;
+    let mut at = |w: f64, warm: Option<&[f64]>| -> Result<Prediction> {
+        let mut t = task.clone();
+        t.box_.weight_n = w;
+        let mut problem = problem_for_task(&t, Goal::Effort { z })?;
+        solves += 1;
+        let x0 = problem.initial_guess(z);
+        let p = solve_problem(&mut problem, &x0, options);
+        if p.is_feasible() {
+            return Ok(p);
+        }
+        if let Some(w) = warm {
+            solves += 1;
+            let q = solve_problem(&mut problem, w, options);
+            if q.is_feasible() {
+                return Ok(q);
+            }
+        }
+        Ok(p)
+    };
+    let zero = at(0.0, None)?;
+    if !zero.is_feasible() {
+        let (blocking, violation) = zero.worst_violation();
+        return Ok(MaxWeightResult {
+            z,
+            max_weight_n: None,
+            blocking_without_box: Some((blocking, violation)),
+            solves,
+            time_s: start.elapsed().as_secs_f64(),
+            prediction: Some(zero),
+        });
+    }
+    let (mut lo, mut hi) = (0.0, max_weight_n);
+    let mut best = zero;
+    let top = at(hi, Some(&best.x))?;
+    if top.is_feasible() {
+        return Ok(MaxWeightResult {
+            z,
+            max_weight_n: Some(hi),
+            blocking_without_box: None,
+            solves,
+            time_s: start.elapsed().as_secs_f64(),
+            prediction: Some(top),
+        });
+    }
+    while hi - lo > tolerance_n {
+        let mid = 0.5 * (lo + hi);
+        let p = at(mid, Some(&best.x))?;
+        if p.is_feasible() {
+            lo = mid;
+            best = p;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(MaxWeightResult {
+        z,
+        max_weight_n: Some(lo),
+        blocking_without_box: None,
+        solves,
+        time_s: start.elapsed().as_secs_f64(),
+        prediction: Some(best),
+    })
+}
+
+/// Result of [`max_weight`].
+#[derive(Clone, Debug, Serialize)]
+pub struct MaxWeightResult {
+    /// The z-score asked about.
+    pub z: f64,
+    /// Heaviest feasible box weight, N (`None`: not even an empty-handed lift is feasible).
+    pub max_weight_n: Option<f64>,
+    /// When even the lift without a box is infeasible: the most violated constraint family.
+    pub blocking_without_box: Option<(Family, f64)>,
+    /// Optimisations run.
+    pub solves: usize,
+    /// Wall time, s.
+    pub time_s: f64,
+    /// The motion at the heaviest feasible weight.
+    pub prediction: Option<Prediction>,
+}
