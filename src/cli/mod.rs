@@ -3,8 +3,12 @@
 
 use clap::{Parser, Subcommand};
 
+mod common;
 mod model;
+mod percentile;
+mod predict;
 mod strength;
+mod study;
 
 /// dynlift: dynamic-strength lifting analysis (Xiang et al. 2019).
 #[derive(Parser, Debug)]
@@ -22,6 +26,16 @@ enum Command {
     InverseDynamics(model::InverseDynamicsArgs),
     /// Dynamic joint strength: show, plot, fit, z ↔ percentile.
     Strength(strength::StrengthArgs),
+    /// Predict the effort-optimal lifting motion of a task at a given strength.
+    Predict(predict::PredictArgs),
+    /// The worker's strength percentile: the smallest z at which the lift is possible.
+    Percentile(percentile::PercentileArgs),
+    /// The heaviest box a worker of a given strength can lift in a task.
+    MaxWeight(percentile::MaxWeightArgs),
+    /// The share of the population strong enough for a task.
+    Capable(percentile::CapableArgs),
+    /// Run the percentile search on every task file of a directory (the bundled study by default).
+    Study(study::StudyArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -31,10 +45,12 @@ pub fn run() -> anyhow::Result<()> {
         Some(Command::Model(args)) => model::run_model(args),
         Some(Command::InverseDynamics(args)) => model::run_inverse_dynamics(args),
         Some(Command::Strength(args)) => strength::run(args),
-        None => {
-            // The default job (the bundled study) is wired in once the percentile search exists.
-            Cli::parse_from(["dynlift", "--help"]);
-            Ok(())
-        }
+        Some(Command::Predict(args)) => predict::run(args),
+        Some(Command::Percentile(args)) => percentile::run(args),
+        Some(Command::MaxWeight(args)) => percentile::run_max_weight(args),
+        Some(Command::Capable(args)) => percentile::run_capable(args),
+        Some(Command::Study(args)) => study::run(args),
+        // With no arguments: the bundled study, written into dynlift-out/.
+        None => study::run(study::StudyArgs::default()),
     }
 }

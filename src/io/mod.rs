@@ -4,4 +4,5 @@
 pub mod id_report;
 pub mod model_json;
 pub mod motion_csv;
+pub mod results;
 pub mod spline;

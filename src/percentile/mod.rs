@@ -441,3 +441,4 @@ pub struct MaxWeightResult {
     /// The motion at the heaviest feasible weight.
     pub prediction: Option<Prediction>,
 }
+pub mod study;

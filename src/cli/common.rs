@@ -1,0 +1,173 @@
+//! Pieces shared by the task-based commands: loading a task with command-line overrides,
+//! printing a prediction, writing its result files.
+
+use anyhow::Context;
+use dynlift::io::results::{write_json, write_series};
+use dynlift::lifting::formulation::problem_for_task;
+use dynlift::lifting::predict::time_series;
+use dynlift::lifting::{Formulation, Goal, Prediction, Task};
+use dynlift::strength::StrengthDb;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Overrides of a task's optimisation settings.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct OptimisationOverrides {
+    /// Formulation: reduced (feet fixed exactly) or paper (all 10 DOF as splines).
+    #[arg(long, value_parser = ["reduced", "paper"])]
+    pub formulation: Option<String>,
+    /// Solver backend: sqp (default) or ipopt (needs a build with --features ipopt).
+    #[arg(long, value_parser = ["sqp", "ipopt"])]
+    pub backend: Option<String>,
+    /// B-spline control points per DOF (4–20).
+    #[arg(long)]
+    pub control_points: Option<usize>,
+    /// Time grid points (odd, 5–401).
+    #[arg(long)]
+    pub grid_points: Option<usize>,
+    /// Wall-time cap of each solve, s.
+    #[arg(long)]
+    pub max_time: Option<f64>,
+    /// Strength database: built-in name (default-male, static-male) or file.
+    #[arg(long)]
+    pub db: Option<String>,
+}
+
+/// Load a task file and apply overrides (re-checked as if they were in the file).
+pub fn load_task(path: &Path, o: &OptimisationOverrides) -> anyhow::Result<Task> {
+    let mut task = Task::from_file(path)?;
+    let opt = &mut task.optimisation;
+    if let Some(f) = &o.formulation {
+        opt.formulation = if f == "paper" {
+            Formulation::Paper
+        } else {
+            Formulation::Reduced
+        };
+    }
+    if let Some(b) = &o.backend {
+        opt.backend = b.clone();
+    }
+    if let Some(n) = o.control_points {
+        opt.control_points = n;
+    }
+    if let Some(n) = o.grid_points {
+        opt.grid_points = n;
+    }
+    if let Some(t) = o.max_time {
+        opt.max_time_s = t;
+    }
+    if let Some(db) = &o.db {
+        // A database named on the command line is relative to the working directory.
+        let p = PathBuf::from(db);
+        task.strength.database = if p.exists() {
+            std::fs::canonicalize(&p)
+                .with_context(|| format!("{}", p.display()))?
+                .display()
+                .to_string()
+        } else {
+            db.clone()
+        };
+    }
+    task.validate(&format!("{} (with command-line overrides)", path.display()))?;
+    Ok(task)
+}
+
+/// The static counterpart of the task's strength database, for comparison plots.
+pub fn static_db() -> Option<StrengthDb> {
+    StrengthDb::builtin("static-male").ok()
+}
+
+/// One-paragraph human summary of a prediction.
+pub fn describe_prediction(p: &Prediction) -> String {
+    let mut s = String::new();
+    let status = match &p.status {
+        dynlift::lifting::PredictionStatus::Feasible => {
+            "feasible (every constraint checked by dynlift)".to_string()
+        }
+        dynlift::lifting::PredictionStatus::ConvergedButViolated => {
+            let (f, v) = p.worst_violation();
+            format!(
+                "NOT feasible: the solver reported convergence but {} is violated by {v:.3e}",
+                f.name()
+            )
+        }
+        dynlift::lifting::PredictionStatus::Infeasible => {
+            let (f, v) = p.worst_violation();
+            format!(
+                "infeasible (solver: {}); largest violation: {} {v:.3e}",
+                p.solver_status,
+                f.name()
+            )
+        }
+        dynlift::lifting::PredictionStatus::Capped => {
+            format!("stopped at the iteration/time cap ({})", p.solver_status)
+        }
+        dynlift::lifting::PredictionStatus::Failed(why) => format!("solver failed: {why}"),
+    };
+    writeln!(s, "status: {status}").unwrap();
+    writeln!(
+        s,
+        "z = {:.3}; effort = {:.5} s; {} iterations, {:.1} ms ({}); {} variables, {} constraints",
+        p.z,
+        p.effort,
+        p.iterations,
+        p.solve_time_s * 1e3,
+        p.backend,
+        p.n_vars,
+        p.n_cons
+    )
+    .unwrap();
+    let viol: Vec<String> = p
+        .violations
+        .iter()
+        .map(|(f, v)| format!("{} {v:.1e}", f.name()))
+        .collect();
+    writeln!(
+        s,
+        "max violation per constraint family: {}",
+        viol.join(", ")
+    )
+    .unwrap();
+    if p.active_limits.is_empty() {
+        writeln!(s, "no strength limit is active").unwrap();
+    } else {
+        for a in &p.active_limits {
+            writeln!(
+                s,
+                "active limit: {} ({} limit) from {:.2} s to {:.2} s",
+                a.direction, a.limit, a.start_s, a.end_s
+            )
+            .unwrap();
+        }
+    }
+    if p.strength_out_of_range {
+        writeln!(
+            s,
+            "note: a strength surface was evaluated outside its valid range (clamped)"
+        )
+        .unwrap();
+    }
+    s
+}
+
+/// Write a prediction's files (CSV series, summary JSON, figures) into `dir`.
+pub fn write_prediction(
+    dir: &Path,
+    task: &Task,
+    p: &Prediction,
+    extra: Option<&serde_json::Value>,
+) -> anyhow::Result<Vec<PathBuf>> {
+    let problem = problem_for_task(task, Goal::Effort { z: p.z })?;
+    let n = (problem.n_points() - 1) * 4 + 1;
+    let series = time_series(&problem, &p.x, n, static_db().as_ref())?;
+    let mut files = write_series(dir, &series)?;
+    let summary = serde_json::json!({
+        "task": task,
+        "prediction": p,
+        "extra": extra,
+    });
+    let path = dir.join("summary.json");
+    write_json(&path, &summary)?;
+    files.push(path);
+    Ok(files)
+}

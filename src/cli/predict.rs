@@ -1,0 +1,60 @@
+//! `dynlift predict`: the effort-optimal lifting motion of a task at a given strength.
+
+use super::common::{describe_prediction, load_task, write_prediction, OptimisationOverrides};
+use dynlift::lifting::{predict, PredictOptions};
+use dynlift::strength::z_from_percentile;
+use std::path::PathBuf;
+
+/// Arguments of `dynlift predict`.
+#[derive(clap::Args, Debug)]
+pub struct PredictArgs {
+    /// Task file (TOML, docs/TASK_FORMAT.md).
+    task: PathBuf,
+    /// Strength z-score of the worker.
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        conflicts_with = "percentile",
+        required_unless_present = "percentile"
+    )]
+    z: Option<f64>,
+    /// Strength percentile of the worker (0–100, exclusive).
+    #[arg(long)]
+    percentile: Option<f64>,
+    /// Write motion.csv, torques.csv, ground.csv, summary.json and figures here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the result as one JSON object.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    overrides: OptimisationOverrides,
+}
+
+pub fn run(args: PredictArgs) -> anyhow::Result<()> {
+    let task = load_task(&args.task, &args.overrides)?;
+    let z = match (args.z, args.percentile) {
+        (Some(z), _) => dynlift::error::check_range("--z", "z", z, -3.0, 5.0, "")?,
+        (None, Some(p)) => z_from_percentile(p)?,
+        _ => unreachable!("clap requires --z or --percentile"),
+    };
+    let options = PredictOptions::from_task(&task)?;
+    let p = predict(&task, z, &options, None)?;
+    if let Some(dir) = &args.out {
+        write_prediction(dir, &task, &p, None)?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&p)?);
+    } else {
+        print!("{}", describe_prediction(&p));
+        if let Some(dir) = &args.out {
+            println!("files written to {}", dir.display());
+        }
+    }
+    if !p.is_feasible() {
+        // A solve that did not reach a feasible point is a result, not an error, but scripts
+        // must be able to tell: exit code 3.
+        std::process::exit(3);
+    }
+    Ok(())
+}

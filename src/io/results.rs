@@ -1,0 +1,121 @@
+//! Result files of a prediction (`motion.csv`, `torques.csv`, `ground.csv`, `summary.json`)
+//! and the atomic file writing every output goes through: a file is written under a temporary
+//! name in the same directory and renamed into place, so an interrupted run never leaves a
+//! half-written file.
+
+use crate::dynamics::JointState;
+use crate::error::{Error, Result};
+use crate::lifting::formulation::STRENGTH_JOINTS;
+use crate::lifting::predict::TimeSeries;
+use crate::model::Dof;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Write `contents` to `path` atomically (temporary file in the same directory + rename).
+pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+    if let Some(d) = dir {
+        std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
+    }
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    std::fs::write(&tmp, contents).map_err(|e| Error::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, e)
+    })
+}
+
+/// `motion.csv`: time and every DOF's coordinate, velocity and acceleration (the motion CSV
+/// format of docs/MODEL.md, readable by `dynlift inverse-dynamics`).
+pub fn format_motion(series: &TimeSeries) -> String {
+    let states: Vec<JointState<f64>> = (0..series.t.len())
+        .map(|i| JointState {
+            q: series.q[i],
+            qd: series.qd[i],
+            qdd: series.qdd[i],
+        })
+        .collect();
+    super::motion_csv::format_motion_csv(&series.t, &states)
+}
+
+/// `torques.csv`: time, each body joint's torque (model sign, N·m, GRF applied), the dynamic
+/// lower/upper limits at the prediction's z and the static ones (if a static database was
+/// given), and the global-DOF residuals.
+pub fn format_torques(series: &TimeSeries) -> String {
+    let mut out = String::from("time_s");
+    for d in Dof::BODY {
+        write!(out, ",{}_torque_nm", d.name()).unwrap();
+    }
+    for (d, _) in STRENGTH_JOINTS {
+        let n = d.name();
+        write!(out, ",{n}_dynamic_lower_nm,{n}_dynamic_upper_nm").unwrap();
+        if series.static_limits.is_some() {
+            write!(out, ",{n}_static_lower_nm,{n}_static_upper_nm").unwrap();
+        }
+    }
+    out.push_str(",residual_z_n,residual_y_n,residual_beta_nm\n");
+    for i in 0..series.t.len() {
+        write!(out, "{}", series.t[i]).unwrap();
+        for d in Dof::BODY {
+            write!(out, ",{}", series.tau[i][d.index()]).unwrap();
+        }
+        for k in 0..STRENGTH_JOINTS.len() {
+            let (lo, hi) = series.dynamic_limits[i][k];
+            write!(out, ",{lo},{hi}").unwrap();
+            if let Some(s) = &series.static_limits {
+                let (lo, hi) = s[i][k];
+                write!(out, ",{lo},{hi}").unwrap();
+            }
+        }
+        let tau = &series.tau[i];
+        writeln!(out, ",{},{},{}", tau[0], tau[1], tau[2]).unwrap();
+    }
+    out
+}
+
+/// `ground.csv`: time, GRF (horizontal, vertical, N), ZMP (forward of the ankle, m), the foot
+/// support region bounds (heel, toe, m) and whether the ZMP lies inside.
+pub fn format_ground(series: &TimeSeries) -> String {
+    let mut out = String::from(
+        "time_s,grf_horizontal_n,grf_vertical_n,zmp_m,fsr_heel_m,fsr_toe_m,zmp_inside_fsr\n",
+    );
+    let (heel, toe) = series.fsr;
+    for i in 0..series.t.len() {
+        let zmp = series.zmp[i];
+        let inside = zmp >= heel - 1e-9 && zmp <= toe + 1e-9 && series.grf[i][1] > 0.0;
+        writeln!(
+            out,
+            "{},{},{},{},{},{},{}",
+            series.t[i], series.grf[i][0], series.grf[i][1], zmp, heel, toe, inside
+        )
+        .unwrap();
+    }
+    out
+}
+
+/// Write the three CSV files of a prediction into `dir`; returns their paths.
+pub fn write_series(dir: &Path, series: &TimeSeries) -> Result<Vec<PathBuf>> {
+    let files = [
+        ("motion.csv", format_motion(series)),
+        ("torques.csv", format_torques(series)),
+        ("ground.csv", format_ground(series)),
+    ];
+    let mut paths = Vec::new();
+    for (name, text) in files {
+        let p = dir.join(name);
+        write_atomic(&p, text.as_bytes())?;
+        paths.push(p);
+    }
+    Ok(paths)
+}
+
+/// Serialise a value as pretty JSON and write it atomically.
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)
+        .map_err(|e| Error::Numerical(format!("cannot serialise {}: {e}", path.display())))?;
+    write_atomic(path, text.as_bytes())
+}
