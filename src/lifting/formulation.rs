@@ -254,6 +254,11 @@ impl LiftProblem {
         })
     }
 
+    /// Body weight, N (scale of the vertical-GRF row).
+    pub fn body_weight_n(&self) -> f64 {
+        self.body.mass_kg * crate::GRAVITY_M_S2
+    }
+
     /// Number of spline-driven DOF.
     pub fn n_spline_dofs(&self) -> usize {
         self.spline_dofs.len()
@@ -382,7 +387,8 @@ impl LiftProblem {
             r += 1;
         }
         out[r] = p.zmp;
-        out[r + 1] = p.grf[1];
+        // In body weights, so the row is scaled like the others.
+        out[r + 1] = p.grf[1] * (1.0 / self.body_weight_n());
         r += 2;
         for c in p.collision {
             out[r] = c;
@@ -412,7 +418,11 @@ impl LiftProblem {
             }
         }
         b.push((Family::Zmp, self.sole_ground[0][0], self.sole_ground[2][0]));
-        b.push((Family::VerticalGrf, MIN_VERTICAL_GRF_N, f64::INFINITY));
+        b.push((
+            Family::VerticalGrf,
+            MIN_VERTICAL_GRF_N / self.body_weight_n(),
+            f64::INFINITY,
+        ));
         for _ in 0..7 {
             b.push((Family::Collision, 0.0, f64::INFINITY));
         }

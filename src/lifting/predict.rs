@@ -138,7 +138,22 @@ pub fn solve_problem(
     x0: &[f64],
     options: &PredictOptions,
 ) -> Prediction {
-    let sol = solver::solve(problem, x0, &options.solver);
+    solve_problem_with(problem, x0, options, &solver::solve)
+}
+
+/// A function that solves an [`solver::Nlp`] (a backend, or a test double).
+pub type SolveFn<'a> =
+    dyn Fn(&mut dyn solver::Nlp, &[f64], &SolverSettings) -> solver::Solution + 'a;
+
+/// [`solve_problem`] with a given solve function: whatever it claims, the verdict comes from
+/// our own recomputation of every constraint at the point it returns.
+pub fn solve_problem_with(
+    problem: &mut LiftProblem,
+    x0: &[f64],
+    options: &PredictOptions,
+    solve: &SolveFn<'_>,
+) -> Prediction {
+    let sol = solve(problem, x0, &options.solver);
     let x = if sol.x.len() == x0.len() {
         sol.x.clone()
     } else {

@@ -154,6 +154,11 @@ pub struct SolverSettings {
     /// SQP only: solve every step QP in ℓ1-elastic mode, so an inconsistent linearisation
     /// never stops the solve and an infeasible problem ends as `LocallyInfeasible`. Default true.
     pub sqp_elastic_mode: bool,
+    /// SQP only: the initial BFGS Hessian is this times the identity. Default 0.3: on the
+    /// lifting problems 1.0 took ≈ 30 % more iterations to the same optimum (measured on the
+    /// example task at z = −0.5…2; 0.01–0.1 were faster still but fell into a worse local
+    /// optimum at one z).
+    pub sqp_initial_hessian_scale: f64,
     /// Ipopt only: extra options passed verbatim after ours (e.g. `("mu_strategy",
     /// Str("adaptive"))`). An option Ipopt rejects makes the solve `Failed`. Default none.
     pub ipopt_options: Vec<(String, OptionValue)>,
@@ -169,6 +174,7 @@ impl Default for SolverSettings {
             constraint_tolerance: 1e-6,
             verbose: false,
             sqp_elastic_mode: true,
+            sqp_initial_hessian_scale: 0.3,
             ipopt_options: Vec::new(),
         }
     }

@@ -147,6 +147,7 @@ pub(crate) fn solve(
         complementarity_tolerance: settings.tolerance,
         elastic_mode: settings.sqp_elastic_mode,
         qp_max_iterations: 5000,
+        initial_hessian_scale: settings.sqp_initial_hessian_scale,
         ..SqpOptions::default()
     };
     let options = Options {

@@ -1,0 +1,51 @@
+//! Motion prediction and percentile search on the bundled example task (subject 5 of the
+//! study): one effort-optimal solve from a cold start at a comfortably feasible z, one full
+//! evaluation with exact derivatives, and the direct minimum-z percentile search.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dynlift::lifting::formulation::problem_for_task;
+use dynlift::lifting::{predict, Goal, PredictOptions, Task};
+use dynlift::percentile::{find_percentile, Method, SearchSettings};
+use dynlift::solver::Nlp;
+use std::hint::black_box;
+use std::path::Path;
+
+fn task() -> Task {
+    Task::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml"))
+        .expect("example task")
+}
+
+fn bench(c: &mut Criterion) {
+    let task = task();
+    let options = PredictOptions::from_task(&task).expect("options");
+    let p = predict(&task, 1.0, &options, None).expect("solve");
+    eprintln!(
+        "predict z=1: {:?}, {} iterations, {} evaluations, {} variables, {} constraints",
+        p.status, p.iterations, p.evaluations, p.n_vars, p.n_cons
+    );
+    c.bench_function("predict_cold_z1", |b| {
+        b.iter(|| predict(black_box(&task), 1.0, &options, None).expect("solve"))
+    });
+    let mut problem = problem_for_task(&task, Goal::Effort { z: 1.0 }).expect("problem");
+    let mut x = problem.initial_guess(1.0);
+    let mut grad = vec![0.0; x.len()];
+    let mut k = 0u64;
+    c.bench_function("evaluation_with_derivatives", |b| {
+        b.iter(|| {
+            // A new x each time so the cache never answers.
+            k += 1;
+            x[0] += 1e-12 * (k as f64);
+            problem.gradient(black_box(&x), &mut grad);
+        })
+    });
+    let settings = SearchSettings::for_task(&task, Method::Direct).expect("settings");
+    let mut group = c.benchmark_group("percentile");
+    group.sample_size(20);
+    group.bench_function("direct", |b| {
+        b.iter(|| find_percentile(black_box(&task), &settings).expect("search"))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,162 @@
+//! The motion-prediction optimisation: exact derivatives, our own feasibility verdict, the
+//! physics at the optimum against the independent recursive Lagrangian, and bad tasks.
+
+use dynlift::dynamics::recursive_lagrangian::inverse_dynamics_rl;
+use dynlift::lifting::formulation::problem_for_task;
+use dynlift::lifting::predict::{solve_problem_with, PredictionStatus};
+use dynlift::lifting::{predict, Formulation, Goal, PredictOptions, Task};
+use dynlift::solver::{check_derivatives, Backend, Nlp, Solution, SolveStatus, SolverSettings};
+use std::path::Path;
+
+fn example() -> Task {
+    Task::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml")).unwrap()
+}
+
+#[test]
+fn jacobians_match_finite_differences_for_both_formulations_and_goals() {
+    for formulation in [Formulation::Reduced, Formulation::Paper] {
+        for goal in [Goal::Effort { z: 0.7 }, Goal::MinZ] {
+            let mut task = example();
+            task.optimisation.formulation = formulation;
+            let mut p = problem_for_task(&task, goal).unwrap();
+            // An interior point (no strength surface at the edge of its range, where it is
+            // clamped and not differentiable).
+            let mut x = p.initial_guess(0.7);
+            for (i, v) in x.iter_mut().enumerate() {
+                *v += 0.03 * ((i as f64) * 1.7).sin();
+            }
+            let c = check_derivatives(&mut p, &x, 1e-6);
+            assert!(c.entries_outside_structure.is_empty(), "{c:?}");
+            assert!(
+                c.max_gradient_rel_error < 1e-5,
+                "{formulation:?} {goal:?}: {c:?}"
+            );
+            assert!(
+                c.max_jacobian_rel_error < 1e-5,
+                "{formulation:?} {goal:?}: {c:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_solver_that_claims_convergence_at_a_violating_point_is_not_believed() {
+    let task = example();
+    let mut problem = problem_for_task(&task, Goal::Effort { z: 1.0 }).unwrap();
+    let x0 = problem.initial_guess(1.0);
+    // Perturb the start so the hand targets are missed, then "solve" by returning it.
+    let bad: Vec<f64> = x0.iter().map(|v| v + 0.2).collect();
+    let liar = |_nlp: &mut dyn Nlp, x: &[f64], _s: &SolverSettings| Solution {
+        status: SolveStatus::Converged,
+        backend_status: "converged (a lie)".into(),
+        backend: Backend::Sqp,
+        x: x.to_vec(),
+        objective: 0.0,
+        constraint_multipliers: None,
+        bound_multipliers: None,
+        iterations: 1,
+        evaluations: 1,
+        solve_time_s: 0.0,
+        max_constraint_violation: 0.0,
+    };
+    let options = PredictOptions::from_task(&task).unwrap();
+    let p = solve_problem_with(&mut problem, &bad, &options, &liar);
+    assert_eq!(p.status, PredictionStatus::ConvergedButViolated);
+    assert!(!p.is_feasible());
+    assert!(p.worst_violation().1 > 1e-3);
+    // A liar returning NaN is caught too.
+    let nan = |nlp: &mut dyn Nlp, x: &[f64], s: &SolverSettings| Solution {
+        x: vec![f64::NAN; x.len()],
+        ..liar(nlp, x, s)
+    };
+    let p = solve_problem_with(&mut problem, &x0, &options, &nan);
+    assert!(!p.is_feasible());
+}
+
+#[test]
+fn the_optimum_is_feasible_and_its_torques_agree_with_the_recursive_lagrangian() {
+    let task = example();
+    let options = PredictOptions::from_task(&task).unwrap();
+    let p = predict(&task, 1.0, &options, None).unwrap();
+    assert_eq!(p.status, PredictionStatus::Feasible, "{p:?}");
+    for (family, v) in &p.violations {
+        assert!(*v <= 1e-5, "{family:?} violated by {v}");
+    }
+    let problem = problem_for_task(&task, Goal::Effort { z: 1.0 }).unwrap();
+    let points = problem.evaluate_points(&p.x);
+    let box_kg = task.box_mass_kg();
+    for q in &points {
+        let rl = inverse_dynamics_rl(&problem.model, &q.state, box_kg);
+        for i in 0..10 {
+            let scale = 1.0 + q.tau[i].abs();
+            assert!(
+                (rl.tau[i] - q.tau[i]).abs() <= 1e-8 * scale,
+                "DOF {i}: {} vs {}",
+                rl.tau[i],
+                q.tau[i]
+            );
+        }
+        // Balanced: the global DOF need no actuator.
+        for i in 0..3 {
+            assert!(q.tau[i].abs() < 1e-8, "residual {i}: {}", q.tau[i]);
+        }
+        // Hip and spine carry equal and opposite torques (spine, hip and β share a point).
+        assert!((q.tau[3] + q.tau[6]).abs() < 1e-8);
+    }
+    // Hands on their targets, velocities zero at both ends.
+    let first = &points[0];
+    let last = points.last().unwrap();
+    assert!((first.hand[0] - task.lift.hand_start.z_m).abs() < 1e-6);
+    assert!((first.hand[1] - task.lift.hand_start.y_m).abs() < 1e-6);
+    assert!((last.hand[0] - task.lift.hand_end.z_m).abs() < 1e-6);
+    assert!((last.hand[1] - task.lift.hand_end.y_m).abs() < 1e-6);
+    for v in first.state.qd.iter().chain(&last.state.qd) {
+        assert!(v.abs() < 1e-9);
+    }
+}
+
+#[test]
+fn a_warm_start_from_the_optimum_converges_at_once() {
+    let task = example();
+    let options = PredictOptions::from_task(&task).unwrap();
+    let p = predict(&task, 1.0, &options, None).unwrap();
+    let q = predict(&task, 1.0, &options, Some(&p.x)).unwrap();
+    assert!(q.is_feasible());
+    assert!(q.iterations <= 3, "{} iterations", q.iterations);
+    assert!((q.effort - p.effort).abs() < 1e-6 * p.effort);
+}
+
+#[test]
+fn bad_tasks_are_refused_before_any_solve_naming_the_field() {
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml"))
+            .unwrap();
+    let cases = [
+        ("duration_s = 1.44", "duration_s = 0.0", "lift.duration_s"),
+        ("weight_n = 233.73", "weight_n = -5.0", "box.weight_n"),
+        ("weight_n = 233.73", "weight_n = 5000.0", "box.weight_n"),
+        (
+            "hand_end = { z_m = 0.417, y_m = 1.088 }",
+            "hand_end = { z_m = 1.4, y_m = 2.4 }",
+            "lift.hand_end",
+        ),
+        ("stature_m = 1.808", "stature_m = 3.0", "stature_m"),
+        (
+            "[strength]",
+            "[postures.start]\nknee_deg = 200.0\n\n[strength]",
+            "postures.start.knee_deg",
+        ),
+        ("[strength]", "[strength]\nspeed = 3", "toml"),
+    ];
+    for (from, to, field) in cases {
+        assert!(text.contains(from), "fixture changed: {from}");
+        let bad = text.replacen(from, to, 1);
+        let err = Task::from_toml_str(&bad, "bad.toml").unwrap_err();
+        assert!(err.is_input(), "{err}");
+        let msg = err.to_string();
+        assert!(
+            msg.contains("bad.toml") && msg.contains(field),
+            "{field}: {msg}"
+        );
+    }
+}
