@@ -1,4 +1,5 @@
-//! Posture: joint angles from motion-capture markers (posture prediction from hand positions
-//! comes beside it later).
+//! Posture: joint angles from motion-capture markers ([`markers`]) and posture prediction from
+//! hand positions without motion capture ([`predict`]).
 
 pub mod markers;
+pub mod predict;
