@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod model;
+mod posture;
 mod strength;
 
 /// dynlift: dynamic-strength lifting analysis (Xiang et al. 2019).
@@ -22,6 +23,8 @@ enum Command {
     InverseDynamics(model::InverseDynamicsArgs),
     /// Dynamic joint strength: show, plot, fit, z ↔ percentile.
     Strength(strength::StrengthArgs),
+    /// Postures: predict from hand positions, or import from motion-capture markers.
+    Posture(posture::PostureArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -31,6 +34,7 @@ pub fn run() -> anyhow::Result<()> {
         Some(Command::Model(args)) => model::run_model(args),
         Some(Command::InverseDynamics(args)) => model::run_inverse_dynamics(args),
         Some(Command::Strength(args)) => strength::run(args),
+        Some(Command::Posture(args)) => posture::run(args),
         None => {
             // The default job (the bundled study) is wired in once the percentile search exists.
             Cli::parse_from(["dynlift", "--help"]);

@@ -9,6 +9,7 @@
 pub mod angles;
 pub mod c3d;
 pub mod events;
+pub mod export;
 pub mod filter;
 pub mod gaps;
 pub mod import;
@@ -23,6 +24,7 @@ pub use angles::{
     joint_angles_from_markers, MarkerModelConstants, PlanarLandmarks, PostureFromMarkers,
 };
 pub use events::{detect_lift_events, EventSettings, LiftEvents};
+pub use export::{motion_csv_coordinates, task_skeleton_toml, TaskSkeletonInputs};
 pub use filter::ZeroLagButterworth;
 pub use gaps::{fill_gaps, GapFill};
 pub use import::{

@@ -1,0 +1,493 @@
+//! `dynlift posture predict` and `dynlift posture from-markers`: parse, call the library, print.
+
+use anyhow::Context;
+use dynlift::error::check_range;
+use dynlift::model::{Model, SubjectSpec};
+use dynlift::posture::markers::{
+    export::hand_for_task, import_trial, motion_csv_coordinates, task_skeleton_toml, EventRequest,
+    EventSettings, ImportOptions, ImportedTrial, LengthUnit, MarkerFormat, MarkerMap,
+    MarkerModelConstants, Side, TaskSkeletonInputs,
+};
+use dynlift::posture::predict::{predict_posture_with, PostureOptions, Strategy};
+use dynlift::Error;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+/// Arguments of `dynlift posture`.
+#[derive(clap::Args, Debug)]
+pub struct PostureArgs {
+    #[command(subcommand)]
+    command: PostureCommand,
+}
+
+#[derive(clap::Subcommand, Debug)]
+enum PostureCommand {
+    /// Predict a statically balanced posture with the hands at a target (no motion capture).
+    Predict(PredictArgs),
+    /// Joint angles, events and a task skeleton from a motion-capture marker file.
+    FromMarkers(Box<FromMarkersArgs>),
+}
+
+/// How the person reaches the target.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum StrategyArg {
+    /// Large ankle dorsiflexion and knee flexion, small spine flexion.
+    Squat,
+    /// Large spine and hip flexion, knees nearly straight.
+    Stoop,
+    /// Between squat and stoop.
+    Mixed,
+    /// Standing upright (e.g. the box at a table).
+    Upright,
+}
+
+#[derive(clap::Args, Debug)]
+struct PredictArgs {
+    /// Stature, m (1.2–2.3).
+    #[arg(long, allow_negative_numbers = true)]
+    stature: f64,
+    /// Body mass, kg (30–250).
+    #[arg(long, allow_negative_numbers = true)]
+    mass: f64,
+    /// Hand (grip centre) target: `y=HEIGHT,z=FORWARD` in m (height above the ground, distance
+    /// in front of the ankle), e.g. `y=0.07,z=0.42`.
+    #[arg(long)]
+    hand: String,
+    /// Posture strategy.
+    #[arg(long, value_enum)]
+    strategy: StrategyArg,
+    /// Weight of the box held at the hands, N (0–1000).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    box_weight: f64,
+    /// Front-to-back box size, m (collision radius = depth/2).
+    #[arg(long, default_value_t = 0.30, allow_negative_numbers = true)]
+    box_depth: f64,
+    /// Print the prediction as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::Args, Debug)]
+struct FromMarkersArgs {
+    /// Marker file (C3D, OpenSim TRC or OptiTrack Motive CSV).
+    file: PathBuf,
+    /// File format (default: from the extension).
+    #[arg(long, value_parser = ["c3d", "trc", "motive-csv"])]
+    format: Option<String>,
+    /// Marker map (TOML: landmark = marker name(s)) over the default names.
+    #[arg(long)]
+    markers: Option<PathBuf>,
+    /// Body side whose markers are used.
+    #[arg(long, value_parser = ["right", "left"], default_value = "right")]
+    side: String,
+    /// Length unit of the file, overriding its header (m, cm, mm).
+    #[arg(long)]
+    units: Option<String>,
+    /// Event frames as the file numbers them: `start=N,end=M[,mid=K]`.
+    #[arg(long, conflicts_with = "events")]
+    frames: Option<String>,
+    /// Detect the lift's start, mid and end from the wrist (`auto`).
+    #[arg(long, value_parser = ["auto"])]
+    events: Option<String>,
+    /// Write the coordinates as a motion CSV (readable by `dynlift inverse-dynamics`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Write a task file skeleton (needs --stature and --mass; events default to auto).
+    #[arg(long, requires_all = ["stature", "mass"])]
+    task_out: Option<PathBuf>,
+    /// Stature, m (default: estimated from the markers' leg length).
+    #[arg(long, allow_negative_numbers = true)]
+    stature: Option<f64>,
+    /// Body mass, kg (only written to the task file).
+    #[arg(long, allow_negative_numbers = true)]
+    mass: Option<f64>,
+    /// Box weight for the task file, N.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    box_weight: f64,
+    /// Box depth for the task file, m.
+    #[arg(long, default_value_t = 0.30, allow_negative_numbers = true)]
+    box_depth: f64,
+    /// Print the result as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(args: PostureArgs) -> anyhow::Result<()> {
+    match args.command {
+        PostureCommand::Predict(a) => run_predict(a),
+        PostureCommand::FromMarkers(a) => run_from_markers(*a),
+    }
+}
+
+/// Parse `key=value,key=value` into pairs; `flag` names the option in errors.
+fn parse_pairs(text: &str, flag: &str, keys: &[&str]) -> dynlift::Result<Vec<(String, String)>> {
+    let mut out: Vec<(String, String)> = Vec::new();
+    for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let Some((k, v)) = part.split_once('=') else {
+            return Err(Error::input(
+                "command line",
+                flag,
+                format!("{part:?} is not KEY=VALUE (keys: {})", keys.join(", ")),
+            ));
+        };
+        let k = k.trim().to_ascii_lowercase();
+        if !keys.contains(&k.as_str()) {
+            return Err(Error::input(
+                "command line",
+                flag,
+                format!("unknown key {k:?}; allowed: {}", keys.join(", ")),
+            ));
+        }
+        if out.iter().any(|(have, _)| *have == k) {
+            return Err(Error::input(
+                "command line",
+                flag,
+                format!("{k} given twice"),
+            ));
+        }
+        out.push((k, v.trim().to_string()));
+    }
+    Ok(out)
+}
+
+fn parse_hand(text: &str) -> dynlift::Result<[f64; 2]> {
+    let pairs = parse_pairs(text, "--hand", &["y", "z"])?;
+    let get = |key: &str| -> dynlift::Result<f64> {
+        let v = pairs.iter().find(|(k, _)| k == key).ok_or_else(|| {
+            Error::input(
+                "command line",
+                "--hand",
+                format!("{key} is missing; give y=HEIGHT,z=FORWARD in m"),
+            )
+        })?;
+        v.1.parse::<f64>().map_err(|_| {
+            Error::input(
+                "command line",
+                "--hand",
+                format!("{key}={} is not a number", v.1),
+            )
+        })
+    };
+    Ok([get("z")?, get("y")?])
+}
+
+fn subject_model(stature: f64, mass: f64) -> anyhow::Result<Model> {
+    let spec = SubjectSpec::male(stature, mass);
+    spec.validate("command line (--stature, --mass)")?;
+    Ok(Model::new(&spec)?)
+}
+
+fn run_predict(a: PredictArgs) -> anyhow::Result<()> {
+    let model = subject_model(a.stature, a.mass)?;
+    let hand = parse_hand(&a.hand)?;
+    check_range(
+        "command line",
+        "--box-weight",
+        a.box_weight,
+        0.0,
+        1000.0,
+        "N",
+    )?;
+    check_range("command line", "--box-depth", a.box_depth, 0.0, 1.0, "m")?;
+    let strategy = match a.strategy {
+        StrategyArg::Squat => Strategy::Squat,
+        StrategyArg::Stoop => Strategy::Stoop,
+        StrategyArg::Mixed => Strategy::Mixed,
+        StrategyArg::Upright => Strategy::Upright,
+    };
+    let options = PostureOptions {
+        box_depth_m: a.box_depth,
+        ..PostureOptions::default()
+    };
+    let p = predict_posture_with(&model, hand, strategy, a.box_weight, &options)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&p)?);
+        return Ok(());
+    }
+    let mut o = String::new();
+    writeln!(
+        o,
+        "Posture ({}) for hand target z = {:.3} m, y = {:.3} m, box {:.1} N; stature {:.3} m, mass {:.1} kg",
+        strategy.name(),
+        hand[0],
+        hand[1],
+        a.box_weight,
+        a.stature,
+        a.mass
+    )?;
+    writeln!(
+        o,
+        "  {:<9} {:>10} {:>12} {:>14}",
+        "joint", "model deg", "flexion deg", "torque N·m"
+    )?;
+    let names = ["spine", "shoulder", "elbow", "hip", "knee", "ankle"];
+    for (j, name) in names.iter().enumerate() {
+        writeln!(
+            o,
+            "  {:<9} {:>10.2} {:>12.2} {:>14.1}",
+            name,
+            p.q[j].to_degrees(),
+            p.flexion_deg[j],
+            p.joint_torques_n_m[j]
+        )?;
+    }
+    writeln!(
+        o,
+        "  (flexion: anatomical, ankle = dorsiflexion; torques model sign, both sides)"
+    )?;
+    writeln!(
+        o,
+        "Trunk inclination {:.1}° from vertical; hand at z = {:.4} m, y = {:.4} m",
+        p.trunk_inclination_deg, p.hand[0], p.hand[1]
+    )?;
+    writeln!(
+        o,
+        "Static ZMP z = {:.4} m, foot support {:.4} … {:.4} m ({:.3} m inside); nearest collision circle {} ({:.3} m clear)",
+        p.zmp_z_m,
+        p.fsr.0,
+        p.fsr.1,
+        p.checks.zmp_inside_m,
+        p.checks.nearest_circle,
+        p.checks.collision_clearance_m
+    )?;
+    writeln!(
+        o,
+        "Objective {:.4} (deviation {:.4} + effort {:.4}); start {} of {} ({} feasible), {}",
+        p.objective,
+        p.deviation,
+        p.effort,
+        p.start_index + 1,
+        p.starts_tried,
+        p.starts_feasible,
+        p.status
+    )?;
+    writeln!(o, "\nAs a task-file posture table (degrees, model sign):")?;
+    for (name, q) in names.iter().zip(p.q) {
+        writeln!(o, "{name}_deg = {:.2}", q.to_degrees())?;
+    }
+    print!("{o}");
+    Ok(())
+}
+
+fn parse_frames(text: &str) -> dynlift::Result<EventRequest> {
+    let pairs = parse_pairs(text, "--frames", &["start", "mid", "end"])?;
+    let get = |key: &str| -> dynlift::Result<Option<i64>> {
+        pairs
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| {
+                v.parse::<i64>().map_err(|_| {
+                    Error::input(
+                        "command line",
+                        "--frames",
+                        format!("{key}={v} is not a whole frame number"),
+                    )
+                })
+            })
+            .transpose()
+    };
+    let need = |key: &str, v: Option<i64>| {
+        v.ok_or_else(|| {
+            Error::input(
+                "command line",
+                "--frames",
+                format!("{key} is missing; give start=N,end=M[,mid=K]"),
+            )
+        })
+    };
+    Ok(EventRequest::Frames {
+        start: need("start", get("start")?)?,
+        mid: get("mid")?,
+        end: need("end", get("end")?)?,
+    })
+}
+
+fn import(a: &FromMarkersArgs, model: &Model) -> anyhow::Result<ImportedTrial> {
+    let side = if a.side == "left" {
+        Side::Left
+    } else {
+        Side::Right
+    };
+    let mut options = ImportOptions::new(MarkerModelConstants::from_model(model));
+    options.side = side;
+    options.format = a.format.as_deref().and_then(MarkerFormat::parse);
+    if let Some(u) = &a.units {
+        options.units = Some(LengthUnit::parse(u).ok_or_else(|| {
+            Error::input(
+                "command line",
+                "--units",
+                format!("unknown unit {u:?}; allowed: m, cm, mm"),
+            )
+        })?);
+    }
+    if let Some(path) = &a.markers {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        options.marker_map = Some(MarkerMap::from_toml(
+            &text,
+            &path.display().to_string(),
+            side,
+        )?);
+    }
+    options.events = match (&a.frames, &a.events) {
+        (Some(f), _) => parse_frames(f)?,
+        (None, Some(_)) => EventRequest::Auto(EventSettings::default()),
+        (None, None) if a.task_out.is_some() => EventRequest::Auto(EventSettings::default()),
+        (None, None) => EventRequest::None,
+    };
+    Ok(import_trial(&a.file, &options)?)
+}
+
+fn run_from_markers(a: FromMarkersArgs) -> anyhow::Result<()> {
+    // Mass does not enter the kinematics; it is only written to the task file.
+    let mass = a.mass.unwrap_or(75.0);
+    let (trial, model, stature_note) = match a.stature {
+        Some(s) => {
+            let model = subject_model(s, mass)?;
+            (import(&a, &model)?, model, "given")
+        }
+        None => {
+            // Two passes: a provisional model, then the stature whose hip height matches the
+            // markers' leg length.
+            let provisional = subject_model(1.75, mass)?;
+            let first = import(&a, &provisional)?;
+            let est = first
+                .segment_lengths
+                .hip_height_m()
+                .map(|h| h * 1.75 / provisional.hip_height_m)
+                .unwrap_or(1.75)
+                .clamp(1.2, 2.3);
+            let model = subject_model(est, mass)?;
+            (import(&a, &model)?, model, "estimated from the markers")
+        }
+    };
+    if let Some(path) = &a.out {
+        std::fs::write(path, motion_csv_coordinates(&trial)).map_err(|e| Error::io(path, e))?;
+    }
+    let mut task_written = None;
+    if let Some(path) = &a.task_out {
+        let events = trial
+            .events
+            .as_ref()
+            .context("no lift events for the task file")?;
+        check_range(
+            "command line",
+            "--box-weight",
+            a.box_weight,
+            0.0,
+            1000.0,
+            "N",
+        )?;
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "task".into());
+        let text = task_skeleton_toml(
+            &trial,
+            events,
+            &TaskSkeletonInputs {
+                name,
+                subject: model.subject,
+                box_weight_n: a.box_weight,
+                box_depth_m: a.box_depth,
+            },
+        )?;
+        std::fs::write(path, text).map_err(|e| Error::io(path, e))?;
+        task_written = Some(path.display().to_string());
+    }
+    let at = |i: usize| {
+        let p = &trial.postures[i];
+        serde_json::json!({
+            "frame": trial.first_frame + i as i64,
+            "time_s": trial.times_s[i],
+            "coordinates": p.q,
+            "hand_m": hand_for_task(&trial, i),
+            "angles_deg": dynlift::lifting::task::POSTURE_JOINTS
+                .iter()
+                .map(|d| (d.name().to_string(), p.q[d.index()].to_degrees()))
+                .collect::<std::collections::BTreeMap<_, _>>(),
+        })
+    };
+    if a.json {
+        let events = trial.events.as_ref().map(
+            |e| serde_json::json!({ "start": at(e.start), "mid": at(e.mid), "end": at(e.end) }),
+        );
+        let v = serde_json::json!({
+            "source": trial.source,
+            "format": trial.format,
+            "rate_hz": trial.rate_hz,
+            "frames": trial.times_s.len(),
+            "first_frame": trial.first_frame,
+            "file_units": trial.file_units.symbol(),
+            "stature_m": model.subject.stature_m,
+            "stature_source": stature_note,
+            "markers_used": trial.markers_used.iter().map(|(l, n)| (l.key().to_string(), n.clone())).collect::<std::collections::BTreeMap<_, _>>(),
+            "up": trial.frame.up,
+            "forward": trial.frame.forward,
+            "events": events,
+            "segment_lengths_m": serde_json::to_value(trial.segment_lengths)?,
+            "gaps_filled": trial.gaps_filled.len(),
+            "warnings": trial.warnings,
+            "motion_csv": a.out.as_ref().map(|p| p.display().to_string()),
+            "task_file": task_written,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(());
+    }
+    let mut o = String::new();
+    writeln!(
+        o,
+        "{}: {:?}, {} frames at {} Hz (first frame {}), file units {}",
+        trial.source,
+        trial.format,
+        trial.times_s.len(),
+        trial.rate_hz,
+        trial.first_frame,
+        trial.file_units.symbol()
+    )?;
+    writeln!(
+        o,
+        "Stature {:.3} m ({stature_note}); markers: {}",
+        model.subject.stature_m,
+        trial
+            .markers_used
+            .iter()
+            .map(|(l, n)| format!("{}={n}", l.key()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )?;
+    if let Some(e) = &trial.events {
+        writeln!(
+            o,
+            "  {:<6} {:>6} {:>8} {:>8} {:>8}  angles deg (spine shoulder elbow hip knee ankle)",
+            "event", "frame", "t s", "hand z", "hand y"
+        )?;
+        for (name, i) in [("start", e.start), ("mid", e.mid), ("end", e.end)] {
+            let h = hand_for_task(&trial, i);
+            let q = &trial.postures[i].q;
+            writeln!(
+                o,
+                "  {:<6} {:>6} {:>8.3} {:>8.3} {:>8.3}  {}",
+                name,
+                trial.first_frame + i as i64,
+                trial.times_s[i],
+                h[0],
+                h[1],
+                (3..9)
+                    .map(|k| format!("{:7.2}", q[k].to_degrees()))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            )?;
+        }
+    }
+    for w in &trial.warnings {
+        writeln!(o, "warning: {w}")?;
+    }
+    if let Some(p) = &a.out {
+        writeln!(o, "wrote {}", p.display())?;
+    }
+    if let Some(p) = &task_written {
+        writeln!(o, "wrote {p}")?;
+    }
+    print!("{o}");
+    Ok(())
+}
