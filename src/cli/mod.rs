@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 mod common;
 mod model;
 mod percentile;
+mod posture;
 mod predict;
 mod strength;
 mod study;
@@ -36,6 +37,8 @@ enum Command {
     Capable(percentile::CapableArgs),
     /// Run the percentile search on every task file of a directory (the bundled study by default).
     Study(study::StudyArgs),
+    /// Postures: predict from hand positions, or import from motion-capture markers.
+    Posture(posture::PostureArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -50,6 +53,7 @@ pub fn run() -> anyhow::Result<()> {
         Some(Command::MaxWeight(args)) => percentile::run_max_weight(args),
         Some(Command::Capable(args)) => percentile::run_capable(args),
         Some(Command::Study(args)) => study::run(args),
+        Some(Command::Posture(args)) => posture::run(args),
         // With no arguments: the bundled study, written into dynlift-out/.
         None => study::run(study::StudyArgs::default()),
     }
