@@ -18,6 +18,9 @@ use crate::strength::{percentile_from_z, StrengthJoint};
 use serde::Serialize;
 use std::time::Instant;
 
+/// Iteration cap of the effort solve exactly at z* (see `Search::effort_at`).
+pub const EFFORT_AT_Z_STAR_ITERATIONS: usize = 15;
+
 /// How to search for z*.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -258,13 +261,22 @@ impl Search<'_> {
     }
 
     /// The effort-optimal motion at z*, warm-started from the minimum-z point. At z* the
-    /// feasible set can be a single point, where the effort solve may stall; it is then tried
-    /// at z* + 0.002 and z* + 0.01 (the prediction says which z it is for).
+    /// feasible set shrinks towards a point and the effort solve is ill-posed (measured: it
+    /// stalls or runs to the iteration cap), so it is given at most
+    /// [`EFFORT_AT_Z_STAR_ITERATIONS`] iterations, and then tried at z* + 0.002 and
+    /// z* + 0.01; the prediction says which z it is for.
     fn effort_at(&mut self, z: f64, min_z_x: &[f64]) -> Result<Option<Prediction>> {
         let warm = &min_z_x[..min_z_x.len() - 1];
         let mut last = None;
         for dz in [0.0, 0.002, 0.01] {
-            let p = self.solve_at(z + dz, Some(warm))?;
+            let saved = self.settings.predict.solver.max_iterations;
+            let mut settings = self.settings.clone();
+            if dz == 0.0 {
+                settings.predict.solver.max_iterations = saved.min(EFFORT_AT_Z_STAR_ITERATIONS);
+            }
+            let mut problem = problem_for_task(self.task, Goal::Effort { z: z + dz })?;
+            self.solves += 1;
+            let p = solve_problem(&mut problem, warm, &settings.predict);
             if p.is_feasible() {
                 return Ok(Some(p));
             }
