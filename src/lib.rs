@@ -13,6 +13,7 @@ pub mod model;
 pub mod motion;
 pub mod niosh;
 pub mod posture;
+pub mod report;
 pub mod solver;
 pub mod strength;
 

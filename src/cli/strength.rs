@@ -85,8 +85,8 @@ struct PlotArgs {
     /// Output directory (created if missing).
     #[arg(long)]
     out: PathBuf,
-    /// TTF/OTF font for the PNG text (default: DejaVu Sans under /usr/share/fonts, or
-    /// $DYNLIFT_FONT). Without a font only SVG is written.
+    /// TTF/OTF font for the figure text (default: $DYNLIFT_FONT, else the bundled DejaVu
+    /// Sans).
     #[arg(long)]
     font: Option<PathBuf>,
 }
@@ -403,21 +403,11 @@ fn plot(a: PlotArgs) -> anyhow::Result<()> {
     let db = load_db(&a.common.db)?;
     let body = body_of(&a.common, &db)?;
     std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, e))?;
-    let font = a
-        .font
-        .clone()
-        .or_else(|| std::env::var_os("DYNLIFT_FONT").map(PathBuf::from))
-        .or_else(strength::plot::find_system_font);
-    let font_bytes = match &font {
+    let font_bytes = match &a.font {
         Some(p) => Some(std::fs::read(p).map_err(|e| Error::io(p, e))?),
-        None => {
-            eprintln!(
-                "dynlift: no font found (use --font FILE.ttf or $DYNLIFT_FONT): writing SVG only"
-            );
-            None
-        }
+        None => None,
     };
-    let written = strength::plot::plot_database(&db, &body, &a.out, font_bytes)?;
+    let written = dynlift::report::strength_plot::plot_database(&db, &body, &a.out, font_bytes)?;
     for f in written {
         println!("wrote {}", f.display());
     }

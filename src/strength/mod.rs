@@ -17,7 +17,9 @@
 mod db;
 mod fit;
 mod normal;
-pub mod plot;
+/// Moved to [`crate::report::strength_plot`] (the science modules know no files); this alias
+/// keeps old paths compiling.
+pub use crate::report::strength_plot as plot;
 pub mod source;
 mod surface;
 

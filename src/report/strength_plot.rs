@@ -1,16 +1,17 @@
-//! Plots of a database's surfaces: for each joint and direction a heat map of peak torque over
-//! the valid (angle, velocity) range and torque–angle slices at fixed velocities, as SVG and
-//! PNG. Text is laid out with `ab_glyph` from a TTF/OTF font the caller supplies (e.g. DejaVu
-//! Sans from /usr/share/fonts), so no system font library is needed.
+//! Plots of a strength database's surfaces: for each joint and direction a heat map of peak
+//! torque over the valid (angle, velocity) range and torque–angle slices at fixed velocities,
+//! as SVG and PNG. Text uses the bundled font (see [`super::font`]) unless the caller gives one.
+//! (Moved here from `strength::plot`: the science modules know no files; `report` draws.)
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{BodySize, StrengthDb};
-use crate::{Error, Result, GRAVITY_M_S2};
+use super::font;
+use super::render::{write_svg_png, Figure};
+use crate::strength::{BodySize, DirectionStrength, StrengthDb};
+use crate::{Result, GRAVITY_M_S2};
 
 const FONT_CANDIDATES: [&str; 4] = [
     "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
@@ -19,30 +20,13 @@ const FONT_CANDIDATES: [&str; 4] = [
     "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
 ];
 
-/// A sans-serif font file on this machine, if one of the usual paths exists.
+/// A sans-serif font file on this machine, if one of the usual paths exists. Plotting no
+/// longer needs one (the font is bundled); kept for callers that want a system font.
 pub fn find_system_font() -> Option<PathBuf> {
     FONT_CANDIDATES
         .iter()
         .map(PathBuf::from)
         .find(|p| p.is_file())
-}
-
-static FONT: OnceLock<bool> = OnceLock::new();
-
-fn register(font: Vec<u8>) -> Result<()> {
-    let ok = *FONT.get_or_init(|| {
-        let bytes: &'static [u8] = Box::leak(font.into_boxed_slice());
-        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
-    });
-    if ok {
-        Ok(())
-    } else {
-        Err(Error::input(
-            "--font",
-            "font",
-            "not a valid TTF/OTF font file",
-        ))
-    }
 }
 
 fn colour(t: f64) -> RGBColor {
@@ -63,52 +47,50 @@ fn colour(t: f64) -> RGBColor {
     RGBColor(mix(0), mix(1), mix(2))
 }
 
-/// Write `<joint>_<direction>.svg` (and `.png` when a font is given) for every entry of `db`
-/// into `out_dir`, for `body`, z = 0. Returns the files written. `font` is the bytes of a
-/// TTF/OTF font; plotting needs one for its text.
+/// Write `<joint>_<direction>.svg` and `.png` for every entry of `db` into `out_dir`, for
+/// `body`, z = 0. Returns the files written. `font` is the bytes of a TTF/OTF font that
+/// replaces the default (bundled DejaVu Sans, or `$DYNLIFT_FONT`); `None` keeps the default.
 pub fn plot_database(
     db: &StrengthDb,
     body: &BodySize,
     out_dir: &Path,
     font: Option<Vec<u8>>,
 ) -> Result<Vec<PathBuf>> {
-    let font = font.ok_or_else(|| {
-        Error::input(
-            "--font",
-            "font",
-            "plots need a TTF/OTF font for their text; none found (give --font FILE or set $DYNLIFT_FONT)",
-        )
-    })?;
-    register(font)?;
+    match font {
+        Some(bytes) => font::use_font_bytes(bytes, "--font")?,
+        None => font::ensure_font()?,
+    }
     let mut written = Vec::new();
     for e in db.entries() {
         let stem = format!("{}_{}", e.joint.name(), e.direction.name());
-        let svg = out_dir.join(format!("{stem}.svg"));
-        let png = out_dir.join(format!("{stem}.png"));
-        {
-            let root = SVGBackend::new(&svg, (1100, 480)).into_drawing_area();
-            draw(&root, db, e, body)
-                .map_err(|m| Error::Numerical(format!("{}: {m}", svg.display())))?;
-            root.present()
-                .map_err(|m| Error::Numerical(format!("{}: {m}", svg.display())))?;
-        }
-        written.push(svg);
-        {
-            let root = BitMapBackend::new(&png, (1100, 480)).into_drawing_area();
-            draw(&root, db, e, body)
-                .map_err(|m| Error::Numerical(format!("{}: {m}", png.display())))?;
-            root.present()
-                .map_err(|m| Error::Numerical(format!("{}: {m}", png.display())))?;
-        }
-        written.push(png);
+        let fig = SurfaceFigure { db, e, body };
+        written.extend(write_svg_png(out_dir, &stem, &fig)?);
     }
     Ok(written)
+}
+
+struct SurfaceFigure<'a> {
+    db: &'a StrengthDb,
+    e: &'a DirectionStrength,
+    body: &'a BodySize,
+}
+
+impl Figure for SurfaceFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1100, 480)
+    }
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> std::result::Result<(), String> {
+        draw(root, self.db, self.e, self.body)
+    }
 }
 
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     db: &StrengthDb,
-    e: &super::DirectionStrength,
+    e: &DirectionStrength,
     body: &BodySize,
 ) -> std::result::Result<(), String> {
     let err = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();

@@ -1,0 +1,64 @@
+//! One drawing, two files: every figure is drawn by the same code onto an SVG and a PNG backend.
+//! Both are rendered in memory and then written, so a write failure is an [`Error::Io`] on the
+//! file and a drawing failure an [`Error::Numerical`] naming it.
+
+use std::path::{Path, PathBuf};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::font;
+use crate::{Error, Result};
+
+/// A figure that can draw itself on any plotters backend.
+pub(crate) trait Figure {
+    /// Width and height, px (the SVG uses the same user units).
+    fn size(&self) -> (u32, u32);
+    /// Draw onto `root` (already sized); errors are messages.
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> std::result::Result<(), String>;
+}
+
+/// A plotters drawing error as text.
+pub(crate) fn msg<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String {
+    e.to_string()
+}
+
+/// Write `<stem>.svg` and `<stem>.png` of `fig` into `dir` (created if missing).
+pub(crate) fn write_svg_png(dir: &Path, stem: &str, fig: &impl Figure) -> Result<Vec<PathBuf>> {
+    font::ensure_font()?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let (w, h) = fig.size();
+    let svg_path = dir.join(format!("{stem}.svg"));
+    let png_path = dir.join(format!("{stem}.png"));
+    let failed =
+        |p: &Path, m: String| Error::Numerical(format!("{}: drawing failed: {m}", p.display()));
+
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        fig.draw(&root).map_err(|m| failed(&svg_path, m))?;
+        root.present().map_err(|m| failed(&svg_path, msg(m)))?;
+    }
+    std::fs::write(&svg_path, svg).map_err(|e| Error::io(&svg_path, e))?;
+
+    let mut rgb = vec![0u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        fig.draw(&root).map_err(|m| failed(&png_path, m))?;
+        root.present().map_err(|m| failed(&png_path, msg(m)))?;
+    }
+    let mut png = Vec::new();
+    image::ImageEncoder::write_image(
+        image::codecs::png::PngEncoder::new(&mut png),
+        &rgb,
+        w,
+        h,
+        image::ColorType::Rgb8,
+    )
+    .map_err(|e| failed(&png_path, e.to_string()))?;
+    std::fs::write(&png_path, png).map_err(|e| Error::io(&png_path, e))?;
+    Ok(vec![svg_path, png_path])
+}
