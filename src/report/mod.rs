@@ -1,7 +1,13 @@
-//! Drawing what the library computed: plots of strength databases, as SVG and PNG from the same
-//! drawing code. `report` computes no science; it draws what it is given. Text uses the
-//! bundled DejaVu Sans ([`font`]), so no system font is needed.
+//! Drawing what the library computed: figures of a motion prediction and of a study (SPEC §8),
+//! and plots of strength databases, each as SVG and PNG from the same drawing code. `report`
+//! computes no science; it draws what it is given. Text uses the bundled DejaVu Sans
+//! ([`font`]), so no system font is needed.
 
+pub mod figures;
 pub mod font;
 mod render;
 pub mod strength_plot;
+
+pub use figures::{
+    stick_frames, write_prediction_figures, write_study_figure, BodyPointsFrame, StudyFigureRow,
+};
