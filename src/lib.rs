@@ -14,6 +14,7 @@ pub mod motion;
 pub mod niosh;
 pub mod percentile;
 pub mod posture;
+pub mod report;
 pub mod solver;
 pub mod strength;
 
