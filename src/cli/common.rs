@@ -4,8 +4,9 @@
 use anyhow::Context;
 use dynlift::io::results::{write_json, write_series};
 use dynlift::lifting::formulation::problem_for_task;
-use dynlift::lifting::predict::time_series;
+use dynlift::lifting::predict::{time_series, TimeSeries};
 use dynlift::lifting::{Formulation, Goal, Prediction, Task};
+use dynlift::report::write_prediction_figures;
 use dynlift::strength::StrengthDb;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -150,13 +151,14 @@ pub fn describe_prediction(p: &Prediction) -> String {
     s
 }
 
-/// Write a prediction's files (CSV series, summary JSON, figures) into `dir`.
+/// Write a prediction's files (CSV series, summary JSON, figures) into `dir`; returns the
+/// files and the sampled series (for study figures).
 pub fn write_prediction(
     dir: &Path,
     task: &Task,
     p: &Prediction,
     extra: Option<&serde_json::Value>,
-) -> anyhow::Result<Vec<PathBuf>> {
+) -> anyhow::Result<(Vec<PathBuf>, TimeSeries)> {
     let problem = problem_for_task(task, Goal::Effort { z: p.z })?;
     let n = (problem.n_points() - 1) * 4 + 1;
     let series = time_series(&problem, &p.x, n, static_db().as_ref())?;
@@ -169,5 +171,14 @@ pub fn write_prediction(
     let path = dir.join("summary.json");
     write_json(&path, &summary)?;
     files.push(path);
-    Ok(files)
+    let title = format!("{}: z = {:.2}", task.name, p.z);
+    files.extend(write_prediction_figures(
+        dir,
+        &problem.model,
+        &series,
+        &p.active_limits,
+        task.box_.depth_m,
+        &title,
+    )?);
+    Ok((files, series))
 }

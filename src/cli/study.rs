@@ -8,6 +8,8 @@ use dynlift::io::results::{write_atomic, write_json};
 use dynlift::lifting::Task;
 use dynlift::percentile::study::{run_study, StudyRow};
 use dynlift::percentile::SearchSettings;
+use dynlift::report::figures::STICK_FRAMES;
+use dynlift::report::{write_study_figure, BodyPointsFrame, StudyFigureRow};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::io::IsTerminal;
@@ -181,6 +183,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         .map(|r| r.expect("every row filled"))
         .collect();
     write_json(&out.join("results.json"), &rows)?;
+    write_study_figures(&out, &tasks, &rows)?;
     write_atomic(&out.join("results.csv"), results_csv(&rows).as_bytes())?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
@@ -275,4 +278,34 @@ fn results_csv(rows: &[StudyRow]) -> String {
         .unwrap();
     }
     s
+}
+
+/// The study figures (z per subject; every subject's stick diagram), drawn from each task's
+/// written motion so that reused results are drawn too.
+fn write_study_figures(out: &Path, tasks: &[Task], rows: &[StudyRow]) -> anyhow::Result<()> {
+    let mut fig_rows = Vec::new();
+    for (task, row) in tasks.iter().zip(rows) {
+        let motion =
+            dynlift::io::motion_csv::read_motion_csv(&out.join(&task.name).join("motion.csv")).ok();
+        let mut frames = Vec::new();
+        if let Some(m) = motion.filter(|m| m.time_s.len() >= 2) {
+            let model = dynlift::model::Model::new(&task.subject)?;
+            let n = m.time_s.len();
+            for k in 0..STICK_FRAMES {
+                let i = k * (n - 1) / (STICK_FRAMES - 1);
+                frames.push(BodyPointsFrame {
+                    t_s: m.time_s[i],
+                    points: dynlift::dynamics::body_points(&model, &m.states[i].q),
+                    box_depth_m: task.box_.depth_m,
+                });
+            }
+        }
+        fig_rows.push(StudyFigureRow {
+            label: task.name.clone(),
+            z: row.z,
+            stick_frames: frames,
+        });
+    }
+    write_study_figure(out, &fig_rows)?;
+    Ok(())
 }

@@ -154,6 +154,9 @@ pub struct LiftProblem {
     /// Which of the six strength-limited joints have their limit enforced (all by default;
     /// the per-joint "required z" enforces one at a time).
     pub strength_mask: [bool; 6],
+    /// Bounds of z when it is a design variable (default [`Z_BOUNDS`]; equal bounds turn the
+    /// minimum-z problem into a feasibility problem at that z).
+    pub z_bounds: (f64, f64),
     /// Feet contact tolerance of the paper formulation, m.
     pub contact_tolerance_m: f64,
     /// Sole points (heel, MTP, toe) of the flat feet with the ankle at z = 0, `[z, y]`, m.
@@ -237,6 +240,7 @@ impl LiftProblem {
             formulation: o.formulation,
             goal,
             strength_mask: [true; 6],
+            z_bounds: Z_BOUNDS,
             contact_tolerance_m: o.contact_tolerance_m,
             sole_ground,
             grid,
@@ -716,7 +720,7 @@ impl LiftProblem {
     }
 
     /// Design-variable bounds: spline DOF within joint limits widened by 0.5 rad (control
-    /// points may leave the range the curve keeps), z within [`Z_BOUNDS`].
+    /// points may leave the range the curve keeps), z within `z_bounds`.
     pub fn variable_bounds(&self) -> (Vec<f64>, Vec<f64>) {
         let nf = self.n_free_per_dof();
         let mut lo = Vec::with_capacity(self.n_vars());
@@ -733,8 +737,8 @@ impl LiftProblem {
             }
         }
         if self.z_index().is_some() {
-            lo.push(Z_BOUNDS.0);
-            hi.push(Z_BOUNDS.1);
+            lo.push(self.z_bounds.0);
+            hi.push(self.z_bounds.1);
         }
         (lo, hi)
     }

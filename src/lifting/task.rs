@@ -209,7 +209,7 @@ impl Default for OptimisationSpec {
             control_points: 5,
             grid_points: 31,
             backend: "sqp".to_string(),
-            max_iterations: 300,
+            max_iterations: 150,
             max_time_s: 30.0,
             contact_tolerance_m: 0.005,
         }

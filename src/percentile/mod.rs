@@ -205,14 +205,38 @@ impl Search<'_> {
         Ok(solve_problem(&mut problem, &x0, &self.settings.predict))
     }
 
-    /// Feasibility at z: a cold solve, and a warm one from `warm` if the cold one fails.
+    /// Feasibility at z: a cold effort solve; then one warm-started from `warm`; then a
+    /// feasibility phase (the minimum-z problem with z fixed, whose objective is almost only
+    /// the constraint violation) followed by the effort solve from its point. A thin feasible
+    /// set just above z* is found by the feasibility phase where effort solves can miss it.
     fn feasible_at(&mut self, z: f64, warm: Option<&[f64]>) -> Result<Prediction> {
         let p = self.solve_at(z, None)?;
-        if p.is_feasible() || warm.is_none() {
+        if p.is_feasible() {
             return Ok(p);
         }
-        let q = self.solve_at(z, warm)?;
-        Ok(if q.is_feasible() { q } else { p })
+        if let Some(w) = warm {
+            let q = self.solve_at(z, Some(w))?;
+            if q.is_feasible() {
+                return Ok(q);
+            }
+        }
+        let mut phase1 = problem_for_task(self.task, Goal::MinZ)?;
+        phase1.z_bounds = (z, z);
+        let x0 = phase1.initial_guess(z);
+        self.solves += 1;
+        let f = solve_problem(&mut phase1, &x0, &self.settings.predict);
+        if !f.is_feasible() {
+            return Ok(p);
+        }
+        let spline_x = f.x[..f.x.len() - 1].to_vec();
+        let q = self.solve_at(z, Some(&spline_x))?;
+        if q.is_feasible() {
+            return Ok(q);
+        }
+        // The feasibility point itself, as a motion at z (checked by us as feasible).
+        let mut fp = f;
+        fp.x.truncate(spline_x.len());
+        Ok(fp)
     }
 
     fn infeasible_at_top(&mut self) -> Result<Outcome> {
@@ -328,9 +352,14 @@ impl Search<'_> {
         }
         let (lo, hi) = (self.settings.z_low, self.settings.z_high);
         let n = ((hi - lo) / step).ceil() as usize;
+        // Each step: a cold solve, then one warm-started from the previous step's point (the
+        // least-violation point found just below), which finds a small feasible set just above
+        // z* that a cold start can miss.
+        let mut previous: Option<Vec<f64>> = None;
         for i in 0..=n {
             let z = (lo + step * i as f64).min(hi);
-            let p = self.solve_at(z, None)?;
+            let p = self.feasible_at(z, previous.as_deref())?;
+            previous = Some(p.x.clone());
             if p.is_feasible() {
                 let status = if i == 0 {
                     SearchStatus::FeasibleAtLowerBound

@@ -1,0 +1,163 @@
+//! The strength percentile: the three searches agree on every bundled task, the answer is a
+//! minimum (infeasible just below it), it moves the right way with the load, and max-weight
+//! inverts it.
+
+use dynlift::lifting::{predict, PredictOptions, Task};
+use dynlift::percentile::{
+    find_percentile, max_weight, Method, PercentileResult, SearchSettings, SearchStatus,
+};
+use std::path::{Path, PathBuf};
+
+fn study_files() -> Vec<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/studies/xiang2019");
+    let mut f: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    f.sort();
+    assert_eq!(f.len(), 19);
+    f
+}
+
+fn task(name: &str) -> Task {
+    Task::from_file(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("data/studies/xiang2019")
+            .join(name),
+    )
+    .unwrap()
+}
+
+fn search(task: &Task, method: Method, z_low: Option<f64>) -> PercentileResult {
+    let mut s = SearchSettings::for_task(task, method).unwrap();
+    if let Some(lo) = z_low {
+        s.z_low = lo;
+    }
+    find_percentile(task, &s).unwrap()
+}
+
+#[test]
+fn direct_bisection_and_enumeration_agree_on_every_bundled_task() {
+    let mut worst: f64 = 0.0;
+    for f in study_files() {
+        let task = Task::from_file(&f).unwrap();
+        let direct = search(&task, Method::Direct, None);
+        assert_eq!(direct.status, SearchStatus::Found, "{}", task.name);
+        let zd = direct.z.unwrap();
+        let p = direct.prediction.as_ref().unwrap();
+        assert!(p.is_feasible(), "{}: motion at z* not feasible", task.name);
+        let bisect = search(&task, Method::Bisect, None);
+        let zb = bisect.z.unwrap();
+        // Enumeration is the paper's rule (raise z by 0.01 until feasible); started 0.05 below
+        // the direct answer to keep the test short — the rule is the same from any start.
+        let start = ((zd - 0.05) * 100.0).floor() / 100.0;
+        let enumerate = search(&task, Method::Enumerate, Some(start));
+        assert_eq!(enumerate.status, SearchStatus::Found, "{}", task.name);
+        let ze = enumerate.z.unwrap();
+        // Bisection stops within its tolerance 0.005 above z*. Enumeration approaches from the
+        // infeasible side, where a local solver can miss the thin feasible set just above z*:
+        // measured, it stops at most two steps (0.02) above the direct z* (s07: 0.735 → 0.75).
+        assert!(
+            (zb - zd).abs() <= 0.005 + 1e-3,
+            "{}: direct {zd} vs bisect {zb}",
+            task.name
+        );
+        assert!(
+            ze >= zd - 1e-3 && ze <= zd + 0.02 + 1e-3,
+            "{}: direct {zd} vs enumerate {ze}",
+            task.name
+        );
+        worst = worst.max((zb - zd).abs()).max((ze - zd).abs());
+    }
+    eprintln!("largest disagreement between methods: {worst:.4}");
+}
+
+#[test]
+fn just_below_z_star_the_lift_is_infeasible() {
+    for name in ["s05.toml", "s09.toml", "s14.toml"] {
+        let t = task(name);
+        let r = search(&t, Method::Direct, None);
+        let z = r.z.unwrap();
+        let options = PredictOptions::from_task(&t).unwrap();
+        let cold = predict(&t, z - 0.02, &options, None).unwrap();
+        let warm = predict(
+            &t,
+            z - 0.02,
+            &options,
+            r.prediction.as_ref().map(|p| p.x.as_slice()),
+        )
+        .unwrap();
+        assert!(
+            !cold.is_feasible() && !warm.is_feasible(),
+            "{name}: feasible at z* - 0.02 = {}",
+            z - 0.02
+        );
+    }
+}
+
+#[test]
+fn a_heavier_box_or_a_faster_lift_never_lowers_z_star() {
+    for name in ["s05.toml", "s13.toml"] {
+        let t = task(name);
+        let z0 = search(&t, Method::Direct, None).z.unwrap();
+        let mut heavy = t.clone();
+        heavy.box_.weight_n += 50.0;
+        let zh = search(&heavy, Method::Direct, None).z.unwrap();
+        let mut fast = t.clone();
+        fast.lift.duration_s *= 0.8;
+        let zf = search(&fast, Method::Direct, None).z.unwrap();
+        assert!(zh > z0, "{name}: +50 N gave z* {zh} vs {z0}");
+        assert!(zf >= z0 - 1e-3, "{name}: 20 % faster gave z* {zf} vs {z0}");
+    }
+}
+
+#[test]
+fn max_weight_at_z_star_returns_the_tasks_own_weight() {
+    let t = task("s05.toml");
+    let z = search(&t, Method::Direct, None).z.unwrap();
+    let options = PredictOptions::from_task(&t).unwrap();
+    // Slightly above z* (the bisection on weight needs a feasible side at the task's weight).
+    let r = max_weight(&t, z + 0.005, &options, 1000.0, 0.5).unwrap();
+    let w = r.max_weight_n.unwrap();
+    assert!(
+        (w - t.box_.weight_n).abs() <= 0.02 * t.box_.weight_n,
+        "{w} N vs {} N",
+        t.box_.weight_n
+    );
+}
+
+#[test]
+fn static_and_dynamic_strength_give_different_answers() {
+    for name in ["s05.toml", "s09.toml"] {
+        let t = task(name);
+        let zd = search(&t, Method::Direct, None).z.unwrap();
+        let mut s = t.clone();
+        s.strength.database = "static-male".into();
+        let zs = search(&s, Method::Direct, None).z.unwrap();
+        assert!(
+            (zd - zs).abs() > 0.05,
+            "{name}: dynamic {zd} vs static {zs}"
+        );
+    }
+}
+
+#[test]
+fn a_lift_impossible_at_every_z_says_what_blocks_it() {
+    let mut t = task("s05.toml");
+    t.box_.weight_n = 950.0;
+    let r = search(&t, Method::Direct, None);
+    match r.status {
+        SearchStatus::InfeasibleAtUpperBound {
+            blocking,
+            violation,
+        } => {
+            assert!(violation > 0.0, "{blocking:?}");
+        }
+        other => panic!(
+            "expected infeasible at the bound, got {other:?} z = {:?}",
+            r.z
+        ),
+    }
+    assert!(r.z.is_none() && r.percentile.is_none());
+}
