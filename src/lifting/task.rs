@@ -216,6 +216,32 @@ impl Default for OptimisationSpec {
     }
 }
 
+/// Work organisation of the task for the revised NIOSH lifting equation (not used by the
+/// optimisation): lifting frequency, work duration, coupling, asymmetry.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NioshSpec {
+    /// Lifts per minute (default 1; 0.2–15 tabulated, above 15 the FM is 0).
+    pub frequency_lifts_per_min: f64,
+    /// Work duration category: "short" (≤ 1 h, default), "moderate" (≤ 2 h), "long" (≤ 8 h).
+    pub work_duration: crate::niosh::WorkDuration,
+    /// Hand-to-box coupling: "good", "fair" (default) or "poor".
+    pub coupling: crate::niosh::Coupling,
+    /// Asymmetry angle, degrees (0 for the symmetric lifts dynlift models).
+    pub asymmetry_deg: f64,
+}
+
+impl Default for NioshSpec {
+    fn default() -> Self {
+        NioshSpec {
+            frequency_lifts_per_min: 1.0,
+            work_duration: crate::niosh::WorkDuration::Short,
+            coupling: crate::niosh::Coupling::Fair,
+            asymmetry_deg: 0.0,
+        }
+    }
+}
+
 /// A lifting task as the user gives it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -242,6 +268,9 @@ pub struct Task {
     /// Optimisation settings.
     #[serde(default)]
     pub optimisation: OptimisationSpec,
+    /// Work organisation for the NIOSH lifting equation reported beside dynlift's answer.
+    #[serde(default)]
+    pub niosh: NioshSpec,
     /// Directory of the task file (for relative paths); not part of the file.
     #[serde(skip)]
     pub base_dir: Option<PathBuf>,
