@@ -177,6 +177,7 @@ pub fn parse_motion_csv(text: &str, source_name: &str) -> Result<MotionSamples> 
 
     let mut time_s = Vec::new();
     let mut states = Vec::new();
+    let mut row_lines = Vec::new();
     for (line, row) in lines {
         let cells: Vec<&str> = row.split(',').map(str::trim).collect();
         if cells.len() != names.len() {
@@ -216,6 +217,7 @@ pub fn parse_motion_csv(text: &str, source_name: &str) -> Result<MotionSamples> 
         }
         time_s.push(t);
         states.push(s);
+        row_lines.push(line);
     }
     let need_spline = !(have[0] && have[1]);
     let min = if need_spline { MIN_SPLINE_SAMPLES } else { 1 };
@@ -258,6 +260,19 @@ pub fn parse_motion_csv(text: &str, source_name: &str) -> Result<MotionSamples> 
         spline_of(&mut states, true);
     } else if need_spline {
         spline_of(&mut states, false);
+    }
+    // Finite samples can still overflow the spline (e.g. times 1e300 apart, or 1e-320 apart).
+    if let Some(k) = states
+        .iter()
+        .position(|s| s.qd.iter().chain(&s.qdd).any(|v| !v.is_finite()))
+    {
+        return Err(err(
+            format!("line {}", row_lines[k]),
+            "the velocities or accelerations differentiated from the samples are not finite \
+             numbers; the times or coordinates are too extreme (time steps must be ordinary \
+             positive numbers of seconds)"
+                .into(),
+        ));
     }
     let src = |given: bool| {
         if given {
