@@ -622,6 +622,64 @@ fn parse_db(text: &str, source: &str) -> Result<StrengthDb> {
     })
 }
 
+/// Largest magnitude of a surface coefficient (N·m for torques, rad or rad/s otherwise): far
+/// beyond what fits produce (a nearly linear bell reaches ~6e8 for its centre in the built-in
+/// databases), and small enough that every evaluation stays finite.
+pub const MAX_COEFFICIENT: f64 = 1e12;
+
+/// Largest speed a velocity range may reach, rad/s.
+pub const MAX_VELOCITY_RAD_S: f64 = 1000.0;
+
+/// Reject surfaces whose value can overflow or has a pole inside the valid velocity range
+/// (a corrupt or mistyped number would otherwise give an infinite strength: no constraint).
+fn check_surface_bounded(ctx: &Ctx, surface: &Surface, velocity_range: [f64; 2]) -> Result<()> {
+    let coefficients: &[f64] = match surface {
+        Surface::Logistic { c } => c,
+        Surface::Anderson2007 { c } => c,
+        Surface::Constant { torque_nm } => std::slice::from_ref(torque_nm),
+    };
+    for (i, v) in coefficients.iter().enumerate() {
+        if v.abs() > MAX_COEFFICIENT {
+            let key = match surface {
+                Surface::Constant { .. } => "torque_nm".to_string(),
+                _ => format!("c{}", i + 1),
+            };
+            return Err(ctx.err(
+                &key,
+                format!("{v} is beyond ±{MAX_COEFFICIENT:e}, not a strength coefficient"),
+            ));
+        }
+    }
+    let w_max = velocity_range[0].abs().max(velocity_range[1].abs());
+    if w_max > MAX_VELOCITY_RAD_S {
+        return Err(ctx.err(
+            "velocity_range_rad_s",
+            format!("{w_max} rad/s is beyond the allowed ±{MAX_VELOCITY_RAD_S} rad/s"),
+        ));
+    }
+    if let Surface::Anderson2007 { c } = surface {
+        // f(ω) = (2·C4·C5 + |ω|·(C5 − 3·C4)) / (2·C4·C5 + |ω|·(2·C5 − 4·C4)): the denominator is
+        // linear in |ω|, so it stays positive over the range iff it is positive at the fastest
+        // speed; then f, monotone between its end values, is bounded by them.
+        let a = 2.0 * c[3] * c[4];
+        let den = a + w_max * (2.0 * c[4] - 4.0 * c[3]);
+        let num = a + w_max * (c[4] - 3.0 * c[3]);
+        let f_end = (num / den).abs().max(1.0) * (1.0 + c[5].abs() * w_max);
+        let bounded = den > 1e-9 * a && f_end * c[0] <= MAX_COEFFICIENT;
+        if !bounded {
+            return Err(ctx.err(
+                "c5",
+                format!(
+                    "with C4 = {} and C5 = {} rad/s the torque–velocity factor has a pole or \
+                     explodes within the velocity range ±{w_max} rad/s",
+                    c[3], c[4]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn parse_entry(ctx: &mut Ctx, t: &toml::Table) -> Result<DirectionStrength> {
     check_keys(
         ctx,
@@ -803,6 +861,7 @@ fn parse_entry(ctx: &mut Ctx, t: &toml::Table) -> Result<DirectionStrength> {
             ))
         }
     };
+    check_surface_bounded(&cctx, &surface, velocity_range_rad_s)?;
     Ok(DirectionStrength {
         joint,
         direction,
