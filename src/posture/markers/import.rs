@@ -189,7 +189,30 @@ pub fn read_trial(
         ..trial
     }
     .into_metres();
+    check_plausible_positions(&trial)?;
     Ok((trial, format, unit, warnings))
+}
+
+/// Farthest a marker may be from the lab origin, m: anything beyond is a corrupt number (and
+/// would overflow the filter and the gap interpolation).
+pub const MAX_MARKER_DISTANCE_M: f64 = 1000.0;
+
+fn check_plausible_positions(trial: &MarkerTrial) -> Result<()> {
+    for (name, track) in &trial.markers {
+        for (i, p) in track.iter().enumerate() {
+            if p.iter().any(|c| c.abs() > MAX_MARKER_DISTANCE_M) {
+                return Err(Error::input(
+                    &trial.source,
+                    format!("marker {name}, frame {}", trial.frame_number(i)),
+                    format!(
+                        "position {p:?} m is more than {MAX_MARKER_DISTANCE_M} m from the lab origin; \
+                         not a plausible marker position (wrong units, or a corrupt number)"
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn unwrap_in_time(postures: &mut [PostureFromMarkers]) {
