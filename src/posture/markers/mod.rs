@@ -37,6 +37,9 @@ pub use units::LengthUnit;
 
 use std::collections::BTreeMap;
 
+/// Largest first-frame number accepted (far beyond any capture; keeps frame arithmetic exact).
+pub const MAX_FRAME_NUMBER: u64 = 1_000_000_000_000_000;
+
 /// A marker trial as read from a file: a uniform frame rate, one time per frame and, per marker
 /// name, one 3-D position per frame (NaN where the marker was not seen).
 #[derive(Clone, Debug, PartialEq)]
@@ -64,7 +67,7 @@ impl MarkerTrial {
 
     /// The frame number as the file counts it, for frame index `i` (0-based).
     pub fn frame_number(&self, i: usize) -> i64 {
-        self.first_frame + i as i64
+        self.first_frame.saturating_add(i as i64)
     }
 
     /// Marker names, sorted.
@@ -88,7 +91,7 @@ impl MarkerTrial {
         self
     }
 
-    /// Check that the trial has frames, a positive rate and increasing times.
+    /// Check that the trial has frames, a positive rate and finite, increasing times.
     pub fn validate(&self) -> crate::Result<()> {
         use crate::Error;
         if self.times_s.is_empty() {
@@ -116,6 +119,23 @@ impl MarkerTrial {
                     format!("{} samples for {} frames", track.len(), self.times_s.len()),
                 ));
             }
+        }
+        if self.first_frame.unsigned_abs() > MAX_FRAME_NUMBER {
+            return Err(Error::input(
+                &self.source,
+                "first frame",
+                format!(
+                    "frame number {} is beyond ±{MAX_FRAME_NUMBER}; not a frame number",
+                    self.first_frame
+                ),
+            ));
+        }
+        if let Some(i) = self.times_s.iter().position(|t| !t.is_finite()) {
+            return Err(Error::input(
+                &self.source,
+                format!("frame {}", self.frame_number(i)),
+                format!("time {} s is not a finite number", self.times_s[i]),
+            ));
         }
         if let Some(i) = self
             .times_s

@@ -110,13 +110,17 @@ pub fn read_trc(text: &str, source: &str) -> Result<(MarkerTrial, Option<LengthU
             continue;
         }
         let at = |col: &str| format!("line {}, {col}", lineno + 1);
-        let frame: f64 = f[0].parse().map_err(|_| {
-            Error::input(
-                source,
-                at("Frame#"),
-                format!("\"{}\" is not a frame number", f[0]),
-            )
-        })?;
+        let frame: f64 = f[0]
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.fract() == 0.0 && v.abs() <= 1e15)
+            .ok_or_else(|| {
+                Error::input(
+                    source,
+                    at("Frame#"),
+                    format!("\"{}\" is not a frame number (a whole number)", f[0]),
+                )
+            })?;
         let time: f64 = f
             .get(1)
             .and_then(|s| s.parse().ok())
