@@ -6,11 +6,40 @@
 //!
 //! `c3dio` 0.8 indexes the byte buffer without checking every offset, so a corrupt file could
 //! panic inside it; the call is wrapped in `catch_unwind` and such a file is reported as "not a
-//! valid C3D file" (the panic message may still be printed by the default panic hook).
+//! valid C3D file". While that call runs, a temporary panic hook keeps the panic message of
+//! this thread off stderr (panics of other threads still reach the previous hook).
 
 use super::{LengthUnit, MarkerTrial};
 use crate::{Error, Result};
 use std::collections::BTreeMap;
+use std::panic::{PanicHookInfo, UnwindSafe};
+use std::sync::{Arc, Mutex, PoisonError};
+
+type PanicHook = Box<dyn Fn(&PanicHookInfo<'_>) + Sync + Send + 'static>;
+
+/// `catch_unwind(f)`, with a temporary panic hook that is silent for this thread and hands
+/// other threads' panics to the previous hook, which is restored afterwards. A lock serialises
+/// the swap between threads that call this (so each restores the hook it found); code that sets
+/// a panic hook of its own concurrently, outside this function, could still race with it.
+fn catch_unwind_quietly<R>(f: impl FnOnce() -> R + UnwindSafe) -> std::thread::Result<R> {
+    static HOOK_SWAP: Mutex<()> = Mutex::new(());
+    let _guard = HOOK_SWAP.lock().unwrap_or_else(PoisonError::into_inner);
+    let previous: Arc<PanicHook> = Arc::new(std::panic::take_hook());
+    let for_others = Arc::clone(&previous);
+    let quiet = std::thread::current().id();
+    std::panic::set_hook(Box::new(move |info| {
+        if std::thread::current().id() != quiet {
+            for_others(info);
+        }
+    }));
+    let result = std::panic::catch_unwind(f);
+    drop(std::panic::take_hook()); // the temporary hook, and its clone of `previous`
+    match Arc::try_unwrap(previous) {
+        Ok(hook) => std::panic::set_hook(hook),
+        Err(shared) => std::panic::set_hook(Box::new(move |info| shared(info))),
+    }
+    result
+}
 
 /// Read a C3D file's bytes. Returns the trial (coordinates as in the file) and the unit
 /// POINT:UNITS declares, if any.
@@ -34,7 +63,7 @@ pub fn read_c3d(bytes: &[u8], source: &str) -> Result<(MarkerTrial, Option<Lengt
             "parameter block number {first_param_block} is out of the file"
         )));
     }
-    let parsed = std::panic::catch_unwind(|| c3dio::C3d::from_bytes(bytes).map_err(Box::new));
+    let parsed = catch_unwind_quietly(|| c3dio::C3d::from_bytes(bytes).map_err(Box::new));
     let c3d = match parsed {
         Ok(Ok(c)) => c,
         Ok(Err(e)) => return Err(not_c3d(format!("{e:?}"))),
@@ -106,4 +135,42 @@ pub fn read_c3d(bytes: &[u8], source: &str) -> Result<(MarkerTrial, Option<Lengt
         },
         declared,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::catch_unwind_quietly;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Arc;
+
+    /// The quiet wrapper catches the panic, does not call the hook for it, and restores the hook
+    /// it found (which then sees the next panic of this thread).
+    #[test]
+    fn quiet_catch_restores_the_previous_hook() {
+        let seen = Arc::new(AtomicUsize::new(0));
+        let me = std::thread::current().id();
+        let counter = Arc::clone(&seen);
+        let original = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |_| {
+            if std::thread::current().id() == me {
+                counter.fetch_add(1, Ordering::SeqCst);
+            }
+        }));
+        let quiet = catch_unwind_quietly(|| panic!("corrupt file"));
+        assert!(quiet.is_err());
+        assert_eq!(
+            seen.load(Ordering::SeqCst),
+            0,
+            "the quiet panic reached the hook"
+        );
+        let loud = std::panic::catch_unwind(|| panic!("ordinary panic"));
+        assert!(loud.is_err());
+        assert_eq!(
+            seen.load(Ordering::SeqCst),
+            1,
+            "the previous hook was not restored"
+        );
+        assert_eq!(catch_unwind_quietly(|| 7).ok(), Some(7));
+        std::panic::set_hook(original);
+    }
 }
