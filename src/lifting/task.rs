@@ -343,6 +343,14 @@ impl Task {
             3600.0,
             "s",
         )?;
+        check_range(
+            source,
+            "optimisation.contact_tolerance_m",
+            o.contact_tolerance_m,
+            0.0,
+            0.05,
+            "m",
+        )?;
         if o.max_iterations == 0 || o.max_iterations > 100_000 {
             return Err(Error::input(
                 source,
