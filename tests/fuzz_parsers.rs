@@ -486,6 +486,21 @@ fn valid_fit_csv() -> String {
     s
 }
 
+/// The example task with every optional table and field written out (segments, postures,
+/// optimisation), so mutations reach them.
+fn task_with_every_table() -> String {
+    let mut s = repo_text("examples/task.toml");
+    s.push_str(
+        "[postures.start]\nspine_deg = 40.0\nknee_deg = 90.0\n[postures.end]\nhip_deg = -5.0\n\
+         [optimisation]\nformulation = \"paper\"\ncontrol_points = 5\ngrid_points = 31\n\
+         backend = \"sqp\"\nmax_iterations = 300\nmax_time_s = 30.0\ncontact_tolerance_m = 0.005\n",
+    );
+    s.replace(
+        "sex = \"male\"\n",
+        "sex = \"male\"\n[subject.segments]\nthigh_length_m = 0.45\nfoot_mass_kg = 2.5\nankle_height_m = 0.08\n",
+    )
+}
+
 fn scratch_dir() -> PathBuf {
     let dir = std::env::temp_dir().join(format!("dynlift-fuzz-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -606,8 +621,8 @@ proptest! {
 
     /// (b) Mutations of valid task files.
     #[test]
-    fn mutated_task_files(which in 0usize..2, e in edits()) {
-        let base = [repo_text("examples/task.toml"), repo_text("data/studies/xiang2019/s05.toml")];
+    fn mutated_task_files(which in 0usize..3, e in edits()) {
+        let base = [repo_text("examples/task.toml"), repo_text("data/studies/xiang2019/s05.toml"), task_with_every_table()];
         let text = mutate(&base[which], &e);
         keep_failure("task.toml", text.as_bytes(), (|| {
             if let Some(t) = run("Task::from_toml_str", SRC, || Task::from_toml_str(&text, SRC))? {
@@ -728,6 +743,7 @@ fn regressions_stay_fixed() {
 fn the_bases_are_valid() {
     Task::from_toml_str(&repo_text("examples/task.toml"), SRC).unwrap();
     Task::from_toml_str(&repo_text("data/studies/xiang2019/s05.toml"), SRC).unwrap();
+    Task::from_toml_str(&task_with_every_table(), SRC).unwrap();
     StrengthDb::from_toml_str(&repo_text("data/strength/default-male.toml"), SRC).unwrap();
     parse_motion_csv(&valid_motion_csv(), SRC).unwrap();
     parse_motion_csv(&valid_motion_csv_q_only(), SRC).unwrap();
