@@ -696,6 +696,24 @@ proptest! {
         })())?;
     }
 
+    /// The fixture's header with random parameters (c3dio's parameter parser is where a
+    /// corrupt file reaches unchecked offsets), then its data.
+    #[test]
+    fn c3d_with_random_parameters(params in prop::collection::vec(any::<u8>(), 4..1536), keep_data in any::<bool>()) {
+        let fixture = repo_bytes("tests/fixtures/markers/lift.c3d");
+        // Header and the parameter section's own 4-byte header (processor type) kept.
+        let mut bytes = fixture[..516].to_vec();
+        bytes.extend_from_slice(&params);
+        if keep_data {
+            bytes.resize(512 * (bytes.len().div_ceil(512)), 0);
+            let data_start = 512 * (usize::from(fixture[0]) + 1);
+            bytes.extend_from_slice(fixture.get(data_start..).unwrap_or(&[]));
+        } else {
+            bytes.resize(bytes.len().max(1024), 0);
+        }
+        keep_failure("params.c3d", &bytes, run("read_c3d", SRC, || read_c3d(&bytes, SRC)).map(|_| ()))?;
+    }
+
     #[test]
     fn mutated_c3d(e in prop::collection::vec(byte_edit_strategy(), 1..6)) {
         let mut bytes = repo_bytes("tests/fixtures/markers/lift.c3d");
@@ -753,4 +771,23 @@ fn the_bases_are_valid() {
         let path = Path::new(ROOT).join("tests/fixtures/markers").join(f);
         import_trial(&path, &options).unwrap();
     }
+}
+
+/// A C3D file that makes `c3dio` panic is a plain input error from the binary: exit code 2,
+/// one error line, no panic message on stderr.
+#[test]
+fn a_c3d_that_panics_the_reader_is_a_quiet_input_error() {
+    let path = Path::new(ROOT).join("tests/fixtures/fuzz/c3d-reader-panics.c3d");
+    let bytes = std::fs::read(&path).unwrap();
+    let e = read_c3d(&bytes, "x.c3d").unwrap_err();
+    assert!(e.to_string().contains("could not parse"), "{e}");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dynlift"))
+        .args(["posture", "from-markers"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
 }
