@@ -751,17 +751,20 @@ impl LiftProblem {
     pub fn initial_guess(&self, z0: f64) -> Vec<f64> {
         let phi = self.model.foot.flat_ankle_angle_rad;
         // A generic lift: squatting start, upright end (rad, model sign); arms set below.
-        let generic: [[f64; 6]; 3] = [
-            [0.7, -0.6, -0.3, -1.5, 1.8, phi - 0.35],
-            [0.4, -0.5, -0.5, -0.8, 0.9, phi - 0.15],
-            [0.0, -0.4, -0.6, 0.0, 0.0, phi],
-        ];
-        let mut key: [[f64; 6]; 3] = generic;
-        for (p, ends) in [(0, Some(0)), (1, None), (2, Some(1))] {
-            if let Some(e) = ends {
-                key[p] = reach_hand(&self.model, key[p], self.hand_targets[e]);
-            }
-        }
+        let start = [0.7, -0.6, -0.3, -1.5, 1.8, phi - 0.35];
+        let end = [0.0, -0.4, -0.6, 0.0, 0.0, phi];
+        self.initial_guess_from(
+            reach_hand(&self.model, start, self.hand_targets[0]),
+            reach_hand(&self.model, end, self.hand_targets[1]),
+            z0,
+        )
+    }
+
+    /// An initial design point from given start and end postures (six joints, rad; e.g.
+    /// predicted by the posture predictor), the middle posture half-way, tracked postures
+    /// taking precedence where given.
+    pub fn initial_guess_from(&self, start: [f64; 6], end: [f64; 6], z0: f64) -> Vec<f64> {
+        let mut key = [start, start, end];
         key[1] = std::array::from_fn(|j| 0.5 * (key[0][j] + key[2][j]));
         for (p, posture) in key.iter_mut().enumerate() {
             for (j, v) in posture.iter_mut().enumerate() {

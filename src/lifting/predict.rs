@@ -54,6 +54,9 @@ pub struct PredictOptions {
     pub solver: SolverSettings,
     /// Samples per grid interval for the between-grid-point check and the outputs.
     pub dense_factor: usize,
+    /// When the first start does not reach a feasible point, try further deterministic starts
+    /// from predicted postures (squat, mixed, stoop start; upright end). Default on.
+    pub multi_start: bool,
 }
 
 impl PredictOptions {
@@ -72,6 +75,7 @@ impl PredictOptions {
                 ..SolverSettings::default()
             },
             dense_factor: 4,
+            multi_start: true,
         })
     }
 }
@@ -112,6 +116,8 @@ pub struct Prediction {
     pub strength_out_of_range: bool,
     /// The design point.
     pub x: Vec<f64>,
+    /// Starting points tried (1 unless the first did not reach a feasible point).
+    pub starts_tried: usize,
 }
 
 impl Prediction {
@@ -192,6 +198,7 @@ pub fn solve_problem_with(
         active_limits,
         strength_out_of_range,
         x,
+        starts_tried: 1,
     }
 }
 
@@ -203,11 +210,62 @@ pub fn predict(
     warm: Option<&[f64]>,
 ) -> Result<Prediction> {
     let mut problem = super::formulation::problem_for_task(task, Goal::Effort { z })?;
-    let x0 = match warm {
-        Some(w) if w.len() == solver::Nlp::n_vars(&problem) => w.to_vec(),
-        _ => problem.initial_guess(z),
+    Ok(solve_with_starts(&mut problem, warm, z, options))
+}
+
+/// Solve from `warm` (if given) or the generic initial guess; if that does not reach a point
+/// our check calls feasible and `options.multi_start` is on, from starts whose start and end
+/// postures come from the posture predictor (squat, mixed, stoop; upright end), in that fixed
+/// order. Returns the first feasible result, or else the one with the smallest violation.
+pub fn solve_with_starts(
+    problem: &mut LiftProblem,
+    warm: Option<&[f64]>,
+    z0: f64,
+    options: &PredictOptions,
+) -> Prediction {
+    let n = solver::Nlp::n_vars(problem);
+    let first = match warm {
+        Some(w) if w.len() == n => w.to_vec(),
+        _ => problem.initial_guess(z0),
     };
-    Ok(solve_problem(&mut problem, &x0, options))
+    let mut best = solve_problem(problem, &first, options);
+    let mut tried = 1;
+    if !best.is_feasible() && options.multi_start {
+        for start in predicted_starts(problem, z0) {
+            tried += 1;
+            let p = solve_problem(problem, &start, options);
+            if p.is_feasible() || p.worst_violation().1 < best.worst_violation().1 {
+                best = p;
+            }
+            if best.is_feasible() {
+                break;
+            }
+        }
+    }
+    best.starts_tried = tried;
+    best.evaluations = problem.evaluations;
+    best
+}
+
+/// Initial design points from predicted start postures (squat, mixed, stoop) and the upright
+/// end posture for the problem's hand targets and box; strategies the posture predictor
+/// cannot satisfy are skipped.
+fn predicted_starts(problem: &LiftProblem, z0: f64) -> Vec<Vec<f64>> {
+    use crate::posture::predict::{predict_posture, Strategy};
+    let weight = problem.box_mass_kg * crate::GRAVITY_M_S2;
+    let Ok(end) = predict_posture(
+        &problem.model,
+        problem.hand_targets[1],
+        Strategy::Upright,
+        weight,
+    ) else {
+        return Vec::new();
+    };
+    [Strategy::Squat, Strategy::Mixed, Strategy::Stoop]
+        .into_iter()
+        .filter_map(|s| predict_posture(&problem.model, problem.hand_targets[0], s, weight).ok())
+        .map(|start| problem.initial_guess_from(start.q, end.q, z0))
+        .collect()
 }
 
 fn effort_integral(problem: &LiftProblem, points: &[PointQuantities<f64>]) -> f64 {

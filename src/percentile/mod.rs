@@ -11,9 +11,10 @@
 
 use crate::error::{Error, Result};
 use crate::lifting::formulation::{problem_for_task, Family, Goal, Z_BOUNDS};
-use crate::lifting::predict::{solve_problem, ActiveLimit, PredictOptions, Prediction};
+use crate::lifting::predict::{
+    solve_problem, solve_with_starts, ActiveLimit, PredictOptions, Prediction,
+};
 use crate::lifting::Task;
-use crate::solver::Nlp;
 use crate::strength::{percentile_from_z, StrengthJoint};
 use serde::Serialize;
 use std::time::Instant;
@@ -194,15 +195,15 @@ struct Search<'a> {
 type Outcome = (SearchStatus, Option<f64>, Option<Prediction>);
 
 impl Search<'_> {
-    /// Effort-optimal solve at z, warm-started from `warm` (spline variables) if given.
-    fn solve_at(&mut self, z: f64, warm: Option<&[f64]>) -> Result<Prediction> {
+    /// Effort-optimal solve at z, warm-started from `warm` (spline variables) if given, with
+    /// the task's multi-start fallback.
+    fn solve_at(&mut self, z: f64, warm: Option<&[f64]>, multi_start: bool) -> Result<Prediction> {
         let mut problem = problem_for_task(self.task, Goal::Effort { z })?;
-        let x0 = match warm {
-            Some(w) if w.len() == problem.n_vars() => w.to_vec(),
-            _ => problem.initial_guess(z),
-        };
-        self.solves += 1;
-        Ok(solve_problem(&mut problem, &x0, &self.settings.predict))
+        let mut options = self.settings.predict.clone();
+        options.multi_start &= multi_start;
+        let p = solve_with_starts(&mut problem, warm, z, &options);
+        self.solves += p.starts_tried;
+        Ok(p)
     }
 
     /// Feasibility at z: a cold effort solve; then one warm-started from `warm`; then a
@@ -210,26 +211,26 @@ impl Search<'_> {
     /// the constraint violation) followed by the effort solve from its point. A thin feasible
     /// set just above z* is found by the feasibility phase where effort solves can miss it.
     fn feasible_at(&mut self, z: f64, warm: Option<&[f64]>) -> Result<Prediction> {
-        let p = self.solve_at(z, None)?;
+        // Single starts for the effort solves; the multi-start goes into the feasibility phase.
+        let p = self.solve_at(z, None, false)?;
         if p.is_feasible() {
             return Ok(p);
         }
         if let Some(w) = warm {
-            let q = self.solve_at(z, Some(w))?;
+            let q = self.solve_at(z, Some(w), false)?;
             if q.is_feasible() {
                 return Ok(q);
             }
         }
         let mut phase1 = problem_for_task(self.task, Goal::MinZ)?;
         phase1.z_bounds = (z, z);
-        let x0 = phase1.initial_guess(z);
-        self.solves += 1;
-        let f = solve_problem(&mut phase1, &x0, &self.settings.predict);
+        let f = solve_with_starts(&mut phase1, None, z, &self.settings.predict);
+        self.solves += f.starts_tried;
         if !f.is_feasible() {
             return Ok(p);
         }
         let spline_x = f.x[..f.x.len() - 1].to_vec();
-        let q = self.solve_at(z, Some(&spline_x))?;
+        let q = self.solve_at(z, Some(&spline_x), false)?;
         if q.is_feasible() {
             return Ok(q);
         }
@@ -240,7 +241,7 @@ impl Search<'_> {
     }
 
     fn infeasible_at_top(&mut self) -> Result<Outcome> {
-        let top = self.solve_at(self.settings.z_high, None)?;
+        let top = self.solve_at(self.settings.z_high, None, true)?;
         if top.is_feasible() {
             return Err(Error::Numerical(format!(
                 "the task is feasible at z = {} but the search found no z*",
@@ -264,9 +265,8 @@ impl Search<'_> {
         let mut best: Option<Prediction> = None;
         // Deterministic starts: z0 high (feasible side), then low.
         for z0 in [2.0, 0.0] {
-            let x0 = problem.initial_guess(z0);
-            self.solves += 1;
-            let p = solve_problem(&mut problem, &x0, &self.settings.predict);
+            let p = solve_with_starts(&mut problem, None, z0, &self.settings.predict);
+            self.solves += p.starts_tried;
             if p.is_feasible() && best.as_ref().is_none_or(|b| p.z < b.z) {
                 best = Some(p);
             }
@@ -379,9 +379,8 @@ impl Search<'_> {
             let mut problem = problem_for_task(self.task, Goal::MinZ)?;
             problem.strength_mask = [false; 6];
             problem.strength_mask[k] = true;
-            let x0 = problem.initial_guess(0.0);
-            self.solves += 1;
-            let p = solve_problem(&mut problem, &x0, &self.settings.predict);
+            let p = solve_with_starts(&mut problem, None, 0.0, &self.settings.predict);
+            self.solves += p.starts_tried;
             out.push(JointRequirement {
                 joint: joint.name().to_string(),
                 z: p.is_feasible().then_some(p.z),
@@ -406,9 +405,8 @@ pub fn max_weight(
         let mut t = task.clone();
         t.box_.weight_n = w;
         let mut problem = problem_for_task(&t, Goal::Effort { z })?;
-        solves += 1;
-        let x0 = problem.initial_guess(z);
-        let p = solve_problem(&mut problem, &x0, options);
+        let p = solve_with_starts(&mut problem, None, z, options);
+        solves += p.starts_tried;
         if p.is_feasible() {
             return Ok(p);
         }
