@@ -61,8 +61,8 @@ fn without_timing(row: &StudyRow) -> String {
 fn the_study_is_the_same_on_one_and_two_threads() {
     let tasks: Vec<Task> = ["s01", "s02", "s03"].map(study_task).to_vec();
     let settings = |t: &Task| SearchSettings::for_task(t, Method::Direct);
-    let one = run_study(&tasks, &settings, 1, |_| {}).unwrap();
-    let two = run_study(&tasks, &settings, 2, |_| {}).unwrap();
+    let one = run_study(&tasks, &settings, 1, |_, _, _| {}).unwrap();
+    let two = run_study(&tasks, &settings, 2, |_, _, _| {}).unwrap();
     assert_eq!(one.len(), tasks.len());
     for ((r1, p1), (r2, p2)) in one.iter().zip(&two) {
         assert_eq!(r1.task, r2.task, "rows out of order");

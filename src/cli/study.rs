@@ -113,6 +113,9 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         keys.push(format!("{key:016x}"));
         tasks.push(task);
     }
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let _lock = OutputLock::acquire(&out)?;
+    remove_stale_temporaries(&out, &tasks);
     // Reuse results that are present and up to date.
     let mut rows: Vec<Option<StudyRow>> = vec![None; tasks.len()];
     if !args.force {
@@ -143,7 +146,32 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     let count = AtomicUsize::new(0);
     let n_todo = todo.len();
     let settings = |t: &Task| SearchSettings::for_task(t, method);
-    let results = run_study(&todo_tasks, &settings, args.jobs, |row: &StudyRow| {
+    // Each task's files are written as soon as it finishes, its cache entry last: a run that
+    // is killed keeps every finished task and recomputes only the rest next time.
+    let save = |j: usize,
+                row: &StudyRow,
+                result: Option<&dynlift::percentile::PercentileResult>|
+     -> anyhow::Result<()> {
+        let i = todo[j];
+        let task = &tasks[i];
+        let tdir = out.join(&task.name);
+        if let Some(p) = result.and_then(|r| r.prediction.as_ref()) {
+            write_prediction(&tdir, task, p, Some(&serde_json::to_value(result)?))?;
+        }
+        let cached = Cached {
+            key: keys[i].clone(),
+            row: row.clone(),
+        };
+        write_json(&tdir.join("result.json"), &cached)?;
+        Ok(())
+    };
+    let save_errors = std::sync::Mutex::new(Vec::<String>::new());
+    let results = run_study(&todo_tasks, &settings, args.jobs, |j, row, result| {
+        if let Err(e) = save(j, row, result) {
+            if let Ok(mut v) = save_errors.lock() {
+                v.push(format!("{}: {e:#}", row.task));
+            }
+        }
         let k = count.fetch_add(1, Ordering::SeqCst) + 1;
         let msg = match row.z {
             Some(z) => format!("{}: z = {z:.3}", row.task),
@@ -160,22 +188,11 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    for ((row, result), &i) in results.into_iter().zip(&todo) {
-        let task = &tasks[i];
-        let tdir = out.join(&task.name);
-        if let Some(r) = &result {
-            if let Some(p) = &r.prediction {
-                write_prediction(&tdir, task, p, Some(&serde_json::to_value(r)?))?;
-            }
-        }
-        // The cache entry is written last: a run killed before it recomputes this task.
-        write_json(
-            &tdir.join("result.json"),
-            &Cached {
-                key: keys[i].clone(),
-                row: row.clone(),
-            },
-        )?;
+    let errors = save_errors.into_inner().unwrap_or_default();
+    if let Some(e) = errors.first() {
+        anyhow::bail!("cannot write the results of {e}");
+    }
+    for ((row, _), &i) in results.into_iter().zip(&todo) {
         rows[i] = Some(row);
     }
     let rows: Vec<StudyRow> = rows
@@ -308,4 +325,71 @@ fn write_study_figures(out: &Path, tasks: &[Task], rows: &[StudyRow]) -> anyhow:
     }
     write_study_figure(out, &fig_rows)?;
     Ok(())
+}
+
+/// An exclusive claim on an output directory, so two dynlift processes never write the same
+/// files. The lock file holds the owner's process id; a lock whose process no longer exists
+/// (a run that was killed) is taken over.
+struct OutputLock {
+    path: PathBuf,
+}
+
+impl OutputLock {
+    fn acquire(dir: &Path) -> anyhow::Result<OutputLock> {
+        let path = dir.join(".dynlift.lock");
+        for _ in 0..2 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    use std::io::Write as _;
+                    write!(f, "{}", std::process::id())
+                        .with_context(|| path.display().to_string())?;
+                    return Ok(OutputLock { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let owner = std::fs::read_to_string(&path).unwrap_or_default();
+                    let alive = owner
+                        .trim()
+                        .parse::<u32>()
+                        .is_ok_and(|pid| Path::new(&format!("/proc/{pid}")).exists());
+                    if alive {
+                        anyhow::bail!(
+                            "another dynlift process (pid {}) is writing to {}; wait for it, or use another --out",
+                            owner.trim(),
+                            dir.display()
+                        );
+                    }
+                    // Stale: its owner is gone.
+                    let _ = std::fs::remove_file(&path);
+                }
+                Err(e) => return Err(anyhow::Error::new(e).context(path.display().to_string())),
+            }
+        }
+        anyhow::bail!("cannot lock {}", dir.display())
+    }
+}
+
+impl Drop for OutputLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// Remove temporary files left by a killed run (`.NAME.tmp-PID`, see `write_atomic`).
+fn remove_stale_temporaries(out: &Path, tasks: &[Task]) {
+    let dirs = std::iter::once(out.to_path_buf()).chain(tasks.iter().map(|t| out.join(&t.name)));
+    for d in dirs {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.starts_with('.') && name.contains(".tmp-") {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
 }

@@ -88,7 +88,8 @@ fn longest_limit(r: &PercentileResult) -> String {
 }
 
 /// Run the percentile search on each task in parallel on `jobs` threads (0 = all cores),
-/// calling `done` after each task finishes (from a worker thread). Results keep the input order.
+/// calling `done(index, row, result)` as soon as each task finishes (from a worker thread, so a
+/// caller can save it at once). Results keep the input order.
 pub fn run_study<F>(
     tasks: &[Task],
     settings: &(dyn Fn(&Task) -> crate::Result<SearchSettings> + Sync),
@@ -96,7 +97,7 @@ pub fn run_study<F>(
     done: F,
 ) -> crate::Result<Vec<(StudyRow, Option<PercentileResult>)>>
 where
-    F: Fn(&StudyRow) + Sync,
+    F: Fn(usize, &StudyRow, Option<&PercentileResult>) + Sync,
 {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
@@ -105,7 +106,8 @@ where
     let rows = pool.install(|| {
         tasks
             .par_iter()
-            .map(|task| {
+            .enumerate()
+            .map(|(index, task)| {
                 let outcome = settings(task).and_then(|s| find_percentile(task, &s));
                 let (row, result) = match outcome {
                     Ok(r) => (StudyRow::from_result(task, &r), Some(r)),
@@ -127,7 +129,7 @@ where
                         None,
                     ),
                 };
-                done(&row);
+                done(index, &row, result.as_ref());
                 (row, result)
             })
             .collect()

@@ -1,0 +1,187 @@
+//! `dynlift study` as a user runs it: results reused when up to date, a killed run leaves only
+//! complete files and resumes, and a second process cannot write into the same directory.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dynlift"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dynlift-study-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn study_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("data/studies/xiang2019")
+}
+
+fn copy_tasks(to: &Path, names: &[&str]) {
+    for n in names {
+        std::fs::copy(
+            study_dir().join(format!("{n}.toml")),
+            to.join(format!("{n}.toml")),
+        )
+        .unwrap();
+    }
+}
+
+#[test]
+fn results_are_reused_until_forced() {
+    let d = scratch("reuse");
+    let tasks = d.join("tasks");
+    std::fs::create_dir_all(&tasks).unwrap();
+    copy_tasks(&tasks, &["s03", "s14"]);
+    let out = d.join("out");
+    let run = |extra: &[&str]| {
+        let o = bin()
+            .arg("study")
+            .arg(&tasks)
+            .arg("--out")
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    assert!(run(&[]).contains("(0 reused"));
+    assert!(run(&[]).contains("(2 reused"));
+    assert!(run(&["--force"]).contains("(0 reused"));
+    for f in [
+        "results.csv",
+        "results.json",
+        "study_z.svg",
+        "study_sticks.png",
+        "s03/motion.csv",
+        "s03/torques.png",
+        "s14/summary.json",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    assert!(!out.join(".dynlift.lock").exists(), "lock left behind");
+}
+
+#[test]
+fn a_killed_study_leaves_complete_files_and_resumes() {
+    let d = scratch("kill");
+    let out = d.join("out");
+    let mut child = bin()
+        .arg("study")
+        .arg(study_dir())
+        .arg("--out")
+        .arg(&out)
+        .args(["--jobs", "1"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    child.kill().unwrap(); // SIGKILL: no chance to clean up
+    child.wait().unwrap();
+    // Every finished task has a complete, parseable result; its files are complete.
+    let mut finished = 0;
+    for i in 1..=19 {
+        let tdir = out.join(format!("s{i:02}"));
+        if let Ok(text) = std::fs::read_to_string(tdir.join("result.json")) {
+            let _: serde_json::Value = serde_json::from_str(&text).expect("complete JSON");
+            let motion = std::fs::read_to_string(tdir.join("motion.csv")).unwrap();
+            assert!(motion.ends_with('\n') && motion.lines().count() > 10);
+            finished += 1;
+        }
+    }
+    // The resumed run reuses what finished, and leaves no temporary file or lock.
+    let o = bin()
+        .arg("study")
+        .arg(study_dir())
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains(&format!("({finished} reused")),
+        "{finished} finished before the kill; {stdout}"
+    );
+    let mut leftovers = Vec::new();
+    for e in walk(&out) {
+        let n = e.file_name().unwrap().to_string_lossy().into_owned();
+        if n.contains(".tmp-") || n == ".dynlift.lock" {
+            leftovers.push(e);
+        }
+    }
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+#[test]
+fn a_second_process_cannot_write_the_same_output() {
+    let d = scratch("lock");
+    let tasks = d.join("tasks");
+    std::fs::create_dir_all(&tasks).unwrap();
+    copy_tasks(&tasks, &["s03"]);
+    let out = d.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    // A live owner: this test process.
+    std::fs::write(out.join(".dynlift.lock"), std::process::id().to_string()).unwrap();
+    let o = bin()
+        .arg("study")
+        .arg(&tasks)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("another dynlift process"));
+    // A stale lock (no such process) is taken over.
+    std::fs::write(out.join(".dynlift.lock"), "4000000000").unwrap();
+    let o = bin()
+        .arg("study")
+        .arg(&tasks)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn a_bad_task_file_stops_the_study_before_any_solve() {
+    let d = scratch("bad");
+    let tasks = d.join("tasks");
+    std::fs::create_dir_all(&tasks).unwrap();
+    copy_tasks(&tasks, &["s03"]);
+    std::fs::write(
+        tasks.join("s99.toml"),
+        "[subject]\nstature_m = 9.0\nmass_kg = 80.0\n",
+    )
+    .unwrap();
+    let o = bin()
+        .arg("study")
+        .arg(&tasks)
+        .arg("--out")
+        .arg(d.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("s99.toml"), "{err}");
+}
+
+fn walk(d: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    if let Ok(rd) = std::fs::read_dir(d) {
+        for e in rd.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                out.extend(walk(&p));
+            } else {
+                out.push(p);
+            }
+        }
+    }
+    out
+}
