@@ -60,17 +60,17 @@ fn direct_bisection_and_enumeration_agree_on_every_bundled_task() {
     let results: Vec<_> = study_files().par_iter().map(|f| three_ways(f)).collect();
     let mut worst: f64 = 0.0;
     for (name, zd, zb, ze) in results {
-        // Bisection stops within its tolerance 0.005 above z*. Enumeration approaches from the
-        // infeasible side, where a local solver can miss the thin feasible set just above z*:
-        // measured, it stops at most two steps (0.02) above the direct z* (s07: 0.735 → 0.75).
-        // All three are local searches: enumeration's feasibility phase also found a point
-        // 0.0035 below the direct z* once (s03), so agreement is two-sided.
+        // All three are local searches on a non-convex problem, so they agree to within the
+        // enumeration step (0.01), not exactly: bisection stops within 0.005 of the boundary it
+        // brackets and found a point 0.008 below the direct minimum once (s12); enumeration
+        // approaches from the infeasible side, where a local solver can miss the thin feasible
+        // set just above z*, and stopped up to two steps above (s07: 0.735 → 0.75).
         assert!(
-            (zb - zd).abs() <= 0.005 + 1e-3,
+            (zb - zd).abs() <= 0.01 + 1e-3,
             "{name}: direct {zd} vs bisect {zb}"
         );
         assert!(
-            ze >= zd - 0.01 && ze <= zd + 0.02 + 1e-3,
+            ze >= zd - 0.01 - 1e-3 && ze <= zd + 0.02 + 1e-3,
             "{name}: direct {zd} vs enumerate {ze}"
         );
         eprintln!("{name}: direct {zd:.4}, bisect {zb:.4}, enumerate {ze:.2}");

@@ -819,32 +819,8 @@ impl LiftProblem {
     /// The largest violation of each constraint family at per-point quantities `points` on
     /// the problem's grid, plus hand and posture rows, recomputed from scratch (no solver data).
     pub fn violations(&self, x: &[f64]) -> Vec<(Family, f64)> {
-        let points = self.evaluate_points(x);
+        let (_, values) = self.values(x);
         let bounds = self.row_bounds();
-        let mut rows = vec![0.0; self.rows_per_point];
-        let mut values = Vec::with_capacity(self.n_cons);
-        for p in &points {
-            self.point_rows(p, &mut rows);
-            values.extend_from_slice(&rows);
-        }
-        let last = points.len() - 1;
-        values.extend_from_slice(&[
-            points[0].hand[0],
-            points[0].hand[1],
-            points[last].hand[0],
-            points[last].hand[1],
-        ]);
-        let ctrl = self.control_points(x);
-        let nd = self.n_spline_dofs();
-        let (mut q, mut qd, mut qdd) = (vec![0.0; nd], vec![0.0; nd], vec![0.0; nd]);
-        for &(k, j, _) in &self.posture_rows {
-            self.spline_values(k, &ctrl, &mut q, &mut qd, &mut qdd);
-            let d = match self.formulation {
-                Formulation::Reduced => j,
-                Formulation::Paper => POSTURE_JOINTS[j].index(),
-            };
-            values.push(q[d]);
-        }
         let mut worst: Vec<(Family, f64)> = Family::ALL.iter().map(|f| (*f, 0.0)).collect();
         for (v, (fam, lo, hi)) in values.iter().zip(&bounds) {
             let viol = if v.is_nan() {
@@ -859,6 +835,35 @@ impl LiftProblem {
             slot.1 = slot.1.max(viol);
         }
         worst
+    }
+
+    /// Objective and every constraint row at x, in plain f64 (no derivatives): the cheap path
+    /// for line-search trial points, and the recomputation behind [`Self::violations`].
+    pub fn values(&self, x: &[f64]) -> (f64, Vec<f64>) {
+        let points = self.evaluate_points(x);
+        let mut rows = vec![0.0; self.rows_per_point];
+        let mut values = Vec::with_capacity(self.n_cons);
+        let mut effort_integral = 0.0;
+        for (p, w) in points.iter().zip(&self.weights) {
+            self.point_rows(p, &mut rows);
+            values.extend_from_slice(&rows);
+            effort_integral += w * p.effort;
+        }
+        let last = points.len() - 1;
+        values.extend_from_slice(&[
+            points[0].hand[0],
+            points[0].hand[1],
+            points[last].hand[0],
+            points[last].hand[1],
+        ]);
+        for &(k, j, _) in &self.posture_rows {
+            let d = match self.formulation {
+                Formulation::Reduced => j,
+                Formulation::Paper => POSTURE_JOINTS[j].index(),
+            };
+            values.push(points[k].state.q[self.spline_dofs[d]]);
+        }
+        (self.objective_of(effort_integral, self.z_at(x)), values)
     }
 }
 
@@ -923,6 +928,43 @@ impl Nlp for LiftProblem {
             row += 1;
         }
         s
+    }
+
+    fn evaluate_all(
+        &mut self,
+        x: &[f64],
+        objective: Option<&mut f64>,
+        gradient: Option<&mut [f64]>,
+        constraints: Option<&mut [f64]>,
+        jacobian_values: Option<&mut [f64]>,
+    ) {
+        // Trial points of a line search need values only: the f64 path is ~15x cheaper than
+        // the dual-number evaluation. A cached full evaluation at x answers either way.
+        let cached = self.cache.as_ref().is_some_and(|c| c.x == x);
+        if gradient.is_none() && jacobian_values.is_none() && !cached {
+            let (f, c) = self.values(x);
+            if let Some(o) = objective {
+                *o = f;
+            }
+            if let Some(out) = constraints {
+                out.copy_from_slice(&c);
+            }
+            return;
+        }
+        self.evaluate(x);
+        let Some(e) = &self.cache else { return };
+        if let Some(o) = objective {
+            *o = e.objective;
+        }
+        if let Some(g) = gradient {
+            g.copy_from_slice(&e.gradient);
+        }
+        if let Some(c) = constraints {
+            c.copy_from_slice(&e.cons);
+        }
+        if let Some(j) = jacobian_values {
+            j.copy_from_slice(&e.jac);
+        }
     }
 
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {

@@ -165,9 +165,7 @@ pub fn solve_problem_with(
     } else {
         x0.to_vec()
     };
-    let violations = problem.violations(&x);
-    let worst = violations.iter().map(|v| v.1).fold(0.0, f64::max);
-    let status = match &sol.status {
+    let status = |worst: f64| match &sol.status {
         SolveStatus::Converged | SolveStatus::Acceptable if worst <= FEASIBILITY_TOLERANCE => {
             PredictionStatus::Feasible
         }
@@ -176,21 +174,54 @@ pub fn solve_problem_with(
         SolveStatus::MaxIterations | SolveStatus::MaxTime => PredictionStatus::Capped,
         SolveStatus::Failed(why) => PredictionStatus::Failed(why.clone()),
     };
+    let mut p = assess_point(problem, x, options, &status);
+    p.solver_status = sol.backend_status.clone();
+    p.objective = sol.objective;
+    p.iterations = sol.iterations;
+    p.solve_time_s = sol.solve_time_s;
+    p
+}
+
+/// A point found without an effort solve (e.g. by the feasibility phase), checked by us: feasible
+/// if every constraint holds within [`FEASIBILITY_TOLERANCE`], otherwise infeasible.
+pub fn checked_point(problem: &LiftProblem, x: Vec<f64>, options: &PredictOptions) -> Prediction {
+    let status = |worst: f64| {
+        if worst <= FEASIBILITY_TOLERANCE {
+            PredictionStatus::Feasible
+        } else {
+            PredictionStatus::Infeasible
+        }
+    };
+    let mut p = assess_point(problem, x, options, &status);
+    p.solver_status = "not solved: a feasibility-phase point checked by dynlift".into();
+    p
+}
+
+/// Everything our own check says about design point x; `status` maps the worst violation to
+/// a verdict.
+fn assess_point(
+    problem: &LiftProblem,
+    x: Vec<f64>,
+    options: &PredictOptions,
+    status: &dyn Fn(f64) -> PredictionStatus,
+) -> Prediction {
+    let violations = problem.violations(&x);
+    let worst = violations.iter().map(|v| v.1).fold(0.0, f64::max);
     let dense = dense_check(problem, &x, options.dense_factor);
     let points = problem.evaluate_points(&x);
     let effort = effort_integral(problem, &points);
     let strength_out_of_range = points.iter().any(|p| p.strength_out_of_range);
     let active_limits = active_limits(problem, &x, options.dense_factor);
     Prediction {
-        status,
-        solver_status: sol.backend_status.clone(),
+        status: status(worst),
+        solver_status: String::new(),
         backend: options.solver.backend.as_str().to_string(),
         z: problem.z_at(&x),
-        objective: sol.objective,
+        objective: effort,
         effort,
-        iterations: sol.iterations,
+        iterations: 0,
         evaluations: problem.evaluations,
-        solve_time_s: sol.solve_time_s,
+        solve_time_s: 0.0,
         n_vars: solver::Nlp::n_vars(problem),
         n_cons: solver::Nlp::n_cons(problem),
         violations,

@@ -12,12 +12,17 @@
 use crate::error::{Error, Result};
 use crate::lifting::formulation::{problem_for_task, Family, Goal, Z_BOUNDS};
 use crate::lifting::predict::{
-    solve_problem, solve_with_starts, ActiveLimit, PredictOptions, Prediction,
+    checked_point, solve_problem, solve_with_starts, ActiveLimit, PredictOptions, Prediction,
 };
 use crate::lifting::Task;
 use crate::strength::{percentile_from_z, StrengthJoint};
 use serde::Serialize;
 use std::time::Instant;
+
+/// Rounds of the direct search's probe below its minimum (see `Search::direct`).
+pub const DIRECT_REFINEMENTS: usize = 3;
+/// How far below the direct minimum the probe looks.
+pub const DIRECT_PROBE_STEP: f64 = 0.005;
 
 /// Iteration cap of the effort solve exactly at z* (see `Search::effort_at`).
 pub const EFFORT_AT_Z_STAR_ITERATIONS: usize = 15;
@@ -222,22 +227,31 @@ impl Search<'_> {
                 return Ok(q);
             }
         }
-        let mut phase1 = problem_for_task(self.task, Goal::MinZ)?;
-        phase1.z_bounds = (z, z);
-        let f = solve_with_starts(&mut phase1, None, z, &self.settings.predict);
-        self.solves += f.starts_tried;
-        if !f.is_feasible() {
+        let Some(spline_x) = self.feasible_point_at(z, None)? else {
             return Ok(p);
-        }
-        let spline_x = f.x[..f.x.len() - 1].to_vec();
+        };
         let q = self.solve_at(z, Some(&spline_x), false)?;
         if q.is_feasible() {
             return Ok(q);
         }
-        // The feasibility point itself, as a motion at z (checked by us as feasible).
-        let mut fp = f;
-        fp.x.truncate(spline_x.len());
-        Ok(fp)
+        // The feasibility point itself, as a motion at z (checked by us).
+        let problem = problem_for_task(self.task, Goal::Effort { z })?;
+        Ok(checked_point(&problem, spline_x, &self.settings.predict))
+    }
+
+    /// The feasibility phase: the minimum-z problem with z fixed at `z` (objective almost only
+    /// the violation), with the multi-start; the spline variables of a point our check calls
+    /// feasible, if found.
+    fn feasible_point_at(&mut self, z: f64, warm: Option<&[f64]>) -> Result<Option<Vec<f64>>> {
+        let mut phase1 = problem_for_task(self.task, Goal::MinZ)?;
+        phase1.z_bounds = (z, z);
+        // From a warm point (the direct search's probe) one start; cold, the multi-start.
+        let mut options = self.settings.predict.clone();
+        options.multi_start &= warm.is_none();
+        let warm: Option<Vec<f64>> = warm.map(|w| w.iter().copied().chain([z]).collect());
+        let f = solve_with_starts(&mut phase1, warm.as_deref(), z, &options);
+        self.solves += f.starts_tried;
+        Ok(f.is_feasible().then(|| f.x[..f.x.len() - 1].to_vec()))
     }
 
     fn infeasible_at_top(&mut self) -> Result<Outcome> {
@@ -271,10 +285,30 @@ impl Search<'_> {
                 best = Some(p);
             }
         }
-        let Some(min) = best else {
+        let Some(mut min) = best else {
             // The direct formulation found no feasible point: decide by bisection.
             return self.bisect();
         };
+        // The minimum is local. Probe just below it with the feasibility phase (multi-start);
+        // a feasible point there restarts the minimisation from it (at most a few rounds).
+        for _ in 0..DIRECT_REFINEMENTS {
+            let probe = min.z - DIRECT_PROBE_STEP;
+            if probe < self.settings.z_low {
+                break;
+            }
+            let Some(x) = self.feasible_point_at(probe, Some(&min.x[..min.x.len() - 1]))? else {
+                break;
+            };
+            let mut x = x;
+            x.push(probe);
+            let p = solve_with_starts(&mut problem, Some(&x), probe, &self.settings.predict);
+            self.solves += p.starts_tried;
+            if p.is_feasible() && p.z < min.z {
+                min = p;
+            } else {
+                break;
+            }
+        }
         let z = min.z.max(self.settings.z_low);
         if min.z <= self.settings.z_low + 1e-9 {
             let at = self.effort_at(z, &min.x)?;
