@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 mod common;
 mod model;
+mod niosh;
 mod percentile;
 mod posture;
 mod predict;
@@ -39,6 +40,8 @@ enum Command {
     Study(study::StudyArgs),
     /// Postures: predict from hand positions, or import from motion-capture markers.
     Posture(posture::PostureArgs),
+    /// The revised NIOSH lifting equation (RWL, lifting index, multipliers) of a task's lift.
+    Niosh(niosh::NioshArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -54,6 +57,7 @@ pub fn run() -> anyhow::Result<()> {
         Some(Command::Capable(args)) => percentile::run_capable(args),
         Some(Command::Study(args)) => study::run(args),
         Some(Command::Posture(args)) => posture::run(args),
+        Some(Command::Niosh(args)) => niosh::run(args),
         // With no arguments: the bundled study, written into dynlift-out/.
         None => study::run(study::StudyArgs::default()),
     }

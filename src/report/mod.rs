@@ -11,3 +11,4 @@ pub mod strength_plot;
 pub use figures::{
     stick_frames, write_prediction_figures, write_study_figure, BodyPointsFrame, StudyFigureRow,
 };
+pub mod niosh_task;
