@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod common;
+mod export;
 mod model;
 mod niosh;
 mod percentile;
@@ -42,6 +43,8 @@ enum Command {
     Posture(posture::PostureArgs),
     /// The revised NIOSH lifting equation (RWL, lifting index, multipliers) of a task's lift.
     Niosh(niosh::NioshArgs),
+    /// Export a result directory to other tools' formats (OpenSim .mot/.sto).
+    Export(export::ExportArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -58,6 +61,7 @@ pub fn run() -> anyhow::Result<()> {
         Some(Command::Study(args)) => study::run(args),
         Some(Command::Posture(args)) => posture::run(args),
         Some(Command::Niosh(args)) => niosh::run(args),
+        Some(Command::Export(args)) => export::run(args),
         // With no arguments: the bundled study, written into dynlift-out/.
         None => study::run(study::StudyArgs::default()),
     }

@@ -4,5 +4,6 @@
 pub mod id_report;
 pub mod model_json;
 pub mod motion_csv;
+pub mod result_dir;
 pub mod results;
 pub mod spline;

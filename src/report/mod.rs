@@ -12,3 +12,4 @@ pub use figures::{
     stick_frames, write_prediction_figures, write_study_figure, BodyPointsFrame, StudyFigureRow,
 };
 pub mod niosh_task;
+pub mod opensim;

@@ -1,0 +1,79 @@
+//! `dynlift export opensim RESULT_DIR`: the predicted lift as OpenSim files (`.mot` of the
+//! coordinates in degrees, `.sto` of joint moments and of the ground reaction).
+
+use anyhow::Context;
+use dynlift::io::result_dir::read_result_dir;
+use dynlift::io::results::write_atomic;
+use dynlift::model::{Dof, Model, NDOF};
+use dynlift::report::opensim::{grf_storage, motion_storage, torque_storage};
+use std::path::PathBuf;
+
+/// Arguments of `dynlift export`.
+#[derive(clap::Args, Debug)]
+pub struct ExportArgs {
+    #[command(subcommand)]
+    format: ExportFormat,
+}
+
+#[derive(clap::Subcommand, Debug)]
+enum ExportFormat {
+    /// OpenSim: `<name>.mot` (coordinates, degrees), `<name>_moments.sto` (N·m, N) and
+    /// `<name>_grf.sto` (N, m); coordinate mapping in docs/REPORT.md.
+    Opensim {
+        /// A result directory (from `percentile --out`, `predict --out` or a study task).
+        result_dir: PathBuf,
+        /// Output directory (default: RESULT_DIR/opensim).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+pub fn run(args: ExportArgs) -> anyhow::Result<()> {
+    let ExportFormat::Opensim { result_dir, out } = args.format;
+    let r = read_result_dir(&result_dir)?;
+    let model = Model::new(&r.task.subject)?;
+    let out = out.unwrap_or_else(|| result_dir.join("opensim"));
+    let name = &r.task.name;
+    let t = &r.motion.time_s;
+    let q: Vec<[f64; NDOF]> = r.motion.states.iter().map(|s| s.q).collect();
+    let mot = motion_storage(&model, name, t, &q);
+
+    let col = |table: &dynlift::io::result_dir::CsvTable, c: &str| {
+        table
+            .column(c)
+            .with_context(|| format!("{}: column {c} is missing", result_dir.display()))
+    };
+    let tt = col(&r.torques, "time_s")?;
+    let mut tau = vec![[0.0; NDOF]; tt.len()];
+    for (d, c) in [
+        (Dof::Z, "residual_z_n".to_string()),
+        (Dof::Y, "residual_y_n".to_string()),
+        (Dof::Beta, "residual_beta_nm".to_string()),
+    ]
+    .into_iter()
+    .chain(Dof::BODY.map(|d| (d, format!("{}_torque_nm", d.name()))))
+    {
+        for (i, v) in col(&r.torques, &c)?.into_iter().enumerate() {
+            tau[i][d.index()] = v;
+        }
+    }
+    let moments = torque_storage(&model, &format!("{name} joint moments"), &tt, &tau);
+    let gt = col(&r.ground, "time_s")?;
+    let gh = col(&r.ground, "grf_horizontal_n")?;
+    let gv = col(&r.ground, "grf_vertical_n")?;
+    let zmp = col(&r.ground, "zmp_m")?;
+    let grf: Vec<[f64; 2]> = gh.iter().zip(&gv).map(|(h, v)| [*h, *v]).collect();
+    let ground = grf_storage(&format!("{name} ground reaction"), &gt, &grf, &zmp);
+
+    let files = [
+        (format!("{name}.mot"), mot.to_text()),
+        (format!("{name}_moments.sto"), moments.to_text()),
+        (format!("{name}_grf.sto"), ground.to_text()),
+    ];
+    for (f, text) in files {
+        let p = out.join(f);
+        write_atomic(&p, text.as_bytes())?;
+        println!("{}", p.display());
+    }
+    Ok(())
+}
