@@ -10,6 +10,7 @@ mod niosh;
 mod percentile;
 mod posture;
 mod predict;
+mod report;
 mod strength;
 mod study;
 
@@ -45,6 +46,8 @@ enum Command {
     Niosh(niosh::NioshArgs),
     /// Export a result directory to other tools' formats (OpenSim .mot/.sto).
     Export(export::ExportArgs),
+    /// A self-contained HTML report of a task, a result directory or a study.
+    Report(report::ReportArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -62,6 +65,7 @@ pub fn run() -> anyhow::Result<()> {
         Some(Command::Posture(args)) => posture::run(args),
         Some(Command::Niosh(args)) => niosh::run(args),
         Some(Command::Export(args)) => export::run(args),
+        Some(Command::Report(args)) => report::run(args),
         // With no arguments: the bundled study, written into dynlift-out/.
         None => study::run(study::StudyArgs::default()),
     }

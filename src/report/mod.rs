@@ -11,5 +11,6 @@ pub mod strength_plot;
 pub use figures::{
     stick_frames, write_prediction_figures, write_study_figure, BodyPointsFrame, StudyFigureRow,
 };
+pub mod html;
 pub mod niosh_task;
 pub mod opensim;

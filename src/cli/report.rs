@@ -1,0 +1,85 @@
+//! `dynlift report TASK|RESULT_DIR|STUDY_DIR [--out FILE]`: one self-contained HTML report.
+//! A task file is solved first (percentile search, direct, with each joint's own required z);
+//! a result directory is read back without solving; a study's output directory (it has
+//! `results.json`) gives the study report.
+
+use super::common::{load_task, write_prediction, OptimisationOverrides};
+use anyhow::Context;
+use dynlift::io::result_dir::{is_study_dir, read_result_dir, read_study_dir};
+use dynlift::io::results::write_atomic;
+use dynlift::percentile::{find_percentile, Method, SearchSettings};
+use dynlift::report::html::{prediction_html, study_html, PredictionReport, StudyReport};
+use std::path::{Path, PathBuf};
+
+/// Arguments of `dynlift report`.
+#[derive(clap::Args, Debug)]
+pub struct ReportArgs {
+    /// A task file (solved first), a result directory (`percentile --out`, a study task
+    /// directory) or a study's output directory.
+    input: PathBuf,
+    /// The HTML file to write (default: DIR/report.html for a directory, NAME-report.html in
+    /// the working directory for a task).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// For a task: keep the result files (CSV, summary.json, figures) in this directory
+    /// (default: a temporary directory, removed afterwards).
+    #[arg(long)]
+    results: Option<PathBuf>,
+    #[command(flatten)]
+    overrides: OptimisationOverrides,
+}
+
+pub fn run(args: ReportArgs) -> anyhow::Result<()> {
+    let input = &args.input;
+    let (html, default_out) = if input.is_dir() {
+        let out = input.join("report.html");
+        if is_study_dir(input) {
+            let s = read_study_dir(input)?;
+            (study_html(&StudyReport::from_study_dir(&s))?, out)
+        } else {
+            (dir_report(input)?, out)
+        }
+    } else {
+        report_task(&args)?
+    };
+    let out = args.out.clone().unwrap_or(default_out);
+    write_atomic(&out, html.as_bytes())?;
+    println!("{}", out.display());
+    Ok(())
+}
+
+fn dir_report(dir: &Path) -> anyhow::Result<String> {
+    let r = read_result_dir(dir)?;
+    Ok(prediction_html(&PredictionReport::from_result_dir(&r)?)?)
+}
+
+fn report_task(args: &ReportArgs) -> anyhow::Result<(String, PathBuf)> {
+    let task = load_task(&args.input, &args.overrides)?;
+    let mut settings = SearchSettings::for_task(&task, Method::Direct)?;
+    settings.per_joint = true;
+    let r = find_percentile(&task, &settings)?;
+    let Some(p) = &r.prediction else {
+        anyhow::bail!(
+            "{}: the percentile search gave no motion to report ({})",
+            args.input.display(),
+            super::percentile::describe(&r).trim_end()
+        );
+    };
+    let (dir, temporary) = match &args.results {
+        Some(d) => (d.clone(), false),
+        None => (
+            std::env::temp_dir().join(format!(
+                "dynlift-report-{}-{}",
+                task.name,
+                std::process::id()
+            )),
+            true,
+        ),
+    };
+    write_prediction(&dir, &task, p, Some(&serde_json::to_value(&r)?))?;
+    let html = dir_report(&dir);
+    if temporary {
+        std::fs::remove_dir_all(&dir).with_context(|| format!("removing {}", dir.display()))?;
+    }
+    Ok((html?, PathBuf::from(format!("{}-report.html", task.name))))
+}
