@@ -22,26 +22,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .collect();
     files.sort();
     let variants = [
-        Variant {
-            name: "default",
-            apply: |_| {},
-        },
-        Variant {
-            name: "8 control points",
-            apply: |t| t.optimisation.control_points = 8,
-        },
-        Variant {
-            name: "61 grid points",
-            apply: |t| t.optimisation.grid_points = 61,
-        },
-        Variant {
-            name: "paper formulation",
-            apply: |t| t.optimisation.formulation = Formulation::Paper,
-        },
-        Variant {
-            name: "static strength",
-            apply: |t| t.strength.database = "static-male".into(),
-        },
+        Variant { name: "default", apply: |_| {} },
+        Variant { name: "8 control points", apply: |t| t.optimisation.control_points = 8 },
+        Variant { name: "61 grid points", apply: |t| t.optimisation.grid_points = 61 },
+        Variant { name: "paper formulation", apply: |t| t.optimisation.formulation = Formulation::Paper },
+        Variant { name: "static strength", apply: |t| t.strength.database = "static-male".into() },
     ];
     print!("| task |");
     for v in &variants {

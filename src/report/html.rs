@@ -383,7 +383,7 @@ tr.max td { font-weight: 700; }
 figure { margin: 1rem 0; }
 figure svg { width: 100%; height: auto; display: block; }
 figcaption { color: var(--muted); font-size: 0.9rem; }
-#anim-svg { width: 100%; max-width: 760px; height: auto; max-height: 70vh; border: 1px solid var(--line); border-radius: 6px; background: #fff; display: block; }
+#anim-svg { width: 100%; max-width: 760px; height: auto; max-height: min(70vh, 600px); border: 1px solid var(--line); border-radius: 6px; background: #fff; display: block; }
 .controls { display: flex; gap: 0.8rem; align-items: center; margin: 0.5rem 0; max-width: 760px; }
 .controls input[type=range] { flex: 1; }
 .controls button { font-size: 1rem; padding: 0.3rem 1rem; min-width: 6rem; }
