@@ -4,10 +4,13 @@
 use clap::{Parser, Subcommand};
 
 mod common;
+mod export;
 mod model;
+mod niosh;
 mod percentile;
 mod posture;
 mod predict;
+mod report;
 mod strength;
 mod study;
 
@@ -39,6 +42,12 @@ enum Command {
     Study(study::StudyArgs),
     /// Postures: predict from hand positions, or import from motion-capture markers.
     Posture(posture::PostureArgs),
+    /// The revised NIOSH lifting equation (RWL, lifting index, multipliers) of a task's lift.
+    Niosh(niosh::NioshArgs),
+    /// Export a result directory to other tools' formats (OpenSim .mot/.sto).
+    Export(export::ExportArgs),
+    /// A self-contained HTML report of a task, a result directory or a study.
+    Report(report::ReportArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -54,6 +63,9 @@ pub fn run() -> anyhow::Result<()> {
         Some(Command::Capable(args)) => percentile::run_capable(args),
         Some(Command::Study(args)) => study::run(args),
         Some(Command::Posture(args)) => posture::run(args),
+        Some(Command::Niosh(args)) => niosh::run(args),
+        Some(Command::Export(args)) => export::run(args),
+        Some(Command::Report(args)) => report::run(args),
         // With no arguments: the bundled study, written into dynlift-out/.
         None => study::run(study::StudyArgs::default()),
     }
