@@ -5,6 +5,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use dynlift::lifting::formulation::problem_for_task;
 use dynlift::lifting::{predict, Goal, PredictOptions, Task};
+use dynlift::percentile::study::run_study;
 use dynlift::percentile::{find_percentile, Method, SearchSettings};
 use dynlift::solver::Nlp;
 use std::hint::black_box;
@@ -13,6 +14,13 @@ use std::path::Path;
 fn task() -> Task {
     Task::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml"))
         .expect("example task")
+}
+
+fn study_tasks() -> Vec<Task> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/studies/xiang2019");
+    (1..=19)
+        .map(|i| Task::from_file(&dir.join(format!("s{i:02}.toml"))).expect("study task"))
+        .collect()
 }
 
 fn bench(c: &mut Criterion) {
@@ -41,8 +49,26 @@ fn bench(c: &mut Criterion) {
     let settings = SearchSettings::for_task(&task, Method::Direct).expect("settings");
     let mut group = c.benchmark_group("percentile");
     group.sample_size(20);
-    group.bench_function("direct", |b| {
+    group.bench_function("direct_example", |b| {
         b.iter(|| find_percentile(black_box(&task), &settings).expect("search"))
+    });
+    // Every study task, one after the other: the per-task median is this time / 19.
+    let study = study_tasks();
+    group.sample_size(10);
+    group.bench_function("direct_19_tasks_sequential", |b| {
+        b.iter(|| {
+            for t in &study {
+                let s = SearchSettings::for_task(t, Method::Direct).expect("settings");
+                black_box(find_percentile(t, &s).expect("search"));
+            }
+        })
+    });
+    // The whole study as `dynlift study` runs it: in parallel on both cores.
+    group.bench_function("study_19_tasks_2_threads", |b| {
+        b.iter(|| {
+            let settings = |t: &Task| SearchSettings::for_task(t, Method::Direct);
+            black_box(run_study(&study, &settings, 2, |_, _, _| {}).expect("study"))
+        })
     });
     group.finish();
 }

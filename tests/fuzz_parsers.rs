@@ -491,7 +491,8 @@ fn valid_fit_csv() -> String {
 fn task_with_every_table() -> String {
     let mut s = repo_text("examples/task.toml");
     s.push_str(
-        "[postures.start]\nspine_deg = 40.0\nknee_deg = 90.0\n[postures.end]\nhip_deg = -5.0\n\
+        // The example has start and end postures; a middle one completes the tables.
+        "[postures.mid]\nspine_deg = 40.0\nknee_deg = 90.0\nhip_deg = -5.0\n\
          [optimisation]\nformulation = \"paper\"\ncontrol_points = 5\ngrid_points = 31\n\
          backend = \"sqp\"\nmax_iterations = 300\nmax_time_s = 30.0\ncontact_tolerance_m = 0.005\n",
     );
