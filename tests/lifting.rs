@@ -142,8 +142,8 @@ fn bad_tasks_are_refused_before_any_solve_naming_the_field() {
         ),
         ("stature_m = 1.808", "stature_m = 3.0", "stature_m"),
         (
-            "[strength]",
-            "[postures.start]\nknee_deg = 200.0\n\n[strength]",
+            "knee_deg = 113.67",
+            "knee_deg = 200.0",
             "postures.start.knee_deg",
         ),
         ("[strength]", "[strength]\nspeed = 3", "toml"),
