@@ -1,6 +1,6 @@
 //! Times the three z* searches on every bundled task once each and prints the per-task times
 //! (BENCHMARKS.md records the output). Enumeration runs the paper's rule from z = -3 in steps
-//! of 0.01.
+//! of 0.01, on the first five tasks only (it takes tens of seconds per task).
 //!
 //!     cargo run --release --example time_searches
 

@@ -34,6 +34,33 @@ pub struct OptimisationOverrides {
     pub db: Option<String>,
 }
 
+/// The worker's strength, as a z-score or a percentile (exactly one).
+#[derive(clap::Args, Debug, Clone)]
+pub struct StrengthLevel {
+    /// Strength z-score of the worker (−3 to 5).
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        conflicts_with = "percentile",
+        required_unless_present = "percentile"
+    )]
+    z: Option<f64>,
+    /// Strength percentile of the worker (0–100, exclusive).
+    #[arg(long)]
+    percentile: Option<f64>,
+}
+
+impl StrengthLevel {
+    /// The z-score, checked.
+    pub fn z(&self) -> anyhow::Result<f64> {
+        Ok(match (self.z, self.percentile) {
+            (Some(z), _) => dynlift::error::check_range("--z", "z", z, -3.0, 5.0, "")?,
+            (None, Some(p)) => dynlift::strength::z_from_percentile(p)?,
+            (None, None) => anyhow::bail!("give --z or --percentile"),
+        })
+    }
+}
+
 /// Load a task file and apply overrides (re-checked as if they were in the file).
 pub fn load_task(path: &Path, o: &OptimisationOverrides) -> anyhow::Result<Task> {
     let mut task = Task::from_file(path)?;

@@ -1,11 +1,12 @@
 //! `dynlift percentile`, `dynlift max-weight`, `dynlift capable`.
 
-use super::common::{describe_prediction, load_task, write_prediction, OptimisationOverrides};
+use super::common::{
+    describe_prediction, load_task, write_prediction, OptimisationOverrides, StrengthLevel,
+};
 use dynlift::lifting::PredictOptions;
 use dynlift::percentile::{
     find_percentile, max_weight, Method, PercentileResult, SearchSettings, SearchStatus,
 };
-use dynlift::strength::z_from_percentile;
 use dynlift::GRAVITY_M_S2;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -151,17 +152,8 @@ pub fn run(args: PercentileArgs) -> anyhow::Result<()> {
 pub struct MaxWeightArgs {
     /// Task file (its box weight is replaced by the search).
     task: PathBuf,
-    /// Strength z-score of the worker.
-    #[arg(
-        long,
-        allow_negative_numbers = true,
-        conflicts_with = "percentile",
-        required_unless_present = "percentile"
-    )]
-    z: Option<f64>,
-    /// Strength percentile of the worker (0–100, exclusive).
-    #[arg(long)]
-    percentile: Option<f64>,
+    #[command(flatten)]
+    strength: StrengthLevel,
     /// Upper end of the search, N.
     #[arg(long, default_value_t = 1000.0)]
     max_n: f64,
@@ -180,11 +172,7 @@ pub struct MaxWeightArgs {
 
 pub fn run_max_weight(args: MaxWeightArgs) -> anyhow::Result<()> {
     let task = load_task(&args.task, &args.overrides)?;
-    let z = match (args.z, args.percentile) {
-        (Some(z), _) => dynlift::error::check_range("--z", "z", z, -3.0, 5.0, "")?,
-        (None, Some(p)) => z_from_percentile(p)?,
-        _ => unreachable!("clap requires --z or --percentile"),
-    };
+    let z = args.strength.z()?;
     dynlift::error::check_range("--max-n", "max_n", args.max_n, 1.0, 1000.0, "N")?;
     dynlift::error::check_range(
         "--tolerance-n",

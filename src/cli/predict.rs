@@ -1,8 +1,9 @@
 //! `dynlift predict`: the effort-optimal lifting motion of a task at a given strength.
 
-use super::common::{describe_prediction, load_task, write_prediction, OptimisationOverrides};
+use super::common::{
+    describe_prediction, load_task, write_prediction, OptimisationOverrides, StrengthLevel,
+};
 use dynlift::lifting::{predict, PredictOptions};
-use dynlift::strength::z_from_percentile;
 use std::path::PathBuf;
 
 /// Arguments of `dynlift predict`.
@@ -10,17 +11,8 @@ use std::path::PathBuf;
 pub struct PredictArgs {
     /// Task file (TOML, docs/TASK_FORMAT.md).
     task: PathBuf,
-    /// Strength z-score of the worker.
-    #[arg(
-        long,
-        allow_negative_numbers = true,
-        conflicts_with = "percentile",
-        required_unless_present = "percentile"
-    )]
-    z: Option<f64>,
-    /// Strength percentile of the worker (0–100, exclusive).
-    #[arg(long)]
-    percentile: Option<f64>,
+    #[command(flatten)]
+    strength: StrengthLevel,
     /// Write motion.csv, torques.csv, ground.csv, summary.json and figures here.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -33,11 +25,7 @@ pub struct PredictArgs {
 
 pub fn run(args: PredictArgs) -> anyhow::Result<()> {
     let task = load_task(&args.task, &args.overrides)?;
-    let z = match (args.z, args.percentile) {
-        (Some(z), _) => dynlift::error::check_range("--z", "z", z, -3.0, 5.0, "")?,
-        (None, Some(p)) => z_from_percentile(p)?,
-        _ => unreachable!("clap requires --z or --percentile"),
-    };
+    let z = args.strength.z()?;
     let options = PredictOptions::from_task(&task)?;
     let p = predict(&task, z, &options, None)?;
     if let Some(dir) = &args.out {

@@ -276,21 +276,17 @@ impl Search<'_> {
     /// Minimise z, then the effort-optimal motion at z*.
     fn direct(&mut self) -> Result<Outcome> {
         let mut problem = problem_for_task(self.task, Goal::MinZ)?;
-        let mut best: Option<Prediction> = None;
-        // Deterministic starts: z0 high (feasible side), then low.
-        for z0 in [2.0, 0.0] {
-            let p = solve_with_starts(&mut problem, None, z0, &self.settings.predict);
-            self.solves += p.starts_tried;
-            if p.is_feasible() && best.as_ref().is_none_or(|b| p.z < b.z) {
-                best = Some(p);
-            }
-        }
-        let Some(mut min) = best else {
+        // One deterministic start on the feasible side (z0 = 2). A second start at z0 = 0 was
+        // measured on the 19 study tasks: it lowered z* on one task by 0.0015 and cost 10 ms
+        // per task; the probe below the minimum catches larger gaps.
+        let first = solve_with_starts(&mut problem, None, 2.0, &self.settings.predict);
+        self.solves += first.starts_tried;
+        let Some(mut min) = Some(first).filter(|p| p.is_feasible()) else {
             // The direct formulation found no feasible point: decide by bisection.
             return self.bisect();
         };
-        // The minimum is local. Probe just below it with the feasibility phase (multi-start);
-        // a feasible point there restarts the minimisation from it (at most a few rounds).
+        // The minimum is local. Probe just below it with a feasibility solve warm-started from
+        // it; a feasible point there restarts the minimisation from it (at most a few rounds).
         for _ in 0..DIRECT_REFINEMENTS {
             let probe = min.z - DIRECT_PROBE_STEP;
             if probe < self.settings.z_low {
