@@ -55,7 +55,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut sums = vec![(0.0f64, 0.0f64, 0usize); variants.len()];
     let mut esums = vec![(0.0f64, 0usize); variants.len()];
     let mut z0 = vec![0.0; files.len()];
-    let mut e0 = vec![0.0; files.len()];
+    let mut e0 = vec![0.0f64; files.len()];
     for (i, f) in files.iter().enumerate() {
         let base = Task::from_file(f)?;
         print!("| {} |", base.name);
@@ -82,9 +82,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 if k == 0 {
                     e0[i] = p.effort;
                 }
-                let rel = (p.effort - e0[i]) / e0[i];
-                esums[k].0 += rel;
-                esums[k].1 += 1;
+                // Averaged over the tasks feasible at z = 1 in the default too.
+                if e0[i] > 0.0 {
+                    esums[k].0 += (p.effort - e0[i]) / e0[i];
+                    esums[k].1 += 1;
+                }
                 efforts.push(format!(" {:.4} |", p.effort));
             } else {
                 efforts.push(" not feasible |".to_string());

@@ -1,6 +1,7 @@
 //! Times the three z* searches on every bundled task once each and prints the per-task times
 //! (BENCHMARKS.md records the output). Enumeration runs the paper's rule from z = -3 in steps
-//! of 0.01, on the first five tasks only (it takes tens of seconds per task).
+//! of 0.01, on the first `DYNLIFT_ENUMERATE_TASKS` tasks (default 2; it takes minutes per
+//! task).
 //!
 //!     cargo run --release --example time_searches
 
@@ -10,11 +11,15 @@ use std::path::Path;
 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/studies/xiang2019");
+    let enumerate_tasks: usize = std::env::var("DYNLIFT_ENUMERATE_TASKS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(2);
     let mut times = [Vec::new(), Vec::new(), Vec::new()];
     let mut solves = [Vec::new(), Vec::new(), Vec::new()];
     println!(
@@ -28,6 +33,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .into_iter()
             .enumerate()
         {
+            if m == Method::Enumerate && i > enumerate_tasks {
+                print!(" | | |");
+                continue;
+            }
             let r = find_percentile(&task, &SearchSettings::for_task(&task, m)?)?;
             times[k].push(r.time_s * 1e3);
             solves[k].push(r.solves as f64);
