@@ -197,6 +197,70 @@ pub fn write_study_figure(dir: &Path, rows: &[StudyFigureRow]) -> Result<Vec<Pat
 type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 type DrawResult = std::result::Result<(), String>;
 
+/// Sizes of a time-series chart (px and font points), so every figure's panels look alike.
+#[derive(Clone, Copy)]
+struct ChartStyle {
+    margin: u32,
+    x_label_px: u32,
+    y_label_px: u32,
+    tick_font: u32,
+    axis_font: u32,
+    grid: u8,
+}
+
+/// A full-width time-series panel.
+const WIDE: ChartStyle = ChartStyle {
+    margin: 15,
+    x_label_px: 45,
+    y_label_px: 60,
+    tick_font: 14,
+    axis_font: 15,
+    grid: 245,
+};
+/// As [`WIDE`], with room for wider y tick labels (forces in N).
+const TALL_LABELS: ChartStyle = ChartStyle {
+    y_label_px: 70,
+    ..WIDE
+};
+/// One of several small panels.
+const PANEL: ChartStyle = ChartStyle {
+    margin: 12,
+    x_label_px: 40,
+    y_label_px: 60,
+    tick_font: 13,
+    axis_font: 14,
+    grid: 246,
+};
+
+/// A chart with time (s) on x over `t` and `y_desc` on y over `y`, with a light grid.
+fn time_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: &str,
+    y_desc: &str,
+    t: (f64, f64),
+    y: (f64, f64),
+    style: ChartStyle,
+) -> std::result::Result<Chart<'a, DB>, String> {
+    let mut chart = ChartBuilder::on(area)
+        .margin(style.margin)
+        .caption(caption, (F, 16))
+        .x_label_area_size(style.x_label_px)
+        .y_label_area_size(style.y_label_px)
+        .build_cartesian_2d(t.0..t.1, y.0..y.1)
+        .map_err(msg)?;
+    let g = style.grid;
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(g, g, g))
+        .x_desc("time (s)")
+        .y_desc(y_desc)
+        .label_style((F, style.tick_font))
+        .axis_desc_style((F, style.axis_font))
+        .draw()
+        .map_err(msg)?;
+    Ok(chart)
+}
+
 /// Colours of the six strength-limited joints (Okabe–Ito, colour-blind safe; ankle dark grey).
 const JOINT_COLOURS: [RGBColor; 6] = [
     RGBColor(0, 114, 178),
@@ -700,25 +764,14 @@ impl Figure for AnglesFigure {
         let (plot, side) = root.split_horizontally(930);
         let (t0, t1) = time_range(&self.t);
         let (y0, y1) = range(self.lines.iter().flat_map(|l| l.2.iter().copied()), 0.05);
-        let mut chart = ChartBuilder::on(&plot)
-            .margin(15)
-            .caption(
-                "joint angles (model sign; 0 = anatomical neutral, ankle: flat foot)",
-                (F, 16),
-            )
-            .x_label_area_size(45)
-            .y_label_area_size(60)
-            .build_cartesian_2d(t0..t1, y0..y1)
-            .map_err(msg)?;
-        chart
-            .configure_mesh()
-            .light_line_style(RGBColor(245, 245, 245))
-            .x_desc("time (s)")
-            .y_desc("joint angle (deg)")
-            .label_style((F, 14))
-            .axis_desc_style((F, 15))
-            .draw()
-            .map_err(msg)?;
+        let mut chart = time_chart(
+            &plot,
+            "joint angles (model sign; 0 = anatomical neutral, ankle: flat foot)",
+            "joint angle (deg)",
+            (t0, t1),
+            (y0, y1),
+            WIDE,
+        )?;
         line(
             &mut chart,
             [(t0, 0.0), (t1, 0.0)],
@@ -770,22 +823,14 @@ impl Figure for GrfFigure {
                 .chain([0.0, self.body_weight_n]),
             0.06,
         );
-        let mut chart = ChartBuilder::on(&top_plot)
-            .margin(15)
-            .caption("ground reaction force (both feet)", (F, 16))
-            .x_label_area_size(45)
-            .y_label_area_size(70)
-            .build_cartesian_2d(t0..t1, y0..y1)
-            .map_err(msg)?;
-        chart
-            .configure_mesh()
-            .light_line_style(RGBColor(245, 245, 245))
-            .x_desc("time (s)")
-            .y_desc("force (N)")
-            .label_style((F, 14))
-            .axis_desc_style((F, 15))
-            .draw()
-            .map_err(msg)?;
+        let mut chart = time_chart(
+            &top_plot,
+            "ground reaction force (both feet)",
+            "force (N)",
+            (t0, t1),
+            (y0, y1),
+            TALL_LABELS,
+        )?;
         let grey = RGBColor(120, 120, 120).stroke_width(2);
         dashed(
             &mut chart,
@@ -825,22 +870,14 @@ impl Figure for GrfFigure {
         let (bottom_plot, bottom_side) = bottom.split_horizontally(900);
         let (heel, toe) = self.fsr;
         let (y0, y1) = range(self.zmp.iter().copied().chain([heel, toe]), 0.12);
-        let mut chart = ChartBuilder::on(&bottom_plot)
-            .margin(15)
-            .caption("zero-moment point and foot support region", (F, 16))
-            .x_label_area_size(45)
-            .y_label_area_size(70)
-            .build_cartesian_2d(t0..t1, y0..y1)
-            .map_err(msg)?;
-        chart
-            .configure_mesh()
-            .light_line_style(RGBColor(245, 245, 245))
-            .x_desc("time (s)")
-            .y_desc("forward position, z (m)")
-            .label_style((F, 14))
-            .axis_desc_style((F, 15))
-            .draw()
-            .map_err(msg)?;
+        let mut chart = time_chart(
+            &bottom_plot,
+            "zero-moment point and foot support region",
+            "forward position, z (m)",
+            (t0, t1),
+            (y0, y1),
+            TALL_LABELS,
+        )?;
         let band = GREEN.mix(0.18);
         if drawable(heel) && drawable(toe) {
             chart
@@ -934,22 +971,7 @@ impl Figure for TorquesFigure {
                     a.end_s
                 ));
             }
-            let mut chart = ChartBuilder::on(&area)
-                .margin(12)
-                .caption(caption, (F, 16))
-                .x_label_area_size(40)
-                .y_label_area_size(60)
-                .build_cartesian_2d(t0..t1, y0..y1)
-                .map_err(msg)?;
-            chart
-                .configure_mesh()
-                .light_line_style(RGBColor(246, 246, 246))
-                .x_desc("time (s)")
-                .y_desc("torque (N·m)")
-                .label_style((F, 13))
-                .axis_desc_style((F, 14))
-                .draw()
-                .map_err(msg)?;
+            let mut chart = time_chart(&area, &caption, "torque (N·m)", (t0, t1), (y0, y1), PANEL)?;
             chart
                 .draw_series(
                     panel
