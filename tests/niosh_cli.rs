@@ -3,19 +3,9 @@
 //! checked against values computed by hand from the equation's tables (Waters et al. 1993).
 
 use std::path::PathBuf;
-use std::process::Command;
 
-fn dynlift(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dynlift"))
-        .args(args)
-        .output()
-        .expect("run dynlift");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::dynlift;
 
 /// A task file with the given hand positions (m) and extra TOML appended.
 fn task_file(

@@ -9,20 +9,10 @@ use dynlift::io::result_dir::read_result_dir;
 use dynlift::model::{Dof, Model, SegmentId};
 use dynlift::report::opensim::{motion_from_storage, Storage};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::OnceLock;
 
-fn dynlift(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dynlift"))
-        .args(args)
-        .output()
-        .expect("run dynlift");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::dynlift;
 
 /// A result directory of the example task, exported once.
 fn exported() -> &'static PathBuf {

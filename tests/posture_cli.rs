@@ -4,19 +4,9 @@
 use dynlift::io::motion_csv::read_motion_csv;
 use dynlift::lifting::Task;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn dynlift(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dynlift"))
-        .args(args)
-        .output()
-        .expect("run dynlift");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::dynlift;
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("dynlift-posture-cli-{}", std::process::id()));

@@ -4,20 +4,10 @@
 //! subject. (tests/html_browser.rs renders it in Chromium.)
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::OnceLock;
 
-fn dynlift(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dynlift"))
-        .args(args)
-        .output()
-        .expect("run dynlift");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::dynlift;
 
 fn tmp() -> PathBuf {
     let d = std::env::temp_dir().join(format!("dynlift-report-html-{}", std::process::id()));

@@ -1,18 +1,7 @@
 //! `dynlift strength …` end to end: outputs, files, exit codes.
 
-use std::process::Command;
-
-fn dynlift(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dynlift"))
-        .args(args)
-        .output()
-        .expect("run dynlift");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::dynlift;
 
 fn tmp(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("dynlift-strength-cli-{}", std::process::id()));
