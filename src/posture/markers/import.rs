@@ -252,10 +252,19 @@ pub fn import_trial(path: &Path, options: &ImportOptions) -> Result<ImportedTria
     let (frame, w) = detect_sagittal_frame(&trial, &markers_used, options.up, options.forward)?;
     warnings.extend(w);
 
+    // A cutoff the trial's sampling rate cannot carry is an error about this file (its rate).
     let filter = options
         .filter_cutoff_hz
         .map(|fc| ZeroLagButterworth::new(fc, trial.rate_hz))
-        .transpose()?;
+        .transpose()
+        .map_err(|e| match e {
+            crate::Error::Input { message, .. } => crate::Error::input(
+                &trial.source,
+                "sampling rate / low-pass cutoff",
+                format!("{message}; filter at a lower cutoff or give a trial sampled faster"),
+            ),
+            other => other,
+        })?;
     let mut tracks: BTreeMap<Landmark, Vec<[f64; 3]>> = BTreeMap::new();
     for (&landmark, name) in &markers_used {
         let raw = &trial.markers[name];
