@@ -208,10 +208,9 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         print!("{}", table(&rows));
         let total_ms: f64 = rows.iter().map(|r| r.time_ms).sum();
         println!(
-            "{} tasks ({} reused from {}), {:.0} ms of solving; results in {}",
+            "{} tasks ({} reused from an earlier run), {:.0} ms of solving; results in {}",
             rows.len(),
             reused,
-            out.display(),
             total_ms,
             out.display()
         );
