@@ -126,6 +126,15 @@ pub struct PointQuantities<T> {
     pub effort: T,
 }
 
+impl<T: Real> PointQuantities<T> {
+    /// Strength ratio (τ − τ_L)/(τ_U − τ_L) of the k-th strength-limited joint: 0 at the lower
+    /// limit, 1 at the upper one.
+    pub fn strength_ratio(&self, k: usize) -> T {
+        let (lo, hi) = self.limits[k];
+        (self.tau[STRENGTH_JOINTS[k].0.index()] - lo) / (hi - lo)
+    }
+}
+
 /// Fixed data of one lifting optimisation.
 #[derive(Clone, Debug)]
 pub struct LiftProblem {
@@ -385,9 +394,8 @@ impl LiftProblem {
             out[r] = p.state.q[i];
             r += 1;
         }
-        for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
-            let (lo, hi) = p.limits[k];
-            out[r] = (p.tau[dof.index()] - lo) / (hi - lo);
+        for k in 0..STRENGTH_JOINTS.len() {
+            out[r] = p.strength_ratio(k);
             r += 1;
         }
         out[r] = p.zmp;

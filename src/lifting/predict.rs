@@ -207,11 +207,14 @@ fn assess_point(
 ) -> Prediction {
     let violations = problem.violations(&x);
     let worst = violations.iter().map(|v| v.1).fold(0.0, f64::max);
-    let dense = dense_check(problem, &x, options.dense_factor);
+    // One dense sampling serves both the between-grid check and the active-limit spans.
+    let times = dense_times(problem, options.dense_factor);
+    let dense_points = problem.quantities_at(&x, &times).unwrap_or_default();
+    let dense = dense_check(problem, &dense_points);
+    let active_limits = active_limits_of(problem, &times, &dense_points);
     let points = problem.evaluate_points(&x);
     let effort = effort_integral(problem, &points);
     let strength_out_of_range = points.iter().any(|p| p.strength_out_of_range);
-    let active_limits = active_limits(problem, &x, options.dense_factor);
     Prediction {
         status: status(worst),
         solver_status: String::new(),
@@ -312,18 +315,13 @@ fn dense_times(problem: &LiftProblem, factor: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Largest violation of the per-point families at `factor` samples per grid interval.
-fn dense_check(problem: &LiftProblem, x: &[f64], factor: usize) -> Vec<(Family, f64)> {
-    let times = dense_times(problem, factor);
-    let Ok(points) = problem.quantities_at(x, &times) else {
-        return Vec::new();
-    };
+/// Largest violation of the per-point families over dense samples `points`.
+fn dense_check(problem: &LiftProblem, points: &[PointQuantities<f64>]) -> Vec<(Family, f64)> {
     let mut worst = [0.0f64; 5];
     let fsr = (problem.sole_ground[0][0], problem.sole_ground[2][0]);
-    for p in &points {
+    for p in points {
         for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
-            let (lo, hi) = p.limits[k];
-            let r = (p.tau[dof.index()] - lo) / (hi - lo);
+            let r = p.strength_ratio(k);
             if problem.strength_mask[k] {
                 worst[0] = worst[0].max((-r).max(r - 1.0).max(0.0));
             }
@@ -350,9 +348,18 @@ fn dense_check(problem: &LiftProblem, x: &[f64], factor: usize) -> Vec<(Family, 
 /// from dense samples.
 pub fn active_limits(problem: &LiftProblem, x: &[f64], factor: usize) -> Vec<ActiveLimit> {
     let times = dense_times(problem, factor);
-    let Ok(points) = problem.quantities_at(x, &times) else {
-        return Vec::new();
-    };
+    match problem.quantities_at(x, &times) {
+        Ok(points) => active_limits_of(problem, &times, &points),
+        Err(_) => Vec::new(),
+    }
+}
+
+/// [`active_limits`] from samples `points` at `times`.
+fn active_limits_of(
+    problem: &LiftProblem,
+    times: &[f64],
+    points: &[PointQuantities<f64>],
+) -> Vec<ActiveLimit> {
     let mut out = Vec::new();
     for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
         if !problem.strength_mask[k] {
@@ -362,8 +369,7 @@ pub fn active_limits(problem: &LiftProblem, x: &[f64], factor: usize) -> Vec<Act
         for upper in [true, false] {
             let mut start: Option<f64> = None;
             for (i, p) in points.iter().enumerate() {
-                let (lo, hi) = p.limits[k];
-                let r = (p.tau[dof.index()] - lo) / (hi - lo);
+                let r = p.strength_ratio(k);
                 let on = if upper {
                     r >= 1.0 - ACTIVE_LIMIT_TOLERANCE
                 } else {
