@@ -199,6 +199,19 @@ struct Search<'a> {
 
 type Outcome = (SearchStatus, Option<f64>, Option<Prediction>);
 
+/// The outcome "infeasible up to the bound", with what blocks the lift at the bound's solve `p`.
+fn blocked(p: &Prediction) -> Outcome {
+    let (blocking, violation) = p.worst_violation();
+    (
+        SearchStatus::InfeasibleAtUpperBound {
+            blocking,
+            violation,
+        },
+        None,
+        None,
+    )
+}
+
 impl Search<'_> {
     /// Effort-optimal solve at z, warm-started from `warm` (spline variables) if given, with
     /// the task's multi-start fallback.
@@ -252,25 +265,6 @@ impl Search<'_> {
         let f = solve_with_starts(&mut phase1, warm.as_deref(), z, &options);
         self.solves += f.starts_tried;
         Ok(f.is_feasible().then(|| f.x[..f.x.len() - 1].to_vec()))
-    }
-
-    fn infeasible_at_top(&mut self) -> Result<Outcome> {
-        let top = self.solve_at(self.settings.z_high, None, true)?;
-        if top.is_feasible() {
-            return Err(Error::Numerical(format!(
-                "the task is feasible at z = {} but the search found no z*",
-                self.settings.z_high
-            )));
-        }
-        let (blocking, violation) = top.worst_violation();
-        Ok((
-            SearchStatus::InfeasibleAtUpperBound {
-                blocking,
-                violation,
-            },
-            None,
-            None,
-        ))
     }
 
     /// Minimise z, then the effort-optimal motion at z*.
@@ -343,15 +337,7 @@ impl Search<'_> {
         let (lo, hi) = (self.settings.z_low, self.settings.z_high);
         let top = self.feasible_at(hi, None)?;
         if !top.is_feasible() {
-            let (blocking, violation) = top.worst_violation();
-            return Ok((
-                SearchStatus::InfeasibleAtUpperBound {
-                    blocking,
-                    violation,
-                },
-                None,
-                None,
-            ));
+            return Ok(blocked(&top));
         }
         let bottom = self.feasible_at(lo, Some(&top.x))?;
         if bottom.is_feasible() {
@@ -385,11 +371,10 @@ impl Search<'_> {
         // Each step: a cold solve, then one warm-started from the previous step's point (the
         // least-violation point found just below), which finds a small feasible set just above
         // z* that a cold start can miss.
-        let mut previous: Option<Vec<f64>> = None;
+        let mut previous: Option<Prediction> = None;
         for i in 0..=n {
             let z = (lo + step * i as f64).min(hi);
-            let p = self.feasible_at(z, previous.as_deref())?;
-            previous = Some(p.x.clone());
+            let p = self.feasible_at(z, previous.as_ref().map(|p| p.x.as_slice()))?;
             if p.is_feasible() {
                 let status = if i == 0 {
                     SearchStatus::FeasibleAtLowerBound
@@ -398,8 +383,21 @@ impl Search<'_> {
                 };
                 return Ok((status, Some(z), Some(p)));
             }
+            previous = Some(p);
         }
-        self.infeasible_at_top()
+        // The last step was z_high itself: what blocks the lift there.
+        Ok(previous.as_ref().map_or_else(
+            || {
+                (
+                    SearchStatus::Failed {
+                        reason: "no step was searched".into(),
+                    },
+                    None,
+                    None,
+                )
+            },
+            blocked,
+        ))
     }
 
     /// Each joint's own required z: minimum z with only that joint's limit enforced.
