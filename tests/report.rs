@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
+use dynlift::dynamics::body_series::{body_series, BodySeries};
 use dynlift::lifting::formulation::problem_for_task;
 use dynlift::lifting::predict::{active_limits, time_series, ActiveLimit, TimeSeries};
 use dynlift::lifting::{Goal, LiftProblem, Task};
@@ -28,6 +29,23 @@ fn series(problem: &LiftProblem) -> (Vec<f64>, TimeSeries) {
     let db = StrengthDb::builtin("static-male").expect("static db");
     let s = time_series(problem, &x, 61, Some(&db)).expect("series");
     (x, s)
+}
+
+/// The body at every sample of `s` (what the figures are given besides the series).
+fn body(problem: &LiftProblem, s: &TimeSeries) -> BodySeries {
+    body_series(&problem.model, &s.q)
+}
+
+/// [`write_prediction_figures`] with the body of `s` itself.
+fn figures(
+    dir: &Path,
+    p: &LiftProblem,
+    s: &TimeSeries,
+    active: &[ActiveLimit],
+    depth_m: f64,
+    title: &str,
+) -> dynlift::Result<Vec<PathBuf>> {
+    write_prediction_figures(dir, s, &body(p, s), active, depth_m, title)
 }
 
 fn hip_span() -> ActiveLimit {
@@ -100,8 +118,7 @@ fn prediction_figures_are_written_and_labelled() {
     let mut active = active_limits(&p, &x, 4);
     active.push(hip_span());
     let dir = tmp("prediction");
-    let files =
-        write_prediction_figures(&dir, &p.model, &s, &active, 0.30, "example-s05, z = 0").unwrap();
+    let files = figures(&dir, &p, &s, &active, 0.30, "example-s05, z = 0").unwrap();
     let names: Vec<String> = files
         .iter()
         .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
@@ -174,8 +191,8 @@ fn active_span_is_shaded_in_the_png() {
     };
     let a = tmp("shade-none");
     let b = tmp("shade-hip");
-    write_prediction_figures(&a, &p.model, &s, &[], 0.3, "none").unwrap();
-    write_prediction_figures(&b, &p.model, &s, &[hip_span()], 0.3, "hip").unwrap();
+    figures(&a, &p, &s, &[], 0.3, "none").unwrap();
+    figures(&b, &p, &s, &[hip_span()], 0.3, "hip").unwrap();
     let (na, nb) = (count_orange(&a), count_orange(&b));
     // The hip panel is ~1/6 of the figure and the span ~0.45/1.44 of its width.
     assert!(nb > na + 5000, "orange pixels without {na}, with {nb}");
@@ -187,7 +204,7 @@ fn active_span_is_shaded_in_the_png() {
 fn stick_frames_are_evenly_spaced_and_end_at_the_targets() {
     let p = problem();
     let (_, s) = series(&p);
-    let frames = stick_frames(&p.model, &s, 0.3, 7);
+    let frames = stick_frames(&s.t, &body(&p, &s), 0.3, 7);
     assert_eq!(frames.len(), 7);
     let dt = p.duration_s / 6.0;
     for (k, f) in frames.iter().enumerate() {
@@ -208,7 +225,7 @@ fn stick_frames_are_evenly_spaced_and_end_at_the_targets() {
         q: s.q[..3].to_vec(),
         ..s.clone()
     };
-    assert_eq!(stick_frames(&p.model, &short, 0.3, 7).len(), 3);
+    assert_eq!(stick_frames(&short.t, &body(&p, &short), 0.3, 7).len(), 3);
 }
 
 #[test]
@@ -229,14 +246,21 @@ fn bad_series_are_input_errors_and_nan_is_drawn_around() {
         fsr: s.fsr,
         hand: vec![],
     };
-    let e = write_prediction_figures(&dir, &p.model, &empty, &[], 0.3, "t").unwrap_err();
+    let e = figures(&dir, &p, &empty, &[], 0.3, "t").unwrap_err();
     assert!(e.is_input(), "{e}");
     let mut short = s.clone();
     short.zmp.pop();
-    let e = write_prediction_figures(&dir, &p.model, &short, &[], 0.3, "t").unwrap_err();
+    let e = figures(&dir, &p, &short, &[], 0.3, "t").unwrap_err();
     assert!(e.is_input() && e.to_string().contains("zmp"), "{e}");
-    let e = write_prediction_figures(&dir, &p.model, &s, &[], f64::NAN, "t").unwrap_err();
+    let e = figures(&dir, &p, &s, &[], f64::NAN, "t").unwrap_err();
     assert!(e.is_input(), "{e}");
+    // A body of another motion (fewer samples) is an input error naming the body.
+    let fewer = TimeSeries {
+        q: s.q[..3].to_vec(),
+        ..s.clone()
+    };
+    let e = write_prediction_figures(&dir, &s, &body(&p, &fewer), &[], 0.3, "t").unwrap_err();
+    assert!(e.is_input() && e.to_string().contains("body"), "{e}");
 
     // NaN and infinite samples everywhere, a single-sample series, and a NaN active span.
     let mut nan = s.clone();
@@ -252,7 +276,7 @@ fn bad_series_are_input_errors_and_nan_is_drawn_around() {
         start_s: f64::NAN,
         ..hip_span()
     };
-    let files = write_prediction_figures(&dir, &p.model, &nan, &[weird], 0.3, "nan").unwrap();
+    let files = figures(&dir, &p, &nan, &[weird], 0.3, "nan").unwrap();
     assert_eq!(files.len(), 8);
     check_png(&dir.join("torques.png"), 0.01);
     let one = TimeSeries {
@@ -268,7 +292,7 @@ fn bad_series_are_input_errors_and_nan_is_drawn_around() {
         fsr: s.fsr,
         hand: vec![s.hand[0]],
     };
-    write_prediction_figures(&dir, &p.model, &one, &[], 0.0, "one sample").unwrap();
+    figures(&dir, &p, &one, &[], 0.0, "one sample").unwrap();
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -278,7 +302,7 @@ fn unwritable_directory_is_an_io_error() {
     let (_, s) = series(&p);
     let file = tmp("not-a-dir");
     std::fs::write(&file, b"x").unwrap();
-    let e = write_prediction_figures(&file.join("sub"), &p.model, &s, &[], 0.3, "t").unwrap_err();
+    let e = figures(&file.join("sub"), &p, &s, &[], 0.3, "t").unwrap_err();
     assert!(matches!(e, dynlift::Error::Io { .. }), "{e}");
     std::fs::remove_file(&file).ok();
 }
@@ -287,7 +311,7 @@ fn unwritable_directory_is_an_io_error() {
 fn study_figures() {
     let p = problem();
     let (_, s) = series(&p);
-    let frames = stick_frames(&p.model, &s, 0.3, 6);
+    let frames = stick_frames(&s.t, &body(&p, &s), 0.3, 6);
     let rows: Vec<StudyFigureRow> = [(1, Some(-0.8)), (2, Some(0.0)), (3, None), (4, Some(1.7))]
         .into_iter()
         .map(|(i, z)| StudyFigureRow {

@@ -134,7 +134,7 @@ fn fit_writes_a_loadable_database_and_rejects_short_data() {
 
 #[test]
 fn plot_writes_svg_and_png() {
-    if dynlift::strength::plot::find_system_font().is_none() {
+    if dynlift::report::strength_plot::find_system_font().is_none() {
         eprintln!("no system font: skipping");
         return;
     }

@@ -2,7 +2,8 @@
 //! printing a prediction, writing its result files.
 
 use anyhow::Context;
-use dynlift::files::result_dir::{Summary, SUMMARY_FILE};
+use dynlift::dynamics::body_series::{body_series, BodySeries};
+use dynlift::files::result_dir::{ResultDir, Summary, SUMMARY_FILE};
 use dynlift::files::results::{write_json, write_series};
 use dynlift::lifting::formulation::problem_for_task;
 use dynlift::lifting::predict::{time_series, TimeSeries};
@@ -189,6 +190,13 @@ pub fn prediction_series(task: &Task, p: &Prediction) -> anyhow::Result<(Model, 
     Ok((problem.model.clone(), series))
 }
 
+/// The body drawn at each motion sample of a result directory (for its report).
+pub fn result_dir_body(r: &ResultDir) -> anyhow::Result<BodySeries> {
+    let model = Model::new(&r.task.subject)?;
+    let q: Vec<_> = r.motion.states.iter().map(|s| s.q).collect();
+    Ok(body_series(&model, &q))
+}
+
 /// The title of a prediction's figures.
 pub fn figure_title(task: &Task, p: &Prediction) -> String {
     format!("{}: z = {:.2}", task.name, p.z)
@@ -203,6 +211,7 @@ pub fn write_prediction(
     extra: Option<&impl serde::Serialize>,
 ) -> anyhow::Result<(Vec<PathBuf>, TimeSeries)> {
     let (model, series) = prediction_series(task, p)?;
+    let body = body_series(&model, &series.q);
     let mut files = write_series(dir, &series)?;
     let summary = Summary::new(task, p, extra)?;
     let path = dir.join(SUMMARY_FILE);
@@ -210,8 +219,8 @@ pub fn write_prediction(
     files.push(path);
     files.extend(write_prediction_figures(
         dir,
-        &model,
         &series,
+        &body,
         &p.active_limits,
         task.box_.depth_m,
         &figure_title(task, p),

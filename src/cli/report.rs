@@ -4,8 +4,10 @@
 //! `results.json`) gives the study report.
 
 use super::common::{
-    figure_title, load_task, prediction_series, write_prediction, OptimisationOverrides,
+    figure_title, load_task, prediction_series, result_dir_body, write_prediction,
+    OptimisationOverrides,
 };
+use dynlift::dynamics::body_series::body_series;
 use dynlift::files::result_dir::{
     is_study_dir, read_result_dir, read_study_dir, ResultDir, Summary,
 };
@@ -64,7 +66,10 @@ pub fn run(args: ReportArgs) -> anyhow::Result<()> {
 
 fn dir_report(dir: &Path) -> anyhow::Result<String> {
     let r = read_result_dir(dir)?;
-    Ok(prediction_html(&PredictionReport::from_result_dir(&r)?)?)
+    let body = result_dir_body(&r)?;
+    Ok(prediction_html(&PredictionReport::from_result_dir(
+        &r, &body,
+    )?)?)
 }
 
 fn report_task(args: &ReportArgs) -> anyhow::Result<(String, PathBuf)> {
@@ -90,8 +95,8 @@ fn report_task(args: &ReportArgs) -> anyhow::Result<(String, PathBuf)> {
         None => {
             let (model, series) = prediction_series(&task, p)?;
             let figures = prediction_figures_svg(
-                &model,
                 &series,
+                &body_series(&model, &series.q),
                 &p.active_limits,
                 task.box_.depth_m,
                 &figure_title(&task, p),
@@ -104,7 +109,7 @@ fn report_task(args: &ReportArgs) -> anyhow::Result<(String, PathBuf)> {
             )?
         }
     };
-    let mut report = PredictionReport::from_result_dir(&result)?;
+    let mut report = PredictionReport::from_result_dir(&result, &result_dir_body(&result)?)?;
     // Percent capable of women and men of the subject's age group, as `dynlift capable`.
     report.capable = Some(dynlift::api::capable(&dynlift::api::CapableRequest {
         task: task.clone(),

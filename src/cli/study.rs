@@ -13,7 +13,7 @@ use dynlift::percentile::study::{
 };
 use dynlift::percentile::SearchSettings;
 use dynlift::report::figures::STICK_FRAMES;
-use dynlift::report::{write_study_figure, BodyPointsFrame, StudyFigureRow};
+use dynlift::report::{stick_frames, write_study_figure, StudyFigureRow};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::io::IsTerminal;
@@ -366,15 +366,9 @@ fn write_study_figures(out: &Path, tasks: &[(&Task, &StudyRow, &Path)]) -> anyho
         let mut frames = Vec::new();
         if let Some(m) = motion.filter(|m| m.time_s.len() >= 2) {
             let model = dynlift::model::Model::new(&task.subject)?;
-            let n = m.time_s.len();
-            for k in 0..STICK_FRAMES {
-                let i = k * (n - 1) / (STICK_FRAMES - 1);
-                frames.push(BodyPointsFrame {
-                    t_s: m.time_s[i],
-                    points: dynlift::dynamics::body_points(&model, &m.states[i].q),
-                    box_depth_m: task.box_.depth_m,
-                });
-            }
+            let q: Vec<_> = m.states.iter().map(|s| s.q).collect();
+            let body = dynlift::dynamics::body_series::body_series(&model, &q);
+            frames = stick_frames(&m.time_s, &body, task.box_.depth_m, STICK_FRAMES);
         }
         fig_rows.push(StudyFigureRow {
             label: task.name.clone(),

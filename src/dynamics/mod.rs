@@ -5,6 +5,7 @@
 //! - [`newton_euler`]: the fast planar recursive Newton–Euler inverse dynamics.
 //! - [`ground`]: GRF and ZMP, applied to the foot so the global DOF are balanced.
 
+pub mod body_series;
 pub mod derivatives;
 pub mod energy;
 pub mod ground;

@@ -24,12 +24,11 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::font::FAMILY as F;
 use super::render::{msg, write_svg_png, Figure, FigureSink};
-use crate::dynamics::kinematics::{body_motion, body_points, BodyPoints, JointState};
-use crate::lifting::formulation::STRENGTH_JOINTS;
+use crate::dynamics::body_series::BodySeries;
+use crate::dynamics::BodyPoints;
 use crate::lifting::predict::{ActiveLimit, TimeSeries};
-use crate::model::{Dof, Model};
-use crate::strength::percentile_from_z;
-use crate::{Error, Result, GRAVITY_M_S2};
+use crate::strength::{percentile_from_z, StrengthJoint};
+use crate::{Error, Result};
 
 /// Number of snapshots in the stick figures.
 pub const STICK_FRAMES: usize = 7;
@@ -56,37 +55,39 @@ pub struct StudyFigureRow {
     pub stick_frames: Vec<BodyPointsFrame>,
 }
 
-/// `count` evenly spaced snapshots (first and last sample included) of a predicted motion.
+/// `count` evenly spaced snapshots (first and last sample included) of a motion sampled at
+/// times `t_s` (s) with the body `body` drawn at each sample.
 pub fn stick_frames(
-    model: &Model,
-    series: &TimeSeries,
+    t_s: &[f64],
+    body: &BodySeries,
     box_depth_m: f64,
     count: usize,
 ) -> Vec<BodyPointsFrame> {
-    frame_indices(series.t.len().min(series.q.len()), count)
+    frame_indices(t_s.len().min(body.points.len()), count)
         .into_iter()
         .map(|i| BodyPointsFrame {
-            t_s: series.t[i],
-            points: body_points(model, &series.q[i]),
+            t_s: t_s[i],
+            points: body.points[i],
             box_depth_m,
         })
         .collect()
 }
 
 /// Write the figures of one motion prediction into `dir` (created if missing): `stick`,
-/// `angles`, `grf` and `torques`, each `.svg` and `.png`. `active` are the spans where a
-/// strength limit binds (shaded in `torques`), `box_depth_m` the box's front-to-back depth, m,
-/// and `title` heads every figure. Returns the files written.
+/// `angles`, `grf` and `torques`, each `.svg` and `.png`. `body` is the body at every sample
+/// of `series` ([`crate::dynamics::body_series`]), `active` are the spans where a strength
+/// limit binds (shaded in `torques`), `box_depth_m` the box's front-to-back depth, m, and
+/// `title` heads every figure. Returns the files written.
 pub fn write_prediction_figures(
     dir: &Path,
-    model: &Model,
     series: &TimeSeries,
+    body: &BodySeries,
     active: &[ActiveLimit],
     box_depth_m: f64,
     title: &str,
 ) -> Result<Vec<PathBuf>> {
     let mut sink = FigureSink::Files(dir, Vec::new());
-    draw_prediction_figures(&mut sink, model, series, active, box_depth_m, title)?;
+    draw_prediction_figures(&mut sink, series, body, active, box_depth_m, title)?;
     match sink {
         FigureSink::Files(_, written) => Ok(written),
         FigureSink::Svg(_) => unreachable!("a file sink stays one"),
@@ -96,14 +97,14 @@ pub fn write_prediction_figures(
 /// The same figures as [`write_prediction_figures`], as (stem, SVG text) pairs, without
 /// writing anything.
 pub fn prediction_figures_svg(
-    model: &Model,
     series: &TimeSeries,
+    body: &BodySeries,
     active: &[ActiveLimit],
     box_depth_m: f64,
     title: &str,
 ) -> Result<Vec<(String, String)>> {
     let mut sink = FigureSink::Svg(Vec::new());
-    draw_prediction_figures(&mut sink, model, series, active, box_depth_m, title)?;
+    draw_prediction_figures(&mut sink, series, body, active, box_depth_m, title)?;
     match sink {
         FigureSink::Svg(figures) => Ok(figures),
         FigureSink::Files(..) => unreachable!("an SVG sink stays one"),
@@ -112,13 +113,13 @@ pub fn prediction_figures_svg(
 
 fn draw_prediction_figures(
     sink: &mut FigureSink<'_>,
-    model: &Model,
     series: &TimeSeries,
+    body: &BodySeries,
     active: &[ActiveLimit],
     box_depth_m: f64,
     title: &str,
 ) -> Result<()> {
-    let n = check_series(series)?;
+    let n = check_series(series, body)?;
     if !(box_depth_m.is_finite() && (0.0..=2.0).contains(&box_depth_m)) {
         return Err(Error::input(
             "figures",
@@ -127,18 +128,13 @@ fn draw_prediction_figures(
         ));
     }
 
-    let frames = stick_frames(model, series, box_depth_m, STICK_FRAMES);
+    let frames = stick_frames(&series.t, body, box_depth_m, STICK_FRAMES);
     let circles = frame_indices(n, STICK_FRAMES)
         .into_iter()
         .map(|i| {
-            let m = body_motion(model, &JointState::at_rest(series.q[i]));
-            let mut c: Vec<([f64; 2], f64)> = model
-                .collision_circles
-                .iter()
-                .map(|c| (m.landmark(&c.centre).p, c.radius_m))
-                .collect();
+            let mut c = body.circles[i].clone();
             if box_depth_m > 0.0 {
-                c.push((m.hand(model).p, 0.5 * box_depth_m));
+                c.push((body.points[i].hand, 0.5 * box_depth_m));
             }
             c
         })
@@ -154,17 +150,13 @@ fn draw_prediction_figures(
     let angles = AnglesFigure {
         title: title.to_string(),
         t: series.t.clone(),
-        lines: STRENGTH_JOINTS
+        lines: StrengthJoint::ALL
             .iter()
             .enumerate()
-            .map(|(k, (dof, _))| {
-                let a = model.joint_anatomy(*dof).expect("body joint");
-                let deg = series
-                    .q
-                    .iter()
-                    .map(|q| (q[dof.index()] - a.neutral_rad).to_degrees())
-                    .collect();
-                (joint_label(model, *dof), JOINT_COLOURS[k], deg)
+            .map(|(k, j)| {
+                let i = j.dof().index();
+                let deg = body.angles_deg.iter().map(|a| a[i]).collect();
+                (body.labels[i].clone(), JOINT_COLOURS[k], deg)
             })
             .collect(),
     };
@@ -176,18 +168,18 @@ fn draw_prediction_figures(
         grf: series.grf.clone(),
         zmp: series.zmp.clone(),
         fsr: series.fsr,
-        body_weight_n: model.total_mass_kg() * GRAVITY_M_S2,
+        body_weight_n: body.body_weight_n,
     };
     sink.emit("grf", &grf)?;
 
     let torques = TorquesFigure {
         title: title.to_string(),
-        panels: STRENGTH_JOINTS
+        panels: StrengthJoint::ALL
             .iter()
             .enumerate()
-            .map(|(k, (dof, _))| TorquePanel {
-                label: joint_label(model, *dof),
-                tau: series.tau.iter().map(|t| t[dof.index()]).collect(),
+            .map(|(k, j)| TorquePanel {
+                label: body.labels[j.dof().index()].clone(),
+                tau: series.tau.iter().map(|t| t[j.dof().index()]).collect(),
                 dynamic: series.dynamic_limits.iter().map(|l| l[k]).collect(),
                 static_limits: series
                     .static_limits
@@ -195,7 +187,7 @@ fn draw_prediction_figures(
                     .map(|s| s.iter().map(|l| l[k]).collect()),
                 active: active
                     .iter()
-                    .filter(|a| a.joint == dof.name())
+                    .filter(|a| a.joint == j.name())
                     .cloned()
                     .collect(),
             })
@@ -309,15 +301,7 @@ const GREEN: RGBColor = RGBColor(0, 158, 115);
 const CIRCLE_BLUE: RGBColor = RGBColor(120, 170, 220);
 const GROUND: RGBColor = RGBColor(120, 95, 70);
 
-/// "hip (+ extension)": the joint and the anatomical name of its model-positive direction.
-fn joint_label(model: &Model, dof: Dof) -> String {
-    match model.joint_anatomy(dof) {
-        Some(a) => format!("{} (+ {})", dof.name(), a.positive),
-        None => dof.name().to_string(),
-    }
-}
-
-fn check_series(s: &TimeSeries) -> Result<usize> {
+fn check_series(s: &TimeSeries, body: &BodySeries) -> Result<usize> {
     let n = s.t.len();
     if n == 0 {
         return Err(Error::input(
@@ -333,6 +317,9 @@ fn check_series(s: &TimeSeries) -> Result<usize> {
         ("grf", s.grf.len()),
         ("zmp", s.zmp.len()),
         ("hand", s.hand.len()),
+        ("body points", body.points.len()),
+        ("body circles", body.circles.len()),
+        ("body angles", body.angles_deg.len()),
     ];
     if let Some(st) = &s.static_limits {
         lens.push(("static_limits", st.len()));

@@ -9,15 +9,15 @@
 //! directories is `crate::files::result_dir`. The key numbers are also written as `data-*`
 //! attributes (`#answer`, `#niosh`) so that tools and tests can read them from the DOM.
 
-use crate::dynamics::{body_points, BodyPoints};
+use crate::dynamics::body_series::BodySeries;
+use crate::dynamics::BodyPoints;
 use crate::files::result_dir::{LimitSpanRecord, ResultDir, StudyDir};
 use crate::files::results::columns;
 use crate::lifting::Task;
-use crate::model::Model;
 use crate::niosh::{LiftEnd, NioshOriginDestination, NioshResult};
 use crate::percentile::study::StudyRow;
 use crate::percentile::CapableResult;
-use crate::{Error, Result, GRAVITY_M_S2};
+use crate::{Error, Result};
 use std::fmt::Write as _;
 
 /// One frame of the animation: the body's points, the ground reaction and the ZMP.
@@ -147,10 +147,23 @@ fn caption(stem: &str) -> String {
 }
 
 impl PredictionReport {
-    /// Assemble a report from a result directory read back (`summary.json`, CSVs, figures).
-    pub fn from_result_dir(r: &ResultDir) -> Result<PredictionReport> {
+    /// Assemble a report from a result directory read back (`summary.json`, CSVs, figures)
+    /// and the body at each of its motion samples ([`crate::dynamics::body_series`] of
+    /// `r.motion`'s joint positions).
+    pub fn from_result_dir(r: &ResultDir, body: &BodySeries) -> Result<PredictionReport> {
         let src = r.dir.join("summary.json").display().to_string();
-        let model = Model::new(&r.task.subject)?;
+        if body.points.len() != r.motion.time_s.len() {
+            return Err(Error::input(
+                "body series",
+                "points",
+                format!(
+                    "{} samples; expected {}, one per motion sample of {}",
+                    body.points.len(),
+                    r.motion.time_s.len(),
+                    r.dir.display()
+                ),
+            ));
+        }
         let p = &r.summary.prediction;
         let spans = |v: &[LimitSpanRecord]| -> Vec<LimitSpan> {
             v.iter()
@@ -218,15 +231,7 @@ impl PredictionReport {
             heel.first().copied().unwrap_or(0.0),
             toe.first().copied().unwrap_or(0.0),
         );
-        let frames = frames_from(
-            &model,
-            &r.motion.time_s,
-            &r.motion.states,
-            &gt,
-            &gh,
-            &gv,
-            &zmp,
-        );
+        let frames = frames_from(&r.motion.time_s, &body.points, &gt, &gh, &gv, &zmp);
         let niosh = crate::niosh::task::niosh_for_task(&r.task).ok();
         Ok(PredictionReport {
             task: r.task.clone(),
@@ -234,7 +239,7 @@ impl PredictionReport {
             niosh,
             frames,
             fsr_m,
-            body_weight_n: model.total_mass_kg() * GRAVITY_M_S2,
+            body_weight_n: body.body_weight_n,
             figures: r
                 .figures
                 .iter()
@@ -248,24 +253,23 @@ impl PredictionReport {
 
 /// Frames of the motion samples, with the ground reaction of the ground sample nearest in time.
 fn frames_from(
-    model: &Model,
     t: &[f64],
-    states: &[crate::dynamics::JointState<f64>],
+    points: &[BodyPoints],
     gt: &[f64],
     gh: &[f64],
     gv: &[f64],
     zmp: &[f64],
 ) -> Vec<AnimationFrame> {
     t.iter()
-        .zip(states)
-        .map(|(&t, s)| {
+        .zip(points)
+        .map(|(&t, p)| {
             let k = (0..gt.len())
                 .min_by(|&a, &b| (gt[a] - t).abs().total_cmp(&(gt[b] - t).abs()))
                 .unwrap_or(0);
             let g = |v: &[f64]| v.get(k).copied().unwrap_or(f64::NAN);
             AnimationFrame {
                 t_s: t,
-                points: body_points(model, &s.q),
+                points: *p,
                 grf_n: [g(gh), g(gv)],
                 zmp_m: g(zmp),
             }

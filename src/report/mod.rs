@@ -12,6 +12,5 @@ pub use figures::{
     stick_frames, write_prediction_figures, write_study_figure, BodyPointsFrame, StudyFigureRow,
 };
 pub mod html;
-/// The NIOSH task mapping moved to its own room, [`crate::niosh::task`].
-pub use crate::niosh::task as niosh_task;
+
 pub mod opensim;

@@ -18,9 +18,6 @@ mod db;
 mod fit;
 mod normal;
 pub mod population;
-/// Moved to [`crate::report::strength_plot`] (the science modules know no files); this alias
-/// keeps old paths compiling.
-pub use crate::report::strength_plot as plot;
 pub mod source;
 mod surface;
 
@@ -31,6 +28,8 @@ pub use fit::{
 pub use normal::{percentile_from_z, z_from_percentile};
 pub use population::{AgeGroup, Population, PopulationSex, PopulationUsed};
 pub use surface::{logistic_bell, Surface};
+
+use crate::model::Dof;
 
 /// The six strength-limited joints, in the model's order q1…q6 (MTP has no strength data).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
@@ -82,6 +81,23 @@ impl StrengthJoint {
     /// Index 0…5 (q1…q6 minus one).
     pub fn index(self) -> usize {
         self as usize
+    }
+
+    /// The model's degree of freedom of this joint (q1…q6).
+    pub fn dof(self) -> Dof {
+        match self {
+            StrengthJoint::Spine => Dof::Spine,
+            StrengthJoint::Shoulder => Dof::Shoulder,
+            StrengthJoint::Elbow => Dof::Elbow,
+            StrengthJoint::Hip => Dof::Hip,
+            StrengthJoint::Knee => Dof::Knee,
+            StrengthJoint::Ankle => Dof::Ankle,
+        }
+    }
+
+    /// The strength joint of a model DOF (`None` for the global DOF and the MTP).
+    pub fn of_dof(dof: Dof) -> Option<StrengthJoint> {
+        StrengthJoint::ALL.into_iter().find(|j| j.dof() == dof)
     }
 
     /// True for the joints whose 2D-model strength is both sides combined.
