@@ -1,7 +1,7 @@
 //! The subject's model and the inverse dynamics of a measured motion.
 
+use crate::dynamics::id_series::{inverse_dynamics_series, IdRecord};
 use crate::error::{check_range, Result};
-use crate::files::id_report::{inverse_dynamics_series, IdRecord};
 use crate::files::model_json::{model_report, ModelReport};
 use crate::files::motion_csv::{parse_motion_csv, DerivativeSource};
 use crate::lifting::task::MAX_BOX_WEIGHT_N;
@@ -81,8 +81,12 @@ pub fn inverse_dynamics(request: &InverseDynamicsRequest) -> Result<InverseDynam
     check_subject_and_box(&request.subject, request.box_weight_n)?;
     let model = Model::new(&request.subject)?;
     let motion = parse_motion_csv(&request.motion_csv, &request.motion_source)?;
-    let records =
-        inverse_dynamics_series(&model, &motion, request.box_weight_n / crate::GRAVITY_M_S2);
+    let records = inverse_dynamics_series(
+        &model,
+        &motion.time_s,
+        &motion.states,
+        request.box_weight_n / crate::GRAVITY_M_S2,
+    );
     Ok(InverseDynamicsResponse {
         format: INVERSE_DYNAMICS_FORMAT,
         version: 1,

@@ -9,6 +9,7 @@ pub mod body_series;
 pub mod derivatives;
 pub mod energy;
 pub mod ground;
+pub mod id_series;
 pub mod kinematics;
 pub mod newton_euler;
 pub mod recursive_lagrangian;

@@ -1,5 +1,5 @@
 //! Files and exchange formats, bytes ↔ types: the one atomic writer and the output directory
-//! ([`atomic`]), the motion CSV, the model JSON, the inverse-dynamics report and a result
+//! ([`atomic`]), the motion CSV, the model JSON, the inverse-dynamics CSV and a result
 //! directory read back. Formats are documented in docs/MODEL.md.
 
 pub mod atomic;
@@ -8,6 +8,5 @@ pub mod model_json;
 pub mod motion_csv;
 pub mod result_dir;
 pub mod results;
-pub mod spline;
 
 pub use atomic::{write_atomic, OutputDir};

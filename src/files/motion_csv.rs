@@ -11,10 +11,10 @@
 //! velocity columns if given, else the second derivative of the coordinate spline. Lines
 //! starting with `#` and blank lines are ignored.
 
-use super::spline::{spline_derivatives, MIN_SPLINE_SAMPLES};
 use crate::dynamics::JointState;
 use crate::error::{Error, Result};
 use crate::model::{Dof, NDOF};
+use crate::motion::sampled_spline::{spline_derivatives, MIN_SPLINE_SAMPLES};
 use std::fmt::Write as _;
 use std::path::Path;
 

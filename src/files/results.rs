@@ -1,11 +1,12 @@
 //! Result files of a prediction (`motion.csv`, `torques.csv`, `ground.csv`), written through
 //! the one atomic writer ([`crate::files::atomic`]).
 
+use crate::dynamics::id_series::zmp_inside_fsr;
 use crate::dynamics::JointState;
 use crate::error::Result;
-use crate::lifting::formulation::STRENGTH_JOINTS;
 use crate::lifting::predict::TimeSeries;
 use crate::model::Dof;
+use crate::strength::StrengthJoint;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -33,19 +34,13 @@ pub mod columns {
     pub const FSR_HEEL: &str = "fsr_heel_m";
     /// Toe end of the foot support region, m.
     pub const FSR_TOE: &str = "fsr_toe_m";
-    /// Whether the ZMP lies inside the foot support region ([`super::zmp_inside_fsr`]).
+    /// Whether the ZMP lies inside the foot support region ([`crate::dynamics::id_series::zmp_inside_fsr`]).
     pub const ZMP_INSIDE_FSR: &str = "zmp_inside_fsr";
 
     /// A body joint's torque column, e.g. `hip_torque_nm`.
     pub fn torque(dof: Dof) -> String {
         format!("{}_torque_nm", dof.name())
     }
-}
-
-/// The one rule for "the ZMP lies inside the foot support region": the feet are loaded
-/// (vertical GRF > 0) and the ZMP is within [heel, toe] up to 1e-9 m of round-off.
-pub fn zmp_inside_fsr(zmp_m: f64, fsr_m: (f64, f64), grf_vertical_n: f64) -> bool {
-    grf_vertical_n > 0.0 && zmp_m >= fsr_m.0 - 1e-9 && zmp_m <= fsr_m.1 + 1e-9
 }
 
 /// `motion.csv`: time and every DOF's coordinate, velocity and acceleration (the motion CSV
@@ -69,8 +64,8 @@ pub fn format_torques(series: &TimeSeries) -> String {
     for d in Dof::BODY {
         write!(out, ",{}", columns::torque(d)).unwrap();
     }
-    for (d, _) in STRENGTH_JOINTS {
-        let n = d.name();
+    for j in StrengthJoint::ALL {
+        let n = j.name();
         write!(out, ",{n}_dynamic_lower_nm,{n}_dynamic_upper_nm").unwrap();
         if series.static_limits.is_some() {
             write!(out, ",{n}_static_lower_nm,{n}_static_upper_nm").unwrap();
@@ -89,7 +84,7 @@ pub fn format_torques(series: &TimeSeries) -> String {
         for d in Dof::BODY {
             write!(out, ",{}", series.tau[i][d.index()]).unwrap();
         }
-        for k in 0..STRENGTH_JOINTS.len() {
+        for k in 0..StrengthJoint::ALL.len() {
             let (lo, hi) = series.dynamic_limits[i][k];
             write!(out, ",{lo},{hi}").unwrap();
             if let Some(s) = &series.static_limits {

@@ -15,6 +15,7 @@
 mod bspline;
 mod grid;
 mod quadrature;
+pub mod sampled_spline;
 mod zero_end_velocity;
 
 pub use bspline::{BSpline, BSplineBasis, MAX_DEGREE};

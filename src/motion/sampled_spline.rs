@@ -1,4 +1,4 @@
-//! Derivatives of sampled motion: a not-a-knot cubic spline through the samples, differentiated
+//! Derivatives of a sampled motion (a measured or imported one): a not-a-knot cubic spline through the samples, differentiated
 //! analytically at the sample times (de Boor's slope formulation, as in MATLAB's `spline`).
 
 /// Smallest number of samples for which [`spline_derivatives`] is defined.
