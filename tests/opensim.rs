@@ -5,9 +5,9 @@
 
 use dynlift::dynamics::body_points;
 use dynlift::files::motion_csv::read_motion_csv;
+use dynlift::files::opensim::{motion_from_storage, Storage};
 use dynlift::files::result_dir::read_result_dir;
 use dynlift::model::{Dof, Model, SegmentId};
-use dynlift::report::opensim::{motion_from_storage, Storage};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 

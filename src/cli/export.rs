@@ -2,11 +2,11 @@
 //! coordinates in degrees, `.sto` of joint moments and of the ground reaction).
 
 use anyhow::Context;
+use dynlift::files::opensim::{grf_storage, motion_storage, torque_storage};
 use dynlift::files::result_dir::read_result_dir;
 use dynlift::files::results::columns;
 use dynlift::files::results::write_atomic;
 use dynlift::model::{Dof, Model, NDOF};
-use dynlift::report::opensim::{grf_storage, motion_storage, torque_storage};
 use std::path::PathBuf;
 
 /// Arguments of `dynlift export`.

@@ -5,12 +5,10 @@
 
 pub mod figures;
 pub mod font;
+pub mod html;
 mod render;
 pub mod strength_plot;
 
 pub use figures::{
     stick_frames, write_prediction_figures, write_study_figure, BodyPointsFrame, StudyFigureRow,
 };
-pub mod html;
-
-pub mod opensim;
