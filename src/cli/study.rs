@@ -5,6 +5,8 @@ use super::common::write_prediction;
 use super::output::NoFeasibleAnswer;
 use super::percentile::MethodArg;
 use dynlift::files::atomic::{write_atomic, write_json};
+use dynlift::files::result_dir::{STUDY_RESULTS_CSV, STUDY_RESULTS_JSON};
+use dynlift::files::results::format_study_csv;
 use dynlift::files::OutputDir;
 use dynlift::lifting::Task;
 use dynlift::percentile::study::{
@@ -221,7 +223,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
             });
         }
     }
-    write_json(&out.path().join("results.json"), &rows)?;
+    write_json(&out.path().join(STUDY_RESULTS_JSON), &rows)?;
     let figure_tasks: Vec<(&Task, &StudyRow, &Path)> = study
         .iter()
         .zip(&task_dirs)
@@ -233,8 +235,8 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         .collect();
     write_study_figures(out.path(), &figure_tasks)?;
     write_atomic(
-        &out.path().join("results.csv"),
-        results_csv(&rows).as_bytes(),
+        &out.path().join(STUDY_RESULTS_CSV),
+        format_study_csv(&rows).as_bytes(),
     )?;
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&rows)?);
@@ -320,35 +322,6 @@ fn table(rows: &[StudyRow]) -> String {
             fmt_opt(r.z, 3),
             fmt_opt(r.percentile, 1),
             if r.status == RowStatus::Found { r.limiting.clone() } else { format!("{} ({})", r.limiting, r.status) },
-            r.solves,
-            r.time_ms
-        )
-        .unwrap();
-    }
-    s
-}
-
-fn results_csv(rows: &[StudyRow]) -> String {
-    let mut s = String::from(
-        "task,box_weight_n,duration_s,hand_start_z_m,hand_start_y_m,hand_end_z_m,hand_end_y_m,status,z,percentile,capable_percent,limiting,solves,time_ms\n",
-    );
-    for r in rows {
-        let o = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
-        writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{},{},\"{}\",{},{}",
-            r.task,
-            r.box_weight_n,
-            r.duration_s,
-            r.hands_m[0],
-            r.hands_m[1],
-            r.hands_m[2],
-            r.hands_m[3],
-            r.status,
-            o(r.z),
-            o(r.percentile),
-            o(r.capable_percent),
-            r.limiting,
             r.solves,
             r.time_ms
         )

@@ -229,30 +229,57 @@ fn from_opensim(model: &Model, co: &Coordinate, v: f64, in_degrees: bool) -> f64
     }
 }
 
-/// The `.mot` of a motion: time and every OpenSim coordinate of [`COORDINATES`], degrees.
-pub fn motion_storage(model: &Model, name: &str, t: &[f64], q: &[[f64; NDOF]]) -> Storage {
+/// A storage with `time` and, per coordinate of [`COORDINATES`], the columns
+/// `names(co, suffix(co))` holding `value(co, sample)` at each time; a bilateral coordinate's
+/// value is written to both sides, halved on each when `split_bilateral`.
+fn coordinate_storage(
+    name: &str,
+    in_degrees: bool,
+    t: &[f64],
+    samples: &[[f64; NDOF]],
+    suffix: impl Fn(&Coordinate) -> &'static str,
+    value: impl Fn(&Coordinate, &[f64; NDOF]) -> f64,
+    split_bilateral: bool,
+) -> Storage {
     let mut columns = vec!["time".to_string()];
     for co in &COORDINATES {
-        columns.extend(names(co, ""));
+        columns.extend(names(co, suffix(co)));
     }
     let rows = t
         .iter()
-        .zip(q)
-        .map(|(t, q)| {
+        .zip(samples)
+        .map(|(t, x)| {
             let mut r = vec![*t];
             for co in &COORDINATES {
-                let v = to_opensim(model, co, q);
-                r.extend(std::iter::repeat_n(v, if co.bilateral { 2 } else { 1 }));
+                let v = value(co, x);
+                match (co.bilateral, split_bilateral) {
+                    (false, _) => r.push(v),
+                    (true, false) => r.extend([v, v]),
+                    (true, true) => r.extend([0.5 * v, 0.5 * v]),
+                }
             }
             r
         })
         .collect();
     Storage {
         name: name.to_string(),
-        in_degrees: true,
+        in_degrees,
         columns,
         rows,
     }
+}
+
+/// The `.mot` of a motion: time and every OpenSim coordinate of [`COORDINATES`], degrees.
+pub fn motion_storage(model: &Model, name: &str, t: &[f64], q: &[[f64; NDOF]]) -> Storage {
+    coordinate_storage(
+        name,
+        true,
+        t,
+        q,
+        |_| "",
+        |co, q| to_opensim(model, co, q),
+        false,
+    )
 }
 
 /// Read a motion back from a `.mot` written by [`motion_storage`] (right side for the
@@ -289,43 +316,23 @@ pub fn motion_from_storage(
 /// inverse-dynamics labels (`<coordinate>_moment`, `<coordinate>_force`). `tau` is dynlift's
 /// generalised force per DOF (model sign); bilateral moments are split half to each side.
 pub fn torque_storage(model: &Model, name: &str, t: &[f64], tau: &[[f64; NDOF]]) -> Storage {
-    let mut columns = vec!["time".to_string()];
-    for co in &COORDINATES {
-        let suffix = if co.dof.is_prismatic() {
+    let suffix = |co: &Coordinate| {
+        if co.dof.is_prismatic() {
             "_force"
         } else {
             "_moment"
+        }
+    };
+    // The OpenSim coordinate is sign·flexion_sign·q (+ offset), so its generalised force is
+    // sign·flexion_sign·τ (both factors are ±1).
+    let value = |co: &Coordinate, tau: &[f64; NDOF]| {
+        let f = match co.dof {
+            Dof::Z | Dof::Y | Dof::Beta => co.sign,
+            d => co.sign * model.joint_anatomy(d).expect("body joint").flexion_sign,
         };
-        columns.extend(names(co, suffix));
-    }
-    let rows = t
-        .iter()
-        .zip(tau)
-        .map(|(t, tau)| {
-            let mut r = vec![*t];
-            for co in &COORDINATES {
-                // The OpenSim coordinate is sign·flexion_sign·q (+ offset), so its generalised
-                // force is sign·flexion_sign·τ (both factors are ±1).
-                let f = match co.dof {
-                    Dof::Z | Dof::Y | Dof::Beta => co.sign,
-                    d => co.sign * model.joint_anatomy(d).expect("body joint").flexion_sign,
-                };
-                let v = f * tau[co.dof.index()];
-                if co.bilateral {
-                    r.extend([0.5 * v, 0.5 * v]);
-                } else {
-                    r.push(v);
-                }
-            }
-            r
-        })
-        .collect();
-    Storage {
-        name: name.to_string(),
-        in_degrees: false,
-        columns,
-        rows,
-    }
+        f * tau[co.dof.index()]
+    };
+    coordinate_storage(name, false, t, tau, suffix, value, true)
 }
 
 /// The `.sto` of the ground reaction, half under each foot, in OpenSim's external-loads

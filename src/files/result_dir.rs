@@ -68,6 +68,12 @@ impl CsvTable {
 /// Name of a result directory's summary file.
 pub const SUMMARY_FILE: &str = "summary.json";
 
+/// A study's table of all tasks as JSON (one [`StudyRow`] per task), in its output directory.
+pub const STUDY_RESULTS_JSON: &str = "results.json";
+
+/// The same table as CSV ([`crate::files::results::format_study_csv`]).
+pub const STUDY_RESULTS_CSV: &str = "results.csv";
+
 /// A status written as `{"kind": "found", …}` (the other fields kept as written).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StatusKind {
@@ -326,12 +332,12 @@ pub struct StudyDir {
 
 /// Whether `dir` is a study's output directory (it has `results.json`).
 pub fn is_study_dir(dir: &Path) -> bool {
-    dir.join("results.json").is_file()
+    dir.join(STUDY_RESULTS_JSON).is_file()
 }
 
 /// Read a study's output directory.
 pub fn read_study_dir(dir: &Path) -> Result<StudyDir> {
-    let rp = dir.join("results.json");
+    let rp = dir.join(STUDY_RESULTS_JSON);
     let rows: Vec<StudyRow> = serde_json::from_str(&read(&rp)?)
         .map_err(|e| Error::input(rp.display().to_string(), "json", e.to_string()))?;
     let figures = ["study_z", "study_sticks"]

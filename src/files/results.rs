@@ -1,11 +1,12 @@
-//! Result files of a prediction (`motion.csv`, `torques.csv`, `ground.csv`), written through
-//! the one atomic writer ([`crate::files::atomic`]).
+//! Result files of a prediction (`motion.csv`, `torques.csv`, `ground.csv`) and a study's
+//! `results.csv`, written through the one atomic writer ([`crate::files::atomic`]).
 
 use crate::dynamics::id_series::zmp_inside_fsr;
 use crate::dynamics::JointState;
 use crate::error::Result;
 use crate::lifting::predict::TimeSeries;
 use crate::model::Dof;
+use crate::percentile::study::StudyRow;
 use crate::strength::StrengthJoint;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -140,4 +141,37 @@ pub fn write_series(dir: &Path, series: &TimeSeries) -> Result<Vec<PathBuf>> {
         paths.push(p);
     }
     Ok(paths)
+}
+
+/// A study's `results.csv`: one row per task (name, box weight N, duration s, the hands'
+/// start and end z, y m, the status word, z*, percentile %, capable %, the limiting direction
+/// quoted, solves, wall time ms); an absent number is an empty cell.
+pub fn format_study_csv(rows: &[StudyRow]) -> String {
+    let mut s = String::from(
+        "task,box_weight_n,duration_s,hand_start_z_m,hand_start_y_m,hand_end_z_m,hand_end_y_m,status,z,percentile,capable_percent,limiting,solves,time_ms\n",
+    );
+    for r in rows {
+        let o = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+        let [z0, y0, z1, y1] = r.hands_m;
+        writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{},\"{}\",{},{}",
+            r.task,
+            r.box_weight_n,
+            r.duration_s,
+            z0,
+            y0,
+            z1,
+            y1,
+            r.status,
+            o(r.z),
+            o(r.percentile),
+            o(r.capable_percent),
+            r.limiting,
+            r.solves,
+            r.time_ms
+        )
+        .unwrap();
+    }
+    s
 }

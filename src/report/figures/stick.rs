@@ -191,6 +191,26 @@ impl StickFigure {
     }
 }
 
+/// One panel of the stick figure on `area`: its caption, and the `(z, y)` ranges, m, widened
+/// to equal scale on both axes; returns the chart and the ranges it shows.
+fn panel_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: &str,
+    z: (f64, f64),
+    y: (f64, f64),
+) -> Result<(Chart<'a, DB>, (f64, f64), (f64, f64)), String> {
+    let (w, h) = plot_px(area.dim_in_pixel(), 55, 45, 30, 10);
+    let (z, y) = equal_aspect(z, y, w, h);
+    let chart = ChartBuilder::on(area)
+        .margin(10)
+        .caption(caption, (F, 16))
+        .x_label_area_size(45)
+        .y_label_area_size(55)
+        .build_cartesian_2d(z.0..z.1, y.0..y.1)
+        .map_err(msg)?;
+    Ok((chart, z, y))
+}
+
 impl Figure for StickFigure {
     fn size(&self) -> (u32, u32) {
         self.layout().size
@@ -212,15 +232,7 @@ impl Figure for StickFigure {
 
         // Overlay of all snapshots.
         {
-            let (w, h) = plot_px(left.dim_in_pixel(), 55, 45, 30, 10);
-            let (z, y) = equal_aspect(zr, ys, w, h);
-            let mut chart = ChartBuilder::on(&left)
-                .margin(10)
-                .caption("overlaid (light → dark)", (F, 16))
-                .x_label_area_size(45)
-                .y_label_area_size(55)
-                .build_cartesian_2d(z.0..z.1, y.0..y.1)
-                .map_err(msg)?;
+            let (mut chart, z, y) = panel_chart(&left, "overlaid (light → dark)", zr, ys)?;
             chart
                 .configure_mesh()
                 .light_line_style(WHITE)
@@ -248,18 +260,12 @@ impl Figure for StickFigure {
         // Film strip: the snapshots side by side on the same scale, with collision circles.
         {
             let strip = (zr.0, zr.0 + slot_m * n.max(1) as f64 - 0.1);
-            let (w, h) = plot_px(right.dim_in_pixel(), 55, 45, 30, 10);
-            let (z, y) = equal_aspect(strip, ys, w, h);
-            let mut chart = ChartBuilder::on(&right)
-                .margin(10)
-                .caption(
-                    "in time (blue: collision circles of the body, and of the box: radius depth/2 at the hands)",
-                    (F, 16),
-                )
-                .x_label_area_size(45)
-                .y_label_area_size(55)
-                .build_cartesian_2d(z.0..z.1, y.0..y.1)
-                .map_err(msg)?;
+            let (mut chart, z, _) = panel_chart(
+                &right,
+                "in time (blue: collision circles of the body, and of the box: radius depth/2 at the hands)",
+                strip,
+                ys,
+            )?;
             chart
                 .configure_mesh()
                 .disable_mesh()
