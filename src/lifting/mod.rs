@@ -1,9 +1,17 @@
 //! The lifting problem (SPEC §5): the task a user gives, the optimisation formulation (objective,
 //! constraints, exact Jacobians) and the independent feasibility check.
+//!
+//! The formulation is split by concern: [`problem`] (fixed data, variables, bounds, starts),
+//! [`rows`] (per-point quantities and constraint rows), [`derivatives`] (exact Jacobian) and
+//! [`nlp`] (the solver interface); [`formulation`] re-exports them under the old path.
 
+pub mod derivatives;
 pub mod feet_fixed;
 pub mod formulation;
+pub mod nlp;
 pub mod predict;
+pub mod problem;
+pub mod rows;
 pub mod task;
 
 pub use formulation::{Family, Goal, LiftProblem};

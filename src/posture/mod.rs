@@ -6,3 +6,6 @@
 
 pub use crate::capture as markers;
 pub mod predict;
+pub mod reach;
+
+pub use reach::reach_hand;

@@ -23,11 +23,11 @@
 //! circles make the side of the legs a topological choice the optimiser cannot undo); the
 //! feasible result of least objective is returned. Derivatives are exact (dual numbers).
 
+use super::reach::reach_hand;
 use crate::dynamics::kinematics::body_motion;
 use crate::dynamics::{body_points, inverse_dynamics};
 use crate::error::check_range;
 use crate::lifting::feet_fixed::{full_state, NFREE};
-use crate::lifting::formulation::reach_hand;
 use crate::lifting::task::POSTURE_JOINTS;
 use crate::model::{Model, SegmentId, NDOF};
 use crate::solver::{solve, Nlp, SolveStatus, SolverSettings};

@@ -16,6 +16,7 @@
 
 mod db;
 mod fit;
+mod load;
 mod normal;
 pub mod population;
 /// Moved to [`crate::report::strength_plot`] (the science modules know no files); this alias
@@ -28,6 +29,7 @@ pub use db::{BodyScaling, DirectionStrength, StrengthDb, VelocityConvention, BUI
 pub use fit::{
     fit_logistic, fit_logistic_with, read_fit_csv, FitSample, LogisticFit, MIN_FIT_ROWS,
 };
+pub use load::load_database;
 pub use normal::{percentile_from_z, z_from_percentile};
 pub use population::{AgeGroup, Population, PopulationSex, PopulationUsed};
 pub use surface::{logistic_bell, Surface};

@@ -1,0 +1,439 @@
+//! The fixed data of one lifting optimisation (SPEC §5): [`LiftProblem`], what it minimises
+//! ([`Goal`]), the constraint families ([`Family`]), its design variables (B-spline free numbers
+//! of the spline-driven DOF and, for the minimum-z search, z), their bounds and starting points.
+//!
+//! The constraint rows are in [`super::rows`], their exact derivatives in
+//! [`super::derivatives`], the [`crate::solver::Nlp`] implementation in [`super::nlp`].
+
+use super::derivatives::Evaluation;
+use super::feet_fixed;
+use super::task::{Formulation, StrengthRange, Task};
+use crate::error::Result;
+use crate::model::{Dof, Model, NDOF};
+use crate::motion::{quadrature_weights, uniform_grid, GridBasis, ZeroEndVelocity};
+use crate::posture::reach::reach_hand;
+use crate::solver::Nlp;
+use crate::strength::{BodySize, StrengthDb, StrengthJoint};
+
+/// The six strength-limited joints and their DOF.
+pub const STRENGTH_JOINTS: [(Dof, StrengthJoint); 6] = [
+    (Dof::Spine, StrengthJoint::Spine),
+    (Dof::Shoulder, StrengthJoint::Shoulder),
+    (Dof::Elbow, StrengthJoint::Elbow),
+    (Dof::Hip, StrengthJoint::Hip),
+    (Dof::Knee, StrengthJoint::Knee),
+    (Dof::Ankle, StrengthJoint::Ankle),
+];
+
+/// Floor rows per grid point (SPEC §5 item 9): box bottom, elbow and knee at or above the
+/// ground, hand outside the foot's circle (centred half-way between ankle and MTP joints, radius
+/// half their distance).
+pub const FLOOR_ROWS: usize = 4;
+
+/// Fixed normalising range of the MTP torque in the effort (the MTP has no strength data), N·m.
+pub const MTP_NORMALISING_RANGE_NM: f64 = 100.0;
+/// Smallest vertical ground reaction allowed (the feet must press on the ground), N.
+pub const MIN_VERTICAL_GRF_N: f64 = 1.0;
+/// Bounds of z when it is a design variable: above −3 every strength stays positive for CV up
+/// to 0.33; 5 is the search bound of the percentile search.
+pub const Z_BOUNDS: (f64, f64) = (-3.0, 5.0);
+/// Weight of the effort in the minimum-z objective (keeps the problem well posed; too small to
+/// move z* measurably).
+pub const MIN_Z_EFFORT_WEIGHT: f64 = 1e-4;
+
+/// What the optimisation minimises.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Goal {
+    /// The normalised dynamic effort at a fixed z-score.
+    Effort {
+        /// The strength z-score.
+        z: f64,
+    },
+    /// The z-score itself (z is a design variable).
+    MinZ,
+}
+
+/// A family of constraints, for reporting the largest violation of each.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Family {
+    /// q_L ≤ q(t) ≤ q_U.
+    JointAngle,
+    /// 0 ≤ (τ − τ_L)/(τ_U − τ_L) ≤ 1.
+    Strength,
+    /// ZMP inside the foot support region.
+    Zmp,
+    /// The vertical GRF stays positive.
+    VerticalGrf,
+    /// Hand (box) clear of the body's collision circles.
+    Collision,
+    /// Feet at their ground positions (paper formulation only).
+    FootContact,
+    /// Hand at the start and end positions.
+    HandPosition,
+    /// Posture tracking at t = 0, T/2, T.
+    PostureTracking,
+    /// Physical sense (SPEC §5 item 9): box bottom, elbow and knee at or above the floor, the
+    /// hand outside the foot.
+    Floor,
+    /// Limited joints inside their strength surfaces' valid angle and velocity ranges (only
+    /// with `optimisation.strength_range = "enforce"`).
+    StrengthRange,
+}
+
+impl Family {
+    /// All families in report order.
+    pub const ALL: [Family; 10] = [
+        Family::JointAngle,
+        Family::Strength,
+        Family::Zmp,
+        Family::VerticalGrf,
+        Family::Collision,
+        Family::FootContact,
+        Family::HandPosition,
+        Family::PostureTracking,
+        Family::Floor,
+        Family::StrengthRange,
+    ];
+
+    /// Name used in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::JointAngle => "joint_angle",
+            Family::Strength => "strength",
+            Family::Zmp => "zmp",
+            Family::VerticalGrf => "vertical_grf",
+            Family::Collision => "collision",
+            Family::FootContact => "foot_contact",
+            Family::HandPosition => "hand_position",
+            Family::PostureTracking => "posture_tracking",
+            Family::Floor => "floor",
+            Family::StrengthRange => "strength_range",
+        }
+    }
+}
+
+/// Fixed data of one lifting optimisation.
+#[derive(Clone, Debug)]
+pub struct LiftProblem {
+    /// The subject's model.
+    pub model: Model,
+    /// The strength database.
+    pub strength: StrengthDb,
+    /// Body size for strength scaling.
+    pub body: BodySize,
+    /// Box mass, kg.
+    pub box_mass_kg: f64,
+    /// Collision radius of the box, m.
+    pub box_radius_m: f64,
+    /// Height of the grip (hands) above the box's bottom, m.
+    pub box_grip_height_m: f64,
+    /// Duration, s.
+    pub duration_s: f64,
+    /// Hand targets at start and end, `[z, y]`, m.
+    pub hand_targets: [[f64; 2]; 2],
+    /// Posture targets at t = 0, T/2, T for the six joints, rad.
+    pub postures: [[Option<f64>; 6]; 3],
+    /// Posture tracking tolerance, rad.
+    pub tolerance_rad: f64,
+    /// Parameterisation.
+    pub formulation: Formulation,
+    /// What is minimised.
+    pub goal: Goal,
+    /// Which of the six strength-limited joints have their limit enforced (all by default;
+    /// the per-joint "required z" enforces one at a time).
+    pub strength_mask: [bool; 6],
+    /// Bounds of z when it is a design variable (default [`Z_BOUNDS`]; equal bounds turn the
+    /// minimum-z problem into a feasibility problem at that z).
+    pub z_bounds: (f64, f64),
+    /// Feet contact tolerance of the paper formulation, m.
+    pub contact_tolerance_m: f64,
+    /// Valid (flexion angle, flexion velocity) ranges of the six limited joints, rad and rad/s
+    /// (the intersection of both directions' surfaces), when the task enforces them as rows.
+    pub strength_ranges: Option<[([f64; 2], [f64; 2]); 6]>,
+    /// Sole points (heel, MTP, toe) of the flat feet with the ankle at z = 0, `[z, y]`, m.
+    pub sole_ground: [[f64; 2]; 3],
+    pub(super) grid: GridBasis,
+    pub(super) weights: Vec<f64>,
+    pub(super) zev: ZeroEndVelocity,
+    /// DOF indices driven by splines (6 free joints, or all 10).
+    pub(super) spline_dofs: Vec<usize>,
+    /// Body joints whose angle limits are rows (DOF indices).
+    pub(super) angle_dofs: Vec<usize>,
+    pub(super) rows_per_point: usize,
+    pub(super) n_cons: usize,
+    pub(super) posture_rows: Vec<(usize, usize, f64)>, // (grid point, posture-joint index, target)
+    pub(super) cache: Option<Evaluation>,
+    /// Count of full evaluations (for reports).
+    pub evaluations: usize,
+}
+
+impl LiftProblem {
+    /// Set up the optimisation of `task` with its model and strength database.
+    pub fn new(task: &Task, model: Model, strength: StrengthDb, goal: Goal) -> Result<Self> {
+        let o = &task.optimisation;
+        let times = uniform_grid(o.grid_points, task.lift.duration_s)?;
+        let weights = quadrature_weights(o.grid_points, task.lift.duration_s)?;
+        let grid = GridBasis::new(o.control_points, task.lift.duration_s, &times)?;
+        let zev = ZeroEndVelocity::new(o.control_points)?;
+        let (spline_dofs, angle_dofs): (Vec<usize>, Vec<usize>) = match o.formulation {
+            Formulation::Reduced => ((3..9).collect(), (3..9).collect()),
+            Formulation::Paper => ((0..NDOF).collect(), (3..NDOF).collect()),
+        };
+        let n_contact = if o.formulation == Formulation::Paper {
+            5
+        } else {
+            0
+        };
+        let strength_ranges =
+            (o.strength_range == StrengthRange::Enforce).then(|| valid_strength_ranges(&strength));
+        let n_range = if strength_ranges.is_some() { 12 } else { 0 };
+        let rows_per_point = angle_dofs.len() + 6 + 1 + 1 + 7 + FLOOR_ROWS + n_range + n_contact;
+        let mid = (o.grid_points - 1) / 2;
+        let postures = [
+            task.postures.start.angles_rad(),
+            task.postures.mid.angles_rad(),
+            task.postures.end.angles_rad(),
+        ];
+        let mut posture_rows = Vec::new();
+        for (p, k) in [0, mid, o.grid_points - 1].into_iter().enumerate() {
+            for (j, target) in postures[p].iter().enumerate() {
+                if let Some(t) = target {
+                    posture_rows.push((k, j, *t));
+                }
+            }
+        }
+        let n_cons = o.grid_points * rows_per_point + 4 + posture_rows.len();
+        let body = BodySize {
+            mass_kg: task.subject.mass_kg,
+            stature_m: task.subject.stature_m,
+        };
+        let standing = model.standing_posture();
+        let pts = crate::dynamics::body_points(&model, &standing);
+        let sole_ground = [pts.heel, pts.mtp, pts.toe];
+        Ok(LiftProblem {
+            body,
+            box_mass_kg: task.box_mass_kg(),
+            box_radius_m: 0.5 * task.box_.depth_m,
+            box_grip_height_m: task.box_.grip_height_m,
+            duration_s: task.lift.duration_s,
+            hand_targets: [
+                [task.lift.hand_start.z_m, task.lift.hand_start.y_m],
+                [task.lift.hand_end.z_m, task.lift.hand_end.y_m],
+            ],
+            postures,
+            tolerance_rad: task.postures.tolerance_rad,
+            formulation: o.formulation,
+            goal,
+            strength_mask: [true; 6],
+            z_bounds: Z_BOUNDS,
+            contact_tolerance_m: o.contact_tolerance_m,
+            strength_ranges,
+            sole_ground,
+            grid,
+            weights,
+            zev,
+            spline_dofs,
+            angle_dofs,
+            rows_per_point,
+            n_cons,
+            posture_rows,
+            cache: None,
+            evaluations: 0,
+            model,
+            strength,
+        })
+    }
+
+    /// Tracked posture rows: (grid point, posture-joint index in [`POSTURE_JOINTS`] order,
+    /// target angle in rad).
+    pub fn posture_rows(&self) -> &[(usize, usize, f64)] {
+        &self.posture_rows
+    }
+
+    /// Body weight, N (scale of the vertical-GRF row).
+    pub fn body_weight_n(&self) -> f64 {
+        self.body.mass_kg * crate::GRAVITY_M_S2
+    }
+
+    /// Number of spline-driven DOF.
+    pub fn n_spline_dofs(&self) -> usize {
+        self.spline_dofs.len()
+    }
+
+    /// Free numbers per spline DOF (control points less the two fixed by zero end velocity).
+    pub fn n_free_per_dof(&self) -> usize {
+        self.zev.n_free()
+    }
+
+    /// Index of the z variable (minimum-z goal only).
+    pub fn z_index(&self) -> Option<usize> {
+        match self.goal {
+            Goal::MinZ => Some(self.n_spline_dofs() * self.n_free_per_dof()),
+            Goal::Effort { .. } => None,
+        }
+    }
+
+    /// The z-score at design point x.
+    pub fn z_at(&self, x: &[f64]) -> f64 {
+        match self.goal {
+            Goal::Effort { z } => z,
+            Goal::MinZ => x[self.z_index().expect("min-z has a z variable")],
+        }
+    }
+
+    /// The time grid, s.
+    pub fn times_s(&self) -> &[f64] {
+        self.grid.times_s()
+    }
+
+    /// Number of grid points.
+    pub fn n_points(&self) -> usize {
+        self.grid.n_points()
+    }
+
+    /// Full control points of every spline DOF (DOF-major) from design variables.
+    pub fn control_points(&self, x: &[f64]) -> Vec<f64> {
+        let nd = self.n_spline_dofs();
+        let mut ctrl = vec![0.0; nd * self.grid.n_ctrl()];
+        self.zev
+            .expand_dofs(&x[..nd * self.n_free_per_dof()], &mut ctrl);
+        ctrl
+    }
+
+    /// Design-variable bounds: spline DOF within joint limits widened by 0.5 rad (control
+    /// points may leave the range the curve keeps), z within `z_bounds`.
+    pub fn variable_bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        let nf = self.n_free_per_dof();
+        let mut lo = Vec::with_capacity(self.n_vars());
+        let mut hi = Vec::with_capacity(self.n_vars());
+        for &d in &self.spline_dofs {
+            let (l, h) = match d {
+                0 | 1 => (-1.5, 1.5),
+                2 => (-2.0, 2.0),
+                _ => self.model.joint_limits[d],
+            };
+            for _ in 0..nf {
+                lo.push(l - 0.5);
+                hi.push(h + 0.5);
+            }
+        }
+        if self.z_index().is_some() {
+            lo.push(self.z_bounds.0);
+            hi.push(self.z_bounds.1);
+        }
+        (lo, hi)
+    }
+
+    /// An initial design point: the tracked postures where given, otherwise a generic squat
+    /// start and upright end whose arms are solved in closed form to put the hands on their
+    /// targets (in front of the knees: the collision circles make the side of the legs the
+    /// hands start on a topological choice the optimiser cannot undo); z at `z0` for the
+    /// minimum-z goal.
+    pub fn initial_guess(&self, z0: f64) -> Vec<f64> {
+        let phi = self.model.foot.flat_ankle_angle_rad;
+        // A generic lift: squatting start, upright end (rad, model sign); arms set below.
+        let start = [0.7, -0.6, -0.3, -1.5, 1.8, phi - 0.35];
+        let end = [0.0, -0.4, -0.6, 0.0, 0.0, phi];
+        self.initial_guess_from(
+            reach_hand(&self.model, start, self.hand_targets[0]),
+            reach_hand(&self.model, end, self.hand_targets[1]),
+            z0,
+        )
+    }
+
+    /// An initial design point from given start and end postures (six joints, rad; e.g.
+    /// predicted by the posture predictor), the middle posture half-way, tracked postures
+    /// taking precedence where given.
+    pub fn initial_guess_from(&self, start: [f64; 6], end: [f64; 6], z0: f64) -> Vec<f64> {
+        let mut key = [start, start, end];
+        key[1] = std::array::from_fn(|j| 0.5 * (key[0][j] + key[2][j]));
+        for (p, posture) in key.iter_mut().enumerate() {
+            for (j, v) in posture.iter_mut().enumerate() {
+                if let Some(target) = self.postures[p][j] {
+                    *v = target;
+                }
+            }
+        }
+        let nf = self.n_free_per_dof();
+        let mut x = Vec::with_capacity(self.n_vars());
+        // Free numbers per DOF: start, interior …, end. Interior numbers follow the middle
+        // posture on a quadratic through (0, start), (½, mid), (1, end).
+        let free_for = |start: f64, mid: f64, end: f64| -> Vec<f64> {
+            (0..nf)
+                .map(|f| {
+                    if f == 0 {
+                        start
+                    } else if f == nf - 1 {
+                        end
+                    } else {
+                        let s = f as f64 / (nf - 1) as f64;
+                        let a = 2.0 * start - 4.0 * mid + 2.0 * end;
+                        let b = -3.0 * start + 4.0 * mid - end;
+                        a * s * s + b * s + start
+                    }
+                })
+                .collect()
+        };
+        match self.formulation {
+            Formulation::Reduced => {
+                for ((s, m), e) in key[0].iter().zip(&key[1]).zip(&key[2]) {
+                    x.extend(free_for(*s, *m, *e));
+                }
+            }
+            Formulation::Paper => {
+                let full = |p: usize| {
+                    let zero = [0.0; 6];
+                    feet_fixed::full_state(&self.model, &key[p], &zero, &zero).q
+                };
+                let (s, m, e) = (full(0), full(1), full(2));
+                for d in 0..NDOF {
+                    x.extend(free_for(s[d], m[d], e[d]));
+                }
+            }
+        }
+        if self.z_index().is_some() {
+            x.push(z0);
+        }
+        x
+    }
+}
+
+/// Each limited joint's valid (anatomical flexion angle, flexion velocity) ranges, rad and
+/// rad/s: the intersection of both directions' surfaces' ranges, velocities converted from each
+/// surface's own convention.
+pub fn valid_strength_ranges(db: &StrengthDb) -> [([f64; 2], [f64; 2]); 6] {
+    std::array::from_fn(|k| {
+        let joint = STRENGTH_JOINTS[k].1;
+        let mut angle = [f64::NEG_INFINITY, f64::INFINITY];
+        let mut velocity = [f64::NEG_INFINITY, f64::INFINITY];
+        for positive in [true, false] {
+            let e = db.entry(joint, positive);
+            angle[0] = angle[0].max(e.angle_range_rad[0]);
+            angle[1] = angle[1].min(e.angle_range_rad[1]);
+            // surface velocity = s · flexion velocity, s = ±1.
+            let s = e.surface_velocity(1.0);
+            let [a, b] = e.velocity_range_rad_s.map(|v| v * s);
+            velocity[0] = velocity[0].max(a.min(b));
+            velocity[1] = velocity[1].min(a.max(b));
+        }
+        (angle, velocity)
+    })
+}
+
+/// Build the problem for a task, loading its strength database.
+pub fn problem_for_task(task: &Task, goal: Goal) -> Result<LiftProblem> {
+    let model = Model::new(&task.subject)?;
+    let db = load_strength(task)?;
+    LiftProblem::new(task, model, db, goal)
+}
+
+/// The task's strength database: a built-in name, or a file relative to the task file
+/// (see [`crate::strength::load_database`]).
+pub fn load_strength(task: &Task) -> Result<StrengthDb> {
+    crate::strength::load_database(
+        &task.strength.database,
+        task.base_dir.as_deref(),
+        &format!("task {}", task.name),
+    )
+}

@@ -1,0 +1,340 @@
+//! The constraint rows and the objective of the lifting optimisation at the grid points, in
+//! plain values (any scalar): the per-point quantities ([`PointQuantities`]: torques, strength
+//! limits, GRF, ZMP, hand, collision and floor distances, effort), the row layout and bounds,
+//! and the independent recomputation of every row behind the feasibility verdict.
+
+use super::feet_fixed::{self, NFREE};
+use super::problem::{
+    Family, Goal, LiftProblem, FLOOR_ROWS, MIN_VERTICAL_GRF_N, MIN_Z_EFFORT_WEIGHT,
+    MTP_NORMALISING_RANGE_NM, STRENGTH_JOINTS,
+};
+use super::task::{Formulation, POSTURE_JOINTS};
+use crate::dynamics::{body_motion, inverse_dynamics_of_motion, JointState};
+use crate::error::Result;
+use crate::model::{Dof, SegmentId, NDOF};
+use crate::motion::GridBasis;
+use crate::Real;
+
+/// Everything the constraints and the objective need at one time point, over a scalar.
+#[derive(Clone, Copy, Debug)]
+pub struct PointQuantities<T> {
+    /// The full 10-DOF state.
+    pub state: JointState<T>,
+    /// Joint torques with the GRF applied, N·m (body joints) and residuals (global DOF).
+    pub tau: [T; NDOF],
+    /// Lower and upper strength limit of the six limited joints, N·m.
+    pub limits: [(T, T); 6],
+    /// Whether any strength surface was evaluated outside its valid range.
+    pub strength_out_of_range: bool,
+    /// GRF, horizontal and vertical, N.
+    pub grf: [T; 2],
+    /// ZMP, forward position, m.
+    pub zmp: T,
+    /// Grip centre, `[z, y]`, m.
+    pub hand: [T; 2],
+    /// Squared hand distance to each collision circle minus the squared clearance, m².
+    pub collision: [T; 7],
+    /// Floor rows (≥ 0 when met): box bottom height (hand height − grip height), elbow height
+    /// and knee height above the ground, m; squared hand distance to the foot's circle minus its
+    /// squared radius, m² (see [`FLOOR_ROWS`]).
+    pub floor: [T; FLOOR_ROWS],
+    /// Heel, MTP and toe `[z, y]` (for the paper formulation's contact constraints), m.
+    pub sole: [[T; 2]; 3],
+    /// The effort integrand Σ (τ/(τ_U − τ_L))² + (τ_MTP / range)².
+    pub effort: T,
+}
+
+impl<T: Real> PointQuantities<T> {
+    /// Strength ratio (τ − τ_L)/(τ_U − τ_L) of the k-th strength-limited joint: 0 at the lower
+    /// limit, 1 at the upper one.
+    pub fn strength_ratio(&self, k: usize) -> T {
+        let (lo, hi) = self.limits[k];
+        (self.tau[STRENGTH_JOINTS[k].0.index()] - lo) / (hi - lo)
+    }
+}
+
+impl LiftProblem {
+    /// Per-point quantities from the spline DOF values at one time (any scalar).
+    pub fn point_quantities<T: Real>(
+        &self,
+        q: &[T],
+        qd: &[T],
+        qdd: &[T],
+        z: T,
+    ) -> PointQuantities<T> {
+        let state = match self.formulation {
+            Formulation::Reduced => {
+                let f = |v: &[T]| -> [T; NFREE] { std::array::from_fn(|i| v[i]) };
+                feet_fixed::full_state(&self.model, &f(q), &f(qd), &f(qdd))
+            }
+            Formulation::Paper => JointState {
+                q: std::array::from_fn(|i| q[i]),
+                qd: std::array::from_fn(|i| qd[i]),
+                qdd: std::array::from_fn(|i| qdd[i]),
+            },
+        };
+        let motion = body_motion(&self.model, &state);
+        let id = inverse_dynamics_of_motion(&self.model, &motion, T::from(self.box_mass_kg));
+        let zero = T::from(0.0);
+        let mut limits = [(zero, zero); 6];
+        let mut out = false;
+        let mut effort = zero;
+        for (k, (dof, joint)) in STRENGTH_JOINTS.iter().enumerate() {
+            let i = dof.index();
+            let anatomy = self.model.joint_anatomy(*dof).expect("body joint");
+            let lim = self.strength.limits(
+                *joint,
+                &self.body,
+                anatomy.flexion_angle(state.q[i]),
+                anatomy.flexion_velocity(state.qd[i]),
+                z,
+            );
+            out |= lim.out_of_range;
+            limits[k] = (lim.lower, lim.upper);
+            let r = id.tau[i] / (lim.upper - lim.lower);
+            effort += r * r;
+        }
+        let m = id.tau[Dof::Mtp.index()] * (1.0 / MTP_NORMALISING_RANGE_NM);
+        effort += m * m;
+        let hand_m = motion.hand(&self.model);
+        let hand = hand_m.p;
+        let mut collision = [zero; 7];
+        for (c, circle) in collision.iter_mut().zip(&self.model.collision_circles) {
+            let p = motion.landmark(&circle.centre).p;
+            let (dz, dy) = (hand[0] - p[0], hand[1] - p[1]);
+            let clear = circle.radius_m + self.box_radius_m;
+            *c = dz * dz + dy * dy - clear * clear;
+        }
+        let ankle = motion.distal(&self.model, SegmentId::Shank).p;
+        let mtp = motion.distal(&self.model, SegmentId::HindFoot).p;
+        let foot_c = [(ankle[0] + mtp[0]) * 0.5, (ankle[1] + mtp[1]) * 0.5];
+        let foot_r2 = ((ankle[0] - mtp[0]) * (ankle[0] - mtp[0])
+            + (ankle[1] - mtp[1]) * (ankle[1] - mtp[1]))
+            * 0.25;
+        let (fz, fy) = (hand[0] - foot_c[0], hand[1] - foot_c[1]);
+        let floor = [
+            hand[1] - self.box_grip_height_m,
+            motion.distal(&self.model, SegmentId::UpperArm).p[1],
+            motion.distal(&self.model, SegmentId::Thigh).p[1],
+            fz * fz + fy * fy - foot_r2,
+        ];
+        let sole = [
+            motion.landmark(&self.model.heel).p,
+            motion.distal(&self.model, SegmentId::HindFoot).p,
+            motion.distal(&self.model, SegmentId::ForeFoot).p,
+        ];
+        PointQuantities {
+            state,
+            tau: id.tau,
+            limits,
+            strength_out_of_range: out,
+            grf: id.grf.force_n,
+            zmp: id.grf.zmp_z_m,
+            hand,
+            collision,
+            floor,
+            sole,
+            effort,
+        }
+    }
+
+    /// Constraint rows of one grid point, in layout order, written into `out`.
+    pub(super) fn point_rows<T: Real>(&self, p: &PointQuantities<T>, out: &mut [T]) {
+        let mut r = 0;
+        for &i in &self.angle_dofs {
+            out[r] = p.state.q[i];
+            r += 1;
+        }
+        for k in 0..STRENGTH_JOINTS.len() {
+            out[r] = p.strength_ratio(k);
+            r += 1;
+        }
+        out[r] = p.zmp;
+        // In body weights, so the row is scaled like the others.
+        out[r + 1] = p.grf[1] * (1.0 / self.body_weight_n());
+        r += 2;
+        for c in p.collision {
+            out[r] = c;
+            r += 1;
+        }
+        for f in p.floor {
+            out[r] = f;
+            r += 1;
+        }
+        if self.strength_ranges.is_some() {
+            for (dof, _) in STRENGTH_JOINTS {
+                let a = self.model.joint_anatomy(dof).expect("body joint");
+                out[r] = a.flexion_angle(p.state.q[dof.index()]);
+                out[r + 1] = a.flexion_velocity(p.state.qd[dof.index()]);
+                r += 2;
+            }
+        }
+        if self.formulation == Formulation::Paper {
+            out[r] = p.sole[0][0] - self.sole_ground[0][0];
+            out[r + 1] = p.sole[0][1];
+            out[r + 2] = p.sole[1][0] - self.sole_ground[1][0];
+            out[r + 3] = p.sole[1][1];
+            out[r + 4] = p.sole[2][1];
+        }
+    }
+
+    /// The family and bounds of each per-point row.
+    pub(super) fn point_row_bounds(&self) -> Vec<(Family, f64, f64)> {
+        let mut b = Vec::with_capacity(self.rows_per_point);
+        for &i in &self.angle_dofs {
+            let (lo, hi) = self.model.joint_limits[i];
+            b.push((Family::JointAngle, lo, hi));
+        }
+        for limited in self.strength_mask {
+            if limited {
+                b.push((Family::Strength, 0.0, 1.0));
+            } else {
+                b.push((Family::Strength, f64::NEG_INFINITY, f64::INFINITY));
+            }
+        }
+        b.push((Family::Zmp, self.sole_ground[0][0], self.sole_ground[2][0]));
+        b.push((
+            Family::VerticalGrf,
+            MIN_VERTICAL_GRF_N / self.body_weight_n(),
+            f64::INFINITY,
+        ));
+        for _ in 0..7 {
+            b.push((Family::Collision, 0.0, f64::INFINITY));
+        }
+        for _ in 0..FLOOR_ROWS {
+            b.push((Family::Floor, 0.0, f64::INFINITY));
+        }
+        if let Some(ranges) = &self.strength_ranges {
+            for (angle, velocity) in ranges {
+                b.push((Family::StrengthRange, angle[0], angle[1]));
+                b.push((Family::StrengthRange, velocity[0], velocity[1]));
+            }
+        }
+        if self.formulation == Formulation::Paper {
+            let t = self.contact_tolerance_m;
+            for _ in 0..5 {
+                b.push((Family::FootContact, -t, t));
+            }
+        }
+        b
+    }
+
+    /// Family, lower and upper bound of every constraint row.
+    pub fn row_bounds(&self) -> Vec<(Family, f64, f64)> {
+        let per_point = self.point_row_bounds();
+        let mut b = Vec::with_capacity(self.n_cons);
+        for _ in 0..self.n_points() {
+            b.extend_from_slice(&per_point);
+        }
+        for t in self.hand_targets {
+            b.push((Family::HandPosition, t[0], t[0]));
+            b.push((Family::HandPosition, t[1], t[1]));
+        }
+        for &(_, _, target) in &self.posture_rows {
+            b.push((
+                Family::PostureTracking,
+                target - self.tolerance_rad,
+                target + self.tolerance_rad,
+            ));
+        }
+        b
+    }
+
+    /// Values at grid point k of the spline DOF (q, q̇, q̈) from control points.
+    pub(super) fn spline_values(
+        &self,
+        k: usize,
+        ctrl: &[f64],
+        q: &mut [f64],
+        qd: &mut [f64],
+        qdd: &mut [f64],
+    ) {
+        self.grid.eval_dofs(k, ctrl, q, qd, qdd);
+    }
+
+    /// Per-point quantities at every grid point for design point x (values only).
+    pub fn evaluate_points(&self, x: &[f64]) -> Vec<PointQuantities<f64>> {
+        let ctrl = self.control_points(x);
+        let z = self.z_at(x);
+        let nd = self.n_spline_dofs();
+        let (mut q, mut qd, mut qdd) = (vec![0.0; nd], vec![0.0; nd], vec![0.0; nd]);
+        (0..self.n_points())
+            .map(|k| {
+                self.spline_values(k, &ctrl, &mut q, &mut qd, &mut qdd);
+                self.point_quantities(&q, &qd, &qdd, z)
+            })
+            .collect()
+    }
+
+    /// Per-point quantities at arbitrary times (for output and the dense feasibility check).
+    pub fn quantities_at(&self, x: &[f64], times: &[f64]) -> Result<Vec<PointQuantities<f64>>> {
+        let grid = GridBasis::new(self.grid.n_ctrl(), self.duration_s, times)?;
+        let ctrl = self.control_points(x);
+        let z = self.z_at(x);
+        let nd = self.n_spline_dofs();
+        let (mut q, mut qd, mut qdd) = (vec![0.0; nd], vec![0.0; nd], vec![0.0; nd]);
+        Ok((0..times.len())
+            .map(|k| {
+                grid.eval_dofs(k, &ctrl, &mut q, &mut qd, &mut qdd);
+                self.point_quantities(&q, &qd, &qdd, z)
+            })
+            .collect())
+    }
+
+    pub(super) fn objective_of(&self, effort_integral: f64, z: f64) -> f64 {
+        match self.goal {
+            Goal::Effort { .. } => effort_integral,
+            Goal::MinZ => z + MIN_Z_EFFORT_WEIGHT * effort_integral,
+        }
+    }
+
+    /// The largest violation of each constraint family at per-point quantities `points` on
+    /// the problem's grid, plus hand and posture rows, recomputed from scratch (no solver data).
+    pub fn violations(&self, x: &[f64]) -> Vec<(Family, f64)> {
+        let (_, values) = self.values(x);
+        let bounds = self.row_bounds();
+        let mut worst: Vec<(Family, f64)> = Family::ALL.iter().map(|f| (*f, 0.0)).collect();
+        for (v, (fam, lo, hi)) in values.iter().zip(&bounds) {
+            let viol = if v.is_nan() {
+                f64::INFINITY
+            } else {
+                (lo - v).max(v - hi).max(0.0)
+            };
+            let slot = worst
+                .iter_mut()
+                .find(|(f, _)| f == fam)
+                .expect("family listed");
+            slot.1 = slot.1.max(viol);
+        }
+        worst
+    }
+
+    /// Objective and every constraint row at x, in plain f64 (no derivatives): the cheap path
+    /// for line-search trial points, and the recomputation behind [`Self::violations`].
+    pub fn values(&self, x: &[f64]) -> (f64, Vec<f64>) {
+        let points = self.evaluate_points(x);
+        let mut rows = vec![0.0; self.rows_per_point];
+        let mut values = Vec::with_capacity(self.n_cons);
+        let mut effort_integral = 0.0;
+        for (p, w) in points.iter().zip(&self.weights) {
+            self.point_rows(p, &mut rows);
+            values.extend_from_slice(&rows);
+            effort_integral += w * p.effort;
+        }
+        let last = points.len() - 1;
+        values.extend_from_slice(&[
+            points[0].hand[0],
+            points[0].hand[1],
+            points[last].hand[0],
+            points[last].hand[1],
+        ]);
+        for &(k, j, _) in &self.posture_rows {
+            let d = match self.formulation {
+                Formulation::Reduced => j,
+                Formulation::Paper => POSTURE_JOINTS[j].index(),
+            };
+            values.push(points[k].state.q[self.spline_dofs[d]]);
+        }
+        (self.objective_of(effort_integral, self.z_at(x)), values)
+    }
+}
