@@ -4,7 +4,8 @@
 
 use dynlift::lifting::{predict, PredictOptions, Task};
 use dynlift::percentile::{
-    find_percentile, max_weight, Method, PercentileResult, SearchSettings, SearchStatus,
+    find_percentile, max_weight, MaxWeightSettings, Method, PercentileResult, SearchSettings,
+    SearchStatus,
 };
 use std::path::{Path, PathBuf};
 
@@ -122,9 +123,9 @@ fn a_heavier_box_or_a_faster_lift_never_lowers_z_star() {
 fn max_weight_at_z_star_returns_the_tasks_own_weight() {
     let t = task("s05.toml");
     let z = search(&t, Method::Direct, None).z.unwrap();
-    let options = PredictOptions::from_task(&t).unwrap();
     // Slightly above z* (the bisection on weight needs a feasible side at the task's weight).
-    let r = max_weight(&t, z + 0.005, &options, 1000.0, 0.5).unwrap();
+    let settings = MaxWeightSettings::for_task(&t, z + 0.005).unwrap();
+    let r = max_weight(&t, &settings).unwrap();
     let w = r.max_weight_n.unwrap();
     assert!(
         (w - t.box_.weight_n).abs() <= 0.02 * t.box_.weight_n,

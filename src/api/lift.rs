@@ -184,8 +184,9 @@ pub fn max_weight(request: &MaxWeightRequest) -> Result<MaxWeightResult> {
         100.0,
         "N",
     )?;
-    let options = PredictOptions::from_task(&request.task)?;
-    crate::percentile::max_weight(&request.task, z, &options, max_n, tol)
+    let settings = crate::percentile::MaxWeightSettings::for_task(&request.task, z)?
+        .with_weights(max_n, tol)?;
+    crate::percentile::max_weight(&request.task, &settings)
 }
 
 /// The percentile search on many tasks (without files: `dynlift study` adds the cache, the

@@ -330,8 +330,64 @@ pub fn predict(
     options: &PredictOptions,
     warm: Option<&[f64]>,
 ) -> Result<Prediction> {
-    let mut problem = super::formulation::problem_for_task(task, Goal::Effort { z })?;
+    let mut problem = TaskProblems::new(task)?.problem(Goal::Effort { z })?;
     Ok(solve_with_starts(&mut problem, warm, z, options))
+}
+
+/// The subject's model and the strength database of one task, built (and the database file
+/// read) once, shared by every problem a search builds for the task: each z probe, start and
+/// goal (the model/data habit of DESIGN.md: the model is immutable, each problem is a
+/// workspace).
+#[derive(Clone, Debug)]
+pub struct TaskProblems<'a> {
+    task: &'a Task,
+    model: crate::model::Model,
+    strength: StrengthDb,
+}
+
+impl<'a> TaskProblems<'a> {
+    /// Build the task's model and load its strength database (a built-in name or a file
+    /// relative to the task file). Errors: an invalid subject or an unreadable database.
+    pub fn new(task: &'a Task) -> Result<Self> {
+        Ok(TaskProblems {
+            task,
+            model: crate::model::Model::new(&task.subject)?,
+            strength: super::formulation::load_strength(task)?,
+        })
+    }
+
+    /// The task these problems are built for.
+    pub fn task(&self) -> &'a Task {
+        self.task
+    }
+
+    /// A fresh problem of `goal` over the shared model and database.
+    pub fn problem(&self, goal: Goal) -> Result<LiftProblem> {
+        LiftProblem::new(self.task, self.model.clone(), self.strength.clone(), goal)
+    }
+
+    /// A problem of `goal` for `variant`, a variant of the task with the same subject and
+    /// strength database (e.g. another box weight or duration), over the shared model and
+    /// database. Errors: as [`LiftProblem::new`]; a variant with another subject or
+    /// database is refused.
+    pub fn problem_with(&self, variant: &Task, goal: Goal) -> Result<LiftProblem> {
+        if variant.subject != self.task.subject
+            || variant.strength.database != self.task.strength.database
+        {
+            return Err(crate::Error::input(
+                format!("task {}", variant.name),
+                "subject, strength.database",
+                "a variant must keep the subject and the strength database of the task its model was built for",
+            ));
+        }
+        LiftProblem::new(variant, self.model.clone(), self.strength.clone(), goal)
+    }
+
+    /// Number of spline variables of the task's problems (the design variables without z).
+    pub fn spline_len(&self) -> Result<usize> {
+        let p = self.problem(Goal::Effort { z: 0.0 })?;
+        Ok(p.n_spline_dofs() * p.n_free_per_dof())
+    }
 }
 
 /// Solve from `warm` (if given) or the generic initial guess; if that does not reach a point

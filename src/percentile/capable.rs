@@ -7,7 +7,9 @@
 //! population's database (SPEC §6); a joint's own share uses the z the lift needs when only that
 //! joint's strength limits it (the others unlimited), so it is never below the whole body's.
 
-use super::{find_percentile, max_weight, MaxWeightResult, SearchSettings, SearchStatus};
+use super::{
+    find_percentile, max_weight, MaxWeightResult, MaxWeightSettings, SearchSettings, SearchStatus,
+};
 use crate::error::{check_range, Error, Result};
 use crate::lifting::formulation::Z_BOUNDS;
 use crate::lifting::{PredictOptions, Task};
@@ -285,7 +287,13 @@ pub fn max_weight_for_share(
     }
     let mut t = task.clone();
     t.strength.database = population.database_name();
-    let result = max_weight(&t, z, options, max_weight_n, tolerance_n)?;
+    let settings = MaxWeightSettings {
+        z,
+        max_weight_n,
+        tolerance_n,
+        predict: options.clone(),
+    };
+    let result = max_weight(&t, &settings)?;
     Ok(ShareMaxWeight {
         used: t.population_used(),
         capable_percent,

@@ -22,9 +22,9 @@
 
 use super::{Method, Search, SearchSettings, SearchStatus};
 use crate::error::Result;
-use crate::lifting::formulation::{problem_for_task, Family, Goal};
+use crate::lifting::formulation::{Family, Goal};
 use crate::lifting::predict::{
-    checked_point, named_start, solve_problem, Prediction, PredictionStatus,
+    checked_point, named_start, solve_problem, Prediction, PredictionStatus, TaskProblems,
 };
 use crate::lifting::Task;
 use serde::Serialize;
@@ -192,7 +192,7 @@ impl Search<'_> {
     /// best motion the last round started its `neighbour` and `effort` starts from.
     pub(super) fn certified(&mut self) -> Result<(super::Outcome, Certificate, Vec<f64>)> {
         let mut cert = Certificate::default();
-        let n = self.spline_len()?;
+        let n = self.spline_len;
         // 1. The direct search (it falls back to bisection when it finds nothing feasible).
         let (status, z, prediction) = self.direct_min()?;
         let (Some(mut z_hi), Some(mut best)) = (z, prediction) else {
@@ -244,7 +244,7 @@ impl Search<'_> {
                 break;
             }
             neighbour_x = best.x[..n].to_vec();
-            let results = run_round(self.task, self.settings, &pending, z_lo, &neighbour_x)?;
+            let results = run_round(&self.problems, self.settings, &pending, z_lo, &neighbour_x)?;
             pending.clear();
             let mut lowest: Option<Prediction> = None;
             for (ev, found, solves) in results {
@@ -326,8 +326,8 @@ impl Search<'_> {
             let Some(c) = chosen.as_ref().filter(|c| c.is_feasible()) else {
                 break;
             };
-            let mut problem = problem_for_task(self.task, Goal::Effort { z: c.z })?;
-            let n = self.spline_len()?;
+            let mut problem = self.problems.problem(Goal::Effort { z: c.z })?;
+            let n = self.spline_len;
             self.solves += 1;
             let p = solve_problem(&mut problem, &o.x[..n], &self.settings.predict);
             if p.is_feasible() && p.effort < c.effort {
@@ -340,16 +340,10 @@ impl Search<'_> {
     /// A prediction's spline variables with its z appended (minimum-z points already carry
     /// z last; effort points carry none), as [`Search::effort_at`] expects.
     fn with_z(&self, p: &Prediction) -> Result<Vec<f64>> {
-        let n = self.spline_len()?;
+        let n = self.spline_len;
         let mut x = p.x[..n].to_vec();
         x.push(p.z);
         Ok(x)
-    }
-
-    /// Number of spline variables of the task's problem.
-    pub(super) fn spline_len(&self) -> Result<usize> {
-        let problem = problem_for_task(self.task, Goal::Effort { z: 0.0 })?;
-        Ok(problem.n_spline_dofs() * problem.n_free_per_dof())
     }
 }
 
@@ -367,8 +361,13 @@ enum StartPoint {
 }
 
 /// Build the named start at bound `z_lo`; `neighbour_x` is the best motion's spline variables.
-fn build_start(task: &Task, name: &str, z_lo: f64, neighbour_x: &[f64]) -> Result<StartPoint> {
-    let problem = problem_for_task(task, Goal::MinZ)?;
+fn build_start(
+    problems: &TaskProblems,
+    name: &str,
+    z_lo: f64,
+    neighbour_x: &[f64],
+) -> Result<StartPoint> {
+    let problem = problems.problem(Goal::MinZ)?;
     Ok(match name {
         "neighbour" => StartPoint::MinZ(neighbour_x.iter().copied().chain([z_lo]).collect()),
         "effort" => StartPoint::Effort(neighbour_x.to_vec()),
@@ -381,7 +380,7 @@ fn build_start(task: &Task, name: &str, z_lo: f64, neighbour_x: &[f64]) -> Resul
 
 /// Solve one built start; the evidence, the feasible motion found (if any) and the solves run.
 fn run_built(
-    task: &Task,
+    problems: &TaskProblems,
     settings: &SearchSettings,
     name: &str,
     z_lo: f64,
@@ -403,12 +402,12 @@ fn run_built(
             return Ok((ev, None, 0));
         }
         StartPoint::MinZ(x) => {
-            let mut problem = problem_for_task(task, Goal::MinZ)?;
+            let mut problem = problems.problem(Goal::MinZ)?;
             problem.z_bounds = (settings.z_low, z_lo);
             (problem, x)
         }
         // The other method's way: the effort-optimal problem at z_lo, as bisection solves it.
-        StartPoint::Effort(x) => (problem_for_task(task, Goal::Effort { z: z_lo })?, x),
+        StartPoint::Effort(x) => (problems.problem(Goal::Effort { z: z_lo })?, x),
     };
     let mut p = solve_problem(&mut problem, &x0, &options);
     if p.status == PredictionStatus::Capped {
@@ -440,7 +439,7 @@ fn run_built(
 /// initial motion equals an earlier one's (tracked postures override the predicted ones) are
 /// not solved again: they share its outcome, and their status says so.
 fn run_round(
-    task: &Task,
+    problems: &TaskProblems,
     settings: &SearchSettings,
     names: &[&str],
     z_lo: f64,
@@ -449,7 +448,7 @@ fn run_round(
     use rayon::prelude::*;
     let built: Vec<StartPoint> = names
         .iter()
-        .map(|n| build_start(task, n, z_lo, neighbour_x))
+        .map(|n| build_start(problems, n, z_lo, neighbour_x))
         .collect::<Result<_>>()?;
     // Which earlier start each one duplicates (minimum-z starts only).
     let same_as: Vec<Option<usize>> = (0..built.len())
@@ -467,7 +466,7 @@ fn run_round(
         .collect();
     let solved: Vec<(usize, StartRun)> = jobs
         .into_par_iter()
-        .map(|(i, b)| run_built(task, settings, names[i], z_lo, b).map(|r| (i, r)))
+        .map(|(i, b)| run_built(problems, settings, names[i], z_lo, b).map(|r| (i, r)))
         .collect::<Result<_>>()?;
     let mut out = Vec::with_capacity(names.len());
     for (i, name) in names.iter().enumerate() {
@@ -504,8 +503,9 @@ pub fn rerun_start(
     z_lo: f64,
     neighbour_x: &[f64],
 ) -> Result<(StartEvidence, Option<Prediction>)> {
-    let built = build_start(task, name, z_lo, neighbour_x)?;
-    let (ev, p, _) = run_built(task, settings, name, z_lo, built)?;
+    let problems = TaskProblems::new(task)?;
+    let built = build_start(&problems, name, z_lo, neighbour_x)?;
+    let (ev, p, _) = run_built(&problems, settings, name, z_lo, built)?;
     Ok((ev, p))
 }
 

@@ -13,9 +13,10 @@
 //!   motion (see [`certified`]).
 
 use crate::error::{Error, Result};
-use crate::lifting::formulation::{problem_for_task, Family, Goal, Z_BOUNDS};
+use crate::lifting::formulation::{Family, Goal, Z_BOUNDS};
 use crate::lifting::predict::{
     checked_point, solve_problem, solve_with_starts, ActiveLimit, PredictOptions, Prediction,
+    TaskProblems,
 };
 use crate::lifting::Task;
 use crate::strength::{percentile_from_z, StrengthJoint};
@@ -81,7 +82,8 @@ pub struct SearchSettings {
 }
 
 impl SearchSettings {
-    /// Defaults for a task (its solver settings), with the given method.
+    /// Defaults for a task (its solver settings), with the given method: z from −3 to 5,
+    /// enumeration step 0.01, bisection tolerance 0.005, no per-joint solves.
     pub fn for_task(task: &Task, method: Method) -> Result<Self> {
         Ok(SearchSettings {
             method,
@@ -92,6 +94,46 @@ impl SearchSettings {
             predict: PredictOptions::from_task(task)?,
             per_joint: false,
         })
+    }
+
+    /// These settings with the z range `[z_low, z_high]`, checked.
+    pub fn with_z_range(mut self, z_low: f64, z_high: f64) -> Result<Self> {
+        self.z_low = z_low;
+        self.z_high = z_high;
+        self.validated()
+    }
+
+    /// These settings with the enumeration step, checked.
+    pub fn with_step(mut self, step: f64) -> Result<Self> {
+        self.step = step;
+        self.validated()
+    }
+
+    /// These settings, each joint's own required z asked for or not.
+    pub fn with_per_joint(mut self, per_joint: bool) -> Self {
+        self.per_joint = per_joint;
+        self
+    }
+
+    /// The settings if they are valid: `Z_BOUNDS.0 ≤ z_low < z_high ≤ Z_BOUNDS.1`, step in
+    /// (0, 1], tolerance in (0, 1]; otherwise an error naming the field and its range.
+    pub fn validated(self) -> Result<Self> {
+        let source = "percentile search";
+        let (lo, hi) = Z_BOUNDS;
+        let in_z = |v: f64| (lo..=hi).contains(&v);
+        if !in_z(self.z_low) || !in_z(self.z_high) || self.z_low >= self.z_high {
+            return Err(Error::input(
+                source,
+                "z range",
+                format!(
+                    "z_low {} must be below z_high {}, both within {lo}…{hi}",
+                    self.z_low, self.z_high
+                ),
+            ));
+        }
+        crate::error::check_range(source, "step", self.step, 1e-4, 1.0, "")?;
+        crate::error::check_range(source, "tolerance", self.tolerance, 1e-4, 1.0, "")?;
+        Ok(self)
     }
 }
 
@@ -167,19 +209,12 @@ pub struct PercentileResult {
 
 /// Find the strength percentile of a task.
 pub fn find_percentile(task: &Task, settings: &SearchSettings) -> Result<PercentileResult> {
-    if settings.z_low.is_nan() || settings.z_high.is_nan() || settings.z_low >= settings.z_high {
-        return Err(Error::input(
-            "percentile search",
-            "z range",
-            format!(
-                "z_low {} must be below z_high {}",
-                settings.z_low, settings.z_high
-            ),
-        ));
-    }
+    let settings = &settings.clone().validated()?;
     let start = Instant::now();
+    let problems = TaskProblems::new(task)?;
     let mut search = Search {
-        task,
+        spline_len: problems.spline_len()?,
+        problems,
         settings,
         solves: 0,
         failed_probe: None,
@@ -205,7 +240,11 @@ pub fn find_percentile(task: &Task, settings: &SearchSettings) -> Result<Percent
         .map(|c| (c.bracket, c.evidence))
         .unwrap_or_default();
     let per_joint = if settings.per_joint && z.is_some() {
-        search.per_joint()?
+        let from = prediction
+            .as_ref()
+            .filter(|p| p.is_feasible())
+            .map(|p| (p.x[..search.spline_len].to_vec(), p.z));
+        search.per_joint(from)?
     } else {
         Vec::new()
     };
@@ -251,7 +290,10 @@ fn uncertified_statement(method: Method, status: &SearchStatus) -> String {
 }
 
 struct Search<'a> {
-    task: &'a Task,
+    /// The task's model and strength database, built once for every problem of the search.
+    problems: TaskProblems<'a>,
+    /// Spline variables of the task's problems (design variables without z).
+    spline_len: usize,
     settings: &'a SearchSettings,
     solves: usize,
     /// The last warm-started feasibility probe that found nothing: its z and its end point
@@ -279,7 +321,7 @@ impl Search<'_> {
     /// Effort-optimal solve at z, warm-started from `warm` (spline variables) if given, with
     /// the task's multi-start fallback.
     fn solve_at(&mut self, z: f64, warm: Option<&[f64]>, multi_start: bool) -> Result<Prediction> {
-        let mut problem = problem_for_task(self.task, Goal::Effort { z })?;
+        let mut problem = self.problems.problem(Goal::Effort { z })?;
         let mut options = self.settings.predict.clone();
         options.multi_start &= multi_start;
         let p = solve_with_starts(&mut problem, warm, z, &options);
@@ -311,7 +353,7 @@ impl Search<'_> {
             return Ok(q);
         }
         // The feasibility point itself, as a motion at z (checked by us).
-        let problem = problem_for_task(self.task, Goal::Effort { z })?;
+        let problem = self.problems.problem(Goal::Effort { z })?;
         Ok(checked_point(&problem, spline_x, &self.settings.predict))
     }
 
@@ -319,7 +361,7 @@ impl Search<'_> {
     /// the violation), with the multi-start; the spline variables of a point our check calls
     /// feasible, if found.
     fn feasible_point_at(&mut self, z: f64, warm: Option<&[f64]>) -> Result<Option<Vec<f64>>> {
-        let mut phase1 = problem_for_task(self.task, Goal::MinZ)?;
+        let mut phase1 = self.problems.problem(Goal::MinZ)?;
         phase1.z_bounds = (z, z);
         // From a warm point (the direct search's probe) one start; cold, the multi-start.
         let mut options = self.settings.predict.clone();
@@ -342,7 +384,7 @@ impl Search<'_> {
         let (status, z, min) = self.direct_min()?;
         match (&status, z, min) {
             (SearchStatus::Found | SearchStatus::FeasibleAtLowerBound, Some(z), Some(min))
-                if min.x.len() > self.spline_len()? =>
+                if min.x.len() > self.spline_len =>
             {
                 let at = self.effort_at(z, &min.x)?;
                 Ok((status, Some(z), at))
@@ -354,7 +396,7 @@ impl Search<'_> {
     /// Minimise z: the minimum-z point (z last in its x), or bisection's outcome (an
     /// effort-optimal motion) when the direct formulation found no feasible point.
     fn direct_min(&mut self) -> Result<Outcome> {
-        let mut problem = problem_for_task(self.task, Goal::MinZ)?;
+        let mut problem = self.problems.problem(Goal::MinZ)?;
         // One deterministic start on the feasible side (z0 = 2). A second start at z0 = 0 was
         // measured on the 19 study tasks: it lowered z* on one task by 0.0015 and cost 10 ms
         // per task; the probe below the minimum catches larger gaps.
@@ -405,7 +447,7 @@ impl Search<'_> {
             if dz == 0.0 {
                 settings.predict.solver.max_iterations = saved.min(EFFORT_AT_Z_STAR_ITERATIONS);
             }
-            let mut problem = problem_for_task(self.task, Goal::Effort { z: z + dz })?;
+            let mut problem = self.problems.problem(Goal::Effort { z: z + dz })?;
             self.solves += 1;
             let p = solve_problem(&mut problem, warm, &settings.predict);
             if p.is_feasible() {
@@ -483,14 +525,17 @@ impl Search<'_> {
         ))
     }
 
-    /// Each joint's own required z: minimum z with only that joint's limit enforced.
-    fn per_joint(&mut self) -> Result<Vec<JointRequirement>> {
+    /// Each joint's own required z: minimum z with only that joint's limit enforced. Warm-started
+    /// from `from` (the motion at z* and its z; feasible with every limit enforced, so with one)
+    /// when given: each joint's own z is then at most z*, as a relaxation's must be.
+    fn per_joint(&mut self, from: Option<(Vec<f64>, f64)>) -> Result<Vec<JointRequirement>> {
+        let warm: Option<Vec<f64>> = from.map(|(x, z)| x.into_iter().chain([z]).collect());
         let mut out = Vec::new();
         for (k, joint) in StrengthJoint::ALL.iter().enumerate() {
-            let mut problem = problem_for_task(self.task, Goal::MinZ)?;
+            let mut problem = self.problems.problem(Goal::MinZ)?;
             problem.strength_mask = [false; 6];
             problem.strength_mask[k] = true;
-            let p = solve_with_starts(&mut problem, None, 0.0, &self.settings.predict);
+            let p = solve_with_starts(&mut problem, warm.as_deref(), 0.0, &self.settings.predict);
             self.solves += p.starts_tried;
             out.push(JointRequirement {
                 joint: joint.name().to_string(),
@@ -546,21 +591,65 @@ pub fn required_z(task: &Task, z: f64, options: &PredictOptions) -> Result<Optio
     }))
 }
 
-/// The heaviest box (N) a worker of z-score `z` can lift in the task, by bisection on the box
-/// weight between 0 and `max_weight_n` to `tolerance_n`, with the motion at that weight.
-pub fn max_weight(
-    task: &Task,
-    z: f64,
-    options: &PredictOptions,
-    max_weight_n: f64,
-    tolerance_n: f64,
-) -> Result<MaxWeightResult> {
+/// Settings of a max-weight search ([`max_weight`]).
+#[derive(Clone, Debug)]
+pub struct MaxWeightSettings {
+    /// The worker's z-score (within [`Z_BOUNDS`]).
+    pub z: f64,
+    /// Upper end of the bisection on the box weight, N (1 to
+    /// [`crate::lifting::task::MAX_BOX_WEIGHT_N`]; default the latter).
+    pub max_weight_n: f64,
+    /// Bisection tolerance on the weight, N (0.01 to 100; default 0.5).
+    pub tolerance_n: f64,
+    /// Options of each solve.
+    pub predict: PredictOptions,
+}
+
+impl MaxWeightSettings {
+    /// Defaults for a task at z-score `z` (its solver settings), checked.
+    pub fn for_task(task: &Task, z: f64) -> Result<Self> {
+        MaxWeightSettings {
+            z,
+            max_weight_n: crate::lifting::task::MAX_BOX_WEIGHT_N,
+            tolerance_n: 0.5,
+            predict: PredictOptions::from_task(task)?,
+        }
+        .validated()
+    }
+
+    /// These settings with the weight range's upper end and the tolerance, checked.
+    pub fn with_weights(mut self, max_weight_n: f64, tolerance_n: f64) -> Result<Self> {
+        self.max_weight_n = max_weight_n;
+        self.tolerance_n = tolerance_n;
+        self.validated()
+    }
+
+    /// The settings if they are valid; otherwise an error naming the field and its range.
+    pub fn validated(self) -> Result<Self> {
+        use crate::error::check_range;
+        let source = "max-weight search";
+        check_range(source, "z", self.z, Z_BOUNDS.0, Z_BOUNDS.1, "")?;
+        let top = crate::lifting::task::MAX_BOX_WEIGHT_N;
+        check_range(source, "max_weight_n", self.max_weight_n, 1.0, top, "N")?;
+        check_range(source, "tolerance_n", self.tolerance_n, 0.01, 100.0, "N")?;
+        Ok(self)
+    }
+}
+
+/// The heaviest box (N) a worker of z-score `settings.z` can lift in the task, by bisection on
+/// the box weight between 0 and `settings.max_weight_n` to `settings.tolerance_n`, with the
+/// motion at that weight. Each weight is warm-started from the heaviest feasible motion so far;
+/// the model and strength database are built once.
+pub fn max_weight(task: &Task, settings: &MaxWeightSettings) -> Result<MaxWeightResult> {
+    let settings = settings.clone().validated()?;
+    let (z, options) = (settings.z, &settings.predict);
     let start = Instant::now();
+    let problems = TaskProblems::new(task)?;
     let mut solves = 0;
     let mut at = |w: f64, warm: Option<&[f64]>| -> Result<Prediction> {
         let mut t = task.clone();
         t.box_.weight_n = w;
-        let mut problem = problem_for_task(&t, Goal::Effort { z })?;
+        let mut problem = problems.problem_with(&t, Goal::Effort { z })?;
         let p = solve_with_starts(&mut problem, None, z, options);
         solves += p.starts_tried;
         if p.is_feasible() {
@@ -587,7 +676,7 @@ pub fn max_weight(
             prediction: Some(zero),
         });
     }
-    let (mut lo, mut hi) = (0.0, max_weight_n);
+    let (mut lo, mut hi) = (0.0, settings.max_weight_n);
     let mut best = zero;
     let top = at(hi, Some(&best.x))?;
     if top.is_feasible() {
@@ -600,7 +689,7 @@ pub fn max_weight(
             prediction: Some(top),
         });
     }
-    while hi - lo > tolerance_n {
+    while hi - lo > settings.tolerance_n {
         let mid = 0.5 * (lo + hi);
         let p = at(mid, Some(&best.x))?;
         if p.is_feasible() {
