@@ -191,6 +191,18 @@ pub fn read_trial(
         }
     };
     let bytes = std::fs::read(path).map_err(|e| Error::read(path, e))?;
+    read_trial_bytes(&bytes, &source, format, units)
+}
+
+/// [`read_trial`] of a file's contents already in memory (`source` names it in errors; the
+/// format must be given, as there is no extension).
+pub fn read_trial_bytes(
+    bytes: &[u8],
+    source: &str,
+    format: MarkerFormat,
+    units: Option<LengthUnit>,
+) -> Result<(MarkerTrial, MarkerFormat, LengthUnit, Vec<String>)> {
+    let source = source.to_string();
     let text = || {
         std::str::from_utf8(&bytes).map_err(|_| {
             Error::input(
@@ -203,7 +215,7 @@ pub fn read_trial(
     let mut reader_warnings = Vec::new();
     let (trial, declared) = match format {
         MarkerFormat::C3d => {
-            let c = c3d::read_c3d_contents(&bytes, &source)?;
+            let c = c3d::read_c3d_contents(bytes, &source)?;
             reader_warnings = c.warnings;
             (c.trial, c.declared_units)
         }
@@ -263,8 +275,31 @@ fn unwrap_in_time(postures: &mut [PostureFromMarkers]) {
 /// Import a marker trial: the model's coordinates for every frame, times, events, segment
 /// lengths and warnings. Bad input of any kind is an [`Error::Input`] (CLI exit code 2).
 pub fn import_trial(path: &Path, options: &ImportOptions) -> Result<ImportedTrial> {
-    let (mut trial, format, file_units, mut warnings) =
-        read_trial(path, options.format, options.units)?;
+    let read = read_trial(path, options.format, options.units)?;
+    import_read_trial(read, options)
+}
+
+/// [`import_trial`] of a file's contents already in memory (`dynlift serve`'s upload):
+/// `source` names it in errors, `format` says what it is.
+pub fn import_trial_bytes(
+    bytes: &[u8],
+    source: &str,
+    format: MarkerFormat,
+    options: &ImportOptions,
+) -> Result<ImportedTrial> {
+    let read = read_trial_bytes(bytes, source, format, options.units)?;
+    import_read_trial(read, options)
+}
+
+fn import_read_trial(
+    (mut trial, format, file_units, mut warnings): (
+        MarkerTrial,
+        MarkerFormat,
+        LengthUnit,
+        Vec<String>,
+    ),
+    options: &ImportOptions,
+) -> Result<ImportedTrial> {
     let map = options
         .marker_map
         .clone()

@@ -1,39 +1,40 @@
 //! A small bounded in-memory cache of answers, keyed by endpoint and request JSON (first in,
 //! first out when full).
 
-use axum::body::Bytes;
 use std::collections::{HashMap, VecDeque};
 use std::sync::Mutex;
 
 /// Answers by key, at most `capacity` of them.
-pub(crate) struct Cache {
+pub(crate) struct Cache<V> {
     capacity: usize,
-    inner: Mutex<Inner>,
+    inner: Mutex<Inner<V>>,
 }
 
-#[derive(Default)]
-struct Inner {
-    map: HashMap<String, Bytes>,
+struct Inner<V> {
+    map: HashMap<String, V>,
     order: VecDeque<String>,
 }
 
-impl Cache {
+impl<V: Clone> Cache<V> {
     /// An empty cache of at most `capacity` answers (0: nothing is kept).
-    pub(crate) fn new(capacity: usize) -> Cache {
+    pub(crate) fn new(capacity: usize) -> Cache<V> {
         Cache {
             capacity,
-            inner: Mutex::new(Inner::default()),
+            inner: Mutex::new(Inner {
+                map: HashMap::new(),
+                order: VecDeque::new(),
+            }),
         }
     }
 
     /// The answer kept for `key`.
-    pub(crate) fn get(&self, key: &str) -> Option<Bytes> {
+    pub(crate) fn get(&self, key: &str) -> Option<V> {
         let inner = self.inner.lock().unwrap_or_else(|e| e.into_inner());
         inner.map.get(key).cloned()
     }
 
     /// Keep `value` for `key`, dropping the oldest answer when full.
-    pub(crate) fn insert(&self, key: String, value: Bytes) {
+    pub(crate) fn insert(&self, key: String, value: V) {
         if self.capacity == 0 {
             return;
         }
@@ -54,6 +55,7 @@ impl Cache {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use axum::body::Bytes;
 
     #[test]
     fn keeps_at_most_capacity_and_drops_the_oldest() {

@@ -18,7 +18,39 @@ pub trait Endpoint: DeserializeOwned + Serialize + Send + 'static {
     /// Check and complete the request before it is cached or run.
     fn prepare(&mut self, config: &ServeConfig) -> Result<()>;
     /// The `api::…` call, serialised as the CLI's `--json` prints it.
-    fn run(&self) -> Result<Value>;
+    fn run(&self) -> Result<Reply>;
+}
+
+/// What an endpoint answers.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Reply {
+    /// JSON, as the CLI's `--json` prints it.
+    Json(Value),
+    /// A file to download: its type, name and text.
+    File {
+        /// The `Content-Type`.
+        content_type: &'static str,
+        /// The file name offered to the browser.
+        filename: String,
+        /// The file's text.
+        text: String,
+    },
+}
+
+/// A file name safe in a `Content-Disposition` header: letters, digits, `-`, `_`, `.` kept,
+/// anything else `_`.
+fn download_name(stem: &str, suffix: &str) -> String {
+    let clean: String = stem
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    format!("{}{suffix}", clean.trim_start_matches('.'))
 }
 
 /// Source name of a request's task in error messages.
@@ -53,6 +85,10 @@ pub(crate) fn prepare_task(task: &mut Task, config: &ServeConfig) -> Result<()> 
     Ok(())
 }
 
+fn json<T: Serialize>(v: &T) -> Result<Reply> {
+    to_value(v).map(Reply::Json)
+}
+
 fn to_value<T: Serialize>(v: &T) -> Result<Value> {
     serde_json::to_value(v).map_err(|e| Error::Numerical(format!("serialising the answer: {e}")))
 }
@@ -71,8 +107,8 @@ impl Endpoint for api::PercentileRequest {
         prepare_task(&mut self.task, config)?;
         self.settings().map(|_| ())
     }
-    fn run(&self) -> Result<Value> {
-        with_population(&api::percentile(self)?, &self.task)
+    fn run(&self) -> Result<Reply> {
+        with_population(&api::percentile(self)?, &self.task).map(Reply::Json)
     }
 }
 
@@ -82,8 +118,8 @@ impl Endpoint for api::CapableRequest {
     fn prepare(&mut self, config: &ServeConfig) -> Result<()> {
         prepare_task(&mut self.task, config)
     }
-    fn run(&self) -> Result<Value> {
-        to_value(&api::capable(self)?)
+    fn run(&self) -> Result<Reply> {
+        json(&api::capable(self)?)
     }
 }
 
@@ -93,8 +129,8 @@ impl Endpoint for api::MaxWeightRequest {
     fn prepare(&mut self, config: &ServeConfig) -> Result<()> {
         prepare_task(&mut self.task, config)
     }
-    fn run(&self) -> Result<Value> {
-        with_population(&api::max_weight(self)?, &self.task)
+    fn run(&self) -> Result<Reply> {
+        with_population(&api::max_weight(self)?, &self.task).map(Reply::Json)
     }
 }
 
@@ -104,8 +140,8 @@ impl Endpoint for api::PredictRequest {
     fn prepare(&mut self, config: &ServeConfig) -> Result<()> {
         prepare_task(&mut self.task, config)
     }
-    fn run(&self) -> Result<Value> {
-        to_value(&api::predict(self)?)
+    fn run(&self) -> Result<Reply> {
+        json(&api::predict(self)?)
     }
 }
 
@@ -115,8 +151,8 @@ impl Endpoint for api::NioshRequest {
     fn prepare(&mut self, config: &ServeConfig) -> Result<()> {
         prepare_task(&mut self.task, config)
     }
-    fn run(&self) -> Result<Value> {
-        to_value(&api::niosh(self)?)
+    fn run(&self) -> Result<Reply> {
+        json(&api::niosh(self)?)
     }
 }
 
@@ -129,7 +165,67 @@ impl Endpoint for api::ModelRequest {
         }
         Ok(())
     }
-    fn run(&self) -> Result<Value> {
-        to_value(&api::model(self)?)
+    fn run(&self) -> Result<Reply> {
+        json(&api::model(self)?)
+    }
+}
+
+impl Endpoint for super::MotionRequest {
+    const PATH: &'static str = "/api/motion";
+    const HEAVY: bool = false;
+    fn prepare(&mut self, config: &ServeConfig) -> Result<()> {
+        prepare_task(&mut self.task, config)
+    }
+    fn run(&self) -> Result<Reply> {
+        super::motion::motion(self).map(Reply::Json)
+    }
+}
+
+impl Endpoint for super::TaskFileRequest {
+    const PATH: &'static str = "/api/task-toml";
+    const HEAVY: bool = false;
+    fn prepare(&mut self, config: &ServeConfig) -> Result<()> {
+        // The file keeps the task's own solve-time cap.
+        let max_time_s = self.task.optimisation.max_time_s;
+        prepare_task(&mut self.task, config)?;
+        self.task.optimisation.max_time_s = max_time_s;
+        Ok(())
+    }
+    fn run(&self) -> Result<Reply> {
+        Ok(Reply::File {
+            content_type: "application/toml; charset=utf-8",
+            filename: download_name(&self.task.name, ".toml"),
+            text: super::downloads::task_toml(&self.task)?,
+        })
+    }
+}
+
+impl Endpoint for super::ReportRequest {
+    const PATH: &'static str = "/api/report";
+    const HEAVY: bool = true;
+    fn prepare(&mut self, config: &ServeConfig) -> Result<()> {
+        prepare_task(&mut self.task, config)
+    }
+    fn run(&self) -> Result<Reply> {
+        Ok(Reply::File {
+            content_type: "text/html; charset=utf-8",
+            filename: download_name(&self.task.name, "-report.html"),
+            text: super::downloads::task_report(&self.task)?,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn download_names_are_plain() {
+        assert_eq!(download_name("lift 1", ".toml"), "lift_1.toml");
+        assert_eq!(download_name("..\\a\"b", ".toml"), "_a_b.toml");
+        assert_eq!(
+            download_name("ok-1_2.x", "-report.html"),
+            "ok-1_2.x-report.html"
+        );
     }
 }

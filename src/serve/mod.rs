@@ -7,16 +7,21 @@
 //! Safety: request bodies are size-limited and parsed in memory; no file-system path comes
 //! from a request (a task's strength database must be a built-in one); each solve's wall time
 //! is capped; at most [`ServeConfig::max_concurrent_solves`] searches run at once and a request
-//! beyond that gets 503 at once rather than a queue; every answer carries a Content-Security-
-//! Policy and `X-Content-Type-Options: nosniff`.
+//! beyond that gets 503 at once rather than a queue; a request superseded by a newer one from
+//! the same page (see [`latest`]) is refused (409) before its search starts; every answer
+//! carries a Content-Security-Policy and `X-Content-Type-Options: nosniff`.
 
 mod cache;
+pub mod downloads;
 mod endpoints;
+pub mod latest;
+pub mod motion;
+pub mod upload;
 
 use axum::body::{Body, Bytes};
 use axum::extract::rejection::BytesRejection;
 use axum::extract::{DefaultBodyLimit, State};
-use axum::http::{header, HeaderValue, StatusCode};
+use axum::http::{header, HeaderMap, HeaderValue, StatusCode, Uri};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::Router;
@@ -24,7 +29,9 @@ use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::Semaphore;
 
-pub use endpoints::Endpoint;
+pub use downloads::{ReportRequest, TaskFileRequest};
+pub use endpoints::{Endpoint, Reply};
+pub use motion::MotionRequest;
 
 /// Limits of the web app.
 #[derive(Clone, Debug)]
@@ -34,6 +41,8 @@ pub struct ServeConfig {
     pub max_concurrent_solves: usize,
     /// Largest request body, bytes; a larger one gets 413.
     pub max_body_bytes: usize,
+    /// Largest uploaded motion-capture trial (`/api/analyze`), bytes; a larger one gets 413.
+    pub max_upload_bytes: usize,
     /// Cap on a task's `optimisation.max_time_s` (the wall time of one solve), s.
     pub max_solve_time_s: f64,
     /// Wall time after which a request is answered 503 (its search goes on, holding its slot,
@@ -48,6 +57,7 @@ impl Default for ServeConfig {
         ServeConfig {
             max_concurrent_solves: 2,
             max_body_bytes: 256 * 1024,
+            max_upload_bytes: 32 * 1024 * 1024,
             max_solve_time_s: 5.0,
             request_deadline_s: 120.0,
             cache_entries: 256,
@@ -59,7 +69,16 @@ impl Default for ServeConfig {
 struct AppState {
     config: ServeConfig,
     solves: Arc<Semaphore>,
-    cache: cache::Cache,
+    cache: cache::Cache<Cached>,
+    latest: latest::Latest,
+}
+
+/// An answer kept in the cache: its body, type and (for downloads) file name.
+#[derive(Clone)]
+struct Cached {
+    body: Bytes,
+    content_type: &'static str,
+    filename: Option<String>,
 }
 
 /// The page's files, embedded at build time.
@@ -77,9 +96,11 @@ pub fn router(config: ServeConfig) -> Router {
     let state = Arc::new(AppState {
         solves: Arc::new(Semaphore::new(config.max_concurrent_solves)),
         cache: cache::Cache::new(config.cache_entries),
+        latest: latest::Latest::default(),
         config,
     });
     let limit = state.config.max_body_bytes;
+    let upload_limit = state.config.max_upload_bytes;
     Router::new()
         .route(
             "/",
@@ -105,6 +126,13 @@ pub fn router(config: ServeConfig) -> Router {
         .route("/api/predict", post(handle::<crate::api::PredictRequest>))
         .route("/api/niosh", post(handle::<crate::api::NioshRequest>))
         .route("/api/model", post(handle::<crate::api::ModelRequest>))
+        .route("/api/motion", post(handle::<MotionRequest>))
+        .route("/api/task-toml", post(handle::<TaskFileRequest>))
+        .route("/api/report", post(handle::<ReportRequest>))
+        .route(
+            "/api/analyze",
+            post(analyze).layer(DefaultBodyLimit::max(upload_limit)),
+        )
         .fallback(|uri: axum::http::Uri| async move {
             json_error(
                 StatusCode::NOT_FOUND,
@@ -154,13 +182,122 @@ fn json_error(status: StatusCode, message: impl Into<String>) -> Response {
         .into_response()
 }
 
-fn json_ok(body: Bytes, cache: &'static str) -> Response {
-    Response::builder()
+fn cached_reply(c: &Cached, cache: &'static str) -> Response {
+    let mut b = Response::builder()
         .status(StatusCode::OK)
-        .header(header::CONTENT_TYPE, "application/json")
-        .header("x-dynlift-cache", cache)
-        .body(Body::from(body))
+        .header(header::CONTENT_TYPE, c.content_type)
+        .header("x-dynlift-cache", cache);
+    if let Some(name) = &c.filename {
+        b = b.header(
+            header::CONTENT_DISPOSITION,
+            format!("attachment; filename=\"{name}\""),
+        );
+    }
+    b.body(Body::from(c.body.clone()))
         .unwrap_or_else(|_| StatusCode::INTERNAL_SERVER_ERROR.into_response())
+}
+
+/// A reply as it is cached and sent.
+fn to_cached(reply: Reply) -> Result<Cached, String> {
+    Ok(match reply {
+        Reply::Json(v) => Cached {
+            body: Bytes::from(serde_json::to_vec(&v).map_err(|e| e.to_string())?),
+            content_type: "application/json",
+            filename: None,
+        },
+        Reply::File {
+            content_type,
+            filename,
+            text,
+        } => Cached {
+            body: Bytes::from(text),
+            content_type,
+            filename: Some(filename),
+        },
+    })
+}
+
+/// 409: a newer request from the same page has arrived.
+fn superseded(state: &AppState, t: &latest::Ticket) -> Response {
+    json_error(
+        StatusCode::CONFLICT,
+        format!(
+            "superseded: this page has sent a newer request (x-dynlift-seq {}); this one was \
+             not computed",
+            state.latest.newest(t)
+        ),
+    )
+}
+
+/// 503 with `Retry-After`: every solve slot is taken.
+fn busy(state: &AppState) -> Response {
+    let mut res = json_error(
+        StatusCode::SERVICE_UNAVAILABLE,
+        format!(
+            "busy: {} searches are already running; try again shortly",
+            state.config.max_concurrent_solves
+        ),
+    );
+    res.headers_mut()
+        .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
+    res
+}
+
+/// The body, or the answer to a body that could not be read (413 names the limit).
+fn body_bytes(body: Result<Bytes, BytesRejection>, limit: usize) -> Result<Bytes, Response> {
+    match body {
+        Ok(b) => Ok(b),
+        Err(e) if e.status() == StatusCode::PAYLOAD_TOO_LARGE => Err(json_error(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            format!("request body: larger than the limit of {limit} bytes"),
+        )),
+        Err(e) => Err(json_error(
+            e.status(),
+            format!("request body: {}", e.body_text()),
+        )),
+    }
+}
+
+/// What a computation off the async threads came to.
+enum Outcome<T> {
+    Done(crate::error::Result<T>),
+    Superseded,
+}
+
+/// Run `work` off the async threads, holding `permit` until it ends; before it starts, a
+/// superseded ticket skips it. Answers 503 after the request deadline.
+async fn run_blocking<T: Send + 'static>(
+    state: &Arc<AppState>,
+    permit: Option<tokio::sync::OwnedSemaphorePermit>,
+    ticket: Option<latest::Ticket>,
+    work: impl FnOnce() -> crate::error::Result<T> + Send + 'static,
+) -> Result<Outcome<T>, Response> {
+    let st = state.clone();
+    let job = tokio::task::spawn_blocking(move || {
+        // The slot is held until the search ends, even if the request has been answered.
+        let _permit = permit;
+        if let Some(t) = &ticket {
+            if !st.latest.is_current(t) {
+                return Outcome::Superseded;
+            }
+        }
+        Outcome::Done(work())
+    });
+    let deadline = Duration::from_secs_f64(state.config.request_deadline_s.max(0.001));
+    match tokio::time::timeout(deadline, job).await {
+        Ok(Ok(o)) => Ok(o),
+        Ok(Err(_)) => Err(json_error(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "internal error: the computation stopped unexpectedly",
+        )),
+        Err(_) => Err(json_error(
+            StatusCode::SERVICE_UNAVAILABLE,
+            format!(
+                "the computation took longer than {} s",
+                state.config.request_deadline_s
+            ),
+        )),
+    }
 }
 
 /// The status of a library error: 422 for bad input, 500 otherwise.
@@ -173,23 +310,15 @@ fn error_status(e: &crate::error::Error) -> StatusCode {
 }
 
 /// One API call: parse, check, look up the cache, run the `api::…` function off the async
-/// threads under the solve cap and the deadline, cache and answer.
+/// threads under the solve cap and the deadline (unless superseded), cache and answer.
 async fn handle<E: Endpoint>(
     State(state): State<Arc<AppState>>,
+    headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> Response {
-    let bytes = match body {
+    let bytes = match body_bytes(body, state.config.max_body_bytes) {
         Ok(b) => b,
-        Err(e) if e.status() == StatusCode::PAYLOAD_TOO_LARGE => {
-            return json_error(
-                StatusCode::PAYLOAD_TOO_LARGE,
-                format!(
-                    "request body: larger than the limit of {} bytes",
-                    state.config.max_body_bytes
-                ),
-            )
-        }
-        Err(e) => return json_error(e.status(), format!("request body: {}", e.body_text())),
+        Err(res) => return res,
     };
     let mut request: E = match serde_json::from_slice(&bytes) {
         Ok(r) => r,
@@ -204,58 +333,74 @@ async fn handle<E: Endpoint>(
     if let Err(e) = request.prepare(&state.config) {
         return json_error(error_status(&e), e.to_string());
     }
+    let ticket = latest::ticket(&headers);
+    if let Some(t) = &ticket {
+        if !state.latest.arrive(t) {
+            return superseded(&state, t);
+        }
+    }
     let key = match serde_json::to_string(&request) {
         Ok(k) => format!("{} {k}", E::PATH),
         Err(e) => return json_error(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()),
     };
     if let Some(hit) = state.cache.get(&key) {
-        return json_ok(hit, "hit");
+        return cached_reply(&hit, "hit");
     }
     let permit = if E::HEAVY {
         match state.solves.clone().try_acquire_owned() {
             Ok(p) => Some(p),
-            Err(_) => {
-                let mut res = json_error(
-                    StatusCode::SERVICE_UNAVAILABLE,
-                    format!(
-                        "busy: {} searches are already running; try again shortly",
-                        state.config.max_concurrent_solves
-                    ),
-                );
-                res.headers_mut()
-                    .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
-                return res;
-            }
+            Err(_) => return busy(&state),
         }
     } else {
         None
     };
-    let job = tokio::task::spawn_blocking(move || {
-        // The slot is held until the search ends, even if the request has been answered.
-        let _permit = permit;
-        request.run()
-    });
-    let deadline = Duration::from_secs_f64(state.config.request_deadline_s.max(0.001));
-    match tokio::time::timeout(deadline, job).await {
-        Ok(Ok(Ok(value))) => match serde_json::to_vec(&value) {
-            Ok(v) => {
-                let v = Bytes::from(v);
-                state.cache.insert(key, v.clone());
-                json_ok(v, "miss")
+    let outcome = run_blocking(&state, permit, ticket.clone(), move || request.run()).await;
+    match outcome {
+        Ok(Outcome::Done(Ok(reply))) => match to_cached(reply) {
+            Ok(c) => {
+                state.cache.insert(key, c.clone());
+                cached_reply(&c, "miss")
             }
-            Err(e) => json_error(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()),
+            Err(e) => json_error(StatusCode::INTERNAL_SERVER_ERROR, e),
         },
-        Ok(Ok(Err(e))) => json_error(error_status(&e), e.to_string()),
-        Ok(Err(_)) => json_error(
-            StatusCode::INTERNAL_SERVER_ERROR,
-            "internal error: the computation stopped unexpectedly",
-        ),
-        Err(_) => json_error(
-            StatusCode::SERVICE_UNAVAILABLE,
-            format!(
-                "the computation took longer than {} s",
-                state.config.request_deadline_s
-            ),
-        ),
+        Ok(Outcome::Done(Err(e))) => json_error(error_status(&e), e.to_string()),
+        Ok(Outcome::Superseded) => match &ticket {
+            Some(t) => superseded(&state, t),
+            None => json_error(StatusCode::INTERNAL_SERVER_ERROR, "superseded"),
+        },
+        Err(res) => res,
+    }
+}
+
+/// `/api/analyze?format=…&mass_kg=…&box_weight_n=…`: the uploaded trial (the body, in memory)
+/// analysed as `dynlift analyze --json` does.
+async fn analyze(
+    State(state): State<Arc<AppState>>,
+    uri: Uri,
+    body: Result<Bytes, BytesRejection>,
+) -> Response {
+    let bytes = match body_bytes(body, state.config.max_upload_bytes) {
+        Ok(b) => b,
+        Err(res) => return res,
+    };
+    let options = match upload::AnalyzeOptions::from_query(uri.query()) {
+        Ok(o) => o,
+        Err(e) => return json_error(error_status(&e), e.to_string()),
+    };
+    let Ok(permit) = state.solves.clone().try_acquire_owned() else {
+        return busy(&state);
+    };
+    let outcome = run_blocking(&state, Some(permit), None, move || {
+        upload::analyze(&bytes, &options)
+    })
+    .await;
+    match outcome {
+        Ok(Outcome::Done(Ok(v))) => match to_cached(Reply::Json(v)) {
+            Ok(c) => cached_reply(&c, "none"),
+            Err(e) => json_error(StatusCode::INTERNAL_SERVER_ERROR, e),
+        },
+        Ok(Outcome::Done(Err(e))) => json_error(error_status(&e), e.to_string()),
+        Ok(Outcome::Superseded) => json_error(StatusCode::INTERNAL_SERVER_ERROR, "superseded"),
+        Err(res) => res,
     }
 }

@@ -1,0 +1,263 @@
+//! `/api/analyze`: a motion-capture trial uploaded in the request body (C3D, TRC or Motive
+//! CSV, as `dynlift analyze` reads them), parsed in memory, every repetition found analysed.
+//! The answer is `dynlift analyze --json`'s (without figures: nothing is written).
+
+use crate::capture::analysis::{analyse_lift, LoadSchedule, MeasuredMotion};
+use crate::capture::import::import_trial_bytes;
+use crate::capture::{
+    EventRequest, ImportOptions, ImportedTrial, MarkerFormat, MarkerModelConstants,
+    RepetitionSettings, Side,
+};
+use crate::error::{check_range, Error, Result};
+use crate::model::{Model, SubjectSpec};
+use crate::strength::StrengthDb;
+use crate::GRAVITY_M_S2;
+use serde_json::{json, Value};
+
+/// Source name of the query's options in error messages.
+const QUERY: &str = "query";
+
+/// The options of an upload, from the query string (`?format=c3d&mass_kg=80&box_weight_n=98`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct AnalyzeOptions {
+    /// The file's format.
+    pub format: MarkerFormat,
+    /// The file's name as the user's browser gave it (only shown, never opened).
+    pub name: String,
+    /// Body mass, kg (30–250).
+    pub mass_kg: f64,
+    /// Stature, m (1.2–2.3); `None`: estimated from the markers' leg length.
+    pub stature_m: Option<f64>,
+    /// Box weight, N (0–2000).
+    pub box_weight_n: f64,
+    /// A built-in strength database.
+    pub strength: String,
+    /// Body side whose markers are used.
+    pub side: Side,
+    /// Low-pass cutoff, Hz (0–1000; 0 = no filter).
+    pub cutoff_hz: f64,
+    /// Longest gap filled, s (0–2).
+    pub max_gap_s: f64,
+}
+
+/// `%XX` and `+` decoding of one query value.
+fn decode(text: &str) -> Result<String> {
+    let bytes = text.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        match bytes[i] {
+            b'+' => out.push(b' '),
+            b'%' => {
+                let hex = text
+                    .get(i + 1..i + 3)
+                    .and_then(|h| u8::from_str_radix(h, 16).ok());
+                let Some(b) = hex else {
+                    return Err(Error::input(QUERY, "query string", "a bad %-escape"));
+                };
+                out.push(b);
+                i += 2;
+            }
+            b => out.push(b),
+        }
+        i += 1;
+    }
+    String::from_utf8(out).map_err(|_| Error::input(QUERY, "query string", "not UTF-8"))
+}
+
+fn number(field: &str, text: &str) -> Result<f64> {
+    text.trim()
+        .parse::<f64>()
+        .map_err(|_| Error::input(QUERY, field, format!("{text:?} is not a number")))
+}
+
+impl AnalyzeOptions {
+    /// Parse and check the query string (`None`: no query).
+    pub fn from_query(query: Option<&str>) -> Result<AnalyzeOptions> {
+        let mut format = None;
+        let mut name = "upload".to_string();
+        let mut mass_kg = None;
+        let mut stature_m = None;
+        let mut box_weight_n = None;
+        let mut strength = "default-male".to_string();
+        let mut side = Side::Right;
+        let mut cutoff_hz = 6.0;
+        let mut max_gap_s = 0.1;
+        for part in query.unwrap_or("").split('&').filter(|p| !p.is_empty()) {
+            let (k, v) = part.split_once('=').unwrap_or((part, ""));
+            let v = decode(v)?;
+            match k {
+                "format" => {
+                    format = Some(MarkerFormat::parse(&v).ok_or_else(|| {
+                        Error::input(
+                            QUERY,
+                            "format",
+                            format!("{v:?} is not a format; allowed: c3d, trc, motive-csv"),
+                        )
+                    })?)
+                }
+                "name" => {
+                    name = v
+                        .chars()
+                        .filter(|c| !c.is_control())
+                        .take(100)
+                        .collect::<String>();
+                }
+                "mass_kg" => mass_kg = Some(number(k, &v)?),
+                "stature_m" if !v.trim().is_empty() => stature_m = Some(number(k, &v)?),
+                "stature_m" => {}
+                "box_weight_n" => box_weight_n = Some(number(k, &v)?),
+                "strength" => strength = v,
+                "side" => {
+                    side = match v.as_str() {
+                        "right" => Side::Right,
+                        "left" => Side::Left,
+                        _ => {
+                            return Err(Error::input(
+                                QUERY,
+                                "side",
+                                format!("{v:?}; allowed: right, left"),
+                            ))
+                        }
+                    }
+                }
+                "cutoff_hz" => cutoff_hz = number(k, &v)?,
+                "max_gap_s" => max_gap_s = number(k, &v)?,
+                _ => {
+                    return Err(Error::input(
+                        QUERY,
+                        k,
+                        "unknown option; allowed: format, name, mass_kg, stature_m, \
+                         box_weight_n, strength, side, cutoff_hz, max_gap_s",
+                    ))
+                }
+            }
+        }
+        let missing = |f: &str| Error::input(QUERY, f, "missing (required)");
+        let format = format.ok_or_else(|| missing("format"))?;
+        let mass_kg = check_range(
+            QUERY,
+            "mass_kg",
+            mass_kg.ok_or_else(|| missing("mass_kg"))?,
+            30.0,
+            250.0,
+            "kg",
+        )?;
+        let box_weight_n = check_range(
+            QUERY,
+            "box_weight_n",
+            box_weight_n.ok_or_else(|| missing("box_weight_n"))?,
+            0.0,
+            2000.0,
+            "N",
+        )?;
+        if let Some(s) = stature_m {
+            check_range(QUERY, "stature_m", s, 1.2, 2.3, "m")?;
+        }
+        check_range(QUERY, "cutoff_hz", cutoff_hz, 0.0, 1000.0, "Hz")?;
+        check_range(QUERY, "max_gap_s", max_gap_s, 0.0, 2.0, "s")?;
+        if !crate::strength::BUILTIN_NAMES.contains(&strength.as_str()) {
+            return Err(Error::input(
+                QUERY,
+                "strength",
+                format!(
+                    "{strength:?} is not a built-in database (the server reads no files); allowed: {}",
+                    crate::strength::BUILTIN_NAMES.join(", ")
+                ),
+            ));
+        }
+        Ok(AnalyzeOptions {
+            format,
+            name,
+            mass_kg,
+            stature_m,
+            box_weight_n,
+            strength,
+            side,
+            cutoff_hz,
+            max_gap_s,
+        })
+    }
+
+    fn import(&self, bytes: &[u8], model: &Model) -> Result<ImportedTrial> {
+        let mut o = ImportOptions::new(MarkerModelConstants::from_model(model));
+        o.side = self.side;
+        o.format = Some(self.format);
+        o.max_gap_s = self.max_gap_s;
+        o.filter_cutoff_hz = (self.cutoff_hz > 0.0).then_some(self.cutoff_hz);
+        o.events = EventRequest::Auto(RepetitionSettings::default());
+        import_trial_bytes(bytes, &self.name, self.format, &o)
+    }
+}
+
+fn subject_model(stature_m: f64, mass_kg: f64) -> Result<Model> {
+    let spec = SubjectSpec::male(stature_m, mass_kg);
+    spec.validate("query (stature_m, mass_kg)")?;
+    Model::new(&spec)
+}
+
+/// Import the uploaded trial, find its lifts and analyse every repetition, as
+/// `dynlift analyze FILE --mass … --box-weight … --json` (the stature, when not given, is
+/// estimated from the markers' leg length in two passes, as the CLI does).
+pub fn analyze(bytes: &[u8], o: &AnalyzeOptions) -> Result<Value> {
+    if bytes.is_empty() {
+        return Err(Error::input(&o.name, "file", "the upload is empty"));
+    }
+    let (trial, model, stature_note) = match o.stature_m {
+        Some(s) => {
+            let model = subject_model(s, o.mass_kg)?;
+            (o.import(bytes, &model)?, model, "given")
+        }
+        None => {
+            let provisional = subject_model(1.75, o.mass_kg)?;
+            let first = o.import(bytes, &provisional)?;
+            let est = first
+                .segment_lengths
+                .hip_height_m()
+                .map(|h| h * 1.75 / provisional.hip_height_m)
+                .unwrap_or(1.75)
+                .clamp(1.2, 2.3);
+            let model = subject_model(est, o.mass_kg)?;
+            (
+                o.import(bytes, &model)?,
+                model,
+                "estimated from the markers",
+            )
+        }
+    };
+    let db = StrengthDb::builtin(&o.strength)?;
+    let q: Vec<[f64; 10]> = trial.postures.iter().map(|p| p.q).collect();
+    let motion = MeasuredMotion::from_coordinates(&trial.times_s, &q);
+    let box_mass_kg = o.box_weight_n / GRAVITY_M_S2;
+    let repetitions: Vec<Value> = trial
+        .lifts
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let load = LoadSchedule {
+                box_mass_kg,
+                on_s: l.start_s,
+                off_s: l.end_s,
+            };
+            let an = analyse_lift(&model, &db, &motion, (l.start, l.end), load, None);
+            json!({"rep": i + 1, "analysis": an})
+        })
+        .collect();
+    Ok(json!({
+        "format": "dynlift-analyze",
+        "version": 1,
+        "source": trial.source,
+        "rate_hz": trial.rate_hz,
+        "frames": trial.times_s.len(),
+        "stature_m": model.subject.stature_m,
+        "stature_source": stature_note,
+        "mass_kg": model.subject.mass_kg,
+        "box_weight_n": o.box_weight_n,
+        "strength_database": db.name,
+        "lift_signal": trial.lift_signal,
+        "lifts_found": trial.lifts.iter().map(|l| [l.start_s, l.end_s]).collect::<Vec<_>>(),
+        "repetitions": repetitions,
+        "warnings": trial.warnings,
+        "figures": Vec::<String>::new(),
+    }))
+}
