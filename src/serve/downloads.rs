@@ -67,9 +67,10 @@ pub fn task_report(task: &Task) -> Result<String> {
     let static_db = StrengthDb::builtin("static-male").ok();
     let series = time_series(&problem, &p.x, n, static_db.as_ref())?;
     let title = format!("{}: z = {:.2}", task.name, p.z);
+    let body = crate::dynamics::body_series::body_series(&problem.model, &series.q);
     let figures = prediction_figures_svg(
-        &problem.model,
         &series,
+        &body,
         &p.active_limits,
         task.box_.depth_m,
         &title,
@@ -81,7 +82,7 @@ pub fn task_report(task: &Task) -> Result<String> {
         &series,
         figures,
     )?;
-    let mut report = PredictionReport::from_result_dir(&result)?;
+    let mut report = PredictionReport::from_result_dir(&result, &body)?;
     report.capable = Some(crate::api::capable(&crate::api::CapableRequest {
         task: task.clone(),
         all: false,
