@@ -10,7 +10,7 @@ use dynlift::solver::{
 
 /// Every backend this build can run.
 fn backends() -> Vec<Backend> {
-    let mut b = vec![Backend::Sqp];
+    let mut b = vec![Backend::Sqp, Backend::SqpCraft];
     if cfg!(feature = "ipopt") {
         b.push(Backend::Ipopt);
     }

@@ -2,8 +2,13 @@
 //!
 //! The lifting formulation implements [`Nlp`] once; [`solve`] runs it with the backend chosen in
 //! [`SolverSettings`]:
-//! - [`Backend::Sqp`] (default): the pure-Rust SQP of `sqp-craft-solver` 0.17 (dense damped
-//!   BFGS, L1-merit line search, elastic mode) with the `sqp-craft-activeset` Goldfarb–Idnani QP.
+//! - [`Backend::Sqp`] (default): our own dense SQP (damped BFGS, ℓ1-merit line search, elastic
+//!   mode) with a dense Goldfarb–Idnani QP that warm-starts its active set and screens rows far
+//!   from active; no per-iteration validation or allocation. A [`Solver`] keeps its workspace
+//!   across solves.
+//! - [`Backend::SqpCraft`]: the pure-Rust SQP of `sqp-craft-solver` 0.17 (dense damped BFGS,
+//!   L1-merit line search, elastic mode) with the `sqp-craft-activeset` Goldfarb–Idnani QP, the
+//!   default before; kept for comparison.
 //! - [`Backend::Ipopt`]: the system Ipopt (Debian `coinor-libipopt-dev`, 3.11) through a small
 //!   hand-written C FFI, with a limited-memory Hessian; needs cargo feature `ipopt`.
 //!
@@ -23,11 +28,13 @@
 //!
 //! The solver knows nothing about lifting. See `docs/SOLVERS.md`.
 
+mod dense_qp;
+mod dense_sqp;
 mod derivative_check;
 mod evaluator;
 #[cfg(feature = "ipopt")]
 mod ipopt;
-mod sqp;
+mod sqp_craft;
 pub mod test_problems;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -94,27 +101,38 @@ pub trait Nlp {
 /// Which optimiser runs the problem.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Backend {
-    /// Pure-Rust SQP (sqp-craft 0.17, damped BFGS, active-set QP, elastic mode). Default.
+    /// Our pure-Rust dense SQP (damped BFGS, Goldfarb–Idnani QP, elastic mode). Default.
     #[default]
     Sqp,
+    /// The sqp-craft 0.17 SQP (damped BFGS, active-set QP, elastic mode), the default before
+    /// ours; kept so that the two can be compared.
+    SqpCraft,
     /// Ipopt (interior point, limited-memory Hessian) via the system library; only with cargo
     /// feature `ipopt` (otherwise [`solve`] returns [`SolveStatus::Failed`]).
     Ipopt,
 }
 
 impl Backend {
-    /// Stable lowercase name ("sqp", "ipopt").
+    /// Stable lowercase name ("sqp", "sqp-craft", "ipopt").
     pub fn as_str(self) -> &'static str {
         match self {
             Backend::Sqp => "sqp",
+            Backend::SqpCraft => "sqp-craft",
             Backend::Ipopt => "ipopt",
         }
+    }
+
+    /// The backend of a name given by [`as_str`](Self::as_str), if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Backend::Sqp, Backend::SqpCraft, Backend::Ipopt]
+            .into_iter()
+            .find(|b| b.as_str() == name)
     }
 
     /// Whether this build can run the backend (Ipopt needs the `ipopt` feature).
     pub fn is_available(self) -> bool {
         match self {
-            Backend::Sqp => true,
+            Backend::Sqp | Backend::SqpCraft => true,
             Backend::Ipopt => cfg!(feature = "ipopt"),
         }
     }
@@ -270,16 +288,59 @@ impl WarmStart {
 
 /// Solve `nlp` from `x0` with `settings`. Never panics: a bad problem, an unavailable backend or
 /// a panicking callback gives [`SolveStatus::Failed`]. `x0` is clipped into the variable bounds.
+/// Same as [`Solver::solve`] on a fresh [`Solver`].
 pub fn solve(nlp: &mut dyn Nlp, x0: &[f64], settings: &SolverSettings) -> Solution {
-    let warm = WarmStart {
-        x: x0.to_vec(),
-        ..WarmStart::default()
-    };
-    solve_warm(nlp, &warm, settings)
+    Solver::new().solve(nlp, x0, settings)
 }
 
-/// [`solve`] from a [`WarmStart`] (point and, for Ipopt, multipliers).
+/// [`solve`] from a [`WarmStart`] (point and, for Ipopt and our SQP, multipliers).
 pub fn solve_warm(nlp: &mut dyn Nlp, warm: &WarmStart, settings: &SolverSettings) -> Solution {
+    Solver::new().solve_warm(nlp, warm, settings)
+}
+
+/// A solver that keeps its workspaces (QP factors, dense Jacobian, BFGS matrix buffers)
+/// between solves, so that many solves of same-sized problems (a percentile search) allocate
+/// nothing after the first. Results are identical to [`solve`]: nothing but buffers carries
+/// over (no iterate, Hessian or active set unless given in a [`WarmStart`]).
+#[derive(Debug, Default, Clone)]
+pub struct Solver {
+    sqp: dense_sqp::Workspace,
+}
+
+impl Solver {
+    /// A solver with empty workspaces.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// [`solve`] with this solver's workspaces.
+    pub fn solve(&mut self, nlp: &mut dyn Nlp, x0: &[f64], settings: &SolverSettings) -> Solution {
+        let warm = WarmStart {
+            x: x0.to_vec(),
+            ..WarmStart::default()
+        };
+        self.solve_warm(nlp, &warm, settings)
+    }
+
+    /// [`solve_warm`] with this solver's workspaces. Our SQP takes the point and, when both
+    /// multiplier vectors are given, tries the rows they mark active first in its first QP
+    /// (this changes the work, not the answer of that QP).
+    pub fn solve_warm(
+        &mut self,
+        nlp: &mut dyn Nlp,
+        warm: &WarmStart,
+        settings: &SolverSettings,
+    ) -> Solution {
+        solve_with(&mut self.sqp, nlp, warm, settings)
+    }
+}
+
+fn solve_with(
+    workspace: &mut dense_sqp::Workspace,
+    nlp: &mut dyn Nlp,
+    warm: &WarmStart,
+    settings: &SolverSettings,
+) -> Solution {
     let began = Instant::now();
     let fail = |x: Vec<f64>, reason: String| BackendResult {
         status: SolveStatus::Failed(reason.clone()),
@@ -293,7 +354,8 @@ pub fn solve_warm(nlp: &mut dyn Nlp, warm: &WarmStart, settings: &SolverSettings
     let outcome = catch_unwind(AssertUnwindSafe(|| -> Result<BackendResult, String> {
         let problem = ProblemData::new(&*nlp, &warm.x, settings)?;
         let result = match settings.backend {
-            Backend::Sqp => sqp::solve(nlp, &problem, warm, settings),
+            Backend::Sqp => dense_sqp::solve(workspace, nlp, &problem, warm, settings),
+            Backend::SqpCraft => sqp_craft::solve(nlp, &problem, warm, settings),
             #[cfg(feature = "ipopt")]
             Backend::Ipopt => ipopt::solve(nlp, &problem, warm, settings),
             #[cfg(not(feature = "ipopt"))]

@@ -1,0 +1,818 @@
+//! The step QP of our SQP: a small dense strictly convex QP with two-sided rows, some of them
+//! ℓ1-elastic, solved by the Goldfarb–Idnani dual active-set method.
+//!
+//! ```text
+//! minimise ½ pᵀBp + gᵀp + γ Σ_{soft i} dist(r_i(p), [l_i, u_i])     r_i(p) = c_i + a_iᵀp
+//! subject to l_i ≤ r_i(p) ≤ u_i for the hard rows
+//! ```
+//!
+//! B is symmetric positive definite (the BFGS matrix). The method (Goldfarb & Idnani 1983)
+//! starts from the unconstrained minimiser −B⁻¹g and adds violated rows one at a time, keeping
+//! the multipliers of the active rows dual feasible; it works on J = L⁻ᵀQ (B = LLᵀ) and the
+//! triangular factor R of the active normals, updated by Givens rotations.
+//!
+//! Elastic rows are handled in the dual: the multiplier of a soft row is bounded by γ. When a
+//! soft row's multiplier reaches γ during a step it leaves the active set for the elastic set,
+//! where it keeps the multiplier γ (its penalty acts as a fixed linear term); an elastic row
+//! that the primal point moves back inside its bounds is violated in the dual sense and is
+//! re-added from its multiplier γ downwards. The primal point never jumps, so the usual
+//! finite-termination argument of the dual method carries over.
+//!
+//! Multipliers w are "forces": at the optimum Bp + g = Σ_i w_i a_i, with w_i ≥ 0 at a lower
+//! bound, ≤ 0 at an upper bound, free for an equality, |w_i| ≤ γ for soft rows, w_i = ±γ where
+//! a soft row is left violated.
+//!
+//! Screening: the exact row values r_i are recomputed only at "refresh" points p_ref. Between
+//! refreshes a row whose distance from its nearest violation at p_ref exceeds ‖a_i‖·‖p − p_ref‖
+//! cannot be violated at p, so only the other rows are evaluated. Before the solution is
+//! accepted every row is evaluated exactly once more.
+
+/// What a row is doing in the QP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum RowState {
+    /// Not active, multiplier 0: must satisfy l ≤ r ≤ u.
+    Inactive,
+    /// Active at its lower bound (also every active equality row).
+    Lower,
+    /// Active at its upper bound.
+    Upper,
+    /// A soft row left below its lower bound, multiplier +γ.
+    ElasticLow,
+    /// A soft row left above its upper bound, multiplier −γ.
+    ElasticHigh,
+}
+
+/// How a QP solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum QpOutcome {
+    /// The optimum was found.
+    Optimal,
+    /// The hard rows cannot be met together.
+    Infeasible,
+    /// The iteration cap ran out.
+    IterationLimit,
+    /// B is not numerically positive definite (its Cholesky factorisation failed).
+    NotPositiveDefinite,
+}
+
+/// One QP's data. All matrices are dense row-major.
+pub(crate) struct QpData<'a> {
+    /// B (n × n), symmetric positive definite.
+    pub hessian: &'a [f64],
+    /// g (n).
+    pub gradient: &'a [f64],
+    /// Row normals a_i (rows × n).
+    pub normals: &'a [f64],
+    /// Row values at p = 0 (rows).
+    pub values: &'a [f64],
+    /// Row lower bounds (rows; −∞ for none).
+    pub lower: &'a [f64],
+    /// Row upper bounds (rows; +∞ for none).
+    pub upper: &'a [f64],
+    /// Rows that may be violated at the elastic cost (ignored without a weight).
+    pub soft: &'a [bool],
+    /// The elastic weight γ, or `None` for every row hard.
+    pub weight: Option<f64>,
+    /// Largest number of active-set changes.
+    pub max_iterations: usize,
+}
+
+/// Relative size below which a new normal counts as dependent on the active ones.
+const DEPENDENCE: f64 = 1e-15;
+/// Row feasibility tolerance of the QP, relative to 1 + |bound|.
+const ROW_TOLERANCE: f64 = 1e-10;
+
+/// The QP workspace: every buffer is kept between solves (sizes only grow).
+#[derive(Debug, Default, Clone)]
+pub(crate) struct DenseQp {
+    n: usize,
+    rows: usize,
+    /// Cholesky factor L of B, row-major lower triangle.
+    chol: Vec<f64>,
+    /// J = L⁻ᵀQ, column-major (column k contiguous).
+    jmat: Vec<f64>,
+    /// R, column-major upper triangle (column k of the active set contiguous).
+    rmat: Vec<f64>,
+    /// Active rows in factor order.
+    active: Vec<usize>,
+    /// Row states.
+    pub state: Vec<RowState>,
+    /// Row multipliers (forces), see the module docs.
+    pub w: Vec<f64>,
+    /// Row values at the reference point (exact there), or at p for checked rows.
+    r: Vec<f64>,
+    /// Distance of each row from violation at the reference point, in p units; −∞ when it
+    /// must be checked.
+    dist: Vec<f64>,
+    norms: Vec<f64>,
+    p_ref: Vec<f64>,
+    /// The QP solution p (n).
+    pub p: Vec<f64>,
+    d: Vec<f64>,
+    z: Vec<f64>,
+    rv: Vec<f64>,
+    /// Rows active at the end of the previous solve, tried first (warm start).
+    warm: Vec<usize>,
+    /// Active-set changes in the last solve.
+    pub iterations: usize,
+}
+
+/// A step: the row being added, the direction of its multiplier, its target bound.
+#[derive(Clone, Copy)]
+struct Candidate {
+    row: usize,
+    sigma: f64,
+    target: f64,
+    side: RowState,
+}
+
+impl DenseQp {
+    /// Rows to try first in the next solve (e.g. from a previous solution's multipliers).
+    pub fn set_warm_rows(&mut self, rows: impl IntoIterator<Item = usize>) {
+        self.warm.clear();
+        self.warm.extend(rows);
+    }
+
+    fn resize(&mut self, n: usize, rows: usize) {
+        self.n = n;
+        self.rows = rows;
+        for v in [&mut self.chol, &mut self.jmat, &mut self.rmat] {
+            v.clear();
+            v.resize(n * n, 0.0);
+        }
+        for v in [
+            &mut self.p,
+            &mut self.d,
+            &mut self.z,
+            &mut self.rv,
+            &mut self.p_ref,
+        ] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+        for v in [&mut self.w, &mut self.r, &mut self.dist, &mut self.norms] {
+            v.clear();
+            v.resize(rows, 0.0);
+        }
+        self.state.clear();
+        self.state.resize(rows, RowState::Inactive);
+        self.active.clear();
+    }
+
+    /// Cholesky factor of B and J = L⁻ᵀ; false if B is not positive definite.
+    fn factor(&mut self, b: &[f64]) -> bool {
+        let n = self.n;
+        let l = &mut self.chol;
+        for i in 0..n {
+            for j in 0..=i {
+                let mut s = b[i * n + j];
+                for k in 0..j {
+                    s -= l[i * n + k] * l[j * n + k];
+                }
+                if i == j {
+                    if !(s > 0.0 && s.is_finite()) {
+                        return false;
+                    }
+                    l[i * n + i] = s.sqrt();
+                } else {
+                    l[i * n + j] = s / l[j * n + j];
+                }
+            }
+        }
+        // X = L⁻¹ (lower triangular, row-major); J = Xᵀ, so J column-major is X row-major.
+        let x = &mut self.jmat;
+        x.fill(0.0);
+        for j in 0..n {
+            x[j * n + j] = 1.0 / l[j * n + j];
+            for i in j + 1..n {
+                let mut s = 0.0;
+                for k in j..i {
+                    s -= l[i * n + k] * x[k * n + j];
+                }
+                x[i * n + j] = s / l[i * n + i];
+            }
+        }
+        true
+    }
+
+    fn row_range(data: &QpData<'_>, i: usize) -> (f64, f64) {
+        (data.lower[i], data.upper[i])
+    }
+
+    /// Multiplier range of a row active on `side`.
+    fn range(data: &QpData<'_>, i: usize, side: RowState) -> (f64, f64) {
+        let gamma = match data.weight {
+            Some(g) if data.soft[i] => g,
+            _ => f64::INFINITY,
+        };
+        let (l, u) = Self::row_range(data, i);
+        match side {
+            RowState::Lower if l == u => (-gamma, gamma),
+            RowState::Lower => (0.0, gamma),
+            _ => (-gamma, 0.0),
+        }
+    }
+
+    /// The state a row on `side` takes when its multiplier reaches the high (or low) end.
+    fn leave(data: &QpData<'_>, i: usize, side: RowState, at_high: bool) -> RowState {
+        let (l, u) = Self::row_range(data, i);
+        match (side, at_high) {
+            (RowState::Lower, true) => RowState::ElasticLow,
+            (RowState::Lower, false) if l == u => RowState::ElasticHigh,
+            (RowState::Lower, false) => RowState::Inactive,
+            (_, true) => RowState::Inactive,
+            (_, false) => RowState::ElasticHigh,
+        }
+    }
+
+    fn dot_row(data: &QpData<'_>, i: usize, v: &[f64]) -> f64 {
+        let n = v.len();
+        data.normals[i * n..(i + 1) * n]
+            .iter()
+            .zip(v)
+            .map(|(a, b)| a * b)
+            .sum()
+    }
+
+    /// Exact values of every row at p; distances from violation; p_ref = p.
+    fn refresh(&mut self, data: &QpData<'_>) {
+        let n = self.n;
+        for i in 0..self.rows {
+            let r = data.values[i] + Self::dot_row(data, i, &self.p);
+            self.r[i] = r;
+            let (l, u) = (data.lower[i], data.upper[i]);
+            let slack = match self.state[i] {
+                RowState::Inactive => (r - l).min(u - r),
+                RowState::ElasticLow => l - r,
+                RowState::ElasticHigh => r - u,
+                _ => f64::NEG_INFINITY,
+            };
+            self.dist[i] = if self.norms[i] > 0.0 {
+                slack / self.norms[i]
+            } else if slack >= 0.0 {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            };
+        }
+        self.p_ref[..n].copy_from_slice(&self.p[..n]);
+    }
+
+    /// How far row i is violated at p (exact value `r`), and how to add it.
+    fn violation(data: &QpData<'_>, i: usize, state: RowState, r: f64) -> Option<(f64, Candidate)> {
+        let (l, u) = (data.lower[i], data.upper[i]);
+        let tol = |b: f64| ROW_TOLERANCE * (1.0 + b.abs());
+        let c = |sigma: f64, target: f64, side: RowState| Candidate {
+            row: i,
+            sigma,
+            target,
+            side,
+        };
+        match state {
+            RowState::Inactive if l - r > tol(l) => Some((l - r, c(1.0, l, RowState::Lower))),
+            RowState::Inactive if r - u > tol(u) => {
+                let side = if l == u {
+                    RowState::Lower
+                } else {
+                    RowState::Upper
+                };
+                Some((r - u, c(-1.0, u, side)))
+            }
+            RowState::ElasticLow if r - l > tol(l) => Some((r - l, c(-1.0, l, RowState::Lower))),
+            RowState::ElasticHigh if u - r > tol(u) => {
+                let side = if l == u {
+                    RowState::Lower
+                } else {
+                    RowState::Upper
+                };
+                Some((u - r, c(1.0, u, side)))
+            }
+            _ => None,
+        }
+    }
+
+    /// The most violated row (scaled by its normal), checking the warm rows first and then
+    /// every row that screening cannot rule out. `exact`: evaluate every row.
+    fn select(&mut self, data: &QpData<'_>, exact: bool) -> Option<Candidate> {
+        let delta = if exact {
+            f64::INFINITY
+        } else {
+            self.p
+                .iter()
+                .zip(&self.p_ref)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let mut best: Option<(f64, Candidate)> = None;
+        let warm = std::mem::take(&mut self.warm);
+        for &i in &warm {
+            if i < self.rows {
+                self.consider(data, i, &mut best);
+            }
+        }
+        self.warm = warm;
+        if best.is_some() {
+            return best.map(|b| b.1);
+        }
+        let margin = 1e-12 * (1.0 + delta);
+        let mut checked = 0;
+        for i in 0..self.rows {
+            if exact || self.dist[i] <= delta + margin {
+                checked += 1;
+                self.consider(data, i, &mut best);
+            }
+        }
+        if !exact && checked * 4 > self.rows {
+            // Screening no longer pays: re-anchor the distances at p.
+            self.refresh(data);
+        }
+        best.map(|b| b.1)
+    }
+
+    /// Evaluate row i at p and keep it in `best` if it is the most violated so far.
+    fn consider(&mut self, data: &QpData<'_>, i: usize, best: &mut Option<(f64, Candidate)>) {
+        let state = self.state[i];
+        if matches!(state, RowState::Lower | RowState::Upper) {
+            return;
+        }
+        let r = data.values[i] + Self::dot_row(data, i, &self.p);
+        self.r[i] = r;
+        if let Some((v, c)) = Self::violation(data, i, state, r) {
+            let scaled = if self.norms[i] > 0.0 {
+                v / self.norms[i]
+            } else {
+                v
+            };
+            if best.as_ref().is_none_or(|(b, _)| scaled > *b) {
+                *best = Some((scaled, c));
+            }
+        }
+    }
+
+    /// Solve the QP. The solution is in `p`, `w` and `state`.
+    pub fn solve(&mut self, data: &QpData<'_>) -> QpOutcome {
+        let n = data.gradient.len();
+        let rows = data.values.len();
+        self.resize(n, rows);
+        self.iterations = 0;
+        if !self.factor(data.hessian) {
+            return QpOutcome::NotPositiveDefinite;
+        }
+        for i in 0..rows {
+            let a = &data.normals[i * n..(i + 1) * n];
+            self.norms[i] = a.iter().map(|v| v * v).sum::<f64>().sqrt();
+        }
+        // p = −J Jᵀ g.
+        self.p.fill(0.0);
+        for k in 0..n {
+            let col = &self.jmat[k * n..(k + 1) * n];
+            let s: f64 = col.iter().zip(data.gradient).map(|(a, b)| a * b).sum();
+            for (p, c) in self.p.iter_mut().zip(col) {
+                *p -= s * c;
+            }
+        }
+        self.refresh(data);
+        let mut exact_pass = false;
+        loop {
+            let Some(cand) = self.select(data, exact_pass) else {
+                if exact_pass {
+                    break;
+                }
+                // Recompute p and the active multipliers from the final working set (the
+                // steps accumulate rounding), then check every row exactly.
+                self.polish(data);
+                exact_pass = true;
+                continue;
+            };
+            exact_pass = false;
+            match self.add(data, cand) {
+                Ok(()) => {}
+                Err(outcome) => {
+                    self.finish_warm();
+                    return outcome;
+                }
+            }
+        }
+        self.finish_warm();
+        QpOutcome::Optimal
+    }
+
+    /// p and the active multipliers from the working set: with p = Ju, u₁ = R⁻ᵀb (b the
+    /// active rows' targets minus their values) and u₂ = −(Jᵀĝ)₂, w_A = R⁻¹(u₁ + (Jᵀĝ)₁), where
+    /// ĝ = g − Σ_elastic w_i a_i.
+    fn polish(&mut self, data: &QpData<'_>) {
+        let n = self.n;
+        let q = self.active.len();
+        // ĝ into z.
+        self.z.copy_from_slice(data.gradient);
+        for i in 0..self.rows {
+            if matches!(self.state[i], RowState::ElasticLow | RowState::ElasticHigh) {
+                let w = self.w[i];
+                for (z, a) in self.z.iter_mut().zip(&data.normals[i * n..(i + 1) * n]) {
+                    *z -= w * a;
+                }
+            }
+        }
+        // d = Jᵀĝ.
+        for k in 0..n {
+            let col = &self.jmat[k * n..(k + 1) * n];
+            self.d[k] = col.iter().zip(&self.z).map(|(x, y)| x * y).sum();
+        }
+        // u₁ = R⁻ᵀb by forward substitution (Rᵀ is lower triangular), into rv.
+        for k in 0..q {
+            let row = self.active[k];
+            let target = if self.state[row] == RowState::Upper {
+                data.upper[row]
+            } else {
+                data.lower[row]
+            };
+            let mut s = target - data.values[row];
+            for ii in 0..k {
+                s -= self.rmat[k * n + ii] * self.rv[ii];
+            }
+            self.rv[k] = s / self.rmat[k * n + k];
+        }
+        // p = J₁u₁ − J₂(Jᵀĝ)₂.
+        self.p.fill(0.0);
+        for k in 0..n {
+            let u = if k < q { self.rv[k] } else { -self.d[k] };
+            let col = &self.jmat[k * n..(k + 1) * n];
+            for (p, c) in self.p.iter_mut().zip(col) {
+                *p += u * c;
+            }
+        }
+        // w_A = R⁻¹(u₁ + (Jᵀĝ)₁), back substitution; z reused as the right-hand side.
+        for k in 0..q {
+            self.z[k] = self.rv[k] + self.d[k];
+        }
+        for ii in (0..q).rev() {
+            let mut s = self.z[ii];
+            for k in ii + 1..q {
+                s -= self.rmat[k * n + ii] * self.z[k];
+            }
+            self.z[ii] = s / self.rmat[ii * n + ii];
+        }
+        for k in 0..q {
+            self.w[self.active[k]] = self.z[k];
+        }
+    }
+
+    fn finish_warm(&mut self) {
+        self.warm.clear();
+        self.warm.extend_from_slice(&self.active);
+    }
+
+    /// Bring row `cand.row` to its target (or its multiplier to a bound), dropping active rows
+    /// whose multipliers reach a bound on the way.
+    fn add(&mut self, data: &QpData<'_>, cand: Candidate) -> Result<(), QpOutcome> {
+        let n = self.n;
+        let i = cand.row;
+        let sigma = cand.sigma;
+        let (lo_q, hi_q) = Self::range(data, i, cand.side);
+        loop {
+            self.iterations += 1;
+            if self.iterations > data.max_iterations {
+                return Err(QpOutcome::IterationLimit);
+            }
+            let q = self.active.len();
+            let a = &data.normals[i * n..(i + 1) * n];
+            // d = Jᵀa.
+            for k in 0..n {
+                let col = &self.jmat[k * n..(k + 1) * n];
+                self.d[k] = col.iter().zip(a).map(|(x, y)| x * y).sum();
+            }
+            let dd: f64 = self.d.iter().map(|v| v * v).sum();
+            let zz: f64 = self.d[q..].iter().map(|v| v * v).sum();
+            let dependent = zz <= DEPENDENCE * dd;
+            // z = J₂ d₂.
+            self.z.fill(0.0);
+            if !dependent {
+                for k in q..n {
+                    let dk = self.d[k];
+                    let col = &self.jmat[k * n..(k + 1) * n];
+                    for (z, c) in self.z.iter_mut().zip(col) {
+                        *z += dk * c;
+                    }
+                }
+            }
+            // rv = R⁻¹ d₁.
+            for ii in (0..q).rev() {
+                let mut s = self.d[ii];
+                for k in ii + 1..q {
+                    s -= self.rmat[k * n + ii] * self.rv[k];
+                }
+                self.rv[ii] = s / self.rmat[ii * n + ii];
+            }
+            // Full step.
+            let r_now = data.values[i] + Self::dot_row(data, i, &self.p);
+            let gap = (sigma * (cand.target - r_now)).max(0.0);
+            let t2 = if dependent { f64::INFINITY } else { gap / zz };
+            // Dual limits of the active rows: dw_k = −σ·rv_k per unit step.
+            let mut t1 = f64::INFINITY;
+            let mut drop: Option<(usize, bool)> = None;
+            for k in 0..q {
+                let row = self.active[k];
+                let dw = -sigma * self.rv[k];
+                let (lo, hi) = Self::range(data, row, self.state[row]);
+                let wk = self.w[row];
+                let (lim, high) = if dw > 0.0 {
+                    ((hi - wk).max(0.0) / dw, true)
+                } else if dw < 0.0 {
+                    ((wk - lo).max(0.0) / -dw, false)
+                } else {
+                    continue;
+                };
+                if lim < t1 {
+                    t1 = lim;
+                    drop = Some((k, high));
+                }
+            }
+            let w0 = self.w[i];
+            let tq = if sigma > 0.0 { hi_q - w0 } else { w0 - lo_q }.max(0.0);
+            let t = t1.min(t2).min(tq);
+            if !t.is_finite() {
+                return Err(QpOutcome::Infeasible);
+            }
+            // Step.
+            for k in 0..q {
+                let row = self.active[k];
+                self.w[row] -= sigma * t * self.rv[k];
+            }
+            self.w[i] = w0 + sigma * t;
+            if !dependent && t > 0.0 {
+                for (p, z) in self.p.iter_mut().zip(&self.z) {
+                    *p += sigma * t * z;
+                }
+            }
+            if t == t2 && t2 <= tq {
+                // Row i joins the active set.
+                self.append(i);
+                self.state[i] = cand.side;
+                self.dist[i] = f64::NEG_INFINITY;
+                return Ok(());
+            }
+            if t == tq {
+                // Its multiplier reached a bound before the row did.
+                let high = sigma > 0.0;
+                self.w[i] = if high { hi_q } else { lo_q };
+                self.state[i] = Self::leave(data, i, cand.side, high);
+                self.dist[i] = f64::NEG_INFINITY;
+                return Ok(());
+            }
+            let (k, high) = drop.expect("a finite dual limit names its row");
+            let row = self.active[k];
+            let side = self.state[row];
+            let (lo, hi) = Self::range(data, row, side);
+            self.w[row] = if high { hi } else { lo };
+            if self.w[row] == 0.0 {
+                self.w[row] = 0.0;
+            }
+            self.state[row] = Self::leave(data, row, side, high);
+            self.dist[row] = f64::NEG_INFINITY;
+            self.remove(k);
+        }
+    }
+
+    /// Append the row whose d = Jᵀa is in `d` to the factorisation.
+    fn append(&mut self, row: usize) {
+        let n = self.n;
+        let q = self.active.len();
+        for j in (q + 1..n).rev() {
+            let (a, b) = (self.d[j - 1], self.d[j]);
+            if b == 0.0 {
+                continue;
+            }
+            let h = a.hypot(b);
+            let (c, s) = (a / h, b / h);
+            self.d[j - 1] = h;
+            self.d[j] = 0.0;
+            rotate_columns(&mut self.jmat, n, j - 1, j, c, s);
+        }
+        for ii in 0..=q {
+            self.rmat[q * n + ii] = self.d[ii];
+        }
+        self.active.push(row);
+    }
+
+    /// Remove active position k from the factorisation.
+    fn remove(&mut self, k: usize) {
+        let n = self.n;
+        let q = self.active.len();
+        for col in k..q - 1 {
+            for ii in 0..=col + 1 {
+                self.rmat[col * n + ii] = self.rmat[(col + 1) * n + ii];
+            }
+        }
+        for ii in 0..n {
+            self.rmat[(q - 1) * n + ii] = 0.0;
+        }
+        self.active.remove(k);
+        let q = q - 1;
+        for j in k..q {
+            let (a, b) = (self.rmat[j * n + j], self.rmat[j * n + j + 1]);
+            if b == 0.0 {
+                continue;
+            }
+            let h = a.hypot(b);
+            let (c, s) = (a / h, b / h);
+            for col in j..q {
+                let (x, y) = (self.rmat[col * n + j], self.rmat[col * n + j + 1]);
+                self.rmat[col * n + j] = c * x + s * y;
+                self.rmat[col * n + j + 1] = -s * x + c * y;
+            }
+            self.rmat[j * n + j + 1] = 0.0;
+            rotate_columns(&mut self.jmat, n, j, j + 1, c, s);
+        }
+    }
+}
+
+/// Columns (i, j) of a column-major n × n matrix ← (c·Cᵢ + s·Cⱼ, −s·Cᵢ + c·Cⱼ).
+fn rotate_columns(m: &mut [f64], n: usize, i: usize, j: usize, c: f64, s: f64) {
+    let (lo, hi) = m.split_at_mut(j * n);
+    let ci = &mut lo[i * n..(i + 1) * n];
+    let cj = &mut hi[..n];
+    for (x, y) in ci.iter_mut().zip(cj.iter_mut()) {
+        let (a, b) = (*x, *y);
+        *x = c * a + s * b;
+        *y = -s * a + c * b;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn qp(
+        b: &[f64],
+        g: &[f64],
+        a: &[f64],
+        c: &[f64],
+        l: &[f64],
+        u: &[f64],
+        weight: Option<f64>,
+    ) -> (QpOutcome, DenseQp) {
+        let soft = vec![true; c.len()];
+        let data = QpData {
+            hessian: b,
+            gradient: g,
+            normals: a,
+            values: c,
+            lower: l,
+            upper: u,
+            soft: &soft,
+            weight,
+            max_iterations: 100,
+        };
+        let mut w = DenseQp::default();
+        let out = w.solve(&data);
+        (out, w)
+    }
+
+    #[test]
+    fn unconstrained_minimum_when_no_row_binds() {
+        let (out, w) = qp(
+            &[2.0, 0.0, 0.0, 4.0],
+            &[-2.0, -4.0],
+            &[1.0, 1.0],
+            &[0.0],
+            &[-10.0],
+            &[10.0],
+            None,
+        );
+        assert_eq!(out, QpOutcome::Optimal);
+        assert!((w.p[0] - 1.0).abs() < 1e-14 && (w.p[1] - 1.0).abs() < 1e-14);
+        assert_eq!(w.w[0], 0.0);
+    }
+
+    #[test]
+    fn active_rows_and_their_multipliers() {
+        // min ½|p|² − p₀ − p₁ s.t. p₀ + p₁ ≤ 1, p₀ ≥ 0.8: p = (0.8, 0.2), forces
+        // g + p = w₀ a₀ + w₁ a₁: (−0.2, −0.8) = w₀(1,1) + w₁(1,0) → w₀ = −0.8, w₁ = 0.6.
+        let (out, w) = qp(
+            &[1.0, 0.0, 0.0, 1.0],
+            &[-1.0, -1.0],
+            &[1.0, 1.0, 1.0, 0.0],
+            &[0.0, 0.0],
+            &[f64::NEG_INFINITY, 0.8],
+            &[1.0, f64::INFINITY],
+            None,
+        );
+        assert_eq!(out, QpOutcome::Optimal);
+        assert!((w.p[0] - 0.8).abs() < 1e-12 && (w.p[1] - 0.2).abs() < 1e-12);
+        assert!((w.w[0] + 0.8).abs() < 1e-12 && (w.w[1] - 0.6).abs() < 1e-12);
+        assert_eq!(w.state[0], RowState::Upper);
+        assert_eq!(w.state[1], RowState::Lower);
+    }
+
+    #[test]
+    fn inconsistent_hard_rows_are_infeasible_and_elastic_rows_are_not() {
+        // p ≥ 1 and p ≤ −1.
+        let args = (
+            [1.0],
+            [0.0],
+            [1.0, 1.0],
+            [0.0, 0.0],
+            [1.0, f64::NEG_INFINITY],
+            [f64::INFINITY, -1.0],
+        );
+        let (out, _) = qp(&args.0, &args.1, &args.2, &args.3, &args.4, &args.5, None);
+        assert_eq!(out, QpOutcome::Infeasible);
+        // Elastic with γ = 10: minimise ½p² + 10(1 − p)₊ + 10(p + 1)₊: any p in [−1, 1] costs
+        // 20 in penalty minus ... the optimum is p = 0 (both rows violated by 1, w = ±10).
+        let (out, w) = qp(
+            &args.0,
+            &args.1,
+            &args.2,
+            &args.3,
+            &args.4,
+            &args.5,
+            Some(10.0),
+        );
+        assert_eq!(out, QpOutcome::Optimal);
+        assert!(w.p[0].abs() < 1e-12, "{:?}", w.p);
+        assert_eq!(w.state[0], RowState::ElasticLow);
+        assert_eq!(w.state[1], RowState::ElasticHigh);
+        // A small weight leaves a single violated row partly unmet: ½p² + 0.5(1 − p)₊ → p = 0.5.
+        let (out, w) = qp(
+            &[1.0],
+            &[0.0],
+            &[1.0],
+            &[0.0],
+            &[1.0],
+            &[f64::INFINITY],
+            Some(0.5),
+        );
+        assert_eq!(out, QpOutcome::Optimal);
+        assert!((w.p[0] - 0.5).abs() < 1e-12, "{:?}", w.p);
+        assert_eq!(w.w[0], 0.5);
+    }
+
+    #[test]
+    fn elastic_rows_come_back_when_the_point_moves_inside() {
+        // ½p² with 10p ≥ 10 soft (γ = 0.02) tried first: alone it stays violated at p = 0.2
+        // (w = γ); then the hard row p ≥ 2 moves p inside it, and it must return to w = 0.
+        let soft = [true, false];
+        let data = QpData {
+            hessian: &[1.0],
+            gradient: &[0.0],
+            normals: &[10.0, 1.0],
+            values: &[0.0, 0.0],
+            lower: &[10.0, 2.0],
+            upper: &[f64::INFINITY, f64::INFINITY],
+            soft: &soft,
+            weight: Some(0.02),
+            max_iterations: 100,
+        };
+        let mut w = DenseQp::default();
+        w.set_warm_rows([0]);
+        assert_eq!(w.solve(&data), QpOutcome::Optimal);
+        assert!((w.p[0] - 2.0).abs() < 1e-12, "{:?}", w.p);
+        assert_eq!(w.w[0], 0.0);
+        assert_eq!(w.state[0], RowState::Inactive);
+        assert!((w.w[1] - 2.0).abs() < 1e-12, "{:?}", w.w);
+    }
+
+    #[test]
+    fn equalities_take_either_sign() {
+        // min ½|p|² + p₀ s.t. p₀ + p₁ = 1: p = (0, 1), w = 1 from g + p = w a: (1, 1) = w(1, 1).
+        let (out, w) = qp(
+            &[1.0, 0.0, 0.0, 1.0],
+            &[1.0, 0.0],
+            &[1.0, 1.0],
+            &[0.0],
+            &[1.0],
+            &[1.0],
+            None,
+        );
+        assert_eq!(out, QpOutcome::Optimal);
+        assert!(w.p[0].abs() < 1e-12 && (w.p[1] - 1.0).abs() < 1e-12);
+        assert!((w.w[0] - 1.0).abs() < 1e-12);
+        // = −1: the force has the other sign.
+        let (out, w) = qp(
+            &[1.0, 0.0, 0.0, 1.0],
+            &[0.0, 0.0],
+            &[1.0, 1.0],
+            &[0.0],
+            &[-1.0],
+            &[-1.0],
+            None,
+        );
+        assert_eq!(out, QpOutcome::Optimal);
+        assert!((w.p[0] + 0.5).abs() < 1e-12 && (w.w[0] + 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_non_positive_definite_hessian_is_reported() {
+        let (out, _) = qp(
+            &[1.0, 2.0, 2.0, 1.0],
+            &[0.0, 0.0],
+            &[1.0, 0.0],
+            &[0.0],
+            &[0.0],
+            &[1.0],
+            None,
+        );
+        assert_eq!(out, QpOutcome::NotPositiveDefinite);
+    }
+}

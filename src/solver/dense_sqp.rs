@@ -1,0 +1,665 @@
+//! Backend [`Backend::Sqp`](super::Backend::Sqp): our own dense SQP, sized for the lifting
+//! problems (tens of variables, hundreds of constraint rows).
+//!
+//! - Damped BFGS (Powell): B starts at `sqp_initial_hessian_scale`·I; when sᵀy < 0.2·sᵀBs, y is
+//!   blended with Bs until the curvature is 0.2·sᵀBs. A failed update resets B (at most
+//!   [`MAX_HESSIAN_RESETS`] times).
+//! - Step QP: [`DenseQp`], Goldfarb–Idnani on the Cholesky factor of B, warm-started with the
+//!   previous step's active rows, with row screening. The variable bounds are hard rows; in
+//!   elastic mode (default) every constraint row is ℓ1-elastic with weight γ, so the QP is
+//!   always feasible. γ starts at 10⁴·max(1, ‖∇f(x₀)‖∞) and rises ×10 (at most
+//!   [`MAX_ELASTIC_INCREASES`] times) whenever x is stationary for f + γ·violation with rows still
+//!   violated; after the last rise that ends the solve as locally infeasible.
+//! - ℓ1 merit f + Σ μ_i·violation_i with μ_i ≥ 1.1·|λ_i| (Powell's smoothing, μ_i = γ on the rows
+//!   the elastic QP leaves violated), Armijo backtracking (factor ½, at most 25 halvings); a
+//!   point where f or c is not finite halves the step.
+//! - Convergence (at x_k, with the step QP's multipliers): largest bound violation ≤
+//!   `constraint_tolerance`, ‖∇f + Jᵀλ + ν‖∞ ≤ `tolerance`, complementarity
+//!   max |λ_i|·|c_i − bound| ≤ `tolerance`.
+//!
+//! The problem's structure and bounds are validated once (in [`super::ProblemData`]); inside
+//! the iterations nothing is validated or allocated. The same semantics as the sqp-craft
+//! backend (status words, multiplier signs, caps); see `docs/SOLVERS.md`.
+
+use std::time::Instant;
+
+use super::dense_qp::{DenseQp, QpData, QpOutcome};
+use super::evaluator::Evaluator;
+use super::{BackendResult, Nlp, ProblemData, SolveStatus, SolverSettings, WarmStart};
+
+/// Powell's penalty margin: μ_i ≥ 1.1·|λ_i|.
+const PENALTY_MARGIN: f64 = 1.1;
+/// Armijo's sufficient-decrease fraction.
+const ARMIJO: f64 = 1e-4;
+/// Step halvings per line search.
+const MAX_BACKTRACKS: usize = 25;
+/// Hessian resets allowed (failed updates, non-descent retries, indefinite B).
+pub(crate) const MAX_HESSIAN_RESETS: usize = 3;
+/// Elastic-weight rises before an infeasible stationary point ends the solve.
+pub(crate) const MAX_ELASTIC_INCREASES: usize = 6;
+/// Initial elastic weight relative to max(1, ‖∇f(x₀)‖∞).
+const ELASTIC_WEIGHT: f64 = 1e4;
+/// Consecutive steps taken with a non-positive predicted decrease at rounding level.
+const MAX_NOISE_STEPS: usize = 3;
+
+/// How our SQP ended (its own word is [`Stop::as_str`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stop {
+    Converged,
+    LocallyInfeasible,
+    LinearInfeasible,
+    IterationLimit,
+    EvaluationLimit,
+    TimeLimit,
+    Stalled,
+    NoDescent,
+    LineSearchFailure,
+    NumericalFailure,
+    QpFailure,
+    UndefinedStart,
+}
+
+impl Stop {
+    fn as_str(self) -> &'static str {
+        match self {
+            Stop::Converged => "converged",
+            Stop::LocallyInfeasible => "locally_infeasible",
+            Stop::LinearInfeasible => "linear_infeasible",
+            Stop::IterationLimit => "iteration_limit",
+            Stop::EvaluationLimit => "evaluation_limit",
+            Stop::TimeLimit => "time_limit",
+            Stop::Stalled => "stalled",
+            Stop::NoDescent => "no_descent",
+            Stop::LineSearchFailure => "line_search_failure",
+            Stop::NumericalFailure => "numerical_failure",
+            Stop::QpFailure => "qp_failure",
+            Stop::UndefinedStart => "undefined_start",
+        }
+    }
+
+    /// Our status. As for sqp-craft: a stall after at least three elastic-weight rises at a
+    /// point that still violates a row counts as local infeasibility.
+    fn status(self, elastic_increases: usize, infeasible_point: bool) -> SolveStatus {
+        match self {
+            Stop::Stalled | Stop::NoDescent | Stop::LineSearchFailure
+                if elastic_increases >= 3 && infeasible_point =>
+            {
+                SolveStatus::LocallyInfeasible
+            }
+            Stop::Converged => SolveStatus::Converged,
+            Stop::LocallyInfeasible | Stop::LinearInfeasible => SolveStatus::LocallyInfeasible,
+            Stop::IterationLimit | Stop::EvaluationLimit => SolveStatus::MaxIterations,
+            Stop::TimeLimit => SolveStatus::MaxTime,
+            other => SolveStatus::Failed(format!("sqp {}", other.as_str())),
+        }
+    }
+}
+
+/// Everything one solve needs, kept between solves so that a search running many solves of
+/// same-sized problems allocates nothing after the first.
+#[derive(Debug, Default, Clone)]
+pub(crate) struct Workspace {
+    /// Structure entry k → index row·n + col in the dense Jacobian.
+    dense_index: Vec<usize>,
+    /// The structure `dense_index` was built for.
+    structure: Vec<(usize, usize)>,
+    /// QP rows: m constraint rows then n variable-bound rows.
+    normals: Vec<f64>,
+    values: Vec<f64>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    soft: Vec<bool>,
+    hessian: Vec<f64>,
+    bs: Vec<f64>,
+    rvec: Vec<f64>,
+    s: Vec<f64>,
+    y: Vec<f64>,
+    x: Vec<f64>,
+    trial: Vec<f64>,
+    f: f64,
+    c: Vec<f64>,
+    g: Vec<f64>,
+    /// ∇L at x for the current multipliers.
+    grad_l: Vec<f64>,
+    linear: Vec<f64>,
+    penalties: Vec<f64>,
+    /// Multipliers in our convention (λ rows, then ν).
+    lambda: Vec<f64>,
+    elastic: Vec<bool>,
+    qp: DenseQp,
+}
+
+fn norm_inf(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |a, b| a.max(b.abs()))
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Σ μ_i · violation_i of `values` against the bounds.
+fn weighted_violation(values: &[f64], lower: &[f64], upper: &[f64], weights: &[f64]) -> f64 {
+    let mut sum = 0.0;
+    for i in 0..values.len() {
+        let v = (lower[i] - values[i]).max(values[i] - upper[i]).max(0.0);
+        sum += weights[i] * v;
+    }
+    sum
+}
+
+impl Workspace {
+    fn prepare(&mut self, p: &ProblemData) {
+        let (n, m) = (p.n, p.m);
+        if self.structure != p.structure || self.dense_index.len() != p.structure.len() {
+            self.structure.clone_from(&p.structure);
+            self.dense_index.clear();
+            self.dense_index
+                .extend(p.structure.iter().map(|&(r, c)| r * n + c));
+        }
+        let rows = m + n;
+        self.normals.clear();
+        self.normals.resize(rows * n, 0.0);
+        for j in 0..n {
+            self.normals[(m + j) * n + j] = 1.0;
+        }
+        self.values.clear();
+        self.values.resize(rows, 0.0);
+        self.lower.clear();
+        self.lower.extend_from_slice(&p.c_lower);
+        self.lower.extend_from_slice(&p.x_lower);
+        self.upper.clear();
+        self.upper.extend_from_slice(&p.c_upper);
+        self.upper.extend_from_slice(&p.x_upper);
+        self.soft.clear();
+        self.soft.resize(m, true);
+        self.soft.resize(rows, false);
+        for v in [
+            &mut self.hessian,
+            &mut self.bs,
+            &mut self.rvec,
+            &mut self.s,
+            &mut self.y,
+            &mut self.x,
+            &mut self.trial,
+            &mut self.g,
+            &mut self.grad_l,
+            &mut self.c,
+            &mut self.linear,
+            &mut self.penalties,
+            &mut self.lambda,
+        ] {
+            v.clear();
+        }
+        self.hessian.resize(n * n, 0.0);
+        for v in [
+            &mut self.bs,
+            &mut self.rvec,
+            &mut self.s,
+            &mut self.y,
+            &mut self.x,
+            &mut self.trial,
+            &mut self.g,
+            &mut self.grad_l,
+        ] {
+            v.resize(n, 0.0);
+        }
+        for v in [&mut self.c, &mut self.linear, &mut self.penalties] {
+            v.resize(m, 0.0);
+        }
+        self.lambda.resize(rows, 0.0);
+        self.elastic.clear();
+        self.elastic.resize(m, false);
+    }
+
+    fn reset_hessian(&mut self, n: usize, scale: f64) {
+        self.hessian.fill(0.0);
+        for j in 0..n {
+            self.hessian[j * n + j] = scale;
+        }
+    }
+
+    /// Write the Jacobian values into the first m normal rows.
+    fn store_jacobian(&mut self, n: usize, m: usize, values: &[f64]) {
+        self.normals[..m * n].fill(0.0);
+        for (&k, &v) in self.dense_index.iter().zip(values) {
+            self.normals[k] += v;
+        }
+    }
+
+    /// ∇f + Jᵀλ (λ = our constraint multipliers) into `out`.
+    fn lagrangian_gradient(&self, n: usize, m: usize, out: &mut [f64]) {
+        out.copy_from_slice(&self.g);
+        for i in 0..m {
+            let l = self.lambda[i];
+            if l != 0.0 {
+                for (o, a) in out.iter_mut().zip(&self.normals[i * n..(i + 1) * n]) {
+                    *o += l * a;
+                }
+            }
+        }
+    }
+
+    /// Powell-damped BFGS update of B with s, y; false if it failed.
+    fn bfgs_update(&mut self, n: usize) -> bool {
+        if self.s.iter().all(|v| v.abs() < 1e-14) {
+            return true;
+        }
+        for i in 0..n {
+            self.bs[i] = dot(&self.hessian[i * n..(i + 1) * n], &self.s);
+        }
+        let sbs = dot(&self.s, &self.bs);
+        let sy = dot(&self.s, &self.y);
+        if !(sbs.is_finite() && sy.is_finite() && sbs > 0.0) {
+            return false;
+        }
+        let theta = if sy >= 0.2 * sbs {
+            1.0
+        } else {
+            0.8 * sbs / (sbs - sy)
+        };
+        for i in 0..n {
+            self.rvec[i] = theta * self.y[i] + (1.0 - theta) * self.bs[i];
+        }
+        let sr = dot(&self.s, &self.rvec);
+        if !(sr.is_finite() && sr > 0.0) {
+            return false;
+        }
+        for i in 0..n {
+            for j in 0..=i {
+                let v = self.hessian[i * n + j] + self.rvec[i] * self.rvec[j] / sr
+                    - self.bs[i] * self.bs[j] / sbs;
+                if !v.is_finite() {
+                    return false;
+                }
+                self.hessian[i * n + j] = v;
+                self.hessian[j * n + i] = v;
+            }
+        }
+        true
+    }
+}
+
+/// Clock and evaluation budget.
+struct Budget {
+    began: Instant,
+    max_time_s: f64,
+    max_evaluations: usize,
+}
+
+impl Budget {
+    fn stop(&self, evaluations: usize) -> Option<Stop> {
+        if self.max_time_s.is_finite() && self.began.elapsed().as_secs_f64() >= self.max_time_s {
+            Some(Stop::TimeLimit)
+        } else if evaluations >= self.max_evaluations {
+            Some(Stop::EvaluationLimit)
+        } else {
+            None
+        }
+    }
+}
+
+/// Run our SQP on `nlp` (already validated in `problem`) with workspace `ws`.
+pub(crate) fn solve(
+    ws: &mut Workspace,
+    nlp: &mut dyn Nlp,
+    problem: &ProblemData,
+    warm: &WarmStart,
+    settings: &SolverSettings,
+) -> Result<BackendResult, String> {
+    let (n, m) = (problem.n, problem.m);
+    let rows = m + n;
+    ws.prepare(problem);
+    let budget = Budget {
+        began: Instant::now(),
+        max_time_s: settings.max_time_s,
+        max_evaluations: settings.max_iterations.saturating_mul(50).max(2000),
+    };
+    let ftol = settings.constraint_tolerance;
+    let tol = settings.tolerance;
+    let scale0 = settings.sqp_initial_hessian_scale;
+    if !(scale0.is_finite() && scale0 > 0.0) {
+        return Err(format!(
+            "sqp_initial_hessian_scale must be finite and > 0, got {scale0}"
+        ));
+    }
+    let nnz = problem.structure.len();
+    let mut eval = Evaluator::new(nlp, n, m, nnz);
+    ws.x.copy_from_slice(&problem.x0);
+    // Warm rows from the caller's multipliers: rows they say are active.
+    match (&warm.constraint_multipliers, &warm.bound_multipliers) {
+        (Some(l), Some(nu)) if l.len() == m && nu.len() == n => ws.qp.set_warm_rows(
+            l.iter()
+                .chain(nu)
+                .enumerate()
+                .filter(|(_, v)| **v != 0.0)
+                .map(|(i, _)| i),
+        ),
+        _ => ws.qp.set_warm_rows(std::iter::empty()),
+    }
+
+    let mut iterations = 0;
+    let mut elastic_increases = 0;
+    let mut resets = 0;
+    let mut have_multipliers = false;
+    let stop = 'run: {
+        if let Some(s) = budget.stop(eval.evaluations) {
+            break 'run s;
+        }
+        match eval.values(&ws.x) {
+            Some((f, c)) => {
+                ws.f = f;
+                ws.c.copy_from_slice(c);
+            }
+            None => break 'run Stop::UndefinedStart,
+        }
+        if let Some(s) = budget.stop(eval.evaluations) {
+            break 'run s;
+        }
+        match eval.derivatives(&ws.x) {
+            Some((g, j)) => {
+                ws.g.copy_from_slice(g);
+                ws.store_jacobian(n, m, j);
+            }
+            None => break 'run Stop::UndefinedStart,
+        }
+        let mut gamma = settings
+            .sqp_elastic_mode
+            .then(|| ELASTIC_WEIGHT * norm_inf(&ws.g).max(1.0));
+        ws.reset_hessian(n, scale0);
+        let mut have_penalties = false;
+        let mut elastic_phase = false;
+        let mut retry_descent = false;
+        let mut noise_steps = 0;
+        loop {
+            if let Some(s) = budget.stop(eval.evaluations) {
+                break 'run s;
+            }
+            if iterations >= settings.max_iterations {
+                break 'run Stop::IterationLimit;
+            }
+            // 1. Step QP at x.
+            ws.values[..m].copy_from_slice(&ws.c);
+            ws.values[m..].copy_from_slice(&ws.x);
+            let outcome = ws.qp.solve(&QpData {
+                hessian: &ws.hessian,
+                gradient: &ws.g,
+                normals: &ws.normals,
+                values: &ws.values,
+                lower: &ws.lower,
+                upper: &ws.upper,
+                soft: &ws.soft,
+                weight: gamma,
+                max_iterations: 50 * (rows + n),
+            });
+            match outcome {
+                QpOutcome::Optimal => {}
+                QpOutcome::Infeasible => break 'run Stop::LinearInfeasible,
+                QpOutcome::IterationLimit => break 'run Stop::QpFailure,
+                QpOutcome::NotPositiveDefinite => {
+                    if resets >= MAX_HESSIAN_RESETS {
+                        break 'run Stop::NumericalFailure;
+                    }
+                    resets += 1;
+                    ws.reset_hessian(n, scale0);
+                    retry_descent = false;
+                    continue;
+                }
+            }
+            // The QP meets the bounds to its row tolerance: put overshoots on the bound.
+            for j in 0..n {
+                let t = ws.x[j] + ws.qp.p[j];
+                if t > problem.x_upper[j] {
+                    ws.qp.p[j] = problem.x_upper[j] - ws.x[j];
+                } else if t < problem.x_lower[j] {
+                    ws.qp.p[j] = problem.x_lower[j] - ws.x[j];
+                }
+            }
+            // Our multipliers: λ = −w (Bp + g = Σ w_i a_i ⇔ ∇f + Jᵀλ + ν = −Bp).
+            for (l, &w) in ws.lambda.iter_mut().zip(&ws.qp.w) {
+                *l = if w == 0.0 { 0.0 } else { -w };
+            }
+            have_multipliers = true;
+            // 2. Convergence test at x.
+            let violation = super::bound_violation(&ws.c, &problem.c_lower, &problem.c_upper).max(
+                super::bound_violation(&ws.x, &problem.x_lower, &problem.x_upper),
+            );
+            let mut grad_l = std::mem::take(&mut ws.grad_l);
+            ws.lagrangian_gradient(n, m, &mut grad_l);
+            for j in 0..n {
+                grad_l[j] += ws.lambda[m + j];
+            }
+            let stationarity = norm_inf(&grad_l);
+            ws.grad_l = grad_l;
+            let comp = complementarity(ws, m, None, ftol);
+            if settings.verbose {
+                eprintln!(
+                    "sqp {iterations:4}  f = {:.10e}  violation = {violation:.3e}  \
+                     stationarity = {stationarity:.3e}  complementarity = {comp:.3e}  \
+                     |p| = {:.3e}  qp changes {}",
+                    ws.f,
+                    norm_inf(&ws.qp.p),
+                    ws.qp.iterations
+                );
+            }
+            if violation <= ftol && stationarity <= tol && comp <= tol {
+                break 'run Stop::Converged;
+            }
+            // Linearised rows and the rows the elastic QP leaves violated.
+            let p = &ws.qp.p;
+            let mut any_elastic = false;
+            for i in 0..m {
+                let lin = ws.c[i] + dot(&ws.normals[i * n..(i + 1) * n], p);
+                ws.linear[i] = lin;
+                let e = gamma.is_some() && (ws.lower[i] - lin > ftol || lin - ws.upper[i] > ftol);
+                ws.elastic[i] = e;
+                any_elastic |= e;
+            }
+            let p_norm = norm_inf(p);
+            let tiny = p_norm <= 1e-14 * (1.0 + norm_inf(&ws.x));
+            if let Some(weight) = gamma.filter(|_| any_elastic && violation > ftol) {
+                // Stationary for f + γ·violation with rows still violated: raise γ, or stop.
+                let scale = 1.0 + weight;
+                let comp = complementarity(ws, m, Some(weight), ftol);
+                if tiny || (stationarity <= tol && comp <= tol * scale) {
+                    if elastic_increases < MAX_ELASTIC_INCREASES {
+                        gamma = Some(10.0 * weight);
+                        elastic_increases += 1;
+                        retry_descent = false;
+                        continue;
+                    }
+                    break 'run Stop::LocallyInfeasible;
+                }
+            }
+            // 3. Merit line search.
+            if elastic_phase && !any_elastic {
+                have_penalties = false;
+            }
+            elastic_phase = any_elastic;
+            for i in 0..m {
+                let target = PENALTY_MARGIN * ws.lambda[i].abs();
+                let mu = &mut ws.penalties[i];
+                *mu = if have_penalties {
+                    target.max(0.5 * (*mu + target))
+                } else {
+                    target
+                };
+                if ws.elastic[i] {
+                    *mu = gamma.unwrap_or(*mu);
+                }
+            }
+            have_penalties = true;
+            let penalty =
+                weighted_violation(&ws.c, &problem.c_lower, &problem.c_upper, &ws.penalties);
+            let linear_penalty = weighted_violation(
+                &ws.linear,
+                &problem.c_lower,
+                &problem.c_upper,
+                &ws.penalties,
+            );
+            let merit = ws.f + penalty;
+            let predicted = -dot(&ws.g, &ws.qp.p) + (penalty - linear_penalty);
+            if !(merit.is_finite() && predicted.is_finite()) {
+                break 'run Stop::NumericalFailure;
+            }
+            if tiny {
+                break 'run Stop::Stalled;
+            }
+            let mut noise = None;
+            if predicted <= 0.0 {
+                if !retry_descent && resets < MAX_HESSIAN_RESETS {
+                    ws.reset_hessian(n, scale0);
+                    resets += 1;
+                    retry_descent = true;
+                    continue;
+                }
+                let level = 1e3 * f64::EPSILON * (ws.f.abs() + penalty.abs() + 1.0);
+                if -predicted <= level && noise_steps < MAX_NOISE_STEPS {
+                    noise = Some(level);
+                } else if -predicted <= level {
+                    break 'run Stop::Stalled;
+                } else {
+                    break 'run Stop::NoDescent;
+                }
+            }
+            // x + p is in the box (snapped above), so is every x + αp, α ∈ [0, 1].
+            let mut alpha = 1.0_f64;
+            let backtracks = if noise.is_some() { 0 } else { MAX_BACKTRACKS };
+            let mut accepted = false;
+            for _ in 0..=backtracks {
+                if let Some(s) = budget.stop(eval.evaluations) {
+                    break 'run s;
+                }
+                for j in 0..n {
+                    let t = ws.x[j] + alpha * ws.qp.p[j];
+                    ws.trial[j] = t.clamp(problem.x_lower[j], problem.x_upper[j]);
+                }
+                let Some((f, c)) = eval.values(&ws.trial) else {
+                    alpha *= 0.5;
+                    continue;
+                };
+                let trial_merit =
+                    f + weighted_violation(c, &problem.c_lower, &problem.c_upper, &ws.penalties);
+                let threshold = match noise {
+                    Some(level) => merit + level,
+                    None => merit - ARMIJO * alpha * predicted,
+                };
+                if !(trial_merit <= threshold) {
+                    alpha *= 0.5;
+                    continue;
+                }
+                ws.linear.copy_from_slice(c); // the trial's c, kept below
+                if let Some(s) = budget.stop(eval.evaluations) {
+                    break 'run s;
+                }
+                let Some((g, jv)) = eval.derivatives(&ws.trial) else {
+                    alpha *= 0.5;
+                    continue;
+                };
+                // 4. Accept: y = ∇L(x⁺, λ) − ∇L(x, λ) with this step's multipliers.
+                for j in 0..n {
+                    ws.s[j] = ws.trial[j] - ws.x[j];
+                }
+                let mut grad_old = std::mem::take(&mut ws.grad_l);
+                ws.lagrangian_gradient(n, m, &mut grad_old);
+                ws.g.copy_from_slice(g);
+                ws.store_jacobian(n, m, jv);
+                let mut y = std::mem::take(&mut ws.y);
+                ws.lagrangian_gradient(n, m, &mut y);
+                for (yj, o) in y.iter_mut().zip(&grad_old) {
+                    *yj -= o;
+                }
+                ws.y = y;
+                ws.grad_l = grad_old;
+                ws.f = f;
+                ws.c.copy_from_slice(&ws.linear);
+                std::mem::swap(&mut ws.x, &mut ws.trial);
+                accepted = true;
+                break;
+            }
+            if !accepted {
+                break 'run if noise.is_some() {
+                    Stop::Stalled
+                } else {
+                    Stop::LineSearchFailure
+                };
+            }
+            noise_steps = if noise.is_some() { noise_steps + 1 } else { 0 };
+            iterations += 1;
+            if !ws.bfgs_update(n) {
+                if resets >= MAX_HESSIAN_RESETS {
+                    break 'run Stop::NumericalFailure;
+                }
+                resets += 1;
+                ws.reset_hessian(n, scale0);
+            }
+            retry_descent = false;
+        }
+    };
+    let infeasible_point = super::bound_violation(&ws.c, &problem.c_lower, &problem.c_upper)
+        .is_nan_or_above(settings.constraint_tolerance);
+    let status = match stop {
+        Stop::UndefinedStart => SolveStatus::Failed(
+            "sqp: the objective, constraints or derivatives are not finite at the start point"
+                .into(),
+        ),
+        s => s.status(elastic_increases, infeasible_point),
+    };
+    if settings.verbose {
+        eprintln!(
+            "sqp: {} after {iterations} iterations, {} evaluations, f = {:.10e}",
+            stop.as_str(),
+            eval.evaluations,
+            ws.f
+        );
+    }
+    Ok(BackendResult {
+        status,
+        backend_status: stop.as_str().to_string(),
+        x: ws.x.clone(),
+        constraint_multipliers: have_multipliers.then(|| ws.lambda[..m].to_vec()),
+        bound_multipliers: have_multipliers.then(|| ws.lambda[m..].to_vec()),
+        iterations,
+        evaluations: eval.evaluations,
+    })
+}
+
+trait NanOrAbove {
+    fn is_nan_or_above(self, t: f64) -> bool;
+}
+
+impl NanOrAbove for f64 {
+    fn is_nan_or_above(self, t: f64) -> bool {
+        self.is_nan() || self > t
+    }
+}
+
+/// Complementarity max |λ_i|·|v_i − bound_i| at x (rows and variables). With an elastic weight:
+/// against the relaxed bounds (a row violated by more than `ftol` has its bound moved to its
+/// value), plus the elastic products (violation)·|γ − |λ_i||.
+fn complementarity(ws: &Workspace, m: usize, weight: Option<f64>, ftol: f64) -> f64 {
+    let mut worst = 0.0_f64;
+    let rows = ws.lambda.len();
+    for i in 0..rows {
+        let v = if i < m { ws.c[i] } else { ws.x[i - m] };
+        let (mut l, mut u) = (ws.lower[i], ws.upper[i]);
+        // Force w = −λ: w > 0 at a lower bound.
+        let w = -ws.lambda[i];
+        if let Some(g) = weight.filter(|_| i < m) {
+            if l - v > ftol {
+                worst = worst.max((l - v) * (g - w).abs());
+                l = v;
+            } else if v - u > ftol {
+                worst = worst.max((v - u) * (g + w).abs());
+                u = v;
+            }
+        }
+        if w > 0.0 && l.is_finite() {
+            worst = worst.max(w * (v - l).abs());
+        } else if w < 0.0 && u.is_finite() {
+            worst = worst.max(-w * (u - v).abs());
+        } else if w != 0.0 {
+            worst = f64::INFINITY;
+        }
+    }
+    worst
+}
