@@ -473,3 +473,487 @@ fn searches_beyond_the_cap_get_503_and_light_endpoints_still_answer() {
         assert_eq!(a.status, StatusCode::OK);
     });
 }
+
+/// A request carrying a page's sequence ticket.
+async fn post_ticket(app: &Router, path: &str, body: &Value, client: &str, seq: u64) -> Answer {
+    let req = Request::builder()
+        .method(Method::POST)
+        .uri(path)
+        .header(header::CONTENT_TYPE, "application/json")
+        .header("x-dynlift-client", client)
+        .header("x-dynlift-seq", seq.to_string())
+        .body(Body::from(serde_json::to_vec(body).unwrap()))
+        .unwrap();
+    let res = app.clone().oneshot(req).await.unwrap();
+    let status = res.status();
+    let headers = res.headers().clone();
+    let body = to_bytes(res.into_body(), usize::MAX)
+        .await
+        .unwrap()
+        .to_vec();
+    Answer {
+        status,
+        headers,
+        body,
+    }
+}
+
+#[test]
+fn motion_endpoint_samples_the_prediction_as_the_library_does() {
+    use dynlift::lifting::formulation::{problem_for_task, STRENGTH_JOINTS};
+    use dynlift::lifting::predict::time_series;
+    use dynlift::lifting::Goal;
+    rt().block_on(async {
+        let app = app();
+        let task = capped(example_task());
+        let p = post(
+            &app,
+            "/api/percentile",
+            &json!({ "task": task, "per_joint": false }),
+        )
+        .await;
+        assert_eq!(p.status, StatusCode::OK);
+        let pred = &p.json()["prediction"];
+        let z = pred["z"].as_f64().unwrap();
+        let x: Vec<f64> = serde_json::from_value(pred["x"].clone()).unwrap();
+        let a = post(
+            &app,
+            "/api/motion",
+            &json!({ "task": task, "z": z, "x": x }),
+        )
+        .await;
+        assert_eq!(
+            a.status,
+            StatusCode::OK,
+            "{}",
+            String::from_utf8_lossy(&a.body)
+        );
+        assert_security_headers(&a);
+        let m = a.json();
+        // The library's own sampling of the same motion.
+        let problem = problem_for_task(&task, Goal::Effort { z }).unwrap();
+        let n = (problem.n_points() - 1) * 4 + 1;
+        let static_db = dynlift::strength::StrengthDb::builtin("static-male").ok();
+        let s = time_series(&problem, &x, n, static_db.as_ref()).unwrap();
+        let t: Vec<f64> = serde_json::from_value(m["t"].clone()).unwrap();
+        assert_eq!(t, s.t);
+        assert_eq!(m["body"].as_array().unwrap().len(), n);
+        assert_eq!(m["grf_n"].as_array().unwrap().len(), n);
+        assert_eq!(m["zmp_m"].as_array().unwrap().len(), n);
+        let joints = m["joints"].as_array().unwrap();
+        assert_eq!(joints.len(), 6);
+        for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
+            assert_eq!(joints[k]["joint"], dof.name());
+            let tau: Vec<f64> = serde_json::from_value(joints[k]["torque_n_m"].clone()).unwrap();
+            let want: Vec<f64> = s.tau.iter().map(|q| q[dof.index()]).collect();
+            assert_eq!(tau, want, "{} torque", dof.name());
+            let upper: Vec<f64> = serde_json::from_value(joints[k]["upper_n_m"].clone()).unwrap();
+            assert_eq!(
+                upper,
+                s.dynamic_limits.iter().map(|l| l[k].1).collect::<Vec<_>>()
+            );
+        }
+        // The hands start and end where the task puts them.
+        let hand = |i: usize| -> [f64; 2] {
+            serde_json::from_value(m["body"][i]["hand"].clone()).unwrap()
+        };
+        let h0 = hand(0);
+        let h1 = hand(n - 1);
+        assert!((h0[0] - task.lift.hand_start.z_m).abs() < 1e-3, "{h0:?}");
+        assert!((h0[1] - task.lift.hand_start.y_m).abs() < 1e-3, "{h0:?}");
+        assert!((h1[0] - task.lift.hand_end.z_m).abs() < 1e-3, "{h1:?}");
+        assert!((h1[1] - task.lift.hand_end.y_m).abs() < 1e-3, "{h1:?}");
+        // A wrong-length or non-finite x is refused, naming it.
+        let a = post(
+            &app,
+            "/api/motion",
+            &json!({ "task": task, "z": z, "x": [1.0, 2.0] }),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY);
+        assert!(a.error().contains("x: 2 values"), "{}", a.error());
+        let a = post(
+            &app,
+            "/api/motion",
+            &json!({ "task": task, "z": 7.0, "x": x }),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY);
+        assert!(a.error().contains("z"), "{}", a.error());
+    });
+}
+
+#[test]
+fn task_toml_download_reads_back_as_the_same_task() {
+    rt().block_on(async {
+        let app = app();
+        let mut task = example_task();
+        task.name = "my lift/../x".into();
+        // A name that would leave a directory is refused as the CLI refuses it.
+        let a = post(&app, "/api/task-toml", &json!({ "task": task })).await;
+        assert_eq!(
+            a.status,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "{}",
+            String::from_utf8_lossy(&a.body)
+        );
+        assert!(a.error().contains("name"), "{}", a.error());
+        task.name = "my lift".into();
+        let a = post(&app, "/api/task-toml", &json!({ "task": task })).await;
+        assert_eq!(
+            a.status,
+            StatusCode::OK,
+            "{}",
+            String::from_utf8_lossy(&a.body)
+        );
+        assert_security_headers(&a);
+        assert_eq!(
+            a.headers[header::CONTENT_DISPOSITION],
+            "attachment; filename=\"my_lift.toml\""
+        );
+        let text = String::from_utf8(a.body.clone()).unwrap();
+        let back = Task::from_toml_str(&text, "download").unwrap();
+        let mut want = task.clone();
+        want.base_dir = None;
+        assert_eq!(back, want);
+    });
+}
+
+#[test]
+fn report_download_is_the_html_report_of_the_task() {
+    rt().block_on(async {
+        let app = app();
+        let task = capped(example_task());
+        let a = post(&app, "/api/report", &json!({ "task": task })).await;
+        assert_eq!(
+            a.status,
+            StatusCode::OK,
+            "{}",
+            String::from_utf8_lossy(&a.body)
+        );
+        assert_security_headers(&a);
+        assert!(a.headers[header::CONTENT_TYPE]
+            .to_str()
+            .unwrap()
+            .starts_with("text/html"));
+        assert_eq!(
+            a.headers[header::CONTENT_DISPOSITION],
+            format!("attachment; filename=\"{}-report.html\"", task.name)
+        );
+        let html = String::from_utf8(a.body.clone()).unwrap();
+        assert!(
+            html.starts_with("<!doctype html>") || html.starts_with("<!DOCTYPE html>"),
+            "{}",
+            &html[..100]
+        );
+        // The report's z is the library's percentile search's (the default method).
+        let r = api::percentile(&api::PercentileRequest::new(task.clone())).unwrap();
+        let z = r.z.unwrap();
+        let shown = format!("data-z=\"{z:.4}\"");
+        assert!(html.contains(&shown), "the report does not carry {shown}");
+    });
+}
+
+fn fixture(name: &str) -> Vec<u8> {
+    std::fs::read(Path::new("tests/fixtures/markers").join(name)).unwrap()
+}
+
+async fn upload(app: &Router, query: &str, body: Vec<u8>) -> Answer {
+    call(app, Method::POST, &format!("/api/analyze?{query}"), body).await
+}
+
+#[test]
+fn analyze_endpoint_answers_what_dynlift_analyze_prints_for_every_format() {
+    let bin = env!("CARGO_BIN_EXE_dynlift");
+    rt().block_on(async {
+        let app = app();
+        for (file, format) in [
+            ("lift.c3d", "c3d"),
+            ("lift.trc", "trc"),
+            ("lift_motive.csv", "motive-csv"),
+        ] {
+            let a = upload(
+                &app,
+                &format!("format={format}&name={file}&mass_kg=75&box_weight_n=100"),
+                fixture(file),
+            )
+            .await;
+            assert_eq!(
+                a.status,
+                StatusCode::OK,
+                "{file}: {}",
+                String::from_utf8_lossy(&a.body)
+            );
+            assert_security_headers(&a);
+            let served = a.json();
+            let out = std::process::Command::new(bin)
+                .args(["analyze", &format!("tests/fixtures/markers/{file}")])
+                .args(["--mass", "75", "--box-weight", "100", "--json"])
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            // The CLI names the file by its path, the server by its name.
+            let cli_text = String::from_utf8(out.stdout).unwrap();
+            let mut cli: Value =
+                serde_json::from_str(&cli_text.replace("tests/fixtures/markers/", "")).unwrap();
+            assert_eq!(served["source"], file);
+            assert_eq!(served["repetitions"].as_array().unwrap().len(), 1);
+            assert_eq!(served, cli, "{file}: the server and the CLI differ");
+        }
+    });
+}
+
+#[test]
+fn bad_uploads_get_4xx_naming_what_is_wrong() {
+    rt().block_on(async {
+        let app = router(ServeConfig {
+            max_upload_bytes: 64 * 1024,
+            ..ServeConfig::default()
+        });
+        let trc = fixture("lift.trc");
+        let q = "format=trc&mass_kg=75&box_weight_n=100";
+        for (query, body, status, says) in [
+            (
+                "mass_kg=75&box_weight_n=100",
+                trc.clone(),
+                422,
+                "format: missing",
+            ),
+            (
+                "format=xyz&mass_kg=75&box_weight_n=100",
+                trc.clone(),
+                422,
+                "format",
+            ),
+            (
+                "format=trc&box_weight_n=100",
+                trc.clone(),
+                422,
+                "mass_kg: missing",
+            ),
+            (
+                "format=trc&mass_kg=10&box_weight_n=100",
+                trc.clone(),
+                422,
+                "mass_kg",
+            ),
+            (
+                "format=trc&mass_kg=abc&box_weight_n=100",
+                trc.clone(),
+                422,
+                "mass_kg",
+            ),
+            (
+                "format=trc&mass_kg=75&box_weight_n=-5",
+                trc.clone(),
+                422,
+                "box_weight_n",
+            ),
+            (
+                &format!("{q}&strength=/etc/passwd"),
+                trc.clone(),
+                422,
+                "not a built-in",
+            ),
+            (
+                &format!("{q}&path=/etc/passwd"),
+                trc.clone(),
+                422,
+                "unknown option",
+            ),
+            (&format!("{q}&stature_m=%ZZ"), trc.clone(), 422, "%-escape"),
+            (q, vec![], 422, "empty"),
+            (q, b"not a trc file at all\n1\t2\n".to_vec(), 422, ""),
+            (
+                "format=c3d&mass_kg=75&box_weight_n=100",
+                trc[..500].to_vec(),
+                422,
+                "",
+            ),
+            (q, vec![b'x'; 100 * 1024], 413, "65536 bytes"),
+        ] {
+            let a = upload(&app, query, body).await;
+            assert_eq!(
+                a.status.as_u16(),
+                status,
+                "{query}: {}",
+                String::from_utf8_lossy(&a.body)
+            );
+            assert!(a.error().contains(says), "{query}: {}", a.error());
+            assert_security_headers(&a);
+        }
+        // The default upload limit is 32 MiB; the JSON endpoints keep their own 256 KiB.
+        let a = upload(&app_default(), q, vec![b' '; 33 * 1024 * 1024]).await;
+        assert_eq!(a.status, StatusCode::PAYLOAD_TOO_LARGE);
+    });
+}
+
+#[test]
+fn a_superseded_request_is_refused_before_its_search_and_the_latest_is_answered() {
+    rt().block_on(async {
+        let app = app();
+        let task = capped(example_task());
+        let body = json!({ "task": task, "per_joint": false });
+        let a = post_ticket(&app, "/api/percentile", &body, "page-a", 5).await;
+        assert_eq!(a.status, StatusCode::OK);
+        assert_eq!(a.headers["x-dynlift-cache"], "miss");
+        // An older request of the same page: refused, nothing computed.
+        let mut older = task.clone();
+        older.box_.weight_n += 10.0;
+        let stale = json!({ "task": older, "per_joint": false });
+        let a = post_ticket(&app, "/api/percentile", &stale, "page-a", 4).await;
+        assert_eq!(a.status, StatusCode::CONFLICT);
+        assert!(a.error().starts_with("superseded"), "{}", a.error());
+        // It was not computed: asked again without a ticket, it is a cache miss.
+        let a = post(&app, "/api/percentile", &stale).await;
+        assert_eq!(a.status, StatusCode::OK);
+        assert_eq!(a.headers["x-dynlift-cache"], "miss");
+        // The same number (the page's other questions for the same inputs) is answered, and
+        // another page is independent.
+        let a = post_ticket(&app, "/api/niosh", &json!({ "task": task }), "page-a", 5).await;
+        assert_eq!(a.status, StatusCode::OK);
+        let a = post_ticket(&app, "/api/percentile", &stale, "page-b", 1).await;
+        assert_eq!(a.status, StatusCode::OK);
+        assert_eq!(a.headers["x-dynlift-cache"], "hit");
+    });
+}
+
+/// A small deterministic generator for the fuzzed bodies.
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> u64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        self.0 >> 33
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+}
+
+#[test]
+fn fuzzed_bodies_get_an_answer_with_a_message_never_a_server_error() {
+    let task = serde_json::to_value(example_task()).unwrap();
+    let x = vec![0.0; 18];
+    let bodies = [
+        (
+            "/api/percentile",
+            json!({ "task": task, "per_joint": false }),
+        ),
+        ("/api/capable", json!({ "task": task })),
+        ("/api/max-weight", json!({ "task": task, "z": 0.0 })),
+        ("/api/predict", json!({ "task": task, "z": 0.0 })),
+        ("/api/niosh", json!({ "task": task, "coupling": "good" })),
+        ("/api/model", json!({ "subject": task["subject"] })),
+        ("/api/motion", json!({ "task": task, "z": 0.0, "x": x })),
+        ("/api/task-toml", json!({ "task": task })),
+        ("/api/report", json!({ "task": task })),
+    ];
+    let junk: &[&[u8]] = &[
+        b"\"",
+        b"{",
+        b"}",
+        b"[",
+        b"]",
+        b",",
+        b":",
+        b"-1e999",
+        b"1e400",
+        b"null",
+        b"\\u0000",
+        b"\xff",
+        b"\"\\ud800\"",
+        b"NaN",
+        b"99999999999999999999",
+    ];
+    rt().block_on(async {
+        // No solve slot: a body that parses and checks gets 503 instead of a search, so the
+        // fuzz stays fast; the light endpoints run in full.
+        let app = router(ServeConfig {
+            max_concurrent_solves: 0,
+            ..ServeConfig::default()
+        });
+        let mut rng = Lcg(16);
+        for (path, body) in &bodies {
+            let text = serde_json::to_vec(body).unwrap();
+            for _ in 0..60 {
+                let mut b = text.clone();
+                match rng.below(4) {
+                    0 => b.truncate(rng.below(b.len())),
+                    1 => {
+                        let i = rng.below(b.len());
+                        b[i] = rng.below(256) as u8;
+                    }
+                    2 => {
+                        let i = rng.below(b.len());
+                        let j = junk[rng.below(junk.len())];
+                        b.splice(i..i, j.iter().copied());
+                    }
+                    _ => {
+                        // A number replaced by an extreme one.
+                        let s = String::from_utf8_lossy(&b).into_owned();
+                        let nums: Vec<usize> = s
+                            .match_indices(|c: char| c.is_ascii_digit())
+                            .map(|(i, _)| i)
+                            .collect();
+                        if let Some(&i) = nums.get(rng.below(nums.len().max(1))) {
+                            let v = ["1e308", "-1e308", "0", "-0.0", "1e-320", "12345678"]
+                                [rng.below(6)];
+                            b.splice(i..i + 1, v.bytes());
+                        }
+                    }
+                }
+                let a = call(&app, Method::POST, path, b.clone()).await;
+                let s = a.status.as_u16();
+                assert!(
+                    s == 200 || s == 400 || s == 422 || s == 503,
+                    "{path}: {s} for {}: {}",
+                    String::from_utf8_lossy(&b),
+                    String::from_utf8_lossy(&a.body)
+                );
+                if s != 200 {
+                    assert!(!a.error().is_empty(), "{path}: empty message");
+                }
+            }
+        }
+        // Random bytes as a trial, in every format.
+        let app = self::app();
+        for format in ["c3d", "trc", "motive-csv"] {
+            for k in 0..20 {
+                let n = 1 + rng.below(4000);
+                let mut b: Vec<u8> = (0..n).map(|_| rng.below(256) as u8).collect();
+                if k % 2 == 0 {
+                    // Start like a real file, then garbage.
+                    let real = fixture(match format {
+                        "c3d" => "lift.c3d",
+                        "trc" => "lift.trc",
+                        _ => "lift_motive.csv",
+                    });
+                    let cut = rng.below(real.len());
+                    b = [&real[..cut], &b[..]].concat();
+                }
+                let a = upload(
+                    &app,
+                    &format!("format={format}&mass_kg=75&box_weight_n=100"),
+                    b,
+                )
+                .await;
+                let s = a.status.as_u16();
+                assert!(
+                    s == 200 || s == 422,
+                    "{format}: {s}: {}",
+                    String::from_utf8_lossy(&a.body)
+                );
+                if s == 422 {
+                    assert!(!a.error().is_empty());
+                }
+            }
+        }
+    });
+}

@@ -1,16 +1,24 @@
 // dynlift serve: the page. Plain JS, no libraries. It uses only the JSON API (/api/…).
-// Every answer is tagged with the inputs it was computed for and shown only while those are
-// the inputs on screen; a change aborts the previous request.
+// Real time: every change of the inputs gets a new sequence number; every request carries it
+// (x-dynlift-seq, with this page's x-dynlift-client id), so the server refuses a superseded one
+// before its search starts (409), and the page aborts the previous requests and shows an
+// answer only while its sequence number and inputs are still those on screen.
 "use strict";
 
 (function () {
   const $ = (id) => document.getElementById(id);
-  const FIELDS = ["stature", "mass", "sex", "weight", "duration", "sz", "sy", "ez", "ey"];
-  const BOX_DEPTH_M = 0.3; // the task's default box.depth_m
-  const BOX_HEIGHT_M = 0.25; // the task's default box.height_m (hands under the box)
-  const DEBOUNCE_MS = 250;
-  const RETRY_MS = 400; // after a 503 (all solve slots busy)
-  const MAX_RETRIES = 30;
+  const FIELDS = ["stature", "mass", "sex", "age", "database", "weight", "depth", "height",
+    "duration", "sz", "sy", "ez", "ey", "frequency", "work_duration", "coupling",
+    "mw_percentile", "all_populations"];
+  const NUMBERS = {
+    stature: "stature", mass: "mass", weight: "box weight", depth: "box depth",
+    height: "box height", duration: "duration", sz: "start z", sy: "start y", ez: "end z",
+    ey: "end y", frequency: "NIOSH frequency", mw_percentile: "percentile for the heaviest box",
+  };
+  const DEBOUNCE_MS = 150;
+  const RETRY_MS = 150; // after a 503 (every solve slot busy), while still current
+  const MAX_RETRIES = 200;
+  const OUTPUTS = ["answer", "bracket", "limiting", "capable", "joints", "niosh", "max-weight"];
 
   // Side view: world metres (z forward of the ankle, y up) to SVG pixels.
   const PX_PER_M = 200;
@@ -20,64 +28,105 @@
   const py = (y) => (Y1 - y) * PX_PER_M;
   const SVG_NS = "http://www.w3.org/2000/svg";
 
-  let timer = null;
-  let controller = null;
+  const state = {
+    client: "p" + Math.random().toString(36).slice(2, 12) + Date.now().toString(36),
+    seq: 0,
+    timer: null,
+    controller: null,
+    answers: null, // the answers of the inputs on screen, for the JSON download
+  };
 
   function num(id) {
-    const el = $(id);
-    const v = el.valueAsNumber;
+    const v = $(id).valueAsNumber;
     return Number.isFinite(v) ? v : NaN;
   }
 
   // The task on screen, as the API's Task JSON (docs/TASK_FORMAT.md), or an error message.
   function screenTask() {
-    const labels = {
-      stature: "stature", mass: "mass", weight: "box weight", duration: "duration",
-      sz: "start z", sy: "start y", ez: "end z", ey: "end y",
-    };
-    for (const id of Object.keys(labels)) {
-      if (!Number.isFinite(num(id))) return { error: "enter a number for " + labels[id] };
+    for (const id of Object.keys(NUMBERS)) {
+      if (!Number.isFinite(num(id))) return { error: "enter a number for " + NUMBERS[id] };
     }
-    return {
-      task: {
-        name: "page",
-        subject: { stature_m: num("stature"), mass_kg: num("mass"), sex: $("sex").value },
-        box: { weight_n: num("weight"), depth_m: BOX_DEPTH_M, height_m: BOX_HEIGHT_M },
-        lift: {
-          duration_s: num("duration"),
-          hand_start: { z_m: num("sz"), y_m: num("sy") },
-          hand_end: { z_m: num("ez"), y_m: num("ey") },
-        },
+    const subject = { stature_m: num("stature"), mass_kg: num("mass"), sex: $("sex").value };
+    if ($("age").value !== "") subject.age_years = Number($("age").value);
+    const task = {
+      name: "page",
+      subject,
+      box: { weight_n: num("weight"), depth_m: num("depth"), height_m: num("height") },
+      lift: {
+        duration_s: num("duration"),
+        hand_start: { z_m: num("sz"), y_m: num("sy") },
+        hand_end: { z_m: num("ez"), y_m: num("ey") },
+      },
+      niosh: {
+        frequency_lifts_per_min: num("frequency"),
+        work_duration: $("work_duration").value,
+        coupling: $("coupling").value,
+        asymmetry_deg: 0,
       },
     };
+    if ($("database").value !== "") task.strength = { database: $("database").value };
+    const p = num("mw_percentile");
+    if (!(p >= 1 && p <= 99)) return { error: "the percentile for the heaviest box is 1–99" };
+    return { task, mwPercentile: p, all: $("all_populations").checked };
   }
 
-  const keyOf = (task) => JSON.stringify(task);
-  function currentKey() {
-    const t = screenTask();
-    return t.task ? keyOf(t.task) : null;
+  // Everything the answers depend on.
+  function keyOf(t) {
+    return t.task ? JSON.stringify({ task: t.task, mw: t.mwPercentile, all: t.all }) : null;
+  }
+  const currentKey = () => keyOf(screenTask());
+
+  // z of a percentile (%), Acklam's rational approximation (relative error < 1.2e-9).
+  function zOfPercentile(pct) {
+    const p = pct / 100;
+    const a = [-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02,
+      1.383577518672690e+02, -3.066479806614716e+01, 2.506628277459239e+00];
+    const b = [-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
+      6.680131188771972e+01, -1.328068155288572e+01];
+    const c = [-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
+      -2.549732539343734e+00, 4.374664141464968e+00, 2.938163982698783e+00];
+    const d = [7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
+      3.754408661907416e+00];
+    const lo = 0.02425;
+    if (p < lo) {
+      const q = Math.sqrt(-2 * Math.log(p));
+      return (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
+        ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+    }
+    if (p > 1 - lo) return -zOfPercentile(100 - pct);
+    const q = p - 0.5;
+    const r = q * q;
+    return (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
+      (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
   }
 
-  // ---- figure -------------------------------------------------------------------------
+  // ---- drawing helpers ------------------------------------------------------------------
   function el(name, attrs, parent) {
     const e = document.createElementNS(SVG_NS, name);
     for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
     if (parent) parent.appendChild(e);
     return e;
   }
+  function html(tag, text, parent, cls) {
+    const e = document.createElement(tag);
+    if (text !== undefined && text !== null) e.textContent = text;
+    if (cls) e.className = cls;
+    if (parent) parent.appendChild(e);
+    return e;
+  }
+  const fmt = (x, d) => (x === null || x === undefined || !Number.isFinite(Number(x)) ? "–" : Number(x).toFixed(d));
+  const words = (s) => String(s).replace(/_/g, " ");
 
   function drawGrid() {
     const g = $("grid");
     g.textContent = "";
     for (let y = 0; y <= 2.2; y += 0.5) {
       el("line", { x1: 0, x2: 440, y1: py(y), y2: py(y), class: y === 0 ? "floor" : "gridline" }, g);
-      const t = el("text", { x: 2, y: py(y) - 2, class: "gridlabel" }, g);
-      t.textContent = y.toFixed(1) + " m";
+      el("text", { x: 2, y: py(y) - 2, class: "gridlabel" }, g).textContent = y.toFixed(1) + " m";
     }
     for (let z = -0.5; z <= 1.5; z += 0.5) {
       el("line", { x1: px(z), x2: px(z), y1: py(0), y2: py(0) + 6, class: "gridline" }, g);
-      const t = el("text", { x: px(z) + 2, y: py(0) + 16, class: "gridlabel" }, g);
-      t.textContent = "z " + z.toFixed(1);
+      el("text", { x: px(z) + 2, y: py(0) + 16, class: "gridlabel" }, g).textContent = "z " + z.toFixed(1);
     }
   }
 
@@ -96,30 +145,35 @@
     el("circle", { class: "head", cx: px(0), cy: py(0.935 * h), r: 0.065 * h * PX_PER_M }, g);
   }
 
+  function boxSize() {
+    const d = num("depth");
+    const h = num("height");
+    return [Number.isFinite(d) ? d : 0.3, Number.isFinite(h) ? h : 0.25];
+  }
+
   function placeBox(id, z, y) {
-    const g = $(id);
-    const [rect, dot, label] = g.children;
-    rect.setAttribute("x", px(z - BOX_DEPTH_M / 2));
-    rect.setAttribute("y", py(y + BOX_HEIGHT_M));
-    rect.setAttribute("width", BOX_DEPTH_M * PX_PER_M);
-    rect.setAttribute("height", BOX_HEIGHT_M * PX_PER_M);
+    const [depth, height] = boxSize();
+    const [rect, dot, label] = $(id).children;
+    rect.setAttribute("x", px(z - depth / 2));
+    rect.setAttribute("y", py(y + height));
+    rect.setAttribute("width", Math.max(depth * PX_PER_M, 2));
+    rect.setAttribute("height", Math.max(height * PX_PER_M, 2));
     dot.setAttribute("cx", px(z));
     dot.setAttribute("cy", py(y));
-    label.setAttribute("x", px(z - BOX_DEPTH_M / 2) + 3);
-    label.setAttribute("y", py(y + BOX_HEIGHT_M) + 13);
+    label.setAttribute("x", px(z - depth / 2) + 3);
+    label.setAttribute("y", py(y + height) + 13);
   }
 
   function drawBoxes() {
     const [sz, sy, ez, ey] = ["sz", "sy", "ez", "ey"].map(num);
-    if ([sz, sy, ez, ey].every(Number.isFinite)) {
-      placeBox("box-start", sz, sy);
-      placeBox("box-end", ez, ey);
-      const path = $("path");
-      path.setAttribute("x1", px(sz));
-      path.setAttribute("y1", py(sy));
-      path.setAttribute("x2", px(ez));
-      path.setAttribute("y2", py(ey));
-    }
+    if (![sz, sy, ez, ey].every(Number.isFinite)) return;
+    placeBox("box-start", sz, sy);
+    placeBox("box-end", ez, ey);
+    const path = $("path");
+    path.setAttribute("x1", px(sz));
+    path.setAttribute("y1", py(sy));
+    path.setAttribute("x2", px(ez));
+    path.setAttribute("y2", py(ey));
   }
 
   const clamp = (v, lo, hi) => Math.min(hi, Math.max(lo, v));
@@ -146,7 +200,9 @@
     g.addEventListener("pointerdown", (ev) => {
       const [z, y] = toWorld(ev);
       offset = [num(which + "z") - z, num(which + "y") - y];
-      g.setPointerCapture(ev.pointerId);
+      if (g.setPointerCapture && ev.pointerId !== undefined) {
+        try { g.setPointerCapture(ev.pointerId); } catch (e) { /* synthetic pointer */ }
+      }
       g.classList.add("dragging");
       ev.preventDefault();
     });
@@ -169,80 +225,156 @@
     });
   }
 
-  // ---- answers ------------------------------------------------------------------------
+  // ---- the API --------------------------------------------------------------------------
   class ApiError extends Error {
     constructor(message, status) {
       super(message);
       this.status = status;
     }
   }
+  class Superseded extends Error {}
 
   const sleep = (ms, signal) => new Promise((resolve, reject) => {
     const t = setTimeout(resolve, ms);
     signal.addEventListener("abort", () => { clearTimeout(t); reject(new DOMException("aborted", "AbortError")); });
   });
 
-  // POST a request; a 503 (every solve slot busy) is retried while the request is current.
-  async function post(path, body, signal) {
+  // POST a JSON request for the inputs of `ctx`; a 503 (every solve slot busy) is retried
+  // while the request is current; a 409 means the server knows of newer inputs.
+  async function post(path, body, ctx) {
+    const headers = { "content-type": "application/json" };
+    if (ctx.seq !== undefined) {
+      headers["x-dynlift-client"] = state.client;
+      headers["x-dynlift-seq"] = String(ctx.seq);
+    }
     for (let attempt = 0; ; attempt++) {
+      if (ctx.seq !== undefined && !isCurrent(ctx)) throw new Superseded("superseded");
       const started = performance.now();
-      const r = await fetch(path, {
-        method: "POST",
-        headers: { "content-type": "application/json" },
-        body: JSON.stringify(body),
-        signal,
-      });
-      const j = await r.json().catch(() => ({ error: r.status + " " + r.statusText }));
+      const r = await fetch(path, { method: "POST", headers, body: JSON.stringify(body), signal: ctx.signal });
       if (r.status === 503 && attempt < MAX_RETRIES) {
-        await sleep(RETRY_MS, signal);
+        await r.text().catch(() => "");
+        await sleep(RETRY_MS, ctx.signal);
         continue;
       }
-      if (!r.ok) throw new ApiError(j.error || r.statusText, r.status);
-      return { json: j, ms: performance.now() - started, cache: r.headers.get("x-dynlift-cache") };
+      if (r.status === 409) throw new Superseded("superseded");
+      if (!r.ok) {
+        const j = await r.json().catch(() => ({ error: r.status + " " + r.statusText }));
+        throw new ApiError(j.error || r.statusText, r.status);
+      }
+      const ms = performance.now() - started;
+      const cache = r.headers.get("x-dynlift-cache");
+      if (ctx.raw) return { blob: await r.blob(), ms, cache, name: r.headers.get("content-disposition") };
+      return { json: await r.json(), ms, cache };
     }
   }
 
-  const fmt = (x, d) => (x === null || x === undefined ? "–" : Number(x).toFixed(d));
+  const isCurrent = (ctx) => ctx.seq === state.seq && ctx.key === currentKey();
 
+  // ---- answers --------------------------------------------------------------------------
   function describePercentile(r) {
     const who = r.population ? r.population.label : "the population";
     const kind = r.status.kind;
-    let s;
     if (kind === "found") {
-      const b = r.bracket ? `; certified bracket ${fmt(r.bracket.z_lo, 3)} to ${fmt(r.bracket.z_hi, 3)}` : "";
-      s = `This lift needs strength percentile ${fmt(r.percentile, 1)} % (z = ${fmt(r.z, 3)}${b}): ` +
+      return `This lift needs strength percentile ${fmt(r.percentile, 1)} % (z = ${fmt(r.z, 3)}): ` +
         `${fmt(r.capable_percent, 1)} % of ${who} are strong enough.`;
-    } else if (kind === "feasible_at_lower_bound") {
-      s = `Possible already at the lowest strength searched (z ≤ ${r.z === null || r.z === undefined ? "−3" : fmt(r.z, 2)}): practically all of ${who} are strong enough.`;
-    } else if (kind === "infeasible_at_upper_bound") {
-      s = `No strength up to the strongest searched (z = 5) makes this lift possible (most violated: ${String(r.status.blocking).replace(/_/g, " ")}).`;
-    } else {
-      s = `The search could not decide: ${r.status.reason || kind}.`;
     }
-    if (r.limiting && r.limiting.length) {
-      const l = r.limiting.map((a) => `${a.direction} (${a.limit} limit) ${fmt(a.start_s, 2)}–${fmt(a.end_s, 2)} s`);
-      s += " Limiting: " + l.join("; ") + ".";
+    if (kind === "feasible_at_lower_bound") {
+      return `Possible already at the lowest strength searched (z ≤ ${r.z === null || r.z === undefined ? "−3" : fmt(r.z, 2)}): practically all of ${who} are strong enough.`;
     }
-    return s;
+    if (kind === "infeasible_at_upper_bound") {
+      return `No strength up to the strongest searched (z = 5) makes this lift possible (most violated: ${words(r.status.blocking)}).`;
+    }
+    return `The search could not decide: ${r.status.reason || kind}.`;
   }
 
-  function describeCapable(r) {
-    const parts = r.populations.map((p) =>
-      `${p.population.sex} ${p.population.age}: ${p.capable_percent === null ? "search failed" : fmt(p.capable_percent, 1) + " %"}`);
-    return "Capable: " + parts.join(", ") + ".";
+  function describeBracket(r) {
+    if (!r.bracket) return r.certainty || "";
+    return `z* lies in [${fmt(r.bracket.z_lo, 3)}, ${fmt(r.bracket.z_hi, 3)}] (tolerance ${fmt(r.bracket.tolerance, 3)}; ` +
+      `${r.method} search, ${r.solves} solves in ${fmt(r.time_s, 2)} s).`;
   }
 
-  function describeNiosh(r) {
+  function table(parent, caption, head, rows) {
+    const t = html("table", null, parent);
+    if (caption) html("caption", caption, t);
+    const tr = html("tr", null, html("thead", null, t));
+    for (const h of head) html("th", h, tr);
+    const tb = html("tbody", null, t);
+    for (const row of rows) {
+      const r = html("tr", null, tb);
+      for (const c of row) html("td", c, r);
+    }
+    return t;
+  }
+
+  function showLimiting(e, r) {
+    const lim = r.limiting || [];
+    if (!lim.length) {
+      html("p", "No strength limit binds in the motion at z*.", e);
+      return;
+    }
+    table(e, "Limiting joints at z* (where a strength limit binds)", ["joint", "direction", "limit", "from, s", "to, s"],
+      lim.map((a) => [a.joint, a.direction, a.limit, fmt(a.start_s, 2), fmt(a.end_s, 2)]));
+  }
+
+  function showCapable(e, r) {
+    const rows = r.populations.map((p) => [
+      `${p.population.sex} ${p.population.age}`,
+      p.capable_percent === null || p.capable_percent === undefined ? "search failed" : fmt(p.capable_percent, 1) + " %",
+      p.z === null || p.z === undefined ? "–" : fmt(p.z, 3),
+      p.used ? p.used.database : "",
+    ]);
+    const t = table(e, "Capable: the share strong enough", ["population", "capable", "z*", "database"], rows);
+    if (r.workforce) html("p", `Workforce: ${fmt(r.workforce.capable_percent, 1)} %`, e);
+    return t;
+  }
+
+  function showJoints(e, r) {
+    const pj = r.per_joint || [];
+    table(e, "Each joint's own required z (the others unlimited)", ["joint", "required z", "percentile"],
+      pj.map((j) => [j.joint, j.z === null || j.z === undefined ? "–" : fmt(j.z, 3),
+        j.z === null || j.z === undefined ? "–" : fmt(100 * normalCdf(j.z), 1) + " %"]));
+  }
+
+  function normalCdf(z) {
+    // Abramowitz & Stegun 7.1.26 on erf, |error| < 1.5e-7: for display only.
+    const x = Math.abs(z) / Math.SQRT2;
+    const t = 1 / (1 + 0.3275911 * x);
+    const y = 1 - (((((1.061405429 * t - 1.453152027) * t) + 1.421413741) * t - 0.284496736) * t + 0.254829592) * t * Math.exp(-x * x);
+    return z >= 0 ? 0.5 * (1 + y) : 0.5 * (1 - y);
+  }
+
+  function showNiosh(e, r) {
     const li = r.lifting_index === null ? "∞" : fmt(r.lifting_index, 2);
-    return `NIOSH (revised equation, ${r.input.frequency_lifts_per_min} lift/min): RWL ${fmt(r.rwl_kg, 1)} kg at the ${r.governing}, lifting index ${li}.`;
+    const p = html("p", `NIOSH (revised equation): RWL ${fmt(r.rwl_kg, 1)} kg at the ${r.governing}, ` +
+      `lifting index ${li} (load ${fmt(r.input.load_kg, 1)} kg, ${fmt(r.input.frequency_lifts_per_min, 1)} lift/min, ` +
+      `${r.input.work_duration}, ${r.input.coupling} coupling).`, e);
+    p.id = "niosh-sentence";
+    p.dataset.rwlKg = String(r.rwl_kg);
+    p.dataset.li = r.lifting_index === null ? "inf" : String(r.lifting_index);
+    const m = ["hm", "vm", "dm", "am", "fm", "cm"];
+    table(e, null, ["end", "RWL, kg", "LI"].concat(m.map((k) => k.toUpperCase())),
+      [["origin", r.origin], ["destination", r.destination]].map(([n, x]) =>
+        [n, fmt(x.rwl_kg, 1), x.lifting_index === null ? "∞" : fmt(x.lifting_index, 2)].concat(m.map((k) => fmt(x[k], 3)))));
   }
 
-  // Show `text` in element `id` only if `key` still describes the inputs on screen.
-  function show(id, key, text) {
-    if (key !== currentKey()) return false;
+  function describeMaxWeight(r, pct, z) {
+    if (r.max_weight_n === null || r.max_weight_n === undefined) {
+      const b = r.blocking_without_box;
+      return `Heaviest box at percentile ${fmt(pct, 0)} (z = ${fmt(z, 3)}): none, not even an empty-handed lift` +
+        (b ? ` (most violated: ${words(b[0])})` : "") + ".";
+    }
+    return `Heaviest box at percentile ${fmt(pct, 0)} (z = ${fmt(z, 3)}): ${fmt(r.max_weight_n, 1)} N (${fmt(r.max_weight_n / 9.81, 1)} kg).`;
+  }
+
+  // Fill output `id` for the inputs of `ctx` only if they are still those on screen.
+  function show(id, ctx, fill) {
+    if (!isCurrent(ctx)) return false;
     const e = $(id);
-    e.textContent = text;
-    e.dataset.for = key;
+    e.textContent = "";
+    if (typeof fill === "string") e.textContent = fill;
+    else fill(e);
+    e.dataset.for = ctx.task;
+    e.dataset.seq = String(ctx.seq);
     return true;
   }
 
@@ -250,54 +382,353 @@
     const s = $("status");
     s.textContent = text;
     s.className = "status " + (cls || "");
+    $("answer-box").classList.toggle("computing", cls === "computing");
   }
 
   function clearAnswers() {
-    for (const id of ["answer", "capable", "niosh"]) {
+    for (const id of OUTPUTS) {
       $(id).textContent = "";
       delete $(id).dataset.for;
+      delete $(id).dataset.seq;
     }
+    state.answers = null;
+    clearMotion();
   }
 
-  async function compute() {
+  async function compute(seq) {
     const t = screenTask();
-    if (controller) controller.abort();
-    controller = new AbortController();
-    const signal = controller.signal;
+    if (state.controller) state.controller.abort();
+    state.controller = new AbortController();
     if (t.error) {
       setStatus(t.error, "error");
       return;
     }
-    const key = keyOf(t.task);
+    const ctx = { seq, key: keyOf(t), task: JSON.stringify(t.task), signal: state.controller.signal };
     $("task-json").textContent = JSON.stringify(t.task, null, 2);
     setStatus("computing…", "computing");
+    const answers = { task: t.task };
+    const times = [];
     const failed = (e) => {
-      if (e.name === "AbortError" || key !== currentKey()) return;
+      if (e.name === "AbortError" || e instanceof Superseded || !isCurrent(ctx)) return;
       setStatus(e.message, "error");
     };
-    post("/api/niosh", { task: t.task }, signal)
-      .then((r) => show("niosh", key, describeNiosh(r.json)))
+    post("/api/niosh", { task: t.task }, ctx)
+      .then((r) => { answers.niosh = r.json; show("niosh", ctx, (e) => showNiosh(e, r.json)); })
       .catch(() => {}); // NIOSH errors repeat the percentile's
     try {
-      const p = await post("/api/percentile", { task: t.task, per_joint: false }, signal);
-      if (!show("answer", key, describePercentile(p.json))) return;
-      setStatus(`percentile in ${fmt(p.ms, 0)} ms${p.cache === "hit" ? " (cached)" : ""}; capable shares computing…`, "computing");
-      const c = await post("/api/capable", { task: t.task, per_joint: false }, signal);
-      if (!show("capable", key, describeCapable(c.json))) return;
-      setStatus(`percentile in ${fmt(p.ms, 0)} ms, capable in ${fmt(c.ms, 0)} ms${c.cache === "hit" ? " (cached)" : ""}`, "");
+      const p = await post("/api/percentile", { task: t.task, per_joint: false }, ctx);
+      times.push(`percentile ${fmt(p.ms, 0)} ms${p.cache === "hit" ? " (cached)" : ""}`);
+      if (!show("answer", ctx, describePercentile(p.json))) return;
+      const a = $("answer");
+      a.dataset.z = p.json.z === null || p.json.z === undefined ? "" : String(p.json.z);
+      a.dataset.percentile = p.json.percentile === null || p.json.percentile === undefined ? "" : String(p.json.percentile);
+      show("bracket", ctx, describeBracket(p.json));
+      show("limiting", ctx, (e) => showLimiting(e, p.json));
+      answers.percentile = p.json;
+      setStatus(times.join(", ") + "; motion, capable shares, joints, heaviest box computing…", "computing");
+      const pred = p.json.prediction;
+      if (pred && pred.x) {
+        post("/api/motion", { task: t.task, z: pred.z, x: pred.x }, ctx)
+          .then((m) => { if (isCurrent(ctx)) showMotion(m.json, pred, ctx); })
+          .catch(failed);
+      }
+      const c = await post("/api/capable", { task: t.task, all: t.all, per_joint: false }, ctx);
+      times.push(`capable ${fmt(c.ms, 0)} ms${c.cache === "hit" ? " (cached)" : ""}`);
+      if (!show("capable", ctx, (e) => showCapable(e, c.json))) return;
+      answers.capable = c.json;
+      const j = await post("/api/percentile", { task: t.task, per_joint: true }, ctx);
+      times.push(`joints ${fmt(j.ms, 0)} ms${j.cache === "hit" ? " (cached)" : ""}`);
+      if (!show("joints", ctx, (e) => showJoints(e, j.json))) return;
+      answers.per_joint = j.json.per_joint;
+      const z = zOfPercentile(t.mwPercentile);
+      const mw = await post("/api/max-weight", { task: t.task, z }, ctx);
+      times.push(`heaviest box ${fmt(mw.ms, 0)} ms${mw.cache === "hit" ? " (cached)" : ""}`);
+      if (!show("max-weight", ctx, describeMaxWeight(mw.json, t.mwPercentile, z))) return;
+      answers.max_weight = mw.json;
+      if (isCurrent(ctx)) {
+        state.answers = answers;
+        setStatus(times.join(", "), "done");
+      }
     } catch (e) {
       failed(e);
     }
   }
 
-  // Every change: redraw at once, hide answers for the old inputs, compute after a pause.
+  // Every change: a new sequence number, redraw at once, hide the answers of the old inputs,
+  // compute after a short pause (only the latest inputs of a drag are sent).
   function changed() {
+    state.seq += 1;
+    const seq = state.seq;
+    if (state.controller) state.controller.abort();
     drawBody();
     drawBoxes();
     clearAnswers();
     setStatus("computing…", "computing");
-    clearTimeout(timer);
-    timer = setTimeout(compute, DEBOUNCE_MS);
+    clearTimeout(state.timer);
+    state.timer = setTimeout(() => compute(seq), DEBOUNCE_MS);
+  }
+
+  // ---- the predicted lift: animation and plots --------------------------------------------
+  const anim = { motion: null, frame: 0, playing: true, last: 0, advanced: 0, raf: 0, active: [] };
+
+  function clearMotion() {
+    anim.motion = null;
+    cancelAnimationFrame(anim.raf);
+    const g = $("anim");
+    g.dataset.frameCount = "0";
+    g.dataset.frame = "0";
+    g.classList.add("hidden");
+    $("anim-time").textContent = "no motion yet";
+    $("torque-plots").textContent = "";
+    $("grf-plots").textContent = "";
+    delete $("torque-plots").dataset.for;
+  }
+
+  const pts = (list) => list.map((p) => px(p[0]) + "," + py(p[1])).join(" ");
+
+  function drawFrame(i) {
+    const m = anim.motion;
+    if (!m) return;
+    const b = m.body[i];
+    $("stick-leg").setAttribute("points", pts([b.ankle, b.knee, b.hip, b.shoulder]));
+    $("stick-foot").setAttribute("points", pts([b.heel, b.mtp, b.toe, b.mtp, b.ankle, b.heel]));
+    $("stick-arm").setAttribute("points", pts([b.shoulder, b.elbow, b.hand]));
+    const dz = b.shoulder[0] - b.hip[0];
+    const dy = b.shoulder[1] - b.hip[1];
+    const len = Math.hypot(dz, dy) || 1;
+    const headR = 0.11 * num("stature") / 1.75;
+    const head = $("stick-head");
+    head.setAttribute("cx", px(b.shoulder[0] + dz / len * headR * 1.5));
+    head.setAttribute("cy", py(b.shoulder[1] + dy / len * headR * 1.5));
+    head.setAttribute("r", headR * PX_PER_M * 0.8);
+    const bx = m.box;
+    const r = $("stick-box");
+    const bottom = b.hand[1] - bx.grip_height_m;
+    r.setAttribute("x", px(b.hand[0] - bx.depth_m / 2));
+    r.setAttribute("y", py(bottom + bx.height_m));
+    r.setAttribute("width", Math.max(bx.depth_m * PX_PER_M, 2));
+    r.setAttribute("height", Math.max(bx.height_m * PX_PER_M, 2));
+    const [gh, gv] = m.grf_n[i];
+    const zmp = m.zmp_m[i];
+    const scale = 0.6 / m.body_weight_n; // 0.6 m per body weight
+    const arrow = $("grf-arrow");
+    arrow.setAttribute("x1", px(zmp));
+    arrow.setAttribute("y1", py(0));
+    arrow.setAttribute("x2", px(zmp + gh * scale));
+    arrow.setAttribute("y2", py(gv * scale));
+    const dot = $("zmp-dot");
+    dot.setAttribute("cx", px(zmp));
+    dot.setAttribute("cy", py(0));
+    dot.setAttribute("r", 4);
+    const g = $("anim");
+    g.dataset.frame = String(i);
+    $("scrub").value = String(i);
+    $("anim-time").textContent = `t = ${fmt(m.t[i], 2)} s, GRF ${fmt(gv, 0)} N, ZMP ${fmt(zmp, 3)} m`;
+    for (const c of document.querySelectorAll(".cursor")) {
+      const x = Number(c.dataset.x0) + (Number(c.dataset.w) * m.t[i]) / m.t[m.t.length - 1];
+      c.setAttribute("x1", x);
+      c.setAttribute("x2", x);
+    }
+  }
+
+  const FRAME_MS = 40;
+  function tick(now) {
+    if (!anim.motion) return;
+    if (anim.playing && now - anim.last >= FRAME_MS) {
+      anim.last = now;
+      const n = anim.motion.t.length;
+      anim.frame = (anim.frame + 1) % n;
+      anim.advanced += 1;
+      $("anim").dataset.framesAdvanced = String(anim.advanced);
+      drawFrame(anim.frame);
+    }
+    anim.raf = requestAnimationFrame(tick);
+  }
+
+  function showMotion(m, pred, ctx) {
+    anim.motion = m;
+    anim.frame = 0;
+    anim.active = pred.active_limits || [];
+    const g = $("anim");
+    g.classList.remove("hidden");
+    g.dataset.frameCount = String(m.t.length);
+    g.dataset.for = ctx.task;
+    g.dataset.playing = anim.playing ? "1" : "0";
+    const f = m.foot_support_m;
+    const fsr = $("fsr");
+    fsr.setAttribute("x1", px(f[0]));
+    fsr.setAttribute("x2", px(f[1]));
+    fsr.setAttribute("y1", py(0));
+    fsr.setAttribute("y2", py(0));
+    $("scrub").max = String(m.t.length - 1);
+    drawPlots(m, ctx);
+    drawFrame(0);
+    cancelAnimationFrame(anim.raf);
+    anim.raf = requestAnimationFrame(tick);
+  }
+
+  // A small time plot: `lines` of {y: [...], cls}, optional shaded spans [t0, t1].
+  function timePlot(parent, title, t, lines, spans, unit) {
+    const W = 260;
+    const H = 130;
+    const L = 44;
+    const R = 8;
+    const T = 18;
+    const B = 22;
+    const svg = el("svg", { viewBox: `0 0 ${W} ${H}`, class: "plot", role: "img", "aria-label": title }, parent);
+    let lo = Infinity;
+    let hi = -Infinity;
+    for (const l of lines) for (const v of l.y) if (Number.isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+    if (!Number.isFinite(lo)) { lo = -1; hi = 1; }
+    if (hi - lo < 1e-9) { hi += 1; lo -= 1; }
+    const pad = 0.06 * (hi - lo);
+    lo -= pad;
+    hi += pad;
+    const t1 = t[t.length - 1] || 1;
+    const X = (s) => L + (W - L - R) * s / t1;
+    const Y = (v) => T + (H - T - B) * (hi - v) / (hi - lo);
+    el("text", { x: L, y: 12, class: "plot-title" }, svg).textContent = title;
+    for (const [a, b] of spans) el("rect", { x: X(a), y: T, width: Math.max(X(b) - X(a), 1), height: H - T - B, class: "span" }, svg);
+    el("rect", { x: L, y: T, width: W - L - R, height: H - T - B, class: "frame" }, svg);
+    if (lo < 0 && hi > 0) el("line", { x1: L, x2: W - R, y1: Y(0), y2: Y(0), class: "zero" }, svg);
+    for (const v of [lo + pad, hi - pad]) el("text", { x: L - 3, y: Y(v) + 3, class: "tick", "text-anchor": "end" }, svg).textContent = fmt(v, Math.abs(v) < 10 ? 2 : 0);
+    el("text", { x: W - R, y: H - 6, class: "tick", "text-anchor": "end" }, svg).textContent = fmt(t1, 2) + " s";
+    el("text", { x: 2, y: T + 8, class: "tick" }, svg).textContent = unit;
+    for (const l of lines) {
+      const p = [];
+      l.y.forEach((v, i) => { if (Number.isFinite(v)) p.push(X(t[i]).toFixed(1) + "," + Y(v).toFixed(1)); });
+      el("polyline", { points: p.join(" "), class: "line " + l.cls }, svg);
+    }
+    el("line", { x1: L, x2: L, y1: T, y2: H - B, class: "cursor", "data-x0": L, "data-w": W - L - R }, svg);
+    return svg;
+  }
+
+  function drawPlots(m, ctx) {
+    const tp = $("torque-plots");
+    tp.textContent = "";
+    tp.dataset.for = ctx.task;
+    for (const j of m.joints) {
+      const lines = [
+        { y: j.lower_n_m, cls: "limit" },
+        { y: j.upper_n_m, cls: "limit" },
+        { y: j.torque_n_m, cls: "torque" },
+      ];
+      if (j.static_lower_n_m) lines.unshift({ y: j.static_lower_n_m, cls: "static" }, { y: j.static_upper_n_m, cls: "static" });
+      const spans = anim.active.filter((a) => a.joint === j.joint).map((a) => [a.start_s, a.end_s]);
+      timePlot(tp, `${j.joint} (+ ${j.positive})`, m.t, lines, spans, "N·m").dataset.joint = j.joint;
+    }
+    const gp = $("grf-plots");
+    gp.textContent = "";
+    timePlot(gp, "ground reaction: vertical (black), horizontal (red)", m.t,
+      [{ y: m.grf_n.map((g) => g[0]), cls: "grf-h" }, { y: m.grf_n.map((g) => g[1]), cls: "torque" }], [], "N");
+    const f = m.foot_support_m;
+    timePlot(gp, "ZMP (black) within the foot support (green)", m.t,
+      [{ y: m.t.map(() => f[0]), cls: "fsr-line" }, { y: m.t.map(() => f[1]), cls: "fsr-line" }, { y: m.zmp_m, cls: "torque" }], [], "m");
+  }
+
+  // ---- downloads ----------------------------------------------------------------------
+  function saveBlob(blob, name) {
+    const a = document.createElement("a");
+    a.href = URL.createObjectURL(blob);
+    a.download = name;
+    document.body.appendChild(a);
+    a.click();
+    setTimeout(() => { URL.revokeObjectURL(a.href); a.remove(); }, 1000);
+  }
+
+  function fileName(disposition, fallback) {
+    const m = /filename="([^"]+)"/.exec(disposition || "");
+    return m ? m[1] : fallback;
+  }
+
+  async function download(path, fallback) {
+    const t = screenTask();
+    const s = $("dl-status");
+    if (t.error) { s.textContent = t.error; return; }
+    s.textContent = `preparing ${fallback}…`;
+    try {
+      const ctl = new AbortController();
+      const r = await post(path, { task: t.task }, { raw: true, signal: ctl.signal });
+      saveBlob(r.blob, fileName(r.name, fallback));
+      s.textContent = `${fileName(r.name, fallback)} (${fmt(r.ms / 1000, 1)} s)`;
+    } catch (e) {
+      s.textContent = e.message;
+    }
+  }
+
+  function downloadJson() {
+    const s = $("dl-status");
+    if (!state.answers) { s.textContent = "the answers for these inputs are not all in yet"; return; }
+    saveBlob(new Blob([JSON.stringify(state.answers, null, 2) + "\n"], { type: "application/json" }), "page-answers.json");
+    s.textContent = "page-answers.json";
+  }
+
+  // ---- a measured trial -------------------------------------------------------------------
+  async function analyseTrial() {
+    const s = $("trial-status");
+    const out = $("trial-result");
+    const file = $("trial-file").files[0];
+    out.textContent = "";
+    if (!file) { s.textContent = "choose a marker file first"; return; }
+    let format = $("trial-format").value;
+    if (!format) {
+      const ext = file.name.toLowerCase().split(".").pop();
+      format = { c3d: "c3d", trc: "trc", csv: "motive-csv" }[ext];
+      if (!format) { s.textContent = `cannot tell the format of ${file.name}; choose it`; return; }
+    }
+    const q = new URLSearchParams({ format, name: file.name, mass_kg: $("trial-mass").value, box_weight_n: $("trial-box").value });
+    if ($("trial-stature").value !== "") q.set("stature_m", $("trial-stature").value);
+    s.textContent = `analysing ${file.name}…`;
+    try {
+      for (let attempt = 0; ; attempt++) {
+        const r = await fetch("/api/analyze?" + q.toString(), { method: "POST", headers: { "content-type": "application/octet-stream" }, body: file });
+        if (r.status === 503 && attempt < 50) { await new Promise((ok) => setTimeout(ok, 300)); continue; }
+        const j = await r.json();
+        if (!r.ok) { s.textContent = j.error || r.statusText; return; }
+        showTrial(out, j);
+        s.textContent = `${j.source}: ${j.frames} frames at ${fmt(j.rate_hz, 0)} Hz; stature ${fmt(j.stature_m, 3)} m (${j.stature_source}); ${j.lifts_found.length} lift(s) found`;
+        return;
+      }
+    } catch (e) {
+      s.textContent = e.message;
+    }
+  }
+
+  function showTrial(out, j) {
+    out.dataset.reps = String(j.repetitions.length);
+    table(out, "Each repetition: the measured lift's required strength", ["rep", "from, s", "to, s", "required z", "percentile", "limiting joint", "interval, s"],
+      j.repetitions.map((r) => [String(r.rep), fmt(r.analysis.start_s, 2), fmt(r.analysis.end_s, 2), fmt(r.analysis.z, 3),
+        fmt(r.analysis.percentile, 1) + " %", r.analysis.limiting_joint,
+        `${fmt(r.analysis.limiting_interval_s[0], 2)}–${fmt(r.analysis.limiting_interval_s[1], 2)}`]));
+    for (const w of j.warnings) html("p", "warning: " + w, out, "warning");
+  }
+
+  // ---- self-test hook (tests/serve_browser.rs): #drag=START_OR_END,DZ,DY moves a box by
+  // pointer events on the figure once the first answer is in.
+  function selfTestDrag() {
+    const m = /#drag=(start|end),(-?[0-9.]+),(-?[0-9.]+)/.exec(location.hash);
+    if (!m) return;
+    const which = m[1];
+    const dz = Number(m[2]);
+    const dy = Number(m[3]);
+    const wait = setInterval(() => {
+      if (!$("capable").dataset.for) return;
+      clearInterval(wait);
+      const g = $("box-" + which);
+      const dot = g.querySelector("circle").getBoundingClientRect();
+      const svg = $("figure").getBoundingClientRect();
+      const scale = svg.width / 440;
+      const x0 = dot.left + dot.width / 2;
+      const y0 = dot.top + dot.height / 2;
+      const ev = (type, x, y) => g.dispatchEvent(new PointerEvent(type, { bubbles: true, clientX: x, clientY: y, pointerId: 1, isPrimary: true }));
+      ev("pointerdown", x0, y0);
+      const steps = 8;
+      for (let k = 1; k <= steps; k++) {
+        ev("pointermove", x0 + dz * PX_PER_M * scale * k / steps, y0 - dy * PX_PER_M * scale * k / steps);
+      }
+      ev("pointerup", x0 + dz * PX_PER_M * scale, y0 - dy * PX_PER_M * scale);
+      document.body.dataset.dragged = which;
+    }, 50);
   }
 
   function init() {
@@ -305,7 +736,24 @@
     for (const id of FIELDS) $(id).addEventListener("input", changed);
     makeDraggable("box-start", "s");
     makeDraggable("box-end", "e");
+    $("play").addEventListener("click", () => {
+      anim.playing = !anim.playing;
+      $("play").textContent = anim.playing ? "pause" : "play";
+      $("anim").dataset.playing = anim.playing ? "1" : "0";
+    });
+    $("scrub").addEventListener("input", () => {
+      anim.playing = false;
+      $("play").textContent = "play";
+      $("anim").dataset.playing = "0";
+      anim.frame = Number($("scrub").value);
+      drawFrame(anim.frame);
+    });
+    $("dl-toml").addEventListener("click", () => download("/api/task-toml", "page.toml"));
+    $("dl-report").addEventListener("click", () => download("/api/report", "page-report.html"));
+    $("dl-json").addEventListener("click", downloadJson);
+    $("trial-go").addEventListener("click", analyseTrial);
     changed();
+    selfTestDrag();
   }
 
   document.addEventListener("DOMContentLoaded", init);
