@@ -455,6 +455,7 @@ fn searches_beyond_the_cap_get_503_and_light_endpoints_still_answer() {
         // No solve slot at all: every search is refused at once, never queued.
         let app = router(ServeConfig {
             max_concurrent_solves: 0,
+            max_concurrent_long_searches: 0,
             ..ServeConfig::default()
         });
         let task = example_task();
@@ -877,6 +878,7 @@ fn fuzzed_bodies_get_an_answer_with_a_message_never_a_server_error() {
         // fuzz stays fast; the light endpoints run in full.
         let app = router(ServeConfig {
             max_concurrent_solves: 0,
+            max_concurrent_long_searches: 0,
             ..ServeConfig::default()
         });
         let mut rng = Lcg(16);
@@ -955,5 +957,40 @@ fn fuzzed_bodies_get_an_answer_with_a_message_never_a_server_error() {
                 }
             }
         }
+    });
+}
+
+#[test]
+fn long_searches_have_their_own_cap_and_never_take_the_quick_questions_slots() {
+    rt().block_on(async {
+        let app = router(ServeConfig {
+            max_concurrent_solves: 1,
+            max_concurrent_long_searches: 0,
+            max_solve_time_s: SOLVE_CAP_S,
+            ..ServeConfig::default()
+        });
+        let task = capped(example_task());
+        for (path, body) in [
+            ("/api/max-weight", json!({ "task": task, "z": 0.0 })),
+            ("/api/report", json!({ "task": task })),
+        ] {
+            let a = post(&app, path, &body).await;
+            assert_eq!(a.status, StatusCode::SERVICE_UNAVAILABLE, "{path}");
+            assert!(a.error().contains("long searches"), "{}", a.error());
+        }
+        let a = upload(
+            &app,
+            "format=trc&mass_kg=75&box_weight_n=100",
+            fixture("lift.trc"),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::SERVICE_UNAVAILABLE);
+        let a = post(
+            &app,
+            "/api/percentile",
+            &json!({ "task": task, "per_joint": false }),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::OK);
     });
 }

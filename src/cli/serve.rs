@@ -15,9 +15,14 @@ pub struct ServeArgs {
     /// Open the page in the default browser (xdg-open / open).
     #[arg(long)]
     open: bool,
-    /// Searches running at once; a request beyond that gets 503 (1–64).
+    /// Searches (percentile, capable, predict) running at once; a request beyond that gets
+    /// 503 (1–64).
     #[arg(long, default_value_t = 2)]
     max_solves: usize,
+    /// Long searches (max-weight, the HTML report, a trial's analysis) running at once,
+    /// beside the others; a request beyond that gets 503 (1–64).
+    #[arg(long, default_value_t = 1)]
+    max_long_searches: usize,
 }
 
 pub fn run(args: ServeArgs) -> anyhow::Result<()> {
@@ -26,6 +31,17 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
             "--max-solves",
             "max_solves",
             format!("{} is outside the allowed range 1–64", args.max_solves),
+        )
+        .into());
+    }
+    if !(1..=64).contains(&args.max_long_searches) {
+        return Err(dynlift::error::Error::input(
+            "--max-long-searches",
+            "max_long_searches",
+            format!(
+                "{} is outside the allowed range 1–64",
+                args.max_long_searches
+            ),
         )
         .into());
     }
@@ -38,6 +54,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     }
     let config = ServeConfig {
         max_concurrent_solves: args.max_solves,
+        max_concurrent_long_searches: args.max_long_searches,
         ..ServeConfig::default()
     };
     let runtime = tokio::runtime::Builder::new_multi_thread()

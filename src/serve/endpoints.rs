@@ -15,6 +15,9 @@ pub trait Endpoint: DeserializeOwned + Serialize + Send + 'static {
     const PATH: &'static str;
     /// Whether it runs searches (and so counts against the concurrent-solve cap).
     const HEAVY: bool;
+    /// Whether its searches are long (many solves: counted against the long-search cap
+    /// instead).
+    const LONG: bool = false;
     /// Check and complete the request before it is cached or run.
     fn prepare(&mut self, config: &ServeConfig) -> Result<()>;
     /// The `api::…` call, serialised as the CLI's `--json` prints it.
@@ -126,6 +129,7 @@ impl Endpoint for api::CapableRequest {
 impl Endpoint for api::MaxWeightRequest {
     const PATH: &'static str = "/api/max-weight";
     const HEAVY: bool = true;
+    const LONG: bool = true;
     fn prepare(&mut self, config: &ServeConfig) -> Result<()> {
         prepare_task(&mut self.task, config)
     }
@@ -203,6 +207,7 @@ impl Endpoint for super::TaskFileRequest {
 impl Endpoint for super::ReportRequest {
     const PATH: &'static str = "/api/report";
     const HEAVY: bool = true;
+    const LONG: bool = true;
     fn prepare(&mut self, config: &ServeConfig) -> Result<()> {
         prepare_task(&mut self.task, config)
     }

@@ -36,9 +36,13 @@ pub use motion::MotionRequest;
 /// Limits of the web app.
 #[derive(Clone, Debug)]
 pub struct ServeConfig {
-    /// Searches (percentile, capable, max-weight, predict) running at once; more get 503
-    /// (0: every search gets 503).
+    /// Searches (percentile, capable, predict) running at once; more get 503 (0: every such
+    /// search gets 503).
     pub max_concurrent_solves: usize,
+    /// Long searches (max-weight, the HTML report, a trial's analysis: each many solves)
+    /// running at once, beside the others, so that they never take the slots of the quick
+    /// questions a drag asks; more get 503 (0: every long search gets 503).
+    pub max_concurrent_long_searches: usize,
     /// Largest request body, bytes; a larger one gets 413.
     pub max_body_bytes: usize,
     /// Largest uploaded motion-capture trial (`/api/analyze`), bytes; a larger one gets 413.
@@ -56,6 +60,7 @@ impl Default for ServeConfig {
     fn default() -> Self {
         ServeConfig {
             max_concurrent_solves: 2,
+            max_concurrent_long_searches: 1,
             max_body_bytes: 256 * 1024,
             max_upload_bytes: 32 * 1024 * 1024,
             max_solve_time_s: 5.0,
@@ -69,6 +74,7 @@ impl Default for ServeConfig {
 struct AppState {
     config: ServeConfig,
     solves: Arc<Semaphore>,
+    long_solves: Arc<Semaphore>,
     cache: cache::Cache<Cached>,
     latest: latest::Latest,
 }
@@ -95,6 +101,7 @@ pub const CONTENT_SECURITY_POLICY: &str = "default-src 'self'; script-src 'self'
 pub fn router(config: ServeConfig) -> Router {
     let state = Arc::new(AppState {
         solves: Arc::new(Semaphore::new(config.max_concurrent_solves)),
+        long_solves: Arc::new(Semaphore::new(config.max_concurrent_long_searches)),
         cache: cache::Cache::new(config.cache_entries),
         latest: latest::Latest::default(),
         config,
@@ -229,14 +236,19 @@ fn superseded(state: &AppState, t: &latest::Ticket) -> Response {
     )
 }
 
-/// 503 with `Retry-After`: every solve slot is taken.
-fn busy(state: &AppState) -> Response {
+/// 503 with `Retry-After`: every solve slot of the kind asked (`long` or not) is taken.
+fn busy(state: &AppState, long: bool) -> Response {
+    let (n, kind) = if long {
+        (
+            state.config.max_concurrent_long_searches,
+            "long searches (max-weight, report, analyze)",
+        )
+    } else {
+        (state.config.max_concurrent_solves, "searches")
+    };
     let mut res = json_error(
         StatusCode::SERVICE_UNAVAILABLE,
-        format!(
-            "busy: {} searches are already running; try again shortly",
-            state.config.max_concurrent_solves
-        ),
+        format!("busy: {n} {kind} are already running; try again shortly"),
     );
     res.headers_mut()
         .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
@@ -346,13 +358,17 @@ async fn handle<E: Endpoint>(
     if let Some(hit) = state.cache.get(&key) {
         return cached_reply(&hit, "hit");
     }
-    let permit = if E::HEAVY {
-        match state.solves.clone().try_acquire_owned() {
-            Ok(p) => Some(p),
-            Err(_) => return busy(&state),
-        }
+    let slots = if E::LONG {
+        Some(&state.long_solves)
+    } else if E::HEAVY {
+        Some(&state.solves)
     } else {
         None
+    };
+    let permit = match slots.map(|s| s.clone().try_acquire_owned()) {
+        None => None,
+        Some(Ok(p)) => Some(p),
+        Some(Err(_)) => return busy(&state, E::LONG),
     };
     let outcome = run_blocking(&state, permit, ticket.clone(), move || request.run()).await;
     match outcome {
@@ -387,8 +403,8 @@ async fn analyze(
         Ok(o) => o,
         Err(e) => return json_error(error_status(&e), e.to_string()),
     };
-    let Ok(permit) = state.solves.clone().try_acquire_owned() else {
-        return busy(&state);
+    let Ok(permit) = state.long_solves.clone().try_acquire_owned() else {
+        return busy(&state, true);
     };
     let outcome = run_blocking(&state, Some(permit), None, move || {
         upload::analyze(&bytes, &options)

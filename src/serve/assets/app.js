@@ -469,11 +469,11 @@
   }
 
   // ---- the predicted lift: animation and plots --------------------------------------------
-  const anim = { motion: null, frame: 0, playing: true, last: 0, advanced: 0, raf: 0, active: [] };
+  const anim = { motion: null, frame: 0, playing: true, advanced: 0, timer: 0, active: [] };
 
   function clearMotion() {
     anim.motion = null;
-    cancelAnimationFrame(anim.raf);
+    clearInterval(anim.timer);
     const g = $("anim");
     g.dataset.frameCount = "0";
     g.dataset.frame = "0";
@@ -532,17 +532,14 @@
   }
 
   const FRAME_MS = 40;
-  function tick(now) {
-    if (!anim.motion) return;
-    if (anim.playing && now - anim.last >= FRAME_MS) {
-      anim.last = now;
-      const n = anim.motion.t.length;
-      anim.frame = (anim.frame + 1) % n;
-      anim.advanced += 1;
-      $("anim").dataset.framesAdvanced = String(anim.advanced);
-      drawFrame(anim.frame);
-    }
-    anim.raf = requestAnimationFrame(tick);
+  // One frame step of the animation (a timer, not requestAnimationFrame, so that it also runs
+  // under headless Chromium's virtual time).
+  function tick() {
+    if (!anim.motion || !anim.playing) return;
+    anim.frame = (anim.frame + 1) % anim.motion.t.length;
+    anim.advanced += 1;
+    $("anim").dataset.framesAdvanced = String(anim.advanced);
+    drawFrame(anim.frame);
   }
 
   function showMotion(m, pred, ctx) {
@@ -562,9 +559,11 @@
     fsr.setAttribute("y2", py(0));
     $("scrub").max = String(m.t.length - 1);
     drawPlots(m, ctx);
+    anim.advanced = 0;
+    g.dataset.framesAdvanced = "0";
     drawFrame(0);
-    cancelAnimationFrame(anim.raf);
-    anim.raf = requestAnimationFrame(tick);
+    clearInterval(anim.timer);
+    anim.timer = setInterval(tick, FRAME_MS);
   }
 
   // A small time plot: `lines` of {y: [...], cls}, optional shaded spans [t0, t1].
@@ -703,10 +702,20 @@
     for (const w of j.warnings) html("p", "warning: " + w, out, "warning");
   }
 
-  // ---- self-test hook (tests/serve_browser.rs): #drag=START_OR_END,DZ,DY moves a box by
-  // pointer events on the figure once the first answer is in.
-  function selfTestDrag() {
-    const m = /#drag=(start|end),(-?[0-9.]+),(-?[0-9.]+)/.exec(location.hash);
+  // ---- self-test hook (tests/serve_browser.rs), from the URL's fragment:
+  // `#set=ID:VALUE,ID:VALUE` types values into inputs (each fires its input event), and
+  // `drag=start|end,DZ,DY` then drags that box by DZ, DY metres with pointer events on the
+  // figure, once the first answers are in.
+  function selfTest() {
+    const h = new URLSearchParams(location.hash.slice(1));
+    for (const pair of (h.get("set") || "").split(",").filter(Boolean)) {
+      const [id, value] = pair.split(":");
+      const e = $(id);
+      if (!e) continue;
+      e.value = value;
+      e.dispatchEvent(new Event("input", { bubbles: true }));
+    }
+    const m = /^(start|end),(-?[0-9.]+),(-?[0-9.]+)$/.exec(h.get("drag") || "");
     if (!m) return;
     const which = m[1];
     const dz = Number(m[2]);
@@ -716,11 +725,12 @@
       clearInterval(wait);
       const g = $("box-" + which);
       const dot = g.querySelector("circle").getBoundingClientRect();
-      const svg = $("figure").getBoundingClientRect();
-      const scale = svg.width / 440;
+      const scale = $("figure").getBoundingClientRect().width / 440;
       const x0 = dot.left + dot.width / 2;
       const y0 = dot.top + dot.height / 2;
-      const ev = (type, x, y) => g.dispatchEvent(new PointerEvent(type, { bubbles: true, clientX: x, clientY: y, pointerId: 1, isPrimary: true }));
+      const ev = (type, x, y) => g.dispatchEvent(new PointerEvent(type, {
+        bubbles: true, cancelable: true, clientX: x, clientY: y, pointerId: 1, isPrimary: true,
+      }));
       ev("pointerdown", x0, y0);
       const steps = 8;
       for (let k = 1; k <= steps; k++) {
@@ -753,7 +763,7 @@
     $("dl-json").addEventListener("click", downloadJson);
     $("trial-go").addEventListener("click", analyseTrial);
     changed();
-    selfTestDrag();
+    selfTest();
   }
 
   document.addEventListener("DOMContentLoaded", init);
