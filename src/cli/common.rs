@@ -15,6 +15,16 @@ use dynlift::strength::StrengthDb;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// `--json` and the optimisation overrides, as the task commands take them.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct JsonAndOverrides {
+    /// Print the result as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub overrides: OptimisationOverrides,
+}
+
 /// Overrides of a task's optimisation settings.
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct OptimisationOverrides {

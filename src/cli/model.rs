@@ -96,11 +96,7 @@ pub fn run_model(args: ModelArgs) -> anyhow::Result<()> {
     )?;
     writeln!(
         o,
-        "\nSegments (arms and legs: both sides; COM from the proximal joint)"
-    )?;
-    writeln!(
-        o,
-        "  {:<10} {:>9} {:>9} {:>10} {:>10} {:>12}",
+        "\nSegments (arms and legs: both sides; COM from the proximal joint)\n  {:<10} {:>9} {:>9} {:>10} {:>10} {:>12}",
         "segment", "length m", "mass kg", "COM along", "COM perp", "I_com kg·m²"
     )?;
     for g in &report.segments {
@@ -112,11 +108,7 @@ pub fn run_model(args: ModelArgs) -> anyhow::Result<()> {
     }
     writeln!(
         o,
-        "\nDH table (T = Rz(θ)·Tz(d)·Tx(a)·Rx(α); joint variable adds to d or θ)"
-    )?;
-    writeln!(
-        o,
-        "  {:<9} {:<9} {:>9} {:>8} {:>8} {:>9}  from",
+        "\nDH table (T = Rz(θ)·Tz(d)·Tx(a)·Rx(α); joint variable adds to d or θ)\n  {:<9} {:<9} {:>9} {:>8} {:>8} {:>9}  from",
         "dof", "type", "θ deg", "d m", "a m", "α deg"
     )?;
     for r in &report.dh {

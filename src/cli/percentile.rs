@@ -1,6 +1,6 @@
 //! `dynlift percentile`, `dynlift max-weight`, `dynlift capable`.
 
-use super::common::{describe_prediction, load_task, write_prediction, OptimisationOverrides};
+use super::common::{describe_prediction, load_task, write_prediction, JsonAndOverrides};
 use super::output::NoFeasibleAnswer;
 use dynlift::api;
 use dynlift::lifting::task::{check_z, z_of_percentile};
@@ -60,11 +60,8 @@ pub struct PercentileArgs {
     /// Write the motion at z* (CSV, summary.json, figures) here.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Print the result as one JSON object.
-    #[arg(long)]
-    json: bool,
     #[command(flatten)]
-    overrides: OptimisationOverrides,
+    common: JsonAndOverrides,
 }
 
 /// The exit status of a finished search: no percentile that makes the lift possible is exit
@@ -149,7 +146,7 @@ pub fn describe(r: &PercentileResult) -> String {
 }
 
 pub fn run(args: PercentileArgs) -> anyhow::Result<()> {
-    let task = load_task(&args.task, &args.overrides)?;
+    let task = load_task(&args.task, &args.common.overrides)?;
     let r = api::percentile(&api::PercentileRequest {
         method: args.method.into(),
         step: args.step,
@@ -164,7 +161,7 @@ pub fn run(args: PercentileArgs) -> anyhow::Result<()> {
     if let (Some(dir), Some(p)) = (&args.out, &r.prediction) {
         write_prediction(dir, &task, p, Some(&v))?;
     }
-    if args.json {
+    if args.common.json {
         outln!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         outln!("strength against: {}", task.population_used().label);
@@ -214,15 +211,12 @@ pub struct MaxWeightArgs {
     /// Write the motion at the heaviest weight here.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Print the result as one JSON object.
-    #[arg(long)]
-    json: bool,
     #[command(flatten)]
-    overrides: OptimisationOverrides,
+    common: JsonAndOverrides,
 }
 
 pub fn run_max_weight(args: MaxWeightArgs) -> anyhow::Result<()> {
-    let mut task = load_task(&args.task, &args.overrides)?;
+    let mut task = load_task(&args.task, &args.common.overrides)?;
     if let Some(p) = &args.population {
         let own = task.subject_population(&args.task.display().to_string())?;
         task.strength.database = Population::parse(p, own.age, "--population")?.database_name();
@@ -250,7 +244,7 @@ pub fn run_max_weight(args: MaxWeightArgs) -> anyhow::Result<()> {
         t.box_.weight_n = w;
         write_prediction(dir, &t, p, Some(&v))?;
     }
-    if args.json {
+    if args.common.json {
         outln!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         describe_max_weight(&r, z, &used.label)?;
@@ -305,22 +299,19 @@ pub struct CapableArgs {
     /// Skip each joint's own share (six extra solves per population).
     #[arg(long)]
     no_per_joint: bool,
-    /// Print the result as one JSON object.
-    #[arg(long)]
-    json: bool,
     #[command(flatten)]
-    overrides: OptimisationOverrides,
+    common: JsonAndOverrides,
 }
 
 pub fn run_capable(args: CapableArgs) -> anyhow::Result<()> {
-    let task = load_task(&args.task, &args.overrides)?;
+    let task = load_task(&args.task, &args.common.overrides)?;
     let r = api::capable(&api::CapableRequest {
         task,
         all: args.all,
         workforce: args.workforce,
         per_joint: !args.no_per_joint,
     })?;
-    if args.json {
+    if args.common.json {
         outln!("{}", serde_json::to_string_pretty(&r)?);
     } else {
         out!("{}", r.to_table());

@@ -1,7 +1,7 @@
 //! `dynlift predict`: the effort-optimal lifting motion of a task at a given strength.
 
 use super::common::{
-    describe_prediction, load_task, write_prediction, OptimisationOverrides, StrengthLevel,
+    describe_prediction, load_task, write_prediction, JsonAndOverrides, StrengthLevel,
 };
 use super::output::NoFeasibleAnswer;
 use std::path::PathBuf;
@@ -16,15 +16,12 @@ pub struct PredictArgs {
     /// Write motion.csv, torques.csv, ground.csv, summary.json and figures here.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Print the result as one JSON object.
-    #[arg(long)]
-    json: bool,
     #[command(flatten)]
-    overrides: OptimisationOverrides,
+    common: JsonAndOverrides,
 }
 
 pub fn run(args: PredictArgs) -> anyhow::Result<()> {
-    let task = load_task(&args.task, &args.overrides)?;
+    let task = load_task(&args.task, &args.common.overrides)?;
     let z = args.strength.z()?;
     let p = dynlift::api::predict(&dynlift::api::PredictRequest {
         task: task.clone(),
@@ -33,7 +30,7 @@ pub fn run(args: PredictArgs) -> anyhow::Result<()> {
     if let Some(dir) = &args.out {
         write_prediction(dir, &task, &p, None::<&()>)?;
     }
-    if args.json {
+    if args.common.json {
         // The prediction with the population its strength is against, as percentile's JSON.
         let mut v = serde_json::to_value(&p)?;
         v["population"] = serde_json::to_value(task.population_used())?;

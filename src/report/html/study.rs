@@ -5,7 +5,7 @@ use super::page::{escape, figures_html, js, num, page};
 use super::prediction::{caption, li_class};
 use crate::files::result_dir::StudyDir;
 use crate::niosh::NioshOriginDestination;
-use crate::percentile::study::StudyRow;
+use crate::percentile::study::{RowStatus, StudyRow};
 use crate::Error;
 use crate::Result;
 use std::fmt::Write as _;
@@ -94,6 +94,7 @@ pub fn study_html(r: &StudyReport) -> Result<String> {
     for s in &r.subjects {
         let row = &s.row;
         let g = s.niosh.as_ref().map(|n| *n.governing_result());
+        let [z0, y0, z1, y1] = row.hands_m;
         write!(
             b,
             "<tr data-task=\"{}\" data-z=\"{}\"><td><a href=\"#subject-{}\">{}</a></td><td>{:.1}</td><td>{:.2}</td><td>{:.3}, {:.3}</td><td>{:.3}, {:.3}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"{}\">{}</td><td>{}</td><td>{:.0}</td></tr>",
@@ -103,14 +104,14 @@ pub fn study_html(r: &StudyReport) -> Result<String> {
             escape(&row.task),
             row.box_weight_n,
             row.duration_s,
-            row.hands_m[0],
-            row.hands_m[1],
-            row.hands_m[2],
-            row.hands_m[3],
+            z0,
+            y0,
+            z1,
+            y1,
             num(row.z, 3),
             num(row.percentile, 1),
             num(row.capable_percent, 1),
-            escape(if row.status == crate::percentile::study::RowStatus::Found { &row.limiting } else { row.status.name() }),
+            escape(if row.status == RowStatus::Found { &row.limiting } else { row.status.name() }),
             num(g.map(|g| g.rwl_kg), 1),
             g.map_or("", |g| li_class(g.lifting_index)),
             num(g.map(|g| g.lifting_index), 2),
