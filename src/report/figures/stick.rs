@@ -191,6 +191,9 @@ impl StickFigure {
     }
 }
 
+/// A stick panel's chart and the `(z, y)` ranges it shows, m.
+type PanelChart<'a, DB> = (Chart<'a, DB>, (f64, f64), (f64, f64));
+
 /// One panel of the stick figure on `area`: its caption, and the `(z, y)` ranges, m, widened
 /// to equal scale on both axes; returns the chart and the ranges it shows.
 fn panel_chart<'a, DB: DrawingBackend>(
@@ -198,7 +201,7 @@ fn panel_chart<'a, DB: DrawingBackend>(
     caption: &str,
     z: (f64, f64),
     y: (f64, f64),
-) -> Result<(Chart<'a, DB>, (f64, f64), (f64, f64)), String> {
+) -> Result<PanelChart<'a, DB>, String> {
     let (w, h) = plot_px(area.dim_in_pixel(), 55, 45, 30, 10);
     let (z, y) = equal_aspect(z, y, w, h);
     let chart = ChartBuilder::on(area)
