@@ -46,6 +46,15 @@ fn bench(c: &mut Criterion) {
             problem.gradient(black_box(&x), &mut grad);
         })
     });
+    // The same evaluation by the reference path (dual numbers over every direction of the
+    // generic code: the implementation before the fast path), for the old/new ratio.
+    c.bench_function("evaluation_with_derivatives_reference", |b| {
+        b.iter(|| {
+            k += 1;
+            x[0] += 1e-12 * (k as f64);
+            black_box(problem.reference_evaluation(black_box(&x)));
+        })
+    });
     let settings = SearchSettings::for_task(&task, Method::Direct).expect("settings");
     let mut group = c.benchmark_group("percentile");
     group.sample_size(20);

@@ -160,3 +160,57 @@ fn bad_tasks_are_refused_before_any_solve_naming_the_field() {
         );
     }
 }
+
+/// The solve's fast derivative path agrees with the reference path (every output through dual
+/// numbers over every direction of the generic code) and its values agree with the plain-f64
+/// path's, to rounding, for both formulations, both
+/// goals, with and without the strength-range rows and at a point where surfaces are clamped.
+#[test]
+fn the_fast_jacobian_agrees_with_the_reference_path() {
+    use dynlift::lifting::task::StrengthRange;
+    for formulation in [Formulation::Reduced, Formulation::Paper] {
+        for goal in [Goal::Effort { z: 0.7 }, Goal::MinZ] {
+            for range in [StrengthRange::Clamp, StrengthRange::Enforce] {
+                for wild in [false, true] {
+                    let mut task = example();
+                    task.optimisation.formulation = formulation;
+                    task.optimisation.strength_range = range;
+                    let mut p = problem_for_task(&task, goal).unwrap();
+                    let mut x = p.initial_guess(0.7);
+                    let amplitude = if wild { 0.6 } else { 0.03 };
+                    for (i, v) in x.iter_mut().enumerate() {
+                        *v += amplitude * ((i as f64) * 1.7).sin();
+                    }
+                    let reference = p.reference_evaluation(&x);
+                    let (n, m) = (p.n_vars(), p.n_cons());
+                    let nnz = p.jacobian_structure().len();
+                    let (mut f, mut g, mut c, mut j) =
+                        (0.0, vec![0.0; n], vec![0.0; m], vec![0.0; nnz]);
+                    p.evaluate_all(&x, Some(&mut f), Some(&mut g), Some(&mut c), Some(&mut j));
+                    let what = format!("{formulation:?} {goal:?} {range:?} wild={wild}");
+                    let close = |a: &[f64], b: &[f64], name: &str| {
+                        assert_eq!(a.len(), b.len(), "{what}: {name} length");
+                        let scale = b.iter().fold(1.0_f64, |s, v| s.max(v.abs()));
+                        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+                            assert!(
+                                (x - y).abs() <= 1e-9 * y.abs() + 1e-13 * scale,
+                                "{what}: {name}[{i}] {x} vs {y}"
+                            );
+                        }
+                    };
+                    // Values: those of the plain-f64 path behind the feasibility verdict and
+                    // of the reference, to rounding (dual numbers divide by a reciprocal).
+                    let (f_plain, c_plain) = p.values(&x);
+                    close(&c, &c_plain, "constraints vs f64 path");
+                    close(&[f], &[f_plain], "objective vs f64 path");
+                    close(&c, &reference.constraints, "constraints");
+                    close(&[f], &[reference.objective], "objective");
+                    close(&g, &reference.gradient, "gradient");
+                    close(&j, &reference.jacobian, "jacobian");
+                    // A moved entry would still be caught: some entries are nonzero.
+                    assert!(j.iter().filter(|v| **v != 0.0).count() > nnz / 4, "{what}");
+                }
+            }
+        }
+    }
+}

@@ -10,6 +10,7 @@ use num_dual::DualSVec64;
 pub const NVAR: usize = 3 * NDOF;
 
 type D10 = DualSVec64<NDOF>;
+type D20 = DualSVec64<{ 2 * NDOF }>;
 
 /// Inverse dynamics values and their Jacobian. Column j of every derivative is ∂/∂q_j for
 /// j < 10, ∂/∂q̇_{j−10} for 10 ≤ j < 20 and ∂/∂q̈_{j−20} for j ≥ 20 (DOF in `Dof::ALL` order).
@@ -35,42 +36,43 @@ fn grad<const N: usize>(x: &DualSVec64<N>) -> [f64; N] {
 /// Joint torques, GRF and ZMP at `state` with their exact derivatives, box of `box_mass_kg` at
 /// the grip.
 ///
-/// Three 10-component dual-number passes of the same generic inverse dynamics give exact
-/// partials: seeded on q, on q̇ and on q̈ in turn (the other two held constant). This is several
-/// times faster than one 30-component pass, because most intermediate values then depend on
-/// only one group (positions carry no q̇ or q̈ derivatives, velocities no q̈ derivatives).
+/// Two dual-number passes of the same generic inverse dynamics give exact partials: one with
+/// 10 directions seeded on q, one with 20 seeded on (q̇, q̈) (q held constant). Splitting off q
+/// pays because positions then carry no derivatives in the second pass; sharing one pass for
+/// q̇ and q̈ saves a second evaluation of every value (sines and cosines included). It measured
+/// faster than one 30-direction pass and than three 10-direction passes (BENCHMARKS.md).
 pub fn inverse_dynamics_jacobian(
     model: &Model,
     state: &JointState<f64>,
     box_mass_kg: f64,
 ) -> IdJacobian {
-    let pass = |group: usize| {
-        let seed = |x: &[f64; NDOF], g: usize| -> [D10; NDOF] {
-            std::array::from_fn(|i| {
-                let d = D10::from_re(x[i]);
-                if g == group {
-                    d.derivative(i)
-                } else {
-                    d
-                }
-            })
-        };
-        let s = JointState {
-            q: seed(&state.q, 0),
-            qd: seed(&state.qd, 1),
-            qdd: seed(&state.qdd, 2),
-        };
-        inverse_dynamics(model, &s, D10::from_re(box_mass_kg))
+    let lift = |x: &[f64; NDOF], base: Option<usize>| -> [D20; NDOF] {
+        std::array::from_fn(|i| {
+            let d = D20::from_re(x[i]);
+            match base {
+                Some(b) => d.derivative(b + i),
+                None => d,
+            }
+        })
     };
-    let r = [pass(0), pass(1), pass(2)];
-    let join = |f: &dyn Fn(&InverseDynamics<D10>) -> &D10| {
+    let s = JointState {
+        q: std::array::from_fn(|i| D10::from_re(state.q[i]).derivative(i)),
+        qd: std::array::from_fn(|i| D10::from_re(state.qd[i])),
+        qdd: std::array::from_fn(|i| D10::from_re(state.qdd[i])),
+    };
+    let a = inverse_dynamics(model, &s, D10::from_re(box_mass_kg));
+    let s = JointState {
+        q: lift(&state.q, None),
+        qd: lift(&state.qd, Some(0)),
+        qdd: lift(&state.qdd, Some(NDOF)),
+    };
+    let b = inverse_dynamics(model, &s, D20::from_re(box_mass_kg));
+    let join = |x: &D10, y: &D20| {
         let mut row = [0.0; NVAR];
-        for (g, rg) in r.iter().enumerate() {
-            row[g * NDOF..(g + 1) * NDOF].copy_from_slice(&grad(f(rg)));
-        }
+        row[..NDOF].copy_from_slice(&grad(x));
+        row[NDOF..].copy_from_slice(&grad(y));
         row
     };
-    let a = &r[0];
     let re = |x: &D10| x.re;
     IdJacobian {
         values: InverseDynamics {
@@ -83,8 +85,11 @@ pub fn inverse_dynamics_jacobian(
                 lifts_off: a.grf.lifts_off,
             },
         },
-        d_tau: std::array::from_fn(|i| join(&|x| &x.tau[i])),
-        d_grf: [join(&|x| &x.grf.force_n[0]), join(&|x| &x.grf.force_n[1])],
-        d_zmp: join(&|x| &x.grf.zmp_z_m),
+        d_tau: std::array::from_fn(|i| join(&a.tau[i], &b.tau[i])),
+        d_grf: [
+            join(&a.grf.force_n[0], &b.grf.force_n[0]),
+            join(&a.grf.force_n[1], &b.grf.force_n[1]),
+        ],
+        d_zmp: join(&a.grf.zmp_z_m, &b.grf.zmp_z_m),
     }
 }

@@ -51,7 +51,9 @@ pub fn balance<T: Real>(
     } else {
         hip[0] - (tau_free[2] + hip[1] * f[0]) / f[1]
     };
-    let mtp = motion.distal(model, SegmentId::HindFoot).p;
+    let mtp = motion
+        .segment(SegmentId::HindFoot)
+        .position(model.segment(SegmentId::HindFoot).length_m, 0.0);
     let part = if zmp.re() > mtp[0].re() {
         FootPart::ForeFoot
     } else {

@@ -77,6 +77,40 @@ pub fn direction<T: Real>(psi: T) -> [T; 2] {
 }
 
 impl<T: Real> SegmentMotion<T> {
+    /// Position only (`[z, y]`, m) of the point at (`along`, `perp`) from the proximal joint:
+    /// the `p` of [`Self::point`], bit for bit, without the velocity and acceleration work.
+    #[inline]
+    pub fn position(&self, along: f64, perp: f64) -> [T; 2] {
+        let (s, c) = self.sin_cos_psi;
+        let pr = &self.proximal.p;
+        [
+            pr[0] + (s * along + c * perp),
+            pr[1] + (c * along - s * perp),
+        ]
+    }
+
+    /// Motion of the point `along` m down the segment's axis (perp = 0, e.g. the distal joint):
+    /// [`Self::point`] with the perpendicular terms dropped (the same values: they are exact
+    /// zeros there).
+    #[inline]
+    pub fn axial_point(&self, along: f64) -> PointMotion<T> {
+        let (s, c) = self.sin_cos_psi;
+        // r = along·d, ṙ = ψ̇·along·n, r̈ = ψ̈·along·n − ψ̇²·r with d = [s, c], n = [c, −s].
+        let r = [s * along, c * along];
+        let t = [c * along, -(s * along)];
+        let w = self.psi_d;
+        let w2 = w * w;
+        let pr = &self.proximal;
+        PointMotion {
+            p: [pr.p[0] + r[0], pr.p[1] + r[1]],
+            v: [pr.v[0] + t[0] * w, pr.v[1] + t[1] * w],
+            a: [
+                pr.a[0] + t[0] * self.psi_dd - r[0] * w2,
+                pr.a[1] + t[1] * self.psi_dd - r[1] * w2,
+            ],
+        }
+    }
+
     /// Motion of a point fixed on the segment at (`along`, `perp`) from its proximal joint, m.
     #[inline]
     pub fn point(&self, along: f64, perp: f64) -> PointMotion<T> {
@@ -115,7 +149,13 @@ impl<T: Real> BodyMotion<T> {
     /// Motion of a segment's distal joint (its length along the segment).
     #[inline]
     pub fn distal(&self, model: &Model, id: SegmentId) -> PointMotion<T> {
-        self.segment(id).point(model.segment(id).length_m, 0.0)
+        self.segment(id).axial_point(model.segment(id).length_m)
+    }
+
+    /// Position of a landmark, `[z, y]`, m (the `p` of [`Self::landmark`]).
+    #[inline]
+    pub fn landmark_position(&self, lm: &Landmark) -> [T; 2] {
+        self.segment(lm.segment).position(lm.along_m, lm.perp_m)
     }
 
     /// Motion of a segment's centre of mass.
@@ -169,7 +209,7 @@ pub fn body_motion<T: Real>(model: &Model, state: &JointState<T>) -> BodyMotion<
             None => (q[beta] + FRAC_PI_2, qd[beta], qdd[beta], hip),
             Some(p) => {
                 let ps = &segments[p.index()];
-                let prox = ps.point(model.segment(p).length_m, 0.0);
+                let prox = ps.axial_point(model.segment(p).length_m);
                 (ps.psi, ps.psi_d, ps.psi_dd, prox)
             }
         };

@@ -1,15 +1,39 @@
-//! Exact first derivatives of the lifting optimisation's objective and constraints: at every
-//! grid point the per-point quantities are evaluated with dual numbers seeded in (q, q̇, q̈) of
-//! the spline-driven DOF and z, then chained through the B-spline basis rows (which are the same
-//! at every evaluation) to the design variables.
+//! Exact first derivatives of the lifting optimisation's objective and constraints, the fast
+//! path the solve uses.
+//!
+//! At every grid point the generic per-point code (state, kinematics, inverse dynamics,
+//! geometry) is evaluated in two passes of dual numbers: one direction per spline DOF seeded in
+//! q, then two per spline DOF seeded in (q̇, q̈); then chained through the B-spline basis rows
+//! (the same at every evaluation, folded onto the free numbers once) to the design variables.
+//! What makes it faster than the reference path (BENCHMARKS.md):
+//! - positions depend on q only, so the positional rows (collision, floor, hand, sole) are
+//!   evaluated in the q pass alone;
+//! - the strength surfaces depend on one joint's (angle, velocity) and z: they are evaluated
+//!   once per point with three-direction duals, and the strength ratios and the effort are
+//!   chained by hand (quotient rule) to the 3·nd + 1 directions;
+//! - z is not a dual direction of the dynamics (nothing there depends on it), and the values
+//!   (sines, cosines, divisions) are computed twice per point instead of three times;
+//! - the Jacobian layout (columns of each point, the basis-row-to-free-number map, the offset
+//!   of every row's entries) is built once per problem ([`JacobianLayout`]), and the
+//!   evaluation writes into buffers kept from call to call: no allocation per point or call.
+//!
+//! [`super::reference`] keeps the first implementation (every output through duals over
+//! every direction); tests/lifting.rs checks both against each other and against finite
+//! differences.
 
-use super::problem::{Goal, LiftProblem, MIN_Z_EFFORT_WEIGHT};
+use super::problem::{Goal, LiftProblem, MIN_Z_EFFORT_WEIGHT, MTP_NORMALISING_RANGE_NM};
+use super::problem::{FLOOR_ROWS, STRENGTH_JOINTS};
 use super::task::{Formulation, POSTURE_JOINTS};
-use crate::Real;
+use crate::dynamics::{body_motion, inverse_dynamics_of_motion};
+use crate::model::{Dof, NDOF};
+use crate::motion::{GridBasis, ZeroEndVelocity};
 use num_dual::DualSVec64;
 
-/// Constraint values and local derivatives at the last x.
-#[derive(Clone, Debug)]
+/// Largest number of derivative directions per point: (q, q̇, q̈) of 10 DOF and z.
+const MAX_NDER: usize = 3 * NDOF + 1;
+
+/// Constraint values and Jacobian values at the last x (kept: its buffers are reused).
+#[derive(Clone, Debug, Default)]
 pub(super) struct Evaluation {
     pub(super) x: Vec<f64>,
     pub(super) objective: f64,
@@ -18,26 +42,241 @@ pub(super) struct Evaluation {
     pub(super) jac: Vec<f64>,
 }
 
-impl LiftProblem {
-    /// Columns (design-variable indices) that rows of grid point k depend on, in local order:
-    /// for each spline DOF the contiguous free-number range, then z.
-    pub(super) fn local_columns(&self, k: usize) -> (usize, usize, Vec<usize>) {
-        let row = self.grid.row(k);
-        let r = row.range();
-        let f_lo = self.zev.free_index(r.start);
-        let f_hi = self.zev.free_index(r.end - 1);
-        let count = f_hi - f_lo + 1;
-        let nf = self.n_free_per_dof();
-        let mut cols = Vec::with_capacity(self.n_spline_dofs() * count + 1);
-        for d in 0..self.n_spline_dofs() {
-            for f in f_lo..=f_hi {
-                cols.push(d * nf + f);
+/// Where the Jacobian entries of one grid point's rows go, and how its basis row maps to them.
+#[derive(Clone, Debug)]
+pub(super) struct PointLayout {
+    /// Free numbers per spline DOF this point depends on.
+    count: usize,
+    /// The grid row's basis values and 1st and 2nd time derivatives folded onto the point's
+    /// free numbers (the zero-end-velocity map copies one free number into two control points
+    /// at each end): ∂(q, q̇, q̈)/∂(free number f) of any spline DOF, f in `0..count`.
+    basis: Vec<[f64; 3]>,
+    /// Design-variable index of each local column: DOF-major free numbers, then z.
+    cols: Vec<usize>,
+    /// Offset in the Jacobian values of this point's first per-point row.
+    offset: usize,
+}
+
+/// The sparsity of the Jacobian, built once per problem: per-point columns and offsets, the
+/// offsets of the hand and posture rows, and the number of entries.
+#[derive(Clone, Debug)]
+pub(super) struct JacobianLayout {
+    /// Whether z is a design variable (the layout depends on the goal).
+    has_z: bool,
+    points: Vec<PointLayout>,
+    /// Offsets of the four hand rows (start z, y; end z, y).
+    hand_offsets: [usize; 4],
+    /// Offset of each posture row.
+    posture_offsets: Vec<usize>,
+    nnz: usize,
+}
+
+impl JacobianLayout {
+    /// The layout of a problem with `nd` spline DOF on `grid`, `rows_per_point` rows per grid
+    /// point, posture rows at grid points `posture_points`, and z a variable at `z_index`.
+    pub(super) fn new(
+        grid: &GridBasis,
+        zev: &ZeroEndVelocity,
+        nd: usize,
+        rows_per_point: usize,
+        posture_points: &[usize],
+        z_index: Option<usize>,
+    ) -> Self {
+        let nf = zev.n_free();
+        let mut offset = 0;
+        let points: Vec<PointLayout> = (0..grid.n_points())
+            .map(|k| {
+                let r = grid.row(k).range();
+                let f_lo = zev.free_index(r.start);
+                let f_hi = zev.free_index(r.end - 1);
+                let count = f_hi - f_lo + 1;
+                let row = grid.row(k);
+                let mut basis = vec![[0.0; 3]; count];
+                for (a, i) in r.enumerate() {
+                    let b = &mut basis[zev.free_index(i) - f_lo];
+                    b[0] += row.values[a];
+                    b[1] += row.d1[a];
+                    b[2] += row.d2[a];
+                }
+                let mut cols = Vec::with_capacity(nd * count + 1);
+                for d in 0..nd {
+                    cols.extend((f_lo..=f_hi).map(|f| d * nf + f));
+                }
+                cols.extend(z_index);
+                let p = PointLayout {
+                    count,
+                    basis,
+                    cols,
+                    offset,
+                };
+                offset += rows_per_point * p.cols.len();
+                p
+            })
+            .collect();
+        let last = points.len() - 1;
+        let mut hand_offsets = [0; 4];
+        for (h, k) in [0, 0, last, last].into_iter().enumerate() {
+            hand_offsets[h] = offset;
+            offset += points[k].cols.len();
+        }
+        let posture_offsets = posture_points
+            .iter()
+            .map(|&k| {
+                let o = offset;
+                offset += points[k].cols.len();
+                o
+            })
+            .collect();
+        JacobianLayout {
+            has_z: z_index.is_some(),
+            points,
+            hand_offsets,
+            posture_offsets,
+            nnz: offset,
+        }
+    }
+
+    /// Number of Jacobian entries.
+    pub(super) fn nnz(&self) -> usize {
+        self.nnz
+    }
+
+    /// The (row, column) of every entry, in the order of the values.
+    pub(super) fn structure(
+        &self,
+        rows_per_point: usize,
+        posture_points: &[usize],
+    ) -> Vec<(usize, usize)> {
+        let mut s = Vec::with_capacity(self.nnz);
+        let mut row = 0;
+        for p in &self.points {
+            for _ in 0..rows_per_point {
+                s.extend(p.cols.iter().map(|&c| (row, c)));
+                row += 1;
             }
         }
-        if let Some(zi) = self.z_index() {
-            cols.push(zi);
+        let last = self.points.len() - 1;
+        for k in [0, 0, last, last]
+            .into_iter()
+            .chain(posture_points.iter().copied())
+        {
+            s.extend(self.points[k].cols.iter().map(|&c| (row, c)));
+            row += 1;
         }
-        (f_lo, count, cols)
+        s
+    }
+}
+
+/// Scratch of the derivative evaluation, kept between calls.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Workspace {
+    ctrl: Vec<f64>,
+    /// Values of every output of the current point: the per-point rows, the effort, hand z, y.
+    values: Vec<f64>,
+    /// Derivatives of output o w.r.t. (q, q̇, q̈, z): `grads[o * nder..(o + 1) * nder]`.
+    grads: Vec<f64>,
+    /// Derivatives of the intermediate quantities: torques of the six limited joints and the
+    /// MTP, then q and q̇ of the six limited joints (same layout as `grads`).
+    aux: Vec<f64>,
+    /// One chained row (local columns).
+    buf: Vec<f64>,
+}
+
+/// Intermediate quantities tracked per point (see [`Workspace::aux`]).
+const AUX_TAU: usize = 0;
+const AUX_Q: usize = 7;
+const AUX_QD: usize = 13;
+const N_AUX: usize = 19;
+
+/// Whether q̇ and q̈ share one dual pass of 2·N directions (else one pass each; the two
+/// measured within noise of each other on 2026-12-15, the shared pass slightly ahead).
+const MERGED_VELOCITY_PASS: bool = true;
+
+/// Which inputs a dual pass seeds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Seed {
+    /// q: directions 0..N.
+    Q,
+    /// q̇: directions 0..N.
+    Qd,
+    /// q̈: directions 0..N.
+    Qdd,
+    /// q̇ then q̈: directions 0..2·N.
+    QdQdd,
+}
+
+/// Where a pass writes: the outputs' values and derivatives, and the aux quantities'.
+struct Sinks<'a> {
+    nder: usize,
+    values: &'a mut [f64],
+    grads: &'a mut [f64],
+    aux: &'a mut [f64],
+    aux_vals: &'a mut [f64; N_AUX],
+}
+
+/// Row offsets inside one grid point's rows (layout of [`LiftProblem::point_rows`]).
+struct RowOffsets {
+    strength: usize,
+    zmp: usize,
+    grf: usize,
+    collision: usize,
+    floor: usize,
+    range: Option<usize>,
+    sole: Option<usize>,
+}
+
+impl LiftProblem {
+    fn row_offsets(&self) -> RowOffsets {
+        let strength = self.angle_dofs.len();
+        let zmp = strength + STRENGTH_JOINTS.len();
+        let collision = zmp + 2;
+        let floor = collision + 7;
+        let after_floor = floor + FLOOR_ROWS;
+        let range = self.strength_ranges.is_some().then_some(after_floor);
+        let sole = (self.formulation == Formulation::Paper)
+            .then_some(after_floor + if range.is_some() { 12 } else { 0 });
+        RowOffsets {
+            strength,
+            zmp,
+            grf: zmp + 1,
+            collision,
+            floor,
+            range,
+            sole,
+        }
+    }
+
+    /// The layout for the current goal (the stored one unless the goal changed since).
+    fn layout_is_current(&self) -> bool {
+        self.layout.has_z == self.z_index().is_some()
+    }
+
+    /// Grid points of the posture rows, in row order.
+    pub(super) fn posture_points(&self) -> Vec<usize> {
+        self.posture_rows.iter().map(|&(k, _, _)| k).collect()
+    }
+
+    /// Rebuild the Jacobian layout (after a change of goal).
+    pub(super) fn build_layout(&self) -> JacobianLayout {
+        JacobianLayout::new(
+            &self.grid,
+            &self.zev,
+            self.n_spline_dofs(),
+            self.rows_per_point,
+            &self.posture_points(),
+            self.z_index(),
+        )
+    }
+
+    /// The Jacobian's (row, column) entries.
+    pub(super) fn structure(&self) -> Vec<(usize, usize)> {
+        let postures = self.posture_points();
+        if self.layout_is_current() {
+            self.layout.structure(self.rows_per_point, &postures)
+        } else {
+            self.build_layout()
+                .structure(self.rows_per_point, &postures)
+        }
     }
 
     /// Full evaluation with exact derivatives at x (cached).
@@ -46,200 +285,338 @@ impl LiftProblem {
             return;
         }
         self.evaluations += 1;
-        let eval = match self.formulation {
-            Formulation::Reduced => self.evaluate_with_derivatives::<7>(x),
-            Formulation::Paper => self.evaluate_with_derivatives::<11>(x),
-        };
+        if !self.layout_is_current() {
+            self.layout = self.build_layout();
+        }
+        let mut eval = self.cache.take().unwrap_or_default();
+        let mut ws = std::mem::take(&mut self.workspace);
+        match self.formulation {
+            Formulation::Reduced => self.evaluate_into::<6, 12>(x, &mut ws, &mut eval),
+            Formulation::Paper => self.evaluate_into::<10, 20>(x, &mut ws, &mut eval),
+        }
+        self.workspace = ws;
         self.cache = Some(eval);
     }
 
-    /// Outputs of one grid point in a fixed order: the per-point rows, then the effort, then
-    /// the hand z and y.
-    pub(super) fn point_outputs<T: Real>(
+    /// The evaluation at x into `eval`, N = number of spline DOF.
+    fn evaluate_into<const N: usize, const W: usize>(
         &self,
-        q: &[T],
-        qd: &[T],
-        qdd: &[T],
-        z: T,
-        out: &mut Vec<T>,
+        x: &[f64],
+        ws: &mut Workspace,
+        eval: &mut Evaluation,
     ) {
-        let p = self.point_quantities(q, qd, qdd, z);
-        out.clear();
-        out.resize(self.rows_per_point, T::from(0.0));
-        self.point_rows(&p, out);
-        out.push(p.effort);
-        out.push(p.hand[0]);
-        out.push(p.hand[1]);
-    }
-
-    /// Evaluation with exact derivatives. Each grid point is evaluated in three passes of dual
-    /// numbers with M = (spline DOF) + 1 directions, seeded in q (and z), q̇ and q̈ in turn:
-    /// narrow duals stay in registers, which measured ≈ 3× faster than one pass 3·nd + 1 wide.
-    pub(super) fn evaluate_with_derivatives<const M: usize>(&self, x: &[f64]) -> Evaluation {
-        type D<const M: usize> = DualSVec64<M>;
-        let nd = self.n_spline_dofs();
-        debug_assert_eq!(M, nd + 1);
+        let nd = N;
+        debug_assert_eq!(nd, self.n_spline_dofs());
         let nder = 3 * nd + 1;
-        let ctrl = self.control_points(x);
+        let rpp = self.rows_per_point;
+        let n_out = rpp + 3;
+        let layout = &self.layout;
         let z = self.z_at(x);
-        let n = x.len();
-        let mut gradient = vec![0.0; n];
-        let mut cons = Vec::with_capacity(self.n_cons);
-        let mut jac = Vec::with_capacity(self.nnz());
+        ws.ctrl.resize(nd * self.grid.n_ctrl(), 0.0);
+        self.zev
+            .expand_dofs(&x[..nd * self.n_free_per_dof()], &mut ws.ctrl);
+        ws.values.resize(n_out, 0.0);
+        ws.grads.resize(n_out * nder, 0.0);
+        ws.aux.resize(N_AUX * nder, 0.0);
+        eval.x.clear();
+        eval.x.extend_from_slice(x);
+        eval.gradient.clear();
+        eval.gradient.resize(x.len(), 0.0);
+        eval.cons.clear();
+        eval.cons.resize(self.n_cons, 0.0);
+        eval.jac.clear();
+        eval.jac.resize(layout.nnz(), 0.0);
+        let offsets = self.row_offsets();
         let mut effort_integral = 0.0;
-        let (mut q, mut qd, mut qdd) = (vec![0.0; nd], vec![0.0; nd], vec![0.0; nd]);
-        let n_out = self.rows_per_point + 3;
-        // values[o] and grads[o * nder ..] of output o at the current point.
-        let mut values = vec![0.0; n_out];
-        let mut grads = vec![0.0; n_out * nder];
-        let mut outs: Vec<D<M>> = Vec::with_capacity(n_out);
-        let mut hand_rows: Vec<(usize, f64, Vec<f64>)> = Vec::with_capacity(4);
-        let mut posture_vals: Vec<Option<(f64, Vec<f64>)>> = vec![None; self.posture_rows.len()];
-        let mut per_point_cols: Vec<(usize, usize, Vec<usize>)> =
-            Vec::with_capacity(self.n_points());
-        let mut buf = Vec::new();
-        let has_z = self.z_index().is_some();
+        let (mut q, mut qd, mut qdd) = ([0.0; N], [0.0; N], [0.0; N]);
+        let last = self.n_points() - 1;
         for k in 0..self.n_points() {
-            self.spline_values(k, &ctrl, &mut q, &mut qd, &mut qdd);
-            grads.iter_mut().for_each(|g| *g = 0.0);
-            for pass in 0..3 {
-                let lift = |v: &[f64], seeded: bool| -> Vec<D<M>> {
-                    (0..nd)
-                        .map(|j| {
-                            let d = D::<M>::from(v[j]);
-                            if seeded {
-                                d.derivative(j)
-                            } else {
-                                d
-                            }
-                        })
-                        .collect()
-                };
-                let dq = lift(&q, pass == 0);
-                let dqd = lift(&qd, pass == 1);
-                let dqdd = lift(&qdd, pass == 2);
-                let dz = if has_z && pass == 0 {
-                    D::<M>::from(z).derivative(nd)
-                } else {
-                    D::<M>::from(z)
-                };
-                self.point_outputs(&dq, &dqd, &dqdd, dz, &mut outs);
-                for (o, v) in outs.iter().enumerate() {
-                    values[o] = v.re;
-                    if let Some(eps) = v.eps.0.as_ref() {
-                        let g = &mut grads[o * nder..(o + 1) * nder];
-                        for j in 0..nd {
-                            g[pass * nd + j] = eps[j];
-                        }
-                        if pass == 0 {
-                            g[3 * nd] = eps[nd];
-                        }
-                    }
-                }
-            }
-            let cols = self.local_columns(k);
-            let rpp = self.rows_per_point;
+            self.grid.eval_dofs(k, &ws.ctrl, &mut q, &mut qd, &mut qdd);
+            self.point_derivatives::<N, W>(&q, &qd, &qdd, z, &offsets, ws);
+            let p = &layout.points[k];
+            let ncols = p.cols.len();
             // Objective (effort is output rpp).
             let w = self.weights[k];
-            effort_integral += w * values[rpp];
-            self.chain(k, &cols, &grads[rpp * nder..(rpp + 1) * nder], &mut buf);
-            for (c, g) in cols.2.iter().zip(&buf) {
-                gradient[*c] += w * g;
+            effort_integral += w * ws.values[rpp];
+            ws.buf.resize(ncols, 0.0);
+            self.chain::<N>(p, &ws.grads[rpp * nder..(rpp + 1) * nder], &mut ws.buf);
+            for (c, g) in p.cols.iter().zip(&ws.buf) {
+                eval.gradient[*c] += w * g;
             }
+            eval.cons[k * rpp..(k + 1) * rpp].copy_from_slice(&ws.values[..rpp]);
             for r in 0..rpp {
-                cons.push(values[r]);
-                self.chain(k, &cols, &grads[r * nder..(r + 1) * nder], &mut buf);
-                jac.extend_from_slice(&buf);
+                let o = p.offset + r * ncols;
+                self.chain::<N>(
+                    p,
+                    &ws.grads[r * nder..(r + 1) * nder],
+                    &mut eval.jac[o..o + ncols],
+                );
             }
-            if k == 0 || k == self.n_points() - 1 {
-                for o in [rpp + 1, rpp + 2] {
-                    hand_rows.push((k, values[o], grads[o * nder..(o + 1) * nder].to_vec()));
+            let hand_base = self.n_points() * rpp;
+            for (h, hk) in [0, 0, last, last].into_iter().enumerate() {
+                if hk == k {
+                    let out = rpp + 1 + h % 2;
+                    eval.cons[hand_base + h] = ws.values[out];
+                    let o = layout.hand_offsets[h];
+                    self.chain::<N>(
+                        p,
+                        &ws.grads[out * nder..(out + 1) * nder],
+                        &mut eval.jac[o..o + ncols],
+                    );
                 }
             }
-            for (p, &(pk, j, _)) in self.posture_rows.iter().enumerate() {
+            for (r, &(pk, j, _)) in self.posture_rows.iter().enumerate() {
                 if pk == k {
                     // Posture joint j is spline DOF j (reduced) or DOF 3 + j (paper).
                     let d = match self.formulation {
                         Formulation::Reduced => j,
                         Formulation::Paper => POSTURE_JOINTS[j].index(),
                     };
-                    let mut g = vec![0.0; nder];
+                    eval.cons[hand_base + 4 + r] = q[d];
+                    let mut g = [0.0; MAX_NDER];
                     g[d] = 1.0;
-                    posture_vals[p] = Some((q[d], g));
+                    let o = layout.posture_offsets[r];
+                    self.chain::<N>(p, &g[..nder], &mut eval.jac[o..o + ncols]);
                 }
             }
-            per_point_cols.push(cols);
         }
-        for (k, v, g) in &hand_rows {
-            cons.push(*v);
-            self.chain(*k, &per_point_cols[*k], g, &mut buf);
-            jac.extend_from_slice(&buf);
-        }
-        for (p, &(k, _, _)) in self.posture_rows.iter().enumerate() {
-            let (v, g) = posture_vals[p]
-                .as_ref()
-                .expect("posture rows are set at their points");
-            cons.push(*v);
-            self.chain(k, &per_point_cols[k], g, &mut buf);
-            jac.extend_from_slice(&buf);
-        }
-        let objective = self.objective_of(effort_integral, z);
+        eval.objective = self.objective_of(effort_integral, z);
         if let Goal::MinZ = self.goal {
-            for g in gradient.iter_mut() {
+            for g in eval.gradient.iter_mut() {
                 *g *= MIN_Z_EFFORT_WEIGHT;
             }
-            gradient[self.z_index().expect("min-z")] += 1.0;
+            eval.gradient[self.z_index().expect("min-z")] += 1.0;
         }
-        Evaluation {
-            x: x.to_vec(),
-            objective,
-            gradient,
-            cons,
-            jac,
+    }
+
+    /// Values and derivatives w.r.t. (q, q̇, q̈, z) of every output of one grid point into
+    /// `ws.values` and `ws.grads` (layout of [`Workspace`]). N = spline DOF, W = 2·N.
+    #[allow(clippy::too_many_arguments)]
+    fn point_derivatives<const N: usize, const W: usize>(
+        &self,
+        q: &[f64; N],
+        qd: &[f64; N],
+        qdd: &[f64; N],
+        z: f64,
+        offsets: &RowOffsets,
+        ws: &mut Workspace,
+    ) {
+        let nd = N;
+        let nder = 3 * nd + 1;
+        let rpp = self.rows_per_point;
+        let Workspace {
+            values, grads, aux, ..
+        } = ws;
+        grads.fill(0.0);
+        aux.fill(0.0);
+        // Values of the aux quantities (from the q pass).
+        let mut aux_vals = [0.0; N_AUX];
+        let mut sinks = Sinks {
+            nder,
+            values,
+            grads,
+            aux,
+            aux_vals: &mut aux_vals,
+        };
+        // q pass: N directions; then q̇ and q̈ together: 2·N directions, written contiguously
+        // after the q block (positions carry no derivative in it).
+        self.pass::<N, N>(q, qd, qdd, Seed::Q, offsets, &mut sinks);
+        if MERGED_VELOCITY_PASS {
+            self.pass::<N, W>(q, qd, qdd, Seed::QdQdd, offsets, &mut sinks);
+        } else {
+            self.pass::<N, N>(q, qd, qdd, Seed::Qd, offsets, &mut sinks);
+            self.pass::<N, N>(q, qd, qdd, Seed::Qdd, offsets, &mut sinks);
+        }
+        let Sinks {
+            values,
+            grads,
+            aux,
+            aux_vals,
+            ..
+        } = sinks;
+        let aux_vals = *aux_vals;
+        // Strength ratios and the effort: the surfaces by three-direction duals in (model
+        // angle, model velocity, z) of each joint, chained by hand to the nder directions.
+        type D3 = DualSVec64<3>;
+        let zi = 3 * nd;
+        let value = |_: &[f64], s: usize| aux_vals[s];
+        let mut effort = 0.0;
+        let mut d_effort = [0.0; MAX_NDER];
+        for k in 0..STRENGTH_JOINTS.len() {
+            let tau = value(aux, AUX_TAU + k);
+            let lim = self.strength_limits(
+                k,
+                D3::from(value(aux, AUX_Q + k)).derivative(0),
+                D3::from(value(aux, AUX_QD + k)).derivative(1),
+                D3::from(z).derivative(2),
+            );
+            let (lo, hi) = (lim.lower.re, lim.upper.re);
+            let eps = |v: &D3| v.eps.0.map_or([0.0; 3], |e| [e[0], e[1], e[2]]);
+            let (dlo, dhi) = (eps(&lim.lower), eps(&lim.upper));
+            let range = hi - lo;
+            let ratio = (tau - lo) / (hi - lo);
+            let r = tau / (hi - lo);
+            effort += r * r;
+            let o = offsets.strength + k;
+            values[o] = ratio;
+            let (gt, gq, gqd) = (AUX_TAU + k, AUX_Q + k, AUX_QD + k);
+            for j in 0..zi {
+                let d_tau = aux[gt * nder + j];
+                let (a_q, a_qd) = (aux[gq * nder + j], aux[gqd * nder + j]);
+                let d_lo = dlo[0] * a_q + dlo[1] * a_qd;
+                let d_range = (dhi[0] - dlo[0]) * a_q + (dhi[1] - dlo[1]) * a_qd;
+                grads[o * nder + j] = (d_tau - d_lo - ratio * d_range) / range;
+                d_effort[j] += 2.0 * r * (d_tau - r * d_range) / range;
+            }
+            let d_range_z = dhi[2] - dlo[2];
+            grads[o * nder + zi] = (-dlo[2] - ratio * d_range_z) / range;
+            d_effort[zi] += 2.0 * r * (-r * d_range_z) / range;
+        }
+        let scale = 1.0 / MTP_NORMALISING_RANGE_NM;
+        let m = value(aux, AUX_TAU + 6) * scale;
+        effort += m * m;
+        for j in 0..zi {
+            d_effort[j] += 2.0 * m * scale * aux[(AUX_TAU + 6) * nder + j];
+        }
+        values[rpp] = effort;
+        grads[rpp * nder..(rpp + 1) * nder].copy_from_slice(&d_effort[..nder]);
+    }
+
+    /// One dual-number pass of the generic per-point code with M directions seeded as `seed`
+    /// says; records this pass's derivatives (and, in the q pass, the values) of every output.
+    fn pass<const N: usize, const M: usize>(
+        &self,
+        q: &[f64; N],
+        qd: &[f64; N],
+        qdd: &[f64; N],
+        seed: Seed,
+        offsets: &RowOffsets,
+        sinks: &mut Sinks<'_>,
+    ) {
+        type D<const M: usize> = DualSVec64<M>;
+        let lift = |v: &[f64; N], at: Option<usize>| -> [D<M>; N] {
+            std::array::from_fn(|j| {
+                let d = D::<M>::from(v[j]);
+                match at {
+                    Some(base) => d.derivative(base + j),
+                    None => d,
+                }
+            })
+        };
+        let (dq, dqd, dqdd) = match seed {
+            Seed::Q => (lift(q, Some(0)), lift(qd, None), lift(qdd, None)),
+            Seed::Qd => (lift(q, None), lift(qd, Some(0)), lift(qdd, None)),
+            Seed::Qdd => (lift(q, None), lift(qd, None), lift(qdd, Some(0))),
+            Seed::QdQdd => (lift(q, None), lift(qd, Some(0)), lift(qdd, Some(N))),
+        };
+        // Where this pass's directions go in a gradient of 3·N + 1.
+        let base = match seed {
+            Seed::Q => 0,
+            Seed::Qd | Seed::QdQdd => N,
+            Seed::Qdd => 2 * N,
+        };
+        let first = seed == Seed::Q;
+        let state = self.full_state(&dq, &dqd, &dqdd);
+        let motion = body_motion(&self.model, &state);
+        let id = inverse_dynamics_of_motion(&self.model, &motion, D::<M>::from(self.box_mass_kg));
+        let nder = sinks.nder;
+        let put = |dst: &mut [f64], vals: Option<&mut [f64]>, o: usize, v: &D<M>| {
+            if let Some(vals) = vals {
+                vals[o] = v.re;
+            }
+            if let Some(eps) = v.eps.0.as_ref() {
+                let g = &mut dst[o * nder + base..o * nder + base + M];
+                for (gj, e) in g.iter_mut().zip(eps.iter()) {
+                    *gj = *e;
+                }
+            }
+        };
+        let Sinks {
+            values,
+            grads,
+            aux,
+            aux_vals,
+            ..
+        } = sinks;
+        macro_rules! row {
+            ($o:expr, $v:expr) => {
+                put(grads, first.then_some(&mut values[..]), $o, &$v)
+            };
+        }
+        macro_rules! track {
+            ($o:expr, $v:expr) => {
+                put(aux, first.then_some(&mut aux_vals[..]), $o, &$v)
+            };
+        }
+        let rpp = self.rows_per_point;
+        for (r, &i) in self.angle_dofs.iter().enumerate() {
+            row!(r, state.q[i]);
+        }
+        row!(offsets.zmp, id.grf.zmp_z_m);
+        // In body weights, so the row is scaled like the others.
+        row!(
+            offsets.grf,
+            id.grf.force_n[1] * (1.0 / self.body_weight_n())
+        );
+        for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
+            let i = dof.index();
+            track!(AUX_TAU + k, id.tau[i]);
+            track!(AUX_Q + k, state.q[i]);
+            track!(AUX_QD + k, state.qd[i]);
+        }
+        track!(AUX_TAU + 6, id.tau[Dof::Mtp.index()]);
+        if let Some(r0) = offsets.range {
+            for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
+                let a = self.model.joint_anatomy(*dof).expect("body joint");
+                row!(r0 + 2 * k, a.flexion_angle(state.q[dof.index()]));
+                row!(r0 + 2 * k + 1, a.flexion_velocity(state.qd[dof.index()]));
+            }
+        }
+        if first {
+            // Positions depend on q only: the positional rows need the q pass alone.
+            let g = self.geometry(&motion);
+            for (c, v) in g.collision.iter().enumerate() {
+                row!(offsets.collision + c, *v);
+            }
+            for (f, v) in g.floor.iter().enumerate() {
+                row!(offsets.floor + f, *v);
+            }
+            row!(rpp + 1, g.hand[0]);
+            row!(rpp + 2, g.hand[1]);
+            if let Some(s0) = offsets.sole {
+                row!(s0, g.sole[0][0] - self.sole_ground[0][0]);
+                row!(s0 + 1, g.sole[0][1]);
+                row!(s0 + 2, g.sole[1][0] - self.sole_ground[1][0]);
+                row!(s0 + 3, g.sole[1][1]);
+                row!(s0 + 4, g.sole[2][1]);
+            }
         }
     }
 
     /// Chain the derivatives of a per-point value w.r.t. (q, q̇, q̈) of the spline DOF and z
-    /// (`grad`, length 3·nd + 1) through the basis row of grid point k to its local columns.
-    pub(super) fn chain(
-        &self,
-        k: usize,
-        cols: &(usize, usize, Vec<usize>),
-        grad: &[f64],
-        out: &mut Vec<f64>,
-    ) {
-        let (f_lo, count, ref c) = *cols;
-        out.clear();
-        out.resize(c.len(), 0.0);
-        let nd = self.n_spline_dofs();
-        let row = self.grid.row(k);
-        for d in 0..nd {
-            let (gq, gqd, gqdd) = (grad[d], grad[nd + d], grad[2 * nd + d]);
-            if gq == 0.0 && gqd == 0.0 && gqdd == 0.0 {
-                continue;
-            }
-            for (a, i) in row.range().enumerate() {
-                let f = self.zev.free_index(i);
-                out[d * count + (f - f_lo)] +=
-                    gq * row.values[a] + gqd * row.d1[a] + gqdd * row.d2[a];
+    /// (`grad`, length 3·nd + 1) through the folded basis row of its grid point (`p`) to the
+    /// point's local columns (`out`, overwritten).
+    fn chain<const N: usize>(&self, p: &PointLayout, grad: &[f64], out: &mut [f64]) {
+        let count = p.count;
+        let (gq, rest) = grad.split_at(N);
+        let (gqd, rest) = rest.split_at(N);
+        let gqdd = &rest[..N];
+        for d in 0..N {
+            let dst = &mut out[d * count..(d + 1) * count];
+            let (a, b, c) = (gq[d], gqd[d], gqdd[d]);
+            if b == 0.0 && c == 0.0 {
+                // Positional rows and q-only entries (the same numbers: the terms are zero).
+                for (o, w) in dst.iter_mut().zip(&p.basis) {
+                    *o = a * w[0];
+                }
+            } else {
+                for (o, w) in dst.iter_mut().zip(&p.basis) {
+                    *o = a * w[0] + b * w[1] + c * w[2];
+                }
             }
         }
-        if self.z_index().is_some() {
-            out[nd * count] = grad[3 * nd];
+        if self.layout.has_z {
+            out[N * count] = grad[3 * N];
         }
-    }
-
-    /// Number of Jacobian entries.
-    pub(super) fn nnz(&self) -> usize {
-        let mut n = 0;
-        for k in 0..self.n_points() {
-            n += self.rows_per_point * self.local_columns(k).2.len();
-        }
-        let last = self.n_points() - 1;
-        n += 2 * self.local_columns(0).2.len() + 2 * self.local_columns(last).2.len();
-        for &(k, _, _) in &self.posture_rows {
-            n += self.local_columns(k).2.len();
-        }
-        n
     }
 }

@@ -11,6 +11,7 @@ pub mod formulation;
 pub mod nlp;
 pub mod predict;
 pub mod problem;
+pub mod reference;
 pub mod rows;
 pub mod task;
 

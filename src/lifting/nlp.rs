@@ -47,25 +47,7 @@ impl Nlp for LiftProblem {
     }
 
     fn jacobian_structure(&self) -> Vec<(usize, usize)> {
-        let mut s = Vec::with_capacity(self.nnz());
-        let mut row = 0;
-        for k in 0..self.n_points() {
-            let cols = self.local_columns(k).2;
-            for _ in 0..self.rows_per_point {
-                s.extend(cols.iter().map(|&c| (row, c)));
-                row += 1;
-            }
-        }
-        let last = self.n_points() - 1;
-        for k in [0, 0, last, last] {
-            s.extend(self.local_columns(k).2.iter().map(|&c| (row, c)));
-            row += 1;
-        }
-        for &(k, _, _) in &self.posture_rows {
-            s.extend(self.local_columns(k).2.iter().map(|&c| (row, c)));
-            row += 1;
-        }
-        s
+        self.structure()
     }
 
     fn evaluate_all(

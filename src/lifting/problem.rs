@@ -5,7 +5,7 @@
 //! The constraint rows are in [`super::rows`], their exact derivatives in
 //! [`super::derivatives`], the [`crate::solver::Nlp`] implementation in [`super::nlp`].
 
-use super::derivatives::Evaluation;
+use super::derivatives::{Evaluation, JacobianLayout, Workspace};
 use super::feet_fixed;
 use super::task::{Formulation, StrengthRange, Task};
 use crate::error::Result;
@@ -164,6 +164,10 @@ pub struct LiftProblem {
     pub(super) n_cons: usize,
     pub(super) posture_rows: Vec<(usize, usize, f64)>, // (grid point, posture-joint index, target)
     pub(super) cache: Option<Evaluation>,
+    /// Where every Jacobian entry goes (built once; rebuilt if the goal changes).
+    pub(super) layout: JacobianLayout,
+    /// Scratch of the derivative evaluation, reused from call to call.
+    pub(super) workspace: Workspace,
     /// Count of full evaluations (for reports).
     pub evaluations: usize,
 }
@@ -211,6 +215,15 @@ impl LiftProblem {
         let standing = model.standing_posture();
         let pts = crate::dynamics::body_points(&model, &standing);
         let sole_ground = [pts.heel, pts.mtp, pts.toe];
+        let n_vars_spline = spline_dofs.len() * zev.n_free();
+        let layout = JacobianLayout::new(
+            &grid,
+            &zev,
+            spline_dofs.len(),
+            rows_per_point,
+            &posture_rows.iter().map(|&(k, _, _)| k).collect::<Vec<_>>(),
+            matches!(goal, Goal::MinZ).then_some(n_vars_spline),
+        );
         Ok(LiftProblem {
             body,
             box_mass_kg: task.box_mass_kg(),
@@ -239,6 +252,8 @@ impl LiftProblem {
             n_cons,
             posture_rows,
             cache: None,
+            layout,
+            workspace: Workspace::default(),
             evaluations: 0,
             model,
             strength,

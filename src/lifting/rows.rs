@@ -9,10 +9,11 @@ use super::problem::{
     MTP_NORMALISING_RANGE_NM, STRENGTH_JOINTS,
 };
 use super::task::{Formulation, POSTURE_JOINTS};
-use crate::dynamics::{body_motion, inverse_dynamics_of_motion, JointState};
+use crate::dynamics::{body_motion, inverse_dynamics_of_motion, BodyMotion, JointState};
 use crate::error::Result;
 use crate::model::{Dof, SegmentId, NDOF};
 use crate::motion::GridBasis;
+use crate::strength::TorqueLimits;
 use crate::Real;
 
 /// Everything the constraints and the objective need at one time point, over a scalar.
@@ -44,6 +45,15 @@ pub struct PointQuantities<T> {
     pub effort: T,
 }
 
+/// The positional quantities of one time point (see [`PointQuantities`] for their meaning).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Geometry<T> {
+    pub(super) hand: [T; 2],
+    pub(super) collision: [T; 7],
+    pub(super) floor: [T; FLOOR_ROWS],
+    pub(super) sole: [[T; 2]; 3],
+}
+
 impl<T: Real> PointQuantities<T> {
     /// Strength ratio (τ − τ_L)/(τ_U − τ_L) of the k-th strength-limited joint: 0 at the lower
     /// limit, 1 at the upper one.
@@ -54,15 +64,9 @@ impl<T: Real> PointQuantities<T> {
 }
 
 impl LiftProblem {
-    /// Per-point quantities from the spline DOF values at one time (any scalar).
-    pub fn point_quantities<T: Real>(
-        &self,
-        q: &[T],
-        qd: &[T],
-        qdd: &[T],
-        z: T,
-    ) -> PointQuantities<T> {
-        let state = match self.formulation {
+    /// The full 10-DOF state from the spline DOF values at one time (any scalar).
+    pub(super) fn full_state<T: Real>(&self, q: &[T], qd: &[T], qdd: &[T]) -> JointState<T> {
+        match self.formulation {
             Formulation::Reduced => {
                 let f = |v: &[T]| -> [T; NFREE] { std::array::from_fn(|i| v[i]) };
                 feet_fixed::full_state(&self.model, &f(q), &f(qd), &f(qdd))
@@ -72,41 +76,48 @@ impl LiftProblem {
                 qd: std::array::from_fn(|i| qd[i]),
                 qdd: std::array::from_fn(|i| qdd[i]),
             },
-        };
-        let motion = body_motion(&self.model, &state);
-        let id = inverse_dynamics_of_motion(&self.model, &motion, T::from(self.box_mass_kg));
-        let zero = T::from(0.0);
-        let mut limits = [(zero, zero); 6];
-        let mut out = false;
-        let mut effort = zero;
-        for (k, (dof, joint)) in STRENGTH_JOINTS.iter().enumerate() {
-            let i = dof.index();
-            let anatomy = self.model.joint_anatomy(*dof).expect("body joint");
-            let lim = self.strength.limits(
-                *joint,
-                &self.body,
-                anatomy.flexion_angle(state.q[i]),
-                anatomy.flexion_velocity(state.qd[i]),
-                z,
-            );
-            out |= lim.out_of_range;
-            limits[k] = (lim.lower, lim.upper);
-            let r = id.tau[i] / (lim.upper - lim.lower);
-            effort += r * r;
         }
-        let m = id.tau[Dof::Mtp.index()] * (1.0 / MTP_NORMALISING_RANGE_NM);
-        effort += m * m;
-        let hand_m = motion.hand(&self.model);
-        let hand = hand_m.p;
+    }
+
+    /// Strength limits of the k-th limited joint ([`STRENGTH_JOINTS`]) at its model angle
+    /// `q_rad` and velocity `qd_rad_s` and strength z-score `z` (any scalar).
+    pub(super) fn strength_limits<T: Real>(
+        &self,
+        k: usize,
+        q_rad: T,
+        qd_rad_s: T,
+        z: T,
+    ) -> TorqueLimits<T> {
+        let (dof, joint) = STRENGTH_JOINTS[k];
+        let anatomy = self.model.joint_anatomy(dof).expect("body joint");
+        self.strength.limits(
+            joint,
+            &self.body,
+            anatomy.flexion_angle(q_rad),
+            anatomy.flexion_velocity(qd_rad_s),
+            z,
+        )
+    }
+
+    /// The positional rows of one time point (any scalar): grip centre, collision and floor
+    /// distances, sole points (they depend on the joint angles only).
+    pub(super) fn geometry<T: Real>(&self, motion: &BodyMotion<T>) -> Geometry<T> {
+        let zero = T::from(0.0);
+        let model = &self.model;
+        // Joint centres are the proximal ends of the next segments (already computed).
+        let joint = |id: SegmentId| motion.segment(id).proximal.p;
+        let hand = motion
+            .segment(SegmentId::Forearm)
+            .position(model.segment(SegmentId::Forearm).length_m, 0.0);
         let mut collision = [zero; 7];
-        for (c, circle) in collision.iter_mut().zip(&self.model.collision_circles) {
-            let p = motion.landmark(&circle.centre).p;
+        for (c, circle) in collision.iter_mut().zip(&model.collision_circles) {
+            let p = motion.landmark_position(&circle.centre);
             let (dz, dy) = (hand[0] - p[0], hand[1] - p[1]);
             let clear = circle.radius_m + self.box_radius_m;
             *c = dz * dz + dy * dy - clear * clear;
         }
-        let ankle = motion.distal(&self.model, SegmentId::Shank).p;
-        let mtp = motion.distal(&self.model, SegmentId::HindFoot).p;
+        let ankle = joint(SegmentId::HindFoot);
+        let mtp = joint(SegmentId::ForeFoot);
         let foot_c = [(ankle[0] + mtp[0]) * 0.5, (ankle[1] + mtp[1]) * 0.5];
         let foot_r2 = ((ankle[0] - mtp[0]) * (ankle[0] - mtp[0])
             + (ankle[1] - mtp[1]) * (ankle[1] - mtp[1]))
@@ -114,15 +125,51 @@ impl LiftProblem {
         let (fz, fy) = (hand[0] - foot_c[0], hand[1] - foot_c[1]);
         let floor = [
             hand[1] - self.box_grip_height_m,
-            motion.distal(&self.model, SegmentId::UpperArm).p[1],
-            motion.distal(&self.model, SegmentId::Thigh).p[1],
+            joint(SegmentId::Forearm)[1],
+            joint(SegmentId::Shank)[1],
             fz * fz + fy * fy - foot_r2,
         ];
         let sole = [
-            motion.landmark(&self.model.heel).p,
-            motion.distal(&self.model, SegmentId::HindFoot).p,
-            motion.distal(&self.model, SegmentId::ForeFoot).p,
+            motion.landmark_position(&model.heel),
+            mtp,
+            motion
+                .segment(SegmentId::ForeFoot)
+                .position(model.segment(SegmentId::ForeFoot).length_m, 0.0),
         ];
+        Geometry {
+            hand,
+            collision,
+            floor,
+            sole,
+        }
+    }
+
+    /// Per-point quantities from the spline DOF values at one time (any scalar).
+    pub fn point_quantities<T: Real>(
+        &self,
+        q: &[T],
+        qd: &[T],
+        qdd: &[T],
+        z: T,
+    ) -> PointQuantities<T> {
+        let state = self.full_state(q, qd, qdd);
+        let motion = body_motion(&self.model, &state);
+        let id = inverse_dynamics_of_motion(&self.model, &motion, T::from(self.box_mass_kg));
+        let zero = T::from(0.0);
+        let mut limits = [(zero, zero); 6];
+        let mut out = false;
+        let mut effort = zero;
+        for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
+            let i = dof.index();
+            let lim = self.strength_limits(k, state.q[i], state.qd[i], z);
+            out |= lim.out_of_range;
+            limits[k] = (lim.lower, lim.upper);
+            let r = id.tau[i] / (lim.upper - lim.lower);
+            effort += r * r;
+        }
+        let m = id.tau[Dof::Mtp.index()] * (1.0 / MTP_NORMALISING_RANGE_NM);
+        effort += m * m;
+        let g = self.geometry(&motion);
         PointQuantities {
             state,
             tau: id.tau,
@@ -130,10 +177,10 @@ impl LiftProblem {
             strength_out_of_range: out,
             grf: id.grf.force_n,
             zmp: id.grf.zmp_z_m,
-            hand,
-            collision,
-            floor,
-            sole,
+            hand: g.hand,
+            collision: g.collision,
+            floor: g.floor,
+            sole: g.sole,
             effort,
         }
     }
