@@ -356,12 +356,13 @@ fn fnv1a(parts: &[&[u8]]) -> u64 {
     h
 }
 
-/// The cache key of a task: its file's bytes, dynlift's version, the search method and the
-/// strength database, hashed.
+/// The cache key of a task: its file's bytes, dynlift's version and source hash (build.rs), the
+/// search method and the strength database, hashed.
 pub fn cache_key(task_file: &[u8], method: Method, database: &str) -> String {
     let key = fnv1a(&[
         task_file,
         env!("CARGO_PKG_VERSION").as_bytes(),
+        env!("DYNLIFT_SOURCE_HASH").as_bytes(),
         method.name().as_bytes(),
         database.as_bytes(),
     ]);
