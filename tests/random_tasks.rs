@@ -23,6 +23,16 @@ use rayon::prelude::*;
 
 /// Tasks drawn by [`random_tasks`].
 const N_TASKS: usize = 200;
+
+/// Tasks the agreement and monotonicity tests search: [`N_TASKS`], or the first
+/// `DYNLIFT_RANDOM_TASKS` of them (a quicker subset while developing the search; the full
+/// set is the test).
+fn searched_tasks() -> usize {
+    std::env::var("DYNLIFT_RANDOM_TASKS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .map_or(N_TASKS, |n: usize| n.clamp(1, N_TASKS))
+}
 /// Seed of the generator (fixed: the same tasks on every run).
 const SEED: u64 = 12;
 /// Floor tolerance of the dense check, m (grid rows hold within 1e-5).
@@ -173,8 +183,9 @@ fn compare(task: &Task, with_bisect: bool) -> Agreement {
 }
 
 fn check_agreement(every_bisect: usize) {
-    let tasks = random_tasks(N_TASKS);
-    assert_eq!(tasks.len(), N_TASKS);
+    let n = searched_tasks();
+    let tasks = random_tasks(n);
+    assert_eq!(tasks.len(), n);
     let results: Vec<Agreement> = tasks
         .par_iter()
         .enumerate()
@@ -218,7 +229,7 @@ fn check_agreement(every_bisect: usize) {
         worst.0, worst.1
     );
     assert!(
-        agree as f64 >= AGREEMENT_RATE * decided as f64 && decided >= N_TASKS / 2,
+        agree as f64 >= AGREEMENT_RATE * decided as f64 && decided >= n / 2,
         "the default z* is within {AGREEMENT} of the lowest feasible z on only {agree} of {decided} tasks (worst {:.3}, {})",
         worst.0, worst.1
     );
@@ -276,7 +287,10 @@ fn a_heavier_box_or_a_faster_lift_needs_a_lower_z_on_at_most_a_few_random_tasks(
     // harder task's search found (a faster lift is also not strictly harder: momentum can help).
     // Measured on these 20 tasks: a heavier box dropped on 1 (random-110, by 0.10), a faster
     // lift on 3 (by 0.03–0.12; BENCHMARKS.md). At most 2 and 4 may drop; each is printed.
-    let tasks: Vec<Task> = random_tasks(N_TASKS).into_iter().step_by(10).collect();
+    let tasks: Vec<Task> = random_tasks(searched_tasks())
+        .into_iter()
+        .step_by(10)
+        .collect();
     let results: Vec<(String, f64, Option<f64>, Option<f64>)> = tasks
         .par_iter()
         .filter_map(|t| {
@@ -299,7 +313,12 @@ fn a_heavier_box_or_a_faster_lift_needs_a_lower_z_on_at_most_a_few_random_tasks(
     for r in &faster {
         eprintln!("faster lift, lower z*: {r:?}");
     }
-    assert!(results.len() >= 15, "only {} tasks decided", results.len());
+    assert!(
+        results.len() >= tasks.len() * 3 / 4,
+        "only {} of {} tasks decided",
+        results.len(),
+        tasks.len()
+    );
     assert!(
         heavier.len() <= 2,
         "lower z* for a heavier box: {heavier:#?}"
