@@ -400,17 +400,28 @@ pub fn solve_with_starts(
     z0: f64,
     options: &PredictOptions,
 ) -> Prediction {
+    solve_with_starts_with(problem, warm, z0, options, &solver::solve)
+}
+
+/// [`solve_with_starts`] with a given solve function (e.g. one that stops a stalled solve).
+pub fn solve_with_starts_with(
+    problem: &mut LiftProblem,
+    warm: Option<&[f64]>,
+    z0: f64,
+    options: &PredictOptions,
+    solve: &SolveFn<'_>,
+) -> Prediction {
     let n = solver::Nlp::n_vars(problem);
     let first = match warm {
         Some(w) if w.len() == n => w.to_vec(),
         _ => problem.initial_guess(z0),
     };
-    let mut best = solve_problem(problem, &first, options);
+    let mut best = solve_problem_with(problem, &first, options, solve);
     let mut tried = 1;
     if !best.is_feasible() && options.multi_start {
         for start in predicted_starts(problem, z0) {
             tried += 1;
-            let p = solve_problem(problem, &start, options);
+            let p = solve_problem_with(problem, &start, options, solve);
             if p.is_feasible() || p.worst_violation().1 < best.worst_violation().1 {
                 best = p;
             }

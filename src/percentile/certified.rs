@@ -28,7 +28,6 @@ use crate::lifting::predict::{
     TaskProblems,
 };
 use crate::lifting::Task;
-use crate::solver::Nlp;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -73,9 +72,9 @@ pub enum StartOutcome {
         /// Its violation, in the row's unit.
         violation: f64,
     },
-    /// Stopped early at a point our check calls infeasible: for [`STALL_ITERATIONS`] accepted
+    /// Stopped early at a point our check calls infeasible: for [`super::stall::STALL_ITERATIONS`] accepted
     /// iterates up to `iterate` neither the violation nor z had improved (see
-    /// [`StallWatch`]); the most violated family and its size there.
+    /// [`super::stall::StallWatch`]); the most violated family and its size there.
     Stalled {
         /// Most violated constraint family.
         family: Family,
@@ -235,13 +234,21 @@ impl Search<'_> {
         // The direct search's last probe, a feasibility solve at z_hi − 0.005 from the motion
         // at z_hi that found nothing, is the first round's `neighbour` evidence (the feasible
         // set at z_lo lies inside the one it searched).
-        if let Some((z_probe, probe)) = self.failed_probe.take() {
+        if let Some((z_probe, probe, stalled)) = self.failed_probe.take() {
             if (z_probe - (z_hi - super::DIRECT_PROBE_STEP)).abs() < 1e-12 {
                 let (family, violation) = probe.worst_violation();
+                let outcome = match stalled {
+                    Some(iterate) => StartOutcome::Stalled {
+                        family,
+                        violation,
+                        iterate,
+                    },
+                    None => StartOutcome::Infeasible { family, violation },
+                };
                 cert.evidence.push(StartEvidence {
                     start: "neighbour".into(),
                     z_bound: z_probe,
-                    outcome: StartOutcome::Infeasible { family, violation },
+                    outcome,
                     solver_status: format!(
                         "{} (the direct search's probe at z = {z_probe:.4}, z fixed)",
                         probe.solver_status
@@ -362,137 +369,6 @@ impl Search<'_> {
     }
 }
 
-/// Accepted iterates without progress after which a certification start has stalled (see
-/// [`StallWatch`]).
-pub const STALL_ITERATIONS: usize = 8;
-/// Progress in feasibility: a violation below this share of the least one before.
-pub const STALL_RATIO: f64 = 0.9;
-/// Progress in z (minimum-z starts): z lower by more than this than before the window.
-pub const STALL_Z_STEP: f64 = 1e-3;
-/// Violations below this (in the rows' units) never count as a stall: the start may be
-/// closing in on a feasible point.
-pub const STALL_MIN_VIOLATION: f64 = 1e-4;
-
-/// Watches a certification start's solve through the [`Nlp`] calls: the backend asks for
-/// derivatives only at accepted iterates, so the constraint violation and z there are the
-/// start's progress. The start has stalled when, for [`STALL_ITERATIONS`] accepted iterates,
-/// no iterate's violation fell below [`STALL_RATIO`] of the least one before them and z did
-/// not fall by [`STALL_Z_STEP`], while the violation is above [`STALL_MIN_VIOLATION`]: it is
-/// settling on an infeasible point. Every later evaluation then reports "undefined here"
-/// (NaN, as the [`Nlp`] contract allows), so the backend's line search ends the solve at the
-/// last accepted iterate, which dynlift's own check then judges.
-struct StallWatch<'a> {
-    inner: &'a mut dyn Nlp,
-    lower: Vec<f64>,
-    upper: Vec<f64>,
-    values: Vec<f64>,
-    /// Index of z among the design variables (minimum-z starts).
-    z_index: Option<usize>,
-    /// (violation, z) at each accepted iterate.
-    history: Vec<(f64, f64)>,
-    /// The accepted iterate (1-based) at which the start was declared stalled.
-    stalled_at: Option<usize>,
-}
-
-impl<'a> StallWatch<'a> {
-    fn new(inner: &'a mut dyn Nlp, z_index: Option<usize>) -> Self {
-        let m = inner.n_cons();
-        let (mut lower, mut upper) = (vec![0.0; m], vec![0.0; m]);
-        inner.con_bounds(&mut lower, &mut upper);
-        StallWatch {
-            inner,
-            lower,
-            upper,
-            values: vec![0.0; m],
-            z_index,
-            history: Vec::new(),
-            stalled_at: None,
-        }
-    }
-
-    fn observe(&mut self, x: &[f64]) {
-        self.inner.constraints(x, &mut self.values);
-        let v = self
-            .values
-            .iter()
-            .zip(self.lower.iter().zip(&self.upper))
-            .map(|(c, (l, u))| (l - c).max(c - u).max(0.0))
-            .fold(0.0, f64::max);
-        self.history.push((v, self.z_index.map_or(0.0, |i| x[i])));
-        let k = self.history.len();
-        if k <= STALL_ITERATIONS || v <= STALL_MIN_VIOLATION {
-            return;
-        }
-        let (before, window) = self.history.split_at(k - STALL_ITERATIONS);
-        let least_before = before.iter().map(|h| h.0).fold(f64::INFINITY, f64::min);
-        let z_before = before.last().expect("k > window").1;
-        let feasibility = window.iter().any(|h| h.0 < STALL_RATIO * least_before);
-        let lower_z = window.iter().any(|h| h.1 < z_before - STALL_Z_STEP);
-        if !feasibility && !lower_z {
-            self.stalled_at = Some(k);
-        }
-    }
-}
-
-impl Nlp for StallWatch<'_> {
-    fn n_vars(&self) -> usize {
-        self.inner.n_vars()
-    }
-    fn n_cons(&self) -> usize {
-        self.inner.n_cons()
-    }
-    fn var_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-        self.inner.var_bounds(lower, upper)
-    }
-    fn con_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-        self.inner.con_bounds(lower, upper)
-    }
-    fn objective(&mut self, x: &[f64]) -> f64 {
-        let mut f = 0.0;
-        self.evaluate_all(x, Some(&mut f), None, None, None);
-        f
-    }
-    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) {
-        self.evaluate_all(x, None, Some(grad), None, None);
-    }
-    fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
-        self.evaluate_all(x, None, None, Some(c), None);
-    }
-    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
-        self.inner.jacobian_structure()
-    }
-    fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
-        self.evaluate_all(x, None, None, None, Some(values));
-    }
-    fn evaluate_all(
-        &mut self,
-        x: &[f64],
-        objective: Option<&mut f64>,
-        gradient: Option<&mut [f64]>,
-        constraints: Option<&mut [f64]>,
-        jacobian_values: Option<&mut [f64]>,
-    ) {
-        if self.stalled_at.is_some() {
-            for out in [gradient, constraints, jacobian_values]
-                .into_iter()
-                .flatten()
-            {
-                out.fill(f64::NAN);
-            }
-            if let Some(f) = objective {
-                *f = f64::NAN;
-            }
-            return;
-        }
-        let derivatives = gradient.is_some() || jacobian_values.is_some();
-        self.inner
-            .evaluate_all(x, objective, gradient, constraints, jacobian_values);
-        if derivatives {
-            self.observe(x);
-        }
-    }
-}
-
 /// One start's result: its evidence, the feasible motion found (if any), the solves run.
 type StartRun = (StartEvidence, Option<Prediction>, usize);
 
@@ -556,13 +432,7 @@ fn run_built(
         StartPoint::Effort(x) => (problems.problem(Goal::Effort { z: z_lo })?, x),
     };
     let stalled = std::cell::Cell::new(None);
-    let z_index = problem.z_index();
-    let watch = |nlp: &mut dyn Nlp, x0: &[f64], s: &crate::solver::SolverSettings| {
-        let mut w = StallWatch::new(nlp, z_index);
-        let sol = crate::solver::solve(&mut w, x0, s);
-        stalled.set(w.stalled_at);
-        sol
-    };
+    let watch = super::stall::watched(problem.z_index(), &stalled);
     let mut p = solve_problem_with(&mut problem, &x0, &options, &watch);
     if p.status == PredictionStatus::Capped {
         // A capped solve may still have reached a point our check calls feasible (the
@@ -578,10 +448,7 @@ fn run_built(
         let (family, violation) = p.worst_violation();
         match stalled.get() {
             Some(iterate) => {
-                p.solver_status = format!(
-                    "stopped by dynlift: no progress in violation or z over {STALL_ITERATIONS} iterates ({})",
-                    p.solver_status
-                );
+                p.solver_status = super::stall::stopped_status(&p.solver_status);
                 StartOutcome::Stalled {
                     family,
                     violation,

@@ -15,8 +15,8 @@
 use crate::error::{Error, Result};
 use crate::lifting::formulation::{Family, Goal, Z_BOUNDS};
 use crate::lifting::predict::{
-    checked_point, solve_problem, solve_with_starts, ActiveLimit, PredictOptions, Prediction,
-    TaskProblems,
+    checked_point, solve_problem, solve_with_starts, solve_with_starts_with, ActiveLimit,
+    PredictOptions, Prediction, TaskProblems,
 };
 use crate::lifting::Task;
 use crate::strength::{percentile_from_z, StrengthJoint};
@@ -32,6 +32,7 @@ pub const DIRECT_PROBE_STEP: f64 = 0.005;
 pub const EFFORT_AT_Z_STAR_ITERATIONS: usize = 15;
 
 pub mod certified;
+pub mod stall;
 
 pub use certified::{Bracket, Certificate, StartEvidence, StartOutcome};
 
@@ -298,8 +299,8 @@ struct Search<'a> {
     solves: usize,
     /// The last warm-started feasibility probe that found nothing: its z and its end point
     /// (the direct search's probe below its minimum; the certified search reuses it as the
-    /// `neighbour` start's evidence).
-    failed_probe: Option<(f64, Prediction)>,
+    /// `neighbour` start's evidence), and the iterate it was stopped at if it stalled.
+    failed_probe: Option<(f64, Prediction, Option<usize>)>,
 }
 
 type Outcome = (SearchStatus, Option<f64>, Option<Prediction>);
@@ -368,13 +369,19 @@ impl Search<'_> {
         options.multi_start &= warm.is_none();
         let warm: Option<Vec<f64>> = warm.map(|w| w.iter().copied().chain([z]).collect());
         let from_warm = warm.is_some();
-        let f = solve_with_starts(&mut phase1, warm.as_deref(), z, &options);
+        // A probe that has stalled on an infeasible point stops there (see [`stall`]).
+        let stalled = std::cell::Cell::new(None);
+        let watch = stall::watched(phase1.z_index(), &stalled);
+        let mut f = solve_with_starts_with(&mut phase1, warm.as_deref(), z, &options, &watch);
         self.solves += f.starts_tried;
         if f.is_feasible() {
             return Ok(Some(f.x[..f.x.len() - 1].to_vec()));
         }
         if from_warm {
-            self.failed_probe = Some((z, f));
+            if stalled.get().is_some() {
+                f.solver_status = stall::stopped_status(&f.solver_status);
+            }
+            self.failed_probe = Some((z, f, stalled.get()));
         }
         Ok(None)
     }

@@ -1,0 +1,169 @@
+//! Stopping a solve that has stalled on an infeasible point (issue #14 "stop infeasible trials
+//! early on a certificate, not an iteration cap").
+//!
+//! The backend asks for derivatives only at accepted iterates, so a wrapper around the
+//! problem sees each iterate's constraint violation and z: the progress of the feasibility
+//! search. A solve has stalled when, for [`STALL_ITERATIONS`] accepted iterates, no iterate's
+//! violation fell below [`STALL_RATIO`] of the least one before them and z did not fall by
+//! [`STALL_Z_STEP`], while the violation is above [`STALL_MIN_VIOLATION`]: it is settling on
+//! an infeasible point. Every later evaluation then reports "undefined here" (NaN, as the
+//! [`Nlp`] contract allows), so the backend's line search ends the solve at the last accepted
+//! iterate, which dynlift's own check then judges. A stalled solve is never called feasible:
+//! the verdict still comes from the check.
+
+use crate::solver::{self, Nlp, Solution, SolverSettings};
+use std::cell::Cell;
+
+/// Accepted iterates without progress after which a certification start has stalled (see
+/// [`StallWatch`]).
+pub const STALL_ITERATIONS: usize = 8;
+/// Progress in feasibility: a violation below this share of the least one before.
+pub const STALL_RATIO: f64 = 0.9;
+/// Progress in z (minimum-z starts): z lower by more than this than before the window.
+pub const STALL_Z_STEP: f64 = 1e-3;
+/// Violations below this (in the rows' units) never count as a stall: the start may be
+/// closing in on a feasible point.
+pub const STALL_MIN_VIOLATION: f64 = 1e-4;
+
+/// Watches a certification start's solve through the [`Nlp`] calls: the backend asks for
+/// derivatives only at accepted iterates, so the constraint violation and z there are the
+/// start's progress. The start has stalled when, for [`STALL_ITERATIONS`] accepted iterates,
+/// no iterate's violation fell below [`STALL_RATIO`] of the least one before them and z did
+/// not fall by [`STALL_Z_STEP`], while the violation is above [`STALL_MIN_VIOLATION`]: it is
+/// settling on an infeasible point. Every later evaluation then reports "undefined here"
+/// (NaN, as the [`Nlp`] contract allows), so the backend's line search ends the solve at the
+/// last accepted iterate, which dynlift's own check then judges.
+pub struct StallWatch<'a> {
+    inner: &'a mut dyn Nlp,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    values: Vec<f64>,
+    /// Index of z among the design variables (minimum-z starts).
+    z_index: Option<usize>,
+    /// (violation, z) at each accepted iterate.
+    history: Vec<(f64, f64)>,
+    /// The accepted iterate (1-based) at which the start was declared stalled.
+    pub stalled_at: Option<usize>,
+}
+
+impl<'a> StallWatch<'a> {
+    /// Watch `inner`; `z_index` is z's place among the design variables (minimum-z goal).
+    pub fn new(inner: &'a mut dyn Nlp, z_index: Option<usize>) -> Self {
+        let m = inner.n_cons();
+        let (mut lower, mut upper) = (vec![0.0; m], vec![0.0; m]);
+        inner.con_bounds(&mut lower, &mut upper);
+        StallWatch {
+            inner,
+            lower,
+            upper,
+            values: vec![0.0; m],
+            z_index,
+            history: Vec::new(),
+            stalled_at: None,
+        }
+    }
+
+    fn observe(&mut self, x: &[f64]) {
+        self.inner.constraints(x, &mut self.values);
+        let v = self
+            .values
+            .iter()
+            .zip(self.lower.iter().zip(&self.upper))
+            .map(|(c, (l, u))| (l - c).max(c - u).max(0.0))
+            .fold(0.0, f64::max);
+        self.history.push((v, self.z_index.map_or(0.0, |i| x[i])));
+        let k = self.history.len();
+        if k <= STALL_ITERATIONS || v <= STALL_MIN_VIOLATION {
+            return;
+        }
+        let (before, window) = self.history.split_at(k - STALL_ITERATIONS);
+        let least_before = before.iter().map(|h| h.0).fold(f64::INFINITY, f64::min);
+        let z_before = before.last().expect("k > window").1;
+        let feasibility = window.iter().any(|h| h.0 < STALL_RATIO * least_before);
+        let lower_z = window.iter().any(|h| h.1 < z_before - STALL_Z_STEP);
+        if !feasibility && !lower_z {
+            self.stalled_at = Some(k);
+        }
+    }
+}
+
+impl Nlp for StallWatch<'_> {
+    fn n_vars(&self) -> usize {
+        self.inner.n_vars()
+    }
+    fn n_cons(&self) -> usize {
+        self.inner.n_cons()
+    }
+    fn var_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        self.inner.var_bounds(lower, upper)
+    }
+    fn con_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        self.inner.con_bounds(lower, upper)
+    }
+    fn objective(&mut self, x: &[f64]) -> f64 {
+        let mut f = 0.0;
+        self.evaluate_all(x, Some(&mut f), None, None, None);
+        f
+    }
+    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) {
+        self.evaluate_all(x, None, Some(grad), None, None);
+    }
+    fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
+        self.evaluate_all(x, None, None, Some(c), None);
+    }
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        self.inner.jacobian_structure()
+    }
+    fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
+        self.evaluate_all(x, None, None, None, Some(values));
+    }
+    fn evaluate_all(
+        &mut self,
+        x: &[f64],
+        objective: Option<&mut f64>,
+        gradient: Option<&mut [f64]>,
+        constraints: Option<&mut [f64]>,
+        jacobian_values: Option<&mut [f64]>,
+    ) {
+        if self.stalled_at.is_some() {
+            for out in [gradient, constraints, jacobian_values]
+                .into_iter()
+                .flatten()
+            {
+                out.fill(f64::NAN);
+            }
+            if let Some(f) = objective {
+                *f = f64::NAN;
+            }
+            return;
+        }
+        let derivatives = gradient.is_some() || jacobian_values.is_some();
+        self.inner
+            .evaluate_all(x, objective, gradient, constraints, jacobian_values);
+        if derivatives {
+            self.observe(x);
+        }
+    }
+}
+
+/// A solve function (for [`crate::lifting::predict::solve_problem_with`]) that watches each
+/// solve with a [`StallWatch`] and records in `stalled` the iterate at which the last solve
+/// was stopped (`None`: it ended on its own).
+pub fn watched<'c>(
+    z_index: Option<usize>,
+    stalled: &'c Cell<Option<usize>>,
+) -> impl Fn(&mut dyn Nlp, &[f64], &SolverSettings) -> Solution + 'c {
+    move |nlp: &mut dyn Nlp, x0: &[f64], s: &SolverSettings| {
+        let mut w = StallWatch::new(nlp, z_index);
+        let sol = solver::solve(&mut w, x0, s);
+        stalled.set(w.stalled_at);
+        sol
+    }
+}
+
+/// The solver-status word of a stopped solve.
+pub fn stopped_status(backend_status: &str) -> String {
+    format!(
+        "stopped by dynlift: no progress in violation or z over {STALL_ITERATIONS} iterates ({backend_status})"
+    )
+}
