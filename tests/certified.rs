@@ -11,7 +11,9 @@ use dynlift::percentile::{
 };
 use std::path::Path;
 
-/// The example of issue #12: no postures, a tall light subject, a 242.4 N box.
+/// The example of issue #12: no postures, a tall light subject, a 242.4 N box; strength
+/// clamped outside its valid ranges, as when the issue was written (the default now enforces
+/// them).
 fn issue_example() -> Task {
     Task::from_toml_str(
         r#"
@@ -26,6 +28,8 @@ weight_n = 242.4
 duration_s = 1.72
 hand_start = { z_m = 0.256, y_m = 0.301 }
 hand_end = { z_m = 0.299, y_m = 0.834 }
+[optimisation]
+strength_range = "clamp"
 "#,
         "issue example",
     )
@@ -168,7 +172,12 @@ fn the_certified_search_is_never_above_the_direct_one_and_keeps_the_box_above_th
 
 #[test]
 fn strength_outside_its_valid_range_is_named_or_kept_out_by_rows() {
-    // Clamped (the default): the issue's example at z* uses strength surfaces beyond their
+    assert_eq!(
+        dynlift::lifting::task::OptimisationSpec::default().strength_range,
+        dynlift::lifting::task::StrengthRange::Enforce,
+        "strength is used only where measured by default"
+    );
+    // Clamped (selected in the task): the issue's example at z* uses strength surfaces beyond their
     // valid ranges, and the output names joint, direction and distance.
     let t = issue_example();
     let (r, _) = certified(&t);

@@ -281,10 +281,11 @@ pub struct OptimisationSpec {
     /// Paper formulation: how far heel, MTP and toe may leave their ground positions at a grid
     /// point, m (default 0.005; exact equalities over-determine the problem, SPEC §5).
     pub contact_tolerance_m: f64,
-    /// Strength surfaces outside their valid angle and velocity ranges: "clamp" (default; the
-    /// value at the range's edge is used, and the output names every excursion) or "enforce"
-    /// (constraint rows keep each limited joint's flexion angle and velocity inside the valid
-    /// ranges of both its surfaces).
+    /// Strength surfaces outside their valid angle and velocity ranges: "enforce" (default:
+    /// constraint rows keep each limited joint's flexion angle and velocity inside the valid
+    /// ranges of both its surfaces, so strength is used only where it was measured) or "clamp"
+    /// (the value at the range's edge is used outside it, and the output names every
+    /// excursion: joint, direction, how far).
     pub strength_range: StrengthRange,
 }
 
@@ -293,9 +294,10 @@ pub struct OptimisationSpec {
 #[serde(rename_all = "snake_case")]
 pub enum StrengthRange {
     /// Clamp to the range's edge (report the excursion).
-    #[default]
     Clamp,
-    /// Constraint rows keep the joints inside the ranges.
+    /// Constraint rows keep the joints inside the ranges (default: strength data are used
+    /// only where they were measured, issue #12).
+    #[default]
     Enforce,
 }
 
@@ -309,7 +311,7 @@ impl Default for OptimisationSpec {
             max_iterations: 150,
             max_time_s: 30.0,
             contact_tolerance_m: 0.005,
-            strength_range: StrengthRange::Clamp,
+            strength_range: StrengthRange::Enforce,
         }
     }
 }

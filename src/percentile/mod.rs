@@ -367,6 +367,15 @@ impl Search<'_> {
         // From a warm point (the direct search's probe) one start; cold, the multi-start.
         let mut options = self.settings.predict.clone();
         options.multi_start &= warm.is_none();
+        if warm.is_some() {
+            // The probe is one start of the certification's evidence: capped as they are (a
+            // slow creep towards feasibility was measured on s16 to run to the task's cap of
+            // 150 iterations, 0.9 s, and end infeasible).
+            options.solver.max_iterations = options
+                .solver
+                .max_iterations
+                .min(certified::CERTIFY_MAX_ITERATIONS);
+        }
         let warm: Option<Vec<f64>> = warm.map(|w| w.iter().copied().chain([z]).collect());
         let from_warm = warm.is_some();
         // A probe that has stalled on an infeasible point stops there (see [`stall`]).
