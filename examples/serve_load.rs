@@ -3,7 +3,7 @@
 //! prints p50/p99 latency of answered requests (cache misses and hits apart), 503 retries,
 //! errors and peak memory. It stops by itself.
 //!
-//!     cargo run --release --example serve_load -- [CLIENTS=4] [REQUESTS=25] [DISTINCT=5]
+//!     cargo run --release --example serve_load -- [CLIENTS=8] [REQUESTS=200] [DISTINCT=16]
 //!
 //! Each client cycles through DISTINCT tasks of its own (the lift's end height differs), so
 //! CLIENTS × DISTINCT requests are computed and the rest come from the cache. A 503 (every
@@ -71,9 +71,9 @@ fn main() {
             .unwrap_or(d)
     };
     let (clients, requests, distinct) = (
-        arg(1, 4).clamp(1, 64),
-        arg(2, 25).clamp(1, 1000),
-        arg(3, 5).clamp(1, 16),
+        arg(1, 8).clamp(1, 64),
+        arg(2, 200).clamp(1, 1000),
+        arg(3, 16).clamp(1, 16),
     );
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)

@@ -699,7 +699,7 @@ fn analyze_endpoint_answers_what_dynlift_analyze_prints_for_every_format() {
             );
             // The CLI names the file by its path, the server by its name.
             let cli_text = String::from_utf8(out.stdout).unwrap();
-            let mut cli: Value =
+            let cli: Value =
                 serde_json::from_str(&cli_text.replace("tests/fixtures/markers/", "")).unwrap();
             assert_eq!(served["source"], file);
             assert_eq!(served["repetitions"].as_array().unwrap().len(), 1);

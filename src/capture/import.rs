@@ -204,7 +204,7 @@ pub fn read_trial_bytes(
 ) -> Result<(MarkerTrial, MarkerFormat, LengthUnit, Vec<String>)> {
     let source = source.to_string();
     let text = || {
-        std::str::from_utf8(&bytes).map_err(|_| {
+        std::str::from_utf8(bytes).map_err(|_| {
             Error::input(
                 &source,
                 "format",

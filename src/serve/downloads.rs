@@ -68,13 +68,8 @@ pub fn task_report(task: &Task) -> Result<String> {
     let series = time_series(&problem, &p.x, n, static_db.as_ref())?;
     let title = format!("{}: z = {:.2}", task.name, p.z);
     let body = crate::dynamics::body_series::body_series(&problem.model, &series.q);
-    let figures = prediction_figures_svg(
-        &series,
-        &body,
-        &p.active_limits,
-        task.box_.depth_m,
-        &title,
-    )?;
+    let figures =
+        prediction_figures_svg(&series, &body, &p.active_limits, task.box_.depth_m, &title)?;
     let name = format!("{}.toml", task.name);
     let result = ResultDir::in_memory(
         Path::new(&name),

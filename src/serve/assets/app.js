@@ -417,7 +417,9 @@
       .catch(() => {}); // NIOSH errors repeat the percentile's
     try {
       const p = await post("/api/percentile", { task: t.task, per_joint: false }, ctx);
-      times.push(`percentile ${fmt(p.ms, 0)} ms${p.cache === "hit" ? " (cached)" : ""}`);
+      // Times are the server's own (the search's wall time), or "cached".
+      const took = (r) => (r.cache === "hit" ? "cached" : `${fmt(r.json.time_s, 2)} s`);
+      times.push(`percentile search ${took(p)}`);
       if (!show("answer", ctx, describePercentile(p.json))) return;
       const a = $("answer");
       a.dataset.z = p.json.z === null || p.json.z === undefined ? "" : String(p.json.z);
@@ -433,16 +435,16 @@
           .catch(failed);
       }
       const c = await post("/api/capable", { task: t.task, all: t.all, per_joint: false }, ctx);
-      times.push(`capable ${fmt(c.ms, 0)} ms${c.cache === "hit" ? " (cached)" : ""}`);
+      times.push(`capable ${c.cache === "hit" ? "cached" : "done"}`);
       if (!show("capable", ctx, (e) => showCapable(e, c.json))) return;
       answers.capable = c.json;
       const j = await post("/api/percentile", { task: t.task, per_joint: true }, ctx);
-      times.push(`joints ${fmt(j.ms, 0)} ms${j.cache === "hit" ? " (cached)" : ""}`);
+      times.push(`joints ${took(j)}`);
       if (!show("joints", ctx, (e) => showJoints(e, j.json))) return;
       answers.per_joint = j.json.per_joint;
       const z = zOfPercentile(t.mwPercentile);
       const mw = await post("/api/max-weight", { task: t.task, z }, ctx);
-      times.push(`heaviest box ${fmt(mw.ms, 0)} ms${mw.cache === "hit" ? " (cached)" : ""}`);
+      times.push(`heaviest box ${took(mw)}`);
       if (!show("max-weight", ctx, describeMaxWeight(mw.json, t.mwPercentile, z))) return;
       answers.max_weight = mw.json;
       if (isCurrent(ctx)) {
