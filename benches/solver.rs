@@ -5,14 +5,15 @@
 //!   backend, with a fresh solver and with a reused [`Solver`] workspace;
 //! - before the timed runs, a table of every study task's effort solve at z = 2.5 (comfortably
 //!   feasible for all 19) per backend: iterations, status and the median of 5 wall times, with
-//!   the median over the tasks (the issue #14 target is ≤ 3 ms);
+//!   the median over the tasks (the issue #14 target is ≤ 3 ms), and the part of it spent
+//!   outside the problem's `evaluate_all` (the solver's own work);
 //! - one derivative check.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dynlift::lifting::formulation::problem_for_task;
 use dynlift::lifting::{Goal, PredictOptions, Task};
 use dynlift::solver::test_problems::TrackingProblem;
-use dynlift::solver::{check_derivatives, solve, Backend, Solver, SolverSettings};
+use dynlift::solver::{check_derivatives, solve, Backend, Nlp, Solver, SolverSettings};
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;
@@ -29,6 +30,56 @@ fn task(path: &str) -> Task {
     Task::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).expect("task file")
 }
 
+/// An [`Nlp`] that times its `evaluate_all` calls, so that a solve's time splits into the
+/// problem's evaluations and the solver's own work.
+struct Timed<'a> {
+    inner: &'a mut dyn Nlp,
+    seconds: f64,
+}
+
+impl Nlp for Timed<'_> {
+    fn n_vars(&self) -> usize {
+        self.inner.n_vars()
+    }
+    fn n_cons(&self) -> usize {
+        self.inner.n_cons()
+    }
+    fn var_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        self.inner.var_bounds(l, u)
+    }
+    fn con_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+        self.inner.con_bounds(l, u)
+    }
+    fn objective(&mut self, x: &[f64]) -> f64 {
+        self.inner.objective(x)
+    }
+    fn gradient(&mut self, x: &[f64], g: &mut [f64]) {
+        self.inner.gradient(x, g)
+    }
+    fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
+        self.inner.constraints(x, c)
+    }
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        self.inner.jacobian_structure()
+    }
+    fn jacobian_values(&mut self, x: &[f64], v: &mut [f64]) {
+        self.inner.jacobian_values(x, v)
+    }
+    fn evaluate_all(
+        &mut self,
+        x: &[f64],
+        objective: Option<&mut f64>,
+        gradient: Option<&mut [f64]>,
+        constraints: Option<&mut [f64]>,
+        jacobian_values: Option<&mut [f64]>,
+    ) {
+        let began = Instant::now();
+        self.inner
+            .evaluate_all(x, objective, gradient, constraints, jacobian_values);
+        self.seconds += began.elapsed().as_secs_f64();
+    }
+}
+
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -42,6 +93,7 @@ fn study_table() {
         .collect();
     for backend in backends() {
         let mut per_task = Vec::new();
+        let mut overheads = Vec::new();
         let mut line = String::new();
         for (i, t) in tasks.iter().enumerate() {
             let mut settings = PredictOptions::from_task(t).expect("options").solver;
@@ -49,30 +101,43 @@ fn study_table() {
             let mut problem = problem_for_task(t, Goal::Effort { z }).expect("problem");
             let x0 = problem.initial_guess(z);
             let mut times = Vec::new();
+            let mut own = Vec::new();
             let mut last = None;
             for _ in 0..5 {
+                let mut timed = Timed {
+                    inner: &mut problem,
+                    seconds: 0.0,
+                };
                 let began = Instant::now();
-                let s = solve(&mut problem, &x0, &settings);
-                times.push(began.elapsed().as_secs_f64() * 1e3);
+                let s = solve(&mut timed, &x0, &settings);
+                let total = began.elapsed().as_secs_f64() * 1e3;
+                times.push(total);
+                own.push(total - timed.seconds * 1e3);
                 last = Some(s);
             }
             let s = last.expect("solved");
             let ms = median(&mut times);
+            let overhead = median(&mut own);
             per_task.push(ms);
+            overheads.push(overhead);
             line.push_str(&format!(
-                "  s{:02}: {:>3} it {:>7.2} ms {:?} f = {:.6} viol {:.1e}\n",
+                "  s{:02}: {:>3} it {:>3} evaluations {:>7.2} ms, of which solver {:>6.2} ms; {:?} f = {:.6} viol {:.1e}\n",
                 i + 1,
                 s.iterations,
+                s.evaluations,
                 ms,
+                overhead,
                 s.status,
                 s.objective,
                 s.max_constraint_violation
             ));
         }
         eprintln!(
-            "study effort solves at z = {z}, backend {}: median {:.2} ms per solve\n{line}",
+            "study effort solves at z = {z}, backend {}: median {:.2} ms per solve, of which the \
+             solver's own work (outside evaluate_all) {:.2} ms\n{line}",
             backend.as_str(),
-            median(&mut per_task)
+            median(&mut per_task),
+            median(&mut overheads)
         );
     }
 }
