@@ -164,7 +164,7 @@ impl DenseQp {
                     let a = &data.normals[row * n..(row + 1) * n];
                     for k in 0..n {
                         let col = &self.jmat[k * n..(k + 1) * n];
-                        self.d[k] = dot(col, a);
+                        self.d[k] = col.iter().zip(a).map(|(x, y)| x * y).sum();
                     }
                     let q = self.active.len();
                     let dd: f64 = self.d.iter().map(|v| v * v).sum();
@@ -256,7 +256,10 @@ impl DenseQp {
         let l = &mut self.chol;
         for i in 0..n {
             for j in 0..=i {
-                let s = b[i * n + j] - dot(&l[i * n..i * n + j], &l[j * n..j * n + j]);
+                let mut s = b[i * n + j];
+                for k in 0..j {
+                    s -= l[i * n + k] * l[j * n + k];
+                }
                 if i == j {
                     if !(s > 0.0 && s.is_finite()) {
                         return false;
@@ -267,26 +270,17 @@ impl DenseQp {
                 }
             }
         }
-        // X = L⁻¹ row by row (X_i = (e_i − Σ_{k<i} L_ik X_k) / L_ii); J = Xᵀ, so J
-        // column-major is X row-major.
+        // X = L⁻¹ (lower triangular, row-major); J = Xᵀ, so J column-major is X row-major.
         let x = &mut self.jmat;
         x.fill(0.0);
-        for i in 0..n {
-            let (done, rest) = x.split_at_mut(i * n);
-            let row = &mut rest[..n];
-            row[i] = 1.0;
-            for k in 0..i {
-                let lik = l[i * n + k];
-                if lik != 0.0 {
-                    let xk = &done[k * n..k * n + k + 1];
-                    for (r, v) in row[..=k].iter_mut().zip(xk) {
-                        *r -= lik * v;
-                    }
+        for j in 0..n {
+            x[j * n + j] = 1.0 / l[j * n + j];
+            for i in j + 1..n {
+                let mut s = 0.0;
+                for k in j..i {
+                    s -= l[i * n + k] * x[k * n + j];
                 }
-            }
-            let inv = 1.0 / l[i * n + i];
-            for r in &mut row[..=i] {
-                *r *= inv;
+                x[i * n + j] = s / l[i * n + i];
             }
         }
         true
@@ -324,7 +318,11 @@ impl DenseQp {
 
     fn dot_row(data: &QpData<'_>, i: usize, v: &[f64]) -> f64 {
         let n = v.len();
-        dot(&data.normals[i * n..(i + 1) * n], v)
+        data.normals[i * n..(i + 1) * n]
+            .iter()
+            .zip(v)
+            .map(|(a, b)| a * b)
+            .sum()
     }
 
     /// Exact values of every row at p; distances from violation; p_ref = p.
@@ -454,14 +452,14 @@ impl DenseQp {
         }
         for i in 0..rows {
             let a = &data.normals[i * n..(i + 1) * n];
-            self.norms[i] = dot(a, a).sqrt();
+            self.norms[i] = a.iter().map(|v| v * v).sum::<f64>().sqrt();
         }
         if !self.hot_start(data) {
             // p = −J Jᵀ g.
             self.p.fill(0.0);
             for k in 0..n {
                 let col = &self.jmat[k * n..(k + 1) * n];
-                let s = dot(col, data.gradient);
+                let s: f64 = col.iter().zip(data.gradient).map(|(a, b)| a * b).sum();
                 for (p, c) in self.p.iter_mut().zip(col) {
                     *p -= s * c;
                 }
@@ -512,7 +510,7 @@ impl DenseQp {
         // d = Jᵀĝ.
         for k in 0..n {
             let col = &self.jmat[k * n..(k + 1) * n];
-            self.d[k] = dot(col, &self.z);
+            self.d[k] = col.iter().zip(&self.z).map(|(x, y)| x * y).sum();
         }
         // u₁ = R⁻ᵀb by forward substitution (Rᵀ is lower triangular), into rv.
         for k in 0..q {
@@ -584,7 +582,7 @@ impl DenseQp {
             // d = Jᵀa.
             for k in 0..n {
                 let col = &self.jmat[k * n..(k + 1) * n];
-                self.d[k] = dot(col, a);
+                self.d[k] = col.iter().zip(a).map(|(x, y)| x * y).sum();
             }
             let dd: f64 = self.d.iter().map(|v| v * v).sum();
             let zz: f64 = self.d[q..].iter().map(|v| v * v).sum();
@@ -687,7 +685,7 @@ impl DenseQp {
             if b == 0.0 {
                 continue;
             }
-            let h = (a * a + b * b).sqrt();
+            let h = a.hypot(b);
             let (c, s) = (a / h, b / h);
             self.d[j - 1] = h;
             self.d[j] = 0.0;
@@ -718,7 +716,7 @@ impl DenseQp {
             if b == 0.0 {
                 continue;
             }
-            let h = (a * a + b * b).sqrt();
+            let h = a.hypot(b);
             let (c, s) = (a / h, b / h);
             for col in j..q {
                 let (x, y) = (self.rmat[col * n + j], self.rmat[col * n + j + 1]);
@@ -729,28 +727,6 @@ impl DenseQp {
             rotate_columns(&mut self.jmat, n, j, j + 1, c, s);
         }
     }
-}
-
-/// aᵀb with four partial sums (lets the compiler vectorise; the order is fixed, so the result
-/// is the same on every run).
-#[inline]
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0_f64; 4];
-    let chunks = n / 4;
-    for k in 0..chunks {
-        let i = 4 * k;
-        acc[0] += a[i] * b[i];
-        acc[1] += a[i + 1] * b[i + 1];
-        acc[2] += a[i + 2] * b[i + 2];
-        acc[3] += a[i + 3] * b[i + 3];
-    }
-    let mut tail = 0.0;
-    for i in 4 * chunks..n {
-        tail += a[i] * b[i];
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// Columns (i, j) of a column-major n × n matrix ← (c·Cᵢ + s·Cⱼ, −s·Cᵢ + c·Cⱼ).

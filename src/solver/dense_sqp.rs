@@ -133,7 +133,9 @@ fn norm_inf(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |a, b| a.max(b.abs()))
 }
 
-use super::dense_qp::dot;
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
 
 /// Σ μ_i · violation_i of `values` against the bounds.
 fn weighted_violation(values: &[f64], lower: &[f64], upper: &[f64], weights: &[f64]) -> f64 {
