@@ -111,11 +111,8 @@ pub(crate) struct DenseQp {
     d: Vec<f64>,
     z: Vec<f64>,
     rv: Vec<f64>,
-    /// Rows active at the end of the previous solve, tried first when adding rows.
+    /// Rows active at the end of the previous solve, tried first (warm start).
     warm: Vec<usize>,
-    /// The previous working set (active rows with their side, then elastic rows): the next
-    /// solve starts from it (hot start) when its multipliers are dual feasible.
-    hot: Vec<(usize, RowState)>,
     /// Active-set changes in the last solve.
     pub iterations: usize,
 }
@@ -130,98 +127,10 @@ struct Candidate {
 }
 
 impl DenseQp {
-    /// The working set the next solve starts from (row and its state: `Lower`, `Upper` or an
-    /// elastic state; e.g. from a previous solution's multipliers). Rows whose multipliers
-    /// come out dual infeasible are dropped, so any set gives the same optimum; a good one
-    /// saves work.
-    pub fn set_warm(&mut self, rows: impl IntoIterator<Item = (usize, RowState)>) {
-        self.hot.clear();
-        self.hot.extend(rows);
+    /// Rows to try first in the next solve (e.g. from a previous solution's multipliers).
+    pub fn set_warm_rows(&mut self, rows: impl IntoIterator<Item = usize>) {
         self.warm.clear();
-        self.warm.extend(self.hot.iter().map(|h| h.0));
-    }
-
-    /// Start from the hot working set: add its rows to the factorisation (skipping dependent
-    /// ones), put its elastic rows at ±γ, compute p and the multipliers on it, and drop the
-    /// row whose multiplier is furthest out of its range until all are inside. False if the
-    /// set gave nothing to start from.
-    fn hot_start(&mut self, data: &QpData<'_>) -> bool {
-        let n = self.n;
-        let hot = std::mem::take(&mut self.hot);
-        let mut any = false;
-        for &(row, side) in &hot {
-            if row >= self.rows || self.state[row] != RowState::Inactive {
-                continue;
-            }
-            let (l, u) = (data.lower[row], data.upper[row]);
-            match side {
-                RowState::Lower | RowState::Upper => {
-                    let side = if l == u { RowState::Lower } else { side };
-                    let target = if side == RowState::Upper { u } else { l };
-                    if !target.is_finite() || self.active.len() >= n {
-                        continue;
-                    }
-                    let a = &data.normals[row * n..(row + 1) * n];
-                    for k in 0..n {
-                        let col = &self.jmat[k * n..(k + 1) * n];
-                        self.d[k] = col.iter().zip(a).map(|(x, y)| x * y).sum();
-                    }
-                    let q = self.active.len();
-                    let dd: f64 = self.d.iter().map(|v| v * v).sum();
-                    let zz: f64 = self.d[q..].iter().map(|v| v * v).sum();
-                    if !(dd > 0.0) || zz <= DEPENDENCE * dd {
-                        continue;
-                    }
-                    self.append(row);
-                    self.state[row] = side;
-                    any = true;
-                }
-                RowState::ElasticLow | RowState::ElasticHigh => {
-                    let Some(gamma) = data.weight.filter(|_| data.soft[row]) else {
-                        continue;
-                    };
-                    let low = side == RowState::ElasticLow;
-                    if !(if low { l } else { u }).is_finite() {
-                        continue;
-                    }
-                    self.state[row] = side;
-                    self.w[row] = if low { gamma } else { -gamma };
-                    any = true;
-                }
-                RowState::Inactive => {}
-            }
-        }
-        self.hot = hot;
-        if !any {
-            return false;
-        }
-        loop {
-            self.polish(data);
-            let mut worst: Option<(usize, f64)> = None;
-            for k in 0..self.active.len() {
-                let row = self.active[k];
-                let (lo, hi) = Self::range(data, row, self.state[row]);
-                let w = self.w[row];
-                let excess = (lo - w).max(w - hi);
-                if excess > 1e-12 * (1.0 + w.abs()) && worst.is_none_or(|(_, e)| excess > e) {
-                    worst = Some((k, excess));
-                }
-            }
-            let Some((k, _)) = worst else {
-                break;
-            };
-            let row = self.active[k];
-            self.state[row] = RowState::Inactive;
-            self.w[row] = 0.0;
-            self.remove(k);
-            self.iterations += 1;
-        }
-        for k in 0..self.active.len() {
-            let row = self.active[k];
-            let (lo, hi) = Self::range(data, row, self.state[row]);
-            self.w[row] = self.w[row].clamp(lo, hi);
-        }
-        true
+        self.warm.extend(rows);
     }
 
     fn resize(&mut self, n: usize, rows: usize) {
@@ -454,15 +363,13 @@ impl DenseQp {
             let a = &data.normals[i * n..(i + 1) * n];
             self.norms[i] = a.iter().map(|v| v * v).sum::<f64>().sqrt();
         }
-        if !self.hot_start(data) {
-            // p = −J Jᵀ g.
-            self.p.fill(0.0);
-            for k in 0..n {
-                let col = &self.jmat[k * n..(k + 1) * n];
-                let s: f64 = col.iter().zip(data.gradient).map(|(a, b)| a * b).sum();
-                for (p, c) in self.p.iter_mut().zip(col) {
-                    *p -= s * c;
-                }
+        // p = −J Jᵀ g.
+        self.p.fill(0.0);
+        for k in 0..n {
+            let col = &self.jmat[k * n..(k + 1) * n];
+            let s: f64 = col.iter().zip(data.gradient).map(|(a, b)| a * b).sum();
+            for (p, c) in self.p.iter_mut().zip(col) {
+                *p -= s * c;
             }
         }
         self.refresh(data);
@@ -554,15 +461,6 @@ impl DenseQp {
     fn finish_warm(&mut self) {
         self.warm.clear();
         self.warm.extend_from_slice(&self.active);
-        self.hot.clear();
-        for &row in &self.active {
-            self.hot.push((row, self.state[row]));
-        }
-        for (i, &st) in self.state.iter().enumerate() {
-            if matches!(st, RowState::ElasticLow | RowState::ElasticHigh) {
-                self.hot.push((i, st));
-            }
-        }
     }
 
     /// Bring row `cand.row` to its target (or its multiplier to a bound), dropping active rows
@@ -867,65 +765,12 @@ mod tests {
             max_iterations: 100,
         };
         let mut w = DenseQp::default();
-        w.set_warm([(0, RowState::Lower)]);
+        w.set_warm_rows([0]);
         assert_eq!(w.solve(&data), QpOutcome::Optimal);
         assert!((w.p[0] - 2.0).abs() < 1e-12, "{:?}", w.p);
         assert_eq!(w.w[0], 0.0);
         assert_eq!(w.state[0], RowState::Inactive);
         assert!((w.w[1] - 2.0).abs() < 1e-12, "{:?}", w.w);
-    }
-
-    #[test]
-    fn a_hot_start_from_the_last_working_set_gives_the_same_optimum_with_less_work() {
-        // 30 variables, 60 rows p_j + p_{j+1} ≤ 0.1·j and p_j ≥ −1, B = tridiagonal.
-        let n = 30;
-        let mut b = vec![0.0; n * n];
-        for i in 0..n {
-            b[i * n + i] = 2.0 + 0.1 * i as f64;
-            if i + 1 < n {
-                b[i * n + i + 1] = 0.5;
-                b[(i + 1) * n + i] = 0.5;
-            }
-        }
-        let g: Vec<f64> = (0..n).map(|i| -1.0 - (i as f64 * 0.7).sin()).collect();
-        let rows = 2 * n;
-        let mut a = vec![0.0; rows * n];
-        let (mut l, mut u) = (vec![f64::NEG_INFINITY; rows], vec![f64::INFINITY; rows]);
-        for j in 0..n {
-            a[j * n + j] = 1.0;
-            a[j * n + (j + 1) % n] = 1.0;
-            u[j] = 0.1 * j as f64 - 0.5;
-            a[(n + j) * n + j] = 1.0;
-            l[n + j] = -1.0;
-        }
-        let c = vec![0.0; rows];
-        let soft = vec![false; rows];
-        let data = QpData {
-            hessian: &b,
-            gradient: &g,
-            normals: &a,
-            values: &c,
-            lower: &l,
-            upper: &u,
-            soft: &soft,
-            weight: None,
-            max_iterations: 1000,
-        };
-        let mut w = DenseQp::default();
-        assert_eq!(w.solve(&data), QpOutcome::Optimal);
-        let (p, m, cold) = (w.p.clone(), w.w.clone(), w.iterations);
-        assert!(w.active.len() > 5, "{} active", w.active.len());
-        assert_eq!(w.solve(&data), QpOutcome::Optimal);
-        for (x, y) in w.p.iter().zip(&p).chain(w.w.iter().zip(&m)) {
-            assert!((x - y).abs() < 1e-10, "{x} vs {y}");
-        }
-        assert!(w.iterations < cold, "hot {} vs cold {cold}", w.iterations);
-        // A wrong working set (every row at its lower bound) is repaired, not trusted.
-        w.set_warm((0..rows).map(|i| (i, RowState::Lower)));
-        assert_eq!(w.solve(&data), QpOutcome::Optimal);
-        for (x, y) in w.p.iter().zip(&p).chain(w.w.iter().zip(&m)) {
-            assert!((x - y).abs() < 1e-10, "{x} vs {y}");
-        }
     }
 
     #[test]

@@ -23,7 +23,7 @@
 
 use std::time::Instant;
 
-use super::dense_qp::{DenseQp, QpData, QpOutcome, RowState};
+use super::dense_qp::{DenseQp, QpData, QpOutcome};
 use super::evaluator::Evaluator;
 use super::{BackendResult, Nlp, ProblemData, SolveStatus, SolverSettings, WarmStart};
 
@@ -325,23 +325,16 @@ pub(crate) fn solve(
     let nnz = problem.structure.len();
     let mut eval = Evaluator::new(nlp, n, m, nnz);
     ws.x.copy_from_slice(&problem.x0);
-    // The first QP's working set from the caller's multipliers (w = −λ > 0: lower bound).
+    // Warm rows from the caller's multipliers: rows they say are active.
     match (&warm.constraint_multipliers, &warm.bound_multipliers) {
-        (Some(l), Some(nu)) if l.len() == m && nu.len() == n => ws.qp.set_warm(
+        (Some(l), Some(nu)) if l.len() == m && nu.len() == n => ws.qp.set_warm_rows(
             l.iter()
                 .chain(nu)
                 .enumerate()
                 .filter(|(_, v)| **v != 0.0)
-                .map(|(i, &v)| {
-                    let side = if v < 0.0 {
-                        RowState::Lower
-                    } else {
-                        RowState::Upper
-                    };
-                    (i, side)
-                }),
+                .map(|(i, _)| i),
         ),
-        _ => ws.qp.set_warm(std::iter::empty()),
+        _ => ws.qp.set_warm_rows(std::iter::empty()),
     }
 
     let mut iterations = 0;
