@@ -21,8 +21,9 @@ pub struct OptimisationOverrides {
     /// Formulation: reduced (feet fixed exactly) or paper (all 10 DOF as splines).
     #[arg(long, value_parser = ["reduced", "paper"])]
     pub formulation: Option<String>,
-    /// Solver backend: sqp (default) or ipopt (needs a build with --features ipopt).
-    #[arg(long, value_parser = ["sqp", "ipopt"])]
+    /// Solver backend: sqp (default), sqp-craft (the sqp-craft crate, for comparison) or ipopt
+    /// (needs a build with --features ipopt).
+    #[arg(long, value_parser = ["sqp", "sqp-craft", "ipopt"])]
     pub backend: Option<String>,
     /// B-spline control points per DOF (4–20).
     #[arg(long)]
@@ -75,7 +76,8 @@ pub fn load_task(path: &Path, o: &OptimisationOverrides) -> anyhow::Result<Task>
         };
     }
     if let Some(b) = &o.backend {
-        opt.backend = b.clone();
+        opt.backend = dynlift::solver::Backend::from_name(b)
+            .ok_or_else(|| anyhow::anyhow!("--backend {b:?}: allowed: sqp, sqp-craft, ipopt"))?;
     }
     if let Some(n) = o.control_points {
         opt.control_points = n;

@@ -6,7 +6,7 @@ use super::formulation::{Family, Goal, LiftProblem, PointQuantities, STRENGTH_JO
 use super::task::Task;
 use crate::error::Result;
 use crate::model::NDOF;
-use crate::solver::{self, Backend, SolveStatus, SolverSettings};
+use crate::solver::{self, SolveStatus, SolverSettings};
 use crate::strength::StrengthDb;
 use serde::Serialize;
 
@@ -138,10 +138,7 @@ impl PredictOptions {
     /// The task's own settings.
     pub fn from_task(task: &Task) -> Result<Self> {
         let o = &task.optimisation;
-        let backend = match o.backend.as_str() {
-            "ipopt" => Backend::Ipopt,
-            _ => Backend::Sqp,
-        };
+        let backend = o.backend;
         Ok(PredictOptions {
             solver: SolverSettings {
                 backend,

@@ -272,8 +272,9 @@ pub struct OptimisationSpec {
     pub control_points: usize,
     /// Time grid points for constraints and quadrature (odd, 5–401; default 31).
     pub grid_points: usize,
-    /// Solver backend: "sqp" (default, pure Rust) or "ipopt" (needs the `ipopt` feature).
-    pub backend: String,
+    /// Solver backend: "sqp" (default, our pure-Rust SQP), "sqp-craft" (the sqp-craft crate's
+    /// SQP, kept for comparison) or "ipopt" (needs the `ipopt` feature).
+    pub backend: crate::solver::Backend,
     /// Iteration cap of one solve.
     pub max_iterations: usize,
     /// Wall-time cap of one solve, s.
@@ -307,7 +308,7 @@ impl Default for OptimisationSpec {
             formulation: Formulation::Reduced,
             control_points: 5,
             grid_points: 31,
-            backend: "sqp".to_string(),
+            backend: crate::solver::Backend::Sqp,
             max_iterations: 150,
             max_time_s: 30.0,
             contact_tolerance_m: 0.005,
@@ -429,7 +430,7 @@ impl Task {
     /// Check that this build can run the task: its solver backend is compiled in (a result
     /// read back for a report or an export need not be).
     pub fn check_runnable(&self, source: &str) -> Result<()> {
-        if self.optimisation.backend == "ipopt" && !crate::solver::Backend::Ipopt.is_available() {
+        if !self.optimisation.backend.is_available() {
             return Err(Error::input(
                 source,
                 "optimisation.backend",
@@ -518,16 +519,6 @@ impl Task {
                 format!(
                     "{} must be odd and within 5–401 (Simpson quadrature)",
                     o.grid_points
-                ),
-            ));
-        }
-        if !matches!(o.backend.as_str(), "sqp" | "ipopt") {
-            return Err(Error::input(
-                source,
-                "optimisation.backend",
-                format!(
-                    "unknown backend {:?}; allowed: \"sqp\", \"ipopt\"",
-                    o.backend
                 ),
             ));
         }

@@ -98,8 +98,10 @@ pub trait Nlp {
     }
 }
 
-/// Which optimiser runs the problem.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Which optimiser runs the problem; in a task file `optimisation.backend = "sqp" | "sqp-craft" |
+/// "ipopt"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Backend {
     /// Our pure-Rust dense SQP (damped BFGS, Goldfarb–Idnani QP, elastic mode). Default.
     #[default]
@@ -135,6 +137,13 @@ impl Backend {
             Backend::Sqp | Backend::SqpCraft => true,
             Backend::Ipopt => cfg!(feature = "ipopt"),
         }
+    }
+}
+
+impl std::fmt::Display for Backend {
+    /// The name a task file uses ([`Backend::as_str`]).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
     }
 }
 
