@@ -54,6 +54,9 @@ pub struct ServeConfig {
     pub request_deadline_s: f64,
     /// Answers kept in the in-memory cache (keyed by endpoint and request).
     pub cache_entries: usize,
+    /// Bytes the cache may hold in all (keys and answers: a motion is ~140 KB, a report
+    /// ~360 KB); the oldest answers go first.
+    pub cache_bytes: usize,
 }
 
 impl Default for ServeConfig {
@@ -66,6 +69,7 @@ impl Default for ServeConfig {
             max_solve_time_s: 5.0,
             request_deadline_s: 120.0,
             cache_entries: 256,
+            cache_bytes: 64 * 1024 * 1024,
         }
     }
 }
@@ -87,6 +91,12 @@ struct Cached {
     filename: Option<String>,
 }
 
+impl cache::Weigh for Cached {
+    fn bytes(&self) -> usize {
+        self.body.len() + self.filename.as_ref().map_or(0, String::len)
+    }
+}
+
 /// The page's files, embedded at build time.
 const INDEX_HTML: &str = include_str!("assets/index.html");
 const APP_JS: &str = include_str!("assets/app.js");
@@ -102,7 +112,7 @@ pub fn router(config: ServeConfig) -> Router {
     let state = Arc::new(AppState {
         solves: Arc::new(Semaphore::new(config.max_concurrent_solves)),
         long_solves: Arc::new(Semaphore::new(config.max_concurrent_long_searches)),
-        cache: cache::Cache::new(config.cache_entries),
+        cache: cache::Cache::new(config.cache_entries, config.cache_bytes),
         latest: latest::Latest::default(),
         config,
     });
