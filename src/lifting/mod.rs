@@ -4,6 +4,7 @@
 //! The formulation is split by concern: [`problem`] (fixed data, variables, bounds, starts),
 //! [`rows`] (per-point quantities and constraint rows), [`derivatives`] (exact Jacobian) and
 //! [`nlp`] (the solver interface); [`formulation`] re-exports them under the old path.
+//! [`reference`] keeps the first, all-dual derivative path the fast one is tested against.
 
 pub mod derivatives;
 pub mod feet_fixed;
