@@ -24,7 +24,8 @@ use super::{Method, Search, SearchSettings, SearchStatus};
 use crate::error::Result;
 use crate::lifting::formulation::{Family, Goal};
 use crate::lifting::predict::{
-    checked_point, named_start, solve_problem, Prediction, PredictionStatus, TaskProblems,
+    checked_point, named_start, solve_problem, solve_problem_with, Prediction, PredictionStatus,
+    TaskProblems,
 };
 use crate::lifting::Task;
 use serde::Serialize;
@@ -71,6 +72,17 @@ pub enum StartOutcome {
         /// Its violation, in the row's unit.
         violation: f64,
     },
+    /// Stopped early at a point our check calls infeasible: for [`super::stall::STALL_ITERATIONS`] accepted
+    /// iterates up to `iterate` neither the violation nor z had improved (see
+    /// [`super::stall::StallWatch`]); the most violated family and its size there.
+    Stalled {
+        /// Most violated constraint family.
+        family: Family,
+        /// Its violation, in the row's unit.
+        violation: f64,
+        /// The accepted iterate at which the start was stopped.
+        iterate: usize,
+    },
     /// The direct search from this start (the minimum-z problem, z free) stopped at its local
     /// minimum `z`, above the bound: no lower feasible point was found from it, at this or
     /// any lower bound.
@@ -107,7 +119,9 @@ impl StartEvidence {
     pub fn is_infeasible(&self) -> bool {
         matches!(
             self.outcome,
-            StartOutcome::Infeasible { .. } | StartOutcome::MinimumAbove { .. }
+            StartOutcome::Infeasible { .. }
+                | StartOutcome::Stalled { .. }
+                | StartOutcome::MinimumAbove { .. }
         )
     }
 }
@@ -220,13 +234,21 @@ impl Search<'_> {
         // The direct search's last probe, a feasibility solve at z_hi − 0.005 from the motion
         // at z_hi that found nothing, is the first round's `neighbour` evidence (the feasible
         // set at z_lo lies inside the one it searched).
-        if let Some((z_probe, probe)) = self.failed_probe.take() {
+        if let Some((z_probe, probe, stalled)) = self.failed_probe.take() {
             if (z_probe - (z_hi - super::DIRECT_PROBE_STEP)).abs() < 1e-12 {
                 let (family, violation) = probe.worst_violation();
+                let outcome = match stalled {
+                    Some(iterate) => StartOutcome::Stalled {
+                        family,
+                        violation,
+                        iterate,
+                    },
+                    None => StartOutcome::Infeasible { family, violation },
+                };
                 cert.evidence.push(StartEvidence {
                     start: "neighbour".into(),
                     z_bound: z_probe,
-                    outcome: StartOutcome::Infeasible { family, violation },
+                    outcome,
                     solver_status: format!(
                         "{} (the direct search's probe at z = {z_probe:.4}, z fixed)",
                         probe.solver_status
@@ -409,7 +431,9 @@ fn run_built(
         // The other method's way: the effort-optimal problem at z_lo, as bisection solves it.
         StartPoint::Effort(x) => (problems.problem(Goal::Effort { z: z_lo })?, x),
     };
-    let mut p = solve_problem(&mut problem, &x0, &options);
+    let stalled = std::cell::Cell::new(None);
+    let watch = super::stall::watched(problem.z_index(), &stalled);
+    let mut p = solve_problem_with(&mut problem, &x0, &options, &watch);
     if p.status == PredictionStatus::Capped {
         // A capped solve may still have reached a point our check calls feasible (the
         // minimum-z solve finds feasibility first, then lowers z).
@@ -422,7 +446,17 @@ fn run_built(
         StartOutcome::FeasibleBelow { z: p.z }
     } else {
         let (family, violation) = p.worst_violation();
-        StartOutcome::Infeasible { family, violation }
+        match stalled.get() {
+            Some(iterate) => {
+                p.solver_status = super::stall::stopped_status(&p.solver_status);
+                StartOutcome::Stalled {
+                    family,
+                    violation,
+                    iterate,
+                }
+            }
+            None => StartOutcome::Infeasible { family, violation },
+        }
     };
     let ev = StartEvidence {
         start: name.into(),
