@@ -425,8 +425,8 @@ pub(crate) fn solve(
             );
             let mut grad_l = std::mem::take(&mut ws.grad_l);
             ws.lagrangian_gradient(n, m, &mut grad_l);
-            for j in 0..n {
-                grad_l[j] += ws.lambda[m + j];
+            for (gl, nu) in grad_l.iter_mut().zip(&ws.lambda[m..]) {
+                *gl += nu;
             }
             let stationarity = norm_inf(&grad_l);
             ws.grad_l = grad_l;
@@ -543,7 +543,7 @@ pub(crate) fn solve(
                     Some(level) => merit + level,
                     None => merit - ARMIJO * alpha * predicted,
                 };
-                if !(trial_merit <= threshold) {
+                if trial_merit.is_nan() || trial_merit > threshold {
                     alpha *= 0.5;
                     continue;
                 }
@@ -595,8 +595,10 @@ pub(crate) fn solve(
             retry_descent = false;
         }
     };
-    let infeasible_point = super::bound_violation(&ws.c, &problem.c_lower, &problem.c_upper)
-        .is_nan_or_above(settings.constraint_tolerance);
+    let infeasible_point = nan_or_above(
+        super::bound_violation(&ws.c, &problem.c_lower, &problem.c_upper),
+        settings.constraint_tolerance,
+    );
     let status = match stop {
         Stop::UndefinedStart => SolveStatus::Failed(
             "sqp: the objective, constraints or derivatives are not finite at the start point"
@@ -623,14 +625,9 @@ pub(crate) fn solve(
     })
 }
 
-trait NanOrAbove {
-    fn is_nan_or_above(self, t: f64) -> bool;
-}
-
-impl NanOrAbove for f64 {
-    fn is_nan_or_above(self, t: f64) -> bool {
-        self.is_nan() || self > t
-    }
+/// True if `v` is NaN or above `t`.
+fn nan_or_above(v: f64, t: f64) -> bool {
+    v.is_nan() || v > t
 }
 
 /// Complementarity max |λ_i|·|v_i − bound_i| at x (rows and variables). With an elastic weight:
