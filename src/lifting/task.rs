@@ -272,8 +272,9 @@ pub struct OptimisationSpec {
     pub control_points: usize,
     /// Time grid points for constraints and quadrature (odd, 5–401; default 31).
     pub grid_points: usize,
-    /// Solver backend: "sqp" (default, pure Rust) or "ipopt" (needs the `ipopt` feature).
-    pub backend: String,
+    /// Solver backend: "sqp" (default, our pure-Rust SQP), "sqp-craft" (the sqp-craft crate's
+    /// SQP, kept for comparison) or "ipopt" (needs the `ipopt` feature).
+    pub backend: crate::solver::Backend,
     /// Iteration cap of one solve.
     pub max_iterations: usize,
     /// Wall-time cap of one solve, s.
@@ -281,10 +282,11 @@ pub struct OptimisationSpec {
     /// Paper formulation: how far heel, MTP and toe may leave their ground positions at a grid
     /// point, m (default 0.005; exact equalities over-determine the problem, SPEC §5).
     pub contact_tolerance_m: f64,
-    /// Strength surfaces outside their valid angle and velocity ranges: "clamp" (default; the
-    /// value at the range's edge is used, and the output names every excursion) or "enforce"
-    /// (constraint rows keep each limited joint's flexion angle and velocity inside the valid
-    /// ranges of both its surfaces).
+    /// Strength surfaces outside their valid angle and velocity ranges: "enforce" (default:
+    /// constraint rows keep each limited joint's flexion angle and velocity inside the valid
+    /// ranges of both its surfaces, so strength is used only where it was measured) or "clamp"
+    /// (the value at the range's edge is used outside it, and the output names every
+    /// excursion: joint, direction, how far).
     pub strength_range: StrengthRange,
 }
 
@@ -293,9 +295,10 @@ pub struct OptimisationSpec {
 #[serde(rename_all = "snake_case")]
 pub enum StrengthRange {
     /// Clamp to the range's edge (report the excursion).
-    #[default]
     Clamp,
-    /// Constraint rows keep the joints inside the ranges.
+    /// Constraint rows keep the joints inside the ranges (default: strength data are used
+    /// only where they were measured, issue #12).
+    #[default]
     Enforce,
 }
 
@@ -305,11 +308,11 @@ impl Default for OptimisationSpec {
             formulation: Formulation::Reduced,
             control_points: 5,
             grid_points: 31,
-            backend: "sqp".to_string(),
+            backend: crate::solver::Backend::Sqp,
             max_iterations: 150,
             max_time_s: 30.0,
             contact_tolerance_m: 0.005,
-            strength_range: StrengthRange::Clamp,
+            strength_range: StrengthRange::Enforce,
         }
     }
 }
@@ -427,7 +430,7 @@ impl Task {
     /// Check that this build can run the task: its solver backend is compiled in (a result
     /// read back for a report or an export need not be).
     pub fn check_runnable(&self, source: &str) -> Result<()> {
-        if self.optimisation.backend == "ipopt" && !crate::solver::Backend::Ipopt.is_available() {
+        if !self.optimisation.backend.is_available() {
             return Err(Error::input(
                 source,
                 "optimisation.backend",
@@ -516,16 +519,6 @@ impl Task {
                 format!(
                     "{} must be odd and within 5–401 (Simpson quadrature)",
                     o.grid_points
-                ),
-            ));
-        }
-        if !matches!(o.backend.as_str(), "sqp" | "ipopt") {
-            return Err(Error::input(
-                source,
-                "optimisation.backend",
-                format!(
-                    "unknown backend {:?}; allowed: \"sqp\", \"ipopt\"",
-                    o.backend
                 ),
             ));
         }
