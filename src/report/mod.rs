@@ -5,13 +5,10 @@
 
 pub mod figures;
 pub mod font;
+pub mod html;
 mod render;
 pub mod strength_plot;
 
 pub use figures::{
     stick_frames, write_prediction_figures, write_study_figure, BodyPointsFrame, StudyFigureRow,
 };
-pub mod html;
-/// The NIOSH task mapping moved to its own room, [`crate::niosh::task`].
-pub use crate::niosh::task as niosh_task;
-pub mod opensim;
