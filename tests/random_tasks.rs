@@ -285,8 +285,11 @@ fn a_heavier_box_or_a_faster_lift_needs_a_lower_z_on_at_most_a_few_random_tasks(
     // Every 10th task: +50 N, and 20 % faster. A drop within the bracket tolerance (0.01) is
     // allowed. A larger drop means the base task's local search missed the lower motion the
     // harder task's search found (a faster lift is also not strictly harder: momentum can help).
-    // Measured on these 20 tasks: a heavier box dropped on 1 (random-110, by 0.10), a faster
-    // lift on 3 (by 0.03–0.12; BENCHMARKS.md). At most 2 and 4 may drop; each is printed.
+    // Measured on these 20 tasks with strength clamped: a heavier box dropped on 1 (random-110,
+    // by 0.10), a faster lift on 3 (by 0.03–0.12). With strength enforced inside its valid
+    // ranges (the default) and the stall stop: a heavier box on none, a faster lift on 2
+    // (random-080 by 0.03, random-110 by 0.08; BENCHMARKS.md). At most 1 and 3 may drop; each
+    // is printed.
     let tasks: Vec<Task> = random_tasks(searched_tasks())
         .into_iter()
         .step_by(10)
@@ -320,8 +323,8 @@ fn a_heavier_box_or_a_faster_lift_needs_a_lower_z_on_at_most_a_few_random_tasks(
         tasks.len()
     );
     assert!(
-        heavier.len() <= 2,
+        heavier.len() <= 1,
         "lower z* for a heavier box: {heavier:#?}"
     );
-    assert!(faster.len() <= 4, "lower z* for a faster lift: {faster:#?}");
+    assert!(faster.len() <= 3, "lower z* for a faster lift: {faster:#?}");
 }
