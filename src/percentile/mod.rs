@@ -378,10 +378,14 @@ impl Search<'_> {
         }
         let warm: Option<Vec<f64>> = warm.map(|w| w.iter().copied().chain([z]).collect());
         let from_warm = warm.is_some();
-        // A probe that has stalled on an infeasible point stops there (see [`stall`]).
+        // The warm probe (the certified search's first `neighbour` evidence) stops when it has
+        // stalled on an infeasible point (see [`stall`]); the cold feasibility phase of
+        // bisection and enumeration runs as before.
         let stalled = std::cell::Cell::new(None);
         let watch = stall::watched(phase1.z_index(), &stalled);
-        let mut f = solve_with_starts_with(&mut phase1, warm.as_deref(), z, &options, &watch);
+        let plain = crate::solver::solve;
+        let solve: &crate::lifting::predict::SolveFn<'_> = if from_warm { &watch } else { &plain };
+        let mut f = solve_with_starts_with(&mut phase1, warm.as_deref(), z, &options, solve);
         self.solves += f.starts_tried;
         if f.is_feasible() {
             return Ok(Some(f.x[..f.x.len() - 1].to_vec()));
