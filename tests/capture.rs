@@ -92,10 +92,9 @@ fn options(model: &Model) -> ImportOptions {
     o
 }
 
-/// Every lift found on every layout, with and without box markers; events within 0.1 s on at
-/// least 95 % of the lifts found from the box markers and 85 % of those found from the hands
-/// alone (the target is 95 % overall; the hands-only rate measured today is below it,
-/// see docs/MOTION_CAPTURE.md). The rates are printed.
+/// Every lift found on every layout, with and without box markers (hands only: place-and-hold
+/// and place-and-release ends); events within 0.1 s on at least 95 % of the lifts found from
+/// the box markers and of those found from the hands alone. The rates are printed.
 #[test]
 fn every_lift_found_on_every_layout_with_and_without_box() {
     let model = model();
@@ -163,7 +162,7 @@ fn every_lift_found_on_every_layout_with_and_without_box() {
         100.0 * (within[0] + within[1]) as f64 / (lifts[0] + lifts[1]) as f64
     );
     assert!(rate(1) >= 0.95, "box: {within:?} of {lifts:?}");
-    assert!(rate(0) >= 0.85, "hands: {within:?} of {lifts:?}");
+    assert!(rate(0) >= 0.95, "hands: {within:?} of {lifts:?}");
 }
 
 /// The readers agree with each other and with the generator on the exact trial (mm units, the
@@ -570,9 +569,11 @@ fn two_commands_from_export_to_answer() {
     assert!(err.contains("5 lift(s)"), "{err}");
 }
 
-/// A task that cannot be made feasible is refused: the bundled lift.trc starts with the grip
-/// beside the shank, where a 0.3 m box collides with the legs. Exit 2, the file not written,
-/// the blocking constraint named.
+/// A task that cannot be made feasible is refused: the bundled lift.trc (and lift.c3d, the
+/// same motion) starts with the grip beside the thigh (arms hanging, no box held), where a
+/// 0.3 m box collides with the legs at every posture of the tracking band. Exit 2, the file
+/// not written, the blocking constraint named: the collision, not the hand position the
+/// optimiser traded it for.
 #[test]
 fn an_infeasible_task_is_refused_naming_the_constraint() {
     let out = std::env::temp_dir().join(format!("dynlift-refused-{}.toml", std::process::id()));
@@ -586,8 +587,20 @@ fn an_infeasible_task_is_refused_naming_the_constraint() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("blocking constraint is"), "{err}");
+    assert!(err.contains("blocking constraint is collision"), "{err}");
+    assert!(err.contains("at the start"), "{err}");
     assert!(err.contains("not written"), "{err}");
+    assert!(!out.exists());
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_dynlift"))
+        .args(["posture", "from-markers"])
+        .arg(fixture("lift.c3d"))
+        .args(["--stature", "1.8", "--mass", "80", "--task-out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("blocking constraint is collision"), "{err}");
     assert!(!out.exists());
 }
 
@@ -707,4 +720,188 @@ fn analyze_recovers_the_required_z_of_a_predicted_motion_fed_back_as_markers() {
         exact.z,
         measured.z
     );
+}
+
+/// Every lift of varied generated trials (six statures, squat, stoop and mixed starts, floor
+/// to shelves from 0.8 to 1.3 m, 5–20 kg, lab noise, with and without box markers) gives a
+/// task that `dynlift percentile`'s search solves: the postures fitted within the tracking
+/// band clear the collision circles, the floor and the feet, and the check finds a feasible
+/// motion (with more control points where the default five do not follow the measured
+/// motion, or without the middle posture). The generator's lifts are not balanced (its ZMP
+/// leaves the feet by 5–27 cm: minimum-jerk joint profiles), so this is harder than a
+/// person's lift. Each solvable task's text, read back, is solved by `dynlift percentile`'s
+/// search again. The solvable share is printed.
+#[test]
+fn tasks_written_from_varied_generated_lifts_are_solvable() {
+    use dynlift::api::capture::make_solvable;
+    use dynlift::posture::predict::Strategy;
+    let cases = [
+        (
+            1.80,
+            80.0,
+            Strategy::Squat,
+            [0.42, 0.07],
+            [0.42, 1.09],
+            15.0,
+        ),
+        (1.65, 60.0, Strategy::Stoop, [0.45, 0.12], [0.35, 0.85], 8.0),
+        (
+            1.92,
+            95.0,
+            Strategy::Mixed,
+            [0.50, 0.20],
+            [0.50, 1.25],
+            20.0,
+        ),
+        (1.75, 70.0, Strategy::Squat, [0.40, 0.10], [0.30, 0.80], 5.0),
+        (
+            1.70,
+            65.0,
+            Strategy::Mixed,
+            [0.47, 0.15],
+            [0.45, 1.00],
+            12.0,
+        ),
+        (
+            1.85,
+            85.0,
+            Strategy::Stoop,
+            [0.52, 0.18],
+            [0.40, 1.30],
+            10.0,
+        ),
+    ];
+    let (mut written, mut solvable) = (0usize, 0usize);
+    let mut refused = Vec::new();
+    for (k, (stature, mass, strategy, grip, place, box_kg)) in cases.into_iter().enumerate() {
+        let subject = SubjectSpec::male(stature, mass);
+        let model = Model::new(&subject).unwrap();
+        let shape = LiftShape {
+            strategy,
+            grip_hand: grip,
+            place_hand: place,
+        };
+        let seed = 100 + k as u64;
+        let g = generate_shaped(&model, RATE, 5, box_kg, seed, &shape);
+        let lab = if k % 2 == 0 {
+            Lab::y_up(20.0)
+        } else {
+            Lab::z_up(20.0)
+        };
+        let trial = markers(&model, &g, &lab, LAB_NOISE, k % 3 != 2, seed);
+        let path = if k % 2 == 0 {
+            write(&trial, Layout::Motive122, &format!("solvable-{k}"))
+        } else {
+            write(&trial, Layout::Trc, &format!("solvable-{k}"))
+        };
+        let im = import_trial(&path, &options(&model)).unwrap();
+        assert_eq!(im.lifts.len(), 5, "case {k}");
+        for (r, l) in im.lifts.iter().enumerate() {
+            let w = task_from_trial(
+                &im,
+                l,
+                &TaskSkeletonInputs {
+                    name: format!("case{k}_rep{}", r + 1),
+                    subject,
+                    box_weight_n: box_kg * 9.81,
+                    box_depth_m: 0.3,
+                },
+            )
+            .unwrap();
+            written += 1;
+            let (w, c) = make_solvable(w).unwrap();
+            if c.solvable {
+                solvable += 1;
+                if r == 0 {
+                    // The file as written, read back, solves as checked.
+                    let t = dynlift::lifting::Task::from_toml_str(&w.text, "written").unwrap();
+                    let again = dynlift::api::percentile(&dynlift::api::PercentileRequest {
+                        per_joint: false,
+                        ..dynlift::api::PercentileRequest::new(t)
+                    })
+                    .unwrap();
+                    assert_eq!(again.z, c.z, "case {k}");
+                }
+            } else {
+                if let Some(d) = std::env::var_os("DYNLIFT_CAPTURE_TASK_DIR") {
+                    let p = PathBuf::from(d).join(format!("case{k}_rep{}.toml", r + 1));
+                    std::fs::write(p, &w.text).unwrap();
+                }
+                refused.push(format!("case {k} rep {}: {}", r + 1, c.reason));
+            }
+        }
+    }
+    println!(
+        "tasks solvable: {solvable}/{written} = {:.1} %",
+        100.0 * solvable as f64 / written as f64
+    );
+    assert!(refused.is_empty(), "{refused:#?}");
+}
+
+/// The load schedule of `inverse-dynamics`: the box's weight is on the hands between lift-off
+/// and placement only (the records outside are those of no box, inside those of the box), and
+/// times outside the motion are input errors naming the flag.
+#[test]
+fn inverse_dynamics_load_schedule() {
+    use dynlift::api::{inverse_dynamics, InverseDynamicsRequest};
+    let model = model();
+    let g = generate(&model, RATE, 1, BOX_KG, 7);
+    let mut csv = String::from("time_s");
+    for d in dynlift::model::Dof::ALL {
+        csv.push(',');
+        csv.push_str(d.name());
+    }
+    csv.push('\n');
+    for (t, s) in g.times.iter().zip(&g.states) {
+        csv.push_str(&t.to_string());
+        for v in s.q {
+            csv.push_str(&format!(",{v}"));
+        }
+        csv.push('\n');
+    }
+    let subject = SubjectSpec::male(1.80, 80.0);
+    let w = BOX_KG * 9.81;
+    let run = |weight: f64, on: Option<f64>, off: Option<f64>| {
+        let mut r = InverseDynamicsRequest::new(subject, weight, csv.clone(), "gen.csv".into());
+        r.box_on_s = on;
+        r.box_off_s = off;
+        inverse_dynamics(&r)
+    };
+    let (on, off) = g.lifts[0];
+    let scheduled = run(w, Some(on), Some(off)).unwrap();
+    let full = run(w, None, None).unwrap();
+    let none = run(0.0, None, None).unwrap();
+    let (mut inside, mut outside) = (0, 0);
+    for ((s, f), z) in scheduled
+        .records
+        .iter()
+        .zip(&full.records)
+        .zip(&none.records)
+    {
+        let want = if (on..=off).contains(&s.time_s) {
+            inside += 1;
+            f
+        } else {
+            outside += 1;
+            z
+        };
+        assert_eq!(
+            s.joint_torques_n_m, want.joint_torques_n_m,
+            "t = {}",
+            s.time_s
+        );
+        assert_eq!(s.grf_n, want.grf_n);
+    }
+    assert!(inside > 50 && outside > 50, "{inside} {outside}");
+    // The box changes the torques where it is on.
+    let k = scheduled
+        .records
+        .iter()
+        .position(|r| r.time_s > on + 0.1)
+        .unwrap();
+    assert!((scheduled.records[k].grf_n[1] - none.records[k].grf_n[1]).abs() > 0.5 * w);
+    let e = run(w, Some(-1.0), None).unwrap_err().to_string();
+    assert!(e.contains("--box-on"), "{e}");
+    let e = run(w, Some(off), Some(on)).unwrap_err().to_string();
+    assert!(e.contains("--box-off"), "{e}");
 }

@@ -19,6 +19,7 @@
 //! | a surface fitted to dynamometer rows | [`StrengthFitRequest`] | [`strength_fit`] | [`StrengthFitResponse`] |
 //! | files written (report, export, plots) | — | — | [`FilesWritten`] |
 
+pub mod capture;
 mod lift;
 mod model;
 mod niosh;

@@ -177,6 +177,59 @@ pub const EXTRAPOLATION_BASE_S: f64 = 0.1;
 /// Longest correction of a start or end by the quadratic extrapolation of the speed, s.
 pub const MAX_EXTRAPOLATION_S: f64 = 0.25;
 
+/// Shares of a lift's peak speed through which the hands' rest is extrapolated (see
+/// [`detect_lifts`]).
+pub const EXTRAPOLATION_FRACTIONS: [f64; 2] = [0.10, 0.05];
+
+/// The time at which √speed, extrapolated linearly through the frames where the speed first
+/// falls to 10 % and 5 % of its peak (walking from `peak` forward to `limit` when `forward`,
+/// else back to `limit`), reaches zero, moved at most [`MAX_EXTRAPOLATION_S`] past the 5 %
+/// frame; `None` when the speed does not fall that low on the way.
+fn rest_by_extrapolation(
+    times_s: &[f64],
+    speed: &[f64],
+    peak: usize,
+    limit: usize,
+    forward: bool,
+) -> Option<f64> {
+    let top = speed[peak];
+    let find = |share: f64| -> Option<usize> {
+        let mut j = peak;
+        loop {
+            if speed[j] <= share * top {
+                return Some(j);
+            }
+            if forward {
+                if j >= limit {
+                    return None;
+                }
+                j += 1;
+            } else {
+                if j <= limit {
+                    return None;
+                }
+                j -= 1;
+            }
+        }
+    };
+    let j10 = find(EXTRAPOLATION_FRACTIONS[0])?;
+    let j5 = find(EXTRAPOLATION_FRACTIONS[1])?;
+    let (r10, r5) = (speed[j10].sqrt(), speed[j5].sqrt());
+    let (t10, t5) = (times_s[j10], times_s[j5]);
+    if r10 <= r5 || j10 == j5 {
+        return Some(t5);
+    }
+    let shift = (r5 * (t5 - t10) / (r10 - r5)).clamp(-MAX_EXTRAPOLATION_S, MAX_EXTRAPOLATION_S);
+    Some(t5 + shift)
+}
+
+/// The frame in `lo ..= hi` whose time is nearest `t`.
+fn nearest_in(times_s: &[f64], t: f64, lo: usize, hi: usize) -> usize {
+    (lo..=hi)
+        .min_by(|&i, &j| (times_s[i] - t).abs().total_cmp(&(times_s[j] - t).abs()))
+        .unwrap_or(lo)
+}
+
 /// What the lifts of a trial were found from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -321,14 +374,35 @@ pub fn detect_lifts(
                 0.0
             }
         };
-        if s + k < n {
+        // With the hands, the rest the speed extrapolates to from 10 % and 5 % of the lift's
+        // peak speed: the hands' noise floor (skin motion, filtered marker noise) keeps the
+        // speed near rest above the rest threshold, so the frames near rest say little.
+        let peak_at = a + speed[a..=b]
+            .iter()
+            .enumerate()
+            .max_by(|x, y| x.1.total_cmp(y.1))
+            .map_or(0, |(k, _)| k);
+        let floor = lifts.last().map_or(0, |l| l.end);
+        if signal == LiftSignal::Hands {
+            if let Some(t) = rest_by_extrapolation(times_s, &speed, peak_at, floor, false) {
+                s = nearest_in(times_s, t, floor, peak_at);
+            }
+            // Up to the next rise (noise may stop the walk above before the speed is low).
+            let mut next_rise = b + 1;
+            while next_rise < n && (vel[next_rise][1].is_nan() || vel[next_rise][1] <= rise) {
+                next_rise += 1;
+            }
+            let limit = next_rise.min(n - 1).max(e);
+            if let Some(t) = rest_by_extrapolation(times_s, &speed, peak_at, limit, true) {
+                e = nearest_in(times_s, t, peak_at, n - 1);
+            }
+        } else if s + k < n {
             let target = times_s[s] - tau(s, s + k);
-            let floor = lifts.last().map_or(0, |l| l.end);
             while s > floor && times_s[s - 1] >= target - 0.5 * dt {
                 s -= 1;
             }
         }
-        if e >= k && !end_at_minimum {
+        if signal == LiftSignal::Box && e >= k && !end_at_minimum {
             let target = times_s[e] + tau(e, e - k);
             while e + 1 < n && times_s[e + 1] <= target + 0.5 * dt {
                 e += 1;

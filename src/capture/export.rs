@@ -2,6 +2,7 @@
 //! task-file skeleton (postures, duration and hand positions at the lift's events) that
 //! `dynlift::lifting::Task::from_file` reads.
 
+pub use super::fit::{fit_task_postures, FittedPostures, FIT_MARGIN_RAD};
 use super::{ImportedTrial, LiftEvents};
 use crate::files::motion_csv::TIME_COLUMN;
 use crate::lifting::task::POSTURE_JOINTS;
@@ -64,128 +65,6 @@ pub fn hand_for_task(trial: &ImportedTrial, frame: usize) -> [f64; 2] {
     let grip = trial.postures[frame].grip;
     let ankle = trial.landmarks[frame].ankle;
     [grip[0] - ankle[0], grip[1]]
-}
-
-/// Margin kept inside the joint limits and inside the posture tracking band, rad.
-pub const FIT_MARGIN_RAD: f64 = 0.02;
-
-/// Postures and hand targets of a task made consistent through the model's forward kinematics.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FittedPostures {
-    /// Start, mid and end postures (spine … ankle, model sign), rad.
-    pub q: [[f64; 6]; 3],
-    /// Hand (grip) at start and end by forward kinematics of the fitted postures, `[z, y]`
-    /// (z forward of the ankle, y above the floor), m.
-    pub hands: [[f64; 2]; 2],
-    /// Largest |fitted − measured| joint angle, rad.
-    pub max_change_rad: f64,
-    /// Distance of each fitted hand from the measured hand, m.
-    pub hand_shift_m: [f64; 2],
-}
-
-fn model_hand(model: &Model, q: &[f64; 6]) -> [f64; 2] {
-    let s = crate::lifting::feet_fixed::full_state(model, q, &[0.0; 6], &[0.0; 6]);
-    crate::dynamics::body_points(model, &s.q).hand
-}
-
-/// Fit the task's postures to the measured ones and the measured hands (inverse kinematics):
-/// each posture is first moved inside the joint limits (by [`FIT_MARGIN_RAD`]); the start and
-/// end postures are then moved, by damped least squares with a pull back toward the measured
-/// angles, until the model's hand (feet flat, ankle at z = 0) reaches the measured hand, never
-/// leaving the limits nor the tracking band `tolerance_rad − FIT_MARGIN_RAD` around the
-/// measured angles. The hand targets are the fitted postures' own hands, so the task's hand
-/// and posture constraints agree exactly; where the band does not let the hand reach the
-/// measured point, the shift is reported.
-pub fn fit_task_postures(
-    model: &Model,
-    measured: [[f64; 6]; 3],
-    measured_hands: [[f64; 2]; 2],
-    tolerance_rad: f64,
-) -> FittedPostures {
-    let lim: [(f64, f64); 6] = std::array::from_fn(|j| {
-        let (lo, hi) = model.joint_limits[3 + j];
-        (lo + FIT_MARGIN_RAD, hi - FIT_MARGIN_RAD)
-    });
-    let band = (tolerance_rad - FIT_MARGIN_RAD).max(0.0);
-    let clamp_all = |q: &mut [f64; 6], m: &[f64; 6]| {
-        for j in 0..6 {
-            let (a, b) = (lim[j].0.max(m[j] - band), lim[j].1.min(m[j] + band));
-            q[j] = if a <= b {
-                q[j].clamp(a, b)
-            } else {
-                q[j].clamp(lim[j].0, lim[j].1)
-            };
-        }
-    };
-    let mut out = measured;
-    for q in out.iter_mut() {
-        for j in 0..6 {
-            q[j] = q[j].clamp(lim[j].0, lim[j].1);
-        }
-    }
-    let mut hands = [[0.0; 2]; 2];
-    let mut shift = [0.0; 2];
-    for (k, idx) in [0usize, 2].into_iter().enumerate() {
-        let m = measured[idx];
-        let target = measured_hands[k];
-        let mut q = out[idx];
-        clamp_all(&mut q, &m);
-        for _ in 0..200 {
-            let h = model_hand(model, &q);
-            let e = [target[0] - h[0], target[1] - h[1]];
-            if e[0].hypot(e[1]) < 1e-9 {
-                break;
-            }
-            // Jacobian of the hand by central differences.
-            let mut jac = [[0.0; 6]; 2];
-            for j in 0..6 {
-                let d = 1e-6;
-                let (mut a, mut b) = (q, q);
-                a[j] += d;
-                b[j] -= d;
-                let (ha, hb) = (model_hand(model, &a), model_hand(model, &b));
-                jac[0][j] = (ha[0] - hb[0]) / (2.0 * d);
-                jac[1][j] = (ha[1] - hb[1]) / (2.0 * d);
-            }
-            // Δ = Jᵀ (J Jᵀ + λ I)⁻¹ e + (I − J⁺J)·0.3(m − q).
-            let lambda = 1e-6;
-            let jjt = |r: usize, c: usize| (0..6).map(|j| jac[r][j] * jac[c][j]).sum::<f64>();
-            let (a11, a12, a22) = (jjt(0, 0) + lambda, jjt(0, 1), jjt(1, 1) + lambda);
-            let det = a11 * a22 - a12 * a12;
-            let solve = |v: [f64; 2]| {
-                [
-                    (a22 * v[0] - a12 * v[1]) / det,
-                    (a11 * v[1] - a12 * v[0]) / det,
-                ]
-            };
-            let w = solve(e);
-            let pull: [f64; 6] = std::array::from_fn(|j| 0.3 * (m[j] - q[j]));
-            let jp = [
-                (0..6).map(|j| jac[0][j] * pull[j]).sum::<f64>(),
-                (0..6).map(|j| jac[1][j] * pull[j]).sum::<f64>(),
-            ];
-            let wp = solve(jp);
-            for j in 0..6 {
-                let range = jac[0][j] * w[0] + jac[1][j] * w[1];
-                let null = pull[j] - (jac[0][j] * wp[0] + jac[1][j] * wp[1]);
-                q[j] += range + null;
-            }
-            clamp_all(&mut q, &m);
-        }
-        out[idx] = q;
-        hands[k] = model_hand(model, &q);
-        shift[k] = (hands[k][0] - target[0]).hypot(hands[k][1] - target[1]);
-    }
-    let max_change_rad = (0..3)
-        .flat_map(|i| (0..6).map(move |j| (i, j)))
-        .map(|(i, j)| (out[i][j] - measured[i][j]).abs())
-        .fold(0.0, f64::max);
-    FittedPostures {
-        q: out,
-        hands,
-        max_change_rad,
-        hand_shift_m: shift,
-    }
 }
 
 /// The subject of a task from the markers: stature and mass as given, and the segment
@@ -268,18 +147,75 @@ pub fn task_from_trial(
     inputs: &TaskSkeletonInputs,
 ) -> Result<WrittenTask> {
     let (spec, lengths_left_out) = subject_from_markers(trial, &inputs.subject);
-    let model = Model::new(&spec)?;
     let q6 = |f: usize| -> [f64; 6] { std::array::from_fn(|j| trial.postures[f].q[3 + j]) };
+    let measured = [q6(events.start), q6(events.mid), q6(events.end)];
+    let measured_hands = [
+        hand_for_task(trial, events.start),
+        hand_for_task(trial, events.end),
+    ];
     let tolerance = 0.1;
-    let fitted = fit_task_postures(
-        &model,
-        [q6(events.start), q6(events.mid), q6(events.end)],
-        [
-            hand_for_task(trial, events.start),
-            hand_for_task(trial, events.end),
-        ],
+    // The measured task first: its formulation (model, box, strength) is what the fit checks
+    // the postures against.
+    // The draft tracks the measured angles moved inside the joint ranges (the task reader
+    // refuses angles outside them).
+    let model = Model::new(&spec)?;
+    let inside = measured.map(|q| {
+        std::array::from_fn(|j| {
+            let (lo, hi) = model.joint_limits[3 + j];
+            q[j].clamp(lo, hi)
+        })
+    });
+    let draft_fit = FittedPostures {
+        q: inside,
+        hands: measured_hands,
+        max_change_rad: 0.0,
+        pelvis_gauge_rad: [0.0; 3],
+        hand_shift_m: [0.0; 2],
+        blocking: Vec::new(),
+    };
+    let draft = render_task(
+        trial,
+        events,
+        inputs,
+        &spec,
+        &lengths_left_out,
+        &draft_fit,
         tolerance,
     );
+    let draft_task = Task::from_toml_str(&draft, &format!("task from {}", trial.source))?;
+    let problem = crate::lifting::formulation::problem_for_task(
+        &draft_task,
+        crate::lifting::formulation::Goal::Effort { z: 0.0 },
+    )?;
+    let fitted = fit_task_postures(&problem, measured, measured_hands, tolerance);
+    let o = render_task(
+        trial,
+        events,
+        inputs,
+        &spec,
+        &lengths_left_out,
+        &fitted,
+        tolerance,
+    );
+    let task = Task::from_toml_str(&o, &format!("task from {}", trial.source))?;
+    Ok(WrittenTask {
+        text: o,
+        task,
+        fitted,
+        lengths_left_out,
+    })
+}
+
+/// The task file's text for fitted postures and hands.
+fn render_task(
+    trial: &ImportedTrial,
+    events: &LiftEvents,
+    inputs: &TaskSkeletonInputs,
+    spec: &SubjectSpec,
+    lengths_left_out: &[String],
+    fitted: &FittedPostures,
+    tolerance: f64,
+) -> String {
     let mut o = String::new();
     let w = &mut o;
     writeln!(
@@ -290,11 +226,22 @@ pub fn task_from_trial(
     writeln!(
         w,
         "# Postures fitted to the measured angles and hands by inverse kinematics (largest \
-         change {:.3} rad); hand targets are the fitted postures' own hands ({:.3} m and {:.3} m \
-         from the measured hands). Check every value before use (docs/TASK_FORMAT.md).",
+         change {:.3} rad) so that at rest they clear the body, the floor and the feet; hand \
+         targets are the fitted postures' own hands ({:.3} m and {:.3} m from the measured \
+         hands). Check every value before use (docs/TASK_FORMAT.md).",
         fitted.max_change_rad, fitted.hand_shift_m[0], fitted.hand_shift_m[1]
     )
     .unwrap();
+    if fitted.pelvis_gauge_rad.iter().any(|g| *g != 0.0) {
+        writeln!(
+            w,
+            "# Spine and hip moved together by {:.3}, {:.3}, {:.3} rad (start, mid, end) into \
+             their ranges: the markers fix the trunk and thigh angles, not the pelvis between \
+             them (pelvis markers would; docs/MOTION_CAPTURE.md).",
+            fitted.pelvis_gauge_rad[0], fitted.pelvis_gauge_rad[1], fitted.pelvis_gauge_rad[2]
+        )
+        .unwrap();
+    }
     writeln!(w, "name = {:?}", inputs.name).unwrap();
     writeln!(
         w,
@@ -344,7 +291,7 @@ pub fn task_from_trial(
             writeln!(w, "{name} = {v:.5}").unwrap();
         }
     }
-    for l in &lengths_left_out {
+    for l in lengths_left_out {
         writeln!(w, "# left out: {l}").unwrap();
     }
     writeln!(w, "\n[box]").unwrap();
@@ -386,11 +333,5 @@ pub fn task_from_trial(
         }
     }
     writeln!(w, "\n[strength]\ndatabase = \"default-male\"").unwrap();
-    let task = Task::from_toml_str(&o, &format!("task from {}", trial.source))?;
-    Ok(WrittenTask {
-        text: o,
-        task,
-        fitted,
-        lengths_left_out,
-    })
+    o
 }

@@ -14,6 +14,7 @@ pub mod events;
 pub mod export;
 pub mod figures;
 pub mod filter;
+pub mod fit;
 pub mod gaps;
 pub mod import;
 pub mod motive;

@@ -62,6 +62,14 @@ pub struct InverseDynamicsArgs {
     /// Weight of the box held at the hands, N (0–1000).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     box_weight: f64,
+    /// Load schedule: the box is on the hands from this time (lift-off), s, within the
+    /// motion's times (default: from the start).
+    #[arg(long, allow_negative_numbers = true)]
+    box_on: Option<f64>,
+    /// Load schedule: the box is on the hands until this time (placement), s, within the
+    /// motion's times (default: to the end).
+    #[arg(long, allow_negative_numbers = true)]
+    box_off: Option<f64>,
     /// Motion CSV: time_s and the 10 DOF in SI units (docs/MODEL.md).
     #[arg(long)]
     motion: PathBuf,
@@ -186,6 +194,8 @@ pub fn run_inverse_dynamics(args: InverseDynamicsArgs) -> anyhow::Result<()> {
         box_weight_n: args.box_weight,
         motion_csv: read_text_limited(&args.motion, MAX_MOTION_CSV_BYTES, "motion CSV")?,
         motion_source: args.motion.display().to_string(),
+        box_on_s: args.box_on,
+        box_off_s: args.box_off,
     })?;
     if let Some(dir) = &args.out {
         let dir = dynlift::files::OutputDir::create(dir)?;

@@ -2,6 +2,7 @@
 
 use super::analyze::{event_request, import_with_model, TrialArgs};
 use anyhow::Context;
+use dynlift::api::capture::{make_solvable, trial_lift, FromMarkersReport, TaskFileReport};
 use dynlift::capture::{
     export::hand_for_task, motion_csv_coordinates, task_from_trial, EventRequest,
     TaskSkeletonInputs,
@@ -274,34 +275,6 @@ fn parse_frames(text: &str) -> dynlift::Result<EventRequest> {
     })
 }
 
-/// A written task must be feasible at some z of the search range: predict at its top (the
-/// strongest worker searched); if our check finds no feasible motion there, refuse (exit 2)
-/// naming the constraint that blocks.
-fn check_task_feasible(
-    task: &dynlift::lifting::Task,
-    out: &std::path::Path,
-    rep: usize,
-) -> anyhow::Result<()> {
-    let z = dynlift::lifting::formulation::Z_BOUNDS.1;
-    let options = dynlift::lifting::predict::PredictOptions::from_task(task)?;
-    let p = dynlift::lifting::predict::predict(task, z, &options, None)?;
-    if p.is_feasible() {
-        return Ok(());
-    }
-    let (family, v) = p.worst_violation();
-    Err(Error::input(
-        out.display().to_string(),
-        format!("task of lift {rep}"),
-        format!(
-            "not written: no motion is feasible even at z = {z} (the top of the search range); \
-             the blocking constraint is {} (violated by {v:.3e}); choose the events by hand \
-             (--window) or write it anyway with --no-check",
-            family.name()
-        ),
-    )
-    .into())
-}
-
 fn run_from_markers(a: FromMarkersArgs) -> anyhow::Result<()> {
     // Mass does not enter the kinematics; it is only written to the task file.
     let mass = a.mass.unwrap_or(75.0);
@@ -310,7 +283,7 @@ fn run_from_markers(a: FromMarkersArgs) -> anyhow::Result<()> {
     if let Some(path) = &a.out {
         dynlift::files::write_atomic(path, motion_csv_coordinates(&trial).as_bytes())?;
     }
-    let mut task_written = Vec::new();
+    let mut task_reports: Vec<TaskFileReport> = Vec::new();
     if let Some(path) = &a.task_out {
         check_range(
             "command line",
@@ -353,57 +326,71 @@ fn run_from_markers(a: FromMarkersArgs) -> anyhow::Result<()> {
                     box_depth_m: a.box_depth,
                 },
             )?;
-            if !a.no_check {
-                check_task_feasible(&written.task, &out, rep)?;
+            let (written, check) = if a.no_check {
+                (written, None)
+            } else {
+                let (w, c) = make_solvable(written)?;
+                (w, Some(c))
+            };
+            if let Some(c) = check.as_ref().filter(|c| !c.solvable) {
+                return Err(Error::input(
+                    out.display().to_string(),
+                    format!("task of lift {rep}"),
+                    format!(
+                        "not written: the task cannot be solved; the blocking constraint is {} \
+                         ({}); choose the events by hand (--window) or write it anyway with \
+                         --no-check",
+                        c.blocking.map(|f| f.name()).unwrap_or("unknown"),
+                        c.reason
+                    ),
+                )
+                .into());
             }
             dynlift::files::write_atomic(&out, written.text.as_bytes())?;
-            task_written.push(out.display().to_string());
+            task_reports.push(TaskFileReport {
+                rep,
+                path: out.display().to_string(),
+                written: true,
+                check,
+            });
         }
     }
-    let at = |i: usize| {
-        let p = &trial.postures[i];
-        serde_json::json!({
-            "frame": trial.first_frame + i as i64,
-            "time_s": trial.times_s[i],
-            "coordinates": p.q,
-            "hand_m": hand_for_task(&trial, i),
-            "angles_deg": dynlift::lifting::task::POSTURE_JOINTS
-                .iter()
-                .map(|d| (d.name().to_string(), p.q[d.index()].to_degrees()))
-                .collect::<std::collections::BTreeMap<_, _>>(),
-        })
-    };
     if a.json {
-        let events = trial.events.as_ref().map(
-            |e| serde_json::json!({ "start": at(e.start), "mid": at(e.mid), "end": at(e.end) }),
-        );
-        let v = serde_json::json!({
-            "source": trial.source,
-            "format": trial.format,
-            "rate_hz": trial.rate_hz,
-            "frames": trial.times_s.len(),
-            "first_frame": trial.first_frame,
-            "file_units": trial.file_units.symbol(),
-            "stature_m": model.subject.stature_m,
-            "stature_source": stature_note,
-            "markers_used": trial.markers_used.iter().map(|(l, n)| (l.key().to_string(), n.clone())).collect::<std::collections::BTreeMap<_, _>>(),
-            "up": trial.frame.up,
-            "forward": trial.frame.forward,
-            "events": events,
-            "lift_signal": trial.lift_signal,
-            "lifts": trial.lifts.iter().enumerate().map(|(k, l)| serde_json::json!({
-                "rep": k + 1,
-                "start": at(l.start),
-                "mid": at(l.mid),
-                "end": at(l.end),
-            })).collect::<Vec<_>>(),
-            "segment_lengths_m": serde_json::to_value(trial.segment_lengths)?,
-            "gaps_filled": trial.gaps_filled.len(),
-            "warnings": trial.warnings,
-            "motion_csv": a.out.as_ref().map(|p| p.display().to_string()),
-            "task_files": task_written,
-        });
-        outln!("{}", serde_json::to_string_pretty(&v)?);
+        let report = FromMarkersReport {
+            source: trial.source.clone(),
+            format: trial.format,
+            rate_hz: trial.rate_hz,
+            frames: trial.times_s.len(),
+            first_frame: trial.first_frame,
+            file_units: trial.file_units.symbol(),
+            stature_m: model.subject.stature_m,
+            stature_source: stature_note.to_string(),
+            markers_used: trial
+                .markers_used
+                .iter()
+                .map(|(l, n)| (l.key().to_string(), n.clone()))
+                .collect(),
+            up: trial.frame.up,
+            forward: trial.frame.forward,
+            events: trial
+                .events
+                .as_ref()
+                .map(|e| trial_lift(&trial, a.trial.rep.unwrap_or(1), e)),
+            lift_signal: trial.lift_signal,
+            lifts: trial
+                .lifts
+                .iter()
+                .enumerate()
+                .map(|(k, l)| trial_lift(&trial, k + 1, l))
+                .collect(),
+            segment_lengths_m: trial.segment_lengths,
+            static_trial: None,
+            gaps_filled: trial.gaps_filled.len(),
+            warnings: trial.warnings.clone(),
+            motion_csv: a.out.as_ref().map(|p| p.display().to_string()),
+            task_files: task_reports,
+        };
+        outln!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
     }
     let mut o = String::new();
@@ -482,8 +469,21 @@ fn run_from_markers(a: FromMarkersArgs) -> anyhow::Result<()> {
     if let Some(p) = &a.out {
         writeln!(o, "wrote {}", p.display())?;
     }
-    for p in &task_written {
-        writeln!(o, "wrote {p}")?;
+    for t in &task_reports {
+        match &t.check {
+            Some(c) => writeln!(
+                o,
+                "wrote {} (rep {}: solvable, z* = {:.3}, {:.1}th percentile by `dynlift percentile`; postures moved by at most {:.3} rad, hands by {:.3} and {:.3} m)",
+                t.path,
+                t.rep,
+                c.z.unwrap_or(f64::NAN),
+                c.percentile.unwrap_or(f64::NAN),
+                c.max_posture_change_rad,
+                c.hand_shift_m[0],
+                c.hand_shift_m[1]
+            )?,
+            None => writeln!(o, "wrote {} (rep {}, not checked)", t.path, t.rep)?,
+        }
     }
     out!("{o}");
     Ok(())

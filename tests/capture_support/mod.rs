@@ -61,18 +61,41 @@ pub struct Generated {
     pub lifts: Vec<(f64, f64)>,
 }
 
+/// The lift a generated trial repeats: the start strategy and hands, the end hands.
+#[derive(Clone, Copy, Debug)]
+pub struct LiftShape {
+    /// Strategy of the start posture (the end is upright).
+    pub strategy: dynlift::posture::predict::Strategy,
+    /// Hand at the box's rest on the floor, `[z, y]` (forward of the ankle, above the floor), m.
+    pub grip_hand: [f64; 2],
+    /// Hand at the box's rest at its destination, `[z, y]`, m.
+    pub place_hand: [f64; 2],
+}
+
+/// The paper's subject 5: a squat lift from a 2.5 cm riser to a 1 m table.
+pub const SUBJECT_5: LiftShape = LiftShape {
+    strategy: dynlift::posture::predict::Strategy::Squat,
+    grip_hand: [0.418, 0.07],
+    place_hand: [0.417, 1.088],
+};
+
 /// Postures (spine, shoulder, elbow, hip, knee, ankle; model sign): standing, and the
 /// posture predictor's squat at a box on a 2.5 cm riser and upright at a 1 m table (hands as
 /// in the paper's subject 5), so the lifts are ones a person can do.
 pub fn postures(model: &Model) -> ([f64; 6], [f64; 6], [f64; 6]) {
+    postures_for(model, &SUBJECT_5)
+}
+
+/// Standing, start and end postures of a lift shape (the posture predictor's).
+pub fn postures_for(model: &Model, shape: &LiftShape) -> ([f64; 6], [f64; 6], [f64; 6]) {
     use dynlift::posture::predict::{predict_posture_with, PostureOptions, Strategy};
     let phi = model.foot.flat_ankle_angle_rad;
     let stand = [0.02, 0.0, -0.1, 0.0, 0.0, phi];
     let o = PostureOptions::default();
-    let grip = predict_posture_with(model, [0.418, 0.07], Strategy::Squat, 0.0, &o)
+    let grip = predict_posture_with(model, shape.grip_hand, shape.strategy, 0.0, &o)
         .unwrap()
         .q;
-    let place = predict_posture_with(model, [0.417, 1.088], Strategy::Upright, 0.0, &o)
+    let place = predict_posture_with(model, shape.place_hand, Strategy::Upright, 0.0, &o)
         .unwrap()
         .q;
     (stand, grip, place)
@@ -80,8 +103,20 @@ pub fn postures(model: &Model) -> ([f64; 6], [f64; 6], [f64; 6]) {
 
 /// Five (or `reps`) lifts at `rate_hz`; `release_at_once[k]` drops the hold after placement.
 pub fn generate(model: &Model, rate_hz: f64, reps: usize, box_kg: f64, seed: u64) -> Generated {
+    generate_shaped(model, rate_hz, reps, box_kg, seed, &SUBJECT_5)
+}
+
+/// [`generate`] for a given lift shape.
+pub fn generate_shaped(
+    model: &Model,
+    rate_hz: f64,
+    reps: usize,
+    box_kg: f64,
+    seed: u64,
+    shape: &LiftShape,
+) -> Generated {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let (stand, grip, place) = postures(model);
+    let (stand, grip, place) = postures_for(model, shape);
     let mut phases = Vec::new();
     let mut t = 0.0;
     let mut push = |t: &mut f64, dur: f64, from: [f64; 6], to: [f64; 6], b: BoxState| {
@@ -752,4 +787,20 @@ pub fn add_pelvis_markers(g: &Generated, lab: &Lab, trial: &mut MarkerTrial, mod
             .collect();
         trial.markers.insert(name.to_string(), track);
     }
+}
+
+/// How far the generated motion's ZMP leaves the foot support region (heel … toe of the flat
+/// feet), m: 0 when the lifts are balanced, as a person's are.
+pub fn zmp_excursion_m(model: &Model, g: &Generated) -> f64 {
+    let standing = model.standing_posture();
+    let pts = body_points(model, &standing);
+    let (heel, toe) = (pts.heel[0], pts.toe[0]);
+    g.states
+        .iter()
+        .zip(&g.box_mass_kg)
+        .map(|(s, m)| {
+            let z = inverse_dynamics(model, s, *m).grf.zmp_z_m;
+            (heel - z).max(z - toe).max(0.0)
+        })
+        .fold(0.0, f64::max)
 }
