@@ -1,7 +1,7 @@
 //! The subject's model and the inverse dynamics of a measured motion.
 
+use crate::dynamics::id_series::{inverse_dynamics_series, IdRecord};
 use crate::error::{check_range, Result};
-use crate::files::id_report::{inverse_dynamics_series, IdRecord};
 use crate::files::model_json::{model_report, ModelReport};
 use crate::files::motion_csv::{parse_motion_csv, DerivativeSource};
 use crate::lifting::task::MAX_BOX_WEIGHT_N;
@@ -142,10 +142,10 @@ pub fn inverse_dynamics(request: &InverseDynamicsRequest) -> Result<InverseDynam
         ));
     }
     let scheduled = request.box_on_s.is_some() || request.box_off_s.is_some();
-    let mut records = inverse_dynamics_series(&model, &motion, box_kg);
+    let mut records = inverse_dynamics_series(&model, &motion.time_s, &motion.states, box_kg);
     if scheduled && box_kg > 0.0 {
         // The box's load is on between lift-off and placement only.
-        let unloaded = inverse_dynamics_series(&model, &motion, 0.0);
+        let unloaded = inverse_dynamics_series(&model, &motion.time_s, &motion.states, 0.0);
         for (r, u) in records.iter_mut().zip(unloaded) {
             if !(on..=off).contains(&r.time_s) {
                 *r = u;

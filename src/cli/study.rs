@@ -5,6 +5,8 @@ use super::common::write_prediction;
 use super::output::NoFeasibleAnswer;
 use super::percentile::MethodArg;
 use dynlift::files::atomic::{write_atomic, write_json};
+use dynlift::files::result_dir::{STUDY_RESULTS_CSV, STUDY_RESULTS_JSON};
+use dynlift::files::results::format_study_csv;
 use dynlift::files::OutputDir;
 use dynlift::lifting::Task;
 use dynlift::percentile::study::{
@@ -13,7 +15,7 @@ use dynlift::percentile::study::{
 };
 use dynlift::percentile::SearchSettings;
 use dynlift::report::figures::STICK_FRAMES;
-use dynlift::report::{write_study_figure, BodyPointsFrame, StudyFigureRow};
+use dynlift::report::{stick_frames, write_study_figure, StudyFigureRow};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::io::IsTerminal;
@@ -221,7 +223,7 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
             });
         }
     }
-    write_json(&out.path().join("results.json"), &rows)?;
+    write_json(&out.path().join(STUDY_RESULTS_JSON), &rows)?;
     let figure_tasks: Vec<(&Task, &StudyRow, &Path)> = study
         .iter()
         .zip(&task_dirs)
@@ -233,8 +235,8 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         .collect();
     write_study_figures(out.path(), &figure_tasks)?;
     write_atomic(
-        &out.path().join("results.csv"),
-        results_csv(&rows).as_bytes(),
+        &out.path().join(STUDY_RESULTS_CSV),
+        format_study_csv(&rows).as_bytes(),
     )?;
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&rows)?);
@@ -328,35 +330,6 @@ fn table(rows: &[StudyRow]) -> String {
     s
 }
 
-fn results_csv(rows: &[StudyRow]) -> String {
-    let mut s = String::from(
-        "task,box_weight_n,duration_s,hand_start_z_m,hand_start_y_m,hand_end_z_m,hand_end_y_m,status,z,percentile,capable_percent,limiting,solves,time_ms\n",
-    );
-    for r in rows {
-        let o = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
-        writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{},{},\"{}\",{},{}",
-            r.task,
-            r.box_weight_n,
-            r.duration_s,
-            r.hands_m[0],
-            r.hands_m[1],
-            r.hands_m[2],
-            r.hands_m[3],
-            r.status,
-            o(r.z),
-            o(r.percentile),
-            o(r.capable_percent),
-            r.limiting,
-            r.solves,
-            r.time_ms
-        )
-        .unwrap();
-    }
-    s
-}
-
 /// The study figures (z per subject; every subject's stick diagram), drawn from each task's
 /// written motion so that reused results are drawn too.
 fn write_study_figures(out: &Path, tasks: &[(&Task, &StudyRow, &Path)]) -> anyhow::Result<()> {
@@ -366,15 +339,9 @@ fn write_study_figures(out: &Path, tasks: &[(&Task, &StudyRow, &Path)]) -> anyho
         let mut frames = Vec::new();
         if let Some(m) = motion.filter(|m| m.time_s.len() >= 2) {
             let model = dynlift::model::Model::new(&task.subject)?;
-            let n = m.time_s.len();
-            for k in 0..STICK_FRAMES {
-                let i = k * (n - 1) / (STICK_FRAMES - 1);
-                frames.push(BodyPointsFrame {
-                    t_s: m.time_s[i],
-                    points: dynlift::dynamics::body_points(&model, &m.states[i].q),
-                    box_depth_m: task.box_.depth_m,
-                });
-            }
+            let q: Vec<_> = m.states.iter().map(|s| s.q).collect();
+            let body = dynlift::dynamics::body_series::body_series(&model, &q);
+            frames = stick_frames(&m.time_s, &body, task.box_.depth_m, STICK_FRAMES);
         }
         fig_rows.push(StudyFigureRow {
             label: task.name.clone(),

@@ -5,9 +5,11 @@
 //! - [`newton_euler`]: the fast planar recursive Newton–Euler inverse dynamics.
 //! - [`ground`]: GRF and ZMP, applied to the foot so the global DOF are balanced.
 
+pub mod body_series;
 pub mod derivatives;
 pub mod energy;
 pub mod ground;
+pub mod id_series;
 pub mod kinematics;
 pub mod newton_euler;
 pub mod recursive_lagrangian;
