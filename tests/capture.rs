@@ -905,3 +905,122 @@ fn inverse_dynamics_load_schedule() {
     let e = run(w, Some(off), Some(on)).unwrap_err().to_string();
     assert!(e.contains("--box-off"), "{e}");
 }
+
+/// A realistic lab export end to end: a Motive 1.22 take (empty first cells of the Type /
+/// Name / ID / Position rows, `BODY:` and `BOX:` asset-prefixed names, millimetres, occluded
+/// cells up to 0.5 s) with a Motive plate CSV holding a duplicated row and five missing
+/// device rows → `posture from-markers --all-reps` writes every lift's task → each is solved
+/// by `dynlift percentile` (exit 0, the z* the check found) → `analyze --json` gives every
+/// repetition its answer and the plates' comparison.
+#[test]
+fn lab_export_end_to_end() {
+    let model = model();
+    let g = generate(&model, RATE, 5, BOX_KG, 33);
+    let lab = Lab::y_up(20.0);
+    let trial = markers(&model, &g, &lab, LAB_NOISE, true, 33);
+    let dir = std::env::temp_dir().join(format!("dynlift-lab-export-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let take = dir.join("Take 2026-12-12 08.00.00 AM.csv");
+    let text = write_motive(&trial, MotiveLayout::V1_22Millimetres);
+    assert!(text.contains("Length Units,Millimeters") && text.contains("\n,,BODY:RANK"));
+    assert!(text.contains(",,"), "occluded cells are empty");
+    std::fs::write(&take, text).unwrap();
+    let plate_text = write_motive_plate_csv(&plate_samples(&model, &g, &lab, 10), 10, &lab);
+    // Five device rows missing (frames 100–104), one duplicated (row 37, by the writer).
+    let plate_text: String = plate_text
+        .lines()
+        .filter(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            !(cells.len() == 12
+                && cells[2]
+                    .parse::<usize>()
+                    .is_ok_and(|d| (100..105).contains(&d)))
+        })
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let plate = dir.join("Take 2026-12-12 08.00.00 AM_Force Plate 1.csv");
+    std::fs::write(&plate, plate_text).unwrap();
+    let bin = env!("CARGO_BIN_EXE_dynlift");
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(bin).args(args).output().unwrap();
+        (
+            out.status.code().unwrap_or(-1),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let w = (BOX_KG * 9.81).to_string();
+    let task = dir.join("lift.toml");
+    let (code, out, err) = run(&[
+        "posture",
+        "from-markers",
+        take.to_str().unwrap(),
+        "--all-reps",
+        "--max-gap",
+        "0.5",
+        "--stature",
+        "1.8",
+        "--mass",
+        "80",
+        "--box-weight",
+        &w,
+        "--task-out",
+        task.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["file_units"], "mm");
+    assert_eq!(v["lift_signal"], "box");
+    let files = v["task_files"].as_array().unwrap();
+    assert_eq!(files.len(), 5, "{out}");
+    for f in files {
+        let check = &f["check"];
+        assert_eq!(check["solvable"], true, "{f}");
+        let path = f["path"].as_str().unwrap();
+        let (code, out, err) = run(&["percentile", path, "--json"]);
+        assert_eq!(code, 0, "{path}: {err}");
+        let r: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let z = r["z"].as_f64().unwrap();
+        assert!(
+            (z - check["z"].as_f64().unwrap()).abs() < 1e-9,
+            "{path}: {z} vs {check}"
+        );
+    }
+    let (code, out, err) = run(&[
+        "analyze",
+        take.to_str().unwrap(),
+        "--max-gap",
+        "0.5",
+        "--stature",
+        "1.8",
+        "--mass",
+        "80",
+        "--box-weight",
+        &w,
+        "--plates",
+        plate.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["format"], "dynlift-analyze");
+    let reps = v["repetitions"].as_array().unwrap();
+    assert_eq!(reps.len(), 5);
+    for r in reps {
+        let a = &r["analysis"];
+        assert!(a["z"].as_f64().unwrap().is_finite(), "{a}");
+        assert!(
+            a["plates"]["rms_vertical_pct_of_measured"]
+                .as_f64()
+                .unwrap()
+                < 10.0,
+            "{a}"
+        );
+    }
+    let warnings = v["warnings"].to_string();
+    assert!(
+        warnings.contains("duplicate") || warnings.contains("missing"),
+        "{warnings}"
+    );
+}

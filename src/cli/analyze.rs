@@ -1,6 +1,7 @@
 //! `dynlift analyze TRIAL …`: the measured lift's own answer, one result per repetition; and
 //! the trial options shared with `dynlift posture from-markers`.
 
+use dynlift::api::capture::{AnalyzeReport, AnalyzedRepetition, ANALYZE_FORMAT};
 use dynlift::capture::analysis::{analyse_lift, LiftAnalysis, LoadSchedule, MeasuredMotion};
 use dynlift::capture::figures::write_lift_figures;
 use dynlift::capture::plates::{plates_in_frame, read_plates};
@@ -308,23 +309,26 @@ pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
             written.extend(write_lift_figures(dir, &format!("rep{r}"), an)?);
         }
     }
-    let json = serde_json::json!({
-        "format": "dynlift-analyze",
-        "version": 1,
-        "source": trial.source,
-        "rate_hz": trial.rate_hz,
-        "frames": trial.times_s.len(),
-        "stature_m": model.subject.stature_m,
-        "stature_source": stature_note,
-        "mass_kg": model.subject.mass_kg,
-        "box_weight_n": a.box_weight,
-        "strength_database": db.name,
-        "lift_signal": trial.lift_signal,
-        "lifts_found": trial.lifts.iter().map(|l| [l.start_s, l.end_s]).collect::<Vec<_>>(),
-        "repetitions": results.iter().map(|(r, an)| serde_json::json!({"rep": r, "analysis": an})).collect::<Vec<_>>(),
-        "warnings": warnings,
-        "figures": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-    });
+    let json = AnalyzeReport {
+        format: ANALYZE_FORMAT,
+        version: 1,
+        source: trial.source.clone(),
+        rate_hz: trial.rate_hz,
+        frames: trial.times_s.len(),
+        stature_m: model.subject.stature_m,
+        stature_source: stature_note.to_string(),
+        mass_kg: model.subject.mass_kg,
+        box_weight_n: a.box_weight,
+        strength_database: db.name.clone(),
+        lift_signal: trial.lift_signal,
+        lifts_found: trial.lifts.iter().map(|l| [l.start_s, l.end_s]).collect(),
+        repetitions: results
+            .into_iter()
+            .map(|(rep, analysis)| AnalyzedRepetition { rep, analysis })
+            .collect(),
+        warnings: warnings.clone(),
+        figures: written.iter().map(|p| p.display().to_string()).collect(),
+    };
     if let Some(dir) = &a.out {
         dynlift::files::atomic::write_json(&dir.join("analysis.json"), &json)?;
     }
@@ -353,7 +357,11 @@ pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
             None => "window given",
         }
     )?;
-    for (r, an) in &results {
+    for AnalyzedRepetition {
+        rep: r,
+        analysis: an,
+    } in &json.repetitions
+    {
         writeln!(
             o,
             "\nrep {r}: {:.3}–{:.3} s: required z = {:.3} ({:.1}th percentile), limited by the {} \

@@ -501,6 +501,8 @@ pub fn write_trc(trial: &MarkerTrial) -> String {
 pub enum MotiveLayout {
     /// Format 1.22: first two cells of Type/Name/ID/Position empty, metres.
     V1_22,
+    /// Format 1.22 as a lab exports it in millimetres.
+    V1_22Millimetres,
     /// Newer: labelled rows, millimetres, a rigid body "Box" with quaternion and rigid-body
     /// markers, Euler rotation on a second rigid body.
     Labelled,
@@ -512,6 +514,7 @@ pub fn write_motive(trial: &MarkerTrial, layout: MotiveLayout) -> String {
     let n = trial.frame_count();
     let (version, units, scale) = match layout {
         MotiveLayout::V1_22 => ("1.22", "Meters", 1.0),
+        MotiveLayout::V1_22Millimetres => ("1.22", "Millimeters", 1000.0),
         MotiveLayout::Labelled => ("1.23", "Millimeters", 1000.0),
     };
     let mut s = format!(
