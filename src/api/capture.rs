@@ -250,8 +250,6 @@ pub struct FromMarkersReport {
     pub lifts: Vec<TrialLift>,
     /// Segment lengths from the markers, m.
     pub segment_lengths_m: MarkerSegmentLengths,
-    /// Where a static trial set them (`--static`), else `None`.
-    pub static_trial: Option<String>,
     /// Gaps filled.
     pub gaps_filled: usize,
     /// Things the user should know.

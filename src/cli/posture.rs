@@ -384,7 +384,6 @@ fn run_from_markers(a: FromMarkersArgs) -> anyhow::Result<()> {
                 .map(|(k, l)| trial_lift(&trial, k + 1, l))
                 .collect(),
             segment_lengths_m: trial.segment_lengths,
-            static_trial: None,
             gaps_filled: trial.gaps_filled.len(),
             warnings: trial.warnings.clone(),
             motion_csv: a.out.as_ref().map(|p| p.display().to_string()),
