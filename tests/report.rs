@@ -341,7 +341,7 @@ fn study_figures() {
     );
     check_svg(
         &dir.join("study_sticks.svg"),
-        &["S2: z = 0.00 (50 %)", "S3: no result"],
+        &["S2: z* = 0.000 (50.0 %)", "S3: no result"],
     );
     check_png(&dir.join("study_z.png"), 0.01);
     check_png(&dir.join("study_sticks.png"), 0.01);

@@ -209,9 +209,9 @@ pub fn result_dir_body(r: &ResultDir) -> anyhow::Result<BodySeries> {
     Ok(body_series(&model, &q))
 }
 
-/// The title of a prediction's figures.
-pub fn figure_title(task: &Task, p: &Prediction) -> String {
-    format!("{}: z = {:.2}", task.name, p.z)
+/// The title of a prediction's figures ([`dynlift::report::figures::figure_title`]).
+pub fn figure_title(task: &Task, p: &Prediction, z_star: Option<f64>) -> String {
+    dynlift::report::figures::figure_title(&task.name, p.z, z_star)
 }
 
 /// Write a prediction's files (CSV series, summary JSON, figures) into `dir`; returns the
@@ -235,7 +235,7 @@ pub fn write_prediction(
         &body,
         &p.active_limits,
         task.box_.depth_m,
-        &figure_title(task, p),
+        &figure_title(task, p, summary.extra.as_ref().and_then(|e| e.z)),
     )?);
     Ok((files, series))
 }

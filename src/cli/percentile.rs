@@ -123,7 +123,7 @@ pub fn describe(r: &PercentileResult) -> String {
             .per_joint
             .iter()
             .map(|j| match j.z {
-                Some(z) => format!("{} {z:.2}", j.joint),
+                Some(z) => format!("{} {z:.3}", j.joint),
                 None => format!("{} —", j.joint),
             })
             .collect();

@@ -99,7 +99,7 @@ fn report_task(args: &ReportArgs) -> anyhow::Result<(String, PathBuf)> {
                 &body_series(&model, &series.q),
                 &p.active_limits,
                 task.box_.depth_m,
-                &figure_title(&task, p),
+                &figure_title(&task, p, r.z),
             )?;
             ResultDir::in_memory(
                 &args.input,

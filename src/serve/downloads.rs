@@ -66,7 +66,7 @@ pub fn task_report(task: &Task) -> Result<String> {
     let n = (problem.n_points() - 1) * 4 + 1;
     let static_db = StrengthDb::builtin("static-male").ok();
     let series = time_series(&problem, &p.x, n, static_db.as_ref())?;
-    let title = format!("{}: z = {:.2}", task.name, p.z);
+    let title = crate::report::figures::figure_title(&task.name, p.z, r.z);
     let body = crate::dynamics::body_series::body_series(&problem.model, &series.q);
     let figures =
         prediction_figures_svg(&series, &body, &p.active_limits, task.box_.depth_m, &title)?;

@@ -101,6 +101,19 @@ pub fn write_prediction_figures(
     }
 }
 
+/// The title of a prediction's figures: the search's z* (when there is one) and the z the motion
+/// was computed at (`motion_z`), both to three places as the text output prints them, so the
+/// text, the report and the figures show one z (#12).
+pub fn figure_title(task_name: &str, motion_z: f64, z_star: Option<f64>) -> String {
+    match z_star {
+        Some(z) if (z - motion_z).abs() >= 5e-4 => {
+            format!("{task_name}: z* = {z:.3}; motion at z = {motion_z:.3}")
+        }
+        Some(z) => format!("{task_name}: z* = {z:.3}"),
+        None => format!("{task_name}: motion at z = {motion_z:.3}"),
+    }
+}
+
 /// The same figures as [`write_prediction_figures`], as (stem, SVG text) pairs, without
 /// writing anything.
 pub fn prediction_figures_svg(

@@ -149,7 +149,7 @@ impl Figure for StudySticksFigure<'_> {
         let y_floor = -0.05 * (yr.1 - yr.0).max(0.5);
         for (row, area) in self.rows.iter().zip(root.split_evenly((r, c))) {
             let caption = match row.z.filter(|z| drawable(*z)) {
-                Some(z) => format!("{}: z = {z:.2} ({:.0} %)", row.label, percentile_from_z(z)),
+                Some(z) => format!("{}: z* = {z:.3} ({:.1} %)", row.label, percentile_from_z(z)),
                 None => format!("{}: no result", row.label),
             };
             let (w, h) = plot_px(area.dim_in_pixel(), 45, 35, 28, 8);

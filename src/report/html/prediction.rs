@@ -273,7 +273,7 @@ pub(super) fn answer_sentence(a: &Answer) -> (String, bool) {
         ("feasible_at_lower_bound", Some(z)) => (
             format!(
                 "Feasible already at the search's lowest strength, z = {} ({}th percentile): practically everyone can do this lift.",
-                num(Some(z), 2),
+                num(Some(z), 3),
                 num(a.percentile, 2)
             ),
             false,
@@ -437,7 +437,7 @@ pub(super) fn capable_table(c: &CapableResult) -> String {
             escape(&p.used.database),
             p.capable_percent.map_or("null".into(), |v| js(v, 3)),
             escape(&p.used.label),
-            num(p.z, 2),
+            num(p.z, 3),
             num(p.capable_percent, 1)
         )
         .unwrap();
@@ -472,7 +472,7 @@ pub(super) fn per_joint_table(a: &Answer) -> String {
             escape(j),
             z.map_or("null".into(), |z| js(z, 4)),
             escape(j),
-            num(*z, 2),
+            num(*z, 3),
             num(z.map(crate::strength::percentile_from_z), 1)
         )
         .unwrap();
@@ -480,7 +480,7 @@ pub(super) fn per_joint_table(a: &Answer) -> String {
     write!(
         s,
         "</tbody></table><p class=\"note\">Each joint's own required z: the smallest strength at which the lift is possible when only that joint's strength limit is enforced. The whole-body z* = {} is at least the largest of them, because all limits hold at once.</p>",
-        num(a.z, 2)
+        num(a.z, 3)
     )
     .unwrap();
     s
@@ -577,7 +577,7 @@ pub fn prediction_html(r: &PredictionReport) -> Result<String> {
     write!(
         b,
         "<p>Required strength <span class=\"big\">z = {}</span> ({}th percentile): <span class=\"big\">{} %</span> of the population is strong enough.</p>",
-        num(a.z, 2),
+        num(a.z, 3),
         num(a.percentile, 1),
         num(a.capable_percent, 1)
     )

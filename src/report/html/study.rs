@@ -130,7 +130,7 @@ pub fn study_html(r: &StudyReport) -> Result<String> {
             "<details id=\"subject-{}\"><summary>{}: z* = {} ({}th percentile), limiting {}</summary>{}</details>",
             escape(&s.row.task),
             escape(&s.row.task),
-            num(s.row.z, 2),
+            num(s.row.z, 3),
             num(s.row.percentile, 1),
             escape(&s.row.limiting),
             if s.figures.is_empty() {
