@@ -5,7 +5,7 @@
 //!
 //!     cargo run --release --example compare_formulations
 
-use dynlift::lifting::{predict, Formulation, PredictOptions, Task};
+use dynlift::lifting::{predict, Parameterisation, PredictOptions, Task};
 use dynlift::percentile::{find_percentile, Method, SearchSettings};
 use std::path::Path;
 
@@ -36,7 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
         Variant {
             name: "paper formulation",
-            apply: |t| t.optimisation.formulation = Formulation::Paper,
+            apply: |t| t.optimisation.formulation = Parameterisation::Paper,
         },
         Variant {
             name: "static strength",

@@ -4,7 +4,7 @@
 use dynlift::dynamics::recursive_lagrangian::inverse_dynamics_rl;
 use dynlift::lifting::formulation::problem_for_task;
 use dynlift::lifting::predict::{solve_problem_with, PredictionStatus};
-use dynlift::lifting::{predict, Formulation, Goal, PredictOptions, Task};
+use dynlift::lifting::{predict, Goal, Parameterisation, PredictOptions, Task};
 use dynlift::solver::{check_derivatives, Backend, Nlp, Solution, SolveStatus, SolverSettings};
 use std::path::Path;
 
@@ -14,7 +14,7 @@ fn example() -> Task {
 
 #[test]
 fn jacobians_match_finite_differences_for_both_formulations_and_goals() {
-    for formulation in [Formulation::Reduced, Formulation::Paper] {
+    for formulation in [Parameterisation::Reduced, Parameterisation::Paper] {
         for goal in [Goal::Effort { z: 0.7 }, Goal::MinZ] {
             let mut task = example();
             task.optimisation.formulation = formulation;
@@ -168,7 +168,7 @@ fn bad_tasks_are_refused_before_any_solve_naming_the_field() {
 #[test]
 fn the_fast_jacobian_agrees_with_the_reference_path() {
     use dynlift::lifting::task::StrengthRange;
-    for formulation in [Formulation::Reduced, Formulation::Paper] {
+    for formulation in [Parameterisation::Reduced, Parameterisation::Paper] {
         for goal in [Goal::Effort { z: 0.7 }, Goal::MinZ] {
             for range in [StrengthRange::Clamp, StrengthRange::Enforce] {
                 for wild in [false, true] {

@@ -13,7 +13,7 @@
 
 use dynlift::lifting::formulation::problem_for_task;
 use dynlift::lifting::predict::time_series;
-use dynlift::lifting::{Formulation, Goal, Posture, Task};
+use dynlift::lifting::{Goal, Parameterisation, Posture, Task};
 use dynlift::model::Model;
 use dynlift::percentile::{find_percentile, Method, PercentileResult, SearchSettings};
 use dynlift::posture::predict::{predict_posture, Strategy};
@@ -44,14 +44,14 @@ const AGREEMENT_RATE: f64 = 0.97;
 const AGREEMENT: f64 = 0.02;
 
 /// The i-th kind of task: light/heavy box, short/long lift, postures or not, formulation.
-fn kind(i: usize) -> (bool, bool, bool, Formulation) {
+fn kind(i: usize) -> (bool, bool, bool, Parameterisation) {
     let heavy = i % 2 == 1;
     let long = (i / 2) % 2 == 1;
     let postures = i.is_multiple_of(3);
     let formulation = if i % 5 == 4 {
-        Formulation::Paper
+        Parameterisation::Paper
     } else {
-        Formulation::Reduced
+        Parameterisation::Reduced
     };
     (heavy, long, postures, formulation)
 }
@@ -89,8 +89,8 @@ fn random_tasks(n: usize) -> Vec<Task> {
             rng.random_range(0.25..0.6),
             rng.random_range(0.8..1.4),
             match formulation {
-                Formulation::Paper => "paper",
-                Formulation::Reduced => "reduced",
+                Parameterisation::Paper => "paper",
+                Parameterisation::Reduced => "reduced",
             }
         );
         let Ok(mut task) = Task::from_toml_str(&text, "random task") else {
@@ -245,7 +245,7 @@ fn the_generator_draws_every_kind_of_valid_task() {
         .count();
     let paper = tasks
         .iter()
-        .filter(|t| t.optimisation.formulation == Formulation::Paper)
+        .filter(|t| t.optimisation.formulation == Parameterisation::Paper)
         .count();
     let heavy = tasks.iter().filter(|t| t.box_.weight_n >= 200.0).count();
     let long = tasks.iter().filter(|t| t.lift.duration_s >= 1.5).count();

@@ -8,7 +8,7 @@ use dynlift::files::results::{write_json, write_series};
 use dynlift::lifting::formulation::problem_for_task;
 use dynlift::lifting::predict::{time_series, TimeSeries};
 use dynlift::lifting::task::{check_z, z_of_percentile};
-use dynlift::lifting::{Formulation, Goal, Prediction, Task};
+use dynlift::lifting::{Goal, Parameterisation, Prediction, Task};
 use dynlift::model::Model;
 use dynlift::report::write_prediction_figures;
 use dynlift::strength::StrengthDb;
@@ -80,9 +80,9 @@ pub fn load_task(path: &Path, o: &OptimisationOverrides) -> anyhow::Result<Task>
     let opt = &mut task.optimisation;
     if let Some(f) = &o.formulation {
         opt.formulation = if f == "paper" {
-            Formulation::Paper
+            Parameterisation::Paper
         } else {
-            Formulation::Reduced
+            Parameterisation::Reduced
         };
     }
     if let Some(b) = &o.backend {

@@ -23,7 +23,7 @@
 
 use super::problem::{Goal, LiftProblem, MIN_Z_EFFORT_WEIGHT, MTP_NORMALISING_RANGE_NM};
 use super::problem::{FLOOR_ROWS, STRENGTH_JOINTS};
-use super::task::{Formulation, POSTURE_JOINTS};
+use super::task::{Parameterisation, POSTURE_JOINTS};
 use crate::dynamics::{body_motion, inverse_dynamics_of_motion};
 use crate::model::{Dof, NDOF};
 use crate::motion::{GridBasis, ZeroEndVelocity};
@@ -233,7 +233,7 @@ impl LiftProblem {
         let floor = collision + 7;
         let after_floor = floor + FLOOR_ROWS;
         let range = self.strength_ranges.is_some().then_some(after_floor);
-        let sole = (self.formulation == Formulation::Paper)
+        let sole = (self.formulation == Parameterisation::Paper)
             .then_some(after_floor + if range.is_some() { 12 } else { 0 });
         RowOffsets {
             strength,
@@ -291,8 +291,8 @@ impl LiftProblem {
         let mut eval = self.cache.take().unwrap_or_default();
         let mut ws = std::mem::take(&mut self.workspace);
         match self.formulation {
-            Formulation::Reduced => self.evaluate_into::<6, 12>(x, &mut ws, &mut eval),
-            Formulation::Paper => self.evaluate_into::<10, 20>(x, &mut ws, &mut eval),
+            Parameterisation::Reduced => self.evaluate_into::<6, 12>(x, &mut ws, &mut eval),
+            Parameterisation::Paper => self.evaluate_into::<10, 20>(x, &mut ws, &mut eval),
         }
         self.workspace = ws;
         self.cache = Some(eval);
@@ -369,8 +369,8 @@ impl LiftProblem {
                 if pk == k {
                     // Posture joint j is spline DOF j (reduced) or DOF 3 + j (paper).
                     let d = match self.formulation {
-                        Formulation::Reduced => j,
-                        Formulation::Paper => POSTURE_JOINTS[j].index(),
+                        Parameterisation::Reduced => j,
+                        Parameterisation::Paper => POSTURE_JOINTS[j].index(),
                     };
                     eval.cons[hand_base + 4 + r] = q[d];
                     let mut g = [0.0; MAX_NDER];

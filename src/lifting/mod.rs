@@ -18,4 +18,8 @@ pub mod task;
 
 pub use formulation::{Family, Goal, LiftProblem};
 pub use predict::{predict, PredictOptions, Prediction, PredictionStatus};
-pub use task::{Formulation, HandPosition, Posture, Task};
+pub use task::{HandPosition, Parameterisation, Posture, Task};
+
+/// The old name of [`Parameterisation`], kept so that existing code still builds.
+#[deprecated(note = "renamed to `Parameterisation` (it clashed with the `formulation` module)")]
+pub type Formulation = Parameterisation;

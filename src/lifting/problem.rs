@@ -7,7 +7,7 @@
 
 use super::derivatives::{Evaluation, JacobianLayout, Workspace};
 use super::feet_fixed;
-use super::task::{Formulation, StrengthRange, Task};
+use super::task::{Parameterisation, StrengthRange, Task};
 use crate::error::Result;
 use crate::model::{Dof, Model, NDOF};
 use crate::motion::{quadrature_weights, uniform_grid, GridBasis, ZeroEndVelocity};
@@ -137,7 +137,7 @@ pub struct LiftProblem {
     /// Posture tracking tolerance, rad.
     pub tolerance_rad: f64,
     /// Parameterisation.
-    pub formulation: Formulation,
+    pub formulation: Parameterisation,
     /// What is minimised.
     pub goal: Goal,
     /// Which of the six strength-limited joints have their limit enforced (all by default;
@@ -181,10 +181,10 @@ impl LiftProblem {
         let grid = GridBasis::new(o.control_points, task.lift.duration_s, &times)?;
         let zev = ZeroEndVelocity::new(o.control_points)?;
         let (spline_dofs, angle_dofs): (Vec<usize>, Vec<usize>) = match o.formulation {
-            Formulation::Reduced => ((3..9).collect(), (3..9).collect()),
-            Formulation::Paper => ((0..NDOF).collect(), (3..NDOF).collect()),
+            Parameterisation::Reduced => ((3..9).collect(), (3..9).collect()),
+            Parameterisation::Paper => ((0..NDOF).collect(), (3..NDOF).collect()),
         };
-        let n_contact = if o.formulation == Formulation::Paper {
+        let n_contact = if o.formulation == Parameterisation::Paper {
             5
         } else {
             0
@@ -391,12 +391,12 @@ impl LiftProblem {
                 .collect()
         };
         match self.formulation {
-            Formulation::Reduced => {
+            Parameterisation::Reduced => {
                 for ((s, m), e) in key[0].iter().zip(&key[1]).zip(&key[2]) {
                     x.extend(free_for(*s, *m, *e));
                 }
             }
-            Formulation::Paper => {
+            Parameterisation::Paper => {
                 let full = |p: usize| {
                     let zero = [0.0; 6];
                     feet_fixed::full_state(&self.model, &key[p], &zero, &zero).q

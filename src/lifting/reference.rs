@@ -5,7 +5,7 @@
 //! against (benches/lifting.rs); nothing in the solve uses it.
 
 use super::problem::{Goal, LiftProblem, MIN_Z_EFFORT_WEIGHT};
-use super::task::{Formulation, POSTURE_JOINTS};
+use super::task::{Parameterisation, POSTURE_JOINTS};
 use crate::Real;
 use num_dual::DualSVec64;
 
@@ -29,8 +29,8 @@ impl LiftProblem {
     /// own evaluation, which must agree with it to rounding).
     pub fn reference_evaluation(&self, x: &[f64]) -> FullEvaluation {
         match self.formulation {
-            Formulation::Reduced => self.evaluate_with_derivatives::<7>(x),
-            Formulation::Paper => self.evaluate_with_derivatives::<11>(x),
+            Parameterisation::Reduced => self.evaluate_with_derivatives::<7>(x),
+            Parameterisation::Paper => self.evaluate_with_derivatives::<11>(x),
         }
     }
 
@@ -154,8 +154,8 @@ impl LiftProblem {
                 if pk == k {
                     // Posture joint j is spline DOF j (reduced) or DOF 3 + j (paper).
                     let d = match self.formulation {
-                        Formulation::Reduced => j,
-                        Formulation::Paper => POSTURE_JOINTS[j].index(),
+                        Parameterisation::Reduced => j,
+                        Parameterisation::Paper => POSTURE_JOINTS[j].index(),
                     };
                     let mut g = vec![0.0; nder];
                     g[d] = 1.0;

@@ -8,7 +8,7 @@ use super::problem::{
     Family, Goal, LiftProblem, FLOOR_ROWS, MIN_VERTICAL_GRF_N, MIN_Z_EFFORT_WEIGHT,
     MTP_NORMALISING_RANGE_NM, STRENGTH_JOINTS,
 };
-use super::task::{Formulation, POSTURE_JOINTS};
+use super::task::{Parameterisation, POSTURE_JOINTS};
 use crate::dynamics::{body_motion, inverse_dynamics_of_motion, BodyMotion, JointState};
 use crate::error::Result;
 use crate::model::{Dof, SegmentId, NDOF};
@@ -67,11 +67,11 @@ impl LiftProblem {
     /// The full 10-DOF state from the spline DOF values at one time (any scalar).
     pub(super) fn full_state<T: Real>(&self, q: &[T], qd: &[T], qdd: &[T]) -> JointState<T> {
         match self.formulation {
-            Formulation::Reduced => {
+            Parameterisation::Reduced => {
                 let f = |v: &[T]| -> [T; NFREE] { std::array::from_fn(|i| v[i]) };
                 feet_fixed::full_state(&self.model, &f(q), &f(qd), &f(qdd))
             }
-            Formulation::Paper => JointState {
+            Parameterisation::Paper => JointState {
                 q: std::array::from_fn(|i| q[i]),
                 qd: std::array::from_fn(|i| qd[i]),
                 qdd: std::array::from_fn(|i| qdd[i]),
@@ -216,7 +216,7 @@ impl LiftProblem {
                 r += 2;
             }
         }
-        if self.formulation == Formulation::Paper {
+        if self.formulation == Parameterisation::Paper {
             out[r] = p.sole[0][0] - self.sole_ground[0][0];
             out[r + 1] = p.sole[0][1];
             out[r + 2] = p.sole[1][0] - self.sole_ground[1][0];
@@ -257,7 +257,7 @@ impl LiftProblem {
                 b.push((Family::StrengthRange, velocity[0], velocity[1]));
             }
         }
-        if self.formulation == Formulation::Paper {
+        if self.formulation == Parameterisation::Paper {
             let t = self.contact_tolerance_m;
             for _ in 0..5 {
                 b.push((Family::FootContact, -t, t));
@@ -377,8 +377,8 @@ impl LiftProblem {
         ]);
         for &(k, j, _) in &self.posture_rows {
             let d = match self.formulation {
-                Formulation::Reduced => j,
-                Formulation::Paper => POSTURE_JOINTS[j].index(),
+                Parameterisation::Reduced => j,
+                Parameterisation::Paper => POSTURE_JOINTS[j].index(),
             };
             values.push(points[k].state.q[self.spline_dofs[d]]);
         }

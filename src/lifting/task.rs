@@ -250,10 +250,11 @@ impl Default for StrengthSpec {
     }
 }
 
-/// How the motion is parameterised (SPEC §5).
+/// How the motion is parameterised (SPEC §5): the task field `optimisation.formulation`. Named
+/// so that it does not clash with the [`formulation`](super::formulation) module (#17).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum Formulation {
+pub enum Parameterisation {
     /// Feet flat and fixed exactly; global DOF and foot angles in closed form from the six
     /// spline-driven joints.
     #[default]
@@ -267,7 +268,7 @@ pub enum Formulation {
 #[serde(deny_unknown_fields, default)]
 pub struct OptimisationSpec {
     /// Parameterisation.
-    pub formulation: Formulation,
+    pub formulation: Parameterisation,
     /// B-spline control points per DOF (4–20; default 5).
     pub control_points: usize,
     /// Time grid points for constraints and quadrature (odd, 5–401; default 31).
@@ -305,7 +306,7 @@ pub enum StrengthRange {
 impl Default for OptimisationSpec {
     fn default() -> Self {
         OptimisationSpec {
-            formulation: Formulation::Reduced,
+            formulation: Parameterisation::Reduced,
             control_points: 5,
             grid_points: 31,
             backend: crate::solver::Backend::Sqp,
