@@ -2,17 +2,34 @@
 //! default SQP on the effort optimum. Needs `--features ipopt` (Debian coinor-libipopt-dev).
 #![cfg(feature = "ipopt")]
 
+use dynlift::lifting::task::StrengthRange;
 use dynlift::lifting::{predict, PredictOptions, Task};
 use dynlift::percentile::{find_percentile, Method, SearchSettings};
 use dynlift::solver::Backend;
 use std::path::Path;
 
+/// Both strength-range modes: with "clamp" Ipopt started at the SQP optimum stays there (to
+/// 1e-4 in effort). With "enforce" (the default) the range rows make some optima degenerate
+/// (s10: a joint at its valid range's edge and at its strength limit together); Ipopt's barrier
+/// then leaves the SQP point and converges nearby (1.5e-4 higher on s10, measured 2026-12-15),
+/// so there it must never find a lower effort than the SQP and stay within 1e-3.
 #[test]
 fn sqp_and_ipopt_reach_the_same_optimum_on_the_bundled_tasks() {
+    for range in [StrengthRange::Clamp, StrengthRange::Enforce] {
+        same_optimum(range);
+    }
+}
+
+fn same_optimum(range: StrengthRange) {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/studies/xiang2019");
     let (mut same_cold, mut n) = (0, 0);
+    let stay = match range {
+        StrengthRange::Clamp => 1e-4,
+        StrengthRange::Enforce => 1e-3,
+    };
     for i in 1..=19 {
-        let task = Task::from_file(&dir.join(format!("s{i:02}.toml"))).unwrap();
+        let mut task = Task::from_file(&dir.join(format!("s{i:02}.toml"))).unwrap();
+        task.optimisation.strength_range = range;
         // A comfortably feasible strength: 0.3 above the task's z*.
         let r = find_percentile(
             &task,
@@ -33,8 +50,8 @@ fn sqp_and_ipopt_reach_the_same_optimum_on_the_bundled_tasks() {
         );
         let rel = (at.effort - sqp.effort).abs() / sqp.effort;
         assert!(
-            rel < 1e-4,
-            "s{i:02}: Ipopt {} vs SQP {} from the same point",
+            rel < stay && at.effort > sqp.effort * (1.0 - 1e-4),
+            "s{i:02} ({range:?}): Ipopt {} vs SQP {} from the same point",
             at.effort,
             sqp.effort
         );
@@ -45,12 +62,12 @@ fn sqp_and_ipopt_reach_the_same_optimum_on_the_bundled_tasks() {
             same_cold += 1;
         } else {
             eprintln!(
-                "s{i:02}: cold Ipopt {:?} effort {} vs SQP {}",
+                "s{i:02} ({range:?}): cold Ipopt {:?} effort {} vs SQP {}",
                 cold.status, cold.effort, sqp.effort
             );
         }
     }
-    eprintln!("same local optimum from the cold start: {same_cold} of {n}");
+    eprintln!("{range:?}: same local optimum from the cold start: {same_cold} of {n}");
     assert!(
         same_cold * 10 >= n * 7,
         "only {same_cold} of {n} cold starts agree"
