@@ -10,21 +10,8 @@ fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_dynlift"))
 }
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn fixture(name: &str) -> String {
-    root()
-        .join("tests/fixtures/cli")
-        .join(name)
-        .display()
-        .to_string()
-}
-
-fn example() -> String {
-    root().join("examples/task.toml").display().to_string()
-}
+mod common;
+use common::{example, fixture, root};
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("dynlift-hard-{name}-{}", std::process::id()));

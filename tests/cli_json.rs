@@ -4,24 +4,11 @@
 //! `DYNLIFT_UPDATE_JSON_FIXTURES=1 cargo test --release --test cli_json`.
 
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn fixture(name: &str) -> String {
-    root()
-        .join("tests/fixtures/cli")
-        .join(name)
-        .display()
-        .to_string()
-}
-
-fn example() -> String {
-    root().join("examples/task.toml").display().to_string()
-}
+mod common;
+use common::{example, fixture, root};
 
 /// Keys whose values are wall times: any number will do.
 const TIMING_KEYS: [&str; 4] = ["time_s", "time_ms", "solve_time_s", "elapsed_s"];
