@@ -13,7 +13,9 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use dynlift::lifting::formulation::problem_for_task;
 use dynlift::lifting::{Goal, PredictOptions, Task};
 use dynlift::solver::test_problems::TrackingProblem;
-use dynlift::solver::{check_derivatives, solve, Backend, Nlp, Solver, SolverSettings};
+use dynlift::solver::{
+    check_derivatives, solve, Backend, Nlp, Observed, Observer, Request, Solver, SolverSettings,
+};
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;
@@ -30,52 +32,16 @@ fn task(path: &str) -> Task {
     Task::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).expect("task file")
 }
 
-/// An [`Nlp`] that times its `evaluate_all` calls, so that a solve's time splits into the
+/// Times the problem's `evaluate_all` calls, so that a solve's time splits into the
 /// problem's evaluations and the solver's own work.
-struct Timed<'a> {
-    inner: &'a mut dyn Nlp,
+struct Timed {
     seconds: f64,
 }
 
-impl Nlp for Timed<'_> {
-    fn n_vars(&self) -> usize {
-        self.inner.n_vars()
-    }
-    fn n_cons(&self) -> usize {
-        self.inner.n_cons()
-    }
-    fn var_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        self.inner.var_bounds(l, u)
-    }
-    fn con_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        self.inner.con_bounds(l, u)
-    }
-    fn objective(&mut self, x: &[f64]) -> f64 {
-        self.inner.objective(x)
-    }
-    fn gradient(&mut self, x: &[f64], g: &mut [f64]) {
-        self.inner.gradient(x, g)
-    }
-    fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
-        self.inner.constraints(x, c)
-    }
-    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
-        self.inner.jacobian_structure()
-    }
-    fn jacobian_values(&mut self, x: &[f64], v: &mut [f64]) {
-        self.inner.jacobian_values(x, v)
-    }
-    fn evaluate_all(
-        &mut self,
-        x: &[f64],
-        objective: Option<&mut f64>,
-        gradient: Option<&mut [f64]>,
-        constraints: Option<&mut [f64]>,
-        jacobian_values: Option<&mut [f64]>,
-    ) {
+impl Observer for Timed {
+    fn evaluate(&mut self, nlp: &mut dyn Nlp, x: &[f64], request: Request<'_>) {
         let began = Instant::now();
-        self.inner
-            .evaluate_all(x, objective, gradient, constraints, jacobian_values);
+        request.answer(nlp, x);
         self.seconds += began.elapsed().as_secs_f64();
     }
 }
@@ -104,15 +70,12 @@ fn study_table() {
             let mut own = Vec::new();
             let mut last = None;
             for _ in 0..5 {
-                let mut timed = Timed {
-                    inner: &mut problem,
-                    seconds: 0.0,
-                };
+                let mut timed = Observed::new(&mut problem, Timed { seconds: 0.0 });
                 let began = Instant::now();
                 let s = solve(&mut timed, &x0, &settings);
                 let total = began.elapsed().as_secs_f64() * 1e3;
                 times.push(total);
-                own.push(total - timed.seconds * 1e3);
+                own.push(total - timed.observer.seconds * 1e3);
                 last = Some(s);
             }
             let s = last.expect("solved");

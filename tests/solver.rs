@@ -5,7 +5,8 @@ use dynlift::solver::test_problems::{
     CircleLinear, DiskRosenbrock, Hs071, Infeasible, TrackingProblem, WeightedNorm,
 };
 use dynlift::solver::{
-    check_derivatives, solve, solve_warm, Backend, Nlp, SolveStatus, SolverSettings, WarmStart,
+    check_derivatives, solve, solve_warm, Backend, Nlp, Observed, Observer, Request, SolveStatus,
+    SolverSettings, WarmStart,
 };
 
 /// Every backend this build can run.
@@ -478,4 +479,76 @@ mod ipopt_only {
             assert_eq!(s.status, SolveStatus::Converged);
         }
     }
+}
+
+/// Counts evaluations; after `limit` derivative evaluations answers "undefined here".
+struct Counting {
+    values: usize,
+    derivatives: usize,
+    limit: usize,
+}
+
+impl Observer for Counting {
+    fn evaluate(&mut self, nlp: &mut dyn Nlp, x: &[f64], request: Request<'_>) {
+        if request.wants_derivatives() {
+            if self.derivatives >= self.limit {
+                return request.undefined();
+            }
+            self.derivatives += 1;
+        } else {
+            self.values += 1;
+        }
+        request.answer(nlp, x);
+    }
+}
+
+#[test]
+fn an_observed_problem_sees_every_evaluation_and_can_stop_the_solve() {
+    for backend in [Backend::Sqp, Backend::SqpCraft] {
+        let mut p = Hs071;
+        let x0 = [1.0, 5.0, 5.0, 1.0];
+        let plain = solve(&mut p, &x0, &settings(backend));
+        let counting = Counting {
+            values: 0,
+            derivatives: 0,
+            limit: usize::MAX,
+        };
+        let mut watched = Observed::new(&mut p, counting);
+        let s = solve(&mut watched, &x0, &settings(backend));
+        assert_eq!(
+            s.x, plain.x,
+            "{backend}: observing must not change the solve"
+        );
+        // The backend's evaluations, plus our own check of the returned point (values only).
+        let seen = watched.observer.values + watched.observer.derivatives;
+        assert_eq!(seen, s.evaluations + 1, "{backend}");
+        assert!(watched.observer.derivatives >= s.iterations, "{backend}");
+        // Undefined after three accepted points: the solve ends there, never as converged.
+        let stopping = Counting {
+            values: 0,
+            derivatives: 0,
+            limit: 3,
+        };
+        let mut stopped = Observed::new(&mut p, stopping);
+        let s = solve(&mut stopped, &x0, &settings(backend));
+        assert!(!s.status.is_converged(), "{backend}: {:?}", s.status);
+        assert!(s.iterations <= 3, "{backend}: {} iterations", s.iterations);
+    }
+}
+
+#[test]
+fn single_methods_default_to_evaluate_all() {
+    // TrackingProblem implements evaluate_all only.
+    let mut p = TrackingProblem::new();
+    let x = p.start();
+    let (n, m, nnz) = (p.n_vars(), p.n_cons(), p.jacobian_structure().len());
+    let (mut f, mut g, mut c, mut j) = (0.0, vec![0.0; n], vec![0.0; m], vec![0.0; nnz]);
+    p.evaluate_all(&x, Some(&mut f), Some(&mut g), Some(&mut c), Some(&mut j));
+    let (mut g1, mut c1, mut j1) = (vec![f64::NAN; n], vec![f64::NAN; m], vec![f64::NAN; nnz]);
+    assert_eq!(p.objective(&x), f);
+    p.gradient(&x, &mut g1);
+    p.constraints(&x, &mut c1);
+    p.jacobian_values(&x, &mut j1);
+    assert_eq!((g1, c1, j1), (g, c, j));
+    assert!(f > 0.0);
 }

@@ -11,7 +11,7 @@
 //! iterate, which dynlift's own check then judges. A stalled solve is never called feasible:
 //! the verdict still comes from the check.
 
-use crate::solver::{self, Nlp, Solution, SolverSettings};
+use crate::solver::{self, Nlp, Observed, Observer, Request, Solution, SolverSettings};
 use std::cell::Cell;
 
 /// Accepted iterates without progress after which a certification start has stalled (see
@@ -32,9 +32,9 @@ pub const STALL_MIN_VIOLATION: f64 = 1e-4;
 /// not fall by [`STALL_Z_STEP`], while the violation is above [`STALL_MIN_VIOLATION`]: it is
 /// settling on an infeasible point. Every later evaluation then reports "undefined here"
 /// (NaN, as the [`Nlp`] contract allows), so the backend's line search ends the solve at the
-/// last accepted iterate, which dynlift's own check then judges.
-pub struct StallWatch<'a> {
-    inner: &'a mut dyn Nlp,
+/// last accepted iterate, which dynlift's own check then judges. Solve through
+/// [`Observed`]`::new(problem, StallWatch::new(&problem, …))`.
+pub struct StallWatch {
     lower: Vec<f64>,
     upper: Vec<f64>,
     values: Vec<f64>,
@@ -46,14 +46,14 @@ pub struct StallWatch<'a> {
     pub stalled_at: Option<usize>,
 }
 
-impl<'a> StallWatch<'a> {
-    /// Watch `inner`; `z_index` is z's place among the design variables (minimum-z goal).
-    pub fn new(inner: &'a mut dyn Nlp, z_index: Option<usize>) -> Self {
-        let m = inner.n_cons();
+impl StallWatch {
+    /// A watch for solves of `problem`; `z_index` is z's place among the design variables
+    /// (minimum-z goal).
+    pub fn new(problem: &dyn Nlp, z_index: Option<usize>) -> Self {
+        let m = problem.n_cons();
         let (mut lower, mut upper) = (vec![0.0; m], vec![0.0; m]);
-        inner.con_bounds(&mut lower, &mut upper);
+        problem.con_bounds(&mut lower, &mut upper);
         StallWatch {
-            inner,
             lower,
             upper,
             values: vec![0.0; m],
@@ -63,8 +63,8 @@ impl<'a> StallWatch<'a> {
         }
     }
 
-    fn observe(&mut self, x: &[f64]) {
-        self.inner.constraints(x, &mut self.values);
+    fn observe(&mut self, nlp: &mut dyn Nlp, x: &[f64]) {
+        nlp.constraints(x, &mut self.values);
         let v = self
             .values
             .iter()
@@ -87,61 +87,15 @@ impl<'a> StallWatch<'a> {
     }
 }
 
-impl Nlp for StallWatch<'_> {
-    fn n_vars(&self) -> usize {
-        self.inner.n_vars()
-    }
-    fn n_cons(&self) -> usize {
-        self.inner.n_cons()
-    }
-    fn var_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-        self.inner.var_bounds(lower, upper)
-    }
-    fn con_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-        self.inner.con_bounds(lower, upper)
-    }
-    fn objective(&mut self, x: &[f64]) -> f64 {
-        let mut f = 0.0;
-        self.evaluate_all(x, Some(&mut f), None, None, None);
-        f
-    }
-    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) {
-        self.evaluate_all(x, None, Some(grad), None, None);
-    }
-    fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
-        self.evaluate_all(x, None, None, Some(c), None);
-    }
-    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
-        self.inner.jacobian_structure()
-    }
-    fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
-        self.evaluate_all(x, None, None, None, Some(values));
-    }
-    fn evaluate_all(
-        &mut self,
-        x: &[f64],
-        objective: Option<&mut f64>,
-        gradient: Option<&mut [f64]>,
-        constraints: Option<&mut [f64]>,
-        jacobian_values: Option<&mut [f64]>,
-    ) {
+impl Observer for StallWatch {
+    fn evaluate(&mut self, nlp: &mut dyn Nlp, x: &[f64], request: Request<'_>) {
         if self.stalled_at.is_some() {
-            for out in [gradient, constraints, jacobian_values]
-                .into_iter()
-                .flatten()
-            {
-                out.fill(f64::NAN);
-            }
-            if let Some(f) = objective {
-                *f = f64::NAN;
-            }
-            return;
+            return request.undefined();
         }
-        let derivatives = gradient.is_some() || jacobian_values.is_some();
-        self.inner
-            .evaluate_all(x, objective, gradient, constraints, jacobian_values);
+        let derivatives = request.wants_derivatives();
+        request.answer(nlp, x);
         if derivatives {
-            self.observe(x);
+            self.observe(nlp, x);
         }
     }
 }
@@ -154,9 +108,10 @@ pub fn watched<'c>(
     stalled: &'c Cell<Option<usize>>,
 ) -> impl Fn(&mut dyn Nlp, &[f64], &SolverSettings) -> Solution + 'c {
     move |nlp: &mut dyn Nlp, x0: &[f64], s: &SolverSettings| {
-        let mut w = StallWatch::new(nlp, z_index);
+        let watch = StallWatch::new(&*nlp, z_index);
+        let mut w = Observed::new(nlp, watch);
         let sol = solver::solve(&mut w, x0, s);
-        stalled.set(w.stalled_at);
+        stalled.set(w.observer.stalled_at);
         sol
     }
 }

@@ -34,6 +34,7 @@ mod derivative_check;
 mod evaluator;
 #[cfg(feature = "ipopt")]
 mod ipopt;
+mod observed;
 mod sqp_craft;
 pub mod test_problems;
 
@@ -41,6 +42,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::Instant;
 
 pub use derivative_check::{check_derivatives, DerivativeCheck};
+pub use observed::{Observed, Observer, Request};
 
 /// A smooth nonlinear program with a sparse constraint Jacobian.
 ///
@@ -48,6 +50,13 @@ pub use derivative_check::{check_derivatives, DerivativeCheck};
 /// writing a non-finite value (NaN), which the backends treat as "undefined here" (a line
 /// search then shortens its step). Output slices always have exactly the required length and
 /// arbitrary prior content: write every entry.
+///
+/// The evaluations come in two forms, each with a default in terms of the other: the single
+/// methods ([`objective`](Self::objective), [`gradient`](Self::gradient),
+/// [`constraints`](Self::constraints), [`jacobian_values`](Self::jacobian_values)) and
+/// [`evaluate_all`](Self::evaluate_all). Implement the four single methods, or
+/// `evaluate_all` alone (a problem that computes everything in one pass), or both; a problem
+/// that implements neither recurses without end.
 pub trait Nlp {
     /// Number of variables n (≥ 1).
     fn n_vars(&self) -> usize;
@@ -58,17 +67,30 @@ pub trait Nlp {
     /// Constraint bounds c_L, c_U (length m); ±`f64::INFINITY` for none, `lower == upper` for an
     /// equality.
     fn con_bounds(&self, lower: &mut [f64], upper: &mut [f64]);
-    /// Objective f(x).
-    fn objective(&mut self, x: &[f64]) -> f64;
-    /// Objective gradient ∇f(x) (length n).
-    fn gradient(&mut self, x: &[f64], grad: &mut [f64]);
-    /// Constraint values c(x) (length m).
-    fn constraints(&mut self, x: &[f64], c: &mut [f64]);
+    /// Objective f(x). Default: through [`evaluate_all`](Self::evaluate_all).
+    fn objective(&mut self, x: &[f64]) -> f64 {
+        let mut f = f64::NAN;
+        self.evaluate_all(x, Some(&mut f), None, None, None);
+        f
+    }
+    /// Objective gradient ∇f(x) (length n). Default: through
+    /// [`evaluate_all`](Self::evaluate_all).
+    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) {
+        self.evaluate_all(x, None, Some(grad), None, None);
+    }
+    /// Constraint values c(x) (length m). Default: through
+    /// [`evaluate_all`](Self::evaluate_all).
+    fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
+        self.evaluate_all(x, None, None, Some(c), None);
+    }
     /// Sparse Jacobian structure as (row, col) pairs, fixed for the problem's lifetime. It must
     /// hold every entry that can be nonzero anywhere; order is free; duplicate pairs are summed.
     fn jacobian_structure(&self) -> Vec<(usize, usize)>;
     /// Jacobian values ∂c_row/∂x_col in the order of [`jacobian_structure`](Self::jacobian_structure).
-    fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]);
+    /// Default: through [`evaluate_all`](Self::evaluate_all).
+    fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
+        self.evaluate_all(x, None, None, None, Some(values));
+    }
 
     /// Several quantities at the same `x` in one call; each `Some` output must be written.
     /// Backends always call this (never the single methods), asking for exactly what they

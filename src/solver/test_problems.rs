@@ -355,17 +355,6 @@ impl Nlp for TrackingProblem {
         lower[ni + Self::N_LINEAR_EQ] = 0.3;
         upper[ni + Self::N_LINEAR_EQ] = 0.3;
     }
-    fn objective(&mut self, x: &[f64]) -> f64 {
-        let mut f = 0.0;
-        self.evaluate_all(x, Some(&mut f), None, None, None);
-        f
-    }
-    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) {
-        self.evaluate_all(x, None, Some(grad), None, None);
-    }
-    fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
-        self.evaluate_all(x, None, None, Some(c), None);
-    }
     fn jacobian_structure(&self) -> Vec<(usize, usize)> {
         let n = Self::N_CTRL;
         let mut s = Vec::new();
@@ -386,10 +375,7 @@ impl Nlp for TrackingProblem {
         s.push((ni + Self::N_LINEAR_EQ, 2 * n - 1));
         s
     }
-    fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
-        self.evaluate_all(x, None, None, None, Some(values));
-    }
-
+    // The single methods (objective, …) are the trait's defaults through this.
     fn evaluate_all(
         &mut self,
         x: &[f64],
