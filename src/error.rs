@@ -36,6 +36,12 @@ pub enum Error {
     /// A numerical procedure could not produce a result (not a bad input).
     #[error("{0}")]
     Numerical(String),
+    /// The computation was stopped through its cancellation handle
+    /// ([`crate::percentile::Cancel`]) before it finished: no result, not a failure.
+    #[error(
+        "cancelled: the search was stopped through its cancellation handle before it finished"
+    )]
+    Cancelled,
 }
 
 impl Error {

@@ -168,3 +168,82 @@ fn a_lift_impossible_at_every_z_says_what_blocks_it() {
     }
     assert!(r.z.is_none() && r.percentile.is_none());
 }
+
+/// A search whose handle is cancelled before it starts returns `Error::Cancelled` at once.
+#[test]
+fn a_cancelled_search_returns_cancelled() {
+    use dynlift::percentile::Cancel;
+    let t = task("s05.toml");
+    let cancel = Cancel::new();
+    cancel.cancel();
+    let s = SearchSettings::for_task(&t, Method::Certified)
+        .unwrap()
+        .with_cancel(cancel);
+    match find_percentile(&t, &s) {
+        Err(dynlift::Error::Cancelled) => {}
+        other => panic!("expected Cancelled, got {:?}", other.map(|r| r.z)),
+    }
+}
+
+/// A search cancelled from another thread while it runs stops with `Error::Cancelled`. The
+/// paper's enumeration from z = −3 in steps of 0.01 runs for minutes on s05 (z* ≈ 0.7 is ~370
+/// steps away), so a cancel 50 ms in always lands while it runs; without the cancel this test
+/// would take minutes, not fail quickly.
+#[test]
+fn a_running_search_stops_when_cancelled_from_another_thread() {
+    use dynlift::percentile::Cancel;
+    let t = task("s05.toml");
+    let cancel = Cancel::new();
+    let s = SearchSettings::for_task(&t, Method::Enumerate)
+        .unwrap()
+        .with_cancel(cancel.clone());
+    let stopper = std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        cancel.cancel();
+    });
+    let r = find_percentile(&t, &s);
+    stopper.join().unwrap();
+    assert!(
+        matches!(r, Err(dynlift::Error::Cancelled)),
+        "expected Cancelled, got {:?}",
+        r.map(|r| r.z)
+    );
+}
+
+/// Inside a solve: once the handle is set, the watched problem reports NaN and the backend ends
+/// the solve without converging, after at most one iteration, from a start it would otherwise
+/// solve in many.
+#[test]
+fn a_cancelled_solve_ends_at_once_without_converging() {
+    use dynlift::lifting::formulation::problem_for_task;
+    use dynlift::lifting::Goal;
+    use dynlift::percentile::cancel::{cancellable, Cancel};
+    let t = task("s05.toml");
+    let options = PredictOptions::from_task(&t).unwrap();
+    let mut problem = problem_for_task(&t, Goal::Effort { z: 2.0 }).unwrap();
+    let x0 = problem.initial_guess(2.0);
+    let cancel = Cancel::new();
+    let plain = dynlift::solver::solve;
+    let solve = cancellable(&cancel, &plain);
+    let free = solve(&mut problem, &x0, &options.solver);
+    assert!(free.status.is_converged(), "{:?}", free.status);
+    assert!(free.iterations > 3, "{} iterations", free.iterations);
+    cancel.cancel();
+    let stopped = solve(&mut problem, &x0, &options.solver);
+    assert!(!stopped.status.is_converged(), "{:?}", stopped.status);
+    assert!(stopped.iterations <= 1, "{} iterations", stopped.iterations);
+}
+
+/// A handle that is never cancelled changes nothing: the same z* and solves as the default.
+#[test]
+fn an_unused_cancel_handle_changes_nothing() {
+    use dynlift::percentile::Cancel;
+    let t = task("s09.toml");
+    let plain = search(&t, Method::Certified, None);
+    let s = SearchSettings::for_task(&t, Method::Certified)
+        .unwrap()
+        .with_cancel(Cancel::new());
+    let watched = find_percentile(&t, &s).unwrap();
+    assert_eq!(plain.z, watched.z);
+    assert_eq!(plain.solves, watched.solves);
+}

@@ -105,6 +105,19 @@ pub fn percentile(request: &PercentileRequest) -> Result<PercentileResult> {
     find_percentile(&request.task, &request.settings()?)
 }
 
+/// [`percentile`], stopped when `cancel` (or a clone of it) is cancelled from another thread:
+/// then `Err(Error::Cancelled)` (checked between solves and inside each solve), never a
+/// partial result. For a server whose request has been superseded.
+pub fn percentile_cancellable(
+    request: &PercentileRequest,
+    cancel: &crate::percentile::Cancel,
+) -> Result<PercentileResult> {
+    find_percentile(
+        &request.task,
+        &request.settings()?.with_cancel(cancel.clone()),
+    )
+}
+
 /// The share of each population strong enough for a task, as 3DSSPP reports it
 /// (`dynlift capable`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -27,8 +27,8 @@ mod posture;
 mod strength;
 
 pub use lift::{
-    capable, max_weight, percentile, predict, study, CapableRequest, MaxWeightRequest,
-    PercentileRequest, PredictRequest, StudyRequest, StudyResponse,
+    capable, max_weight, percentile, percentile_cancellable, predict, study, CapableRequest,
+    MaxWeightRequest, PercentileRequest, PredictRequest, StudyRequest, StudyResponse,
 };
 pub use model::{
     inverse_dynamics, model, InverseDynamicsRequest, InverseDynamicsResponse, ModelRequest,

@@ -24,8 +24,7 @@ use super::{Method, Search, SearchSettings, SearchStatus};
 use crate::error::Result;
 use crate::lifting::formulation::{Family, Goal};
 use crate::lifting::predict::{
-    checked_point, named_start, solve_problem, solve_problem_with, Prediction, PredictionStatus,
-    TaskProblems,
+    checked_point, named_start, solve_problem_with, Prediction, PredictionStatus, TaskProblems,
 };
 use crate::lifting::Task;
 use serde::Serialize;
@@ -351,7 +350,10 @@ impl Search<'_> {
             let mut problem = self.problems.problem(Goal::Effort { z: c.z })?;
             let n = self.spline_len;
             self.solves += 1;
-            let p = solve_problem(&mut problem, &o.x[..n], &self.settings.predict);
+            self.check_cancel()?;
+            let solve = super::cancel::cancellable(&self.settings.cancel, &crate::solver::solve);
+            let p = solve_problem_with(&mut problem, &o.x[..n], &self.settings.predict, &solve);
+            self.check_cancel()?;
             if p.is_feasible() && p.effort < c.effort {
                 chosen = Some(p);
             }
@@ -431,9 +433,12 @@ fn run_built(
         // The other method's way: the effort-optimal problem at z_lo, as bisection solves it.
         StartPoint::Effort(x) => (problems.problem(Goal::Effort { z: z_lo })?, x),
     };
+    settings.cancel.check()?;
     let stalled = std::cell::Cell::new(None);
     let watch = super::stall::watched(problem.z_index(), &stalled);
-    let mut p = solve_problem_with(&mut problem, &x0, &options, &watch);
+    let solve = super::cancel::cancellable(&settings.cancel, &watch);
+    let mut p = solve_problem_with(&mut problem, &x0, &options, &solve);
+    settings.cancel.check()?;
     if p.status == PredictionStatus::Capped {
         // A capped solve may still have reached a point our check calls feasible (the
         // minimum-z solve finds feasibility first, then lowers z).

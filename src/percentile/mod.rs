@@ -15,8 +15,8 @@
 use crate::error::{Error, Result};
 use crate::lifting::formulation::{Family, Goal, Z_BOUNDS};
 use crate::lifting::predict::{
-    checked_point, solve_problem, solve_with_starts, solve_with_starts_with, ActiveLimit,
-    PredictOptions, Prediction, TaskProblems,
+    checked_point, solve_problem, solve_problem_with, solve_with_starts, solve_with_starts_with,
+    ActiveLimit, PredictOptions, Prediction, TaskProblems,
 };
 use crate::lifting::Task;
 use crate::strength::{percentile_from_z, StrengthJoint};
@@ -31,9 +31,11 @@ pub const DIRECT_PROBE_STEP: f64 = 0.005;
 /// Iteration cap of the effort solve exactly at z* (see `Search::effort_at`).
 pub const EFFORT_AT_Z_STAR_ITERATIONS: usize = 15;
 
+pub mod cancel;
 pub mod certified;
 pub mod stall;
 
+pub use cancel::Cancel;
 pub use certified::{Bracket, Certificate, StartEvidence, StartOutcome};
 
 /// How to search for z*.
@@ -80,6 +82,10 @@ pub struct SearchSettings {
     pub predict: PredictOptions,
     /// Also compute each joint's own required z (six more solves).
     pub per_joint: bool,
+    /// Stops the search when set from elsewhere (checked between solves and inside each
+    /// solve): the search then returns [`Error::Cancelled`]. Default: a fresh handle nobody
+    /// else holds, so never.
+    pub cancel: Cancel,
 }
 
 impl SearchSettings {
@@ -94,6 +100,7 @@ impl SearchSettings {
             tolerance: 0.005,
             predict: PredictOptions::from_task(task)?,
             per_joint: false,
+            cancel: Cancel::new(),
         })
     }
 
@@ -113,6 +120,12 @@ impl SearchSettings {
     /// These settings, each joint's own required z asked for or not.
     pub fn with_per_joint(mut self, per_joint: bool) -> Self {
         self.per_joint = per_joint;
+        self
+    }
+
+    /// These settings, stopped when `cancel` (or a clone of it) is cancelled.
+    pub fn with_cancel(mut self, cancel: Cancel) -> Self {
+        self.cancel = cancel;
         self
     }
 
@@ -211,6 +224,7 @@ pub struct PercentileResult {
 /// Find the strength percentile of a task.
 pub fn find_percentile(task: &Task, settings: &SearchSettings) -> Result<PercentileResult> {
     let settings = &settings.clone().validated()?;
+    settings.cancel.check()?;
     let start = Instant::now();
     let problems = TaskProblems::new(task)?;
     let mut search = Search {
@@ -249,6 +263,8 @@ pub fn find_percentile(task: &Task, settings: &SearchSettings) -> Result<Percent
     } else {
         Vec::new()
     };
+    // A search stopped part-way may have ended its last solves early: no answer from it.
+    settings.cancel.check()?;
     let limiting = prediction
         .as_ref()
         .map(|p| p.active_limits.clone())
@@ -319,14 +335,22 @@ fn blocked(p: &Prediction) -> Outcome {
 }
 
 impl Search<'_> {
+    /// `Err(Error::Cancelled)` once the settings' cancellation handle is set.
+    fn check_cancel(&self) -> Result<()> {
+        self.settings.cancel.check()
+    }
+
     /// Effort-optimal solve at z, warm-started from `warm` (spline variables) if given, with
     /// the task's multi-start fallback.
     fn solve_at(&mut self, z: f64, warm: Option<&[f64]>, multi_start: bool) -> Result<Prediction> {
         let mut problem = self.problems.problem(Goal::Effort { z })?;
         let mut options = self.settings.predict.clone();
         options.multi_start &= multi_start;
-        let p = solve_with_starts(&mut problem, warm, z, &options);
+        self.check_cancel()?;
+        let solve = cancel::cancellable(&self.settings.cancel, &crate::solver::solve);
+        let p = solve_with_starts_with(&mut problem, warm, z, &options, &solve);
         self.solves += p.starts_tried;
+        self.check_cancel()?;
         Ok(p)
     }
 
@@ -385,8 +409,11 @@ impl Search<'_> {
         let watch = stall::watched(phase1.z_index(), &stalled);
         let plain = crate::solver::solve;
         let solve: &crate::lifting::predict::SolveFn<'_> = if from_warm { &watch } else { &plain };
-        let mut f = solve_with_starts_with(&mut phase1, warm.as_deref(), z, &options, solve);
+        self.check_cancel()?;
+        let solve = cancel::cancellable(&self.settings.cancel, solve);
+        let mut f = solve_with_starts_with(&mut phase1, warm.as_deref(), z, &options, &solve);
         self.solves += f.starts_tried;
+        self.check_cancel()?;
         if f.is_feasible() {
             return Ok(Some(f.x[..f.x.len() - 1].to_vec()));
         }
@@ -420,8 +447,11 @@ impl Search<'_> {
         // One deterministic start on the feasible side (z0 = 2). A second start at z0 = 0 was
         // measured on the 19 study tasks: it lowered z* on one task by 0.0015 and cost 10 ms
         // per task; the probe below the minimum catches larger gaps.
-        let first = solve_with_starts(&mut problem, None, 2.0, &self.settings.predict);
+        self.check_cancel()?;
+        let solve = cancel::cancellable(&self.settings.cancel, &crate::solver::solve);
+        let first = solve_with_starts_with(&mut problem, None, 2.0, &self.settings.predict, &solve);
         self.solves += first.starts_tried;
+        self.check_cancel()?;
         let Some(mut min) = Some(first).filter(|p| p.is_feasible()) else {
             // The direct formulation found no feasible point: decide by bisection.
             return self.bisect();
@@ -438,8 +468,15 @@ impl Search<'_> {
             };
             let mut x = x;
             x.push(probe);
-            let p = solve_with_starts(&mut problem, Some(&x), probe, &self.settings.predict);
+            let p = solve_with_starts_with(
+                &mut problem,
+                Some(&x),
+                probe,
+                &self.settings.predict,
+                &solve,
+            );
             self.solves += p.starts_tried;
+            self.check_cancel()?;
             if p.is_feasible() && p.z < min.z {
                 min = p;
             } else {
@@ -469,7 +506,10 @@ impl Search<'_> {
             }
             let mut problem = self.problems.problem(Goal::Effort { z: z + dz })?;
             self.solves += 1;
-            let p = solve_problem(&mut problem, warm, &settings.predict);
+            self.check_cancel()?;
+            let solve = cancel::cancellable(&self.settings.cancel, &crate::solver::solve);
+            let p = solve_problem_with(&mut problem, warm, &settings.predict, &solve);
+            self.check_cancel()?;
             if p.is_feasible() {
                 return Ok(Some(p));
             }
@@ -555,8 +595,17 @@ impl Search<'_> {
             let mut problem = self.problems.problem(Goal::MinZ)?;
             problem.strength_mask = [false; 6];
             problem.strength_mask[k] = true;
-            let p = solve_with_starts(&mut problem, warm.as_deref(), 0.0, &self.settings.predict);
+            self.check_cancel()?;
+            let solve = cancel::cancellable(&self.settings.cancel, &crate::solver::solve);
+            let p = solve_with_starts_with(
+                &mut problem,
+                warm.as_deref(),
+                0.0,
+                &self.settings.predict,
+                &solve,
+            );
             self.solves += p.starts_tried;
+            self.check_cancel()?;
             out.push(JointRequirement {
                 joint: joint.name().to_string(),
                 z: p.is_feasible().then_some(p.z),
