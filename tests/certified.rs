@@ -5,7 +5,7 @@
 use dynlift::lifting::formulation::problem_for_task;
 use dynlift::lifting::predict::time_series;
 use dynlift::lifting::{predict, Goal, PredictOptions, Prediction, Task};
-use dynlift::percentile::certified::{rerun_start, CERTIFICATION_STARTS};
+use dynlift::percentile::certified::{certification_starts, rerun_start};
 use dynlift::percentile::{
     find_percentile, Method, PercentileResult, SearchSettings, SearchStatus, StartOutcome,
 };
@@ -101,7 +101,7 @@ fn z_lo_is_infeasible_from_every_start_listed() {
         assert!(r.prediction.as_ref().unwrap().is_feasible(), "{}", t.name);
         // Every start is named in the evidence, and its final run found nothing at z ≤ z_lo.
         let mut named = Vec::new();
-        for start in CERTIFICATION_STARTS {
+        for start in certification_starts(&settings) {
             let last = r
                 .evidence
                 .iter()
@@ -240,4 +240,41 @@ hand_end = { z_m = 0.40, y_m = 1.0 }
     assert!(p.is_feasible());
     let bottom = lowest_box_bottom(&t, p);
     assert!(bottom >= -FLOOR_DENSE_TOLERANCE_M, "{bottom}");
+}
+
+/// Where Ipopt is built in (`--features ipopt`), it is among the starts and the motion at z*
+/// is the best effort optimum of both backends: no cold Ipopt effort solve at that z finds a
+/// lower effort (measured before: on s09 cold Ipopt 0.9152 against the SQP's 0.9178).
+#[cfg(feature = "ipopt")]
+#[test]
+fn with_ipopt_built_in_the_motion_at_z_star_is_the_best_effort_optimum_of_both_backends() {
+    use dynlift::solver::Backend;
+    for name in ["s09.toml", "s05.toml"] {
+        let t = study(name);
+        let (r, settings) = certified(&t);
+        for start in dynlift::percentile::certified::IPOPT_STARTS {
+            assert!(
+                r.evidence.iter().any(|e| e.start == start),
+                "{name}: no {start} start"
+            );
+        }
+        assert!(certification_starts(&settings).len() > 7);
+        let p = r.prediction.as_ref().unwrap();
+        assert!(p.is_feasible(), "{name}");
+        let mut options = PredictOptions::from_task(&t).unwrap();
+        options.solver.backend = Backend::Ipopt;
+        let cold = predict(&t, p.z, &options, None).unwrap();
+        eprintln!(
+            "{name}: z {:.4}, effort at z* {} ({}), cold Ipopt {} ({:?})",
+            p.z, p.effort, p.backend, cold.effort, cold.status
+        );
+        if cold.is_feasible() {
+            assert!(
+                p.effort <= cold.effort * (1.0 + 1e-6),
+                "{name}: cold Ipopt effort {} below the reported {}",
+                cold.effort,
+                p.effort
+            );
+        }
+    }
 }

@@ -137,6 +137,8 @@ struct Agreement {
     direct: Option<f64>,
     bisect: Option<f64>,
     lowest: Option<f64>,
+    /// (certified, direct) solves and wall times, s (printed for BENCHMARKS.md, not asserted).
+    cost: ((usize, f64), (usize, f64)),
 }
 
 fn compare(task: &Task, with_bisect: bool) -> Agreement {
@@ -173,12 +175,25 @@ fn compare(task: &Task, with_bisect: bool) -> Agreement {
             found.push(z);
         }
     }
+    // Where Ipopt is built in (`--features ipopt`): its own direct search (the minimum-z
+    // problem from the generic start and the predicted postures, then the probe below) is one
+    // more method to agree with. (The certified search then also runs Ipopt starts.)
+    #[cfg(feature = "ipopt")]
+    {
+        let mut s = SearchSettings::for_task(task, Method::Direct).unwrap();
+        s.per_joint = false;
+        s.predict.solver.backend = dynlift::solver::Backend::Ipopt;
+        if let Some(z) = find_percentile(task, &s).unwrap().z {
+            found.push(z);
+        }
+    }
     Agreement {
         name: task.name.clone(),
         certified: c.z,
         direct: d.z,
         bisect: b.and_then(|b| b.z),
         lowest: found.into_iter().reduce(f64::min),
+        cost: ((c.solves, c.time_s), (d.solves, d.time_s)),
     }
 }
 
@@ -224,6 +239,19 @@ fn check_agreement(every_bisect: usize) {
             a.name, a.direct, a.bisect
         );
     }
+    let total = |f: &dyn Fn(&Agreement) -> f64| results.iter().map(f).sum::<f64>();
+    let mut ratios: Vec<f64> = results
+        .iter()
+        .map(|a| a.cost.0 .1 / a.cost.1 .1.max(1e-9))
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    eprintln!(
+        "cost (tasks run in parallel): certified/direct wall time {:.2}x in total, {:.2}x median per task; solves {:.0} vs {:.0}",
+        total(&|a| a.cost.0 .1) / total(&|a| a.cost.1 .1),
+        ratios[ratios.len() / 2],
+        total(&|a| a.cost.0 .0 as f64),
+        total(&|a| a.cost.1 .0 as f64),
+    );
     eprintln!(
         "agreement: {agree}/{decided} tasks within {AGREEMENT} of the lowest feasible z found; worst gap {:.3} ({}); certified below direct by > 0.05 on {lower_than_direct}",
         worst.0, worst.1

@@ -10,7 +10,10 @@
 //!    - `neighbour`: the best motion found so far (at z_hi, the neighbouring z);
 //!    - `effort`: the other method's way — the effort-optimal problem at z_lo (as bisection
 //!      solves it), warm-started from the neighbour, its result then handed to the
-//!      minimum-z problem.
+//!      minimum-z problem;
+//!    - `ipopt-generic`, `ipopt-neighbour` (only where Ipopt is built in, cargo feature `ipopt`,
+//!      and the task uses another backend): the minimum-z problem solved by Ipopt from the
+//!      generic guess and from the best motion.
 //!
 //!    A start that ends at a point our check calls feasible has found a motion below z_hi:
 //!    z* moves there (z_hi := its z, the bracket is re-established at the new z_lo, and the
@@ -18,7 +21,8 @@
 //!    evidence that z ≤ z_lo is infeasible, and stays evidence at any lower z_lo: the feasible
 //!    set only shrinks as z falls (strength limits widen with z).
 //! 3. The effort-optimal motion at z*, from the minimum-z point and from every feasible point
-//!    the starts found; the lowest effort is reported.
+//!    the starts found (and, where Ipopt is built in, by Ipopt cold and from the chosen
+//!    motion); the lowest effort is reported.
 
 use super::{Method, Search, SearchSettings, SearchStatus};
 use crate::error::Result;
@@ -27,6 +31,7 @@ use crate::lifting::predict::{
     checked_point, named_start, solve_problem_with, Prediction, PredictionStatus, TaskProblems,
 };
 use crate::lifting::Task;
+use crate::solver::Backend;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -99,7 +104,8 @@ pub enum StartOutcome {
 /// One start of the certification and how it ended.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct StartEvidence {
-    /// The start's name (`generic`, `squat`, `stoop`, `mixed`, `free`, `neighbour`, `effort`).
+    /// The start's name (`generic`, `squat`, `stoop`, `mixed`, `free`, `neighbour`, `effort`;
+    /// with Ipopt built in, `ipopt-generic` and `ipopt-neighbour`).
     pub start: String,
     /// The start searched z ≤ this bound.
     pub z_bound: f64,
@@ -135,6 +141,36 @@ pub const CERTIFICATION_STARTS: [&str; 7] = [
     "neighbour",
     "effort",
 ];
+
+/// The certification starts solved by Ipopt, where this build has it (cargo feature `ipopt`) and
+/// the task's own backend is another: the minimum-z problem from the generic guess and from the
+/// best motion so far (an interior point takes another path from the same start than the SQP).
+pub const IPOPT_STARTS: [&str; 2] = ["ipopt-generic", "ipopt-neighbour"];
+
+/// Iteration cap of an Ipopt certification start. Ipopt starts are not watched for stalls (an
+/// interior point's violation need not fall from iterate to iterate).
+pub const IPOPT_CERTIFY_MAX_ITERATIONS: usize = 100;
+
+/// Whether the certification adds [`IPOPT_STARTS`] (and Ipopt effort solves at z*): Ipopt is
+/// built in and the task's backend is another.
+pub fn uses_ipopt_starts(settings: &SearchSettings) -> bool {
+    Backend::Ipopt.is_available() && settings.predict.solver.backend != Backend::Ipopt
+}
+
+/// Every certification start the search runs with `settings`, in the order tried:
+/// [`CERTIFICATION_STARTS`], then [`IPOPT_STARTS`] where [`uses_ipopt_starts`].
+pub fn certification_starts(settings: &SearchSettings) -> Vec<&'static str> {
+    let mut v = CERTIFICATION_STARTS.to_vec();
+    if uses_ipopt_starts(settings) {
+        v.extend(IPOPT_STARTS);
+    }
+    v
+}
+
+/// Starts built from the best motion so far: run again whenever z* moves.
+fn follows_best(name: &str) -> bool {
+    matches!(name, "neighbour" | "effort" | "ipopt-neighbour")
+}
 
 /// What the certification produced, attached to a [`super::PercentileResult`].
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
@@ -229,7 +265,8 @@ impl Search<'_> {
         // 2. Certification, in rounds: every pending start at the same z_lo (in parallel);
         //    the lowest feasible motion found moves z* and starts the next round.
         let mut feasible_found: Vec<Prediction> = Vec::new();
-        let mut pending: Vec<&str> = CERTIFICATION_STARTS[1..].to_vec();
+        let all_starts = certification_starts(self.settings);
+        let mut pending: Vec<&str> = all_starts[1..].to_vec();
         // The direct search's last probe, a feasibility solve at z_hi − 0.005 from the motion
         // at z_hi that found nothing, is the first round's `neighbour` evidence (the feasible
         // set at z_lo lies inside the one it searched).
@@ -292,9 +329,9 @@ impl Search<'_> {
             // The starts built from the best motion run again from the new one, and so does
             // every start that found a feasible motion at a higher bound; an infeasible
             // start's evidence holds at the lower z_lo (the feasible set shrinks as z falls).
-            for dep in CERTIFICATION_STARTS {
+            for &dep in &all_starts {
                 let latest = cert.evidence.iter().rev().find(|e| e.start == dep);
-                if matches!(dep, "neighbour" | "effort")
+                if follows_best(dep)
                     || latest.is_some_and(|e| {
                         !e.is_infeasible() && !matches!(e.outcome, StartOutcome::NotBuilt { .. })
                     })
@@ -358,6 +395,36 @@ impl Search<'_> {
                 chosen = Some(p);
             }
         }
+        // Ipopt's effort optimum at the same z, cold and from the chosen motion: the interior
+        // point can end in a lower local optimum (measured on s09 with strength ranges
+        // enforced: 0.9152 against the SQP's 0.9178).
+        if uses_ipopt_starts(self.settings) {
+            let Some(c) = chosen.clone().filter(|c| c.is_feasible()) else {
+                return Ok(chosen);
+            };
+            let mut options = self.settings.predict.clone();
+            options.solver.backend = Backend::Ipopt;
+            options.solver.max_iterations = options
+                .solver
+                .max_iterations
+                .min(IPOPT_CERTIFY_MAX_ITERATIONS);
+            let n = self.spline_len;
+            let mut best = c;
+            for warm in [None, Some(best.x[..n].to_vec())] {
+                let mut problem = self.problems.problem(Goal::Effort { z: best.z })?;
+                let x0 = warm.unwrap_or_else(|| problem.initial_guess(best.z));
+                self.solves += 1;
+                self.check_cancel()?;
+                let solve =
+                    super::cancel::cancellable(&self.settings.cancel, &crate::solver::solve);
+                let p = solve_problem_with(&mut problem, &x0, &options, &solve);
+                self.check_cancel()?;
+                if p.is_feasible() && p.effort < best.effort {
+                    best = p;
+                }
+            }
+            chosen = Some(best);
+        }
         Ok(chosen)
     }
 
@@ -393,7 +460,10 @@ fn build_start(
 ) -> Result<StartPoint> {
     let problem = problems.problem(Goal::MinZ)?;
     Ok(match name {
-        "neighbour" => StartPoint::MinZ(neighbour_x.iter().copied().chain([z_lo]).collect()),
+        "neighbour" | "ipopt-neighbour" => {
+            StartPoint::MinZ(neighbour_x.iter().copied().chain([z_lo]).collect())
+        }
+        "ipopt-generic" => StartPoint::MinZ(problem.initial_guess(z_lo)),
         "effort" => StartPoint::Effort(neighbour_x.to_vec()),
         n => match named_start(&problem, n, z_lo) {
             Ok(x) => StartPoint::MinZ(x),
@@ -412,7 +482,16 @@ fn run_built(
 ) -> Result<StartRun> {
     let began = Instant::now();
     let mut options = settings.predict.clone();
-    options.solver.max_iterations = options.solver.max_iterations.min(CERTIFY_MAX_ITERATIONS);
+    let ipopt = IPOPT_STARTS.contains(&name);
+    if ipopt {
+        options.solver.backend = Backend::Ipopt;
+        options.solver.max_iterations = options
+            .solver
+            .max_iterations
+            .min(IPOPT_CERTIFY_MAX_ITERATIONS);
+    } else {
+        options.solver.max_iterations = options.solver.max_iterations.min(CERTIFY_MAX_ITERATIONS);
+    }
     let (mut problem, x0) = match built {
         StartPoint::Unavailable(reason) => {
             let ev = StartEvidence {
@@ -436,7 +515,9 @@ fn run_built(
     settings.cancel.check()?;
     let stalled = std::cell::Cell::new(None);
     let watch = super::stall::watched(problem.z_index(), &stalled);
-    let solve = super::cancel::cancellable(&settings.cancel, &watch);
+    let plain = crate::solver::solve;
+    let inner: &crate::lifting::predict::SolveFn<'_> = if ipopt { &plain } else { &watch };
+    let solve = super::cancel::cancellable(&settings.cancel, inner);
     let mut p = solve_problem_with(&mut problem, &x0, &options, &solve);
     settings.cancel.check()?;
     if p.status == PredictionStatus::Capped {
@@ -489,12 +570,13 @@ fn run_round(
         .iter()
         .map(|n| build_start(problems, n, z_lo, neighbour_x))
         .collect::<Result<_>>()?;
-    // Which earlier start each one duplicates (minimum-z starts only).
+    // Which earlier start each one duplicates (minimum-z starts of the same backend only).
     let same_as: Vec<Option<usize>> = (0..built.len())
         .map(|i| match &built[i] {
-            StartPoint::MinZ(x) => {
-                (0..i).find(|&k| matches!(&built[k], StartPoint::MinZ(y) if y == x))
-            }
+            StartPoint::MinZ(x) if !IPOPT_STARTS.contains(&names[i]) => (0..i).find(|&k| {
+                !IPOPT_STARTS.contains(&names[k])
+                    && matches!(&built[k], StartPoint::MinZ(y) if y == x)
+            }),
             _ => None,
         })
         .collect();

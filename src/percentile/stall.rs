@@ -15,8 +15,11 @@ use crate::solver::{self, Nlp, Solution, SolverSettings};
 use std::cell::Cell;
 
 /// Accepted iterates without progress after which a certification start has stalled (see
-/// [`StallWatch`]).
-pub const STALL_ITERATIONS: usize = 8;
+/// [`StallWatch`]). Measured 2026-12-15 (certified search, tasks' z* compared with a window of 8):
+/// 6 gives the same z* on the 19 study tasks and the first 60 random tasks of
+/// tests/random_tasks.rs at ~7 % less time; 5 lost a lower motion on one random task
+/// (random-052: −1.513 → −1.414).
+pub const STALL_ITERATIONS: usize = 6;
 /// Progress in feasibility: a violation below this share of the least one before.
 pub const STALL_RATIO: f64 = 0.9;
 /// Progress in z (minimum-z starts): z lower by more than this than before the window.
