@@ -732,7 +732,6 @@ fn analyze_recovers_the_required_z_of_a_predicted_motion_fed_back_as_markers() {
 /// person's lift. Each solvable task's text, read back, is solved by `dynlift percentile`'s
 /// search again. The solvable share is printed.
 #[test]
-#[ignore = "30/30 before merging main on 2026-12-15; 10/30 after main made strength_range = \"enforce\" the default (the fit does not yet keep postures inside the strength surfaces' valid ranges)"]
 fn tasks_written_from_varied_generated_lifts_are_solvable() {
     use dynlift::api::capture::make_solvable;
     use dynlift::posture::predict::Strategy;
@@ -774,6 +773,7 @@ fn tasks_written_from_varied_generated_lifts_are_solvable() {
     ];
     let (mut written, mut solvable) = (0usize, 0usize);
     let mut refused = Vec::new();
+    let mut moved: Vec<(f64, String)> = Vec::new();
     for (k, (stature, mass, strategy, grip, place, box_kg)) in cases.into_iter().enumerate() {
         let subject = SubjectSpec::male(stature, mass);
         let model = Model::new(&subject).unwrap();
@@ -810,6 +810,24 @@ fn tasks_written_from_varied_generated_lifts_are_solvable() {
             )
             .unwrap();
             written += 1;
+            // Every measured angle outside the allowed ranges is said, in the file, with how
+            // far it moved; every fitted angle lies inside the strength surfaces' ranges.
+            assert_eq!(
+                w.text.matches("\n# Moved: ").count(),
+                w.fitted.range_moves.len(),
+                "case {k}"
+            );
+            for m in &w.fitted.range_moves {
+                moved.push((
+                    m.moved_deg(),
+                    format!("case {k} rep {}: {}", r + 1, m.statement()),
+                ));
+                let [lo, hi] = m.allowed_deg;
+                assert!(
+                    lo - 1e-9 <= m.fitted_deg && m.fitted_deg <= hi + 1e-9,
+                    "{m:?}"
+                );
+            }
             let (w, c) = make_solvable(w).unwrap();
             if c.solvable {
                 solvable += 1;
@@ -836,6 +854,15 @@ fn tasks_written_from_varied_generated_lifts_are_solvable() {
         "tasks solvable: {solvable}/{written} = {:.1} %",
         100.0 * solvable as f64 / written as f64
     );
+    moved.sort_by(|a, b| b.0.total_cmp(&a.0));
+    println!(
+        "{} measured angles outside the allowed ranges (joint limits, strength surfaces' valid \
+         ranges); the largest moves:",
+        moved.len()
+    );
+    for (_, m) in moved.iter().take(5) {
+        println!("  {m}");
+    }
     assert!(refused.is_empty(), "{refused:#?}");
 }
 
@@ -1023,5 +1050,273 @@ fn lab_export_end_to_end() {
     assert!(
         warnings.contains("duplicate") || warnings.contains("missing"),
         "{warnings}"
+    );
+}
+
+/// A subject whose segment lengths are not the stature-based ones (long thighs, short
+/// shanks, a long trunk), and its model.
+fn odd_subject() -> (SubjectSpec, Model) {
+    let mut spec = SubjectSpec::male(1.78, 75.0);
+    spec.segments.spine_length_m = Some(0.56);
+    spec.segments.upper_arm_length_m = Some(0.30);
+    spec.segments.thigh_length_m = Some(0.48);
+    spec.segments.shank_length_m = Some(0.40);
+    let model = Model::new(&spec).unwrap();
+    (spec, model)
+}
+
+const STANDING_NOISE: Noise = Noise {
+    gaps: 0,
+    max_gap_s: 0.0,
+    ..LAB_NOISE
+};
+
+/// The static trial (`--static`): with markers on the joint centres, the standing trial's
+/// segment lengths rebuild the subject's model — spine, upper arm, forearm, thigh, shank and
+/// ankle height to 1e-6 m — where the stature-based model is centimetres off; its posture
+/// offsets are zero there. With lab markers (up to 3 cm off the joint centres, skin motion,
+/// noise) the lengths stay within 3.5 cm, and subtracting the sole line's standing slope
+/// makes the foot, flat all through the trial, read flat (the MTP's RMS error at least
+/// halves). Pelvis markers whose line is tilted against the pelvis put β, spine and hip
+/// 0.15 rad off; the static trial's tilt removes that to 1e-3. A trial that moves is refused
+/// as a static trial. The figures are printed.
+#[test]
+fn static_trial_gives_the_subjects_segment_lengths_and_offsets() {
+    use dynlift::capture::standing::{apply_standing, calibrate_standing, subject_with_lengths};
+    use dynlift::model::SegmentId;
+    let (_, truth) = odd_subject();
+    let stature_based = Model::new(&SubjectSpec::male(1.78, 75.0)).unwrap();
+    let segs = [
+        SegmentId::Spine,
+        SegmentId::UpperArm,
+        SegmentId::Forearm,
+        SegmentId::Thigh,
+        SegmentId::Shank,
+    ];
+    let worst = |m: &Model| {
+        segs.iter()
+            .map(|s| (m.segment(*s).length_m - truth.segment(*s).length_m).abs())
+            .fold(
+                (m.foot.ankle_height_m - truth.foot.ankle_height_m).abs(),
+                f64::max,
+            )
+    };
+    assert!(worst(&stature_based) > 0.02, "{}", worst(&stature_based));
+    let lab = Lab::z_up(20.0);
+    let standing = generate_standing(&truth, RATE, 3.0);
+    for (noise, bound) in [(EXACT, 1e-6), (STANDING_NOISE, 0.035)] {
+        let m = markers(&truth, &standing, &lab, noise, false, 5);
+        let path = write(&m, Layout::Trc, "standing");
+        let mut o = ImportOptions::new(MarkerModelConstants::from_model(&stature_based));
+        o.max_gap_s = 0.5;
+        let im = import_trial(&path, &o).unwrap();
+        let (spec, left_out) =
+            subject_with_lengths(&im.segment_lengths, &SubjectSpec::male(1.78, 75.0));
+        assert!(left_out.is_empty(), "{left_out:?}");
+        let from_static = Model::new(&spec).unwrap();
+        // As the command line does: the static trial again with the model it built.
+        let im = import_trial(
+            &path,
+            &ImportOptions::new(MarkerModelConstants::from_model(&from_static)),
+        )
+        .unwrap();
+        let cal = calibrate_standing(&im, &from_static, false).unwrap();
+        println!(
+            "static trial: worst length error {:.2e} m (stature-based {:.3} m), offsets {:?}",
+            worst(&from_static),
+            worst(&stature_based),
+            cal.posture_offsets.map(|v| (v * 1e4).round() / 1e4)
+        );
+        assert!(worst(&from_static) <= bound, "{}", worst(&from_static));
+        if bound < 1e-3 {
+            for v in &cal.posture_offsets[2..] {
+                assert!(v.abs() < 1e-6, "{:?}", cal.posture_offsets);
+            }
+            continue;
+        }
+        // The dynamic trial of the same markers, with and without the standing offsets.
+        let g = generate(&truth, RATE, 2, BOX_KG, 5);
+        let dynamic = markers(&truth, &g, &lab, LAB_NOISE, true, 5);
+        let path = write(&dynamic, Layout::Trc, "standing-dynamic");
+        let mut o = options(&from_static);
+        o.max_gap_s = 0.5;
+        let raw = import_trial(&path, &o).unwrap();
+        let mut calibrated = raw.clone();
+        apply_standing(&mut calibrated, &cal);
+        assert_eq!(calibrated.segment_lengths, cal.segment_lengths);
+        let rms = |t: &ImportedTrial| {
+            let mut s = 0.0;
+            for (p, st) in t.postures.iter().zip(&g.states) {
+                for j in 3..9 {
+                    s += (p.q[j] - st.q[j]).powi(2);
+                }
+            }
+            (s / (6 * g.states.len()) as f64).sqrt()
+        };
+        // The sole line's standing slope is subtracted: the foot, flat on the floor all
+        // through the trial, reads flat in the model used (q7 = −φ_f).
+        let phi = from_static.foot.flat_ankle_angle_rad;
+        let mtp = |t: &ImportedTrial| {
+            let s: f64 = t.postures.iter().map(|p| (p.q[9] + phi).powi(2)).sum();
+            (s / t.postures.len() as f64).sqrt()
+        };
+        println!(
+            "joint angle RMS error (spine … ankle): {:.4} rad without the standing offsets, \
+             {:.4} with; MTP {:.4} and {:.4}",
+            rms(&raw),
+            rms(&calibrated),
+            mtp(&raw),
+            mtp(&calibrated)
+        );
+        assert!(mtp(&calibrated) < 0.5 * mtp(&raw));
+    }
+    // Pelvis markers whose line is tilted 0.15 rad against the pelvis: without a static
+    // trial β, spine and hip are 0.15 rad off; the static trial measures the tilt.
+    let g = generate(&truth, RATE, 1, BOX_KG, 6);
+    let mut dynamic = markers(&truth, &g, &lab, EXACT, true, 6);
+    add_tilted_pelvis_markers(&g, &lab, &mut dynamic, &truth, 0.15);
+    let mut still = markers(&truth, &standing, &lab, EXACT, false, 6);
+    add_tilted_pelvis_markers(&standing, &lab, &mut still, &truth, 0.15);
+    let o = options(&truth);
+    let raw = import_trial(&write(&dynamic, Layout::Trc, "tilt-dynamic"), &o).unwrap();
+    let im = import_trial(
+        &write(&still, Layout::Trc, "tilt-standing"),
+        &ImportOptions::new(MarkerModelConstants::from_model(&truth)),
+    )
+    .unwrap();
+    let cal = calibrate_standing(&im, &truth, true).unwrap();
+    let mut calibrated = raw.clone();
+    apply_standing(&mut calibrated, &cal);
+    let worst = |t: &ImportedTrial| {
+        t.postures
+            .iter()
+            .zip(&g.states)
+            .flat_map(|(p, st)| [2, 3, 6].map(|j| (p.q[j] - st.q[j]).abs()))
+            .fold(0.0, f64::max)
+    };
+    println!(
+        "tilted pelvis markers: beta, spine, hip off by {:.4} rad without the static trial, \
+         {:.2e} with",
+        worst(&raw),
+        worst(&calibrated)
+    );
+    assert!(worst(&raw) > 0.14);
+    assert!(worst(&calibrated) < 1e-3, "{}", worst(&calibrated));
+    // A trial that moves is not a static trial.
+    let g = generate(&truth, RATE, 1, BOX_KG, 5);
+    let m = markers(&truth, &g, &lab, EXACT, false, 5);
+    let path = write(&m, Layout::Trc, "not-standing");
+    let im = import_trial(
+        &path,
+        &ImportOptions::new(MarkerModelConstants::from_model(&truth)),
+    )
+    .unwrap();
+    let e = calibrate_standing(&im, &truth, false)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("not-standing.trc") && e.contains("moves by"),
+        "{e}"
+    );
+}
+
+/// `--static FILE` on the command line: `posture from-markers` writes the static trial's
+/// segment lengths into the task (the subject's own, with markers on the joint centres) and
+/// says where they came from; `analyze` builds its model from them, with the stature
+/// estimated from the standing trial when not given.
+#[test]
+fn static_trial_on_the_command_line() {
+    let (_, truth) = odd_subject();
+    let lab = Lab::z_up(20.0);
+    let standing = markers(
+        &truth,
+        &generate_standing(&truth, RATE, 3.0),
+        &lab,
+        EXACT,
+        false,
+        8,
+    );
+    let standing = write(&standing, Layout::Trc, "cli-standing");
+    let g = generate(&truth, RATE, 1, BOX_KG, 8);
+    let take = write(
+        &markers(&truth, &g, &lab, EXACT, true, 8),
+        Layout::Trc,
+        "cli-take",
+    );
+    let task = std::env::temp_dir().join(format!("dynlift-static-{}.toml", std::process::id()));
+    let run = |args: &[&str]| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_dynlift"))
+            .args(args)
+            .output()
+            .unwrap();
+        (
+            o.status.code().unwrap_or(-1),
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (code, out, err) = run(&[
+        "posture",
+        "from-markers",
+        take.to_str().unwrap(),
+        "--static",
+        standing.to_str().unwrap(),
+        "--events",
+        "auto",
+        "--stature",
+        "1.78",
+        "--mass",
+        "75",
+        "--box-weight",
+        "100",
+        "--no-check",
+        "--task-out",
+        task.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    let text = std::fs::read_to_string(&task).unwrap();
+    assert!(text.contains("static trial"), "{text}");
+    for (key, v) in [
+        ("spine_length_m", 0.56),
+        ("upper_arm_length_m", 0.30),
+        ("thigh_length_m", 0.48),
+        ("shank_length_m", 0.40),
+    ] {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(key))
+            .unwrap_or_else(|| panic!("{key} missing:\n{text}"));
+        let x: f64 = line.split('=').nth(1).unwrap().trim().parse().unwrap();
+        assert!((x - v).abs() < 1e-4, "{line}");
+    }
+    let (code, out, err) = run(&[
+        "analyze",
+        take.to_str().unwrap(),
+        "--static",
+        standing.to_str().unwrap(),
+        "--mass",
+        "75",
+        "--box-weight",
+        "100",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["stature_source"], "estimated from the static trial");
+    // A static trial that moves: exit 2 naming it.
+    let (code, _, err) = run(&[
+        "analyze",
+        take.to_str().unwrap(),
+        "--static",
+        take.to_str().unwrap(),
+        "--mass",
+        "75",
+        "--box-weight",
+        "100",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("cli-take.trc") && err.contains("moves by"),
+        "{err}"
     );
 }

@@ -4,7 +4,7 @@
 
 use crate::capture::analysis::LiftAnalysis;
 use crate::capture::export::WrittenTask;
-use crate::capture::fit::{static_strength_excess, Blocking};
+use crate::capture::fit::{static_strength_excess, Blocking, RangeMove};
 use crate::capture::segments::MarkerSegmentLengths;
 use crate::capture::{LiftEvents, LiftSignal, MarkerFormat};
 use crate::error::Result;
@@ -215,6 +215,10 @@ pub struct TaskFileReport {
     pub written: bool,
     /// The solvability check (`None` with `--no-check`).
     pub check: Option<TaskCheck>,
+    /// Measured angles outside the ranges the task allows (joint limits, strength surfaces'
+    /// valid ranges) and how far the posture fit moved each (see
+    /// [`crate::capture::fit::RangeMove`]).
+    pub range_moves: Vec<RangeMove>,
 }
 
 /// What `dynlift posture from-markers --json` prints.

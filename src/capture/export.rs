@@ -75,42 +75,7 @@ pub fn subject_from_markers(
     trial: &ImportedTrial,
     subject: &SubjectSpec,
 ) -> (SubjectSpec, Vec<String>) {
-    let l = &trial.segment_lengths;
-    let share = crate::capture::angles::WRIST_TO_GRIP_SHARE_OF_FOREARM_LINK;
-    let mut spec = *subject;
-    let mut left_out = Vec::new();
-    let candidates: [(&str, Option<f64>); 6] = [
-        ("spine_length_m", l.spine_m),
-        ("upper_arm_length_m", l.upper_arm_m),
-        (
-            "forearm_length_m",
-            l.forearm_to_wrist_m.map(|f| f / (1.0 - share)),
-        ),
-        ("thigh_length_m", l.thigh_m),
-        ("shank_length_m", l.shank_m),
-        ("ankle_height_m", l.ankle_height_m),
-    ];
-    for (name, v) in candidates {
-        let Some(v) = v else { continue };
-        let mut trial_spec = spec;
-        let s = &mut trial_spec.segments;
-        match name {
-            "spine_length_m" => s.spine_length_m = Some(v),
-            "upper_arm_length_m" => s.upper_arm_length_m = Some(v),
-            "forearm_length_m" => s.forearm_length_m = Some(v),
-            "thigh_length_m" => s.thigh_length_m = Some(v),
-            "shank_length_m" => s.shank_length_m = Some(v),
-            _ => s.ankle_height_m = Some(v),
-        }
-        match trial_spec
-            .validate("markers")
-            .and_then(|_| Model::new(&trial_spec).map(|_| ()))
-        {
-            Ok(()) => spec = trial_spec,
-            Err(e) => left_out.push(format!("{name} = {v:.4}: {e}")),
-        }
-    }
-    (spec, left_out)
+    super::standing::subject_with_lengths(&trial.segment_lengths, subject)
 }
 
 /// A task written from a trial, with what was done to make it solvable.
@@ -172,6 +137,7 @@ pub fn task_from_trial(
         pelvis_gauge_rad: [0.0; 3],
         hand_shift_m: [0.0; 2],
         blocking: Vec::new(),
+        range_moves: Vec::new(),
     };
     let draft = render_task(
         trial,
@@ -242,6 +208,9 @@ fn render_task(
         )
         .unwrap();
     }
+    for m in &fitted.range_moves {
+        writeln!(w, "# Moved: {}.", m.statement()).unwrap();
+    }
     writeln!(w, "name = {:?}", inputs.name).unwrap();
     writeln!(
         w,
@@ -279,12 +248,19 @@ fn render_task(
         ("shank_length_m", g.shank_length_m),
         ("ankle_height_m", g.ankle_height_m),
     ];
-    writeln!(
-        w,
-        "\n# Segment lengths from the markers (medians over the trial of marker distances; a \
-         standing or static trial with joint-centre markers or offsets would make them \
-         joint-centre lengths).\n[subject.segments]"
-    )
+    match &trial.standing {
+        Some(s) => writeln!(
+            w,
+            "\n# Segment lengths from the markers of the static trial {s} (medians over its \
+             still frames of marker distances; its standing offsets were subtracted from the \
+             measured angles).\n[subject.segments]"
+        ),
+        None => writeln!(
+            w,
+            "\n# Segment lengths from the markers (medians over the trial of marker distances; \
+             a static trial, --static, measures them standing still).\n[subject.segments]"
+        ),
+    }
     .unwrap();
     for (name, v) in lengths {
         if let Some(v) = v {

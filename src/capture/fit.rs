@@ -48,6 +48,98 @@ pub struct FittedPostures {
     /// The rows the fit could not meet inside the band (empty when every posture meets them),
     /// worst first.
     pub blocking: Vec<Blocking>,
+    /// Measured angles that lay outside what the task allows (the joint limits and, with
+    /// `strength_range = "enforce"`, the strength surfaces' valid angle ranges), each with how
+    /// far the fit moved it; empty when every measured angle lies inside.
+    pub range_moves: Vec<RangeMove>,
+}
+
+/// A measured joint angle outside the range the task allows, and where the fit put it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RangeMove {
+    /// Which posture: `start`, `mid` or `end`.
+    pub posture: &'static str,
+    /// The joint (`spine` … `ankle`).
+    pub joint: &'static str,
+    /// The measured angle (after the pelvis gauge), deg, model sign.
+    pub measured_deg: f64,
+    /// The fitted angle the task tracks, deg, model sign.
+    pub fitted_deg: f64,
+    /// The interval the fit keeps to (the range less [`FIT_MARGIN_RAD`]), deg, model sign.
+    pub allowed_deg: [f64; 2],
+    /// Which range bounds it on the measured side: `joint limit` or `strength surface's valid
+    /// range`.
+    pub range: &'static str,
+}
+
+impl RangeMove {
+    /// |fitted − measured|, deg.
+    pub fn moved_deg(&self) -> f64 {
+        (self.fitted_deg - self.measured_deg).abs()
+    }
+
+    /// One line: `start knee: measured -3.1 deg lies outside the strength surface's valid range
+    /// [1.1, 124.9] deg; tracked at 1.1 deg (moved 4.2 deg)`.
+    pub fn statement(&self) -> String {
+        format!(
+            "{} {}: measured {:.1} deg lies outside the {} [{:.1}, {:.1}] deg; tracked at \
+             {:.1} deg (moved {:.1} deg)",
+            self.posture,
+            self.joint,
+            self.measured_deg,
+            self.range,
+            self.allowed_deg[0],
+            self.allowed_deg[1],
+            self.fitted_deg,
+            self.moved_deg()
+        )
+    }
+}
+
+/// Where a bound of an allowed range comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Bound {
+    JointLimit,
+    StrengthRange,
+}
+
+impl Bound {
+    fn name(self) -> &'static str {
+        match self {
+            Bound::JointLimit => "joint limit",
+            Bound::StrengthRange => "strength surface's valid range",
+        }
+    }
+}
+
+/// The angle range of each tracked joint (spine … ankle, model sign, rad) the task allows at
+/// rest, less [`FIT_MARGIN_RAD`]: the joint limits, intersected with the strength surfaces'
+/// valid angle ranges where the problem enforces them (`strength_range = "enforce"`), with
+/// which range sets each bound.
+fn allowed_ranges(problem: &LiftProblem) -> [((f64, Bound), (f64, Bound)); 6] {
+    std::array::from_fn(|j| {
+        let (lo, hi) = problem.model.joint_limits[3 + j];
+        let mut lo = (lo + FIT_MARGIN_RAD, Bound::JointLimit);
+        let mut hi = (hi - FIT_MARGIN_RAD, Bound::JointLimit);
+        if let Some(ranges) = &problem.strength_ranges {
+            let (dof, _) = STRENGTH_JOINTS[j];
+            let a = problem.model.joint_anatomy(dof).expect("body joint");
+            let [fa, fb] = ranges[j].0;
+            // flexion = sign·(q − neutral) ⇒ q = neutral + flexion·sign (sign = ±1).
+            let (qa, qb) = (
+                a.neutral_rad + fa * a.flexion_sign,
+                a.neutral_rad + fb * a.flexion_sign,
+            );
+            let (qlo, qhi) = (qa.min(qb) + FIT_MARGIN_RAD, qa.max(qb) - FIT_MARGIN_RAD);
+            if qlo > lo.0 {
+                lo = (qlo, Bound::StrengthRange);
+            }
+            if qhi < hi.0 {
+                hi = (qhi, Bound::StrengthRange);
+            }
+        }
+        (lo, hi)
+    })
 }
 
 /// A constraint a fitted posture cannot meet inside the tracking band.
@@ -333,10 +425,9 @@ pub fn fit_task_postures(
     measured_hands: [[f64; 2]; 2],
     tolerance_rad: f64,
 ) -> FittedPostures {
-    let lim: [(f64, f64); 6] = std::array::from_fn(|j| {
-        let (lo, hi) = problem.model.joint_limits[3 + j];
-        (lo + FIT_MARGIN_RAD, hi - FIT_MARGIN_RAD)
-    });
+    let ranges = allowed_ranges(problem);
+    let lim: [(f64, f64); 6] = std::array::from_fn(|j| (ranges[j].0 .0, ranges[j].1 .0));
+    let mut range_moves = Vec::new();
     let band = (tolerance_rad - FIT_MARGIN_RAD).max(0.0);
     let mut out = measured;
     let mut blocking = Vec::new();
@@ -372,6 +463,16 @@ pub fn fit_task_postures(
         };
         let q = fit_one(problem, m, target, &lo, &hi, true);
         out[k] = q;
+        for j in 0..6 {
+            let bound = if m[j] < lim[j].0 {
+                ranges[j].0 .1
+            } else if m[j] > lim[j].1 {
+                ranges[j].1 .1
+            } else {
+                continue;
+            };
+            range_moves.push((k, j, bound, m[j]));
+        }
         // The static ZMP is only a preference: at lift-off and placement the motion may
         // accelerate, which moves the ZMP; the percentile search judges it.
         for row in static_rows(problem, &q, false) {
@@ -392,6 +493,17 @@ pub fn fit_task_postures(
         }
     }
     blocking.sort_by(|a, b| b.shortfall_m.total_cmp(&a.shortfall_m));
+    let range_moves = range_moves
+        .into_iter()
+        .map(|(k, j, bound, m)| RangeMove {
+            posture: POSTURE_NAMES[k],
+            joint: STRENGTH_JOINTS[j].0.name(),
+            measured_deg: m.to_degrees(),
+            fitted_deg: out[k][j].to_degrees(),
+            allowed_deg: [lim[j].0.to_degrees(), lim[j].1.to_degrees()],
+            range: bound.name(),
+        })
+        .collect();
     let hands = [model_hand(problem, &out[0]), model_hand(problem, &out[2])];
     let shift = [0, 1]
         .map(|k| (hands[k][0] - measured_hands[k][0]).hypot(hands[k][1] - measured_hands[k][1]));
@@ -409,6 +521,7 @@ pub fn fit_task_postures(
         hand_shift_m: shift,
         pelvis_gauge_rad: gauge_rad,
         blocking,
+        range_moves,
     }
 }
 

@@ -169,6 +169,9 @@ pub struct ImportedTrial {
     pub gaps_filled: Vec<GapFill>,
     /// Things the user should know (units guessed, gaps held at the edges, …).
     pub warnings: Vec<String>,
+    /// The static trial whose calibration was applied ([`super::standing::apply_standing`]),
+    /// if any.
+    pub standing: Option<String>,
 }
 
 /// Read a marker file into a [`MarkerTrial`] in metres (format from `format` or the
@@ -585,5 +588,6 @@ fn import_read_trial(
         segment_lengths,
         gaps_filled,
         warnings,
+        standing: None,
     })
 }

@@ -12,7 +12,6 @@ pub mod angles;
 pub mod c3d;
 pub mod events;
 pub mod export;
-pub mod figures;
 pub mod filter;
 pub mod fit;
 pub mod gaps;
@@ -22,6 +21,7 @@ pub mod names;
 pub mod plates;
 pub mod sagittal;
 pub mod segments;
+pub mod standing;
 pub mod trc;
 pub mod units;
 

@@ -3,7 +3,6 @@
 
 use dynlift::api::capture::{AnalyzeReport, AnalyzedRepetition, ANALYZE_FORMAT};
 use dynlift::capture::analysis::{analyse_lift, LiftAnalysis, LoadSchedule, MeasuredMotion};
-use dynlift::capture::figures::write_lift_figures;
 use dynlift::capture::plates::{plates_in_frame, read_plates};
 use dynlift::capture::{
     import_trial, EventRequest, ImportOptions, ImportedTrial, LengthUnit, MarkerFormat, MarkerMap,
@@ -11,6 +10,7 @@ use dynlift::capture::{
 };
 use dynlift::error::check_range;
 use dynlift::model::{Model, SubjectSpec};
+use dynlift::report::figures::capture::write_lift_figures;
 use dynlift::strength::StrengthDb;
 use dynlift::{Error, GRAVITY_M_S2};
 use std::fmt::Write as _;
@@ -64,6 +64,12 @@ pub struct TrialArgs {
     /// Use every repetition found.
     #[arg(long)]
     pub all_reps: bool,
+    /// A static (standing) calibration trial of the same subject and marker set: standing
+    /// still, upright, legs straight, arms hanging straight, feet flat. Its segment lengths
+    /// build the model (instead of the stature-based ones) and its standing offsets are
+    /// subtracted from the measured angles (docs/MOTION_CAPTURE.md §7).
+    #[arg(long = "static", value_name = "FILE")]
+    pub static_trial: Option<PathBuf>,
 }
 
 fn parse_window(text: &str) -> dynlift::Result<EventRequest> {
@@ -162,7 +168,9 @@ pub fn subject_model(stature: f64, mass: f64) -> anyhow::Result<Model> {
 }
 
 /// Import the trial with the model of the given stature, or (without one) with the stature
-/// whose hip height matches the markers' leg length (two passes). Returns the trial, the
+/// whose hip height matches the markers' leg length (two passes). With a static trial
+/// (`--static`), the model's segment lengths and the stature (when not given) come from it,
+/// and its standing offsets are subtracted from the trial's angles. Returns the trial, the
 /// model and where the stature came from.
 pub fn import_with_model(
     a: &TrialArgs,
@@ -170,6 +178,9 @@ pub fn import_with_model(
     mass: f64,
     events: EventRequest,
 ) -> anyhow::Result<(ImportedTrial, Model, &'static str)> {
+    if let Some(path) = &a.static_trial {
+        return import_with_standing(a, path, stature, mass, events);
+    }
     Ok(match stature {
         Some(s) => {
             let model = subject_model(s, mass)?;
@@ -179,12 +190,7 @@ pub fn import_with_model(
         None => {
             let provisional = subject_model(1.75, mass)?;
             let first = import_trial(&a.file, &import_options(a, &provisional, events)?)?;
-            let est = first
-                .segment_lengths
-                .hip_height_m()
-                .map(|h| h * 1.75 / provisional.hip_height_m)
-                .unwrap_or(1.75)
-                .clamp(1.2, 2.3);
+            let est = stature_from_hip_height(&first, &provisional);
             let model = subject_model(est, mass)?;
             let opts = import_options(a, &model, events)?;
             (
@@ -194,6 +200,66 @@ pub fn import_with_model(
             )
         }
     })
+}
+
+/// The stature whose model hip height matches the trial's (thigh + shank + ankle height), m,
+/// within 1.2–2.3; 1.75 when a length is missing.
+fn stature_from_hip_height(trial: &ImportedTrial, provisional: &Model) -> f64 {
+    trial
+        .segment_lengths
+        .hip_height_m()
+        .map(|h| h * provisional.subject.stature_m / provisional.hip_height_m)
+        .unwrap_or(1.75)
+        .clamp(1.2, 2.3)
+}
+
+/// [`import_with_model`] with a static trial.
+fn import_with_standing(
+    a: &TrialArgs,
+    path: &std::path::Path,
+    stature: Option<f64>,
+    mass: f64,
+    events: EventRequest,
+) -> anyhow::Result<(ImportedTrial, Model, &'static str)> {
+    use dynlift::capture::standing::{apply_standing, calibrate_standing, subject_with_lengths};
+    let static_options = |model: &Model| -> anyhow::Result<ImportOptions> {
+        let mut o = import_options(a, model, EventRequest::None)?;
+        // The box is not part of a standing trial.
+        o.box_markers = Some(Vec::new());
+        Ok(o)
+    };
+    let provisional = subject_model(stature.unwrap_or(1.75), mass)?;
+    let first = import_trial(path, &static_options(&provisional)?)?;
+    let (stature, note) = match stature {
+        Some(s) => (s, "given"),
+        None => (
+            stature_from_hip_height(&first, &provisional),
+            "estimated from the static trial",
+        ),
+    };
+    let base = subject_model(stature, mass)?.subject;
+    let (spec, left_out) = subject_with_lengths(&first.segment_lengths, &base);
+    let model = Model::new(&spec)?;
+    let standing = import_trial(path, &static_options(&model)?)?;
+    let pelvis = standing
+        .markers_used
+        .keys()
+        .any(|l| *l == dynlift::capture::Landmark::Asis)
+        && standing
+            .markers_used
+            .keys()
+            .any(|l| *l == dynlift::capture::Landmark::Psis);
+    let calibration = calibrate_standing(&standing, &model, pelvis)?;
+    let mut trial = import_trial(&a.file, &import_options(a, &model, events)?)?;
+    apply_standing(&mut trial, &calibration);
+    trial.warnings.extend(standing.warnings.iter().cloned());
+    for l in left_out {
+        trial.warnings.push(format!(
+            "{}: segment length left out of the model (stature-based instead): {l}",
+            path.display()
+        ));
+    }
+    Ok((trial, model, note))
 }
 
 /// Arguments of `dynlift analyze`.

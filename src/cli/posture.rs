@@ -352,6 +352,7 @@ fn run_from_markers(a: FromMarkersArgs) -> anyhow::Result<()> {
                 path: out.display().to_string(),
                 written: true,
                 check,
+                range_moves: written.fitted.range_moves.clone(),
             });
         }
     }
@@ -482,6 +483,9 @@ fn run_from_markers(a: FromMarkersArgs) -> anyhow::Result<()> {
                 c.hand_shift_m[1]
             )?,
             None => writeln!(o, "wrote {} (rep {}, not checked)", t.path, t.rep)?,
+        }
+        for m in &t.range_moves {
+            writeln!(o, "  moved: {}", m.statement())?;
         }
     }
     out!("{o}");

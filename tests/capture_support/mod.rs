@@ -774,13 +774,25 @@ pub fn write_c3d(trial: &MarkerTrial, layout: C3dLayout, events: &[(String, f64)
 /// Add pelvis markers RASI and RPSI (8 cm in front of and behind the hip joint, 8 cm above
 /// it, the line between them level at β = 0 and turning with the model's pelvis rotation β).
 pub fn add_pelvis_markers(g: &Generated, lab: &Lab, trial: &mut MarkerTrial, model: &Model) {
+    add_tilted_pelvis_markers(g, lab, trial, model, 0.0);
+}
+
+/// [`add_pelvis_markers`] with the PSIS → ASIS line turned down by `tilt_rad` against the
+/// pelvis (a person's ASIS–PSIS line is not level when the pelvis is upright).
+pub fn add_tilted_pelvis_markers(
+    g: &Generated,
+    lab: &Lab,
+    trial: &mut MarkerTrial,
+    model: &Model,
+    tilt_rad: f64,
+) {
     for (name, a) in [("BODY:RASI", 0.08), ("BODY:RPSI", -0.08)] {
         let track = g
             .states
             .iter()
             .map(|s| {
                 let hip = body_points(model, &s.q).hip;
-                let (b, up) = (s.q[2], 0.08);
+                let (b, up) = (s.q[2] + tilt_rad, 0.08);
                 let p = [
                     hip[0] + a * b.cos() + up * b.sin(),
                     hip[1] - a * b.sin() + up * b.cos(),
@@ -806,4 +818,21 @@ pub fn zmp_excursion_m(model: &Model, g: &Generated) -> f64 {
             (heel - z).max(z - toe).max(0.0)
         })
         .fold(0.0, f64::max)
+}
+
+/// A static (standing) calibration trial: the model's standing posture (legs straight and
+/// vertical, arms hanging straight, feet flat) held for `seconds`, no box.
+pub fn generate_standing(model: &Model, rate_hz: f64, seconds: f64) -> Generated {
+    let phi = model.foot.flat_ankle_angle_rad;
+    let stand = [0.0, 0.0, 0.0, 0.0, 0.0, phi];
+    let state = full_state(model, &stand, &[0.0; 6], &[0.0; 6]);
+    let n = (seconds * rate_hz).floor() as usize;
+    Generated {
+        rate_hz,
+        times: (0..n).map(|i| i as f64 / rate_hz).collect(),
+        states: vec![state; n],
+        box_centre: vec![[0.4, 0.1]; n],
+        box_mass_kg: vec![0.0; n],
+        lifts: Vec::new(),
+    }
 }

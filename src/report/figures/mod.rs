@@ -18,6 +18,7 @@
 use std::path::{Path, PathBuf};
 
 mod angles;
+pub mod capture;
 mod chart;
 mod grf;
 mod stick;

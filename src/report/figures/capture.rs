@@ -2,7 +2,7 @@
 //! computed): required z of each joint over time with the whole-body z*, the model's GRF
 //! against the plates', and the CoP against the ZMP. Non-finite samples break the lines.
 
-use super::analysis::{LiftAnalysis, LIMITED_JOINTS};
+use crate::capture::analysis::{LiftAnalysis, LIMITED_JOINTS};
 use crate::files::write_atomic;
 use crate::Result;
 use std::fmt::Write as _;
