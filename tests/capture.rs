@@ -1320,3 +1320,61 @@ fn static_trial_on_the_command_line() {
         "{err}"
     );
 }
+
+/// The three plate forms agree: the same generated samples as Motive's force-plate CSV and as
+/// a plain CSV (time, fx, fy, fz, cop_x, cop_y, cop_z) read as the same forces and CoPs; a
+/// Motive plate file with one mocap frame's rows missing keeps its length, leaves those
+/// samples missing (NaN) and says so.
+#[test]
+fn plate_forms_agree_and_missing_frames_are_said() {
+    use dynlift::capture::plates::{read_motive_plate_csv, read_plain_plate_csv};
+    let model = model();
+    let g = generate(&model, RATE, 1, BOX_KG, 3);
+    let lab = Lab::y_up(20.0);
+    let samples = plate_samples(&model, &g, &lab, 10);
+    let motive = write_motive_plate_csv(&samples, 10, &lab);
+    let (m, _) = read_motive_plate_csv(&motive, "plate.csv").unwrap();
+    let mut plain = String::from("time_s,fx_n,fy_n,fz_n,cop_x_m,cop_y_m,cop_z_m\n");
+    for (t, f, c) in &samples {
+        plain += &format!(
+            "{t},{},{},{},{},{},{}\n",
+            f[0], f[1], f[2], c[0], c[1], c[2]
+        );
+    }
+    let p = read_plain_plate_csv(&plain, "plain.csv").unwrap();
+    // Motive's reader gives whole mocap frames (the last one's nine later samples missing).
+    assert_eq!(p.force_n.len(), samples.len());
+    assert!(m.force_n.len() >= samples.len() && m.force_n.len() < samples.len() + 10);
+    assert!(
+        (p.rate_hz - m.rate_hz).abs() < 1e-6,
+        "{} {}",
+        p.rate_hz,
+        m.rate_hz
+    );
+    for i in (0..p.force_n.len()).step_by(97) {
+        for a in 0..3 {
+            assert!(
+                (p.force_n[i][a] - m.force_n[i][a]).abs() < 1e-6,
+                "sample {i}"
+            );
+            assert!((p.cop_m[i][a] - m.cop_m[i][a]).abs() < 1e-6, "sample {i}");
+        }
+    }
+    // Mocap frame 20's ten rows removed.
+    let cut: String = motive
+        .lines()
+        .filter(|l| !l.starts_with("20,"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let (c, warnings) = read_motive_plate_csv(&cut, "cut.csv").unwrap();
+    assert_eq!(c.force_n.len(), m.force_n.len());
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("1 mocap frames have no plate rows")),
+        "{warnings:?}"
+    );
+    let nan = |s: &ForcePlateSeries| s.force_n.iter().filter(|f| f[2].is_nan()).count();
+    assert_eq!(nan(&c), nan(&m) + 10);
+    assert!(c.force_n[200][2].is_nan() && !c.force_n[199][2].is_nan());
+}
