@@ -428,6 +428,25 @@ fn ezc3d_fixtures_read_as_written() {
             );
         }
     }
+    // The same plate as type 4 (raw channels and a CAL_MATRIX with cross-talk) reads alike
+    // (ezc3d stores the raw channels as float32).
+    let (four, _) = read_plates(&fixture("ezc3d/ezc3d_plate_type4.c3d")).unwrap();
+    assert_eq!(four.len(), 1);
+    assert_eq!(four[0].force_n.len(), p.force_n.len());
+    for j in 0..p.force_n.len() {
+        for a in 0..3 {
+            assert!(
+                (four[0].force_n[j][a] - p.force_n[j][a]).abs() < 1e-3,
+                "type 4 sample {j}: {:?} vs {:?}",
+                four[0].force_n[j],
+                p.force_n[j]
+            );
+            assert!(
+                (four[0].cop_m[j][a] - p.cop_m[j][a]).abs() < 1e-5,
+                "sample {j}"
+            );
+        }
+    }
     // The bundled lift.c3d written back by ezc3d reads as the original.
     let (a, ..) = read_trial(&fixture("lift.c3d"), None, None).unwrap();
     let (b, ..) = read_trial(&fixture("ezc3d/lift_ezc3d_roundtrip.c3d"), None, None).unwrap();
