@@ -1,5 +1,6 @@
 //! Per-time-point cost of the inverse dynamics: NE values (target ≤ 1 µs), NE values + full
-//! 30-column Jacobian by dual numbers (target ≤ 10 µs), and the recursive Lagrangian reference.
+//! 30-column Jacobian by dual numbers (target ≤ 2 µs, issue #14), and the recursive Lagrangian
+//! reference. `*_cpu`: the same in thread CPU time, for a loaded machine.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dynlift::dynamics::derivatives::inverse_dynamics_jacobian;
@@ -7,6 +8,10 @@ use dynlift::dynamics::recursive_lagrangian::inverse_dynamics_rl;
 use dynlift::dynamics::{inverse_dynamics, JointState};
 use dynlift::model::{Model, SubjectSpec, NDOF};
 use std::hint::black_box;
+
+#[path = "support/cpu_time.rs"]
+mod cpu_time;
+use cpu_time::cpu_time_of;
 
 fn state(model: &Model) -> JointState<f64> {
     let mut s = JointState::at_rest(model.standing_posture());
@@ -26,6 +31,22 @@ fn bench(c: &mut Criterion) {
     });
     c.bench_function("ne_values_and_jacobian", |b| {
         b.iter(|| inverse_dynamics_jacobian(black_box(&model), black_box(&s), black_box(10.0)))
+    });
+    // The same two in this thread's CPU time (`*_cpu`): on a loaded machine the wall-clock
+    // figures above include waiting for a core; these do not.
+    c.bench_function("ne_values_cpu", |b| {
+        b.iter_custom(|n| {
+            cpu_time_of(n, || {
+                inverse_dynamics(black_box(&model), black_box(&s), 10.0)
+            })
+        })
+    });
+    c.bench_function("ne_values_and_jacobian_cpu", |b| {
+        b.iter_custom(|n| {
+            cpu_time_of(n, || {
+                inverse_dynamics_jacobian(black_box(&model), black_box(&s), black_box(10.0))
+            })
+        })
     });
     c.bench_function("rl_values", |b| {
         b.iter(|| inverse_dynamics_rl(black_box(&model), black_box(&s), black_box(10.0)))

@@ -11,6 +11,10 @@ use dynlift::solver::Nlp;
 use std::hint::black_box;
 use std::path::Path;
 
+#[path = "support/cpu_time.rs"]
+mod cpu_time;
+use cpu_time::cpu_time_of;
+
 fn task() -> Task {
     Task::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml"))
         .expect("example task")
@@ -44,6 +48,17 @@ fn bench(c: &mut Criterion) {
             k += 1;
             x[0] += 1e-12 * (k as f64);
             problem.gradient(black_box(&x), &mut grad);
+        })
+    });
+    // The same in this thread's CPU time: on a loaded machine the wall-clock figure above
+    // includes waiting for a core; this one does not.
+    c.bench_function("evaluation_with_derivatives_cpu", |b| {
+        b.iter_custom(|n| {
+            cpu_time_of(n, || {
+                k += 1;
+                x[0] += 1e-12 * (k as f64);
+                problem.gradient(black_box(&x), &mut grad);
+            })
         })
     });
     // The same evaluation by the reference path (dual numbers over every direction of the

@@ -79,3 +79,93 @@ fn jacobian_matches_central_differences() {
     }
     assert!(checked >= 20, "only {checked} states checked");
 }
+
+/// The dense dual type's elementary functions against central differences.
+#[test]
+fn dense_dual_tangents_match_finite_differences() {
+    use dynlift::dynamics::dual::Fwd;
+    use num_dual::DualNum;
+    type F = Fwd<2>;
+    let fs: [(&str, fn(F) -> F); 15] = [
+        ("mul_div", |x| x * x / (x + 2.0)),
+        ("sub_neg", |x| -(x - x * 3.0) * 0.5),
+        ("recip", |x| x.recip()),
+        ("powi", |x| x.powi(5)),
+        ("powf", |x| x.powf(2.7)),
+        ("sqrt", |x| x.sqrt()),
+        ("exp", |x| x.exp()),
+        ("ln", |x| x.ln()),
+        ("sin", |x| x.sin()),
+        ("cos", |x| x.cos()),
+        ("sin_cos", |x| x.sin_cos().0 * x.sin_cos().1),
+        ("tan", |x| x.tan()),
+        ("atan2", |x| x.atan2(x * x + 1.0)),
+        ("tanh", |x| x.tanh()),
+        ("asin", |x| (x * 0.3).asin()),
+    ];
+    for (name, f) in fs {
+        for x0 in [0.4, 1.3] {
+            let y = f(F::variable(x0, 1));
+            let h = 1e-6;
+            let fd = (f(F::constant(x0 + h)).re - f(F::constant(x0 - h)).re) / (2.0 * h);
+            assert!(
+                (y.eps[1] - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+                "{name} at {x0}: {} vs {fd}",
+                y.eps[1]
+            );
+            assert_eq!(y.eps[0], 0.0, "{name}: unseeded direction");
+            assert_eq!(y.re, f(F::constant(x0)).re, "{name}: value");
+        }
+    }
+}
+
+/// The Jacobian by the dense dual type equals the one num-dual's `DualSVec64` gives from the
+/// same generic code (the implementation before it), to round-off.
+#[test]
+fn jacobian_matches_num_dual() {
+    use num_dual::DualSVec64;
+    type D = DualSVec64<NVAR>;
+    let model = Model::new(&SubjectSpec::male(1.70, 65.0)).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for _ in 0..20 {
+        let mut s = JointState::at_rest(model.standing_posture());
+        for i in 0..NDOF {
+            s.q[i] += rng.random_range(-0.5..0.5);
+            s.qd[i] = rng.random_range(-2.0..2.0);
+            s.qdd[i] = rng.random_range(-4.0..4.0);
+        }
+        let box_kg = rng.random_range(0.0..20.0);
+        let jac = inverse_dynamics_jacobian(&model, &s, box_kg);
+        let seed = |x: &[f64; NDOF], base: usize| -> [D; NDOF] {
+            std::array::from_fn(|i| D::from(x[i]).derivative(base + i))
+        };
+        let ds = JointState {
+            q: seed(&s.q, 0),
+            qd: seed(&s.qd, NDOF),
+            qdd: seed(&s.qdd, 2 * NDOF),
+        };
+        let r = inverse_dynamics(&model, &ds, D::from(box_kg));
+        let grad = |x: &D| -> [f64; NVAR] {
+            x.eps
+                .0
+                .as_ref()
+                .map_or([0.0; NVAR], |e| std::array::from_fn(|i| e[i]))
+        };
+        let mut pairs: Vec<([f64; NVAR], [f64; NVAR])> =
+            (0..NDOF).map(|i| (jac.d_tau[i], grad(&r.tau[i]))).collect();
+        pairs.push((jac.d_grf[0], grad(&r.grf.force_n[0])));
+        pairs.push((jac.d_grf[1], grad(&r.grf.force_n[1])));
+        pairs.push((jac.d_zmp, grad(&r.grf.zmp_z_m)));
+        for (k, (a, b)) in pairs.iter().enumerate() {
+            for j in 0..NVAR {
+                assert!(
+                    (a[j] - b[j]).abs() <= 1e-12 * (1.0 + b[j].abs()),
+                    "output {k} var {j}: {} vs {}",
+                    a[j],
+                    b[j]
+                );
+            }
+        }
+        assert_eq!(jac.values.tau, r.tau.map(|t| t.re));
+    }
+}

@@ -182,46 +182,40 @@ pub fn body_motion<T: Real>(model: &Model, state: &JointState<T>) -> BodyMotion<
         a: [qdd[0], qdd[1]],
     };
     let beta = i(Dof::Beta);
-    // ψ of each segment = parent ψ + DH θ offset + q, with the pelvis frame's x axis pointing
-    // forward (ψ = π/2 + β).
-    let offsets: [(Option<SegmentId>, f64); NSEG] = [
-        (None, -FRAC_PI_2),                   // spine: from the pelvis frame
-        (Some(SegmentId::Spine), PI),         // upper arm
-        (Some(SegmentId::UpperArm), 0.0),     // forearm
-        (None, FRAC_PI_2),                    // thigh: from the pelvis frame
-        (Some(SegmentId::Thigh), 0.0),        // shank
-        (Some(SegmentId::Shank), -FRAC_PI_2), // hind foot
-        (Some(SegmentId::HindFoot), 0.0),     // fore foot
-    ];
-    let zero = T::from(0.0);
-    let blank = SegmentMotion {
-        psi: zero,
-        psi_d: zero,
-        psi_dd: zero,
-        sin_cos_psi: (zero, zero),
-        proximal: hip,
-    };
-    let mut segments = [blank; NSEG];
-    for (k, id) in SegmentId::ALL.into_iter().enumerate() {
+    // Each segment from its parent (the previous one, or the pelvis frame), built in place:
+    // no placeholder array to fill and overwrite (those copies were a tenth of the dual
+    // passes' time, BENCHMARKS.md).
+    let seg = |id: SegmentId, parent: Option<&SegmentMotion<T>>, offset: f64| {
         let j = id.joint().index();
-        let (parent, offset) = offsets[k];
         let (base, base_d, base_dd, proximal) = match parent {
             None => (q[beta] + FRAC_PI_2, qd[beta], qdd[beta], hip),
-            Some(p) => {
-                let ps = &segments[p.index()];
-                let prox = ps.axial_point(model.segment(p).length_m);
-                (ps.psi, ps.psi_d, ps.psi_dd, prox)
+            Some(ps) => {
+                let l = model.segment(id.parent().expect("has a parent")).length_m;
+                (ps.psi, ps.psi_d, ps.psi_dd, ps.axial_point(l))
             }
         };
         let psi = base + offset + q[j];
-        segments[k] = SegmentMotion {
+        SegmentMotion {
             psi,
             sin_cos_psi: psi.sin_cos(),
             psi_d: base_d + qd[j],
             psi_dd: base_dd + qdd[j],
             proximal,
-        };
-    }
+        }
+    };
+    // ψ of each segment = parent ψ + DH θ offset + q, with the pelvis frame's x axis pointing
+    // forward (ψ = π/2 + β).
+    let spine = seg(SegmentId::Spine, None, -FRAC_PI_2);
+    let upper_arm = seg(SegmentId::UpperArm, Some(&spine), PI);
+    let forearm = seg(SegmentId::Forearm, Some(&upper_arm), 0.0);
+    let thigh = seg(SegmentId::Thigh, None, FRAC_PI_2);
+    let shank = seg(SegmentId::Shank, Some(&thigh), 0.0);
+    let hind_foot = seg(SegmentId::HindFoot, Some(&shank), -FRAC_PI_2);
+    let fore_foot = seg(SegmentId::ForeFoot, Some(&hind_foot), 0.0);
+    // In SegmentId::ALL order.
+    let segments = [
+        spine, upper_arm, forearm, thigh, shank, hind_foot, fore_foot,
+    ];
     BodyMotion { hip, segments }
 }
 

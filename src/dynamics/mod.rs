@@ -7,6 +7,7 @@
 
 pub mod body_series;
 pub mod derivatives;
+pub mod dual;
 pub mod energy;
 pub mod ground;
 pub mod id_series;

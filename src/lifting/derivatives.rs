@@ -24,10 +24,10 @@
 use super::problem::{Goal, LiftProblem, MIN_Z_EFFORT_WEIGHT, MTP_NORMALISING_RANGE_NM};
 use super::problem::{FLOOR_ROWS, STRENGTH_JOINTS};
 use super::task::{Parameterisation, POSTURE_JOINTS};
+use crate::dynamics::dual::Fwd;
 use crate::dynamics::{body_motion, inverse_dynamics_of_motion};
 use crate::model::{Dof, NDOF};
 use crate::motion::{GridBasis, ZeroEndVelocity};
-use num_dual::DualSVec64;
 
 /// Largest number of derivative directions per point: (q, q̇, q̈) of 10 DOF and z.
 const MAX_NDER: usize = 3 * NDOF + 1;
@@ -51,6 +51,10 @@ pub(super) struct PointLayout {
     /// free numbers (the zero-end-velocity map copies one free number into two control points
     /// at each end): ∂(q, q̇, q̈)/∂(free number f) of any spline DOF, f in `0..count`.
     basis: Vec<[f64; 3]>,
+    /// The same, transposed (values, 1st, 2nd derivatives), when the point has exactly four
+    /// free numbers per DOF (the common case: one cubic span): a fixed-size chain the
+    /// compiler vectorises.
+    basis4: Option<[[f64; 4]; 3]>,
     /// Design-variable index of each local column: DOF-major free numbers, then z.
     cols: Vec<usize>,
     /// Offset in the Jacobian values of this point's first per-point row.
@@ -103,8 +107,11 @@ impl JacobianLayout {
                     cols.extend((f_lo..=f_hi).map(|f| d * nf + f));
                 }
                 cols.extend(z_index);
+                let basis4 = (count == 4)
+                    .then(|| std::array::from_fn(|o| std::array::from_fn(|f| basis[f][o])));
                 let p = PointLayout {
                     count,
+                    basis4,
                     basis,
                     cols,
                     offset,
@@ -192,6 +199,10 @@ const N_AUX: usize = 19;
 /// measured within noise of each other on 2026-12-15, the shared pass slightly ahead).
 const MERGED_VELOCITY_PASS: bool = true;
 
+/// Whether one dual pass of 3·N directions (q, q̇, q̈ together) replaces the q pass and the
+/// q̇/q̈ pass (values and sines computed once; positions then carry 3·N tangents, not N).
+const SINGLE_PASS: bool = true;
+
 /// Which inputs a dual pass seeds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Seed {
@@ -203,6 +214,8 @@ enum Seed {
     Qdd,
     /// q̇ then q̈: directions 0..2·N.
     QdQdd,
+    /// q, q̇ then q̈: directions 0..3·N.
+    All,
 }
 
 /// Where a pass writes: the outputs' values and derivatives, and the aux quantities'.
@@ -291,15 +304,15 @@ impl LiftProblem {
         let mut eval = self.cache.take().unwrap_or_default();
         let mut ws = std::mem::take(&mut self.workspace);
         match self.formulation {
-            Parameterisation::Reduced => self.evaluate_into::<6, 12>(x, &mut ws, &mut eval),
-            Parameterisation::Paper => self.evaluate_into::<10, 20>(x, &mut ws, &mut eval),
+            Parameterisation::Reduced => self.evaluate_into::<6, 12, 18>(x, &mut ws, &mut eval),
+            Parameterisation::Paper => self.evaluate_into::<10, 20, 30>(x, &mut ws, &mut eval),
         }
         self.workspace = ws;
         self.cache = Some(eval);
     }
 
     /// The evaluation at x into `eval`, N = number of spline DOF.
-    fn evaluate_into<const N: usize, const W: usize>(
+    fn evaluate_into<const N: usize, const W: usize, const A: usize>(
         &self,
         x: &[f64],
         ws: &mut Workspace,
@@ -332,7 +345,7 @@ impl LiftProblem {
         let last = self.n_points() - 1;
         for k in 0..self.n_points() {
             self.grid.eval_dofs(k, &ws.ctrl, &mut q, &mut qd, &mut qdd);
-            self.point_derivatives::<N, W>(&q, &qd, &qdd, z, &offsets, ws);
+            self.point_derivatives::<N, W, A>(&q, &qd, &qdd, z, &offsets, ws);
             let p = &layout.points[k];
             let ncols = p.cols.len();
             // Objective (effort is output rpp).
@@ -392,7 +405,7 @@ impl LiftProblem {
     /// Values and derivatives w.r.t. (q, q̇, q̈, z) of every output of one grid point into
     /// `ws.values` and `ws.grads` (layout of [`Workspace`]). N = spline DOF, W = 2·N.
     #[allow(clippy::too_many_arguments)]
-    fn point_derivatives<const N: usize, const W: usize>(
+    fn point_derivatives<const N: usize, const W: usize, const A: usize>(
         &self,
         q: &[f64; N],
         qd: &[f64; N],
@@ -420,10 +433,13 @@ impl LiftProblem {
         };
         // q pass: N directions; then q̇ and q̈ together: 2·N directions, written contiguously
         // after the q block (positions carry no derivative in it).
-        self.pass::<N, N>(q, qd, qdd, Seed::Q, offsets, &mut sinks);
-        if MERGED_VELOCITY_PASS {
+        if SINGLE_PASS {
+            self.pass::<N, A>(q, qd, qdd, Seed::All, offsets, &mut sinks);
+        } else if MERGED_VELOCITY_PASS {
+            self.pass::<N, N>(q, qd, qdd, Seed::Q, offsets, &mut sinks);
             self.pass::<N, W>(q, qd, qdd, Seed::QdQdd, offsets, &mut sinks);
         } else {
+            self.pass::<N, N>(q, qd, qdd, Seed::Q, offsets, &mut sinks);
             self.pass::<N, N>(q, qd, qdd, Seed::Qd, offsets, &mut sinks);
             self.pass::<N, N>(q, qd, qdd, Seed::Qdd, offsets, &mut sinks);
         }
@@ -437,7 +453,7 @@ impl LiftProblem {
         let aux_vals = *aux_vals;
         // Strength ratios and the effort: the surfaces by three-direction duals in (model
         // angle, model velocity, z) of each joint, chained by hand to the nder directions.
-        type D3 = DualSVec64<3>;
+        type D3 = Fwd<3>;
         let zi = 3 * nd;
         let value = |_: &[f64], s: usize| aux_vals[s];
         let mut effort = 0.0;
@@ -446,13 +462,12 @@ impl LiftProblem {
             let tau = value(aux, AUX_TAU + k);
             let lim = self.strength_limits(
                 k,
-                D3::from(value(aux, AUX_Q + k)).derivative(0),
-                D3::from(value(aux, AUX_QD + k)).derivative(1),
-                D3::from(z).derivative(2),
+                D3::variable(value(aux, AUX_Q + k), 0),
+                D3::variable(value(aux, AUX_QD + k), 1),
+                D3::variable(z, 2),
             );
             let (lo, hi) = (lim.lower.re, lim.upper.re);
-            let eps = |v: &D3| v.eps.0.map_or([0.0; 3], |e| [e[0], e[1], e[2]]);
-            let (dlo, dhi) = (eps(&lim.lower), eps(&lim.upper));
+            let (dlo, dhi) = (lim.lower.eps, lim.upper.eps);
             let range = hi - lo;
             let ratio = (tau - lo) / (hi - lo);
             let r = tau / (hi - lo);
@@ -493,14 +508,11 @@ impl LiftProblem {
         offsets: &RowOffsets,
         sinks: &mut Sinks<'_>,
     ) {
-        type D<const M: usize> = DualSVec64<M>;
+        type D<const M: usize> = Fwd<M>;
         let lift = |v: &[f64; N], at: Option<usize>| -> [D<M>; N] {
-            std::array::from_fn(|j| {
-                let d = D::<M>::from(v[j]);
-                match at {
-                    Some(base) => d.derivative(base + j),
-                    None => d,
-                }
+            std::array::from_fn(|j| match at {
+                Some(base) => D::<M>::variable(v[j], base + j),
+                None => D::<M>::constant(v[j]),
             })
         };
         let (dq, dqd, dqdd) = match seed {
@@ -508,14 +520,15 @@ impl LiftProblem {
             Seed::Qd => (lift(q, None), lift(qd, Some(0)), lift(qdd, None)),
             Seed::Qdd => (lift(q, None), lift(qd, None), lift(qdd, Some(0))),
             Seed::QdQdd => (lift(q, None), lift(qd, Some(0)), lift(qdd, Some(N))),
+            Seed::All => (lift(q, Some(0)), lift(qd, Some(N)), lift(qdd, Some(2 * N))),
         };
         // Where this pass's directions go in a gradient of 3·N + 1.
         let base = match seed {
-            Seed::Q => 0,
+            Seed::Q | Seed::All => 0,
             Seed::Qd | Seed::QdQdd => N,
             Seed::Qdd => 2 * N,
         };
-        let first = seed == Seed::Q;
+        let first = seed == Seed::Q || seed == Seed::All;
         let state = self.full_state(&dq, &dqd, &dqdd);
         let motion = body_motion(&self.model, &state);
         let id = inverse_dynamics_of_motion(&self.model, &motion, D::<M>::from(self.box_mass_kg));
@@ -524,12 +537,7 @@ impl LiftProblem {
             if let Some(vals) = vals {
                 vals[o] = v.re;
             }
-            if let Some(eps) = v.eps.0.as_ref() {
-                let g = &mut dst[o * nder + base..o * nder + base + M];
-                for (gj, e) in g.iter_mut().zip(eps.iter()) {
-                    *gj = *e;
-                }
-            }
+            dst[o * nder + base..o * nder + base + M].copy_from_slice(&v.eps);
         };
         let Sinks {
             values,
@@ -596,20 +604,24 @@ impl LiftProblem {
     /// Chain the derivatives of a per-point value w.r.t. (q, q̇, q̈) of the spline DOF and z
     /// (`grad`, length 3·nd + 1) through the folded basis row of its grid point (`p`) to the
     /// point's local columns (`out`, overwritten).
+    #[allow(clippy::needless_range_loop)]
     fn chain<const N: usize>(&self, p: &PointLayout, grad: &[f64], out: &mut [f64]) {
         let count = p.count;
         let (gq, rest) = grad.split_at(N);
         let (gqd, rest) = rest.split_at(N);
         let gqdd = &rest[..N];
-        for d in 0..N {
-            let dst = &mut out[d * count..(d + 1) * count];
-            let (a, b, c) = (gq[d], gqd[d], gqdd[d]);
-            if b == 0.0 && c == 0.0 {
-                // Positional rows and q-only entries (the same numbers: the terms are zero).
-                for (o, w) in dst.iter_mut().zip(&p.basis) {
-                    *o = a * w[0];
+        if let Some(bt) = &p.basis4 {
+            for d in 0..N {
+                let (a, b, c) = (gq[d], gqd[d], gqdd[d]);
+                let dst: &mut [f64; 4] = (&mut out[4 * d..4 * d + 4]).try_into().expect("4");
+                for f in 0..4 {
+                    dst[f] = a * bt[0][f] + b * bt[1][f] + c * bt[2][f];
                 }
-            } else {
+            }
+        } else {
+            for d in 0..N {
+                let dst = &mut out[d * count..(d + 1) * count];
+                let (a, b, c) = (gq[d], gqd[d], gqdd[d]);
                 for (o, w) in dst.iter_mut().zip(&p.basis) {
                     *o = a * w[0] + b * w[1] + c * w[2];
                 }
