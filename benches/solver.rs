@@ -11,6 +11,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dynlift::lifting::formulation::problem_for_task;
+use dynlift::lifting::task::StrengthRange;
 use dynlift::lifting::{Goal, PredictOptions, Task};
 use dynlift::solver::test_problems::TrackingProblem;
 use dynlift::solver::{
@@ -32,18 +33,45 @@ fn task(path: &str) -> Task {
     Task::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).expect("task file")
 }
 
-/// Times the problem's `evaluate_all` calls, so that a solve's time splits into the
-/// problem's evaluations and the solver's own work.
+/// Times the problem's `evaluate_all` calls (wall clock and this thread's CPU time), so that
+/// a solve's time splits into the problem's evaluations and the solver's own work.
 struct Timed {
     seconds: f64,
+    cpu_seconds: f64,
 }
 
 impl Observer for Timed {
     fn evaluate(&mut self, nlp: &mut dyn Nlp, x: &[f64], request: Request<'_>) {
-        let began = Instant::now();
+        let (began, cpu) = (Instant::now(), thread_cpu_s());
         request.answer(nlp, x);
         self.seconds += began.elapsed().as_secs_f64();
+        self.cpu_seconds += thread_cpu_s() - cpu;
     }
+}
+
+#[repr(C)]
+struct Timespec {
+    tv_sec: i64,
+    tv_nsec: i64,
+}
+
+extern "C" {
+    fn clock_gettime(clock: i32, tp: *mut Timespec) -> i32;
+}
+
+/// This thread's CPU time, s (Linux `CLOCK_THREAD_CPUTIME_ID`): unlike the wall clock it does
+/// not count the time other processes hold the core, so it stays comparable on a loaded
+/// machine.
+fn thread_cpu_s() -> f64 {
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut t = Timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one Timespec (two 64-bit fields on 64-bit Linux) into `t`.
+    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID) failed");
+    t.tv_sec as f64 + 1e-9 * t.tv_nsec as f64
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -57,25 +85,46 @@ fn study_table() {
     let tasks: Vec<Task> = (1..=19)
         .map(|i| task(&format!("data/studies/xiang2019/s{i:02}.toml")))
         .collect();
-    for backend in backends() {
+    // Each backend on the tasks as they are (strength_range = "enforce", the default), then our
+    // SQP with the strength-range rows left out ("clamp"): fewer rows, as before the default
+    // changed.
+    let configurations = backends()
+        .into_iter()
+        .map(|b| (b, StrengthRange::Enforce))
+        .chain([(Backend::Sqp, StrengthRange::Clamp)]);
+    for (backend, range) in configurations {
         let mut per_task = Vec::new();
+        let mut rows = 0;
         let mut overheads = Vec::new();
+        let (mut cpu_per_task, mut cpu_overheads) = (Vec::new(), Vec::new());
         let mut line = String::new();
         for (i, t) in tasks.iter().enumerate() {
+            let mut t = t.clone();
+            t.optimisation.strength_range = range;
+            let t = &t;
             let mut settings = PredictOptions::from_task(t).expect("options").solver;
             settings.backend = backend;
             let mut problem = problem_for_task(t, Goal::Effort { z }).expect("problem");
+            rows = rows.max(problem.n_cons());
             let x0 = problem.initial_guess(z);
             let mut times = Vec::new();
             let mut own = Vec::new();
+            let (mut cpu, mut cpu_own) = (Vec::new(), Vec::new());
             let mut last = None;
             for _ in 0..5 {
-                let mut timed = Observed::new(&mut problem, Timed { seconds: 0.0 });
-                let began = Instant::now();
+                let timer = Timed {
+                    seconds: 0.0,
+                    cpu_seconds: 0.0,
+                };
+                let mut timed = Observed::new(&mut problem, timer);
+                let (began, cpu0) = (Instant::now(), thread_cpu_s());
                 let s = solve(&mut timed, &x0, &settings);
                 let total = began.elapsed().as_secs_f64() * 1e3;
+                let cpu_total = (thread_cpu_s() - cpu0) * 1e3;
                 times.push(total);
                 own.push(total - timed.observer.seconds * 1e3);
+                cpu.push(cpu_total);
+                cpu_own.push(cpu_total - timed.observer.cpu_seconds * 1e3);
                 last = Some(s);
             }
             let s = last.expect("solved");
@@ -83,24 +132,33 @@ fn study_table() {
             let overhead = median(&mut own);
             per_task.push(ms);
             overheads.push(overhead);
+            let (cpu_ms, cpu_overhead) = (median(&mut cpu), median(&mut cpu_own));
+            cpu_per_task.push(cpu_ms);
+            cpu_overheads.push(cpu_overhead);
             line.push_str(&format!(
-                "  s{:02}: {:>3} it {:>3} evaluations {:>7.2} ms, of which solver {:>6.2} ms; {:?} f = {:.6} viol {:.1e}\n",
+                "  s{:02}: {:>3} it {:>3} evaluations {:>7.2} ms, of which solver {:>6.2} ms; CPU {:>6.2} / {:>5.2} ms; {:?} f = {:.6} viol {:.1e}\n",
                 i + 1,
                 s.iterations,
                 s.evaluations,
                 ms,
                 overhead,
+                cpu_ms,
+                cpu_overhead,
                 s.status,
                 s.objective,
                 s.max_constraint_violation
             ));
         }
         eprintln!(
-            "study effort solves at z = {z}, backend {}: median {:.2} ms per solve, of which the \
-             solver's own work (outside evaluate_all) {:.2} ms\n{line}",
+            "study effort solves at z = {z}, backend {}, strength_range {range:?} (up to {rows} \
+             rows): median {:.2} ms per solve, of which the \
+             solver's own work (outside evaluate_all) {:.2} ms; thread CPU time {:.2} ms, of \
+             which the solver's own {:.2} ms\n{line}",
             backend.as_str(),
             median(&mut per_task),
-            median(&mut overheads)
+            median(&mut overheads),
+            median(&mut cpu_per_task),
+            median(&mut cpu_overheads)
         );
     }
 }
