@@ -38,7 +38,7 @@ const SEED: u64 = 12;
 /// Floor tolerance of the dense check, m (grid rows hold within 1e-5).
 const FLOOR_DENSE_TOLERANCE_M: f64 = 1e-3;
 /// Share of tasks on which the certified z* must be within [`AGREEMENT`] of the lowest feasible
-/// z found (measured 193/194 before the floor rows; see BENCHMARKS.md).
+/// z found (measured 193/194 before the floor rows, 190/190 since; see BENCHMARKS.md).
 const AGREEMENT_RATE: f64 = 0.97;
 /// Largest accepted gap between the default z* and the lowest z found feasible by anything.
 const AGREEMENT: f64 = 0.02;
@@ -316,8 +316,8 @@ fn a_heavier_box_or_a_faster_lift_needs_a_lower_z_on_at_most_a_few_random_tasks(
     // Measured on these 20 tasks with strength clamped: a heavier box dropped on 1 (random-110,
     // by 0.10), a faster lift on 3 (by 0.03–0.12). With strength enforced inside its valid
     // ranges (the default) and the stall stop: a heavier box on none, a faster lift on 2
-    // (random-080 by 0.03, random-110 by 0.08; BENCHMARKS.md). At most 1 and 3 may drop; each
-    // is printed.
+    // (random-080 by 0.03, random-110 by 0.08); with the stall window of 6, a faster lift on 1
+    // (random-110 by 0.08; BENCHMARKS.md). At most 1 and 3 may drop; each is printed.
     let tasks: Vec<Task> = random_tasks(searched_tasks())
         .into_iter()
         .step_by(10)
