@@ -3,14 +3,15 @@
 //!
 //! A [`Cancel`] is a shared flag (an `Arc<AtomicBool>`): clone it into the
 //! [`super::SearchSettings`], keep a clone, and call [`Cancel::cancel`] from any thread. The
-//! search checks it between solves, and inside each solve through [`CancelWatch`]: once the
-//! flag is set, every evaluation reports "undefined here" (NaN, as the [`Nlp`] contract
-//! allows), so the backend's line search ends the solve within one iteration. The search then
+//! search checks it between solves, and inside each solve through [`CancelWatch`] (an
+//! [`Observer`] of every evaluation): once the flag is set, every evaluation reports "undefined
+//! here" (NaN, as the [`Nlp`] contract allows), so the backend's line search ends the solve
+//! within one iteration. The search then
 //! returns [`crate::Error::Cancelled`], never a partial answer.
 
 use crate::error::{Error, Result};
 use crate::lifting::predict::SolveFn;
-use crate::solver::{Nlp, Solution, SolverSettings};
+use crate::solver::{Nlp, Observed, Observer, Request, Solution, SolverSettings};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -45,82 +46,38 @@ impl Cancel {
     }
 }
 
-/// An [`Nlp`] that reports every evaluation as undefined (NaN) once `cancel` is set, so the
-/// backend stops at its last accepted iterate; before that it is `inner` unchanged.
+/// An [`Observer`] that answers every evaluation "undefined here" (NaN) once `cancel` is set,
+/// so the backend stops at its last accepted iterate; before that the problem is unchanged.
+/// Use it as [`Observed`]`::new(problem, CancelWatch::new(&cancel))`, or through
+/// [`cancellable`].
 pub struct CancelWatch<'a> {
-    inner: &'a mut dyn Nlp,
     cancel: &'a Cancel,
 }
 
 impl<'a> CancelWatch<'a> {
-    /// Watch `inner` for `cancel`.
-    pub fn new(inner: &'a mut dyn Nlp, cancel: &'a Cancel) -> Self {
-        CancelWatch { inner, cancel }
+    /// Watch for `cancel`.
+    pub fn new(cancel: &'a Cancel) -> Self {
+        CancelWatch { cancel }
     }
 }
 
-impl Nlp for CancelWatch<'_> {
-    fn n_vars(&self) -> usize {
-        self.inner.n_vars()
-    }
-    fn n_cons(&self) -> usize {
-        self.inner.n_cons()
-    }
-    fn var_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-        self.inner.var_bounds(lower, upper)
-    }
-    fn con_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-        self.inner.con_bounds(lower, upper)
-    }
-    fn objective(&mut self, x: &[f64]) -> f64 {
-        let mut f = 0.0;
-        self.evaluate_all(x, Some(&mut f), None, None, None);
-        f
-    }
-    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) {
-        self.evaluate_all(x, None, Some(grad), None, None);
-    }
-    fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
-        self.evaluate_all(x, None, None, Some(c), None);
-    }
-    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
-        self.inner.jacobian_structure()
-    }
-    fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
-        self.evaluate_all(x, None, None, None, Some(values));
-    }
-    fn evaluate_all(
-        &mut self,
-        x: &[f64],
-        objective: Option<&mut f64>,
-        gradient: Option<&mut [f64]>,
-        constraints: Option<&mut [f64]>,
-        jacobian_values: Option<&mut [f64]>,
-    ) {
+impl Observer for CancelWatch<'_> {
+    fn evaluate(&mut self, nlp: &mut dyn Nlp, x: &[f64], request: Request<'_>) {
         if self.cancel.is_cancelled() {
-            for out in [gradient, constraints, jacobian_values]
-                .into_iter()
-                .flatten()
-            {
-                out.fill(f64::NAN);
-            }
-            if let Some(f) = objective {
-                *f = f64::NAN;
-            }
-            return;
+            request.undefined();
+        } else {
+            request.answer(nlp, x);
         }
-        self.inner
-            .evaluate_all(x, objective, gradient, constraints, jacobian_values);
     }
 }
 
-/// `solve` with every problem it is given wrapped in a [`CancelWatch`] for `cancel`.
+/// `solve` with every problem it is given observed by a [`CancelWatch`] for `cancel`.
 pub fn cancellable<'c>(
     cancel: &'c Cancel,
     solve: &'c SolveFn<'c>,
 ) -> impl Fn(&mut dyn Nlp, &[f64], &SolverSettings) -> Solution + 'c {
     move |nlp: &mut dyn Nlp, x0: &[f64], s: &SolverSettings| {
-        let mut w = CancelWatch::new(nlp, cancel);
+        let mut w = Observed::new(nlp, CancelWatch::new(cancel));
         solve(&mut w, x0, s)
     }
 }

@@ -151,10 +151,12 @@ pub const IPOPT_STARTS: [&str; 2] = ["ipopt-generic", "ipopt-neighbour"];
 /// interior point's violation need not fall from iterate to iterate).
 pub const IPOPT_CERTIFY_MAX_ITERATIONS: usize = 100;
 
-/// Whether the certification adds [`IPOPT_STARTS`] (and Ipopt effort solves at z*): Ipopt is
-/// built in and the task's backend is another.
+/// Whether the certification adds [`IPOPT_STARTS`] (and Ipopt effort solves at z*): asked for
+/// ([`SearchSettings::ipopt_starts`]), Ipopt is built in, and the task's backend is another.
 pub fn uses_ipopt_starts(settings: &SearchSettings) -> bool {
-    Backend::Ipopt.is_available() && settings.predict.solver.backend != Backend::Ipopt
+    settings.ipopt_starts
+        && Backend::Ipopt.is_available()
+        && settings.predict.solver.backend != Backend::Ipopt
 }
 
 /// Every certification start the search runs with `settings`, in the order tried:

@@ -86,6 +86,11 @@ pub struct SearchSettings {
     /// solve): the search then returns [`Error::Cancelled`]. Default: a fresh handle nobody
     /// else holds, so never.
     pub cancel: Cancel,
+    /// The certified search also runs Ipopt starts and Ipopt effort solves at z*
+    /// ([`certified::IPOPT_STARTS`]). Default: on where Ipopt is built in (cargo feature
+    /// `ipopt`); it has no effect elsewhere. Ipopt is slower than the SQP on these problems:
+    /// turn it off where time matters more than the extra evidence.
+    pub ipopt_starts: bool,
 }
 
 impl SearchSettings {
@@ -101,6 +106,7 @@ impl SearchSettings {
             predict: PredictOptions::from_task(task)?,
             per_joint: false,
             cancel: Cancel::new(),
+            ipopt_starts: crate::solver::Backend::Ipopt.is_available(),
         })
     }
 
