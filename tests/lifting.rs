@@ -122,7 +122,14 @@ fn a_warm_start_from_the_optimum_converges_at_once() {
     let p = predict(&task, 1.0, &options, None).unwrap();
     let q = predict(&task, 1.0, &options, Some(&p.x)).unwrap();
     assert!(q.is_feasible());
-    assert!(q.iterations <= 3, "{} iterations", q.iterations);
+    assert!(
+        q.iterations <= 3,
+        "{} iterations (refined {} then {}, first {} its)",
+        q.iterations,
+        p.refined_points,
+        q.refined_points,
+        p.iterations
+    );
     assert!((q.effort - p.effort).abs() < 1e-6 * p.effort);
 }
 

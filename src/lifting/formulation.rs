@@ -13,8 +13,10 @@
 //! - [`super::nlp`]: the `Nlp` implementation.
 
 pub use super::problem::{
-    load_strength, problem_for_task, valid_strength_ranges, Family, Goal, LiftProblem, FLOOR_ROWS,
-    MIN_VERTICAL_GRF_N, MIN_Z_EFFORT_WEIGHT, MTP_NORMALISING_RANGE_NM, STRENGTH_JOINTS, Z_BOUNDS,
+    load_strength, problem_for_task, valid_strength_ranges, Family, Goal, LiftProblem,
+    BOX_LEG_CIRCLES, COLLISION_ROWS, FLOOR_ROWS, FLOOR_ROW_NAMES, FOOT_CONTACT_ROWS,
+    MIN_VERTICAL_GRF_N, MIN_Z_EFFORT_WEIGHT, MTP_NORMALISING_RANGE_NM, STRENGTH_JOINTS,
+    STRENGTH_RANGE_ROWS, Z_BOUNDS,
 };
 pub use super::rows::PointQuantities;
 /// Moved to [`crate::posture::reach`]; re-exported for old paths.

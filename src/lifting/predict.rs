@@ -91,21 +91,51 @@ impl Prediction {
                 e.direction, e.variable, e.value, e.at_s, e.distance, e.range[0], e.range[1]
             ));
         }
-        for (f, v) in &self.dense_violations {
-            if *v > DENSE_TOLERANCE {
-                out.push(format!(
-                    "between the grid points {} is violated by up to {v:.2e} (tolerance {DENSE_TOLERANCE:.0e}; the grid points themselves are checked to {FEASIBILITY_TOLERANCE:.0e})",
-                    f.name()
-                ));
-            }
+        for d in &self.dense_rows {
+            out.push(format!(
+                "between the grid points, {} ({}) is violated by {:.2e} at {:.3} s (tolerance {DENSE_TOLERANCE:.0e}; the grid points themselves are checked to {FEASIBILITY_TOLERANCE:.0e})",
+                d.row,
+                d.family.name(),
+                d.value,
+                d.at_s
+            ));
         }
         out
     }
 }
 
-/// Violations between grid points (the dense check) above this are reported in the text
-/// output, in each row's unit.
+/// Largest violation between the grid points (the dense check, at
+/// [`PredictOptions::dense_factor`] samples per grid interval) that a feasible motion may
+/// have, in each row's own unit. Above it, the solve adds constraint points there and solves
+/// again ([`MAX_REFINEMENTS`] times at most); what remains is reported in the text output and
+/// makes the motion infeasible.
 pub const DENSE_TOLERANCE: f64 = 1e-3;
+/// Dense samples whose violation exceeds this become constraint points when a solve refines.
+pub const REFINE_THRESHOLD: f64 = 1e-4;
+/// Rounds of refinement (added constraint points and a warm re-solve) at most per solve.
+pub const MAX_REFINEMENTS: usize = 4;
+
+/// One constraint row violated between the grid points (the dense check).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DenseViolation {
+    /// The constraint family.
+    pub family: Family,
+    /// The row, e.g. "hip strength" or "box clear of the knee".
+    pub row: String,
+    /// Its largest violation over the dense samples, in the row's own unit.
+    pub value: f64,
+    /// Time of the largest violation, s.
+    pub at_s: f64,
+}
+
+/// What the dense check found: the largest violation per family, the rows above
+/// [`DENSE_TOLERANCE`], and the sample times above [`REFINE_THRESHOLD`].
+struct DenseCheck {
+    families: Vec<(Family, f64)>,
+    rows: Vec<DenseViolation>,
+    worst: f64,
+    refine_times: Vec<f64>,
+}
 
 /// A strength limit that binds over a span of the lift.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -179,9 +209,16 @@ pub struct Prediction {
     pub n_cons: usize,
     /// Largest violation per constraint family on the grid (our check).
     pub violations: Vec<(Family, f64)>,
-    /// Largest strength/ZMP/angle/collision/floor violation between grid points (dense samples;
-    /// reported, not part of the feasibility verdict, which is on the grid as formulated).
+    /// Largest violation per family between the grid points (dense samples of every per-point
+    /// row but the paper formulation's foot contact, which holds within its tolerance on the
+    /// grid as formulated). Above [`DENSE_TOLERANCE`] the motion is not feasible.
     pub dense_violations: Vec<(Family, f64)>,
+    /// The rows violated between the grid points by more than [`DENSE_TOLERANCE`] (none in a
+    /// feasible motion), each at its worst.
+    pub dense_rows: Vec<DenseViolation>,
+    /// Constraint points the solve added between the grid points to refine the dense
+    /// violations away (0: none were needed).
+    pub refined_points: usize,
     /// Strength limits binding over a span.
     pub active_limits: Vec<ActiveLimit>,
     /// Whether a strength surface was evaluated outside its valid range at a grid point.
@@ -239,7 +276,16 @@ pub fn solve_problem_with(
     options: &PredictOptions,
     solve: &SolveFn<'_>,
 ) -> Prediction {
-    let sol = solve(problem, x0, &options.solver);
+    let seed = warm_constraint_times(problem, x0, options);
+    let mut sol = match problem.with_constraint_times(&seed) {
+        Ok(mut seeded) if !seed.is_empty() => {
+            let sol = solve(&mut seeded, x0, &options.solver);
+            problem.evaluations += seeded.evaluations;
+            sol
+        }
+        _ => solve(problem, x0, &options.solver),
+    };
+    let refined_points = refine_dense(problem, x0.len(), seed, &mut sol, options, solve);
     let x = if sol.x.len() == x0.len() {
         sol.x.clone()
     } else {
@@ -254,12 +300,119 @@ pub fn solve_problem_with(
         SolveStatus::MaxIterations | SolveStatus::MaxTime => PredictionStatus::Capped,
         SolveStatus::Failed(why) => PredictionStatus::Failed(why.clone()),
     };
-    let mut p = assess_point(problem, x, options, &status);
+    let mut p = assess_point(
+        problem,
+        x,
+        options,
+        &status,
+        PredictionStatus::ConvergedButViolated,
+    );
+    p.refined_points = refined_points;
     p.solver_status = sol.backend_status.clone();
     p.objective = sol.objective;
     p.iterations = sol.iterations;
     p.solve_time_s = sol.solve_time_s;
     p
+}
+
+/// While the solve converged to a point feasible on the grid whose dense check finds a
+/// violation above [`DENSE_TOLERANCE`], add the dense samples violated by more than
+/// [`REFINE_THRESHOLD`] as constraint points ([`LiftProblem::with_constraint_times`]) and solve
+/// again from that point, at most [`MAX_REFINEMENTS`] times; `sol` becomes the last solve's
+/// (iterations and time summed). Returns the number of constraint points added.
+fn refine_dense(
+    problem: &mut LiftProblem,
+    n: usize,
+    mut extra: Vec<f64>,
+    sol: &mut solver::Solution,
+    options: &PredictOptions,
+    solve: &SolveFn<'_>,
+) -> usize {
+    let times = dense_times(problem, options.dense_factor);
+    for _ in 0..MAX_REFINEMENTS {
+        let converged = matches!(sol.status, SolveStatus::Converged | SolveStatus::Acceptable);
+        if !converged || sol.x.len() != n {
+            break;
+        }
+        let grid_worst = problem
+            .violations(&sol.x)
+            .iter()
+            .map(|v| v.1)
+            .fold(0.0, f64::max);
+        if grid_worst > FEASIBILITY_TOLERANCE {
+            break;
+        }
+        let Ok(points) = problem.quantities_at(&sol.x, &times) else {
+            break;
+        };
+        let check = dense_check(problem, &times, &points);
+        if check.worst <= DENSE_TOLERANCE {
+            break;
+        }
+        let before = extra.len();
+        for t in check.refine_times {
+            if !extra.iter().any(|e| (e - t).abs() < 1e-9) {
+                extra.push(t);
+            }
+        }
+        if extra.len() == before {
+            break;
+        }
+        let Ok(mut refined) = problem.with_constraint_times(&extra) else {
+            break;
+        };
+        let next = solve(&mut refined, &sol.x, &options.solver);
+        problem.evaluations += refined.evaluations;
+        let (iterations, time) = (sol.iterations, sol.solve_time_s);
+        *sol = next;
+        sol.iterations += iterations;
+        sol.solve_time_s += time;
+    }
+    extra.len()
+}
+
+/// The constraint points a warm start carries over: when `x0` is feasible on the grid, the
+/// dense samples between the grid points where a row is within [`REFINE_THRESHOLD`] of its
+/// bound (and not beyond it by more than [`FEASIBILITY_TOLERANCE`]). A start from a refined optimum then keeps the constraint points that
+/// made it feasible between the grid points, and converges at once instead of leaving and
+/// refining again. Empty for a start infeasible on the grid (e.g. a cold guess).
+fn warm_constraint_times(problem: &LiftProblem, x0: &[f64], options: &PredictOptions) -> Vec<f64> {
+    if x0.len() != solver::Nlp::n_vars(problem) {
+        return Vec::new();
+    }
+    let grid_worst = problem
+        .violations(x0)
+        .iter()
+        .map(|v| v.1)
+        .fold(0.0, f64::max);
+    if grid_worst > FEASIBILITY_TOLERANCE {
+        return Vec::new();
+    }
+    let times = dense_times(problem, options.dense_factor);
+    let Ok(points) = problem.quantities_at(x0, &times) else {
+        return Vec::new();
+    };
+    let bounds = problem.point_row_bounds();
+    let grid = problem.times_s();
+    let mut rows = vec![0.0; bounds.len()];
+    let mut out = Vec::new();
+    for (p, t) in points.iter().zip(&times) {
+        if grid.iter().any(|g| (g - t).abs() < 1e-9) {
+            continue;
+        }
+        problem.point_rows(p, &mut rows);
+        // Violations the check tolerates between the grid points (above the grid's own
+        // tolerance) are left out: as constraint points they would move the optimum.
+        let near = rows.iter().zip(&bounds).any(|(v, (fam, lo, hi))| {
+            let slack = (v - lo).min(hi - v);
+            *fam != Family::FootContact
+                && (-FEASIBILITY_TOLERANCE..=REFINE_THRESHOLD).contains(&slack)
+        });
+        if near {
+            out.push(*t);
+        }
+    }
+    out
 }
 
 /// A point found without an effort solve (e.g. by the feasibility phase), checked by us: feasible
@@ -272,25 +425,31 @@ pub fn checked_point(problem: &LiftProblem, x: Vec<f64>, options: &PredictOption
             PredictionStatus::Infeasible
         }
     };
-    let mut p = assess_point(problem, x, options, &status);
+    let mut p = assess_point(problem, x, options, &status, PredictionStatus::Infeasible);
     p.solver_status = "not solved: a feasibility-phase point checked by dynlift".into();
     p
 }
 
-/// Everything our own check says about design point x; `status` maps the worst violation to
-/// a verdict.
+/// Everything our own check says about design point x; `status` maps the worst violation on
+/// the grid to a verdict, and a feasible one becomes `dense_failure` when the dense check finds
+/// a violation above [`DENSE_TOLERANCE`] between the grid points.
 fn assess_point(
     problem: &LiftProblem,
     x: Vec<f64>,
     options: &PredictOptions,
     status: &dyn Fn(f64) -> PredictionStatus,
+    dense_failure: PredictionStatus,
 ) -> Prediction {
     let violations = problem.violations(&x);
     let worst = violations.iter().map(|v| v.1).fold(0.0, f64::max);
     // One dense sampling serves both the between-grid check and the active-limit spans.
     let times = dense_times(problem, options.dense_factor);
     let dense_points = problem.quantities_at(&x, &times).unwrap_or_default();
-    let dense = dense_check(problem, &dense_points);
+    let dense = dense_check(problem, &times, &dense_points);
+    let mut verdict = status(worst);
+    if verdict == PredictionStatus::Feasible && dense.worst > DENSE_TOLERANCE {
+        verdict = dense_failure;
+    }
     let active_limits = active_limits_of(problem, &times, &dense_points);
     let points = problem.evaluate_points(&x);
     let effort = effort_integral(problem, &points);
@@ -298,7 +457,7 @@ fn assess_point(
     let tracking_active = tracking_active_of(problem, &points);
     let strength_range = strength_range_of(problem, &times, &dense_points);
     Prediction {
-        status: status(worst),
+        status: verdict,
         solver_status: String::new(),
         backend: options.solver.backend.as_str().to_string(),
         z: problem.z_at(&x),
@@ -310,7 +469,9 @@ fn assess_point(
         n_vars: solver::Nlp::n_vars(problem),
         n_cons: solver::Nlp::n_cons(problem),
         violations,
-        dense_violations: dense,
+        dense_violations: dense.families,
+        dense_rows: dense.rows,
+        refined_points: 0,
         active_limits,
         strength_out_of_range,
         tracking_active,
@@ -598,37 +759,79 @@ fn strength_range_of(
     out
 }
 
-/// Largest violation of the per-point families over dense samples `points`.
-fn dense_check(problem: &LiftProblem, points: &[PointQuantities<f64>]) -> Vec<(Family, f64)> {
-    let mut worst = [0.0f64; 6];
-    let fsr = (problem.sole_ground[0][0], problem.sole_ground[2][0]);
-    for p in points {
-        for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
-            let r = p.strength_ratio(k);
-            if problem.strength_mask[k] {
-                worst[0] = worst[0].max((-r).max(r - 1.0).max(0.0));
+/// The dense check: every per-point row (but foot contact) at dense samples `points` at
+/// `times`, against its bounds.
+fn dense_check(
+    problem: &LiftProblem,
+    times: &[f64],
+    points: &[PointQuantities<f64>],
+) -> DenseCheck {
+    let bounds = problem.point_row_bounds();
+    let names = problem.point_row_names();
+    let mut rows = vec![0.0; bounds.len()];
+    // Per row: worst violation and its time.
+    let mut worst_row = vec![(0.0f64, 0.0f64); bounds.len()];
+    let mut refine_times = Vec::new();
+    for (p, t) in points.iter().zip(times) {
+        problem.point_rows(p, &mut rows);
+        let mut refine = false;
+        for (r, (v, (fam, lo, hi))) in rows.iter().zip(&bounds).enumerate() {
+            if *fam == Family::FootContact {
+                continue;
             }
-            let (ql, qh) = problem.model.joint_limits[dof.index()];
-            let q = p.state.q[dof.index()];
-            worst[1] = worst[1].max((ql - q).max(q - qh).max(0.0));
+            let viol = if v.is_nan() {
+                f64::INFINITY
+            } else {
+                (lo - v).max(v - hi).max(0.0)
+            };
+            if viol > worst_row[r].0 {
+                worst_row[r] = (viol, *t);
+            }
+            refine |= viol > REFINE_THRESHOLD;
         }
-        worst[2] = worst[2].max((fsr.0 - p.zmp).max(p.zmp - fsr.1).max(0.0));
-        worst[3] = worst[3].max((-p.grf[1]).max(0.0));
-        for c in p.collision {
-            worst[4] = worst[4].max((-c).max(0.0));
-        }
-        for f in p.floor {
-            worst[5] = worst[5].max((-f).max(0.0));
+        if refine {
+            refine_times.push(*t);
         }
     }
-    vec![
-        (Family::Strength, worst[0]),
-        (Family::JointAngle, worst[1]),
-        (Family::Zmp, worst[2]),
-        (Family::VerticalGrf, worst[3]),
-        (Family::Collision, worst[4]),
-        (Family::Floor, worst[5]),
+    let families = [
+        Family::Strength,
+        Family::JointAngle,
+        Family::Zmp,
+        Family::VerticalGrf,
+        Family::Collision,
+        Family::Floor,
+        Family::StrengthRange,
     ]
+    .into_iter()
+    .map(|f| {
+        let w = worst_row
+            .iter()
+            .zip(&bounds)
+            .filter(|(_, b)| b.0 == f)
+            .map(|(w, _)| w.0)
+            .fold(0.0, f64::max);
+        (f, w)
+    })
+    .collect();
+    let worst = worst_row.iter().map(|w| w.0).fold(0.0, f64::max);
+    let rows = worst_row
+        .iter()
+        .zip(&bounds)
+        .zip(&names)
+        .filter(|((w, _), _)| w.0 > DENSE_TOLERANCE)
+        .map(|((w, b), name)| DenseViolation {
+            family: b.0,
+            row: name.clone(),
+            value: w.0,
+            at_s: w.1,
+        })
+        .collect();
+    DenseCheck {
+        families,
+        rows,
+        worst,
+        refine_times,
+    }
 }
 
 /// Spans over which a strength limit binds (ratio within [`ACTIVE_LIMIT_TOLERANCE`] of 0 or 1),

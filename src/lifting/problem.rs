@@ -25,10 +25,57 @@ pub const STRENGTH_JOINTS: [(Dof, StrengthJoint); 6] = [
     (Dof::Ankle, StrengthJoint::Ankle),
 ];
 
-/// Floor rows per grid point (SPEC §5 item 9): box bottom, elbow and knee at or above the
-/// ground, hand outside the foot's circle (centred half-way between ankle and MTP joints, radius
-/// half their distance).
-pub const FLOOR_ROWS: usize = 4;
+/// The paper's collision rows per grid point (SPEC §5 item 5): the hand (box centre) clear of
+/// each of the model's 7 collision circles by r_box + r_circle.
+pub const COLLISION_ROWS: usize = 7;
+
+/// Leg circles of the model (indices into `Model::collision_circles`) that the box, a
+/// rectangle, must stay clear of: both thigh circles, the knee and both shank circles.
+pub const BOX_LEG_CIRCLES: std::ops::Range<usize> = 2..7;
+
+/// Physical-sense rows per grid point (SPEC §5 item 9, ours), in this order (names in
+/// [`FLOOR_ROW_NAMES`]):
+/// - 4 floor rows: box bottom (hand height − grip height), elbow and knee height above the
+///   ground, m; squared hand distance to the foot's circle (centred half-way between ankle and
+///   MTP joints, radius half their distance) minus its squared radius, m²;
+/// - 5 + 3 box rows: the signed distance from the box (a level rectangle of the task's depth
+///   and height, centred forward on the hands, its bottom `grip_height_m` below them) to each
+///   leg circle ([`BOX_LEG_CIRCLES`]) and each foot circle (`Model::foot_circles`) minus the
+///   circle's radius, m;
+/// - 2 + 7 landmark rows: hip and shoulder joint height, and the lowest point of each body
+///   collision circle, above the ground, m.
+pub const FLOOR_ROWS: usize = 4 + 5 + 3 + 2 + 7;
+
+/// Names of the [`FLOOR_ROWS`] physical-sense rows, in layout order (for reports).
+pub const FLOOR_ROW_NAMES: [&str; FLOOR_ROWS] = [
+    "box bottom above the floor",
+    "elbow above the floor",
+    "knee above the floor",
+    "hand outside the foot",
+    "box clear of the proximal thigh",
+    "box clear of the distal thigh",
+    "box clear of the knee",
+    "box clear of the proximal shank",
+    "box clear of the distal shank",
+    "box clear of the ankle",
+    "box clear of the instep",
+    "box clear of the toes",
+    "hip above the floor",
+    "shoulder above the floor",
+    "abdomen above the floor",
+    "chest above the floor",
+    "proximal thigh above the floor",
+    "distal thigh above the floor",
+    "knee circle above the floor",
+    "proximal shank above the floor",
+    "distal shank above the floor",
+];
+
+/// Strength-range rows per grid point with `strength_range = "enforce"`: anatomical angle and
+/// flexion velocity of each of the six limited joints.
+pub const STRENGTH_RANGE_ROWS: usize = 12;
+/// Foot-contact rows per grid point of the paper formulation: heel z and y, MTP z and y, toe y.
+pub const FOOT_CONTACT_ROWS: usize = 5;
 
 /// Fixed normalising range of the MTP torque in the effort (the MTP has no strength data), N·m.
 pub const MTP_NORMALISING_RANGE_NM: f64 = 100.0;
@@ -128,6 +175,8 @@ pub struct LiftProblem {
     pub box_radius_m: f64,
     /// Height of the grip (hands) above the box's bottom, m.
     pub box_grip_height_m: f64,
+    /// Bottom-to-top size of the box, m (the box rows of [`FLOOR_ROWS`]).
+    pub box_height_m: f64,
     /// Duration, s.
     pub duration_s: f64,
     /// Hand targets at start and end, `[z, y]`, m.
@@ -185,14 +234,24 @@ impl LiftProblem {
             Parameterisation::Paper => ((0..NDOF).collect(), (3..NDOF).collect()),
         };
         let n_contact = if o.formulation == Parameterisation::Paper {
-            5
+            FOOT_CONTACT_ROWS
         } else {
             0
         };
         let strength_ranges =
             (o.strength_range == StrengthRange::Enforce).then(|| valid_strength_ranges(&strength));
-        let n_range = if strength_ranges.is_some() { 12 } else { 0 };
-        let rows_per_point = angle_dofs.len() + 6 + 1 + 1 + 7 + FLOOR_ROWS + n_range + n_contact;
+        let n_range = if strength_ranges.is_some() {
+            STRENGTH_RANGE_ROWS
+        } else {
+            0
+        };
+        let rows_per_point = angle_dofs.len()
+            + STRENGTH_JOINTS.len()
+            + 2
+            + COLLISION_ROWS
+            + FLOOR_ROWS
+            + n_range
+            + n_contact;
         let mid = (o.grid_points - 1) / 2;
         let postures = [
             task.postures.start.angles_rad(),
@@ -229,6 +288,7 @@ impl LiftProblem {
             box_mass_kg: task.box_mass_kg(),
             box_radius_m: 0.5 * task.box_.depth_m,
             box_grip_height_m: task.box_.grip_height_m,
+            box_height_m: task.box_.height_m,
             duration_s: task.lift.duration_s,
             hand_targets: [
                 [task.lift.hand_start.z_m, task.lift.hand_start.y_m],
@@ -258,6 +318,52 @@ impl LiftProblem {
             model,
             strength,
         })
+    }
+
+    /// The same problem with constraint points added at `extra_s` (s, within [0, T]): every
+    /// per-point row also holds there, while the objective keeps the task's quadrature (the
+    /// added points have zero weight), so the optimum moves only where a constraint between the
+    /// grid points demanded it. The design variables mean the same in both problems (the spline
+    /// is unchanged), so a point of one is a point of the other. Times within 1e-9 s of an
+    /// existing point are not added. Errors: a time outside [0, T].
+    pub fn with_constraint_times(&self, extra_s: &[f64]) -> Result<LiftProblem> {
+        let mut times: Vec<(f64, Option<usize>)> = self
+            .grid
+            .times_s()
+            .iter()
+            .enumerate()
+            .map(|(k, t)| (*t, Some(k)))
+            .collect();
+        for &t in extra_s {
+            if !times.iter().any(|(s, _)| (s - t).abs() < 1e-9) {
+                times.push((t, None));
+            }
+        }
+        times.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let ts: Vec<f64> = times.iter().map(|t| t.0).collect();
+        let grid = GridBasis::new(self.grid.n_ctrl(), self.duration_s, &ts)?;
+        let mut new_index = vec![0; self.n_points()];
+        let mut weights = vec![0.0; ts.len()];
+        for (i, (_, old)) in times.iter().enumerate() {
+            if let Some(k) = old {
+                new_index[*k] = i;
+                weights[i] = self.weights[*k];
+            }
+        }
+        let mut p = self.clone();
+        p.posture_rows = self
+            .posture_rows
+            .iter()
+            .map(|&(k, j, t)| (new_index[k], j, t))
+            .collect();
+        p.n_cons = ts.len() * self.rows_per_point + 4 + p.posture_rows.len();
+        p.grid = grid;
+        p.weights = weights;
+        p.cache = None;
+        p.workspace = Workspace::default();
+        p.evaluations = 0;
+        p.layout = p.build_layout();
+        Ok(p)
     }
 
     /// Tracked posture rows: (grid point, posture-joint index in [`POSTURE_JOINTS`] order,

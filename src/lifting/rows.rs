@@ -5,8 +5,9 @@
 
 use super::feet_fixed::{self, NFREE};
 use super::problem::{
-    Family, Goal, LiftProblem, FLOOR_ROWS, MIN_VERTICAL_GRF_N, MIN_Z_EFFORT_WEIGHT,
-    MTP_NORMALISING_RANGE_NM, STRENGTH_JOINTS,
+    Family, Goal, LiftProblem, BOX_LEG_CIRCLES, COLLISION_ROWS, FLOOR_ROWS, FLOOR_ROW_NAMES,
+    FOOT_CONTACT_ROWS, MIN_VERTICAL_GRF_N, MIN_Z_EFFORT_WEIGHT, MTP_NORMALISING_RANGE_NM,
+    STRENGTH_JOINTS,
 };
 use super::task::{Parameterisation, POSTURE_JOINTS};
 use crate::dynamics::{body_motion, inverse_dynamics_of_motion, BodyMotion, JointState};
@@ -15,6 +16,27 @@ use crate::model::{Dof, SegmentId, NDOF};
 use crate::motion::GridBasis;
 use crate::strength::TorqueLimits;
 use crate::Real;
+
+/// Signed distance from point `p` to the axis-aligned rectangle of centre `c` and half sizes
+/// `half`, m (negative inside; any scalar). Outside the rectangle it is continuously
+/// differentiable (the corner regions join the edge regions with matching slopes), so it can
+/// serve as a constraint row; inside, it is the larger of the two (negative) edge gaps.
+pub fn rectangle_distance<T: Real>(c: [T; 2], half: [f64; 2], p: [T; 2]) -> T {
+    let gz = (p[0] - c[0]).abs() - half[0];
+    let gy = (p[1] - c[1]).abs() - half[1];
+    match (gz.re() > 0.0, gy.re() > 0.0) {
+        (true, true) => (gz * gz + gy * gy).sqrt(),
+        (true, false) => gz,
+        (false, true) => gy,
+        (false, false) => {
+            if gz.re() > gy.re() {
+                gz
+            } else {
+                gy
+            }
+        }
+    }
+}
 
 /// Everything the constraints and the objective need at one time point, over a scalar.
 #[derive(Clone, Copy, Debug)]
@@ -34,10 +56,9 @@ pub struct PointQuantities<T> {
     /// Grip centre, `[z, y]`, m.
     pub hand: [T; 2],
     /// Squared hand distance to each collision circle minus the squared clearance, m².
-    pub collision: [T; 7],
-    /// Floor rows (≥ 0 when met): box bottom height (hand height − grip height), elbow height
-    /// and knee height above the ground, m; squared hand distance to the foot's circle minus its
-    /// squared radius, m² (see [`FLOOR_ROWS`]).
+    pub collision: [T; COLLISION_ROWS],
+    /// Physical-sense rows (≥ 0 when met): floor, box-to-leg and box-to-foot clearance and
+    /// landmark heights, m or m² (see [`FLOOR_ROWS`] for the order and units).
     pub floor: [T; FLOOR_ROWS],
     /// Heel, MTP and toe `[z, y]` (for the paper formulation's contact constraints), m.
     pub sole: [[T; 2]; 3],
@@ -49,7 +70,7 @@ pub struct PointQuantities<T> {
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Geometry<T> {
     pub(super) hand: [T; 2],
-    pub(super) collision: [T; 7],
+    pub(super) collision: [T; COLLISION_ROWS],
     pub(super) floor: [T; FLOOR_ROWS],
     pub(super) sole: [[T; 2]; 3],
 }
@@ -109,7 +130,7 @@ impl LiftProblem {
         let hand = motion
             .segment(SegmentId::Forearm)
             .position(model.segment(SegmentId::Forearm).length_m, 0.0);
-        let mut collision = [zero; 7];
+        let mut collision = [zero; COLLISION_ROWS];
         for (c, circle) in collision.iter_mut().zip(&model.collision_circles) {
             let p = motion.landmark_position(&circle.centre);
             let (dz, dy) = (hand[0] - p[0], hand[1] - p[1]);
@@ -123,12 +144,35 @@ impl LiftProblem {
             + (ankle[1] - mtp[1]) * (ankle[1] - mtp[1]))
             * 0.25;
         let (fz, fy) = (hand[0] - foot_c[0], hand[1] - foot_c[1]);
-        let floor = [
-            hand[1] - self.box_grip_height_m,
-            joint(SegmentId::Forearm)[1],
-            joint(SegmentId::Shank)[1],
-            fz * fz + fy * fy - foot_r2,
+        // The box: a level rectangle centred forward on the hands, its bottom the grip height
+        // below them.
+        let half = [self.box_radius_m, 0.5 * self.box_height_m];
+        let centre = [
+            hand[0],
+            hand[1] + (0.5 * self.box_height_m - self.box_grip_height_m),
         ];
+        let box_circles = model.collision_circles[BOX_LEG_CIRCLES]
+            .iter()
+            .chain(&model.foot_circles);
+        let mut floor = [zero; FLOOR_ROWS];
+        floor[0] = hand[1] - self.box_grip_height_m;
+        floor[1] = joint(SegmentId::Forearm)[1];
+        floor[2] = joint(SegmentId::Shank)[1];
+        floor[3] = fz * fz + fy * fy - foot_r2;
+        let mut r = 4;
+        for circle in box_circles {
+            let p = motion.landmark_position(&circle.centre);
+            floor[r] = rectangle_distance(centre, half, p) - circle.radius_m;
+            r += 1;
+        }
+        floor[r] = joint(SegmentId::Thigh)[1];
+        floor[r + 1] = joint(SegmentId::UpperArm)[1];
+        r += 2;
+        for circle in &model.collision_circles {
+            floor[r] = motion.landmark_position(&circle.centre)[1] - circle.radius_m;
+            r += 1;
+        }
+        debug_assert_eq!(r, FLOOR_ROWS);
         let sole = [
             motion.landmark_position(&model.heel),
             mtp,
@@ -225,6 +269,43 @@ impl LiftProblem {
         }
     }
 
+    /// A short name of each per-point row, in layout order (for reports: e.g. "hip angle",
+    /// "hip strength", "hand clear of the abdomen", "box clear of the knee").
+    pub fn point_row_names(&self) -> Vec<String> {
+        let mut n = Vec::with_capacity(self.rows_per_point);
+        for &i in &self.angle_dofs {
+            n.push(format!("{} angle", crate::model::Dof::ALL[i].name()));
+        }
+        for (dof, _) in STRENGTH_JOINTS {
+            n.push(format!("{} strength", dof.name()));
+        }
+        n.push("zmp inside the feet".into());
+        n.push("vertical grf".into());
+        for c in &self.model.collision_circles {
+            n.push(format!(
+                "hand clear of the {}",
+                c.centre.name.replace('_', " ")
+            ));
+        }
+        n.extend(FLOOR_ROW_NAMES.iter().map(|s| s.to_string()));
+        if self.strength_ranges.is_some() {
+            for (dof, _) in STRENGTH_JOINTS {
+                n.push(format!("{} angle in the strength data's range", dof.name()));
+                n.push(format!(
+                    "{} velocity in the strength data's range",
+                    dof.name()
+                ));
+            }
+        }
+        if self.formulation == Parameterisation::Paper {
+            for r in ["heel z", "heel y", "mtp z", "mtp y", "toe y"] {
+                n.push(format!("foot contact {r}"));
+            }
+        }
+        debug_assert_eq!(n.len(), self.rows_per_point);
+        n
+    }
+
     /// The family and bounds of each per-point row.
     pub(super) fn point_row_bounds(&self) -> Vec<(Family, f64, f64)> {
         let mut b = Vec::with_capacity(self.rows_per_point);
@@ -245,7 +326,7 @@ impl LiftProblem {
             MIN_VERTICAL_GRF_N / self.body_weight_n(),
             f64::INFINITY,
         ));
-        for _ in 0..7 {
+        for _ in 0..COLLISION_ROWS {
             b.push((Family::Collision, 0.0, f64::INFINITY));
         }
         for _ in 0..FLOOR_ROWS {
@@ -259,7 +340,7 @@ impl LiftProblem {
         }
         if self.formulation == Parameterisation::Paper {
             let t = self.contact_tolerance_m;
-            for _ in 0..5 {
+            for _ in 0..FOOT_CONTACT_ROWS {
                 b.push((Family::FootContact, -t, t));
             }
         }

@@ -379,6 +379,40 @@ pub(super) fn build(subject: &SubjectSpec) -> Result<Model> {
         circle("shank_proximal", SegmentId::Shank, 0.35 * shank_len, 0.028),
         circle("shank_distal", SegmentId::Shank, 0.70 * shank_len, 0.022),
     ];
+    // Foot collision circles (ours, for the box; docs/MODEL.md), each resting on the sole of
+    // the flat foot: the ankle (radius half the ankle height, centred under the joint), the
+    // instep half-way to the MTP joint (radius a quarter of the ankle height) and the toes
+    // (half-way along the fore foot, radius an eighth of the ankle height).
+    let foot_circle = |name, segment, (along_m, perp_m): (f64, f64), radius_m| CollisionCircle {
+        centre: Landmark {
+            name,
+            segment,
+            along_m,
+            perp_m,
+        },
+        radius_m,
+    };
+    let foot_circles = [
+        foot_circle(
+            "ankle",
+            SegmentId::HindFoot,
+            to_local([0.0, -0.5 * ankle_h]),
+            0.5 * ankle_h,
+        ),
+        foot_circle(
+            "instep",
+            SegmentId::HindFoot,
+            to_local([0.5 * ankle_to_mtp, -0.75 * ankle_h]),
+            0.25 * ankle_h,
+        ),
+        // The flat fore foot runs forward along the sole; its positive normal points down.
+        foot_circle(
+            "toes",
+            SegmentId::ForeFoot,
+            (0.5 * mtp_to_toe, -0.125 * ankle_h),
+            0.125 * ankle_h,
+        ),
+    ];
 
     Ok(Model {
         subject: *subject,
@@ -401,5 +435,6 @@ pub(super) fn build(subject: &SubjectSpec) -> Result<Model> {
             perp_m: heel.1,
         },
         collision_circles,
+        foot_circles,
     })
 }

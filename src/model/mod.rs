@@ -351,6 +351,9 @@ pub struct Model {
     pub heel: Landmark,
     /// Collision circles: 2 on the spine, 5 on the leg (SPEC §5).
     pub collision_circles: [CollisionCircle; 7],
+    /// Collision circles of the feet (ours, not the paper's): ankle, instep and toes, each
+    /// resting on the flat sole. The box (not the hands' circle) must stay clear of them.
+    pub foot_circles: [CollisionCircle; 3],
 }
 
 impl Model {
