@@ -77,7 +77,9 @@ fn the_issue_example_comes_out_near_minus_1_15_not_minus_0_42() {
     let (r, _) = certified(&t);
     let z = r.z.unwrap();
     assert_eq!(r.status, SearchStatus::Found);
-    assert!(z <= -1.10, "certified z* = {z} (direct alone: -0.419)");
+    // −1.150 before the box got its height and the rows keeping it clear of the legs and
+    // feet (#12 item 3); those raise it to −1.096: still far below direct's −0.419.
+    assert!(z <= -1.05, "certified z* = {z} (direct alone: -0.419)");
     let p = r.prediction.as_ref().unwrap();
     assert!(p.is_feasible());
     let b = r.bracket.unwrap();

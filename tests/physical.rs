@@ -16,6 +16,8 @@ use dynlift::solver::check_derivatives;
 use num_dual::Dual64;
 use std::path::Path;
 
+mod common;
+
 fn study_task(i: usize) -> Task {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("data/studies/xiang2019")
@@ -267,4 +269,56 @@ fn a_violation_between_the_grid_points_makes_a_point_infeasible_and_is_printed()
             "{d:?} not printed"
         );
     }
+}
+
+#[test]
+fn a_box_height_out_of_range_is_refused_naming_file_field_and_range() {
+    let dir = std::env::temp_dir().join(format!("dynlift-physical-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(common::example()).unwrap();
+    for bad in ["height_m = 1.5", "height_m = -0.1"] {
+        let file = dir.join("tall_box.toml");
+        let edited = text.replacen("[box]\n", &format!("[box]\n{bad}\n"), 1);
+        assert_ne!(edited, text, "the example has a [box] table");
+        std::fs::write(&file, edited).unwrap();
+        let path = file.display().to_string();
+        let (code, _, err) = common::dynlift(&["predict", &path, "--z", "0"]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("tall_box.toml"), "{err}");
+        assert!(err.contains("box.height_m"), "{err}");
+        assert!(err.contains("0–1"), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn posture_tracking_that_decides_the_motion_is_said_naming_the_joints() {
+    // The example task (subject 5, with tracked predicted postures) just above its z*: the
+    // tracked postures bind there.
+    let task = Task::from_file(&Path::new(&common::example())).unwrap();
+    let options = PredictOptions::from_task(&task).unwrap();
+    let p = predict(&task, 0.76, &options, None).unwrap();
+    assert!(p.is_feasible(), "{:?}", p.status);
+    assert!(!p.tracking_active.is_empty());
+    let lines = p.explanations();
+    let line = lines
+        .iter()
+        .find(|l| l.starts_with("posture tracking is active"))
+        .unwrap_or_else(|| panic!("not said: {lines:?}"));
+    for t in &p.tracking_active {
+        assert!(
+            line.contains(&format!("{} at {}", t.joint, t.posture)),
+            "{t:?} not named in {line}"
+        );
+    }
+    // Without tracked postures nothing of the kind is said.
+    let mut free = task.clone();
+    free.postures = Default::default();
+    let q = predict(&free, 0.76, &options, None).unwrap();
+    assert!(q.tracking_active.is_empty());
+    assert!(!q
+        .explanations()
+        .iter()
+        .any(|l| l.contains("posture tracking")));
 }

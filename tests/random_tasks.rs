@@ -160,6 +160,16 @@ fn compare(task: &Task, with_bisect: bool) -> Agreement {
             "{}: the box bottom goes {bottom:.4} m below the floor",
             task.name
         );
+        // The box clear of the legs and feet, the landmarks above the ground, and every other
+        // row, between the grid points too (the dense check of the verdict, refined).
+        assert!(p.dense_rows.is_empty(), "{}: {:?}", task.name, p.dense_rows);
+        for (family, v) in &p.dense_violations {
+            assert!(
+                *v <= FLOOR_DENSE_TOLERANCE_M,
+                "{}: {family:?} violated by {v} between the grid points",
+                task.name
+            );
+        }
     }
     let d = search(task, Method::Direct);
     let b = with_bisect.then(|| search(task, Method::Bisect));
