@@ -1293,6 +1293,7 @@ fn static_trial_on_the_command_line() {
         task.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{out}\n{err}");
+    assert!(out.contains("from the static trial"), "{out}");
     let text = std::fs::read_to_string(&task).unwrap();
     assert!(text.contains("static trial"), "{text}");
     for (key, v) in [
@@ -1322,6 +1323,18 @@ fn static_trial_on_the_command_line() {
     assert_eq!(code, 0, "{out}\n{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["stature_source"], "estimated from the static trial");
+    assert!(
+        v["static_trial"]
+            .as_str()
+            .unwrap()
+            .ends_with("cli-standing.trc"),
+        "{}",
+        v["static_trial"]
+    );
+    // The stature whose hip height matches the standing leg (the subject's lengths are not
+    // the stature-based ones, so it is not 1.78 m).
+    let stature = v["stature_m"].as_f64().unwrap();
+    assert!((1.2..=2.3).contains(&stature), "{stature}");
     // A static trial that moves: exit 2 naming it.
     let (code, _, err) = run(&[
         "analyze",

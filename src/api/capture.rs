@@ -238,8 +238,12 @@ pub struct FromMarkersReport {
     pub file_units: &'static str,
     /// Stature used, m.
     pub stature_m: f64,
-    /// Where it came from ("given" or "estimated from the markers").
+    /// Where it came from ("given", "estimated from the markers" or "estimated from the
+    /// static trial").
     pub stature_source: String,
+    /// The static (standing) trial whose segment lengths and standing offsets were used
+    /// (`--static`), if any.
+    pub static_trial: Option<String>,
     /// Landmark → marker name used.
     pub markers_used: BTreeMap<String, String>,
     /// Unit vector pointing up, in the lab's axes.
@@ -316,6 +320,9 @@ pub struct AnalyzeReport {
     pub stature_m: f64,
     /// Where it came from.
     pub stature_source: String,
+    /// The static (standing) trial whose segment lengths built the model and whose standing
+    /// offsets were subtracted (`--static`), if any.
+    pub static_trial: Option<String>,
     /// Body mass, kg.
     pub mass_kg: f64,
     /// Box weight, N.

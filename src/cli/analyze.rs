@@ -383,6 +383,7 @@ pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
         frames: trial.times_s.len(),
         stature_m: model.subject.stature_m,
         stature_source: stature_note.to_string(),
+        static_trial: trial.standing.clone(),
         mass_kg: model.subject.mass_kg,
         box_weight_n: a.box_weight,
         strength_database: db.name.clone(),
@@ -413,6 +414,18 @@ pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
         model.subject.mass_kg,
         a.box_weight
     )?;
+    if let Some(st) = &trial.standing {
+        writeln!(
+            o,
+            "segment lengths from the static trial {st} (spine {:.3}, upper arm {:.3}, forearm \
+             {:.3}, thigh {:.3}, shank {:.3} m)",
+            model.segment(dynlift::model::SegmentId::Spine).length_m,
+            model.segment(dynlift::model::SegmentId::UpperArm).length_m,
+            model.segment(dynlift::model::SegmentId::Forearm).length_m,
+            model.segment(dynlift::model::SegmentId::Thigh).length_m,
+            model.segment(dynlift::model::SegmentId::Shank).length_m,
+        )?;
+    }
     writeln!(
         o,
         "{} lift(s) found from the {}",

@@ -366,6 +366,7 @@ fn run_from_markers(a: FromMarkersArgs) -> anyhow::Result<()> {
             file_units: trial.file_units.symbol(),
             stature_m: model.subject.stature_m,
             stature_source: stature_note.to_string(),
+            static_trial: trial.standing.clone(),
             markers_used: trial
                 .markers_used
                 .iter()
@@ -415,6 +416,13 @@ fn run_from_markers(a: FromMarkersArgs) -> anyhow::Result<()> {
             .collect::<Vec<_>>()
             .join(", ")
     )?;
+    if let Some(st) = &trial.standing {
+        writeln!(
+            o,
+            "Segment lengths and the sole's (and pelvis's) standing offsets from the static \
+             trial {st}"
+        )?;
+    }
     if !trial.lifts.is_empty() {
         writeln!(
             o,
