@@ -242,7 +242,8 @@ pub struct FromMarkersReport {
     /// static trial").
     pub stature_source: String,
     /// The static (standing) trial whose segment lengths and standing offsets were used
-    /// (`--static`), if any.
+    /// (`--static`), if any (absent from the JSON when none).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub static_trial: Option<String>,
     /// Landmark → marker name used.
     pub markers_used: BTreeMap<String, String>,
@@ -321,7 +322,9 @@ pub struct AnalyzeReport {
     /// Where it came from.
     pub stature_source: String,
     /// The static (standing) trial whose segment lengths built the model and whose standing
-    /// offsets were subtracted (`--static`), if any.
+    /// offsets were subtracted (`--static`), if any (absent from the JSON when none, as in
+    /// `dynlift serve`'s answer, which takes no static trial).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub static_trial: Option<String>,
     /// Body mass, kg.
     pub mass_kg: f64,
