@@ -7,6 +7,8 @@
 
 use std::path::{Path, PathBuf};
 
+include!("src/percentile/fnv1a.rs");
+
 /// Every file under `dir`, recursively, sorted by path.
 fn files_under(dir: &Path, out: &mut Vec<PathBuf>) {
     let Ok(entries) = std::fs::read_dir(dir) else {
@@ -28,16 +30,10 @@ fn source_hash() -> u64 {
     files_under(Path::new("src"), &mut files);
     files_under(Path::new("data"), &mut files);
     files.sort();
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |bytes: &[u8]| {
-        for b in bytes {
-            h ^= u64::from(*b);
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    };
+    let mut h = FNV1A_OFFSET;
     for f in &files {
-        eat(f.to_string_lossy().as_bytes());
-        eat(&std::fs::read(f).unwrap_or_default());
+        h = fnv1a_eat(h, f.to_string_lossy().as_bytes());
+        h = fnv1a_eat(h, &std::fs::read(f).unwrap_or_default());
     }
     h
 }

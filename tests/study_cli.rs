@@ -50,6 +50,15 @@ fn results_are_reused_until_forced() {
     };
     assert!(run(&[]).contains("(0 reused"));
     assert!(run(&[]).contains("(2 reused"));
+    // A result file cut short (as a power cut may leave it: the study writes without an
+    // fsync per file) makes its task recomputed, not reused; a file removed likewise.
+    let torques = out.join("s03/torques.png");
+    let full = std::fs::read(&torques).unwrap();
+    std::fs::write(&torques, &full[..full.len() / 2]).unwrap();
+    std::fs::remove_file(out.join("s14/motion.csv")).unwrap();
+    assert!(run(&[]).contains("(0 reused"));
+    assert_eq!(std::fs::read(&torques).unwrap().len(), full.len());
+    assert!(run(&[]).contains("(2 reused"));
     assert!(run(&["--force"]).contains("(0 reused"));
     for f in [
         "results.csv",

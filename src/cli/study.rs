@@ -11,7 +11,7 @@ use dynlift::files::OutputDir;
 use dynlift::lifting::Task;
 use dynlift::percentile::study::{
     read_study_tasks, remove_stale_temporaries, reuse_cached, run_study_until, worker_threads,
-    CachedRow, OutputLock, RowStatus, StudyRow, CACHE_FILE,
+    CachedFile, CachedRow, OutputLock, RowStatus, StudyRow, CACHE_FILE,
 };
 use dynlift::percentile::SearchSettings;
 use dynlift::report::figures::STICK_FRAMES;
@@ -106,6 +106,9 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         return Err(broken.swap_remove(0).error.into());
     }
     let out = OutputDir::create(&out_path)?;
+    // The study's files are recomputable and each cache entry lists its files' sizes, so they
+    // are written without an fsync each (about 270 files; the fsyncs were most of the wall time).
+    dynlift::files::atomic::set_fsync(false);
     let _lock = OutputLock::acquire(out.path())?;
     let task_dirs: Vec<PathBuf> = study
         .iter()
@@ -151,13 +154,15 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         let i = todo[j];
         let task = &tasks[i];
         let tdir = &task_dirs[i];
+        let mut files = Vec::new();
         if let Some(p) = result.and_then(|r| r.prediction.as_ref()) {
-            write_prediction(tdir, task, p, result)?;
+            files = write_prediction(tdir, task, p, result)?.0;
         }
         if row.status != RowStatus::Error {
             let cached = CachedRow {
                 key: study[i].key.clone(),
                 row: row.clone(),
+                files: CachedFile::list(tdir, &files)?,
             };
             write_json(&tdir.join(CACHE_FILE), &cached)?;
         }
@@ -331,24 +336,27 @@ fn table(rows: &[StudyRow]) -> String {
 }
 
 /// The study figures (z per subject; every subject's stick diagram), drawn from each task's
-/// written motion so that reused results are drawn too.
+/// written motion so that reused results are drawn too (the motions are read in parallel).
 fn write_study_figures(out: &Path, tasks: &[(&Task, &StudyRow, &Path)]) -> anyhow::Result<()> {
-    let mut fig_rows = Vec::new();
-    for (task, row, tdir) in tasks {
-        let motion = dynlift::files::motion_csv::read_motion_csv(&tdir.join("motion.csv")).ok();
-        let mut frames = Vec::new();
-        if let Some(m) = motion.filter(|m| m.time_s.len() >= 2) {
-            let model = dynlift::model::Model::new(&task.subject)?;
-            let q: Vec<_> = m.states.iter().map(|s| s.q).collect();
-            let body = dynlift::dynamics::body_series::body_series(&model, &q);
-            frames = stick_frames(&m.time_s, &body, task.box_.depth_m, STICK_FRAMES);
-        }
-        fig_rows.push(StudyFigureRow {
-            label: task.name.clone(),
-            z: row.z,
-            stick_frames: frames,
-        });
-    }
+    use rayon::prelude::*;
+    let fig_rows = tasks
+        .par_iter()
+        .map(|(task, row, tdir)| -> anyhow::Result<StudyFigureRow> {
+            let motion = dynlift::files::motion_csv::read_motion_csv(&tdir.join("motion.csv")).ok();
+            let mut frames = Vec::new();
+            if let Some(m) = motion.filter(|m| m.time_s.len() >= 2) {
+                let model = dynlift::model::Model::new(&task.subject)?;
+                let q: Vec<_> = m.states.iter().map(|s| s.q).collect();
+                let body = dynlift::dynamics::body_series::body_series(&model, &q);
+                frames = stick_frames(&m.time_s, &body, task.box_.depth_m, STICK_FRAMES);
+            }
+            Ok(StudyFigureRow {
+                label: task.name.clone(),
+                z: row.z,
+                stick_frames: frames,
+            })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
     write_study_figure(out, &fig_rows)?;
     Ok(())
 }

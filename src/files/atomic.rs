@@ -10,7 +10,21 @@
 use crate::error::{Error, Result};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+/// Whether [`write_atomic`] flushes each file to the disk before its rename ([`set_fsync`]).
+static FSYNC_EACH_FILE: AtomicBool = AtomicBool::new(true);
+
+/// Whether [`write_atomic`] flushes each file (and its directory) to the disk before and after
+/// the rename; on by default. Off, a file is still written to a temporary and renamed into
+/// place, so a reader, a killed run or a full disk never sees half of it; only a power cut may
+/// lose what was written. `dynlift study` turns it off: its files can be recomputed, and a
+/// task's cache entry records its files' sizes, so a task whose files a power cut truncated is
+/// recomputed rather than reused ([`crate::percentile::study::reuse_cached`]). An fsync costs
+/// 5–10 ms on this machine's disk, and a study writes about 270 files.
+pub fn set_fsync(on: bool) {
+    FSYNC_EACH_FILE.store(on, Ordering::Relaxed);
+}
 
 /// Counter that keeps the temporaries of concurrent writers in one process apart.
 static TEMPORARY_COUNTER: AtomicU64 = AtomicU64::new(0);
@@ -30,8 +44,8 @@ fn injected_failure(path: &Path) -> Option<std::io::Error> {
         .then(|| std::io::Error::from_raw_os_error(28))
 }
 
-/// Write `contents` to `path` atomically: a temporary file in the same directory, fsync,
-/// rename. The parent directory is created if missing. On error the temporary is removed and
+/// Write `contents` to `path` atomically: a temporary file in the same directory, fsync
+/// (unless [`set_fsync`] turned it off), rename. The parent directory is created if missing. On error the temporary is removed and
 /// the error names `path` (never the temporary).
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
@@ -54,6 +68,7 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
         std::process::id(),
         TEMPORARY_COUNTER.fetch_add(1, Ordering::Relaxed)
     ));
+    let sync = FSYNC_EACH_FILE.load(Ordering::Relaxed);
     let written = (|| -> std::io::Result<()> {
         let mut f = std::fs::OpenOptions::new()
             .write(true)
@@ -64,7 +79,9 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
             return Err(e);
         }
         f.write_all(contents)?;
-        f.sync_all()?;
+        if sync {
+            f.sync_all()?;
+        }
         drop(f);
         std::fs::rename(&tmp, path)
     })();
@@ -73,7 +90,7 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
         return Err(Error::io(path, e));
     }
     // Make the rename itself durable (best effort: not every file system allows it).
-    if let Some(d) = dir {
+    if let Some(d) = dir.filter(|_| sync) {
         if let Ok(f) = std::fs::File::open(d) {
             let _ = f.sync_all();
         }

@@ -342,18 +342,14 @@ pub fn read_study_tasks(
     Ok((tasks, broken))
 }
 
-/// FNV-1a, 64 bit: the cache key of a task's inputs (no cryptographic need).
+include!("fnv1a.rs");
+
+/// FNV-1a, 64 bit, of `parts`, each followed by a 0xff byte (so the parts' bounds count): the
+/// cache key of a task's inputs.
 fn fnv1a(parts: &[&[u8]]) -> u64 {
-    let mut h: u64 = 0xcbf29ce484222325;
-    for p in parts {
-        for b in *p {
-            h ^= u64::from(*b);
-            h = h.wrapping_mul(0x100000001b3);
-        }
-        h ^= 0xff;
-        h = h.wrapping_mul(0x100000001b3);
-    }
-    h
+    parts
+        .iter()
+        .fold(FNV1A_OFFSET, |h, p| fnv1a_eat(fnv1a_eat(h, p), &[0xff]))
 }
 
 /// The cache key of a task: its file's bytes, dynlift's version and source hash (build.rs), the
@@ -372,21 +368,60 @@ pub fn cache_key(task_file: &[u8], method: Method, database: &str) -> String {
 /// The name of a task's cache entry in its result directory.
 pub const CACHE_FILE: &str = "result.json";
 
-/// A task's cache entry: the key of the inputs and the row they gave.
+/// A task's cache entry: the key of the inputs, the row they gave, and the files written
+/// beside it.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct CachedRow {
     /// [`cache_key`] of the inputs.
     pub key: String,
     /// The row.
     pub row: StudyRow,
+    /// The task's result files (names in its directory) and their sizes, bytes: the entry is
+    /// reused only while every one is there at its size (a study writes without an fsync per
+    /// file, so a power cut may truncate one: [`crate::files::atomic::set_fsync`]).
+    #[serde(default)]
+    pub files: Vec<CachedFile>,
 }
 
-/// The row cached in `task_dir` for inputs of key `key`, if there is one: its derived fields
-/// are recomputed, so it equals a fresh run's row to the bit.
+/// One result file of a cached task.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct CachedFile {
+    /// File name in the task's directory.
+    pub name: String,
+    /// Size, bytes.
+    pub bytes: u64,
+}
+
+impl CachedFile {
+    /// The entries of `files` (paths in `task_dir`) as they are on the disk now.
+    pub fn list(task_dir: &Path, files: &[PathBuf]) -> Result<Vec<CachedFile>> {
+        files
+            .iter()
+            .map(|f| {
+                let bytes = std::fs::metadata(f).map_err(|e| Error::read(f, e))?.len();
+                let name = f.strip_prefix(task_dir).unwrap_or(f);
+                Ok(CachedFile {
+                    name: name.to_string_lossy().into_owned(),
+                    bytes,
+                })
+            })
+            .collect()
+    }
+
+    /// Whether this file is in `task_dir` at its recorded size.
+    fn present(&self, task_dir: &Path) -> bool {
+        std::fs::metadata(task_dir.join(&self.name)).is_ok_and(|m| m.len() == self.bytes)
+    }
+}
+
+/// The row cached in `task_dir` for inputs of key `key`, if there is one and every file it
+/// lists is there at its size: its derived fields are recomputed, so it equals a fresh run's
+/// row to the bit.
 pub fn reuse_cached(task_dir: &Path, key: &str) -> Option<StudyRow> {
     let text = std::fs::read_to_string(task_dir.join(CACHE_FILE)).ok()?;
     let cached: CachedRow = serde_json::from_str(&text).ok()?;
-    (cached.key == key && cached.row.status != RowStatus::Error).then(|| {
+    let complete = cached.files.iter().all(|f| f.present(task_dir));
+    (complete && cached.key == key && cached.row.status != RowStatus::Error).then(|| {
         let mut row = cached.row;
         row.recompute_derived();
         row
@@ -501,6 +536,15 @@ mod tests {
         assert_eq!(lock_owner_alive(&format!("{me} {t}")), Some(me));
         assert_eq!(lock_owner_alive(&format!("{me} {}", t + 1)), None);
         assert_eq!(lock_owner_alive("4000000000 1"), None);
+    }
+
+    #[test]
+    fn fnv1a_matches_the_published_test_vectors() {
+        // FNV-1a 64 of "" and "a" (the reference implementation's test suite).
+        assert_eq!(fnv1a_eat(FNV1A_OFFSET, b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a_eat(FNV1A_OFFSET, b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fnv1a(&[b"a"]), fnv1a_eat(FNV1A_OFFSET, b"a\xff"));
+        assert_ne!(fnv1a(&[b"ab", b""]), fnv1a(&[b"a", b"b"]));
     }
 
     #[test]

@@ -37,64 +37,75 @@ pub(crate) enum FigureSink<'a> {
 
 impl FigureSink<'_> {
     /// Draw `fig` under `stem` into this sink.
-    pub(crate) fn emit(&mut self, stem: &str, fig: &impl Figure) -> Result<()> {
+    pub(crate) fn emit(&mut self, stem: &str, fig: &(impl Figure + Sync)) -> Result<()> {
         match self {
             FigureSink::Files(dir, written) => written.extend(write_svg_png(dir, stem, fig)?),
             FigureSink::Svg(figures) => {
                 font::ensure_font()?;
-                figures.push((stem.to_string(), render_svg(stem, fig)?));
+                figures.push((stem.to_string(), render_svg(&format!("{stem}.svg"), fig)?));
             }
         }
         Ok(())
     }
 }
 
-/// The SVG text of `fig` (`stem` names it in errors).
-pub(crate) fn render_svg(stem: &str, fig: &impl Figure) -> Result<String> {
+/// The SVG text of `fig` (`name` names it in errors).
+pub(crate) fn render_svg(name: &str, fig: &impl Figure) -> Result<String> {
     let (w, h) = fig.size();
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        let failed = |m: String| Error::Numerical(format!("{stem}.svg: drawing failed: {m}"));
+        let failed = |m: String| Error::Numerical(format!("{name}: drawing failed: {m}"));
         fig.draw(&root).map_err(failed)?;
         root.present().map_err(|m| failed(msg(m)))?;
     }
     Ok(svg)
 }
 
-/// Write `<stem>.svg` and `<stem>.png` of `fig` into `dir` (created if missing).
-pub(crate) fn write_svg_png(dir: &Path, stem: &str, fig: &impl Figure) -> Result<Vec<PathBuf>> {
+/// Write `<stem>.svg` and `<stem>.png` of `fig` into `dir` (created if missing). The two
+/// drawings are made in parallel (on the caller's rayon pool, so a study's worker threads share
+/// them), and the PNG is filtered with Paeth on every row rather than the adaptive choice of
+/// five: on these plots about a quarter less time for files 2–10 % larger (BENCHMARKS.md).
+pub(crate) fn write_svg_png(
+    dir: &Path,
+    stem: &str,
+    fig: &(impl Figure + Sync),
+) -> Result<Vec<PathBuf>> {
     font::ensure_font()?;
     crate::files::atomic::create_dir(dir)?;
-    let (w, h) = fig.size();
     let svg_path = dir.join(format!("{stem}.svg"));
     let png_path = dir.join(format!("{stem}.png"));
-    let failed =
-        |p: &Path, m: String| Error::Numerical(format!("{}: drawing failed: {m}", p.display()));
+    let (svg, png) = rayon::join(
+        || render_svg(&svg_path.display().to_string(), fig),
+        || render_png(&png_path, fig),
+    );
+    crate::files::write_atomic(&svg_path, svg?.as_bytes())?;
+    crate::files::write_atomic(&png_path, &png?)?;
+    Ok(vec![svg_path, png_path])
+}
 
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        fig.draw(&root).map_err(|m| failed(&svg_path, m))?;
-        root.present().map_err(|m| failed(&svg_path, msg(m)))?;
-    }
-    crate::files::write_atomic(&svg_path, svg.as_bytes())?;
-
+/// The PNG bytes of `fig` (`path` names it in errors).
+fn render_png(path: &Path, fig: &impl Figure) -> Result<Vec<u8>> {
+    let (w, h) = fig.size();
+    let failed = |m: String| Error::Numerical(format!("{}: drawing failed: {m}", path.display()));
     let mut rgb = vec![0u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        fig.draw(&root).map_err(|m| failed(&png_path, m))?;
-        root.present().map_err(|m| failed(&png_path, msg(m)))?;
+        fig.draw(&root).map_err(failed)?;
+        root.present().map_err(|m| failed(msg(m)))?;
     }
     let mut png = Vec::new();
     image::ImageEncoder::write_image(
-        image::codecs::png::PngEncoder::new(&mut png),
+        image::codecs::png::PngEncoder::new_with_quality(
+            &mut png,
+            image::codecs::png::CompressionType::Fast,
+            image::codecs::png::FilterType::Paeth,
+        ),
         &rgb,
         w,
         h,
         image::ColorType::Rgb8,
     )
-    .map_err(|e| failed(&png_path, e.to_string()))?;
-    crate::files::write_atomic(&png_path, &png)?;
-    Ok(vec![svg_path, png_path])
+    .map_err(|e| failed(e.to_string()))?;
+    Ok(png)
 }

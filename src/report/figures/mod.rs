@@ -225,13 +225,13 @@ pub fn write_study_figure(dir: &Path, rows: &[StudyFigureRow]) -> Result<Vec<Pat
     if rows.is_empty() {
         return Err(Error::input("study", "rows", "no subjects to draw"));
     }
-    let mut written = Vec::new();
-    written.extend(write_svg_png(dir, "study_z", &StudyZFigure { rows })?);
-    written.extend(write_svg_png(
-        dir,
-        "study_sticks",
-        &StudySticksFigure { rows },
-    )?);
+    // The two figures are drawn in parallel.
+    let (z, sticks) = rayon::join(
+        || write_svg_png(dir, "study_z", &StudyZFigure { rows }),
+        || write_svg_png(dir, "study_sticks", &StudySticksFigure { rows }),
+    );
+    let mut written = z?;
+    written.extend(sticks?);
     Ok(written)
 }
 
