@@ -819,3 +819,27 @@ fn a_fit_that_fails_on_absurd_torques_names_the_file() {
     );
     assert!(!d.join("k.toml").exists());
 }
+
+/// #16: `predict` below the lift's z* says so in words (text, JSON and the exit-3 message),
+/// not only the solver's status.
+#[test]
+fn predict_below_z_star_says_the_strength_is_too_low() {
+    let ex = example();
+    let (code, out, err) = common::dynlift(&["predict", &ex, "--z", "0.5"]);
+    assert_eq!(code, 3, "{out}\n{err}");
+    assert!(
+        out.starts_with("z = 0.5 is below this lift's required z* = "),
+        "{out}"
+    );
+    assert!(
+        err.contains("z = 0.5 is below this lift's required z* = "),
+        "{err}"
+    );
+    let (code, out, _) = common::dynlift(&["predict", &ex, "--z", "0.5", "--json"]);
+    assert_eq!(code, 3);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["required_z"]["asked_z"], 0.5);
+    let z_star = v["required_z"]["z_star"].as_f64().unwrap();
+    assert!(z_star > 0.5, "{z_star}");
+    assert_eq!(v["population"]["database"], "default-male");
+}

@@ -230,7 +230,8 @@ fn max_weight_predict_niosh_and_model_endpoints_answer_what_the_library_answers(
         task: capped(task.clone()),
         z: 1.0,
     })
-    .unwrap();
+    .unwrap()
+    .prediction;
     let niosh = api::niosh(&api::NioshRequest {
         task: task.clone(),
         frequency_lifts_per_min: Some(2.0),
@@ -268,6 +269,8 @@ fn max_weight_predict_niosh_and_model_endpoints_answer_what_the_library_answers(
         assert_eq!(v["status"], serde_json::to_value(pred.status).unwrap());
         assert_eq!(v["objective"].as_f64(), Some(pred.objective));
         assert_eq!(v["x"], serde_json::to_value(&pred.x).unwrap());
+        // As `dynlift predict --json`: the population it is against.
+        assert_eq!(v["population"]["database"], "default-male");
 
         let a = post(
             &app,

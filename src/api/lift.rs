@@ -5,11 +5,12 @@ use crate::error::{check_range, Error, Result};
 use crate::lifting::task::{check_z, MAX_BOX_WEIGHT_N};
 use crate::lifting::{PredictOptions, Prediction, Task};
 use crate::percentile::study::{run_study, StudyRow};
+use crate::percentile::RequiredZ;
 use crate::percentile::{
     capable, find_percentile, CapableResult, MaxWeightResult, Method, PercentileResult,
     SearchSettings, Workforce,
 };
-use crate::strength::Population;
+use crate::strength::{Population, PopulationUsed};
 use serde::{Deserialize, Serialize};
 
 /// The motion of a task at a given strength.
@@ -21,12 +22,80 @@ pub struct PredictRequest {
     pub z: f64,
 }
 
-/// The effort-optimal motion of a task at strength z (`is_feasible()` says whether dynlift's
-/// own check passed).
-pub fn predict(request: &PredictRequest) -> Result<Prediction> {
+/// An answer with the strength population it was computed against: the `--json` of
+/// `percentile` and `max-weight` (and `/api/percentile`, `/api/max-weight`), the answer's fields
+/// with one more, `population`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct WithPopulation<T> {
+    /// The answer.
+    #[serde(flatten)]
+    pub answer: T,
+    /// The population its strength is against.
+    pub population: PopulationUsed,
+}
+
+impl<T> WithPopulation<T> {
+    /// `answer` for `task` (its strength database names the population).
+    pub fn new(answer: T, task: &Task) -> WithPopulation<T> {
+        WithPopulation {
+            answer,
+            population: task.population_used(),
+        }
+    }
+}
+
+/// The motion of a task at strength z (`dynlift predict --json`, `/api/predict`): the
+/// prediction's fields, the population, and, when no feasible motion was found, how the asked
+/// z stands against the lift's required z*.
+#[derive(Clone, Debug, Serialize)]
+pub struct PredictResponse {
+    /// The prediction (`is_feasible()` says whether dynlift's own check passed).
+    #[serde(flatten)]
+    pub prediction: Prediction,
+    /// The population its strength is against.
+    pub population: PopulationUsed,
+    /// Only when the prediction is not feasible and the certified search found a z*: the asked
+    /// z against it (below z*: not strong enough; at or above: this solve missed a motion
+    /// that exists).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub required_z: Option<RequiredZ>,
+}
+
+impl PredictResponse {
+    /// The one-line answer when no feasible motion was found: "z = 0.5 is below this lift's
+    /// required z* = 0.695 …" when the search knows z*, else that the solve did not reach a
+    /// feasible point. `None` when the prediction is feasible.
+    pub fn infeasible_statement(&self) -> Option<String> {
+        let p = &self.prediction;
+        if p.is_feasible() {
+            return None;
+        }
+        Some(match &self.required_z {
+            Some(r) => r.statement(),
+            None => format!(
+                "the motion at z = {:.3} did not reach a feasible point",
+                p.z
+            ),
+        })
+    }
+}
+
+/// The effort-optimal motion of a task at strength z; when it is not feasible, the certified
+/// search says whether the asked z is below the lift's z* (one more search, only then).
+pub fn predict(request: &PredictRequest) -> Result<PredictResponse> {
     let z = check_z("request", "z", request.z)?;
     let options = PredictOptions::from_task(&request.task)?;
-    crate::lifting::predict(&request.task, z, &options, None)
+    let prediction = crate::lifting::predict(&request.task, z, &options, None)?;
+    let required_z = if prediction.is_feasible() {
+        None
+    } else {
+        crate::percentile::required_z(&request.task, z, &options)?
+    };
+    Ok(PredictResponse {
+        prediction,
+        population: request.task.population_used(),
+        required_z,
+    })
 }
 
 /// The strength percentile a task needs.

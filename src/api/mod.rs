@@ -7,16 +7,17 @@
 //! |---|---|---|---|
 //! | the subject's model | [`ModelRequest`] | [`model`] | [`crate::files::model_json::ModelReport`] |
 //! | inverse dynamics of a measured motion | [`InverseDynamicsRequest`] | [`inverse_dynamics`] | [`InverseDynamicsResponse`] |
-//! | the motion at a given strength | [`PredictRequest`] | [`predict`] | [`crate::lifting::Prediction`] |
-//! | the strength percentile a lift needs | [`PercentileRequest`] | [`percentile`] | [`crate::percentile::PercentileResult`] |
+//! | the motion at a given strength | [`PredictRequest`] | [`predict`] | [`PredictResponse`] |
+//! | the strength percentile a lift needs | [`PercentileRequest`] | [`percentile`] | [`crate::percentile::PercentileResult`] (printed as [`WithPopulation`]) |
 //! | the share of the population that can | [`CapableRequest`] | [`capable`] | [`CapableResult`](crate::percentile::CapableResult) |
-//! | the heaviest box at a given strength | [`MaxWeightRequest`] | [`max_weight`] | [`crate::percentile::MaxWeightResult`] |
+//! | the heaviest box at a given strength | [`MaxWeightRequest`] | [`max_weight`] | [`crate::percentile::MaxWeightResult`] (printed as [`WithPopulation`]) |
 //! | a study of many tasks | [`StudyRequest`] | [`study`] | [`StudyResponse`] |
 //! | the revised NIOSH equation of a task | [`NioshRequest`] | [`niosh`] | [`NioshResponse`] |
 //! | a posture from hand positions | [`PostureRequest`] | [`posture`] | [`crate::posture::predict::PosturePrediction`] |
 //! | a strength database's surfaces | [`StrengthShowRequest`] | [`strength_show`] | [`StrengthShowResponse`] |
 //! | z ↔ percentile | a number | [`strength_percentile`], [`strength_z`] | [`ZPercentile`] |
 //! | a surface fitted to dynamometer rows | [`StrengthFitRequest`] | [`strength_fit`] | [`StrengthFitResponse`] |
+//! | the HTML report of a task | [`ReportRequest`] | [`task_report`] | the HTML text |
 //! | files written (report, export, plots) | — | — | [`FilesWritten`] |
 
 pub mod capture;
@@ -24,11 +25,13 @@ mod lift;
 mod model;
 mod niosh;
 mod posture;
+mod report;
 mod strength;
 
 pub use lift::{
     capable, max_weight, percentile, predict, study, CapableRequest, MaxWeightRequest,
-    PercentileRequest, PredictRequest, StudyRequest, StudyResponse,
+    PercentileRequest, PredictRequest, PredictResponse, StudyRequest, StudyResponse,
+    WithPopulation,
 };
 pub use model::{
     inverse_dynamics, model, InverseDynamicsRequest, InverseDynamicsResponse, ModelRequest,
@@ -36,6 +39,10 @@ pub use model::{
 };
 pub use niosh::{niosh, NioshRequest, NioshResponse};
 pub use posture::{posture, PostureRequest};
+pub use report::{
+    prediction_report, prediction_series, report_html, report_search, result_dir_body,
+    result_dir_in_memory, study_report_html, task_report, ReportRequest,
+};
 pub use strength::{
     body_for, joint_named, load_database, strength_fit, strength_percentile, strength_show,
     strength_z, AtPoint, IsometricPeak, LimitsAt, StrengthFitRequest, StrengthFitResponse,

@@ -2,16 +2,13 @@
 //! printing a prediction, writing its result files.
 
 use anyhow::Context;
-use dynlift::dynamics::body_series::{body_series, BodySeries};
-use dynlift::files::result_dir::{ResultDir, Summary, SUMMARY_FILE};
+use dynlift::dynamics::body_series::body_series;
+use dynlift::files::result_dir::{Summary, SUMMARY_FILE};
 use dynlift::files::results::{write_json, write_series};
-use dynlift::lifting::formulation::problem_for_task;
-use dynlift::lifting::predict::{time_series, TimeSeries};
+use dynlift::lifting::predict::TimeSeries;
 use dynlift::lifting::task::{check_z, z_of_percentile};
-use dynlift::lifting::{Goal, Parameterisation, Prediction, Task};
-use dynlift::model::Model;
+use dynlift::lifting::{Parameterisation, Prediction, Task};
 use dynlift::report::write_prediction_figures;
-use dynlift::strength::StrengthDb;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -116,11 +113,6 @@ pub fn load_task(path: &Path, o: &OptimisationOverrides) -> anyhow::Result<Task>
     Ok(task)
 }
 
-/// The static counterpart of the task's strength database, for comparison plots.
-pub fn static_db() -> Option<StrengthDb> {
-    StrengthDb::builtin("static-male").ok()
-}
-
 /// One-paragraph human summary of a prediction.
 pub fn describe_prediction(p: &Prediction) -> String {
     let mut s = String::new();
@@ -194,26 +186,6 @@ pub fn describe_prediction(p: &Prediction) -> String {
     s
 }
 
-/// The sampled series of a prediction (4 samples per grid interval) and its model.
-pub fn prediction_series(task: &Task, p: &Prediction) -> anyhow::Result<(Model, TimeSeries)> {
-    let problem = problem_for_task(task, Goal::Effort { z: p.z })?;
-    let n = (problem.n_points() - 1) * 4 + 1;
-    let series = time_series(&problem, &p.x, n, static_db().as_ref())?;
-    Ok((problem.model.clone(), series))
-}
-
-/// The body drawn at each motion sample of a result directory (for its report).
-pub fn result_dir_body(r: &ResultDir) -> anyhow::Result<BodySeries> {
-    let model = Model::new(&r.task.subject)?;
-    let q: Vec<_> = r.motion.states.iter().map(|s| s.q).collect();
-    Ok(body_series(&model, &q))
-}
-
-/// The title of a prediction's figures ([`dynlift::report::figures::figure_title`]).
-pub fn figure_title(task: &Task, p: &Prediction, z_star: Option<f64>) -> String {
-    dynlift::report::figures::figure_title(&task.name, p.z, z_star)
-}
-
 /// Write a prediction's files (CSV series, summary JSON, figures) into `dir`; returns the
 /// files and the sampled series (for study figures).
 pub fn write_prediction(
@@ -222,7 +194,7 @@ pub fn write_prediction(
     p: &Prediction,
     extra: Option<&impl serde::Serialize>,
 ) -> anyhow::Result<(Vec<PathBuf>, TimeSeries)> {
-    let (model, series) = prediction_series(task, p)?;
+    let (model, series) = dynlift::api::prediction_series(task, p)?;
     let body = body_series(&model, &series.q);
     let mut files = write_series(dir, &series)?;
     let summary = Summary::new(task, p, extra)?;
@@ -235,7 +207,11 @@ pub fn write_prediction(
         &body,
         &p.active_limits,
         task.box_.depth_m,
-        &figure_title(task, p, summary.extra.as_ref().and_then(|e| e.z)),
+        &dynlift::report::figures::figure_title(
+            &task.name,
+            p.z,
+            summary.extra.as_ref().and_then(|e| e.z),
+        ),
     )?);
     Ok((files, series))
 }

@@ -156,8 +156,7 @@ pub fn run(args: PercentileArgs) -> anyhow::Result<()> {
         ..api::PercentileRequest::new(task.clone())
     })?;
     // The result with the population it is against (JSON and the result directory).
-    let mut v = serde_json::to_value(&r)?;
-    v["population"] = serde_json::to_value(task.population_used())?;
+    let v = api::WithPopulation::new(&r, &task);
     if let (Some(dir), Some(p)) = (&args.out, &r.prediction) {
         write_prediction(dir, &task, p, Some(&v))?;
     }
@@ -236,9 +235,8 @@ pub fn run_max_weight(args: MaxWeightArgs) -> anyhow::Result<()> {
         max_n: args.max_n,
         tolerance_n: args.tolerance_n,
     })?;
-    let used = task.population_used();
-    let mut v = serde_json::to_value(&r)?;
-    v["population"] = serde_json::to_value(&used)?;
+    let v = api::WithPopulation::new(&r, &task);
+    let used = &v.population;
     if let (Some(dir), Some(p), Some(w)) = (&args.out, &r.prediction, r.max_weight_n) {
         let mut t = task.clone();
         t.box_.weight_n = w;

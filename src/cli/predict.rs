@@ -23,42 +23,35 @@ pub struct PredictArgs {
 pub fn run(args: PredictArgs) -> anyhow::Result<()> {
     let task = load_task(&args.task, &args.common.overrides)?;
     let z = args.strength.z()?;
-    let p = dynlift::api::predict(&dynlift::api::PredictRequest {
+    let r = dynlift::api::predict(&dynlift::api::PredictRequest {
         task: task.clone(),
         z,
     })?;
+    let p = &r.prediction;
     if let Some(dir) = &args.out {
-        write_prediction(dir, &task, &p, None::<&()>)?;
+        write_prediction(dir, &task, p, None::<&()>)?;
     }
+    let infeasible = r.infeasible_statement();
     if args.common.json {
-        // The prediction with the population its strength is against, as percentile's JSON.
-        let mut v = serde_json::to_value(&p)?;
-        v["population"] = serde_json::to_value(task.population_used())?;
-        outln!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&r)?);
     } else {
-        if !p.is_feasible() {
+        if let Some(line) = &infeasible {
             // Say plainly when the asked z is simply below what this lift needs.
-            let options = dynlift::lifting::PredictOptions::from_task(&task)?;
-            if let Some(b) = dynlift::percentile::required_z(&task, z, &options)? {
-                outln!("{}", b.statement());
-            }
+            outln!("{line}");
         }
-        outln!("strength against: {}", task.population_used().label);
+        outln!("strength against: {}", r.population.label);
         for line in p.explanations() {
             outln!("{line}");
         }
-        out!("{}", describe_prediction(&p));
+        out!("{}", describe_prediction(p));
         if let Some(dir) = &args.out {
             outln!("files written to {}", dir.display());
         }
     }
-    if !p.is_feasible() {
+    if let Some(line) = infeasible {
         // A solve that did not reach a feasible point is a result, not an error, but scripts
         // must be able to tell: exit code 3.
-        return Err(NoFeasibleAnswer(format!(
-            "the motion at z = {z:.3} did not reach a feasible point (exit code 3)"
-        ))
-        .into());
+        return Err(NoFeasibleAnswer(format!("{line} (exit code 3)")).into());
     }
     Ok(())
 }

@@ -3,18 +3,11 @@
 //! a result directory is read back without solving; a study's output directory (it has
 //! `results.json`) gives the study report.
 
-use super::common::{
-    figure_title, load_task, prediction_series, result_dir_body, write_prediction,
-    OptimisationOverrides,
-};
-use dynlift::dynamics::body_series::body_series;
-use dynlift::files::result_dir::{
-    is_study_dir, read_result_dir, read_study_dir, ResultDir, Summary,
-};
+use super::common::{load_task, write_prediction, OptimisationOverrides};
+use dynlift::api;
+use dynlift::files::result_dir::{is_study_dir, read_result_dir, read_study_dir};
 use dynlift::files::results::write_atomic;
-use dynlift::percentile::{find_percentile, Method, SearchSettings};
-use dynlift::report::figures::prediction_figures_svg;
-use dynlift::report::html::{prediction_html, study_html, PredictionReport, StudyReport};
+use dynlift::report::html::prediction_html;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `dynlift report`.
@@ -44,7 +37,7 @@ pub fn run(args: ReportArgs) -> anyhow::Result<()> {
         let out = input.join("report.html");
         if is_study_dir(input) {
             let s = read_study_dir(input)?;
-            (study_html(&StudyReport::from_study_dir(&s))?, out)
+            (api::study_report_html(&s)?, out)
         } else {
             (dir_report(input)?, out)
         }
@@ -66,18 +59,12 @@ pub fn run(args: ReportArgs) -> anyhow::Result<()> {
 
 fn dir_report(dir: &Path) -> anyhow::Result<String> {
     let r = read_result_dir(dir)?;
-    let body = result_dir_body(&r)?;
-    Ok(prediction_html(&PredictionReport::from_result_dir(
-        &r, &body,
-    )?)?)
+    Ok(prediction_html(&api::prediction_report(&r)?)?)
 }
 
 fn report_task(args: &ReportArgs) -> anyhow::Result<(String, PathBuf)> {
     let task = load_task(&args.input, &args.overrides)?;
-    // The same search as `dynlift percentile` (its default), so both show one z.
-    let mut settings = SearchSettings::for_task(&task, Method::default())?;
-    settings.per_joint = true;
-    let r = find_percentile(&task, &settings)?;
+    let r = api::report_search(&task)?;
     let Some(p) = &r.prediction else {
         anyhow::bail!(
             "{}: the percentile search gave no motion to report ({})",
@@ -92,31 +79,8 @@ fn report_task(args: &ReportArgs) -> anyhow::Result<(String, PathBuf)> {
             read_result_dir(dir)?
         }
         // Otherwise the same directory in memory: nothing is written but the report.
-        None => {
-            let (model, series) = prediction_series(&task, p)?;
-            let figures = prediction_figures_svg(
-                &series,
-                &body_series(&model, &series.q),
-                &p.active_limits,
-                task.box_.depth_m,
-                &figure_title(&task, p, r.z),
-            )?;
-            ResultDir::in_memory(
-                &args.input,
-                Summary::new(&task, p, Some(&r))?,
-                &series,
-                figures,
-            )?
-        }
+        None => api::result_dir_in_memory(&args.input, &task, &r)?,
     };
-    let mut report = PredictionReport::from_result_dir(&result, &result_dir_body(&result)?)?;
-    // Percent capable of women and men of the subject's age group, as `dynlift capable`.
-    report.capable = Some(dynlift::api::capable(&dynlift::api::CapableRequest {
-        task: task.clone(),
-        all: false,
-        workforce: None,
-        per_joint: true,
-    })?);
-    let html = prediction_html(&report)?;
+    let html = api::report_html(&task, &result)?;
     Ok((html, PathBuf::from(format!("{}-report.html", task.name))))
 }

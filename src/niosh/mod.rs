@@ -122,6 +122,13 @@ pub struct NioshTask {
     pub coupling: Coupling,
 }
 
+impl NioshTask {
+    /// The vertical travel D = |V_destination − V_origin|, cm.
+    pub fn travel_cm(&self) -> f64 {
+        (self.destination.vertical_cm - self.origin.vertical_cm).abs()
+    }
+}
+
 /// Which end of the lift gives the lower RWL.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -333,7 +340,7 @@ pub fn niosh(input: &NioshInput) -> Result<NioshResult> {
 /// Evaluate the equation at the origin and at the destination of a lift (D = |V_dest − V_orig|
 /// for both) and report both; the governing analysis is the one with the lower RWL.
 pub fn niosh_origin_destination(task: &NioshTask) -> Result<NioshOriginDestination> {
-    let travel = (task.destination.vertical_cm - task.origin.vertical_cm).abs();
+    let travel = task.travel_cm();
     let at = |end: &HandLocation, name: &str| -> Result<NioshResult> {
         niosh(&NioshInput {
             load_kg: task.load_kg,

@@ -13,6 +13,7 @@
 use crate::lifting::Task;
 use crate::niosh::{niosh_origin_destination, HandLocation, NioshOriginDestination, NioshTask};
 use crate::Result;
+use serde::Serialize;
 
 /// The NIOSH inputs of `task` (H and V in cm from its hand positions, load in kg, work
 /// organisation from its `[niosh]` table).
@@ -36,6 +37,23 @@ pub fn niosh_task(task: &Task) -> NioshTask {
 /// The NIOSH lifting equation at the origin and the destination of `task`'s lift.
 pub fn niosh_for_task(task: &Task) -> Result<NioshOriginDestination> {
     niosh_origin_destination(&niosh_task(task))
+}
+
+/// A task's NIOSH inputs and the equation's answer at both ends: what a report shows beside
+/// the strength answer.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TaskNiosh {
+    /// The equation's inputs ([`niosh_task`]).
+    pub input: NioshTask,
+    /// The equation at the origin and the destination.
+    pub result: NioshOriginDestination,
+}
+
+/// [`TaskNiosh`] of `task`.
+pub fn task_niosh(task: &Task) -> Result<TaskNiosh> {
+    let input = niosh_task(task);
+    let result = niosh_origin_destination(&input)?;
+    Ok(TaskNiosh { input, result })
 }
 
 /// The NIOSH work-duration category of `hours` of continuous lifting: ≤ 1 h short, ≤ 2 h

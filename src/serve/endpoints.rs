@@ -96,13 +96,6 @@ fn to_value<T: Serialize>(v: &T) -> Result<Value> {
     serde_json::to_value(v).map_err(|e| Error::Numerical(format!("serialising the answer: {e}")))
 }
 
-/// The answer with the population it is against, as `dynlift percentile|max-weight --json`.
-fn with_population<T: Serialize>(v: &T, task: &Task) -> Result<Value> {
-    let mut v = to_value(v)?;
-    v["population"] = to_value(&task.population_used())?;
-    Ok(v)
-}
-
 impl Endpoint for api::PercentileRequest {
     const PATH: &'static str = "/api/percentile";
     const HEAVY: bool = true;
@@ -111,7 +104,10 @@ impl Endpoint for api::PercentileRequest {
         self.settings().map(|_| ())
     }
     fn run(&self) -> Result<Reply> {
-        with_population(&api::percentile(self)?, &self.task).map(Reply::Json)
+        json(&api::WithPopulation::new(
+            api::percentile(self)?,
+            &self.task,
+        ))
     }
 }
 
@@ -134,7 +130,10 @@ impl Endpoint for api::MaxWeightRequest {
         prepare_task(&mut self.task, config)
     }
     fn run(&self) -> Result<Reply> {
-        with_population(&api::max_weight(self)?, &self.task).map(Reply::Json)
+        json(&api::WithPopulation::new(
+            api::max_weight(self)?,
+            &self.task,
+        ))
     }
 }
 
@@ -215,7 +214,7 @@ impl Endpoint for super::ReportRequest {
         Ok(Reply::File {
             content_type: "text/html; charset=utf-8",
             filename: download_name(&self.task.name, "-report.html"),
-            text: super::downloads::task_report(&self.task)?,
+            text: api::task_report(self)?,
         })
     }
 }

@@ -29,7 +29,8 @@ use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::Semaphore;
 
-pub use downloads::{ReportRequest, TaskFileRequest};
+pub use crate::api::ReportRequest;
+pub use downloads::TaskFileRequest;
 pub use endpoints::{Endpoint, Reply};
 pub use motion::MotionRequest;
 

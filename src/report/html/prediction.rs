@@ -8,7 +8,8 @@ use crate::dynamics::BodyPoints;
 use crate::files::result_dir::{LimitSpanRecord, ResultDir};
 use crate::files::results::columns;
 use crate::lifting::Task;
-use crate::niosh::{LiftEnd, NioshOriginDestination, NioshResult};
+use crate::niosh::task::TaskNiosh;
+use crate::niosh::{LiftEnd, NioshResult};
 use crate::percentile::CapableResult;
 use crate::{Error, Result};
 use std::fmt::Write as _;
@@ -95,8 +96,9 @@ pub struct PredictionReport {
     pub task: Task,
     /// dynlift's answer.
     pub answer: Answer,
-    /// The NIOSH lifting equation for the same task, if it could be evaluated.
-    pub niosh: Option<NioshOriginDestination>,
+    /// The NIOSH lifting equation for the same task, if it was evaluated (the caller's:
+    /// [`crate::niosh::task::task_niosh`]).
+    pub niosh: Option<TaskNiosh>,
     /// Animation frames (at least 2).
     pub frames: Vec<AnimationFrame>,
     /// Foot support region, heel and toe, forward of the ankle, m.
@@ -212,11 +214,10 @@ impl PredictionReport {
             toe.first().copied().unwrap_or(0.0),
         );
         let frames = frames_from(&r.motion.time_s, &body.points, &gt, &gh, &gv, &zmp);
-        let niosh = crate::niosh::task::niosh_for_task(&r.task).ok();
         Ok(PredictionReport {
             task: r.task.clone(),
             answer,
-            niosh,
+            niosh: None,
             frames,
             fsr_m,
             body_weight_n: body.body_weight_n,
@@ -367,13 +368,12 @@ pub(super) fn li_class(li: f64) -> &'static str {
     }
 }
 
-pub(super) fn niosh_block(task: &Task, n: &Option<NioshOriginDestination>) -> String {
-    let Some(n) = n else {
+pub(super) fn niosh_block(n: &Option<TaskNiosh>) -> String {
+    let Some(TaskNiosh { input, result: n }) = n else {
         return "<p>The NIOSH equation could not be evaluated for this task.</p>".into();
     };
     let g = n.governing_result();
-    let input = crate::niosh::task::niosh_task(task);
-    let travel = (input.destination.vertical_cm - input.origin.vertical_cm).abs();
+    let travel = input.travel_cm();
     let mut s = format!(
         "<div id=\"niosh\" data-rwl-kg=\"{}\" data-li=\"{}\" data-governing=\"{}\">",
         js(g.rwl_kg, 4),
@@ -603,7 +603,7 @@ pub fn prediction_html(r: &PredictionReport) -> Result<String> {
     }
     b.push_str("<p class=\"note\">The smallest strength (z-score of the population's joint strength) at which the predicted effort-optimal lift satisfies every joint's dynamic strength limit, balance (ZMP in the foot support region) and the hand positions.</p></section>");
     b.push_str("<section class=\"card\"><h2>NIOSH revised lifting equation</h2>");
-    b.push_str(&niosh_block(&r.task, &r.niosh));
+    b.push_str(&niosh_block(&r.niosh));
     b.push_str("</section></div>");
     b.push_str("<section><h2>The predicted lift</h2>");
     b.push_str(&animation_html(r));

@@ -4,7 +4,7 @@
 use super::page::{escape, figures_html, js, num, page};
 use super::prediction::{caption, li_class};
 use crate::files::result_dir::StudyDir;
-use crate::niosh::NioshOriginDestination;
+use crate::niosh::task::TaskNiosh;
 use crate::percentile::study::{RowStatus, StudyRow};
 use crate::Error;
 use crate::Result;
@@ -15,8 +15,9 @@ use std::fmt::Write as _;
 pub struct StudySubject {
     /// The study table's row.
     pub row: StudyRow,
-    /// The NIOSH equation for the subject's task, if its task could be read.
-    pub niosh: Option<NioshOriginDestination>,
+    /// The NIOSH equation for the subject's task, if it was evaluated (the caller's:
+    /// [`crate::niosh::task::task_niosh`]).
+    pub niosh: Option<TaskNiosh>,
     /// The subject's figures: caption and SVG text.
     pub figures: Vec<(String, String)>,
 }
@@ -41,9 +42,7 @@ impl StudyReport {
             .zip(&s.tasks)
             .map(|(row, t)| StudySubject {
                 row: row.clone(),
-                niosh: t
-                    .as_ref()
-                    .and_then(|t| crate::niosh::task::niosh_for_task(&t.task).ok()),
+                niosh: None,
                 figures: t
                     .as_ref()
                     .map(|t| {
@@ -93,7 +92,7 @@ pub fn study_html(r: &StudyReport) -> Result<String> {
     b.push_str("<section><h2>All subjects</h2><table id=\"study\"><thead><tr><th>task</th><th>box N</th><th>T s</th><th>hands start z, y m</th><th>hands end z, y m</th><th>z*</th><th>percentile</th><th>capable %</th><th>limiting</th><th>NIOSH RWL kg</th><th>NIOSH LI</th><th>solves</th><th>ms</th></tr></thead><tbody>");
     for s in &r.subjects {
         let row = &s.row;
-        let g = s.niosh.as_ref().map(|n| *n.governing_result());
+        let g = s.niosh.as_ref().map(|n| *n.result.governing_result());
         let [z0, y0, z1, y1] = row.hands_m;
         write!(
             b,

@@ -1,0 +1,117 @@
+//! The HTML report of a task (`dynlift report TASK.toml`, `/api/report`): the default
+//! percentile search with each joint's own z, its motion sampled and drawn, and the percent
+//! capable of the subject's age group; made in memory (nothing written) unless the caller
+//! writes the result directory itself.
+
+use crate::dynamics::body_series::{body_series, BodySeries};
+use crate::error::{Error, Result};
+use crate::files::result_dir::{ResultDir, StudyDir, Summary};
+use crate::lifting::formulation::problem_for_task;
+use crate::lifting::predict::{time_series, TimeSeries};
+use crate::lifting::{Goal, Prediction, Task};
+use crate::model::Model;
+use crate::niosh::task::task_niosh;
+use crate::percentile::{find_percentile, Method, PercentileResult, SearchSettings};
+use crate::report::figures::{figure_title, prediction_figures_svg};
+use crate::report::html::{prediction_html, study_html, PredictionReport, StudyReport};
+use crate::strength::StrengthDb;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// A task to report on (`dynlift report TASK.toml`, `/api/report`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportRequest {
+    /// The task (checked).
+    pub task: Task,
+}
+
+/// The search a task's report shows: `dynlift percentile`'s default, with each joint's own z
+/// (so the report and `percentile` show one z).
+pub fn report_search(task: &Task) -> Result<PercentileResult> {
+    let mut settings = SearchSettings::for_task(task, Method::default())?;
+    settings.per_joint = true;
+    find_percentile(task, &settings)
+}
+
+/// The sampled series of a prediction (4 samples per grid interval, with the static-male
+/// limits beside the dynamic ones) and its model: what a result directory holds and its
+/// figures draw.
+pub fn prediction_series(task: &Task, p: &Prediction) -> Result<(Model, TimeSeries)> {
+    let problem = problem_for_task(task, Goal::Effort { z: p.z })?;
+    let n = (problem.n_points() - 1) * 4 + 1;
+    let static_db = StrengthDb::builtin("static-male").ok();
+    let series = time_series(&problem, &p.x, n, static_db.as_ref())?;
+    Ok((problem.model.clone(), series))
+}
+
+/// The body drawn at each motion sample of a result directory.
+pub fn result_dir_body(r: &ResultDir) -> Result<BodySeries> {
+    let model = Model::new(&r.task.subject)?;
+    let q: Vec<_> = r.motion.states.iter().map(|s| s.q).collect();
+    Ok(body_series(&model, &q))
+}
+
+/// The result directory of a search's motion, made in memory (nothing is written): the
+/// summary, the series and the figures as SVG. `source` names the task in the report. An
+/// error when the search gave no motion.
+pub fn result_dir_in_memory(source: &Path, task: &Task, r: &PercentileResult) -> Result<ResultDir> {
+    let Some(p) = &r.prediction else {
+        return Err(Error::input(
+            source.display().to_string(),
+            "lift",
+            format!(
+                "the percentile search gave no motion to report (status: {})",
+                serde_json::to_string(&r.status).unwrap_or_default()
+            ),
+        ));
+    };
+    let (model, series) = prediction_series(task, p)?;
+    let figures = prediction_figures_svg(
+        &series,
+        &body_series(&model, &series.q),
+        &p.active_limits,
+        task.box_.depth_m,
+        &figure_title(&task.name, p.z, r.z),
+    )?;
+    ResultDir::in_memory(source, Summary::new(task, p, Some(r))?, &series, figures)
+}
+
+/// The HTML report of `task`'s result directory (read back or made in memory), with the
+/// percent capable of women and men of the subject's age group, as `dynlift capable`.
+pub fn report_html(task: &Task, result: &ResultDir) -> Result<String> {
+    let mut report = prediction_report(result)?;
+    report.capable = Some(crate::api::capable(&crate::api::CapableRequest {
+        task: task.clone(),
+        all: false,
+        workforce: None,
+        per_joint: true,
+    })?);
+    prediction_html(&report)
+}
+
+/// The report of a result directory read back (nothing solved): its figures, animation and
+/// the NIOSH equation of its task beside the strength answer.
+pub fn prediction_report(result: &ResultDir) -> Result<PredictionReport> {
+    let mut report = PredictionReport::from_result_dir(result, &result_dir_body(result)?)?;
+    report.niosh = task_niosh(&result.task).ok();
+    Ok(report)
+}
+
+/// The HTML report of a study's output directory read back, with NIOSH beside each subject.
+pub fn study_report_html(study: &StudyDir) -> Result<String> {
+    let mut report = StudyReport::from_study_dir(study);
+    for (subject, task) in report.subjects.iter_mut().zip(&study.tasks) {
+        subject.niosh = task.as_ref().and_then(|t| task_niosh(&t.task).ok());
+    }
+    study_html(&report)
+}
+
+/// The HTML report of a task, made in memory: [`report_search`], [`result_dir_in_memory`],
+/// [`report_html`].
+pub fn task_report(request: &ReportRequest) -> Result<String> {
+    let task = &request.task;
+    let r = report_search(task)?;
+    let result = result_dir_in_memory(Path::new(&format!("{}.toml", task.name)), task, &r)?;
+    report_html(task, &result)
+}
