@@ -60,6 +60,11 @@ async fn call(app: &Router, method: Method, path: &str, body: Vec<u8>) -> Answer
         .header(header::CONTENT_TYPE, "application/json")
         .body(Body::from(body))
         .unwrap();
+    send(app, req).await
+}
+
+/// Send `req` to the app: its status, headers and body.
+async fn send(app: &Router, req: Request<Body>) -> Answer {
     let res = app.clone().oneshot(req).await.unwrap();
     let status = res.status();
     let headers = res.headers().clone();
@@ -488,18 +493,7 @@ async fn post_ticket(app: &Router, path: &str, body: &Value, client: &str, seq: 
         .header("x-dynlift-seq", seq.to_string())
         .body(Body::from(serde_json::to_vec(body).unwrap()))
         .unwrap();
-    let res = app.clone().oneshot(req).await.unwrap();
-    let status = res.status();
-    let headers = res.headers().clone();
-    let body = to_bytes(res.into_body(), usize::MAX)
-        .await
-        .unwrap()
-        .to_vec();
-    Answer {
-        status,
-        headers,
-        body,
-    }
+    send(app, req).await
 }
 
 #[test]

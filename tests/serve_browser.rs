@@ -11,46 +11,18 @@
 //! `cargo test --release --test serve_browser -- --ignored`. The screenshot is written to
 //! target/serve_browser/page.png (not in git).
 
+mod common;
+use common::browser::{assert_no_console_errors, assert_screenshot_drawn, attr, unescape};
 use dynlift::lifting::Task;
 use dynlift::serve::{serve, ServeConfig};
 use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-fn chromium() -> PathBuf {
-    let p = std::env::var_os("DYNLIFT_CHROMIUM")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("/usr/bin/chromium"));
-    assert!(
-        p.exists(),
-        "{} not found: install it (apt-get install -y chromium) or set DYNLIFT_CHROMIUM",
-        p.display()
-    );
-    p
-}
-
-fn unescape(s: &str) -> String {
-    s.replace("&quot;", "\"")
-        .replace("&lt;", "<")
-        .replace("&gt;", ">")
-        .replace("&amp;", "&")
-}
-
-/// The opening tag of the element with `id` in a DOM dump.
-fn tag<'a>(dom: &'a str, id: &str) -> Option<&'a str> {
-    let start = dom.find(&format!("id=\"{id}\""))?;
-    let open = dom[..start].rfind('<')?;
-    let end = start + dom[start..].find('>')?;
-    Some(&dom[open..end])
-}
-
-/// Attribute `name` of the element with `id` (unescaped).
-fn attr(dom: &str, id: &str, name: &str) -> Option<String> {
-    let t = tag(dom, id)?;
-    let key = format!(" {name}=\"");
-    let i = t.find(&key)? + key.len();
-    let rest = &t[i..];
-    Some(unescape(&rest[..rest.find('"')?]))
+/// Headless Chromium on `url` with `extra` flags, in a profile of its own for this server.
+fn run_chromium(url: &str, extra: &[&str], profile: &str, port: u16) -> (String, String) {
+    let profile = std::env::temp_dir().join(format!("dynlift-serve-browser-{port}-{profile}"));
+    common::browser::run_chromium(url, extra, &profile, 300)
 }
 
 /// The text of the `<p>` with `id`.
@@ -59,44 +31,6 @@ fn paragraph(dom: &str, id: &str) -> Option<String> {
     let open_end = start + dom[start..].find('>')?;
     let close = open_end + dom[open_end..].find("</p>")?;
     Some(unescape(&dom[open_end + 1..close]))
-}
-
-fn run_chromium(url: &str, extra: &[&str], profile: &str, port: u16) -> (String, String) {
-    let profile = std::env::temp_dir().join(format!("dynlift-serve-browser-{port}-{profile}"));
-    let out = Command::new("timeout")
-        .arg("300")
-        .arg(chromium())
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--enable-logging=stderr",
-            "--v=0",
-        ])
-        .args(extra)
-        .arg(format!("--user-data-dir={}", profile.display()))
-        .arg(url)
-        .output()
-        .expect("run chromium");
-    let _ = std::fs::remove_dir_all(&profile);
-    (
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn assert_no_console_errors(log: &str) {
-    for line in log.lines() {
-        assert!(
-            !(line.contains("Uncaught")
-                || line.contains("CONSOLE") && (line.contains("ERROR") || line.contains("Error"))),
-            "console error: {line}"
-        );
-    }
 }
 
 /// The server on a free loopback port, on its own runtime (kept alive by the caller).
@@ -244,33 +178,7 @@ fn a_screenshot_of_the_page_is_not_blank() {
         addr.port(),
     );
     assert_no_console_errors(&log);
-    let img = image::open(&png)
-        .unwrap_or_else(|e| panic!("{e}: {log}"))
-        .to_rgb8();
-    assert_eq!(img.dimensions(), (1400, 1200));
-    let total = (img.width() * img.height()) as f64;
-    let ink = img
-        .pixels()
-        .filter(|p| p.0.iter().any(|c| *c < 200))
-        .count() as f64;
-    let coloured = img
-        .pixels()
-        .filter(|p| {
-            let (mx, mn) = (*p.0.iter().max().unwrap(), *p.0.iter().min().unwrap());
-            mx - mn > 60
-        })
-        .count() as f64;
-    assert!(
-        ink / total > 0.02,
-        "screenshot nearly blank: {:.3} % ink",
-        100.0 * ink / total
-    );
-    assert!(ink / total < 0.9, "screenshot nearly all ink");
     // The boxes, the GRF arrow, the foot support and the plots are coloured (most of the page
     // is text: about 0.25 % of the pixels are coloured when it is drawn, 0 when it is not).
-    assert!(
-        coloured / total > 0.001,
-        "no colour in the screenshot: {:.3} %",
-        100.0 * coloured / total
-    );
+    assert_screenshot_drawn(&png, &log, (1400, 1200), 0.001);
 }

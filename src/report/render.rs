@@ -65,7 +65,8 @@ pub(crate) fn render_svg(name: &str, fig: &impl Figure) -> Result<String> {
 /// Write `<stem>.svg` and `<stem>.png` of `fig` into `dir` (created if missing). The two
 /// drawings are made in parallel (on the caller's rayon pool, so a study's worker threads share
 /// them), and the PNG is filtered with Paeth on every row rather than the adaptive choice of
-/// five: on these plots about a quarter less time for files 2–10 % larger (BENCHMARKS.md).
+/// five: on the largest plot (torques) a quarter less time for 2 % more bytes, on the small
+/// ones about the same (BENCHMARKS.md).
 pub(crate) fn write_svg_png(
     dir: &Path,
     stem: &str,

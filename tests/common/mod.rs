@@ -1,6 +1,8 @@
 //! Helpers shared by the end-to-end tests of the `dynlift` binary.
 #![allow(dead_code)] // each test file uses its own subset
 
+pub mod browser;
+
 use std::path::PathBuf;
 use std::process::Command;
 
