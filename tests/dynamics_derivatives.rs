@@ -86,7 +86,8 @@ fn dense_dual_tangents_match_finite_differences() {
     use dynlift::dynamics::dual::Fwd;
     use num_dual::DualNum;
     type F = Fwd<2>;
-    let fs: [(&str, fn(F) -> F); 15] = [
+    type Case = (&'static str, fn(F) -> F);
+    let fs: [Case; 15] = [
         ("mul_div", |x| x * x / (x + 2.0)),
         ("sub_neg", |x| -(x - x * 3.0) * 0.5),
         ("recip", |x| x.recip()),
@@ -157,12 +158,10 @@ fn jacobian_matches_num_dual() {
         pairs.push((jac.d_grf[1], grad(&r.grf.force_n[1])));
         pairs.push((jac.d_zmp, grad(&r.grf.zmp_z_m)));
         for (k, (a, b)) in pairs.iter().enumerate() {
-            for j in 0..NVAR {
+            for (j, (x, y)) in a.iter().zip(b).enumerate() {
                 assert!(
-                    (a[j] - b[j]).abs() <= 1e-12 * (1.0 + b[j].abs()),
-                    "output {k} var {j}: {} vs {}",
-                    a[j],
-                    b[j]
+                    (x - y).abs() <= 1e-12 * (1.0 + y.abs()),
+                    "output {k} var {j}: {x} vs {y}"
                 );
             }
         }

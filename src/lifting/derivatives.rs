@@ -2,17 +2,19 @@
 //! path the solve uses.
 //!
 //! At every grid point the generic per-point code (state, kinematics, inverse dynamics,
-//! geometry) is evaluated in two passes of dual numbers: one direction per spline DOF seeded in
-//! q, then two per spline DOF seeded in (q̇, q̈); then chained through the B-spline basis rows
-//! (the same at every evaluation, folded onto the free numbers once) to the design variables.
-//! What makes it faster than the reference path (BENCHMARKS.md):
-//! - positions depend on q only, so the positional rows (collision, floor, hand, sole) are
-//!   evaluated in the q pass alone;
+//! geometry) is evaluated once on dense dual numbers ([`crate::dynamics::dual::Fwd`]) with
+//! three directions per spline DOF, seeded in (q, q̇, q̈) (18 in the reduced formulation, 30
+//! in the paper's); then chained through the B-spline basis rows (the same at every
+//! evaluation, folded onto the free numbers once) to the design variables. What makes it
+//! faster than the reference path (BENCHMARKS.md):
+//! - one pass computes every value (sines, cosines, divisions) once per point; the earlier
+//!   split into a q pass and a (q̇, q̈) pass (`SINGLE_PASS` = false) paid for the values
+//!   twice, which a dense tangent no longer earns back (its zero entries cost as much as the
+//!   others); the split remains for comparison;
 //! - the strength surfaces depend on one joint's (angle, velocity) and z: they are evaluated
 //!   once per point with three-direction duals, and the strength ratios and the effort are
 //!   chained by hand (quotient rule) to the 3·nd + 1 directions;
-//! - z is not a dual direction of the dynamics (nothing there depends on it), and the values
-//!   (sines, cosines, divisions) are computed twice per point instead of three times;
+//! - z is not a dual direction of the dynamics (nothing there depends on it);
 //! - the Jacobian layout (columns of each point, the basis-row-to-free-number map, the offset
 //!   of every row's entries) is built once per problem ([`JacobianLayout`]), and the
 //!   evaluation writes into buffers kept from call to call: no allocation per point or call.
@@ -431,8 +433,8 @@ impl LiftProblem {
             aux,
             aux_vals: &mut aux_vals,
         };
-        // q pass: N directions; then q̇ and q̈ together: 2·N directions, written contiguously
-        // after the q block (positions carry no derivative in it).
+        // One pass of 3·N directions; or (split) a q pass of N directions, then q̇ and q̈
+        // together, 2·N directions written contiguously after the q block.
         if SINGLE_PASS {
             self.pass::<N, A>(q, qd, qdd, Seed::All, offsets, &mut sinks);
         } else if MERGED_VELOCITY_PASS {
