@@ -63,11 +63,6 @@ pub(crate) struct QpData<'a> {
     pub gradient: &'a [f64],
     /// Row normals a_i (rows × n).
     pub normals: &'a [f64],
-    /// The same normals column by column (n × rows: entry (i, j) at j·rows + i), for the
-    /// passes over every row (see [`rows_times`]).
-    pub by_column: &'a [f64],
-    /// Euclidean norms ‖a_i‖ (rows), see [`row_norms`].
-    pub norms: &'a [f64],
     /// Row values at p = 0 (rows).
     pub values: &'a [f64],
     /// Row lower bounds (rows; −∞ for none).
@@ -109,6 +104,7 @@ pub(crate) struct DenseQp {
     /// Distance of each row from violation at the reference point, in p units; −∞ when it
     /// must be checked.
     dist: Vec<f64>,
+    norms: Vec<f64>,
     p_ref: Vec<f64>,
     /// The QP solution p (n).
     pub p: Vec<f64>,
@@ -154,7 +150,7 @@ impl DenseQp {
             v.clear();
             v.resize(n, 0.0);
         }
-        for v in [&mut self.w, &mut self.r, &mut self.dist] {
+        for v in [&mut self.w, &mut self.r, &mut self.dist, &mut self.norms] {
             v.clear();
             v.resize(rows, 0.0);
         }
@@ -241,9 +237,9 @@ impl DenseQp {
     /// Exact values of every row at p; distances from violation; p_ref = p.
     fn refresh(&mut self, data: &QpData<'_>) {
         let n = self.n;
-        rows_times(data.by_column, self.rows, &self.p, data.values, &mut self.r);
         for i in 0..self.rows {
-            let r = self.r[i];
+            let r = data.values[i] + Self::dot_row(data, i, &self.p);
+            self.r[i] = r;
             let (l, u) = (data.lower[i], data.upper[i]);
             let slack = match self.state[i] {
                 RowState::Inactive => (r - l).min(u - r),
@@ -251,8 +247,8 @@ impl DenseQp {
                 RowState::ElasticHigh => r - u,
                 _ => f64::NEG_INFINITY,
             };
-            self.dist[i] = if data.norms[i] > 0.0 {
-                slack / data.norms[i]
+            self.dist[i] = if self.norms[i] > 0.0 {
+                slack / self.norms[i]
             } else if slack >= 0.0 {
                 f64::INFINITY
             } else {
@@ -319,25 +315,15 @@ impl DenseQp {
         if best.is_some() {
             return best.map(|b| b.1);
         }
-        if exact {
-            // Every row: all values in one pass, then each inactive or elastic row judged.
-            rows_times(data.by_column, self.rows, &self.p, data.values, &mut self.r);
-            for i in 0..self.rows {
-                if !matches!(self.state[i], RowState::Lower | RowState::Upper) {
-                    self.judge(data, i, self.r[i], &mut best);
-                }
-            }
-            return best.map(|b| b.1);
-        }
         let margin = 1e-12 * (1.0 + delta);
         let mut checked = 0;
         for i in 0..self.rows {
-            if self.dist[i] <= delta + margin {
+            if exact || self.dist[i] <= delta + margin {
                 checked += 1;
                 self.consider(data, i, &mut best);
             }
         }
-        if checked * 4 > self.rows {
+        if !exact && checked * 4 > self.rows {
             // Screening no longer pays: re-anchor the distances at p.
             self.refresh(data);
         }
@@ -352,14 +338,9 @@ impl DenseQp {
         }
         let r = data.values[i] + Self::dot_row(data, i, &self.p);
         self.r[i] = r;
-        self.judge(data, i, r, best);
-    }
-
-    /// Keep row i (value `r` at p, not active) in `best` if it is the most violated so far.
-    fn judge(&self, data: &QpData<'_>, i: usize, r: f64, best: &mut Option<(f64, Candidate)>) {
-        if let Some((v, c)) = Self::violation(data, i, self.state[i], r) {
-            let scaled = if data.norms[i] > 0.0 {
-                v / data.norms[i]
+        if let Some((v, c)) = Self::violation(data, i, state, r) {
+            let scaled = if self.norms[i] > 0.0 {
+                v / self.norms[i]
             } else {
                 v
             };
@@ -377,6 +358,10 @@ impl DenseQp {
         self.iterations = 0;
         if !self.factor(data.hessian) {
             return QpOutcome::NotPositiveDefinite;
+        }
+        for i in 0..rows {
+            let a = &data.normals[i * n..(i + 1) * n];
+            self.norms[i] = a.iter().map(|v| v * v).sum::<f64>().sqrt();
         }
         // p = −J Jᵀ g.
         self.p.fill(0.0);
@@ -642,53 +627,6 @@ impl DenseQp {
     }
 }
 
-/// `out[i] = base[i] + Σ_j a_ij·v_j` for the first `rows` rows of the column-major matrix
-/// `by_column` (column j at `j·rows`). Each row's sum runs j = 0, 1, … from the same start as
-/// `Iterator::sum`, so it rounds exactly as a row-by-row dot product; working across rows
-/// lets it vectorise (the row-by-row form is a chain of dependent additions).
-pub(crate) fn rows_times(by_column: &[f64], rows: usize, v: &[f64], base: &[f64], out: &mut [f64]) {
-    let out = &mut out[..rows];
-    out.fill(std::iter::empty::<f64>().sum());
-    for (j, &vj) in v.iter().enumerate() {
-        for (o, a) in out.iter_mut().zip(&by_column[j * rows..(j + 1) * rows]) {
-            *o += a * vj;
-        }
-    }
-    for (o, b) in out.iter_mut().zip(base) {
-        *o = b + *o;
-    }
-}
-
-/// ‖a_i‖ of each row of the column-major `by_column` (`rows` rows, `n` columns), rounding as
-/// `a.iter().map(|v| v * v).sum::<f64>().sqrt()` on the row.
-pub(crate) fn row_norms(by_column: &[f64], rows: usize, n: usize, out: &mut [f64]) {
-    let out = &mut out[..rows];
-    out.fill(std::iter::empty::<f64>().sum());
-    for j in 0..n {
-        for (o, a) in out.iter_mut().zip(&by_column[j * rows..(j + 1) * rows]) {
-            *o += a * a;
-        }
-    }
-    for o in out.iter_mut() {
-        *o = o.sqrt();
-    }
-}
-
-/// The column-major copy and the row norms of the row-major `normals` (`rows` × `n`).
-#[cfg(test)]
-pub(crate) fn layout(normals: &[f64], n: usize) -> (Vec<f64>, Vec<f64>) {
-    let rows = normals.len() / n;
-    let mut by_column = vec![0.0; rows * n];
-    for i in 0..rows {
-        for j in 0..n {
-            by_column[j * rows + i] = normals[i * n + j];
-        }
-    }
-    let mut norms = vec![0.0; rows];
-    row_norms(&by_column, rows, n, &mut norms);
-    (by_column, norms)
-}
-
 /// Columns (i, j) of a column-major n × n matrix ← (c·Cᵢ + s·Cⱼ, −s·Cᵢ + c·Cⱼ).
 fn rotate_columns(m: &mut [f64], n: usize, i: usize, j: usize, c: f64, s: f64) {
     let (lo, hi) = m.split_at_mut(j * n);
@@ -715,13 +653,10 @@ mod tests {
         weight: Option<f64>,
     ) -> (QpOutcome, DenseQp) {
         let soft = vec![true; c.len()];
-        let (by_column, norms) = layout(a, g.len());
         let data = QpData {
             hessian: b,
             gradient: g,
             normals: a,
-            by_column: &by_column,
-            norms: &norms,
             values: c,
             lower: l,
             upper: u,
@@ -818,13 +753,10 @@ mod tests {
         // ½p² with 10p ≥ 10 soft (γ = 0.02) tried first: alone it stays violated at p = 0.2
         // (w = γ); then the hard row p ≥ 2 moves p inside it, and it must return to w = 0.
         let soft = [true, false];
-        let (by_column, norms) = layout(&[10.0, 1.0], 1);
         let data = QpData {
             hessian: &[1.0],
             gradient: &[0.0],
             normals: &[10.0, 1.0],
-            by_column: &by_column,
-            norms: &norms,
             values: &[0.0, 0.0],
             lower: &[10.0, 2.0],
             upper: &[f64::INFINITY, f64::INFINITY],

@@ -23,7 +23,7 @@
 
 use std::time::Instant;
 
-use super::dense_qp::{row_norms, rows_times, DenseQp, QpData, QpOutcome};
+use super::dense_qp::{DenseQp, QpData, QpOutcome};
 use super::evaluator::Evaluator;
 use super::{BackendResult, Nlp, ProblemData, SolveStatus, SolverSettings, WarmStart};
 
@@ -101,20 +101,10 @@ impl Stop {
 pub(crate) struct Workspace {
     /// Structure entry k → index row·n + col in the dense Jacobian.
     dense_index: Vec<usize>,
-    /// Structure entry k → index col·(m + n) + row in its column-major copy.
-    column_index: Vec<usize>,
-    /// Whether the structure names some (row, col) twice (its values are then summed).
-    duplicates: bool,
     /// The structure `dense_index` was built for.
     structure: Vec<(usize, usize)>,
     /// QP rows: m constraint rows then n variable-bound rows.
     normals: Vec<f64>,
-    /// The same rows column by column (n × (m + n)).
-    by_column: Vec<f64>,
-    /// ‖a_i‖ of each QP row.
-    norms: Vec<f64>,
-    /// Row values of the linearisation at the step (m + n).
-    row_values: Vec<f64>,
     values: Vec<f64>,
     lower: Vec<f64>,
     upper: Vec<f64>,
@@ -160,33 +150,17 @@ fn weighted_violation(values: &[f64], lower: &[f64], upper: &[f64], weights: &[f
 impl Workspace {
     fn prepare(&mut self, p: &ProblemData) {
         let (n, m) = (p.n, p.m);
-        let rows = m + n;
-        if self.structure != p.structure
-            || self.dense_index.len() != p.structure.len()
-            || self.normals.len() != rows * n
-        {
+        if self.structure != p.structure || self.dense_index.len() != p.structure.len() {
             self.structure.clone_from(&p.structure);
             self.dense_index.clear();
             self.dense_index
                 .extend(p.structure.iter().map(|&(r, c)| r * n + c));
-            self.column_index.clear();
-            self.column_index
-                .extend(p.structure.iter().map(|&(r, c)| c * rows + r));
-            let mut sorted = self.dense_index.clone();
-            sorted.sort_unstable();
-            self.duplicates = sorted.windows(2).any(|w| w[0] == w[1]);
         }
+        let rows = m + n;
         self.normals.clear();
         self.normals.resize(rows * n, 0.0);
-        self.by_column.clear();
-        self.by_column.resize(rows * n, 0.0);
         for j in 0..n {
             self.normals[(m + j) * n + j] = 1.0;
-            self.by_column[j * rows + m + j] = 1.0;
-        }
-        for v in [&mut self.norms, &mut self.row_values] {
-            v.clear();
-            v.resize(rows, 0.0);
         }
         self.values.clear();
         self.values.resize(rows, 0.0);
@@ -244,27 +218,12 @@ impl Workspace {
         }
     }
 
-    /// Write the Jacobian values into the first m normal rows (both layouts) and update the
-    /// row norms. Entries outside the structure stay 0 from [`prepare`](Self::prepare).
+    /// Write the Jacobian values into the first m normal rows.
     fn store_jacobian(&mut self, n: usize, m: usize, values: &[f64]) {
-        let rows = m + n;
-        if self.duplicates {
-            self.normals[..m * n].fill(0.0);
-            for j in 0..n {
-                self.by_column[j * rows..j * rows + m].fill(0.0);
-            }
-            for ((&k, &kt), &v) in self.dense_index.iter().zip(&self.column_index).zip(values) {
-                self.normals[k] += v;
-                self.by_column[kt] += v;
-            }
-        } else {
-            // 0 + v: the same value, and the same zero sign, as the summing path.
-            for ((&k, &kt), &v) in self.dense_index.iter().zip(&self.column_index).zip(values) {
-                self.normals[k] = 0.0 + v;
-                self.by_column[kt] = 0.0 + v;
-            }
+        self.normals[..m * n].fill(0.0);
+        for (&k, &v) in self.dense_index.iter().zip(values) {
+            self.normals[k] += v;
         }
-        row_norms(&self.by_column, rows, n, &mut self.norms);
     }
 
     /// ∇f + Jᵀλ (λ = our constraint multipliers) into `out`.
@@ -425,8 +384,6 @@ pub(crate) fn solve(
                 hessian: &ws.hessian,
                 gradient: &ws.g,
                 normals: &ws.normals,
-                by_column: &ws.by_column,
-                norms: &ws.norms,
                 values: &ws.values,
                 lower: &ws.lower,
                 upper: &ws.upper,
@@ -489,10 +446,9 @@ pub(crate) fn solve(
             }
             // Linearised rows and the rows the elastic QP leaves violated.
             let p = &ws.qp.p;
-            rows_times(&ws.by_column, rows, p, &ws.values, &mut ws.row_values);
             let mut any_elastic = false;
             for i in 0..m {
-                let lin = ws.row_values[i];
+                let lin = ws.c[i] + dot(&ws.normals[i * n..(i + 1) * n], p);
                 ws.linear[i] = lin;
                 let e = gamma.is_some() && (ws.lower[i] - lin > ftol || lin - ws.upper[i] > ftol);
                 ws.elastic[i] = e;

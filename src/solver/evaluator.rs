@@ -51,7 +51,7 @@ impl<'a> Evaluator<'a> {
             self.values_at.copy_from_slice(x);
             self.values_valid = true;
         }
-        let ok = self.objective.is_finite() && all_finite(&self.constraints);
+        let ok = self.objective.is_finite() && self.constraints.iter().all(|v| v.is_finite());
         ok.then_some((self.objective, &self.constraints[..]))
     }
 
@@ -71,13 +71,11 @@ impl<'a> Evaluator<'a> {
             self.derivatives_at.copy_from_slice(x);
             self.derivatives_valid = true;
         }
-        let ok = all_finite(&self.gradient) && all_finite(&self.jacobian);
+        let ok = self
+            .gradient
+            .iter()
+            .chain(&self.jacobian)
+            .all(|v| v.is_finite());
         ok.then_some((&self.gradient[..], &self.jacobian[..]))
     }
-}
-
-/// Whether every entry is finite. Not short-circuiting, so that it vectorises: the check runs
-/// on every evaluation over thousands of Jacobian entries.
-pub(crate) fn all_finite(v: &[f64]) -> bool {
-    v.iter().fold(true, |ok, x| ok & x.is_finite())
 }

@@ -499,31 +499,14 @@ fn check_bounds(lower: &[f64], upper: &[f64], what: &str) -> Result<(), String> 
 
 /// Largest violation of `lower ≤ v ≤ upper` (0 when all hold; NaN if a value is not finite).
 pub(crate) fn bound_violation(v: &[f64], lower: &[f64], upper: &[f64]) -> f64 {
-    if !evaluator::all_finite(v) {
-        return f64::NAN;
-    }
-    // Four running maxima (the maximum does not depend on the order), so that it vectorises.
-    let mut worst = [0.0_f64; 4];
-    let (lower, upper) = (&lower[..v.len()], &upper[..v.len()]);
-    let (xs, ls, us) = (
-        v.chunks_exact(4),
-        lower.chunks_exact(4),
-        upper.chunks_exact(4),
-    );
-    let tail = xs
-        .remainder()
-        .iter()
-        .zip(ls.remainder())
-        .zip(us.remainder());
-    for ((x, l), u) in xs.zip(ls).zip(us) {
-        for k in 0..4 {
-            worst[k] = worst[k].max(l[k] - x[k]).max(x[k] - u[k]);
+    let mut worst = 0.0_f64;
+    for ((&x, &l), &u) in v.iter().zip(lower).zip(upper) {
+        if !x.is_finite() {
+            return f64::NAN;
         }
+        worst = worst.max(l - x).max(x - u);
     }
-    for ((&x, &l), &u) in tail {
-        worst[0] = worst[0].max(l - x).max(x - u);
-    }
-    worst[0].max(worst[1]).max(worst[2].max(worst[3]))
+    worst
 }
 
 /// Evaluate f and c at the backend's point ourselves and assemble the [`Solution`].
