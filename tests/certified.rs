@@ -242,8 +242,8 @@ hand_end = { z_m = 0.40, y_m = 1.0 }
     assert!(bottom >= -FLOOR_DENSE_TOLERANCE_M, "{bottom}");
 }
 
-/// Where Ipopt is built in (`--features ipopt`), it is among the starts and the motion at z*
-/// is the best effort optimum of both backends: no cold Ipopt effort solve at that z finds a
+/// Where Ipopt is built in (`--features ipopt`) and its starts are asked for, it is among the
+/// starts and the motion at z* is the best effort optimum of both backends: no cold Ipopt effort solve at that z finds a
 /// lower effort (measured before: on s09 cold Ipopt 0.9152 against the SQP's 0.9178).
 #[cfg(feature = "ipopt")]
 #[test]
@@ -251,7 +251,10 @@ fn with_ipopt_built_in_the_motion_at_z_star_is_the_best_effort_optimum_of_both_b
     use dynlift::solver::Backend;
     for name in ["s09.toml", "s05.toml"] {
         let t = study(name);
-        let (r, settings) = certified(&t);
+        let mut settings = SearchSettings::for_task(&t, Method::default()).unwrap();
+        settings.per_joint = false;
+        settings.ipopt_starts = true;
+        let r = find_percentile(&t, &settings).unwrap();
         for start in dynlift::percentile::certified::IPOPT_STARTS {
             assert!(
                 r.evidence.iter().any(|e| e.start == start),

@@ -127,6 +127,8 @@ fn random_tasks(n: usize) -> Vec<Task> {
 fn search(task: &Task, method: Method) -> PercentileResult {
     let mut s = SearchSettings::for_task(task, method).unwrap();
     s.per_joint = false;
+    // Where Ipopt is built in, its starts are part of the certificate (slow: not the default).
+    s.ipopt_starts = true;
     find_percentile(task, &s).unwrap()
 }
 
@@ -177,7 +179,8 @@ fn compare(task: &Task, with_bisect: bool) -> Agreement {
     }
     // Where Ipopt is built in (`--features ipopt`): its own direct search (the minimum-z
     // problem from the generic start and the predicted postures, then the probe below) is one
-    // more method to agree with. (The certified search then also runs Ipopt starts.)
+    // more method to agree with. (The certified search then also runs its Ipopt starts,
+    // `ipopt_starts` in [`search`]; ~10–40 s per task, so the 200 tasks take hours.)
     #[cfg(feature = "ipopt")]
     {
         let mut s = SearchSettings::for_task(task, Method::Direct).unwrap();

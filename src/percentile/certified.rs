@@ -11,9 +11,9 @@
 //!    - `effort`: the other method's way — the effort-optimal problem at z_lo (as bisection
 //!      solves it), warm-started from the neighbour, its result then handed to the
 //!      minimum-z problem;
-//!    - `ipopt-generic`, `ipopt-neighbour` (only where Ipopt is built in, cargo feature `ipopt`,
-//!      and the task uses another backend): the minimum-z problem solved by Ipopt from the
-//!      generic guess and from the best motion.
+//!    - `ipopt-generic`, `ipopt-neighbour` (only when asked for, [`SearchSettings::ipopt_starts`],
+//!      where Ipopt is built in, cargo feature `ipopt`, and the task uses another backend):
+//!      the minimum-z problem solved by Ipopt from the generic guess and from the best motion.
 //!
 //!    A start that ends at a point our check calls feasible has found a motion below z_hi:
 //!    z* moves there (z_hi := its z, the bracket is re-established at the new z_lo, and the
@@ -21,8 +21,8 @@
 //!    evidence that z ≤ z_lo is infeasible, and stays evidence at any lower z_lo: the feasible
 //!    set only shrinks as z falls (strength limits widen with z).
 //! 3. The effort-optimal motion at z*, from the minimum-z point and from every feasible point
-//!    the starts found (and, where Ipopt is built in, by Ipopt cold and from the chosen
-//!    motion); the lowest effort is reported.
+//!    the starts found (and, with the Ipopt starts, by Ipopt cold and from the chosen motion);
+//!    the lowest effort is reported.
 
 use super::{Method, Search, SearchSettings, SearchStatus};
 use crate::error::Result;
@@ -142,8 +142,8 @@ pub const CERTIFICATION_STARTS: [&str; 7] = [
     "effort",
 ];
 
-/// The certification starts solved by Ipopt, where this build has it (cargo feature `ipopt`) and
-/// the task's own backend is another: the minimum-z problem from the generic guess and from the
+/// The certification starts solved by Ipopt when asked for ([`SearchSettings::ipopt_starts`]),
+/// where this build has it (cargo feature `ipopt`) and the task's own backend is another: the minimum-z problem from the generic guess and from the
 /// best motion so far (an interior point takes another path from the same start than the SQP).
 pub const IPOPT_STARTS: [&str; 2] = ["ipopt-generic", "ipopt-neighbour"];
 

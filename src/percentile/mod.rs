@@ -87,9 +87,10 @@ pub struct SearchSettings {
     /// else holds, so never.
     pub cancel: Cancel,
     /// The certified search also runs Ipopt starts and Ipopt effort solves at z*
-    /// ([`certified::IPOPT_STARTS`]). Default: on where Ipopt is built in (cargo feature
-    /// `ipopt`); it has no effect elsewhere. Ipopt is slower than the SQP on these problems:
-    /// turn it off where time matters more than the extra evidence.
+    /// ([`certified::IPOPT_STARTS`]); only where Ipopt is built in (cargo feature `ipopt`),
+    /// no effect elsewhere. Default off: measured 2026-12-15 on the 19 study tasks (one core,
+    /// load ≈ 10) they cost 7–40 s per task against the default's 0.1–0.3 s (300× the direct
+    /// search) and moved no z* (BENCHMARKS.md); the agreement tests turn them on.
     pub ipopt_starts: bool,
 }
 
@@ -106,7 +107,7 @@ impl SearchSettings {
             predict: PredictOptions::from_task(task)?,
             per_joint: false,
             cancel: Cancel::new(),
-            ipopt_starts: crate::solver::Backend::Ipopt.is_available(),
+            ipopt_starts: false,
         })
     }
 
