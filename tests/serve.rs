@@ -60,6 +60,11 @@ async fn call(app: &Router, method: Method, path: &str, body: Vec<u8>) -> Answer
         .header(header::CONTENT_TYPE, "application/json")
         .body(Body::from(body))
         .unwrap();
+    send(app, req).await
+}
+
+/// Send `req` to the app: its status, headers and body.
+async fn send(app: &Router, req: Request<Body>) -> Answer {
     let res = app.clone().oneshot(req).await.unwrap();
     let status = res.status();
     let headers = res.headers().clone();
@@ -230,7 +235,8 @@ fn max_weight_predict_niosh_and_model_endpoints_answer_what_the_library_answers(
         task: capped(task.clone()),
         z: 1.0,
     })
-    .unwrap();
+    .unwrap()
+    .prediction;
     let niosh = api::niosh(&api::NioshRequest {
         task: task.clone(),
         frequency_lifts_per_min: Some(2.0),
@@ -268,6 +274,8 @@ fn max_weight_predict_niosh_and_model_endpoints_answer_what_the_library_answers(
         assert_eq!(v["status"], serde_json::to_value(pred.status).unwrap());
         assert_eq!(v["objective"].as_f64(), Some(pred.objective));
         assert_eq!(v["x"], serde_json::to_value(&pred.x).unwrap());
+        // As `dynlift predict --json`: the population it is against.
+        assert_eq!(v["population"]["database"], "default-male");
 
         let a = post(
             &app,
@@ -485,18 +493,7 @@ async fn post_ticket(app: &Router, path: &str, body: &Value, client: &str, seq: 
         .header("x-dynlift-seq", seq.to_string())
         .body(Body::from(serde_json::to_vec(body).unwrap()))
         .unwrap();
-    let res = app.clone().oneshot(req).await.unwrap();
-    let status = res.status();
-    let headers = res.headers().clone();
-    let body = to_bytes(res.into_body(), usize::MAX)
-        .await
-        .unwrap()
-        .to_vec();
-    Answer {
-        status,
-        headers,
-        body,
-    }
+    send(app, req).await
 }
 
 #[test]
