@@ -296,7 +296,7 @@ fn a_box_height_out_of_range_is_refused_naming_file_field_and_range() {
 fn posture_tracking_that_decides_the_motion_is_said_naming_the_joints() {
     // The example task (subject 5, with tracked predicted postures) just above its z*: the
     // tracked postures bind there.
-    let task = Task::from_file(&Path::new(&common::example())).unwrap();
+    let task = Task::from_file(Path::new(&common::example())).unwrap();
     let options = PredictOptions::from_task(&task).unwrap();
     let p = predict(&task, 0.76, &options, None).unwrap();
     assert!(p.is_feasible(), "{:?}", p.status);
