@@ -86,14 +86,19 @@ impl RangeMove {
              {:.1} deg (moved {:.1} deg)",
             self.posture,
             self.joint,
-            self.measured_deg,
+            d1(self.measured_deg),
             self.range,
-            self.allowed_deg[0],
-            self.allowed_deg[1],
-            self.fitted_deg,
-            self.moved_deg()
+            d1(self.allowed_deg[0]),
+            d1(self.allowed_deg[1]),
+            d1(self.fitted_deg),
+            d1(self.moved_deg())
         )
     }
+}
+
+/// Rounded to 0.1 for display, without a "-0.0".
+fn d1(x: f64) -> f64 {
+    (x * 10.0).round() / 10.0 + 0.0
 }
 
 /// Where a bound of an allowed range comes from.
