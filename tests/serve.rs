@@ -820,6 +820,36 @@ fn a_superseded_request_is_refused_before_its_search_and_the_latest_is_answered(
     });
 }
 
+/// A search already running when a newer request of its page arrives is cancelled (it stops
+/// within a solver iteration and frees its slot) and answered 409, never with a stale answer.
+#[test]
+fn a_running_search_is_cancelled_when_its_page_sends_a_newer_request() {
+    rt().block_on(async {
+        let app = app();
+        let task = capped(example_task());
+        // The paper's enumeration with a fine step: many solves, so it is still running when
+        // the newer request arrives.
+        let slow = json!({ "task": task, "method": "enumerate", "step": 0.02, "per_joint": false });
+        let running = {
+            let app = app.clone();
+            tokio::spawn(
+                async move { post_ticket(&app, "/api/percentile", &slow, "page-c", 1).await },
+            )
+        };
+        tokio::time::sleep(std::time::Duration::from_millis(150)).await;
+        let newer = post_ticket(&app, "/api/niosh", &json!({ "task": task }), "page-c", 2).await;
+        assert_eq!(newer.status, StatusCode::OK);
+        let a = running.await.expect("the request's task");
+        assert_eq!(
+            a.status,
+            StatusCode::CONFLICT,
+            "{}",
+            String::from_utf8_lossy(&a.body)
+        );
+        assert!(a.error().starts_with("superseded"), "{}", a.error());
+    });
+}
+
 /// A small deterministic generator for the fuzzed bodies.
 struct Lcg(u64);
 impl Lcg {

@@ -208,8 +208,18 @@ pub struct CapableRequest {
 /// certified search against each population's database, side by side, with each joint's own
 /// share and the workforce's combined share.
 pub fn capable(request: &CapableRequest) -> Result<CapableResult> {
+    capable_cancellable(request, &crate::percentile::Cancel::new())
+}
+
+/// [`capable`], stopped with `Err(Error::Cancelled)` once `cancel` (or a clone) is cancelled
+/// from another thread; never a partial result.
+pub fn capable_cancellable(
+    request: &CapableRequest,
+    cancel: &crate::percentile::Cancel,
+) -> Result<CapableResult> {
     let task = &request.task;
-    let mut settings = SearchSettings::for_task(task, Method::Certified)?;
+    let mut settings =
+        SearchSettings::for_task(task, Method::Certified)?.with_cancel(cancel.clone());
     settings.per_joint = request.per_joint;
     let own = task.subject_population("task [subject]")?;
     let workforce = request

@@ -36,6 +36,11 @@ impl Cancel {
         self.0.load(Ordering::SeqCst)
     }
 
+    /// Whether `other` is a clone of this handle (the same flag).
+    pub fn same_as(&self, other: &Cancel) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+
     /// `Err(Error::Cancelled)` once cancelled, `Ok(())` before.
     pub fn check(&self) -> Result<()> {
         if self.is_cancelled() {

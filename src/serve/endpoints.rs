@@ -5,6 +5,7 @@ use super::ServeConfig;
 use crate::api;
 use crate::error::{Error, Result};
 use crate::lifting::Task;
+use crate::percentile::Cancel;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 use serde_json::Value;
@@ -22,6 +23,13 @@ pub trait Endpoint: DeserializeOwned + Serialize + Send + 'static {
     fn prepare(&mut self, config: &ServeConfig) -> Result<()>;
     /// The `api::…` call, serialised as the CLI's `--json` prints it.
     fn run(&self) -> Result<Reply>;
+    /// [`Endpoint::run`], stopped with `Err(Error::Cancelled)` once `cancel` is set (a newer
+    /// request from the same page, or the request deadline). Endpoints whose work is one short
+    /// computation ignore it.
+    fn run_cancellable(&self, cancel: &Cancel) -> Result<Reply> {
+        let _ = cancel;
+        self.run()
+    }
 }
 
 /// What an endpoint answers.
@@ -104,8 +112,11 @@ impl Endpoint for api::PercentileRequest {
         self.settings().map(|_| ())
     }
     fn run(&self) -> Result<Reply> {
+        self.run_cancellable(&Cancel::new())
+    }
+    fn run_cancellable(&self, cancel: &Cancel) -> Result<Reply> {
         json(&api::WithPopulation::new(
-            api::percentile(self)?,
+            api::percentile_cancellable(self, cancel)?,
             &self.task,
         ))
     }
@@ -119,6 +130,9 @@ impl Endpoint for api::CapableRequest {
     }
     fn run(&self) -> Result<Reply> {
         json(&api::capable(self)?)
+    }
+    fn run_cancellable(&self, cancel: &Cancel) -> Result<Reply> {
+        json(&api::capable_cancellable(self, cancel)?)
     }
 }
 

@@ -2,8 +2,11 @@
 //! (`x-dynlift-client`) and a sequence number (`x-dynlift-seq`) that grows with every change of
 //! its inputs. A request whose number is below the newest one seen from the same page is
 //! superseded: it is refused (409) before its search starts, so an abandoned drag position
-//! never takes a solve slot. Requests without the headers are never superseded.
+//! never takes a solve slot, and a search already running for it is cancelled (its
+//! [`Cancel`] is set: the search stops within one solver iteration and frees its slot).
+//! Requests without the headers are never superseded.
 
+use crate::percentile::Cancel;
 use axum::http::HeaderMap;
 use std::collections::HashMap;
 use std::sync::Mutex;
@@ -23,6 +26,8 @@ pub(crate) struct Ticket {
 #[derive(Default)]
 pub(crate) struct Latest {
     newest: Mutex<HashMap<String, u64>>,
+    /// The searches running for each page: their sequence number and cancel handle.
+    running: Mutex<HashMap<String, Vec<(u64, Cancel)>>>,
 }
 
 /// The ticket in a request's headers (`None` without both, or if malformed: a client id is
@@ -51,7 +56,48 @@ impl Latest {
         if t.seq > *newest {
             *newest = t.seq;
         }
-        t.seq >= *newest
+        let current = t.seq >= *newest;
+        let newest = *newest;
+        drop(m);
+        self.cancel_older(&t.client, newest);
+        current
+    }
+
+    /// Cancel every running search of `client` numbered below `newest`.
+    fn cancel_older(&self, client: &str, newest: u64) {
+        let r = self.running.lock().unwrap_or_else(|e| e.into_inner());
+        for (seq, cancel) in r.get(client).into_iter().flatten() {
+            if *seq < newest {
+                cancel.cancel();
+            }
+        }
+    }
+
+    /// Record that `t`'s search is running with `cancel` (cancelled at once if `t` has
+    /// already been superseded). Pair with [`Latest::finished`].
+    pub(crate) fn started(&self, t: &Ticket, cancel: &Cancel) {
+        let mut r = self.running.lock().unwrap_or_else(|e| e.into_inner());
+        if r.len() >= MAX_CLIENTS && !r.contains_key(&t.client) {
+            r.retain(|_, v| !v.is_empty());
+        }
+        r.entry(t.client.clone())
+            .or_default()
+            .push((t.seq, cancel.clone()));
+        drop(r);
+        if !self.is_current(t) {
+            cancel.cancel();
+        }
+    }
+
+    /// Forget `t`'s running search (the one [`Latest::started`] recorded with `cancel`).
+    pub(crate) fn finished(&self, t: &Ticket, cancel: &Cancel) {
+        let mut r = self.running.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(v) = r.get_mut(&t.client) {
+            v.retain(|(seq, c)| !(*seq == t.seq && c.same_as(cancel)));
+            if v.is_empty() {
+                r.remove(&t.client);
+            }
+        }
     }
 
     /// Whether `t` is still the newest of its page (checked again before a search starts).
@@ -76,6 +122,27 @@ mod tests {
             client: c.into(),
             seq,
         }
+    }
+
+    #[test]
+    fn a_newer_request_cancels_the_running_search_of_an_older_one() {
+        let l = Latest::default();
+        let (old, other) = (Cancel::new(), Cancel::new());
+        assert!(l.arrive(&t("a", 1)));
+        l.started(&t("a", 1), &old);
+        assert!(l.arrive(&t("b", 7)));
+        l.started(&t("b", 7), &other);
+        assert!(!old.is_cancelled());
+        assert!(l.arrive(&t("a", 2)));
+        assert!(old.is_cancelled(), "page a's older search is cancelled");
+        assert!(!other.is_cancelled(), "page b's search is untouched");
+        l.finished(&t("a", 1), &old);
+        l.finished(&t("b", 7), &other);
+        assert!(l.running.lock().unwrap().is_empty());
+        // A search that starts after it was superseded is cancelled at once.
+        let late = Cancel::new();
+        l.started(&t("a", 1), &late);
+        assert!(late.is_cancelled());
     }
 
     #[test]

@@ -18,6 +18,7 @@ pub mod latest;
 pub mod motion;
 pub mod upload;
 
+use crate::percentile::Cancel;
 use axum::body::{Body, Bytes};
 use axum::extract::rejection::BytesRejection;
 use axum::extract::{DefaultBodyLimit, State};
@@ -288,14 +289,19 @@ enum Outcome<T> {
 }
 
 /// Run `work` off the async threads, holding `permit` until it ends; before it starts, a
-/// superseded ticket skips it. Answers 503 after the request deadline.
+/// superseded ticket skips it. `work` gets a [`Cancel`] that is set when a newer request of
+/// the same page arrives (see [`latest`]) or the request deadline passes, so a search nobody
+/// waits for stops within a solver iteration and frees its slot. Answers 503 after the
+/// deadline.
 async fn run_blocking<T: Send + 'static>(
     state: &Arc<AppState>,
     permit: Option<tokio::sync::OwnedSemaphorePermit>,
     ticket: Option<latest::Ticket>,
-    work: impl FnOnce() -> crate::error::Result<T> + Send + 'static,
+    work: impl FnOnce(&Cancel) -> crate::error::Result<T> + Send + 'static,
 ) -> Result<Outcome<T>, Response> {
     let st = state.clone();
+    let cancel = Cancel::new();
+    let stop = cancel.clone();
     let job = tokio::task::spawn_blocking(move || {
         // The slot is held until the search ends, even if the request has been answered.
         let _permit = permit;
@@ -303,8 +309,16 @@ async fn run_blocking<T: Send + 'static>(
             if !st.latest.is_current(t) {
                 return Outcome::Superseded;
             }
+            st.latest.started(t, &cancel);
         }
-        Outcome::Done(work())
+        let result = work(&cancel);
+        if let Some(t) = &ticket {
+            st.latest.finished(t, &cancel);
+            if matches!(result, Err(crate::error::Error::Cancelled)) && !st.latest.is_current(t) {
+                return Outcome::Superseded;
+            }
+        }
+        Outcome::Done(result)
     });
     let deadline = Duration::from_secs_f64(state.config.request_deadline_s.max(0.001));
     match tokio::time::timeout(deadline, job).await {
@@ -313,13 +327,17 @@ async fn run_blocking<T: Send + 'static>(
             StatusCode::INTERNAL_SERVER_ERROR,
             "internal error: the computation stopped unexpectedly",
         )),
-        Err(_) => Err(json_error(
-            StatusCode::SERVICE_UNAVAILABLE,
-            format!(
-                "the computation took longer than {} s",
-                state.config.request_deadline_s
-            ),
-        )),
+        Err(_) => {
+            // Nobody waits for the answer any more: stop the search.
+            stop.cancel();
+            Err(json_error(
+                StatusCode::SERVICE_UNAVAILABLE,
+                format!(
+                    "the computation took longer than {} s",
+                    state.config.request_deadline_s
+                ),
+            ))
+        }
     }
 }
 
@@ -381,7 +399,10 @@ async fn handle<E: Endpoint>(
         Some(Ok(p)) => Some(p),
         Some(Err(_)) => return busy(&state, E::LONG),
     };
-    let outcome = run_blocking(&state, permit, ticket.clone(), move || request.run()).await;
+    let outcome = run_blocking(&state, permit, ticket.clone(), move |cancel| {
+        request.run_cancellable(cancel)
+    })
+    .await;
     match outcome {
         Ok(Outcome::Done(Ok(reply))) => match to_cached(reply) {
             Ok(c) => {
@@ -417,7 +438,7 @@ async fn analyze(
     let Ok(permit) = state.long_solves.clone().try_acquire_owned() else {
         return busy(&state, true);
     };
-    let outcome = run_blocking(&state, Some(permit), None, move || {
+    let outcome = run_blocking(&state, Some(permit), None, move |_| {
         upload::analyze(&bytes, &options)
     })
     .await;
