@@ -77,9 +77,6 @@ impl Latest {
     /// already been superseded). Pair with [`Latest::finished`].
     pub(crate) fn started(&self, t: &Ticket, cancel: &Cancel) {
         let mut r = self.running.lock().unwrap_or_else(|e| e.into_inner());
-        if r.len() >= MAX_CLIENTS && !r.contains_key(&t.client) {
-            r.retain(|_, v| !v.is_empty());
-        }
         r.entry(t.client.clone())
             .or_default()
             .push((t.seq, cancel.clone()));
@@ -89,11 +86,13 @@ impl Latest {
         }
     }
 
-    /// Forget `t`'s running search (the one [`Latest::started`] recorded with `cancel`).
+    /// Forget `t`'s running search (the one [`Latest::started`] recorded with `cancel`; each
+    /// request has its own handle). An entry lives only while its search runs, so the table
+    /// holds at most as many pages as there are solve slots.
     pub(crate) fn finished(&self, t: &Ticket, cancel: &Cancel) {
         let mut r = self.running.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(v) = r.get_mut(&t.client) {
-            v.retain(|(seq, c)| !(*seq == t.seq && c.same_as(cancel)));
+            v.retain(|(_, c)| !c.same_as(cancel));
             if v.is_empty() {
                 r.remove(&t.client);
             }
