@@ -152,3 +152,32 @@ pub fn number(value: f64) -> String {
         format!("{value}")
     }
 }
+
+/// Check that `name` (from a task, a database, a file name in a result) can be used as one
+/// path component: not empty, no `/` or `\`, not `.` or `..`, no leading `.` (hidden files
+/// are dynlift's own), no control characters. `source` and `field` name where it came from.
+pub fn check_file_name(source: &str, field: &str, name: &str) -> Result<()> {
+    let bad = |why: &str| {
+        Err(Error::input(
+            source,
+            field,
+            format!("{name:?} {why}; a name becomes a directory or file name inside the output directory: use letters, digits, '-', '_' and '.'"),
+        ))
+    };
+    if name.is_empty() {
+        return bad("is empty");
+    }
+    if name.contains('/') || name.contains('\\') {
+        return bad("contains a path separator");
+    }
+    if name == "." || name == ".." || name.starts_with('.') {
+        return bad("starts with '.'");
+    }
+    if name.chars().any(|c| c.is_control()) {
+        return bad("contains a control character");
+    }
+    if name.len() > 200 {
+        return bad("is longer than 200 bytes");
+    }
+    Ok(())
+}

@@ -343,3 +343,15 @@ pub struct AnalyzeReport {
     /// Figures written.
     pub figures: Vec<String>,
 }
+
+/// A trial's coordinates as a motion CSV (`dynlift posture from-markers --out`): `#` lines
+/// saying where it came from, then `time_s` and the ten coordinates per frame, m and rad,
+/// model sign, readable by `dynlift inverse-dynamics` (docs/MODEL.md).
+pub fn trial_motion_csv(trial: &crate::capture::ImportedTrial) -> String {
+    let q: Vec<_> = trial.postures.iter().map(|p| p.q).collect();
+    crate::files::motion_csv::format_coordinates_csv(
+        &crate::capture::export::motion_csv_comments(trial),
+        &trial.times_s,
+        &q,
+    )
+}

@@ -1,10 +1,9 @@
 //! The questions about one task: the motion at a given strength, the percentile it needs, the
-//! share of the population that can, the heaviest box; and a study of many tasks.
+//! share of the population that can, the heaviest box (a study of many tasks: [`super::study`]).
 
 use crate::error::{check_range, Error, Result};
 use crate::lifting::task::{check_z, MAX_BOX_WEIGHT_N};
 use crate::lifting::{PredictOptions, Prediction, Task};
-use crate::percentile::study::{run_study, StudyRow};
 use crate::percentile::RequiredZ;
 use crate::percentile::{
     capable, find_percentile, CapableResult, MaxWeightResult, Method, PercentileResult,
@@ -279,32 +278,4 @@ pub fn max_weight(request: &MaxWeightRequest) -> Result<MaxWeightResult> {
     let settings = crate::percentile::MaxWeightSettings::for_task(&request.task, z)?
         .with_weights(max_n, tol)?;
     crate::percentile::max_weight(&request.task, &settings)
-}
-
-/// The percentile search on many tasks (without files: `dynlift study` adds the cache, the
-/// lock and the result directories around the same engine).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct StudyRequest {
-    /// The tasks (checked; names unique).
-    pub tasks: Vec<Task>,
-    /// Search method (default: the library's, certified).
-    #[serde(default = "default_method")]
-    pub method: Method,
-    /// Worker threads (0 = one per core).
-    #[serde(default)]
-    pub jobs: usize,
-}
-
-/// One row per task, in the request's order (`dynlift study --json`).
-pub type StudyResponse = Vec<StudyRow>;
-
-/// The percentile of every task of a study, in parallel.
-pub fn study(request: &StudyRequest) -> Result<StudyResponse> {
-    let method = request.method;
-    let settings = |t: &Task| SearchSettings::for_task(t, method);
-    let (jobs, _) = crate::percentile::study::worker_threads(request.jobs, request.tasks.len());
-    Ok(run_study(&request.tasks, &settings, jobs, |_, _, _| {})?
-        .into_iter()
-        .map(|(row, _)| row)
-        .collect())
 }

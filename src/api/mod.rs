@@ -12,6 +12,8 @@
 //! | the share of the population that can | [`CapableRequest`] | [`capable`] | [`CapableResult`](crate::percentile::CapableResult) |
 //! | the heaviest box at a given strength | [`MaxWeightRequest`] | [`max_weight`] | [`crate::percentile::MaxWeightResult`] (printed as [`WithPopulation`]) |
 //! | a study of many tasks | [`StudyRequest`] | [`study`] | [`StudyResponse`] |
+//! | a study of a directory of task files, written (`dynlift study`) | [`StudyDirRequest`] | [`study_dir`] | [`StudyDirResponse`] (printed as its `rows`) |
+//! | a prediction's result directory, written | — | [`write_prediction_dir`] | the files |
 //! | the revised NIOSH equation of a task | [`NioshRequest`] | [`niosh`] | [`NioshResponse`] |
 //! | a posture from hand positions | [`PostureRequest`] | [`posture`] | [`crate::posture::predict::PosturePrediction`] |
 //! | a strength database's surfaces | [`StrengthShowRequest`] | [`strength_show`] | [`StrengthShowResponse`] |
@@ -27,11 +29,12 @@ mod niosh;
 mod posture;
 mod report;
 mod strength;
+mod study;
 
 pub use lift::{
-    capable, capable_cancellable, max_weight, percentile, percentile_cancellable, predict, study,
+    capable, capable_cancellable, max_weight, percentile, percentile_cancellable, predict,
     CapableRequest, MaxWeightRequest, PercentileRequest, PredictRequest, PredictResponse,
-    StudyRequest, StudyResponse, WithPopulation,
+    WithPopulation,
 };
 pub use model::{
     inverse_dynamics, model, InverseDynamicsRequest, InverseDynamicsResponse, ModelRequest,
@@ -40,13 +43,17 @@ pub use model::{
 pub use niosh::{niosh, NioshRequest, NioshResponse};
 pub use posture::{posture, PostureRequest};
 pub use report::{
-    prediction_report, prediction_series, report_html, report_search, result_dir_body,
-    result_dir_in_memory, study_report_html, task_report, ReportRequest,
+    motion_body, prediction_report, prediction_series, report_html, report_search, result_dir_body,
+    result_dir_in_memory, study_report_html, task_report, write_prediction_dir, ReportRequest,
 };
 pub use strength::{
     body_for, joint_named, load_database, strength_fit, strength_percentile, strength_show,
     strength_z, AtPoint, IsometricPeak, LimitsAt, StrengthFitRequest, StrengthFitResponse,
     StrengthShowRequest, StrengthShowResponse, ZPercentile,
+};
+pub use study::{
+    study, study_dir, StudyDirRequest, StudyDirResponse, StudyEvent, StudyFailure, StudyRequest,
+    StudyResponse,
 };
 
 /// The files a command wrote (`report`, `export opensim`, `strength plot`).

@@ -5,18 +5,19 @@
 
 use crate::dynamics::body_series::{body_series, BodySeries};
 use crate::error::{Error, Result};
-use crate::files::result_dir::{ResultDir, StudyDir, Summary};
+use crate::files::motion_csv::MotionSamples;
+use crate::files::result_dir::{write_result_files, ResultDir, StudyDir, Summary};
 use crate::lifting::formulation::problem_for_task;
 use crate::lifting::predict::{time_series, TimeSeries};
 use crate::lifting::{Goal, Prediction, Task};
 use crate::model::Model;
 use crate::niosh::task::task_niosh;
 use crate::percentile::{find_percentile, Method, PercentileResult, SearchSettings};
-use crate::report::figures::{figure_title, prediction_figures_svg};
+use crate::report::figures::{figure_title, prediction_figures_svg, write_prediction_figures};
 use crate::report::html::{prediction_html, study_html, PredictionReport, StudyReport};
 use crate::strength::StrengthDb;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// A task to report on (`dynlift report TASK.toml`, `/api/report`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -45,11 +46,42 @@ pub fn prediction_series(task: &Task, p: &Prediction) -> Result<(Model, TimeSeri
     Ok((problem.model.clone(), series))
 }
 
+/// The body of `task`'s subject at each sample of a motion read back (a result directory's
+/// `motion.csv`).
+pub fn motion_body(task: &Task, motion: &MotionSamples) -> Result<BodySeries> {
+    let model = Model::new(&task.subject)?;
+    let q: Vec<_> = motion.states.iter().map(|s| s.q).collect();
+    Ok(body_series(&model, &q))
+}
+
 /// The body drawn at each motion sample of a result directory.
 pub fn result_dir_body(r: &ResultDir) -> Result<BodySeries> {
-    let model = Model::new(&r.task.subject)?;
-    let q: Vec<_> = r.motion.states.iter().map(|s| s.q).collect();
-    Ok(body_series(&model, &q))
+    motion_body(&r.task, &r.motion)
+}
+
+/// Write a prediction's result directory into `dir` (created by the caller): the sampled
+/// series ([`prediction_series`]), `summary.json` (the task, the prediction and `extra`, the
+/// question it answered: a percentile or max-weight search) and the figures; returns the files
+/// written and the series. `dynlift predict/percentile/max-weight --out`, `report --out` and
+/// every task of a study write through this one function.
+pub fn write_prediction_dir(
+    dir: &Path,
+    task: &Task,
+    p: &Prediction,
+    extra: Option<&impl Serialize>,
+) -> Result<(Vec<PathBuf>, TimeSeries)> {
+    let (model, series) = prediction_series(task, p)?;
+    let summary = Summary::new(task, p, extra)?;
+    let mut files = write_result_files(dir, &summary, &series)?;
+    files.extend(write_prediction_figures(
+        dir,
+        &series,
+        &body_series(&model, &series.q),
+        &p.active_limits,
+        task.box_.depth_m,
+        &figure_title(&task.name, p.z, summary.extra.as_ref().and_then(|e| e.z)),
+    )?);
+    Ok((files, series))
 }
 
 /// The result directory of a search's motion, made in memory (nothing is written): the

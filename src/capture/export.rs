@@ -4,46 +4,27 @@
 
 pub use super::fit::{fit_task_postures, FittedPostures, FIT_MARGIN_RAD};
 use super::{ImportedTrial, LiftEvents};
-use crate::files::motion_csv::TIME_COLUMN;
 use crate::lifting::task::POSTURE_JOINTS;
 use crate::lifting::Task;
-use crate::model::{Dof, Model, SubjectSpec};
+use crate::model::{Model, SubjectSpec};
 use crate::Result;
 use std::fmt::Write as _;
 
-/// The trial's coordinates as a motion CSV (docs/MODEL.md): `time_s` and the ten coordinates
-/// per frame, m and rad, model sign; no derivative columns (the reader differentiates a spline
-/// through the samples). `#` lines at the top say where it came from.
-pub fn motion_csv_coordinates(trial: &ImportedTrial) -> String {
-    let mut o = String::new();
-    writeln!(
-        o,
-        "# dynlift motion from markers: {} ({:?}, {} Hz, {} frames; file units {})",
-        trial.source,
-        trial.format,
-        trial.rate_hz,
-        trial.times_s.len(),
-        trial.file_units.symbol()
-    )
-    .unwrap();
-    writeln!(
-        o,
-        "# pelvis rotation beta is assumed (not observable from one hip marker); see docs/POSTURE.md"
-    )
-    .unwrap();
-    o.push_str(TIME_COLUMN);
-    for d in Dof::ALL {
-        write!(o, ",{}", d.name()).unwrap();
-    }
-    o.push('\n');
-    for (t, p) in trial.times_s.iter().zip(&trial.postures) {
-        write!(o, "{t}").unwrap();
-        for v in p.q {
-            write!(o, ",{v}").unwrap();
-        }
-        o.push('\n');
-    }
-    o
+/// The `#` lines at the top of the trial's motion CSV (where it came from; without their
+/// `# `): written by `crate::api::capture::trial_motion_csv`.
+pub fn motion_csv_comments(trial: &ImportedTrial) -> Vec<String> {
+    vec![
+        format!(
+            "dynlift motion from markers: {} ({:?}, {} Hz, {} frames; file units {})",
+            trial.source,
+            trial.format,
+            trial.rate_hz,
+            trial.times_s.len(),
+            trial.file_units.symbol()
+        ),
+        "pelvis rotation beta is assumed (not observable from one hip marker); see docs/POSTURE.md"
+            .to_string(),
+    ]
 }
 
 /// What a task skeleton needs besides the trial.

@@ -32,7 +32,7 @@ pub use events::{
     detect_lift_events, detect_lifts, EventSettings, LiftEvents, LiftSignal, RepetitionSettings,
 };
 pub use export::{
-    fit_task_postures, motion_csv_coordinates, subject_from_markers, task_from_trial,
+    fit_task_postures, motion_csv_comments, subject_from_markers, task_from_trial,
     task_skeleton_toml, FittedPostures, TaskSkeletonInputs, WrittenTask,
 };
 pub use filter::ZeroLagButterworth;

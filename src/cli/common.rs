@@ -1,14 +1,9 @@
-//! Pieces shared by the task-based commands: loading a task with command-line overrides,
-//! printing a prediction, writing its result files.
+//! Pieces shared by the task-based commands: loading a task with command-line overrides and
+//! printing a prediction (its result files are written by `dynlift::api::write_prediction_dir`).
 
 use anyhow::Context;
-use dynlift::dynamics::body_series::body_series;
-use dynlift::files::result_dir::{Summary, SUMMARY_FILE};
-use dynlift::files::results::{write_json, write_series};
-use dynlift::lifting::predict::TimeSeries;
 use dynlift::lifting::task::{check_z, z_of_percentile};
 use dynlift::lifting::{Parameterisation, Prediction, Task};
-use dynlift::report::write_prediction_figures;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -184,34 +179,4 @@ pub fn describe_prediction(p: &Prediction) -> String {
         .unwrap();
     }
     s
-}
-
-/// Write a prediction's files (CSV series, summary JSON, figures) into `dir`; returns the
-/// files and the sampled series (for study figures).
-pub fn write_prediction(
-    dir: &Path,
-    task: &Task,
-    p: &Prediction,
-    extra: Option<&impl serde::Serialize>,
-) -> anyhow::Result<(Vec<PathBuf>, TimeSeries)> {
-    let (model, series) = dynlift::api::prediction_series(task, p)?;
-    let body = body_series(&model, &series.q);
-    let mut files = write_series(dir, &series)?;
-    let summary = Summary::new(task, p, extra)?;
-    let path = dir.join(SUMMARY_FILE);
-    write_json(&path, &summary)?;
-    files.push(path);
-    files.extend(write_prediction_figures(
-        dir,
-        &series,
-        &body,
-        &p.active_limits,
-        task.box_.depth_m,
-        &dynlift::report::figures::figure_title(
-            &task.name,
-            p.z,
-            summary.extra.as_ref().and_then(|e| e.z),
-        ),
-    )?);
-    Ok((files, series))
 }

@@ -1,6 +1,6 @@
 //! `dynlift percentile`, `dynlift max-weight`, `dynlift capable`.
 
-use super::common::{describe_prediction, load_task, write_prediction, JsonAndOverrides};
+use super::common::{describe_prediction, load_task, JsonAndOverrides};
 use super::output::NoFeasibleAnswer;
 use dynlift::api;
 use dynlift::lifting::task::{check_z, z_of_percentile};
@@ -158,7 +158,7 @@ pub fn run(args: PercentileArgs) -> anyhow::Result<()> {
     // The result with the population it is against (JSON and the result directory).
     let v = api::WithPopulation::new(&r, &task);
     if let (Some(dir), Some(p)) = (&args.out, &r.prediction) {
-        write_prediction(dir, &task, p, Some(&v))?;
+        dynlift::api::write_prediction_dir(dir, &task, p, Some(&v))?;
     }
     if args.common.json {
         outln!("{}", serde_json::to_string_pretty(&v)?);
@@ -240,7 +240,7 @@ pub fn run_max_weight(args: MaxWeightArgs) -> anyhow::Result<()> {
     if let (Some(dir), Some(p), Some(w)) = (&args.out, &r.prediction, r.max_weight_n) {
         let mut t = task.clone();
         t.box_.weight_n = w;
-        write_prediction(dir, &t, p, Some(&v))?;
+        dynlift::api::write_prediction_dir(dir, &t, p, Some(&v))?;
     }
     if args.common.json {
         outln!("{}", serde_json::to_string_pretty(&v)?);

@@ -2,11 +2,10 @@
 
 use super::analyze::{event_request, import_with_model, TrialArgs};
 use anyhow::Context;
-use dynlift::api::capture::{make_solvable, trial_lift, FromMarkersReport, TaskFileReport};
-use dynlift::capture::{
-    export::hand_for_task, motion_csv_coordinates, task_from_trial, EventRequest,
-    TaskSkeletonInputs,
+use dynlift::api::capture::{
+    make_solvable, trial_lift, trial_motion_csv, FromMarkersReport, TaskFileReport,
 };
+use dynlift::capture::{export::hand_for_task, task_from_trial, EventRequest, TaskSkeletonInputs};
 use dynlift::error::check_range;
 use dynlift::model::SubjectSpec;
 use dynlift::posture::predict::Strategy;
@@ -57,15 +56,8 @@ struct PredictArgs {
     /// Posture strategy.
     #[arg(long, value_enum)]
     strategy: StrategyArg,
-    /// Weight of the box held at the hands, N (0–1000).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    box_weight: f64,
-    /// Front-to-back box size, m (collision radius = depth/2).
-    #[arg(long, default_value_t = 0.30, allow_negative_numbers = true)]
-    box_depth: f64,
-    /// Print the prediction as JSON.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    box_: BoxArgs,
 }
 
 #[derive(clap::Args, Debug)]
@@ -88,10 +80,19 @@ struct FromMarkersArgs {
     /// Body mass, kg (only written to the task file).
     #[arg(long, allow_negative_numbers = true)]
     mass: Option<f64>,
-    /// Box weight for the task file, N.
+    #[command(flatten)]
+    box_: BoxArgs,
+}
+
+/// The box of both posture commands (held at the hands in `predict`, written to the task file
+/// in `from-markers`), and `--json`.
+#[derive(clap::Args, Debug)]
+struct BoxArgs {
+    /// Box weight, N (0–1000): held at the hands (`predict`), written to the task file
+    /// (`from-markers`).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     box_weight: f64,
-    /// Box depth for the task file, m.
+    /// Front-to-back box size, m (collision radius = depth/2).
     #[arg(long, default_value_t = 0.30, allow_negative_numbers = true)]
     box_depth: f64,
     /// Print the result as JSON.
@@ -170,10 +171,10 @@ fn run_predict(a: PredictArgs) -> anyhow::Result<()> {
         subject: SubjectSpec::male(a.stature, a.mass),
         hand_m: hand,
         strategy,
-        box_weight_n: a.box_weight,
-        box_depth_m: a.box_depth,
+        box_weight_n: a.box_.box_weight,
+        box_depth_m: a.box_.box_depth,
     })?;
-    if a.json {
+    if a.box_.json {
         outln!("{}", serde_json::to_string_pretty(&p)?);
         return Ok(());
     }
@@ -184,7 +185,7 @@ fn run_predict(a: PredictArgs) -> anyhow::Result<()> {
         strategy.name(),
         hand[0],
         hand[1],
-        a.box_weight,
+        a.box_.box_weight,
         a.stature,
         a.mass
     )?;
@@ -281,14 +282,14 @@ fn run_from_markers(a: FromMarkersArgs) -> anyhow::Result<()> {
     let events = event_request(&a.trial, a.task_out.is_some(), parse_frames)?;
     let (trial, model, stature_note) = import_with_model(&a.trial, a.stature, mass, events)?;
     if let Some(path) = &a.out {
-        dynlift::files::write_atomic(path, motion_csv_coordinates(&trial).as_bytes())?;
+        dynlift::files::write_atomic(path, trial_motion_csv(&trial).as_bytes())?;
     }
     let mut task_reports: Vec<TaskFileReport> = Vec::new();
     if let Some(path) = &a.task_out {
         check_range(
             "command line",
             "--box-weight",
-            a.box_weight,
+            a.box_.box_weight,
             0.0,
             1000.0,
             "N",
@@ -322,8 +323,8 @@ fn run_from_markers(a: FromMarkersArgs) -> anyhow::Result<()> {
                 &TaskSkeletonInputs {
                     name,
                     subject: model.subject,
-                    box_weight_n: a.box_weight,
-                    box_depth_m: a.box_depth,
+                    box_weight_n: a.box_.box_weight,
+                    box_depth_m: a.box_.box_depth,
                 },
             )?;
             let (written, check) = if a.no_check {
@@ -356,7 +357,7 @@ fn run_from_markers(a: FromMarkersArgs) -> anyhow::Result<()> {
             });
         }
     }
-    if a.json {
+    if a.box_.json {
         let report = FromMarkersReport {
             source: trial.source.clone(),
             format: trial.format,

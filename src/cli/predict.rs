@@ -1,8 +1,6 @@
 //! `dynlift predict`: the effort-optimal lifting motion of a task at a given strength.
 
-use super::common::{
-    describe_prediction, load_task, write_prediction, JsonAndOverrides, StrengthLevel,
-};
+use super::common::{describe_prediction, load_task, JsonAndOverrides, StrengthLevel};
 use super::output::NoFeasibleAnswer;
 use std::path::PathBuf;
 
@@ -29,7 +27,7 @@ pub fn run(args: PredictArgs) -> anyhow::Result<()> {
     })?;
     let p = &r.prediction;
     if let Some(dir) = &args.out {
-        write_prediction(dir, &task, p, None::<&()>)?;
+        dynlift::api::write_prediction_dir(dir, &task, p, None::<&()>)?;
     }
     let infeasible = r.infeasible_statement();
     if args.common.json {

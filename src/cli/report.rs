@@ -3,7 +3,7 @@
 //! a result directory is read back without solving; a study's output directory (it has
 //! `results.json`) gives the study report.
 
-use super::common::{load_task, write_prediction, OptimisationOverrides};
+use super::common::{load_task, OptimisationOverrides};
 use dynlift::api;
 use dynlift::files::result_dir::{is_study_dir, read_result_dir, read_study_dir};
 use dynlift::files::results::write_atomic;
@@ -75,7 +75,7 @@ fn report_task(args: &ReportArgs) -> anyhow::Result<(String, PathBuf)> {
     let result = match &args.results {
         // Kept on request: written, and the report made from the files.
         Some(dir) => {
-            write_prediction(dir, &task, p, Some(&r))?;
+            dynlift::api::write_prediction_dir(dir, &task, p, Some(&r))?;
             read_result_dir(dir)?
         }
         // Otherwise the same directory in memory: nothing is written but the report.

@@ -1,26 +1,16 @@
 //! `dynlift study`: the percentile of every task file in a directory, in parallel, with a
-//! results table; the bundled 19-subject study of Xiang et al. (2019) by default.
+//! results table; the bundled 19-subject study of Xiang et al. (2019) by default. The study
+//! itself (cache, lock, resume, parallel run, the files) is `dynlift::api::study_dir`.
 
-use super::common::write_prediction;
 use super::output::NoFeasibleAnswer;
 use super::percentile::MethodArg;
-use dynlift::files::atomic::{write_atomic, write_json};
-use dynlift::files::result_dir::{STUDY_RESULTS_CSV, STUDY_RESULTS_JSON};
-use dynlift::files::results::format_study_csv;
-use dynlift::files::OutputDir;
-use dynlift::lifting::Task;
-use dynlift::percentile::study::{
-    read_study_tasks, remove_stale_temporaries, reuse_cached, run_study_until, worker_threads,
-    CachedFile, CachedRow, OutputLock, RowStatus, StudyRow, CACHE_FILE,
-};
-use dynlift::percentile::SearchSettings;
-use dynlift::report::figures::STICK_FRAMES;
-use dynlift::report::{stick_frames, write_study_figure, StudyFigureRow};
+use dynlift::api::{StudyDirRequest, StudyEvent};
+use dynlift::percentile::study::{RowStatus, StudyRow};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 /// The bundled study, relative to the repository root.
 pub const DEFAULT_STUDY: &str = "data/studies/xiang2019";
@@ -68,223 +58,86 @@ fn default_study_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(DEFAULT_STUDY)
 }
 
-/// A task that failed: its name and why (`input` for a bad task file).
-struct Failure {
-    task: String,
-    message: String,
-    input: bool,
-}
-
 pub fn run(args: StudyArgs) -> anyhow::Result<()> {
-    let dir = args.dir.clone().unwrap_or_else(default_study_dir);
-    let out_path = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(DEFAULT_OUT));
-    let method: dynlift::percentile::Method = args.method.into();
-    // Read and check every task before any solve; a broken file is reported and skipped.
-    let (mut study, broken) = read_study_tasks(&dir, method, args.db.as_deref())?;
-    if let Some(p) = &args.population {
-        for t in &mut study {
-            let own = t.task.subject_population(&t.file.display().to_string())?;
-            let population = dynlift::strength::Population::parse(p, own.age, "--population")?;
-            t.task.strength.database = population.database_name();
-            let text = std::fs::read(&t.file).map_err(|e| dynlift::Error::read(&t.file, e))?;
-            t.key = dynlift::percentile::study::cache_key(&text, method, &t.task.strength.database);
-        }
-    }
-    let mut failures: Vec<Failure> = broken
-        .iter()
-        .map(|b| Failure {
-            task: b.name.clone(),
-            message: b.error.to_string(),
-            input: b.error.is_input(),
-        })
-        .collect();
-    if args.fail_fast && !broken.is_empty() {
-        let mut broken = broken;
-        return Err(broken.swap_remove(0).error.into());
-    }
-    let out = OutputDir::create(&out_path)?;
+    let request = StudyDirRequest {
+        dir: args.dir.clone().unwrap_or_else(default_study_dir),
+        out: args
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(DEFAULT_OUT)),
+        method: args.method.into(),
+        jobs: args.jobs,
+        fail_fast: args.fail_fast,
+        force: args.force,
+        database: args.db.clone(),
+        population: args.population.clone(),
+    };
     // The study's files are recomputable and each cache entry lists its files' sizes, so they
     // are written without an fsync each (about 270 files; the fsyncs were most of the wall time).
     dynlift::files::atomic::set_fsync(false);
-    let _lock = OutputLock::acquire(out.path())?;
-    let task_dirs: Vec<PathBuf> = study
-        .iter()
-        .map(|t| out.join(&t.task.name))
-        .collect::<dynlift::Result<_>>()?;
-    remove_stale_temporaries(
-        std::iter::once(out.path()).chain(task_dirs.iter().map(PathBuf::as_path)),
-    );
-    let tasks: Vec<Task> = study.iter().map(|t| t.task.clone()).collect();
-    // Reuse results that are present and up to date.
-    let mut rows: Vec<Option<StudyRow>> = vec![None; tasks.len()];
-    if !args.force {
-        for (i, t) in study.iter().enumerate() {
-            rows[i] = reuse_cached(&task_dirs[i], &t.key);
+    let bar: Mutex<Option<ProgressBar>> = Mutex::new(None);
+    let progress = |event: StudyEvent<'_>| match event {
+        StudyEvent::Started { todo, warning, .. } => {
+            if let Some(w) = warning {
+                eprintln!("dynlift: warning: {w}");
+            }
+            if std::io::stderr().is_terminal() && todo > 0 {
+                let b = ProgressBar::new(todo as u64);
+                b.set_style(
+                    ProgressStyle::with_template("{bar:30} {pos}/{len} tasks, {elapsed} {msg}")
+                        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+                );
+                if let Ok(mut slot) = bar.lock() {
+                    *slot = Some(b);
+                }
+            }
         }
-    }
-    let todo: Vec<usize> = (0..tasks.len()).filter(|i| rows[*i].is_none()).collect();
-    let todo_tasks: Vec<Task> = todo.iter().map(|&i| tasks[i].clone()).collect();
-    let reused = tasks.len() - todo.len();
-    let (jobs, warning) = worker_threads(args.jobs, todo.len());
-    if let Some(w) = warning {
-        eprintln!("dynlift: warning: {w}");
-    }
-    let bar = if std::io::stderr().is_terminal() && !todo.is_empty() {
-        let b = ProgressBar::new(todo.len() as u64);
-        b.set_style(
-            ProgressStyle::with_template("{bar:30} {pos}/{len} tasks, {elapsed} {msg}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        Some(b)
-    } else {
-        None
-    };
-    let count = AtomicUsize::new(0);
-    let n_todo = todo.len();
-    let settings = |t: &Task| SearchSettings::for_task(t, method);
-    // Each task's files are written as soon as it finishes, its cache entry last: a run that
-    // is killed keeps every finished task and recomputes only the rest next time.
-    let save = |j: usize,
-                row: &StudyRow,
-                result: Option<&dynlift::percentile::PercentileResult>|
-     -> anyhow::Result<()> {
-        let i = todo[j];
-        let task = &tasks[i];
-        let tdir = &task_dirs[i];
-        let mut files = Vec::new();
-        if let Some(p) = result.and_then(|r| r.prediction.as_ref()) {
-            files = write_prediction(tdir, task, p, result)?.0;
-        }
-        if row.status != RowStatus::Error {
-            let cached = CachedRow {
-                key: study[i].key.clone(),
-                row: row.clone(),
-                files: CachedFile::list(tdir, &files)?,
+        StudyEvent::Finished { done, todo, row } => {
+            let msg = match row.z {
+                Some(z) => format!("{}: z = {z:.3}", row.task),
+                None => format!("{}: {}", row.task, row.status),
             };
-            write_json(&tdir.join(CACHE_FILE), &cached)?;
+            match bar.lock().ok().as_ref().and_then(|b| b.as_ref()) {
+                Some(b) => {
+                    b.set_message(msg);
+                    b.inc(1);
+                }
+                None => eprintln!("[{done}/{todo}] {msg}"),
+            }
         }
-        Ok(())
     };
-    let save_errors = std::sync::Mutex::new(Vec::<(usize, String)>::new());
-    let results = run_study_until(&todo_tasks, &settings, jobs, None, |j, row, result| {
-        let saved = save(j, row, result);
-        let failed = saved.is_err() || !row.status.has_answer();
-        if let Err(e) = saved {
-            if let Ok(mut v) = save_errors.lock() {
-                v.push((j, format!("cannot write its results: {e:#}")));
-            }
-        }
-        let k = count.fetch_add(1, Ordering::SeqCst) + 1;
-        let msg = match row.z {
-            Some(z) => format!("{}: z = {z:.3}", row.task),
-            None => format!("{}: {}", row.task, row.status),
-        };
-        match &bar {
-            Some(b) => {
-                b.set_message(msg);
-                b.inc(1);
-            }
-            None => eprintln!("[{k}/{n_todo}] {msg}"),
-        }
-        failed && args.fail_fast
-    })?;
-    if let Some(b) = &bar {
+    let outcome = dynlift::api::study_dir(&request, &progress);
+    if let Some(b) = bar.lock().ok().and_then(|mut b| b.take()) {
         b.finish_and_clear();
     }
-    let save_errors = save_errors.into_inner().unwrap_or_default();
-    for (j, result) in results.into_iter().enumerate() {
-        if let Some((mut row, _)) = result {
-            if let Some((_, e)) = save_errors.iter().find(|(k, _)| *k == j) {
-                row.status = RowStatus::Error;
-                row.error = Some(e.clone());
-            }
-            rows[todo[j]] = Some(row);
-        }
-    }
-    let skipped = rows.iter().filter(|r| r.is_none()).count();
-    // Rows in the order of the task files, the broken ones among them.
-    let mut by_file: Vec<(&Path, StudyRow)> = study
-        .iter()
-        .zip(rows)
-        .filter_map(|(t, r)| r.map(|r| (t.file.as_path(), r)))
-        .chain(broken.iter().map(|b| {
-            (
-                b.file.as_path(),
-                StudyRow::error_row(&b.name, None, b.error.to_string()),
-            )
-        }))
-        .collect();
-    by_file.sort_by(|a, b| a.0.cmp(b.0));
-    let rows: Vec<StudyRow> = by_file.into_iter().map(|(_, r)| r).collect();
-    for r in &rows {
-        if !r.status.has_answer() && !broken.iter().any(|b| b.name == r.task) {
-            failures.push(Failure {
-                task: r.task.clone(),
-                message: r.error.clone().unwrap_or_else(|| r.status.to_string()),
-                input: false,
-            });
-        }
-    }
-    write_json(&out.path().join(STUDY_RESULTS_JSON), &rows)?;
-    let figure_tasks: Vec<(&Task, &StudyRow, &Path)> = study
-        .iter()
-        .zip(&task_dirs)
-        .filter_map(|(t, d)| {
-            rows.iter()
-                .find(|r| r.task == t.task.name)
-                .map(|r| (&t.task, r, d.as_path()))
-        })
-        .collect();
-    write_study_figures(out.path(), &figure_tasks)?;
-    write_atomic(
-        &out.path().join(STUDY_RESULTS_CSV),
-        format_study_csv(&rows).as_bytes(),
-    )?;
+    let outcome = outcome?;
+    let rows = &outcome.rows;
     if args.json {
-        outln!("{}", serde_json::to_string_pretty(&rows)?);
+        outln!("{}", serde_json::to_string_pretty(rows)?);
     } else {
-        let mut used: Vec<String> = study
-            .iter()
-            .map(|t| t.task.population_used().label)
-            .collect();
-        used.dedup();
-        outln!("strength against: {}", used.join(", "));
-        out!("{}", table(&rows));
+        outln!("strength against: {}", outcome.populations.join(", "));
+        out!("{}", table(rows));
         let total_ms: f64 = rows.iter().map(|r| r.time_ms).sum();
         outln!(
             "{} tasks ({} reused from an earlier run), {:.0} ms of solving; results in {}",
             rows.len(),
-            reused,
+            outcome.reused,
             total_ms,
-            out.path().display()
+            outcome.out.display()
         );
     }
-    if failures.is_empty() && skipped == 0 {
+    if outcome.is_complete() {
         return Ok(());
     }
-    let mut msg = format!(
-        "{} of {} tasks failed:",
-        failures.len(),
-        rows.len() + skipped
-    );
-    for f in &failures {
-        msg.push_str(&format!("\n  {}: {}", f.task, f.message));
-    }
-    if skipped > 0 {
-        msg.push_str(&format!("\n  {skipped} tasks not run (--fail-fast)"));
-    }
-    let all_infeasible = failures.iter().all(|f| {
-        rows.iter()
-            .any(|r| r.task == f.task && r.status == RowStatus::InfeasibleAtUpperBound)
-    });
-    if all_infeasible && skipped == 0 {
+    let msg = outcome.failure_message();
+    let failures = &outcome.failures;
+    if failures.iter().all(|f| f.infeasible) && outcome.skipped == 0 {
         return Err(NoFeasibleAnswer(msg).into());
     }
     if failures.iter().all(|f| f.input) {
-        return Err(dynlift::Error::input(dir.display().to_string(), "task files", msg).into());
+        return Err(
+            dynlift::Error::input(request.dir.display().to_string(), "task files", msg).into(),
+        );
     }
     anyhow::bail!("{msg}")
 }
@@ -333,30 +186,4 @@ fn table(rows: &[StudyRow]) -> String {
         .unwrap();
     }
     s
-}
-
-/// The study figures (z per subject; every subject's stick diagram), drawn from each task's
-/// written motion so that reused results are drawn too (the motions are read in parallel).
-fn write_study_figures(out: &Path, tasks: &[(&Task, &StudyRow, &Path)]) -> anyhow::Result<()> {
-    use rayon::prelude::*;
-    let fig_rows = tasks
-        .par_iter()
-        .map(|(task, row, tdir)| -> anyhow::Result<StudyFigureRow> {
-            let motion = dynlift::files::motion_csv::read_motion_csv(&tdir.join("motion.csv")).ok();
-            let mut frames = Vec::new();
-            if let Some(m) = motion.filter(|m| m.time_s.len() >= 2) {
-                let model = dynlift::model::Model::new(&task.subject)?;
-                let q: Vec<_> = m.states.iter().map(|s| s.q).collect();
-                let body = dynlift::dynamics::body_series::body_series(&model, &q);
-                frames = stick_frames(&m.time_s, &body, task.box_.depth_m, STICK_FRAMES);
-            }
-            Ok(StudyFigureRow {
-                label: task.name.clone(),
-                z: row.z,
-                stick_frames: frames,
-            })
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    write_study_figure(out, &fig_rows)?;
-    Ok(())
 }

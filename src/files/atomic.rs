@@ -117,34 +117,7 @@ pub fn create_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))
 }
 
-/// Check that `name` (from a task, a database, a file name in a result) can be used as one
-/// path component: not empty, no `/` or `\`, not `.` or `..`, no leading `.` (hidden files
-/// are dynlift's own), no control characters. `source` and `field` name where it came from.
-pub fn check_file_name(source: &str, field: &str, name: &str) -> Result<()> {
-    let bad = |why: &str| {
-        Err(Error::input(
-            source,
-            field,
-            format!("{name:?} {why}; a name becomes a directory or file name inside the output directory: use letters, digits, '-', '_' and '.'"),
-        ))
-    };
-    if name.is_empty() {
-        return bad("is empty");
-    }
-    if name.contains('/') || name.contains('\\') {
-        return bad("contains a path separator");
-    }
-    if name == "." || name == ".." || name.starts_with('.') {
-        return bad("starts with '.'");
-    }
-    if name.chars().any(|c| c.is_control()) {
-        return bad("contains a control character");
-    }
-    if name.len() > 200 {
-        return bad("is longer than 200 bytes");
-    }
-    Ok(())
-}
+pub use crate::error::check_file_name;
 
 /// A directory chosen by the user for dynlift's output. Paths inside it are made only from
 /// names that pass [`check_file_name`].
@@ -178,5 +151,20 @@ impl OutputDir {
     pub fn subdir(&self, name: &str) -> Result<OutputDir> {
         let p = self.join(name)?;
         OutputDir::create(&p)
+    }
+}
+
+/// Remove the temporary files ([`TEMPORARY_MARKER`]) that a killed run left in `dirs`.
+pub fn remove_stale_temporaries<'a>(dirs: impl IntoIterator<Item = &'a Path>) {
+    for d in dirs {
+        let Ok(entries) = std::fs::read_dir(d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.starts_with('.') && name.contains(TEMPORARY_MARKER) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
     }
 }

@@ -317,27 +317,69 @@ pub fn parse_motion_csv(text: &str, source_name: &str) -> Result<MotionSamples> 
     })
 }
 
-/// The motion as CSV text with coordinates, velocities and accelerations (full precision).
-pub fn format_motion_csv(time_s: &[f64], states: &[JointState<f64>]) -> String {
-    let mut out = String::from(TIME_COLUMN);
+/// Motion CSV text: `#` comment lines, the header (time, the coordinates and, when `rows`
+/// carry them, the velocity and acceleration columns) and one line per sample (full
+/// precision). The one writer of both forms of the format.
+fn motion_csv_text<'a>(
+    comments: &[String],
+    derivatives: bool,
+    rows: impl Iterator<Item = (f64, &'a [f64])>,
+) -> String {
+    let mut out = String::new();
+    for c in comments {
+        writeln!(out, "# {c}").unwrap();
+    }
+    out.push_str(TIME_COLUMN);
     for d in Dof::ALL {
         write!(out, ",{}", d.name()).unwrap();
     }
-    for d in Dof::ALL {
-        write!(out, ",{}", velocity_column(d)).unwrap();
-    }
-    for d in Dof::ALL {
-        write!(out, ",{}", acceleration_column(d)).unwrap();
+    if derivatives {
+        for d in Dof::ALL {
+            write!(out, ",{}", velocity_column(d)).unwrap();
+        }
+        for d in Dof::ALL {
+            write!(out, ",{}", acceleration_column(d)).unwrap();
+        }
     }
     out.push('\n');
-    for (t, s) in time_s.iter().zip(states) {
+    for (t, values) in rows {
         write!(out, "{t}").unwrap();
-        for v in s.q.iter().chain(&s.qd).chain(&s.qdd) {
+        for v in values {
             write!(out, ",{v}").unwrap();
         }
         out.push('\n');
     }
     out
+}
+
+/// The motion as CSV text with coordinates, velocities and accelerations (full precision).
+pub fn format_motion_csv(time_s: &[f64], states: &[JointState<f64>]) -> String {
+    let rows: Vec<[f64; 3 * NDOF]> = states
+        .iter()
+        .map(|s| {
+            let mut r = [0.0; 3 * NDOF];
+            r[..NDOF].copy_from_slice(&s.q);
+            r[NDOF..2 * NDOF].copy_from_slice(&s.qd);
+            r[2 * NDOF..].copy_from_slice(&s.qdd);
+            r
+        })
+        .collect();
+    motion_csv_text(
+        &[],
+        true,
+        time_s.iter().zip(&rows).map(|(t, r)| (*t, r.as_slice())),
+    )
+}
+
+/// Coordinates only as a motion CSV (`time_s` and the ten coordinates per sample, m and rad;
+/// the reader differentiates a spline through them), after `comments` as `#` lines (each
+/// without its `# `).
+pub fn format_coordinates_csv(comments: &[String], time_s: &[f64], q: &[[f64; NDOF]]) -> String {
+    motion_csv_text(
+        comments,
+        false,
+        time_s.iter().zip(q).map(|(t, q)| (*t, q.as_slice())),
+    )
 }
 
 /// Write a motion CSV file (see [`format_motion_csv`]).

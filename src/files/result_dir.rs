@@ -68,6 +68,17 @@ impl CsvTable {
 /// Name of a result directory's summary file.
 pub const SUMMARY_FILE: &str = "summary.json";
 
+/// Name of a result directory's motion ([`crate::files::results::format_motion`]).
+pub const MOTION_FILE: &str = "motion.csv";
+
+/// Name of a result directory's joint torques and limits
+/// ([`crate::files::results::format_torques`]).
+pub const TORQUES_FILE: &str = "torques.csv";
+
+/// Name of a result directory's ground reaction and ZMP
+/// ([`crate::files::results::format_ground`]).
+pub const GROUND_FILE: &str = "ground.csv";
+
 /// A study's table of all tasks as JSON (one [`StudyRow`] per task), in its output directory.
 pub const STUDY_RESULTS_JSON: &str = "results.json";
 
@@ -234,6 +245,21 @@ impl Summary {
     }
 }
 
+/// Write a prediction's result files into `dir` (created by the caller): the sampled series
+/// (`motion.csv`, `torques.csv`, `ground.csv`) and `summary.json`, each through the atomic
+/// writer; returns their paths (the figures are drawn beside them by `crate::report`).
+pub fn write_result_files(
+    dir: &Path,
+    summary: &Summary,
+    series: &crate::lifting::predict::TimeSeries,
+) -> Result<Vec<PathBuf>> {
+    let mut files = crate::files::results::write_series(dir, series)?;
+    let path = dir.join(SUMMARY_FILE);
+    crate::files::atomic::write_json(&path, summary)?;
+    files.push(path);
+    Ok(files)
+}
+
 /// One prediction's result directory, read back.
 #[derive(Clone, Debug)]
 pub struct ResultDir {
@@ -276,9 +302,9 @@ impl ResultDir {
             dir: dir.to_path_buf(),
             task: summary.task.clone(),
             summary,
-            motion: parse_motion_csv(&format_motion(series), &name("motion.csv"))?,
-            torques: CsvTable::parse(&format_torques(series), &name("torques.csv"))?,
-            ground: CsvTable::parse(&format_ground(series), &name("ground.csv"))?,
+            motion: parse_motion_csv(&format_motion(series), &name(MOTION_FILE))?,
+            torques: CsvTable::parse(&format_torques(series), &name(TORQUES_FILE))?,
+            ground: CsvTable::parse(&format_ground(series), &name(GROUND_FILE))?,
             figures: PREDICTION_FIGURES
                 .iter()
                 .filter_map(|s| figures.iter().find(|(stem, _)| stem == s).cloned())
@@ -291,12 +317,13 @@ impl ResultDir {
 pub fn read_result_dir(dir: &Path) -> Result<ResultDir> {
     let summary = Summary::read(&dir.join(SUMMARY_FILE))?;
     let task = summary.task.clone();
-    let mp = dir.join("motion.csv");
+    let mp = dir.join(MOTION_FILE);
     let motion = parse_motion_csv(&read(&mp)?, &mp.display().to_string())?;
-    let tp = dir.join("torques.csv");
-    let torques = CsvTable::parse(&read(&tp)?, &tp.display().to_string())?;
-    let gp = dir.join("ground.csv");
-    let ground = CsvTable::parse(&read(&gp)?, &gp.display().to_string())?;
+    let table = |file: &str| {
+        let p = dir.join(file);
+        CsvTable::parse(&read(&p)?, &p.display().to_string())
+    };
+    let (torques, ground) = (table(TORQUES_FILE)?, table(GROUND_FILE)?);
     let figures = PREDICTION_FIGURES
         .iter()
         .filter_map(|s| {

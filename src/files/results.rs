@@ -12,6 +12,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 pub use super::atomic::{write_atomic, write_json};
+use super::result_dir::{GROUND_FILE, MOTION_FILE, TORQUES_FILE};
 
 /// Column names of `torques.csv` and `ground.csv`, for their writers and readers.
 pub mod columns {
@@ -130,9 +131,9 @@ pub fn format_ground(series: &TimeSeries) -> String {
 /// Write the three CSV files of a prediction into `dir`; returns their paths.
 pub fn write_series(dir: &Path, series: &TimeSeries) -> Result<Vec<PathBuf>> {
     let files = [
-        ("motion.csv", format_motion(series)),
-        ("torques.csv", format_torques(series)),
-        ("ground.csv", format_ground(series)),
+        (MOTION_FILE, format_motion(series)),
+        (TORQUES_FILE, format_torques(series)),
+        (GROUND_FILE, format_ground(series)),
     ];
     let mut paths = Vec::new();
     for (name, text) in files {

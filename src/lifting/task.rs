@@ -69,7 +69,7 @@ pub fn check_frequency(source: &str, field: &str, f: f64) -> Result<f64> {
 
 /// Check a task name (a file or directory name of the results): one plain path component.
 pub fn check_name(source: &str, name: &str) -> Result<()> {
-    crate::files::atomic::check_file_name(source, "name", name)
+    crate::error::check_file_name(source, "name", name)
 }
 
 /// A hand (grip centre) position: forward distance from the ankle and height above the ground.
@@ -140,15 +140,8 @@ pub struct Posture {
     pub ankle_deg: Option<f64>,
 }
 
-/// The six spline-driven joints, in the order of [`Posture::angles_rad`].
-pub const POSTURE_JOINTS: [Dof; 6] = [
-    Dof::Spine,
-    Dof::Shoulder,
-    Dof::Elbow,
-    Dof::Hip,
-    Dof::Knee,
-    Dof::Ankle,
-];
+/// The six spline-driven joints, in the order of [`Posture::angles_rad`] ([`Dof::DRIVEN`]).
+pub const POSTURE_JOINTS: [Dof; 6] = Dof::DRIVEN;
 
 impl Posture {
     /// Angles in radians, `None` where absent, in [`POSTURE_JOINTS`] order.

@@ -59,16 +59,22 @@ impl Dof {
         Dof::Ankle,
         Dof::Mtp,
     ];
-    /// The seven body joints q1…q7.
-    pub const BODY: [Dof; 7] = [
-        Dof::Spine,
-        Dof::Shoulder,
-        Dof::Elbow,
-        Dof::Hip,
-        Dof::Knee,
-        Dof::Ankle,
-        Dof::Mtp,
-    ];
+    /// The seven body joints q1…q7 (every DOF after the three global ones).
+    pub const BODY: [Dof; 7] = Dof::run(Dof::Spine);
+    /// The six spline-driven body joints q1…q6 (the body joints but the MTP): the joints a
+    /// posture gives and the strength-limited ones.
+    pub const DRIVEN: [Dof; 6] = Dof::run(Dof::Spine);
+
+    /// `N` consecutive DOF of [`Dof::ALL`] from `first`.
+    const fn run<const N: usize>(first: Dof) -> [Dof; N] {
+        let mut out = [first; N];
+        let mut k = 0;
+        while k < N {
+            out[k] = Dof::ALL[first as usize + k];
+            k += 1;
+        }
+        out
+    }
 
     /// Position in state vectors.
     pub fn index(self) -> usize {

@@ -1,12 +1,11 @@
 //! A study: the percentile search on many tasks, in parallel, with one summary row per task,
 //! and the engine around it: reading a directory of task files (every broken file reported,
 //! duplicate names refused), the cache key of a task's inputs, reusing a finished task's row
-//! (resume), and the exclusive lock of an output directory. Writing a task's result files
-//! belongs to the caller (it draws figures), through the `done` callback of [`run_study_until`].
+//! (resume), and the exclusive lock of an output directory. The study of a directory with its
+//! result files (`dynlift study`) is `crate::api::study_dir`, built on these pieces.
 
 use super::{find_percentile, Method, PercentileResult, SearchSettings, SearchStatus};
 use crate::error::{Error, Result};
-use crate::files::atomic::TEMPORARY_MARKER;
 use crate::lifting::Task;
 use crate::strength::percentile_from_z;
 use rayon::prelude::*;
@@ -426,21 +425,6 @@ pub fn reuse_cached(task_dir: &Path, key: &str) -> Option<StudyRow> {
         row.recompute_derived();
         row
     })
-}
-
-/// Remove the temporary files a killed run left in `dirs` (see [`crate::files::write_atomic`]).
-pub fn remove_stale_temporaries<'a>(dirs: impl IntoIterator<Item = &'a Path>) {
-    for d in dirs {
-        let Ok(entries) = std::fs::read_dir(d) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            if name.starts_with('.') && name.contains(TEMPORARY_MARKER) {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
-    }
 }
 
 /// The name of the lock file in an output directory.

@@ -1,0 +1,365 @@
+//! A study: the percentile search on many tasks, in parallel. [`study`] answers it in memory
+//! (`/api/study`); [`study_dir`] runs it as `dynlift study` does, on a directory of task files
+//! into an output directory: the output lock, the removal of a killed run's temporaries, the
+//! reuse of every task whose inputs and files are unchanged (resume), each task's result files
+//! and cache entry written as soon as it finishes, then the study's table and figures.
+
+use super::report::{motion_body, write_prediction_dir};
+use crate::error::{Error, Result};
+use crate::files::atomic::{remove_stale_temporaries, write_atomic, write_json};
+use crate::files::motion_csv::read_motion_csv;
+use crate::files::result_dir::{MOTION_FILE, STUDY_RESULTS_CSV, STUDY_RESULTS_JSON};
+use crate::files::results::format_study_csv;
+use crate::files::OutputDir;
+use crate::lifting::Task;
+use crate::percentile::study::{
+    cache_key, read_study_tasks, reuse_cached, run_study, run_study_until, worker_threads,
+    CachedFile, CachedRow, OutputLock, RowStatus, StudyRow, StudyTask, CACHE_FILE,
+};
+use crate::percentile::{Method, PercentileResult, SearchSettings};
+use crate::report::figures::STICK_FRAMES;
+use crate::report::{stick_frames, write_study_figure, StudyFigureRow};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// The percentile search on many tasks (without files: [`study_dir`] adds the cache, the
+/// lock and the result directories around the same engine).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StudyRequest {
+    /// The tasks (checked; names unique).
+    pub tasks: Vec<Task>,
+    /// Search method (default: the library's, certified).
+    #[serde(default)]
+    pub method: Method,
+    /// Worker threads (0 = one per core).
+    #[serde(default)]
+    pub jobs: usize,
+}
+
+/// One row per task, in the request's order (`dynlift study --json`).
+pub type StudyResponse = Vec<StudyRow>;
+
+/// The percentile of every task of a study, in parallel.
+pub fn study(request: &StudyRequest) -> Result<StudyResponse> {
+    let method = request.method;
+    let settings = |t: &Task| SearchSettings::for_task(t, method);
+    let (jobs, _) = worker_threads(request.jobs, request.tasks.len());
+    Ok(run_study(&request.tasks, &settings, jobs, |_, _, _| {})?
+        .into_iter()
+        .map(|(row, _)| row)
+        .collect())
+}
+
+/// A study of a directory of task files, written into an output directory (`dynlift study`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StudyDirRequest {
+    /// Directory of task files (`*.toml`).
+    pub dir: PathBuf,
+    /// Output directory (created if missing): `results.json`, `results.csv`, the study
+    /// figures and one result directory per task.
+    pub out: PathBuf,
+    /// Search method.
+    #[serde(default)]
+    pub method: Method,
+    /// Worker threads (0 = one per core; never more than the tasks).
+    #[serde(default)]
+    pub jobs: usize,
+    /// Stop at the first task that fails (or at a broken task file, before any solve).
+    #[serde(default)]
+    pub fail_fast: bool,
+    /// Recompute results that are present and up to date.
+    #[serde(default)]
+    pub force: bool,
+    /// Strength database for every task (built-in name or file), replacing each task's own.
+    #[serde(default)]
+    pub database: Option<String>,
+    /// Strength population for every task (`female`, `male`: each subject's own age group,
+    /// or e.g. `female-55-65`), replacing each task's database; the bodies stay the tasks'.
+    #[serde(default)]
+    pub population: Option<String>,
+}
+
+/// What a running [`study_dir`] tells its caller (for a progress bar).
+#[derive(Debug)]
+pub enum StudyEvent<'a> {
+    /// The solves are about to start: `todo` tasks to run (the others are reused), on `jobs`
+    /// threads; `warning` when more threads than cores were asked for.
+    Started {
+        /// Tasks to solve.
+        todo: usize,
+        /// Worker threads.
+        jobs: usize,
+        /// E.g. "--jobs 64 is more than the 2 cores of this machine …".
+        warning: Option<String>,
+    },
+    /// A task has finished and its files are written: the `done`-th of `todo`.
+    Finished {
+        /// Tasks finished so far.
+        done: usize,
+        /// Tasks to solve.
+        todo: usize,
+        /// Its row.
+        row: &'a StudyRow,
+    },
+}
+
+/// A task of a study that failed: a broken task file, a search without an answer, or results
+/// that could not be written.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StudyFailure {
+    /// The task's name (a broken file's stem).
+    pub task: String,
+    /// Why.
+    pub message: String,
+    /// A bad input (a task file that cannot be read or checked).
+    pub input: bool,
+    /// No percentile up to the search's upper bound makes the lift possible.
+    pub infeasible: bool,
+}
+
+/// The outcome of [`study_dir`]: the rows written into `results.json`, and what failed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StudyDirResponse {
+    /// The output directory.
+    pub out: PathBuf,
+    /// One row per task file, in file-name order (the broken ones among them).
+    pub rows: Vec<StudyRow>,
+    /// Rows reused from an earlier run.
+    pub reused: usize,
+    /// Tasks not run (stopped by `fail_fast`).
+    pub skipped: usize,
+    /// Each task that failed.
+    pub failures: Vec<StudyFailure>,
+    /// The strength populations the tasks were computed against (labels, consecutive
+    /// repeats removed).
+    pub populations: Vec<String>,
+}
+
+impl StudyDirResponse {
+    /// Every task has an answer and every task was run.
+    pub fn is_complete(&self) -> bool {
+        self.failures.is_empty() && self.skipped == 0
+    }
+
+    /// The failures, one line each after a heading (e.g. "2 of 19 tasks failed:").
+    pub fn failure_message(&self) -> String {
+        let mut msg = format!(
+            "{} of {} tasks failed:",
+            self.failures.len(),
+            self.rows.len() + self.skipped
+        );
+        for f in &self.failures {
+            msg.push_str(&format!("\n  {}: {}", f.task, f.message));
+        }
+        if self.skipped > 0 {
+            msg.push_str(&format!("\n  {} tasks not run (--fail-fast)", self.skipped));
+        }
+        msg
+    }
+}
+
+/// The tasks of a study directory with `--population` applied: each task's database becomes
+/// the population's (of the subject's own age group for `female`/`male`), and its cache key
+/// follows.
+fn apply_population(study: &mut [StudyTask], population: &str, method: Method) -> Result<()> {
+    for t in study {
+        let own = t.task.subject_population(&t.file.display().to_string())?;
+        let p = crate::strength::Population::parse(population, own.age, "--population")?;
+        t.task.strength.database = p.database_name();
+        let text = std::fs::read(&t.file).map_err(|e| Error::read(&t.file, e))?;
+        t.key = cache_key(&text, method, &t.task.strength.database);
+    }
+    Ok(())
+}
+
+/// Write a finished task's result files (when its search gave a motion) and then its cache
+/// entry (unless the row is an error), so a killed run keeps every finished task.
+fn save_task(
+    study: &StudyTask,
+    task_dir: &Path,
+    row: &StudyRow,
+    result: Option<&PercentileResult>,
+) -> Result<()> {
+    let mut files = Vec::new();
+    if let Some(p) = result.and_then(|r| r.prediction.as_ref()) {
+        files = write_prediction_dir(task_dir, &study.task, p, result)?.0;
+    }
+    if row.status != RowStatus::Error {
+        let cached = CachedRow {
+            key: study.key.clone(),
+            row: row.clone(),
+            files: CachedFile::list(task_dir, &files)?,
+        };
+        write_json(&task_dir.join(CACHE_FILE), &cached)?;
+    }
+    Ok(())
+}
+
+/// Run a study of a directory of task files into an output directory, as `dynlift study`:
+/// every task file read and checked before any solve (a broken one is reported and skipped,
+/// or, with `fail_fast`, the error), the output directory locked against a second process,
+/// the temporaries of a killed run removed, every task whose inputs and files are unchanged
+/// reused (unless `force`), the others solved in parallel, each written as soon as it
+/// finishes; then `results.json`, `results.csv` and the study figures (drawn from each task's
+/// written motion, so reused tasks are drawn too). `progress` hears of the start and of each
+/// finished task (from the worker threads).
+pub fn study_dir(
+    request: &StudyDirRequest,
+    progress: &(dyn Fn(StudyEvent<'_>) + Sync),
+) -> Result<StudyDirResponse> {
+    let method = request.method;
+    let (mut study, mut broken) =
+        read_study_tasks(&request.dir, method, request.database.as_deref())?;
+    if let Some(p) = &request.population {
+        apply_population(&mut study, p, method)?;
+    }
+    if request.fail_fast && !broken.is_empty() {
+        return Err(broken.swap_remove(0).error);
+    }
+    let out = OutputDir::create(&request.out)?;
+    let _lock = OutputLock::acquire(out.path())?;
+    let task_dirs: Vec<PathBuf> = study
+        .iter()
+        .map(|t| out.join(&t.task.name))
+        .collect::<Result<_>>()?;
+    remove_stale_temporaries(
+        std::iter::once(out.path()).chain(task_dirs.iter().map(PathBuf::as_path)),
+    );
+    // Reuse results that are present and up to date.
+    let mut rows: Vec<Option<StudyRow>> = if request.force {
+        vec![None; study.len()]
+    } else {
+        study
+            .iter()
+            .zip(&task_dirs)
+            .map(|(t, d)| reuse_cached(d, &t.key))
+            .collect()
+    };
+    let todo: Vec<usize> = (0..study.len()).filter(|i| rows[*i].is_none()).collect();
+    let todo_tasks: Vec<Task> = todo.iter().map(|&i| study[i].task.clone()).collect();
+    let reused = study.len() - todo.len();
+    let (jobs, warning) = worker_threads(request.jobs, todo.len());
+    progress(StudyEvent::Started {
+        todo: todo.len(),
+        jobs,
+        warning,
+    });
+    let finished = AtomicUsize::new(0);
+    let save_errors = Mutex::new(Vec::<(usize, String)>::new());
+    let settings = |t: &Task| SearchSettings::for_task(t, method);
+    let results = run_study_until(&todo_tasks, &settings, jobs, None, |j, row, result| {
+        let i = todo[j];
+        let saved = save_task(&study[i], &task_dirs[i], row, result);
+        let failed = saved.is_err() || !row.status.has_answer();
+        if let Err(e) = saved {
+            if let Ok(mut v) = save_errors.lock() {
+                v.push((j, format!("cannot write its results: {e}")));
+            }
+        }
+        let done = finished.fetch_add(1, Ordering::SeqCst) + 1;
+        progress(StudyEvent::Finished {
+            done,
+            todo: todo.len(),
+            row,
+        });
+        failed && request.fail_fast
+    })?;
+    let save_errors = save_errors.into_inner().unwrap_or_default();
+    for (j, result) in results.into_iter().enumerate() {
+        if let Some((mut row, _)) = result {
+            if let Some((_, e)) = save_errors.iter().find(|(k, _)| *k == j) {
+                row.status = RowStatus::Error;
+                row.error = Some(e.clone());
+            }
+            rows[todo[j]] = Some(row);
+        }
+    }
+    let skipped = rows.iter().filter(|r| r.is_none()).count();
+    // Rows in the order of the task files, the broken ones among them.
+    let mut by_file: Vec<(&Path, StudyRow)> = study
+        .iter()
+        .zip(rows)
+        .filter_map(|(t, r)| r.map(|r| (t.file.as_path(), r)))
+        .chain(broken.iter().map(|b| {
+            (
+                b.file.as_path(),
+                StudyRow::error_row(&b.name, None, b.error.to_string()),
+            )
+        }))
+        .collect();
+    by_file.sort_by(|a, b| a.0.cmp(b.0));
+    let rows: Vec<StudyRow> = by_file.into_iter().map(|(_, r)| r).collect();
+    let mut failures: Vec<StudyFailure> = broken
+        .iter()
+        .map(|b| StudyFailure {
+            task: b.name.clone(),
+            message: b.error.to_string(),
+            input: b.error.is_input(),
+            infeasible: false,
+        })
+        .collect();
+    for r in &rows {
+        if !r.status.has_answer() && !broken.iter().any(|b| b.name == r.task) {
+            failures.push(StudyFailure {
+                task: r.task.clone(),
+                message: r.error.clone().unwrap_or_else(|| r.status.to_string()),
+                input: false,
+                infeasible: r.status == RowStatus::InfeasibleAtUpperBound,
+            });
+        }
+    }
+    write_json(&out.path().join(STUDY_RESULTS_JSON), &rows)?;
+    let figure_tasks: Vec<(&Task, &StudyRow, &Path)> = study
+        .iter()
+        .zip(&task_dirs)
+        .filter_map(|(t, d)| {
+            rows.iter()
+                .find(|r| r.task == t.task.name)
+                .map(|r| (&t.task, r, d.as_path()))
+        })
+        .collect();
+    write_study_figures(out.path(), &figure_tasks)?;
+    write_atomic(
+        &out.path().join(STUDY_RESULTS_CSV),
+        format_study_csv(&rows).as_bytes(),
+    )?;
+    let mut populations: Vec<String> = study
+        .iter()
+        .map(|t| t.task.population_used().label)
+        .collect();
+    populations.dedup();
+    Ok(StudyDirResponse {
+        out: out.path().to_path_buf(),
+        rows,
+        reused,
+        skipped,
+        failures,
+        populations,
+    })
+}
+
+/// The study figures (z per subject; every subject's stick diagram), drawn from each task's
+/// written motion so that reused results are drawn too (the motions are read in parallel).
+fn write_study_figures(out: &Path, tasks: &[(&Task, &StudyRow, &Path)]) -> Result<()> {
+    use rayon::prelude::*;
+    let fig_rows = tasks
+        .par_iter()
+        .map(|(task, row, tdir)| -> Result<StudyFigureRow> {
+            let motion = read_motion_csv(&tdir.join(MOTION_FILE)).ok();
+            let mut frames = Vec::new();
+            if let Some(m) = motion.filter(|m| m.time_s.len() >= 2) {
+                let body = motion_body(task, &m)?;
+                frames = stick_frames(&m.time_s, &body, task.box_.depth_m, STICK_FRAMES);
+            }
+            Ok(StudyFigureRow {
+                label: task.name.clone(),
+                z: row.z,
+                stick_frames: frames,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    write_study_figure(out, &fig_rows)?;
+    Ok(())
+}
