@@ -95,6 +95,68 @@ fn check(name: &str, args: &[String], scratch: &Path) {
     );
 }
 
+/// A marker trial of tests/fixtures/markers.
+fn markers(name: &str) -> String {
+    root()
+        .join("tests/fixtures/markers")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+/// Every subcommand that has `--json` (the CLI's own help lists them) has a case below.
+#[test]
+fn every_command_with_json_has_a_stored_example() {
+    let help = |args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_dynlift"))
+            .args(args)
+            .arg("--help")
+            .output()
+            .unwrap();
+        String::from_utf8(o.stdout).unwrap()
+    };
+    // The subcommands of `dynlift` and of its groups, from their help's "Commands:" list.
+    let commands = |args: &[&str]| -> Vec<String> {
+        let text = help(args);
+        text.lines()
+            .skip_while(|l| !l.starts_with("Commands:"))
+            .skip(1)
+            .take_while(|l| l.starts_with("  "))
+            .filter_map(|l| l.split_whitespace().next().map(str::to_string))
+            .filter(|c| c != "help")
+            .collect()
+    };
+    let mut with_json = Vec::new();
+    for top in commands(&[]) {
+        let subs = commands(&[&top]);
+        let leaves: Vec<Vec<String>> = if subs.is_empty() {
+            vec![vec![top.clone()]]
+        } else {
+            subs.into_iter().map(|s| vec![top.clone(), s]).collect()
+        };
+        for leaf in leaves {
+            let args: Vec<&str> = leaf.iter().map(String::as_str).collect();
+            if help(&args).contains("--json") {
+                with_json.push(leaf.join("_").replace('-', "_"));
+            }
+        }
+    }
+    assert!(with_json.len() >= 18, "{with_json:?}");
+    let missing: Vec<&String> = with_json
+        .iter()
+        .filter(|name| {
+            !root()
+                .join("tests/fixtures/json")
+                .join(format!("{name}.json"))
+                .is_file()
+        })
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "commands with --json and no stored example in tests/fixtures/json: {missing:?}"
+    );
+}
+
 #[test]
 fn every_command_json_matches_its_stored_example() {
     let d = std::env::temp_dir().join(format!("dynlift-json-{}", std::process::id()));
@@ -223,6 +285,21 @@ fn every_command_json_matches_its_stored_example() {
         (
             "report",
             vec![s("report"), result, s("--out"), p("report.html")],
+        ),
+        (
+            "posture_from_markers",
+            vec![s("posture"), s("from-markers"), markers("lift.trc")],
+        ),
+        (
+            "analyze",
+            vec![
+                s("analyze"),
+                markers("lift.trc"),
+                s("--mass"),
+                s("80"),
+                s("--box-weight"),
+                s("100"),
+            ],
         ),
     ];
     for (name, args) in &cases {

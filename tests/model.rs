@@ -92,6 +92,43 @@ fn out_of_range_subjects_are_input_errors() {
 }
 
 #[test]
+fn every_measured_segment_value_is_checked_by_the_range_of_its_unit() {
+    // Each field of SegmentOverrides, set alone to a value outside its unit's range (or NaN),
+    // is refused naming that field; inside the range it is accepted.
+    // The field names, as serde lists them for an unknown field.
+    let err = toml::from_str::<SegmentOverrides>("no_such_field = 1.0")
+        .unwrap_err()
+        .to_string();
+    let listed = &err[err.find("expected one of").expect(&err)..];
+    let fields: Vec<String> = listed
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .map(str::to_string)
+        .collect();
+    assert_eq!(fields.len(), 13);
+    for field in &fields {
+        let (bad, good) = if field.ends_with("_kg") {
+            (151.0, 3.0)
+        } else {
+            (1.3, 0.1)
+        };
+        for value in [bad, f64::NAN] {
+            let text = format!("stature_m = 1.8\nmass_kg = 80.0\n[segments]\n{field} = {value}\n");
+            let spec: SubjectSpec = toml::from_str(&text.replace("NaN", "nan")).unwrap();
+            let msg = spec.validate("t.toml").unwrap_err().to_string();
+            assert!(
+                msg.contains(&format!("segments.{field}")),
+                "{field} = {value}: {msg}"
+            );
+        }
+        let text = format!("stature_m = 1.8\nmass_kg = 80.0\n[segments]\n{field} = {good}\n");
+        let spec: SubjectSpec = toml::from_str(&text).unwrap();
+        spec.validate("t.toml").unwrap();
+    }
+}
+
+#[test]
 fn joint_limits_contain_the_standing_posture_and_pseudo_inertia_is_consistent() {
     let model = Model::new(&SubjectSpec::male(1.808, 82.17)).unwrap();
     let q = model.standing_posture();

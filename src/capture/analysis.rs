@@ -29,15 +29,9 @@ use serde::Serialize;
 /// of its peak (z units).
 pub const LIMITING_BAND_Z: f64 = 0.1;
 
-/// The strength-limited joints and their coordinates, in the model's order.
-pub const LIMITED_JOINTS: [(Dof, StrengthJoint); 6] = [
-    (Dof::Spine, StrengthJoint::Spine),
-    (Dof::Shoulder, StrengthJoint::Shoulder),
-    (Dof::Elbow, StrengthJoint::Elbow),
-    (Dof::Hip, StrengthJoint::Hip),
-    (Dof::Knee, StrengthJoint::Knee),
-    (Dof::Ankle, StrengthJoint::Ankle),
-];
+/// The strength-limited joints and their coordinates, in the model's order
+/// ([`StrengthJoint::WITH_DOF`]).
+pub const LIMITED_JOINTS: [(Dof, StrengthJoint); 6] = StrengthJoint::WITH_DOF;
 
 /// A measured motion: times and full states (q, q̇, q̈) of the model's ten coordinates.
 #[derive(Clone, Debug, PartialEq)]

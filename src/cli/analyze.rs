@@ -400,7 +400,7 @@ pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
         dynlift::files::atomic::write_json(&dir.join("analysis.json"), &json)?;
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&json)?);
+        outln!("{}", serde_json::to_string_pretty(&json)?);
         return Ok(());
     }
     let mut o = String::new();
@@ -495,6 +495,6 @@ pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
     for p in &written {
         writeln!(o, "wrote {}", p.display())?;
     }
-    print!("{o}");
+    out!("{o}");
     Ok(())
 }

@@ -4,9 +4,9 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
-mod analyze;
 #[macro_use]
 mod output;
+mod analyze;
 mod common;
 mod export;
 mod model;

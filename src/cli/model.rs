@@ -102,36 +102,53 @@ pub fn run_model(args: ModelArgs) -> anyhow::Result<()> {
         "Standing hip height {:.4} m; segment mass total {:.3} kg; standing COM z {:.4} m, y {:.4} m",
         report.hip_height_m, report.total_mass_kg, report.standing_com_m[0], report.standing_com_m[1]
     )?;
-    writeln!(
-        o,
-        "\nSegments (arms and legs: both sides; COM from the proximal joint)\n  {:<10} {:>9} {:>9} {:>10} {:>10} {:>12}",
-        "segment", "length m", "mass kg", "COM along", "COM perp", "I_com kg·m²"
+    use Cell::{Num, Text};
+    write_table(
+        &mut o,
+        "Segments (arms and legs: both sides; COM from the proximal joint)",
+        &[
+            ("segment", 10, None),
+            ("length m", 9, Some(4)),
+            ("mass kg", 9, Some(3)),
+            ("COM along", 10, Some(4)),
+            ("COM perp", 10, Some(4)),
+            ("I_com kg·m²", 12, Some(5)),
+        ],
+        report.segments.iter().map(|g| {
+            vec![
+                Text(g.name),
+                Num(g.length_m),
+                Num(g.mass_kg),
+                Num(g.com_along_m),
+                Num(g.com_perp_m),
+                Num(g.inertia_com_kg_m2),
+            ]
+        }),
     )?;
-    for g in &report.segments {
-        writeln!(
-            o,
-            "  {:<10} {:>9.4} {:>9.3} {:>10.4} {:>10.4} {:>12.5}",
-            g.name, g.length_m, g.mass_kg, g.com_along_m, g.com_perp_m, g.inertia_com_kg_m2
-        )?;
-    }
-    writeln!(
-        o,
-        "\nDH table (T = Rz(θ)·Tz(d)·Tx(a)·Rx(α); joint variable adds to d or θ)\n  {:<9} {:<9} {:>9} {:>8} {:>8} {:>9}  from",
-        "dof", "type", "θ deg", "d m", "a m", "α deg"
+    write_table(
+        &mut o,
+        "DH table (T = Rz(θ)·Tz(d)·Tx(a)·Rx(α); joint variable adds to d or θ)",
+        &[
+            ("dof", 9, None),
+            ("type", 9, None),
+            ("θ deg", 9, Some(2)),
+            ("d m", 8, Some(4)),
+            ("a m", 8, Some(4)),
+            ("α deg", 9, Some(2)),
+            ("from", 0, None),
+        ],
+        report.dh.iter().map(|r| {
+            vec![
+                Text(r.dof),
+                Text(r.joint_type),
+                Num(r.theta_rad.to_degrees()),
+                Num(r.d_m),
+                Num(r.a_m),
+                Num(r.alpha_rad.to_degrees()),
+                Text(r.parent_frame),
+            ]
+        }),
     )?;
-    for r in &report.dh {
-        writeln!(
-            o,
-            "  {:<9} {:<9} {:>9.2} {:>8.4} {:>8.4} {:>9.2}  {}",
-            r.dof,
-            r.joint_type,
-            r.theta_rad.to_degrees(),
-            r.d_m,
-            r.a_m,
-            r.alpha_rad.to_degrees(),
-            r.parent_frame
-        )?;
-    }
     writeln!(
         o,
         "\nJoints: limits (model sign, deg) and what positive means"
@@ -177,6 +194,56 @@ pub fn run_model(args: ModelArgs) -> anyhow::Result<()> {
         )?;
     }
     out!("{o}");
+    Ok(())
+}
+
+/// A cell of a text table.
+enum Cell<'a> {
+    /// Left-aligned text.
+    Text(&'a str),
+    /// A right-aligned number (its column gives the decimals).
+    Num(f64),
+}
+
+/// Write a table after a blank line and its title: a header line and one line per row, each
+/// indented by two spaces, the cells one space apart. A column is (header, width, decimals of a
+/// number column); a column of width 0 is a last, unpadded one after two spaces.
+fn write_table<'a>(
+    o: &mut String,
+    title: &str,
+    columns: &[(&str, usize, Option<usize>)],
+    rows: impl Iterator<Item = Vec<Cell<'a>>>,
+) -> std::fmt::Result {
+    let line = |o: &mut String, cells: &mut dyn Iterator<Item = String>| -> std::fmt::Result {
+        o.push_str("  ");
+        for (k, ((_, width, _), cell)) in columns.iter().zip(cells).enumerate() {
+            let gap = match (k, width) {
+                (_, 0) => "  ",
+                (0, _) => "",
+                _ => " ",
+            };
+            write!(o, "{gap}{cell}")?;
+        }
+        o.push('\n');
+        Ok(())
+    };
+    writeln!(o, "\n{title}")?;
+    line(
+        o,
+        &mut columns.iter().map(|(h, w, d)| match d {
+            None => format!("{h:<w$}"),
+            Some(_) => format!("{h:>w$}"),
+        }),
+    )?;
+    for row in rows {
+        line(
+            o,
+            &mut columns.iter().zip(row).map(|((_, w, d), c)| match c {
+                Cell::Text(t) => format!("{t:<w$}"),
+                Cell::Num(v) => format!("{v:>w$.d$}", d = d.unwrap_or(0)),
+            }),
+        )?;
+    }
     Ok(())
 }
 

@@ -29,6 +29,9 @@ pub enum Sex {
     Female,
 }
 
+/// The allowed range of a measured segment value by its unit: lengths (m), masses (kg).
+const SEGMENT_VALUE_RANGES: [(&str, f64, f64); 2] = [("m", 0.02, 1.2), ("kg", 0.05, 150.0)];
+
 /// Measured segment values that replace the stature/mass-based defaults. Lengths are of the
 /// model's links (both sides identical), masses of both sides together.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -105,32 +108,16 @@ impl SubjectSpec {
             let (lo, hi) = AGE_RANGE_YEARS;
             check_range(source_name, "age_years", age, lo, hi, "years")?;
         }
-        let s = &self.segments;
-        let lengths = [
-            ("segments.spine_length_m", s.spine_length_m),
-            ("segments.upper_arm_length_m", s.upper_arm_length_m),
-            ("segments.forearm_length_m", s.forearm_length_m),
-            ("segments.thigh_length_m", s.thigh_length_m),
-            ("segments.shank_length_m", s.shank_length_m),
-            ("segments.foot_length_m", s.foot_length_m),
-            ("segments.ankle_height_m", s.ankle_height_m),
-        ];
-        for (field, value) in lengths {
-            if let Some(v) = value {
-                check_range(source_name, field, v, 0.02, 1.2, "m")?;
-            }
-        }
-        let masses = [
-            ("segments.spine_mass_kg", s.spine_mass_kg),
-            ("segments.upper_arm_mass_kg", s.upper_arm_mass_kg),
-            ("segments.forearm_mass_kg", s.forearm_mass_kg),
-            ("segments.thigh_mass_kg", s.thigh_mass_kg),
-            ("segments.shank_mass_kg", s.shank_mass_kg),
-            ("segments.foot_mass_kg", s.foot_mass_kg),
-        ];
-        for (field, value) in masses {
-            if let Some(v) = value {
-                check_range(source_name, field, v, 0.05, 150.0, "kg")?;
+        // Every measured segment value by the rule of its unit, read from the field's name
+        // (`…_m`: a length, `…_kg`: a mass), so that no field can be left unchecked.
+        let fields = toml::Table::try_from(self.segments)
+            .map_err(|e| crate::Error::Numerical(format!("{source_name}: segments: {e}")))?;
+        for (unit, lo, hi) in SEGMENT_VALUE_RANGES {
+            let suffix = format!("_{unit}");
+            for (name, value) in fields.iter().filter(|(k, _)| k.ends_with(&suffix)) {
+                if let Some(v) = value.as_float() {
+                    check_range(source_name, &format!("segments.{name}"), v, lo, hi, unit)?;
+                }
             }
         }
         Ok(())

@@ -85,8 +85,19 @@ impl StrengthJoint {
         self as usize
     }
 
+    /// Each joint with its model DOF, in the model's order q1…q6.
+    pub const WITH_DOF: [(Dof, StrengthJoint); 6] = {
+        let mut out = [(Dof::Spine, StrengthJoint::Spine); 6];
+        let mut k = 0;
+        while k < 6 {
+            out[k] = (StrengthJoint::ALL[k].dof(), StrengthJoint::ALL[k]);
+            k += 1;
+        }
+        out
+    };
+
     /// The model's degree of freedom of this joint (q1…q6).
-    pub fn dof(self) -> Dof {
+    pub const fn dof(self) -> Dof {
         match self {
             StrengthJoint::Spine => Dof::Spine,
             StrengthJoint::Shoulder => Dof::Shoulder,

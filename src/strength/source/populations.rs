@@ -112,17 +112,12 @@ pub fn anderson_cv(
 /// like the lower-limb muscles of the same people.
 pub fn trunk_age_factor(sex: PopulationSex, age: AgeGroup) -> Result<f64> {
     let mut sum = 0.0;
-    for (j, d) in [
-        ("hip", "ext"),
-        ("hip", "flex"),
-        ("knee", "ext"),
-        ("knee", "flex"),
-        ("ankle", "ext"),
-        ("ankle", "flex"),
-    ] {
-        let (old, _) = anderson_row(j, d, sex_column(sex), age.anderson_column())?;
-        let (young, _) = anderson_row(j, d, sex_column(sex), "18-25")?;
-        sum += old[0] / young[0];
+    for j in ["hip", "knee", "ankle"] {
+        for d in ["ext", "flex"] {
+            let (old, _) = anderson_row(j, d, sex_column(sex), age.anderson_column())?;
+            let (young, _) = anderson_row(j, d, sex_column(sex), "18-25")?;
+            sum += old[0] / young[0];
+        }
     }
     Ok(sum / 6.0)
 }
