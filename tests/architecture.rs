@@ -533,7 +533,7 @@ fn the_cli_prints_standard_output_only_through_outln() {
             for (k, _) in code.match_indices(pattern) {
                 let before = code[..k].chars().last().unwrap_or(' ');
                 let allowed = file == "src/cli/output.rs" && pattern == "std::io::stdout()";
-                if !(before.is_alphanumeric() || before == '_') && !allowed {
+                if !(before.is_alphanumeric() || before == '_' || allowed) {
                     found.push(format!("{file}: {pattern}"));
                 }
             }

@@ -13,14 +13,8 @@ fn model() -> Model {
     Model::new(&SubjectSpec::male(1.808, 82.17)).unwrap()
 }
 
-const JOINTS: [Dof; 6] = [
-    Dof::Spine,
-    Dof::Shoulder,
-    Dof::Elbow,
-    Dof::Hip,
-    Dof::Knee,
-    Dof::Ankle,
-];
+/// The six joints of a posture prediction's angles, in their order.
+const JOINTS: [Dof; 6] = Dof::DRIVEN;
 
 /// Check a prediction's constraints from its six angles alone.
 fn assert_meets_constraints(m: &Model, p: &PosturePrediction, target: [f64; 2], box_n: f64) {

@@ -279,33 +279,24 @@ pub(super) fn build(subject: &SubjectSpec) -> Result<Model> {
         inertia_com_kg_m2,
     };
     let gyr = |i: usize, len: f64| (t[i].r_trans * len).powi(2);
+    // A segment of both sides (arm or leg) of de Leva's segment `i`, `len` long: COM on its
+    // line at de Leva's fraction, inertia from de Leva's transverse radius of gyration.
+    let limb = |id, i: usize, len: f64| {
+        seg(
+            id,
+            len,
+            2.0 * mass(i),
+            t[i].com * len,
+            0.0,
+            2.0 * mass(i) * gyr(i, len),
+        )
+    };
     let mut segments: [Segment; NSEG] = [
         seg(SegmentId::Spine, spine_len, m_sp, c_sp, 0.0, i_sp),
-        seg(
-            SegmentId::UpperArm,
-            ua_len,
-            2.0 * mass(UPPER_ARM),
-            t[UPPER_ARM].com * ua_len,
-            0.0,
-            2.0 * mass(UPPER_ARM) * gyr(UPPER_ARM, ua_len),
-        ),
+        limb(SegmentId::UpperArm, UPPER_ARM, ua_len),
         seg(SegmentId::Forearm, grip_len, m_fa, c_fa, 0.0, i_fa),
-        seg(
-            SegmentId::Thigh,
-            thigh_len,
-            2.0 * mass(THIGH),
-            t[THIGH].com * thigh_len,
-            0.0,
-            2.0 * mass(THIGH) * gyr(THIGH, thigh_len),
-        ),
-        seg(
-            SegmentId::Shank,
-            shank_len,
-            2.0 * mass(SHANK),
-            t[SHANK].com * shank_len,
-            0.0,
-            2.0 * mass(SHANK) * gyr(SHANK, shank_len),
-        ),
+        limb(SegmentId::Thigh, THIGH, thigh_len),
+        limb(SegmentId::Shank, SHANK, shank_len),
         seg(
             SegmentId::HindFoot,
             hind_len,
@@ -324,12 +315,17 @@ pub(super) fn build(subject: &SubjectSpec) -> Result<Model> {
             0.0,
         ),
     ];
-    with_mass(&mut segments[0], o.spine_mass_kg);
-    with_mass(&mut segments[1], o.upper_arm_mass_kg);
-    with_mass(&mut segments[2], o.forearm_mass_kg);
-    with_mass(&mut segments[3], o.thigh_mass_kg);
-    with_mass(&mut segments[4], o.shank_mass_kg);
-    with_mass(&mut segments[5], o.foot_mass_kg);
+    let measured_masses = [
+        o.spine_mass_kg,
+        o.upper_arm_mass_kg,
+        o.forearm_mass_kg,
+        o.thigh_mass_kg,
+        o.shank_mass_kg,
+        o.foot_mass_kg,
+    ];
+    for (segment, mass) in segments.iter_mut().zip(measured_masses) {
+        with_mass(segment, mass);
+    }
 
     let deg = f64::to_radians;
     let inf = f64::INFINITY;
