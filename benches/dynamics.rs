@@ -1,9 +1,14 @@
 //! Per-time-point cost of the inverse dynamics: NE values (target ≤ 1 µs), NE values + full
-//! 30-column Jacobian by dual numbers (target ≤ 2 µs, issue #14), and the recursive Lagrangian
-//! reference. `*_cpu`: the same in thread CPU time, for a loaded machine.
+//! 30-column Jacobian by the hand-derived tangents (target ≤ 2 µs, issue #14; `_workspace`:
+//! into a kept workspace, as the solve uses it; `_dual`: by the generic code on dual numbers,
+//! the check and the previous fast path), and the recursive Lagrangian reference. `*_cpu`: the
+//! same in thread CPU time, for a loaded machine.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dynlift::dynamics::derivatives::inverse_dynamics_jacobian;
+use dynlift::dynamics::derivatives::{
+    inverse_dynamics_jacobian, inverse_dynamics_jacobian_dual, inverse_dynamics_jacobian_in,
+    IdTangents,
+};
 use dynlift::dynamics::recursive_lagrangian::inverse_dynamics_rl;
 use dynlift::dynamics::{inverse_dynamics, JointState};
 use dynlift::model::{Model, SubjectSpec, NDOF};
@@ -45,6 +50,24 @@ fn bench(c: &mut Criterion) {
         b.iter_custom(|n| {
             cpu_time_of(n, || {
                 inverse_dynamics_jacobian(black_box(&model), black_box(&s), black_box(10.0))
+            })
+        })
+    });
+    let mut ws = Box::new(IdTangents::new());
+    ws.seed_identity();
+    c.bench_function("ne_values_and_jacobian_workspace_cpu", |b| {
+        b.iter_custom(|n| {
+            cpu_time_of(n, || {
+                inverse_dynamics_jacobian_in(black_box(&model), black_box(&s), 10.0, &mut ws)
+                    .tau[3]
+                    + ws.tau[3][4]
+            })
+        })
+    });
+    c.bench_function("ne_values_and_jacobian_dual_cpu", |b| {
+        b.iter_custom(|n| {
+            cpu_time_of(n, || {
+                inverse_dynamics_jacobian_dual(black_box(&model), black_box(&s), black_box(10.0))
             })
         })
     });

@@ -1,6 +1,10 @@
-//! Exact derivatives (dual numbers) of torques, GRF and ZMP against central finite differences.
+//! Exact derivatives of torques, GRF and ZMP: the hand-derived tangents of the planar chain
+//! against the generic code on dual numbers and against central finite differences.
 
-use dynlift::dynamics::derivatives::{inverse_dynamics_jacobian, NVAR};
+use dynlift::dynamics::derivatives::{
+    inverse_dynamics_jacobian, inverse_dynamics_jacobian_dual, inverse_dynamics_jacobian_in,
+    IdJacobian, IdTangents, NVAR,
+};
 use dynlift::dynamics::{inverse_dynamics, InverseDynamics, JointState};
 use dynlift::model::{Model, SubjectSpec, NDOF};
 use rand::{Rng, SeedableRng};
@@ -120,8 +124,8 @@ fn dense_dual_tangents_match_finite_differences() {
     }
 }
 
-/// The Jacobian by the dense dual type equals the one num-dual's `DualSVec64` gives from the
-/// same generic code (the implementation before it), to round-off.
+/// The hand-derived Jacobian equals the one num-dual's `DualSVec64` gives from the generic code
+/// (the first implementation), to round-off.
 #[test]
 fn jacobian_matches_num_dual() {
     use num_dual::DualSVec64;
@@ -165,6 +169,90 @@ fn jacobian_matches_num_dual() {
                 );
             }
         }
-        assert_eq!(jac.values.tau, r.tau.map(|t| t.re));
+        for (a, b) in jac.values.tau.iter().zip(r.tau.map(|t| t.re)) {
+            assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "value {a} vs {b}");
+        }
     }
+}
+
+/// Every derivative of `a` equals that of `b` to round-off (relative 1e-11 of the column's
+/// scale), and the values agree.
+fn assert_same_jacobian(a: &IdJacobian, b: &IdJacobian, what: &str) {
+    for (x, y) in outputs(&a.values).iter().zip(outputs(&b.values)) {
+        assert!((x - y).abs() <= 1e-12 * (1.0 + y.abs()), "{what}: value {x} vs {y}");
+    }
+    assert_eq!(a.values.grf.part, b.values.grf.part, "{what}: foot part");
+    assert_eq!(a.values.grf.lifts_off, b.values.grf.lifts_off, "{what}");
+    let mut rows: Vec<(&[f64; NVAR], &[f64; NVAR])> =
+        a.d_tau.iter().zip(b.d_tau.iter()).collect();
+    rows.push((&a.d_grf[0], &b.d_grf[0]));
+    rows.push((&a.d_grf[1], &b.d_grf[1]));
+    rows.push((&a.d_zmp, &b.d_zmp));
+    for (k, (ra, rb)) in rows.iter().enumerate() {
+        let scale = rb.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
+        for j in 0..NVAR {
+            assert!(
+                (ra[j] - rb[j]).abs() <= 1e-11 * scale,
+                "{what}: output {k} var {j}: hand {} vs dual {}",
+                ra[j],
+                rb[j]
+            );
+        }
+    }
+}
+
+/// The hand-derived tangents (the fast path) against the generic code on the dense dual type,
+/// on random states from gentle to wild: feet loaded or lifting off, the GRF on the hind foot
+/// or on the toes, with and without a box; once with a fresh workspace and once with one
+/// workspace kept across all states (the zero blocks must stay zero).
+#[test]
+fn hand_derived_jacobian_matches_the_dual_pass() {
+    let mut rng = ChaCha8Rng::seed_from_u64(23);
+    let mut kept = Box::new(IdTangents::new());
+    kept.seed_identity();
+    let (mut fore, mut hind, mut off) = (0, 0, 0);
+    for (n, spec) in [SubjectSpec::male(1.808, 82.17), SubjectSpec {
+        sex: dynlift::model::Sex::Female,
+        ..SubjectSpec::male(1.60, 55.0)
+    }]
+        .iter()
+        .enumerate()
+    {
+        let model = Model::new(spec).unwrap();
+        for case in 0..60 {
+            let wild = 0.2 + 2.0 * (case % 4) as f64;
+            let mut s = JointState::at_rest(model.standing_posture());
+            for i in 0..NDOF {
+                s.q[i] += rng.random_range(-0.4..0.4) * wild;
+                s.qd[i] = rng.random_range(-2.0..2.0) * wild;
+                s.qdd[i] = rng.random_range(-4.0..4.0) * wild;
+            }
+            let box_kg = if case % 5 == 0 {
+                0.0
+            } else {
+                rng.random_range(0.0..25.0)
+            };
+            let dual = inverse_dynamics_jacobian_dual(&model, &s, box_kg);
+            let hand = inverse_dynamics_jacobian(&model, &s, box_kg);
+            let what = format!("subject {n} case {case}");
+            assert_same_jacobian(&hand, &dual, &what);
+            let values = inverse_dynamics_jacobian_in(&model, &s, box_kg, &mut kept);
+            let reused = IdJacobian {
+                values,
+                d_tau: kept.tau,
+                d_grf: kept.grf,
+                d_zmp: kept.zmp,
+            };
+            assert_same_jacobian(&reused, &dual, &format!("{what}, kept workspace"));
+            if dual.values.grf.lifts_off {
+                off += 1;
+            } else if dual.values.grf.part == dynlift::dynamics::FootPart::ForeFoot {
+                fore += 1;
+            } else {
+                hind += 1;
+            }
+        }
+    }
+    // Every branch of the ground reaction was exercised.
+    assert!(fore >= 5 && hind >= 5 && off >= 5, "fore {fore} hind {hind} off {off}");
 }

@@ -81,12 +81,7 @@ impl<T: Real> SegmentMotion<T> {
     /// the `p` of [`Self::point`], bit for bit, without the velocity and acceleration work.
     #[inline]
     pub fn position(&self, along: f64, perp: f64) -> [T; 2] {
-        let (s, c) = self.sin_cos_psi;
-        let pr = &self.proximal.p;
-        [
-            pr[0] + (s * along + c * perp),
-            pr[1] + (c * along - s * perp),
-        ]
+        self.pose().position(along, perp)
     }
 
     /// Motion of the point `along` m down the segment's axis (perp = 0, e.g. the distal joint):
@@ -95,9 +90,14 @@ impl<T: Real> SegmentMotion<T> {
     #[inline]
     pub fn axial_point(&self, along: f64) -> PointMotion<T> {
         let (s, c) = self.sin_cos_psi;
-        // r = along·d, ṙ = ψ̇·along·n, r̈ = ψ̈·along·n − ψ̇²·r with d = [s, c], n = [c, −s].
-        let r = [s * along, c * along];
-        let t = [c * along, -(s * along)];
+        // r = along·d, r⊥ = along·n with d = [s, c], n = [c, −s].
+        self.moving([s * along, c * along], [c * along, -(s * along)])
+    }
+
+    /// Motion of the point at offset `r` from the proximal joint, `t` = ∂r/∂ψ: ṙ = ψ̇·t,
+    /// r̈ = ψ̈·t − ψ̇²·r.
+    #[inline]
+    fn moving(&self, r: [T; 2], t: [T; 2]) -> PointMotion<T> {
         let w = self.psi_d;
         let w2 = w * w;
         let pr = &self.proximal;
@@ -117,23 +117,52 @@ impl<T: Real> SegmentMotion<T> {
         let (s, c) = self.sin_cos_psi;
         // r = along·d + perp·n with d = [s, c], n = [c, −s]; ṙ = ψ̇·(along·n − perp·d);
         // r̈ = ψ̈·(along·n − perp·d) − ψ̇²·r.
-        let r = [s * along + c * perp, c * along - s * perp];
-        let t = [c * along - s * perp, -(s * along) - c * perp];
-        let w = self.psi_d;
-        let w2 = w * w;
-        let pr = &self.proximal;
-        PointMotion {
-            p: [pr.p[0] + r[0], pr.p[1] + r[1]],
-            v: [pr.v[0] + t[0] * w, pr.v[1] + t[1] * w],
-            a: [
-                pr.a[0] + t[0] * self.psi_dd - r[0] * w2,
-                pr.a[1] + t[1] * self.psi_dd - r[1] * w2,
-            ],
+        self.moving(
+            [s * along + c * perp, c * along - s * perp],
+            [c * along - s * perp, -(s * along) - c * perp],
+        )
+    }
+
+    /// The segment's pose alone (sin/cos of ψ and the proximal joint position).
+    #[inline]
+    pub fn pose(&self) -> SegmentPose<T> {
+        SegmentPose {
+            sin_cos_psi: self.sin_cos_psi,
+            proximal: self.proximal.p,
         }
     }
 }
 
+/// A segment's pose: what positions on it need (no velocities or accelerations).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SegmentPose<T> {
+    /// sin ψ and cos ψ of the absolute angle.
+    pub sin_cos_psi: (T, T),
+    /// Proximal joint position, `[z, y]`, m.
+    pub proximal: [T; 2],
+}
+
+impl<T: Real> SegmentPose<T> {
+    /// Position (`[z, y]`, m) of the point at (`along`, `perp`) from the proximal joint: the
+    /// same arithmetic as [`SegmentMotion::position`].
+    #[inline]
+    pub fn position(&self, along: f64, perp: f64) -> [T; 2] {
+        let (s, c) = self.sin_cos_psi;
+        let pr = &self.proximal;
+        [
+            pr[0] + (s * along + c * perp),
+            pr[1] + (c * along - s * perp),
+        ]
+    }
+}
+
 impl<T: Real> BodyMotion<T> {
+    /// Every segment's pose, in [`SegmentId::ALL`] order.
+    #[inline]
+    pub fn poses(&self) -> [SegmentPose<T>; NSEG] {
+        self.segments.map(|s| s.pose())
+    }
+
     /// Segment motion by id.
     #[inline]
     pub fn segment(&self, id: SegmentId) -> &SegmentMotion<T> {

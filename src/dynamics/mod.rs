@@ -6,6 +6,7 @@
 //! - [`ground`]: GRF and ZMP, applied to the foot so the global DOF are balanced.
 
 pub mod body_series;
+pub mod chain_tangents;
 pub mod derivatives;
 pub mod dual;
 pub mod energy;
@@ -16,7 +17,9 @@ pub mod newton_euler;
 pub mod recursive_lagrangian;
 
 pub use ground::{FootPart, GroundReaction};
-pub use kinematics::{body_motion, body_points, BodyMotion, BodyPoints, JointState};
+pub use kinematics::{
+    body_motion, body_points, BodyMotion, BodyPoints, JointState, SegmentPose,
+};
 
 use crate::model::{Model, NDOF};
 use crate::Real;

@@ -26,9 +26,10 @@
 use super::problem::{Goal, LiftProblem, MIN_Z_EFFORT_WEIGHT, MTP_NORMALISING_RANGE_NM};
 use super::problem::{FLOOR_ROWS, STRENGTH_JOINTS};
 use super::task::{Parameterisation, POSTURE_JOINTS};
+use crate::dynamics::chain_tangents::ChainTangents;
 use crate::dynamics::dual::Fwd;
-use crate::dynamics::{body_motion, inverse_dynamics_of_motion};
-use crate::model::{Dof, NDOF};
+use crate::dynamics::{body_motion, inverse_dynamics_of_motion, JointState, SegmentPose};
+use crate::model::{Dof, NDOF, NSEG};
 use crate::motion::{GridBasis, ZeroEndVelocity};
 
 /// Largest number of derivative directions per point: (q, q̇, q̈) of 10 DOF and z.
@@ -189,6 +190,38 @@ pub(super) struct Workspace {
     aux: Vec<f64>,
     /// One chained row (local columns).
     buf: Vec<f64>,
+    /// Which blocks of (q, q̇, q̈) each output of a point depends on (per-point rows, effort,
+    /// hand z, y), for the chain through the basis.
+    kinds: Vec<Depends>,
+    /// Hand-derived chain tangents of the reduced (6 DOF) and paper (10 DOF) formulations.
+    tangents6: Option<Box<ChainTangents<6, 18>>>,
+    tangents10: Option<Box<ChainTangents<10, 30>>>,
+}
+
+/// What a per-point output depends on: its derivative blocks that can be nonzero.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Depends {
+    /// q, q̇ and q̈ (and z).
+    All,
+    /// q alone (positions, angles).
+    Q,
+    /// q̇ alone (the flexion velocities).
+    Qd,
+}
+
+/// Where a formulation's chain tangents live in the [`Workspace`].
+trait TangentSlot<const N: usize, const A: usize> {
+    fn slot(ws: &mut Workspace) -> &mut Option<Box<ChainTangents<N, A>>>;
+}
+impl TangentSlot<6, 18> for Workspace {
+    fn slot(ws: &mut Workspace) -> &mut Option<Box<ChainTangents<6, 18>>> {
+        &mut ws.tangents6
+    }
+}
+impl TangentSlot<10, 30> for Workspace {
+    fn slot(ws: &mut Workspace) -> &mut Option<Box<ChainTangents<10, 30>>> {
+        &mut ws.tangents10
+    }
 }
 
 /// Intermediate quantities tracked per point (see [`Workspace::aux`]).
@@ -204,6 +237,11 @@ const MERGED_VELOCITY_PASS: bool = true;
 /// Whether one dual pass of 3·N directions (q, q̇, q̈ together) replaces the q pass and the
 /// q̇/q̈ pass (values and sines computed once; positions then carry 3·N tangents, not N).
 const SINGLE_PASS: bool = true;
+
+/// Whether the kinematics and inverse dynamics take the hand-derived tangents
+/// ([`ChainTangents`]) instead of a dual pass (the dual passes remain for comparison and as
+/// the check: tests/lifting.rs).
+const HAND_TANGENTS: bool = true;
 
 /// Which inputs a dual pass seeds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -319,7 +357,9 @@ impl LiftProblem {
         x: &[f64],
         ws: &mut Workspace,
         eval: &mut Evaluation,
-    ) {
+    ) where
+        Workspace: TangentSlot<N, A>,
+    {
         let nd = N;
         debug_assert_eq!(nd, self.n_spline_dofs());
         let nder = 3 * nd + 1;
@@ -342,12 +382,16 @@ impl LiftProblem {
         eval.jac.clear();
         eval.jac.resize(layout.nnz(), 0.0);
         let offsets = self.row_offsets();
+        self.output_kinds(&offsets, &mut ws.kinds);
+        let mut tangents = <Workspace as TangentSlot<N, A>>::slot(ws)
+            .take()
+            .unwrap_or_else(|| Box::new(ChainTangents::new()));
         let mut effort_integral = 0.0;
         let (mut q, mut qd, mut qdd) = ([0.0; N], [0.0; N], [0.0; N]);
         let last = self.n_points() - 1;
         for k in 0..self.n_points() {
             self.grid.eval_dofs(k, &ws.ctrl, &mut q, &mut qd, &mut qdd);
-            self.point_derivatives::<N, W, A>(&q, &qd, &qdd, z, &offsets, ws);
+            self.point_derivatives::<N, W, A>(&q, &qd, &qdd, z, &offsets, ws, &mut tangents);
             let p = &layout.points[k];
             let ncols = p.cols.len();
             // Objective (effort is output rpp).
@@ -361,8 +405,9 @@ impl LiftProblem {
             eval.cons[k * rpp..(k + 1) * rpp].copy_from_slice(&ws.values[..rpp]);
             for r in 0..rpp {
                 let o = p.offset + r * ncols;
-                self.chain::<N>(
+                self.chain_kind::<N>(
                     p,
+                    ws.kinds[r],
                     &ws.grads[r * nder..(r + 1) * nder],
                     &mut eval.jac[o..o + ncols],
                 );
@@ -373,8 +418,9 @@ impl LiftProblem {
                     let out = rpp + 1 + h % 2;
                     eval.cons[hand_base + h] = ws.values[out];
                     let o = layout.hand_offsets[h];
-                    self.chain::<N>(
+                    self.chain_kind::<N>(
                         p,
+                        Depends::Q,
                         &ws.grads[out * nder..(out + 1) * nder],
                         &mut eval.jac[o..o + ncols],
                     );
@@ -391,10 +437,11 @@ impl LiftProblem {
                     let mut g = [0.0; MAX_NDER];
                     g[d] = 1.0;
                     let o = layout.posture_offsets[r];
-                    self.chain::<N>(p, &g[..nder], &mut eval.jac[o..o + ncols]);
+                    self.chain_kind::<N>(p, Depends::Q, &g[..nder], &mut eval.jac[o..o + ncols]);
                 }
             }
         }
+        *<Workspace as TangentSlot<N, A>>::slot(ws) = Some(tangents);
         eval.objective = self.objective_of(effort_integral, z);
         if let Goal::MinZ = self.goal {
             for g in eval.gradient.iter_mut() {
@@ -415,6 +462,7 @@ impl LiftProblem {
         z: f64,
         offsets: &RowOffsets,
         ws: &mut Workspace,
+        tangents: &mut ChainTangents<N, A>,
     ) {
         let nd = N;
         let nder = 3 * nd + 1;
@@ -435,7 +483,9 @@ impl LiftProblem {
         };
         // One pass of 3·N directions; or (split) a q pass of N directions, then q̇ and q̈
         // together, 2·N directions written contiguously after the q block.
-        if SINGLE_PASS {
+        if HAND_TANGENTS {
+            self.tangent_pass::<N, A>(q, qd, qdd, offsets, &mut sinks, tangents);
+        } else if SINGLE_PASS {
             self.pass::<N, A>(q, qd, qdd, Seed::All, offsets, &mut sinks);
         } else if MERGED_VELOCITY_PASS {
             self.pass::<N, N>(q, qd, qdd, Seed::Q, offsets, &mut sinks);
@@ -584,7 +634,7 @@ impl LiftProblem {
         }
         if first {
             // Positions depend on q only: the positional rows need the q pass alone.
-            let g = self.geometry(&motion);
+            let g = self.geometry(&motion.poses());
             for (c, v) in g.collision.iter().enumerate() {
                 row!(offsets.collision + c, *v);
             }
@@ -600,6 +650,190 @@ impl LiftProblem {
                 row!(s0 + 3, g.sole[1][1]);
                 row!(s0 + 4, g.sole[2][1]);
             }
+        }
+    }
+
+    /// Which derivative blocks each output of a point can have nonzero (layout of
+    /// [`Self::point_rows`], then the effort and hand z, y).
+    fn output_kinds(&self, offsets: &RowOffsets, kinds: &mut Vec<Depends>) {
+        let rpp = self.rows_per_point;
+        kinds.clear();
+        kinds.resize(rpp + 3, Depends::All);
+        // Joint angles, collision and physical-sense rows, hand and sole points: positions.
+        for k in &mut kinds[..offsets.strength] {
+            *k = Depends::Q;
+        }
+        for k in &mut kinds[offsets.collision..offsets.floor + FLOOR_ROWS] {
+            *k = Depends::Q;
+        }
+        if let Some(r0) = offsets.range {
+            for j in 0..STRENGTH_JOINTS.len() {
+                kinds[r0 + 2 * j] = Depends::Q;
+                kinds[r0 + 2 * j + 1] = Depends::Qd;
+            }
+        }
+        if let Some(s0) = offsets.sole {
+            for k in &mut kinds[s0..s0 + 5] {
+                *k = Depends::Q;
+            }
+        }
+        kinds[rpp + 1] = Depends::Q;
+        kinds[rpp + 2] = Depends::Q;
+    }
+
+    /// The outputs of one point from the hand-derived chain tangents: the 10-DOF state and
+    /// its tangents by the generic code on 3·N-direction duals (the feet-fixed closed form, or
+    /// the identity), the values by the f64 code, the kinematics and inverse-dynamics tangents
+    /// by [`ChainTangents`] (in place, no dual arithmetic), and the positional rows on
+    /// N-direction duals built from the segment tangents (positions depend on q alone).
+    fn tangent_pass<const N: usize, const A: usize>(
+        &self,
+        q: &[f64; N],
+        qd: &[f64; N],
+        qdd: &[f64; N],
+        offsets: &RowOffsets,
+        sinks: &mut Sinks<'_>,
+        tan: &mut ChainTangents<N, A>,
+    ) {
+        let lift = |v: &[f64; N], base: usize| -> [Fwd<A>; N] {
+            std::array::from_fn(|j| Fwd::<A>::variable(v[j], base + j))
+        };
+        let ds = self.full_state(&lift(q, 0), &lift(qd, N), &lift(qdd, 2 * N));
+        let state = JointState {
+            q: ds.q.map(|x| x.re),
+            qd: ds.qd.map(|x| x.re),
+            qdd: ds.qdd.map(|x| x.re),
+        };
+        for i in 0..NDOF {
+            tan.dq[i] = ds.q[i].eps;
+            tan.dqd[i] = ds.qd[i].eps;
+            tan.dqdd[i] = ds.qdd[i].eps;
+        }
+        let motion = body_motion(&self.model, &state);
+        let id = inverse_dynamics_of_motion(&self.model, &motion, self.box_mass_kg);
+        tan.compute(&self.model, &motion, &id, self.box_mass_kg);
+        let nder = sinks.nder;
+        let Sinks {
+            values,
+            grads,
+            aux,
+            aux_vals,
+            ..
+        } = sinks;
+        let put = |dst: &mut [f64], vals: &mut [f64], o: usize, v: f64, d: &[f64]| {
+            vals[o] = v;
+            dst[o * nder..o * nder + d.len()].copy_from_slice(d);
+        };
+        for (r, &i) in self.angle_dofs.iter().enumerate() {
+            put(grads, values, r, ds.q[i].re, &ds.q[i].eps);
+        }
+        put(grads, values, offsets.zmp, id.grf.zmp_z_m, &tan.zmp);
+        // In body weights, so the row is scaled like the others.
+        let per_weight = 1.0 / self.body_weight_n();
+        let d_grf: [f64; A] = tan.grf[1].map(|x| x * per_weight);
+        put(
+            grads,
+            values,
+            offsets.grf,
+            id.grf.force_n[1] * per_weight,
+            &d_grf,
+        );
+        for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
+            let i = dof.index();
+            put(aux, &mut aux_vals[..], AUX_TAU + k, id.tau[i], &tan.tau[i]);
+            put(aux, &mut aux_vals[..], AUX_Q + k, ds.q[i].re, &ds.q[i].eps);
+            put(aux, &mut aux_vals[..], AUX_QD + k, ds.qd[i].re, &ds.qd[i].eps);
+        }
+        let mtp = Dof::Mtp.index();
+        put(aux, &mut aux_vals[..], AUX_TAU + 6, id.tau[mtp], &tan.tau[mtp]);
+        if let Some(r0) = offsets.range {
+            for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
+                let a = self.model.joint_anatomy(*dof).expect("body joint");
+                let angle = a.flexion_angle(ds.q[dof.index()]);
+                let velocity = a.flexion_velocity(ds.qd[dof.index()]);
+                put(grads, values, r0 + 2 * k, angle.re, &angle.eps);
+                put(grads, values, r0 + 2 * k + 1, velocity.re, &velocity.eps);
+            }
+        }
+        // Positions on N-direction duals: sin ψ, cos ψ and the proximal joints.
+        let poses: [SegmentPose<Fwd<N>>; NSEG] = std::array::from_fn(|k| {
+            let sid = crate::model::SegmentId::ALL[k];
+            let (s, c) = motion.segments[k].sin_cos_psi;
+            let dpsi = tan.psi(sid);
+            let dp = tan.proximal_position(sid);
+            let p = motion.segments[k].proximal.p;
+            SegmentPose {
+                sin_cos_psi: (
+                    Fwd {
+                        re: s,
+                        eps: std::array::from_fn(|i| c * dpsi[i]),
+                    },
+                    Fwd {
+                        re: c,
+                        eps: std::array::from_fn(|i| -(s * dpsi[i])),
+                    },
+                ),
+                proximal: std::array::from_fn(|x| Fwd {
+                    re: p[x],
+                    eps: std::array::from_fn(|i| dp[x][i]),
+                }),
+            }
+        });
+        let g = self.geometry(&poses);
+        let mut row = |o: usize, v: &Fwd<N>| put(grads, values, o, v.re, &v.eps);
+        for (c, v) in g.collision.iter().enumerate() {
+            row(offsets.collision + c, v);
+        }
+        for (f, v) in g.floor.iter().enumerate() {
+            row(offsets.floor + f, v);
+        }
+        let rpp = self.rows_per_point;
+        row(rpp + 1, &g.hand[0]);
+        row(rpp + 2, &g.hand[1]);
+        if let Some(s0) = offsets.sole {
+            row(s0, &(g.sole[0][0] - self.sole_ground[0][0]));
+            row(s0 + 1, &g.sole[0][1]);
+            row(s0 + 2, &(g.sole[1][0] - self.sole_ground[1][0]));
+            row(s0 + 3, &g.sole[1][1]);
+            row(s0 + 4, &g.sole[2][1]);
+        }
+    }
+
+    /// [`Self::chain`] for an output that depends on the `kind` blocks alone (the others are
+    /// zero): one product per entry instead of three.
+    fn chain_kind<const N: usize>(
+        &self,
+        p: &PointLayout,
+        kind: Depends,
+        grad: &[f64],
+        out: &mut [f64],
+    ) {
+        let (block, which) = match kind {
+            Depends::All => return self.chain::<N>(p, grad, out),
+            Depends::Q => (&grad[..N], 0),
+            Depends::Qd => (&grad[N..2 * N], 1),
+        };
+        let count = p.count;
+        if let Some(bt) = &p.basis4 {
+            let b = &bt[which];
+            for d in 0..N {
+                let a = block[d];
+                let dst: &mut [f64; 4] = (&mut out[4 * d..4 * d + 4]).try_into().expect("4");
+                for f in 0..4 {
+                    dst[f] = a * b[f];
+                }
+            }
+        } else {
+            for d in 0..N {
+                let a = block[d];
+                let dst = &mut out[d * count..(d + 1) * count];
+                for (o, w) in dst.iter_mut().zip(&p.basis) {
+                    *o = a * w[which];
+                }
+            }
+        }
+        if self.layout.has_z {
+            out[N * count] = grad[3 * N];
         }
     }
 

@@ -10,9 +10,9 @@ use super::problem::{
     STRENGTH_JOINTS,
 };
 use super::task::{Parameterisation, POSTURE_JOINTS};
-use crate::dynamics::{body_motion, inverse_dynamics_of_motion, BodyMotion, JointState};
+use crate::dynamics::{body_motion, inverse_dynamics_of_motion, JointState, SegmentPose};
 use crate::error::Result;
-use crate::model::{Dof, SegmentId, NDOF};
+use crate::model::{Dof, Landmark, SegmentId, NDOF, NSEG};
 use crate::motion::GridBasis;
 use crate::strength::TorqueLimits;
 use crate::Real;
@@ -122,17 +122,17 @@ impl LiftProblem {
 
     /// The positional rows of one time point (any scalar): grip centre, collision and floor
     /// distances, sole points (they depend on the joint angles only).
-    pub(super) fn geometry<T: Real>(&self, motion: &BodyMotion<T>) -> Geometry<T> {
+    pub(super) fn geometry<T: Real>(&self, poses: &[SegmentPose<T>; NSEG]) -> Geometry<T> {
         let zero = T::from(0.0);
         let model = &self.model;
         // Joint centres are the proximal ends of the next segments (already computed).
-        let joint = |id: SegmentId| motion.segment(id).proximal.p;
-        let hand = motion
-            .segment(SegmentId::Forearm)
+        let joint = |id: SegmentId| poses[id.index()].proximal;
+        let landmark = |lm: &Landmark| poses[lm.segment.index()].position(lm.along_m, lm.perp_m);
+        let hand = poses[SegmentId::Forearm.index()]
             .position(model.segment(SegmentId::Forearm).length_m, 0.0);
         let mut collision = [zero; COLLISION_ROWS];
         for (c, circle) in collision.iter_mut().zip(&model.collision_circles) {
-            let p = motion.landmark_position(&circle.centre);
+            let p = landmark(&circle.centre);
             let (dz, dy) = (hand[0] - p[0], hand[1] - p[1]);
             let clear = circle.radius_m + self.box_radius_m;
             *c = dz * dz + dy * dy - clear * clear;
@@ -161,7 +161,7 @@ impl LiftProblem {
         floor[3] = fz * fz + fy * fy - foot_r2;
         let mut r = 4;
         for circle in box_circles {
-            let p = motion.landmark_position(&circle.centre);
+            let p = landmark(&circle.centre);
             floor[r] = rectangle_distance(centre, half, p) - circle.radius_m;
             r += 1;
         }
@@ -169,15 +169,14 @@ impl LiftProblem {
         floor[r + 1] = joint(SegmentId::UpperArm)[1];
         r += 2;
         for circle in &model.collision_circles {
-            floor[r] = motion.landmark_position(&circle.centre)[1] - circle.radius_m;
+            floor[r] = landmark(&circle.centre)[1] - circle.radius_m;
             r += 1;
         }
         debug_assert_eq!(r, FLOOR_ROWS);
         let sole = [
-            motion.landmark_position(&model.heel),
+            landmark(&model.heel),
             mtp,
-            motion
-                .segment(SegmentId::ForeFoot)
+            poses[SegmentId::ForeFoot.index()]
                 .position(model.segment(SegmentId::ForeFoot).length_m, 0.0),
         ];
         Geometry {
@@ -213,7 +212,7 @@ impl LiftProblem {
         }
         let m = id.tau[Dof::Mtp.index()] * (1.0 / MTP_NORMALISING_RANGE_NM);
         effort += m * m;
-        let g = self.geometry(&motion);
+        let g = self.geometry(&motion.poses());
         PointQuantities {
             state,
             tau: id.tau,
