@@ -54,10 +54,10 @@ pub(super) struct PointLayout {
     /// free numbers (the zero-end-velocity map copies one free number into two control points
     /// at each end): ∂(q, q̇, q̈)/∂(free number f) of any spline DOF, f in `0..count`.
     basis: Vec<[f64; 3]>,
-    /// The same, transposed (values, 1st, 2nd derivatives), when the point has exactly four
-    /// free numbers per DOF (the common case: one cubic span): a fixed-size chain the
-    /// compiler vectorises.
-    basis4: Option<[[f64; 4]; 3]>,
+    /// The same, transposed (values, 1st, 2nd derivatives) and padded with zeros, when the
+    /// point has at most four free numbers per DOF (always, for the cubic basis: a row spans
+    /// four control points): the chain then runs a fixed-size loop per count.
+    basis_t: Option<[[f64; 4]; 3]>,
     /// Design-variable index of each local column: DOF-major free numbers, then z.
     cols: Vec<usize>,
     /// Offset in the Jacobian values of this point's first per-point row.
@@ -110,11 +110,14 @@ impl JacobianLayout {
                     cols.extend((f_lo..=f_hi).map(|f| d * nf + f));
                 }
                 cols.extend(z_index);
-                let basis4 = (count == 4)
-                    .then(|| std::array::from_fn(|o| std::array::from_fn(|f| basis[f][o])));
+                let basis_t = (count <= 4).then(|| {
+                    std::array::from_fn(|o| {
+                        std::array::from_fn(|f| if f < count { basis[f][o] } else { 0.0 })
+                    })
+                });
                 let p = PointLayout {
                     count,
-                    basis4,
+                    basis_t,
                     basis,
                     cols,
                     offset,
@@ -371,15 +374,21 @@ impl LiftProblem {
         self.zev
             .expand_dofs(&x[..nd * self.n_free_per_dof()], &mut ws.ctrl);
         ws.values.resize(n_out, 0.0);
-        ws.grads.resize(n_out * nder, 0.0);
-        ws.aux.resize(N_AUX * nder, 0.0);
+        // Zeroed when their size changes; between points only the entries an output can have
+        // are rewritten (see `point_derivatives`).
+        for (buf, len) in [(&mut ws.grads, n_out * nder), (&mut ws.aux, N_AUX * nder)] {
+            if buf.len() != len {
+                buf.clear();
+                buf.resize(len, 0.0);
+            }
+        }
         eval.x.clear();
         eval.x.extend_from_slice(x);
         eval.gradient.clear();
         eval.gradient.resize(x.len(), 0.0);
-        eval.cons.clear();
+        // Every constraint value and Jacobian entry is written below: no zeroing (a 300 kB
+        // memset per evaluation on the study tasks).
         eval.cons.resize(self.n_cons, 0.0);
-        eval.jac.clear();
         eval.jac.resize(layout.nnz(), 0.0);
         let offsets = self.row_offsets();
         self.output_kinds(&offsets, &mut ws.kinds);
@@ -470,8 +479,13 @@ impl LiftProblem {
         let Workspace {
             values, grads, aux, ..
         } = ws;
-        grads.fill(0.0);
-        aux.fill(0.0);
+        // The hand-derived pass rewrites, at every point, every derivative entry `chain_kind`
+        // reads (an output's z entry, when it does not depend on z, is never written and stays
+        // zero); the dual passes write only the blocks they seed.
+        if !HAND_TANGENTS {
+            grads.fill(0.0);
+            aux.fill(0.0);
+        }
         // Values of the aux quantities (from the q pass).
         let mut aux_vals = [0.0; N_AUX];
         let mut sinks = Sinks {
@@ -800,7 +814,8 @@ impl LiftProblem {
     }
 
     /// [`Self::chain`] for an output that depends on the `kind` blocks alone (the others are
-    /// zero): one product per entry instead of three.
+    /// zero, or stale and not read): one product per entry instead of three.
+    #[inline]
     fn chain_kind<const N: usize>(
         &self,
         p: &PointLayout,
@@ -808,27 +823,25 @@ impl LiftProblem {
         grad: &[f64],
         out: &mut [f64],
     ) {
-        let (block, which) = match kind {
-            Depends::All => return self.chain::<N>(p, grad, out),
-            Depends::Q => (&grad[..N], 0),
-            Depends::Qd => (&grad[N..2 * N], 1),
-        };
         let count = p.count;
-        if let Some(bt) = &p.basis4 {
-            let b = &bt[which];
-            for d in 0..N {
-                let a = block[d];
-                let dst: &mut [f64; 4] = (&mut out[4 * d..4 * d + 4]).try_into().expect("4");
-                for f in 0..4 {
-                    dst[f] = a * b[f];
-                }
-            }
-        } else {
-            for d in 0..N {
-                let a = block[d];
-                let dst = &mut out[d * count..(d + 1) * count];
-                for (o, w) in dst.iter_mut().zip(&p.basis) {
-                    *o = a * w[which];
+        match (&p.basis_t, count) {
+            (Some(bt), 4) => chain_fixed::<N, 4>(bt, kind, grad, out),
+            (Some(bt), 3) => chain_fixed::<N, 3>(bt, kind, grad, out),
+            (Some(bt), 2) => chain_fixed::<N, 2>(bt, kind, grad, out),
+            _ => {
+                let (gq, rest) = grad.split_at(N);
+                let (gqd, rest) = rest.split_at(N);
+                let gqdd = &rest[..N];
+                for d in 0..N {
+                    let dst = &mut out[d * count..(d + 1) * count];
+                    let (a, b, c) = (gq[d], gqd[d], gqdd[d]);
+                    for (o, w) in dst.iter_mut().zip(&p.basis) {
+                        *o = match kind {
+                            Depends::All => a * w[0] + b * w[1] + c * w[2],
+                            Depends::Q => a * w[0],
+                            Depends::Qd => b * w[1],
+                        };
+                    }
                 }
             }
         }
@@ -840,31 +853,51 @@ impl LiftProblem {
     /// Chain the derivatives of a per-point value w.r.t. (q, q̇, q̈) of the spline DOF and z
     /// (`grad`, length 3·nd + 1) through the folded basis row of its grid point (`p`) to the
     /// point's local columns (`out`, overwritten).
-    #[allow(clippy::needless_range_loop)]
+    #[inline]
     fn chain<const N: usize>(&self, p: &PointLayout, grad: &[f64], out: &mut [f64]) {
-        let count = p.count;
-        let (gq, rest) = grad.split_at(N);
-        let (gqd, rest) = rest.split_at(N);
-        let gqdd = &rest[..N];
-        if let Some(bt) = &p.basis4 {
+        self.chain_kind::<N>(p, Depends::All, grad, out)
+    }
+}
+
+/// [`LiftProblem::chain_kind`] for a point with `C` free numbers per DOF (`bt`: the basis
+/// transposed, zero-padded to four), the z column excluded.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn chain_fixed<const N: usize, const C: usize>(
+    bt: &[[f64; 4]; 3],
+    kind: Depends,
+    grad: &[f64],
+    out: &mut [f64],
+) {
+    let gq: &[f64] = &grad[..N];
+    let gqd: &[f64] = &grad[N..2 * N];
+    let gqdd: &[f64] = &grad[2 * N..3 * N];
+    let out = &mut out[..N * C];
+    let (b0, b1, b2) = (&bt[0], &bt[1], &bt[2]);
+    match kind {
+        Depends::All => {
             for d in 0..N {
                 let (a, b, c) = (gq[d], gqd[d], gqdd[d]);
-                let dst: &mut [f64; 4] = (&mut out[4 * d..4 * d + 4]).try_into().expect("4");
-                for f in 0..4 {
-                    dst[f] = a * bt[0][f] + b * bt[1][f] + c * bt[2][f];
-                }
-            }
-        } else {
-            for d in 0..N {
-                let dst = &mut out[d * count..(d + 1) * count];
-                let (a, b, c) = (gq[d], gqd[d], gqdd[d]);
-                for (o, w) in dst.iter_mut().zip(&p.basis) {
-                    *o = a * w[0] + b * w[1] + c * w[2];
+                for f in 0..C {
+                    out[C * d + f] = a * b0[f] + b * b1[f] + c * b2[f];
                 }
             }
         }
-        if self.layout.has_z {
-            out[N * count] = grad[3 * N];
+        Depends::Q => {
+            for d in 0..N {
+                let a = gq[d];
+                for f in 0..C {
+                    out[C * d + f] = a * b0[f];
+                }
+            }
+        }
+        Depends::Qd => {
+            for d in 0..N {
+                let b = gqd[d];
+                for f in 0..C {
+                    out[C * d + f] = b * b1[f];
+                }
+            }
         }
     }
 }
