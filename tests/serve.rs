@@ -850,6 +850,61 @@ fn a_running_search_is_cancelled_when_its_page_sends_a_newer_request() {
     });
 }
 
+#[test]
+fn predicts_certified_search_is_cancelled_with_its_request() {
+    use dynlift::percentile::Cancel;
+    use dynlift::serve::Endpoint;
+    let task = capped(example_task());
+    // z = −3 is far below this lift's z* (about 0.7): the motion is infeasible and predict
+    // runs its certified search, which stops on a cancelled handle; at z = 2 the motion is
+    // feasible, there is no search, and the same handle changes nothing.
+    let cancelled = Cancel::new();
+    cancelled.cancel();
+    let low = api::PredictRequest {
+        task: task.clone(),
+        z: -3.0,
+    };
+    match low.run_cancellable(&cancelled) {
+        Err(dynlift::error::Error::Cancelled) => {}
+        other => panic!("the certified search did not stop: {other:?}"),
+    }
+    let fresh = low.run_cancellable(&Cancel::new()).expect("uncancelled");
+    let dynlift::serve::Reply::Json(v) = fresh else {
+        panic!("not JSON")
+    };
+    assert!(
+        v["required_z"]["z_star"].as_f64().is_some(),
+        "an infeasible predict says the lift's z*: {v}"
+    );
+    let high = api::PredictRequest { task, z: 2.0 };
+    let dynlift::serve::Reply::Json(v) = high.run_cancellable(&cancelled).expect("feasible") else {
+        panic!("not JSON")
+    };
+    assert!(v.get("required_z").is_none(), "{v}");
+    // Through the server: a newer request from the same page cancels the running predict
+    // (its first solve ends, its search stops at once) and it is answered 409.
+    rt().block_on(async {
+        let app = app();
+        let task = capped(example_task());
+        let body = json!({ "task": task, "z": -3.0 });
+        let running = {
+            let app = app.clone();
+            tokio::spawn(async move { post_ticket(&app, "/api/predict", &body, "page-p", 1).await })
+        };
+        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+        let newer = post_ticket(&app, "/api/niosh", &json!({ "task": task }), "page-p", 2).await;
+        assert_eq!(newer.status, StatusCode::OK);
+        let a = running.await.expect("the request's task");
+        assert_eq!(
+            a.status,
+            StatusCode::CONFLICT,
+            "{}",
+            String::from_utf8_lossy(&a.body)
+        );
+        assert!(a.error().starts_with("superseded"), "{}", a.error());
+    });
+}
+
 /// A small deterministic generator for the fuzzed bodies.
 struct Lcg(u64);
 impl Lcg {

@@ -83,13 +83,23 @@ impl PredictResponse {
 /// The effort-optimal motion of a task at strength z; when it is not feasible, the certified
 /// search says whether the asked z is below the lift's z* (one more search, only then).
 pub fn predict(request: &PredictRequest) -> Result<PredictResponse> {
+    predict_cancellable(request, &crate::percentile::Cancel::new())
+}
+
+/// [`predict`], whose certified search (run only when the motion is not feasible) stops with
+/// `Err(Error::Cancelled)` once `cancel` (or a clone) is cancelled from another thread; the
+/// first solve always runs to its end. For a server whose request has been superseded.
+pub fn predict_cancellable(
+    request: &PredictRequest,
+    cancel: &crate::percentile::Cancel,
+) -> Result<PredictResponse> {
     let z = check_z("request", "z", request.z)?;
     let options = PredictOptions::from_task(&request.task)?;
     let prediction = crate::lifting::predict(&request.task, z, &options, None)?;
     let required_z = if prediction.is_feasible() {
         None
     } else {
-        crate::percentile::required_z(&request.task, z, &options)?
+        crate::percentile::required_z_cancellable(&request.task, z, &options, cancel)?
     };
     Ok(PredictResponse {
         prediction,

@@ -29,9 +29,9 @@ mod report;
 mod strength;
 
 pub use lift::{
-    capable, capable_cancellable, max_weight, percentile, percentile_cancellable, predict, study,
-    CapableRequest, MaxWeightRequest, PercentileRequest, PredictRequest, PredictResponse,
-    StudyRequest, StudyResponse, WithPopulation,
+    capable, capable_cancellable, max_weight, percentile, percentile_cancellable, predict,
+    predict_cancellable, study, CapableRequest, MaxWeightRequest, PercentileRequest,
+    PredictRequest, PredictResponse, StudyRequest, StudyResponse, WithPopulation,
 };
 pub use model::{
     inverse_dynamics, model, InverseDynamicsRequest, InverseDynamicsResponse, ModelRequest,

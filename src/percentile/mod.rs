@@ -657,7 +657,20 @@ impl RequiredZ {
 /// The certified z* of `task` to compare with an asked `z` (no per-joint solves); `None` when
 /// the search finds no z*.
 pub fn required_z(task: &Task, z: f64, options: &PredictOptions) -> Result<Option<RequiredZ>> {
-    let mut settings = SearchSettings::for_task(task, Method::Certified)?;
+    required_z_cancellable(task, z, options, &Cancel::new())
+}
+
+/// [`required_z`], stopped with `Err(Error::Cancelled)` once `cancel` (or a clone) is
+/// cancelled from another thread (checked between solves and inside each); never a partial
+/// answer. For a server whose request has been superseded.
+pub fn required_z_cancellable(
+    task: &Task,
+    z: f64,
+    options: &PredictOptions,
+    cancel: &Cancel,
+) -> Result<Option<RequiredZ>> {
+    let mut settings =
+        SearchSettings::for_task(task, Method::Certified)?.with_cancel(cancel.clone());
     settings.predict = options.clone();
     let r = find_percentile(task, &settings)?;
     Ok(r.z.map(|z_star| RequiredZ {

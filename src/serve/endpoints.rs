@@ -160,6 +160,9 @@ impl Endpoint for api::PredictRequest {
     fn run(&self) -> Result<Reply> {
         json(&api::predict(self)?)
     }
+    fn run_cancellable(&self, cancel: &Cancel) -> Result<Reply> {
+        json(&api::predict_cancellable(self, cancel)?)
+    }
 }
 
 impl Endpoint for api::NioshRequest {
