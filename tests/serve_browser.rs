@@ -1,18 +1,17 @@
-//! The `dynlift serve` page in real headless Chromium (Debian's `chromium`). The page is
-//! loaded with a fragment that types values into two inputs and then drags the end box with
-//! pointer events on the figure (the page's own drag handlers; headless Chromium's
-//! `--dump-dom` has no input driver, so the page dispatches the events itself). The test
-//! waits for the answer to follow, checks it is tagged with the inputs on screen and equals
-//! what `dynlift percentile TASK.toml --json` gives for the same task, that the capable shares
-//! and the plots are for the same inputs, that the animation plays, that no console error
-//! was logged, and that a screenshot is not blank.
+//! The `dynlift serve` page in real headless Chromium (Debian's `chromium`), driven through
+//! the DevTools protocol (tests/common/browser.rs, [`Cdp`]) with real input: two values typed,
+//! then two quick mouse drags of the boxes on the figure. The test checks, while the answers
+//! come in, that any answer shown is for the inputs on screen; then that every output is for
+//! the final inputs, that the answer moved to what `dynlift percentile TASK.toml --json`
+//! gives for the same task, that the animation plays, that no console error was logged, and
+//! that a screenshot is not blank.
 //!
 //! Ignored by default (needs Chromium), as tests/html_browser.rs:
-//! `cargo test --release --test serve_browser -- --ignored`. The screenshot is written to
-//! target/serve_browser/page.png (not in git).
+//! `cargo test --release --test serve_browser -- --ignored`. The screenshots are written to
+//! target/serve_browser/ (not in git).
 
 mod common;
-use common::browser::{assert_no_console_errors, assert_screenshot_drawn, attr, unescape};
+use common::browser::{assert_no_console_errors, assert_screenshot_drawn, Cdp};
 use dynlift::lifting::Task;
 use dynlift::serve::{serve, ServeConfig};
 use std::net::SocketAddr;
@@ -23,14 +22,6 @@ use std::process::Command;
 fn run_chromium(url: &str, extra: &[&str], profile: &str, port: u16) -> (String, String) {
     let profile = std::env::temp_dir().join(format!("dynlift-serve-browser-{port}-{profile}"));
     common::browser::run_chromium(url, extra, &profile, 300)
-}
-
-/// The text of the `<p>` with `id`.
-fn paragraph(dom: &str, id: &str) -> Option<String> {
-    let start = dom.find(&format!("id=\"{id}\""))?;
-    let open_end = start + dom[start..].find('>')?;
-    let close = open_end + dom[open_end..].find("</p>")?;
-    Some(unescape(&dom[open_end + 1..close]))
 }
 
 /// The server on a free loopback port, on its own runtime (kept alive by the caller).
@@ -67,95 +58,176 @@ fn cli_percentile(task: &Task, dir: &Path) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
+/// The page's state as the test sees it: the inputs on screen and what each output is tagged
+/// with (JSON text).
+const PAGE_STATE: &str = r#"JSON.stringify((() => {
+  const v = (id) => Number(document.getElementById(id).value);
+  const tag = (id) => document.getElementById(id).dataset.for || null;
+  return {
+    inputs: { sz: v("sz"), sy: v("sy"), ez: v("ez"), ey: v("ey"), stature: v("stature"),
+              weight: v("weight") },
+    answer: tag("answer"),
+    shown: ["answer", "bracket", "limiting", "capable", "joints", "niosh", "max-weight",
+            "torque-plots", "anim"].map(tag),
+    status: document.getElementById("status").className,
+  };
+})())"#;
+
+/// The centre of the grip dot of the box `id` and the figure's CSS pixels per metre.
+fn box_dot(page: &mut Cdp, id: &str) -> (f64, f64, f64) {
+    let v = page.eval(&format!(
+        "(() => {{ const d = document.querySelector('#{id} circle').getBoundingClientRect(); \
+         const m = document.getElementById('figure').getScreenCTM(); \
+         return [d.left + d.width / 2, d.top + d.height / 2, m.a * 200]; }})()"
+    ));
+    let n = |i: usize| v[i].as_f64().expect("a number");
+    (n(0), n(1), n(2))
+}
+
+/// Fail unless a shown answer is for the inputs on screen: the hands and the typed values of
+/// the task it is tagged with are those in the inputs.
+fn assert_answer_is_for_the_inputs(state: &serde_json::Value) {
+    let Some(tag) = state["answer"].as_str() else {
+        return;
+    };
+    let task: Task = serde_json::from_str(tag).expect("the tag is a task");
+    let i = &state["inputs"];
+    let on_screen = [
+        (task.lift.hand_start.z_m, "sz"),
+        (task.lift.hand_start.y_m, "sy"),
+        (task.lift.hand_end.z_m, "ez"),
+        (task.lift.hand_end.y_m, "ey"),
+        (task.subject.stature_m, "stature"),
+        (task.box_.weight_n, "weight"),
+    ];
+    for (shown, id) in on_screen {
+        assert_eq!(
+            Some(shown),
+            i[id].as_f64(),
+            "the page shows an answer for {id} = {shown}, the input says {}",
+            i[id]
+        );
+    }
+}
+
 #[test]
 #[ignore = "needs Chromium (/usr/bin/chromium); run with --ignored"]
-fn the_page_follows_typed_inputs_and_a_drag_to_the_clis_answer() {
+fn a_real_mouse_drag_moves_the_answer_to_the_clis_answer_for_the_inputs_on_screen() {
     let (_runtime, addr) = start_server();
-    // Typed: stature and box weight; dragged: the end box 0.1 m forward and 0.2 m down.
-    let url = format!("http://{addr}/#set=stature:1.75,weight:150&drag=end,0.1,-0.2");
-    let (dom, log) = run_chromium(
-        &url,
-        &["--virtual-time-budget=90000", "--dump-dom"],
-        "drag",
-        addr.port(),
+    let profile = std::env::temp_dir().join(format!("dynlift-serve-cdp-{}", addr.port()));
+    let mut page = Cdp::launch(&profile, 600);
+    page.open(&format!("http://{addr}/"), 1400, 1200);
+    page.wait_for(
+        "!!(document.getElementById('answer') || { dataset: {} }).dataset.for",
+        240.0,
+        "the first answer",
     );
-    assert_no_console_errors(&log);
-    assert!(
-        dom.contains("data-dragged=\"end\""),
-        "the drag did not run:\n{dom}"
-    );
-    let task_json = attr(&dom, "answer", "data-for")
-        .unwrap_or_else(|| panic!("the answer is not tagged with its inputs:\n{dom}"));
-    let answer = paragraph(&dom, "answer").unwrap();
-    let mut task: Task = serde_json::from_str(&task_json).expect("the tag is a task");
-    // The inputs on screen: the typed values and the dragged end (the default 0.417, 1.088
-    // moved by about 0.1, −0.2: the pointer's pixels and the page's 5 mm step round it).
+    let before: f64 = page
+        .eval("Number(document.getElementById('answer').dataset.z)")
+        .as_f64()
+        .unwrap();
+    // Typed, as a user types: stature and box weight.
+    page.type_into("stature", "1.75");
+    page.type_into("weight", "150");
+    // Two drags in quick succession with the mouse (real input events, hit-tested by the
+    // browser): the end box 0.1 m forward and 0.2 m down, then the start box 0.05 m forward
+    // and 0.1 m up. Only the final inputs may be answered.
+    let (x, y, per_m) = box_dot(&mut page, "box-end");
+    page.drag(x, y, 0.1 * per_m, 0.2 * per_m, 8);
+    let (x, y, per_m) = box_dot(&mut page, "box-start");
+    page.drag(x, y, 0.05 * per_m, -0.1 * per_m, 8);
+    // Until every answer is in: whenever an answer is shown, it is for the inputs on screen.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(400);
+    let state = loop {
+        let state: serde_json::Value =
+            serde_json::from_str(page.eval(PAGE_STATE).as_str().unwrap()).unwrap();
+        assert_answer_is_for_the_inputs(&state);
+        let all_in = state["shown"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|t| t.as_str().is_some());
+        if all_in && state["status"].as_str().unwrap().contains("done") {
+            break state;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the answers did not all come in: {state}"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    };
+    let task_json = state["answer"].as_str().unwrap().to_string();
+    for t in state["shown"].as_array().unwrap() {
+        assert_eq!(
+            t.as_str(),
+            Some(task_json.as_str()),
+            "an output is for other inputs"
+        );
+    }
+    let mut task: Task = serde_json::from_str(&task_json).unwrap();
+    // The drags moved the hands (the page rounds to 5 mm), and nothing else moved.
     assert_eq!(task.subject.stature_m, 1.75);
     assert_eq!(task.box_.weight_n, 150.0);
-    let end = &task.lift.hand_end;
+    let (s, e) = (&task.lift.hand_start, &task.lift.hand_end);
     assert!(
-        (end.z_m - 0.517).abs() < 0.008 && (end.y_m - 0.888).abs() < 0.008,
-        "the end box is at {end:?}"
+        (e.z_m - 0.517).abs() < 0.008 && (e.y_m - 0.888).abs() < 0.008,
+        "the end box is at {e:?}"
     );
-    assert_eq!(
-        task.lift.hand_start.z_m, 0.418,
-        "the start box did not move"
+    assert!(
+        (s.z_m - 0.468).abs() < 0.008 && (s.y_m - 0.170).abs() < 0.008,
+        "the start box is at {s:?}"
     );
-    // The same task through the CLI (the server's 5 s solve cap written into the file).
+    // The answer moved, to what the CLI gives for the same task (the server's 5 s solve cap
+    // written into the file).
     task.optimisation.max_time_s = task.optimisation.max_time_s.min(5.0);
     let shots = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/serve_browser");
     let cli = cli_percentile(&task, &shots);
     let z = cli["z"].as_f64().expect("the dragged lift has a z*");
-    let shown = format!("z = {z:.3}");
-    assert!(
-        answer.contains(&shown),
-        "the page shows {answer:?}, the CLI {shown}"
-    );
-    let page_z: f64 = attr(&dom, "answer", "data-z").unwrap().parse().unwrap();
+    let page_z = page
+        .eval("Number(document.getElementById('answer').dataset.z)")
+        .as_f64()
+        .unwrap();
     assert!((page_z - z).abs() < 1e-9, "page z {page_z}, CLI z {z}");
-    // Every output is for the same inputs.
-    for id in [
-        "bracket",
-        "limiting",
-        "capable",
-        "joints",
-        "niosh",
-        "max-weight",
-        "torque-plots",
-        "anim",
-    ] {
-        assert_eq!(
-            attr(&dom, id, "data-for").as_deref(),
-            Some(task_json.as_str()),
-            "#{id} is not for the inputs on screen"
-        );
-    }
     assert!(
-        dom.contains("Capable: the share strong enough"),
-        "no capable table"
+        (page_z - before).abs() > 1e-6,
+        "the answer did not move ({before} before the drags)"
     );
-    assert!(paragraph(&dom, "max-weight")
+    let answer = page
+        .eval("document.getElementById('answer').textContent")
+        .as_str()
         .unwrap()
-        .starts_with("Heaviest box at percentile 50"));
-    assert!(attr(&dom, "niosh-sentence", "data-rwl-kg").is_some());
-    assert_eq!(dom.matches("data-joint=\"").count(), 6, "six torque plots");
-    // The animation plays.
-    let count: usize = attr(&dom, "anim", "data-frame-count")
-        .unwrap()
-        .parse()
-        .unwrap();
-    let advanced: usize = attr(&dom, "anim", "data-frames-advanced")
-        .unwrap()
-        .parse()
-        .unwrap();
-    assert!(count > 10, "{count} frames");
-    assert!(advanced >= 10, "the animation advanced {advanced} frames");
-    assert_eq!(attr(&dom, "anim", "data-playing").as_deref(), Some("1"));
-    assert!(attr(&dom, "stick-leg", "points").is_some_and(|p| p.split(' ').count() == 4));
-    assert!(
-        attr(&dom, "status", "class").is_some_and(|c| c.contains("done")),
-        "the page still says it is computing"
+        .to_string();
+    assert!(answer.contains(&format!("z = {z:.3}")), "{answer}");
+    // The animation plays, and the figure has its stick, GRF and foot support.
+    page.wait_for(
+        "Number(document.getElementById('anim').dataset.framesAdvanced) >= 10",
+        60.0,
+        "the animation to advance 10 frames",
     );
+    let anim = page.eval(
+        "(() => { const a = document.getElementById('anim'); return [a.dataset.playing, \
+         Number(a.dataset.frameCount), \
+         document.getElementById('stick-leg').getAttribute('points').split(' ').length, \
+         document.getElementById('grf-arrow').getAttribute('y2') !== null, \
+         document.getElementById('fsr').getAttribute('x1') !== null]; })()",
+    );
+    assert_eq!(anim[0], "1", "the animation is not playing");
+    assert!(anim[1].as_f64().unwrap() > 10.0, "{anim}");
+    assert_eq!(anim[2], 4, "{anim}");
+    assert_eq!(anim[3], true, "no GRF arrow");
+    assert_eq!(anim[4], true, "no foot support");
+    assert_eq!(
+        page.eval("document.querySelectorAll('[data-joint]').length"),
+        6,
+        "six torque plots"
+    );
+    // No console error, and the page is drawn.
+    let errors = page.console_errors();
+    assert!(errors.is_empty(), "console errors: {errors:#?}");
+    std::fs::create_dir_all(&shots).unwrap();
+    let png = shots.join("dragged.png");
+    std::fs::write(&png, page.screenshot()).unwrap();
+    assert_screenshot_drawn(&png, &page.log(), (1400, 1200), 0.001);
 }
 
 #[test]

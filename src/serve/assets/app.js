@@ -704,45 +704,6 @@
     for (const w of j.warnings) html("p", "warning: " + w, out, "warning");
   }
 
-  // ---- self-test hook (tests/serve_browser.rs), from the URL's fragment:
-  // `#set=ID:VALUE,ID:VALUE` types values into inputs (each fires its input event), and
-  // `drag=start|end,DZ,DY` then drags that box by DZ, DY metres with pointer events on the
-  // figure, once the first answers are in.
-  function selfTest() {
-    const h = new URLSearchParams(location.hash.slice(1));
-    for (const pair of (h.get("set") || "").split(",").filter(Boolean)) {
-      const [id, value] = pair.split(":");
-      const e = $(id);
-      if (!e) continue;
-      e.value = value;
-      e.dispatchEvent(new Event("input", { bubbles: true }));
-    }
-    const m = /^(start|end),(-?[0-9.]+),(-?[0-9.]+)$/.exec(h.get("drag") || "");
-    if (!m) return;
-    const which = m[1];
-    const dz = Number(m[2]);
-    const dy = Number(m[3]);
-    const wait = setInterval(() => {
-      if (!$("capable").dataset.for) return;
-      clearInterval(wait);
-      const g = $("box-" + which);
-      const dot = g.querySelector("circle").getBoundingClientRect();
-      const scale = $("figure").getBoundingClientRect().width / 440;
-      const x0 = dot.left + dot.width / 2;
-      const y0 = dot.top + dot.height / 2;
-      const ev = (type, x, y) => g.dispatchEvent(new PointerEvent(type, {
-        bubbles: true, cancelable: true, clientX: x, clientY: y, pointerId: 1, isPrimary: true,
-      }));
-      ev("pointerdown", x0, y0);
-      const steps = 8;
-      for (let k = 1; k <= steps; k++) {
-        ev("pointermove", x0 + dz * PX_PER_M * scale * k / steps, y0 - dy * PX_PER_M * scale * k / steps);
-      }
-      ev("pointerup", x0 + dz * PX_PER_M * scale, y0 - dy * PX_PER_M * scale);
-      document.body.dataset.dragged = which;
-    }, 50);
-  }
-
   function init() {
     drawGrid();
     for (const id of FIELDS) $(id).addEventListener("input", changed);
@@ -765,7 +726,6 @@
     $("dl-json").addEventListener("click", downloadJson);
     $("trial-go").addEventListener("click", analyseTrial);
     changed();
-    selfTest();
   }
 
   document.addEventListener("DOMContentLoaded", init);
