@@ -429,6 +429,51 @@ fn out_of_range_values_get_422_naming_the_field() {
 }
 
 #[test]
+fn errors_carry_the_clis_messages_for_the_same_bad_task() {
+    // The same out-of-range task as a file for `dynlift percentile` and as a body for
+    // `/api/percentile`: the messages agree but for the source (the file's path, "task").
+    let text = std::fs::read_to_string("examples/task.toml").unwrap();
+    let dir = std::env::temp_dir().join(format!("dynlift-serve-messages-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases = [
+        ("weight_n = 233.73", "weight_n = 2000.0"),
+        ("stature_m = 1.808", "stature_m = 3.1"),
+        ("duration_s = 1.44", "duration_s = -1.0"),
+    ];
+    rt().block_on(async {
+        let app = app();
+        for (i, (from, to)) in cases.into_iter().enumerate() {
+            assert!(text.contains(from), "examples/task.toml has no {from}");
+            let bad = text.replace(from, to);
+            let file = dir.join(format!("bad{i}.toml"));
+            std::fs::write(&file, &bad).unwrap();
+            let out = std::process::Command::new(env!("CARGO_BIN_EXE_dynlift"))
+                .arg("percentile")
+                .arg(&file)
+                .output()
+                .unwrap();
+            assert_eq!(out.status.code(), Some(2), "{to}");
+            let stderr = String::from_utf8(out.stderr).unwrap();
+            let cli = stderr
+                .trim()
+                .strip_prefix(&format!("dynlift: error: {}: ", file.display()))
+                .unwrap_or_else(|| panic!("{to}: {stderr}"))
+                .to_string();
+            let task: Value = toml::from_str(&bad).unwrap();
+            let a = post(&app, "/api/percentile", &json!({ "task": task })).await;
+            assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{to}");
+            let served = a.error();
+            assert_eq!(
+                served.strip_prefix("task: "),
+                Some(cli.as_str()),
+                "{to}: the server says {served:?}, the CLI {cli:?}"
+            );
+        }
+    });
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn an_oversize_body_gets_413() {
     rt().block_on(async {
         let app = router(ServeConfig {
@@ -1074,5 +1119,55 @@ fn long_searches_have_their_own_cap_and_never_take_the_quick_questions_slots() {
         )
         .await;
         assert_eq!(a.status, StatusCode::OK);
+    });
+}
+
+#[test]
+fn requests_beyond_the_slots_wait_in_a_bounded_queue_instead_of_503() {
+    rt().block_on(async {
+        // One slot and room for three to wait: four different searches at once are all
+        // answered, one after the other, none with 503.
+        let app = router(ServeConfig {
+            max_concurrent_solves: 1,
+            max_queued_solves: 3,
+            queue_wait_s: 600.0,
+            max_solve_time_s: SOLVE_CAP_S,
+            ..ServeConfig::default()
+        });
+        let base = capped(example_task());
+        let jobs: Vec<_> = (0..4)
+            .map(|k| {
+                let app = app.clone();
+                let mut task = base.clone();
+                task.lift.hand_end.y_m += 0.01 * k as f64;
+                tokio::spawn(async move {
+                    post(
+                        &app,
+                        "/api/percentile",
+                        &json!({ "task": task, "per_joint": false }),
+                    )
+                    .await
+                })
+            })
+            .collect();
+        for j in jobs {
+            let a = j.await.unwrap();
+            assert_eq!(
+                a.status,
+                StatusCode::OK,
+                "{}",
+                String::from_utf8_lossy(&a.body)
+            );
+            assert_eq!(a.headers["x-dynlift-cache"], "miss");
+        }
+        // No room to wait: beyond the slots, 503 at once (no slot at all, so nothing runs).
+        let full = router(ServeConfig {
+            max_concurrent_solves: 0,
+            max_queued_solves: 3,
+            ..ServeConfig::default()
+        });
+        let a = post(&full, "/api/percentile", &json!({ "task": base })).await;
+        assert_eq!(a.status, StatusCode::SERVICE_UNAVAILABLE);
+        assert!(a.error().starts_with("busy"), "{}", a.error());
     });
 }

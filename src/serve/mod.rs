@@ -6,8 +6,10 @@
 //!
 //! Safety: request bodies are size-limited and parsed in memory; no file-system path comes
 //! from a request (a task's strength database must be a built-in one); each solve's wall time
-//! is capped; at most [`ServeConfig::max_concurrent_solves`] searches run at once and a request
-//! beyond that gets 503 at once rather than a queue; a request superseded by a newer one from
+//! is capped; at most [`ServeConfig::max_concurrent_solves`] searches run at once, at most
+//! [`ServeConfig::max_queued_solves`] more wait (first come, first served, for at most
+//! [`ServeConfig::queue_wait_s`]) and a request beyond that gets 503 rather than a queue without
+//! end; a request superseded by a newer one from
 //! the same page (see [`latest`]) is refused (409) before its search starts; every answer
 //! carries a Content-Security-Policy and `X-Content-Type-Options: nosniff`.
 
@@ -45,6 +47,12 @@ pub struct ServeConfig {
     /// running at once, beside the others, so that they never take the slots of the quick
     /// questions a drag asks; more get 503 (0: every long search gets 503).
     pub max_concurrent_long_searches: usize,
+    /// Requests of each kind (searches, long searches) that may wait, first come first
+    /// served, for a slot when every slot is taken; one more gets 503 at once (0: no waiting).
+    /// A bounded queue: a drag's request gets the next free slot instead of retrying blind.
+    pub max_queued_solves: usize,
+    /// The longest a request waits for a slot before it is answered 503, s.
+    pub queue_wait_s: f64,
     /// Largest request body, bytes; a larger one gets 413.
     pub max_body_bytes: usize,
     /// Largest uploaded motion-capture trial (`/api/analyze`), bytes; a larger one gets 413.
@@ -66,6 +74,8 @@ impl Default for ServeConfig {
         ServeConfig {
             max_concurrent_solves: 2,
             max_concurrent_long_searches: 1,
+            max_queued_solves: 8,
+            queue_wait_s: 10.0,
             max_body_bytes: 256 * 1024,
             max_upload_bytes: 32 * 1024 * 1024,
             max_solve_time_s: 5.0,
@@ -83,6 +93,8 @@ struct AppState {
     long_solves: Arc<Semaphore>,
     cache: cache::Cache<Cached>,
     latest: latest::Latest,
+    /// Requests waiting for a slot: searches, long searches.
+    queued: [std::sync::atomic::AtomicUsize; 2],
 }
 
 /// An answer kept in the cache: its body, type and (for downloads) file name.
@@ -116,6 +128,7 @@ pub fn router(config: ServeConfig) -> Router {
         long_solves: Arc::new(Semaphore::new(config.max_concurrent_long_searches)),
         cache: cache::Cache::new(config.cache_entries, config.cache_bytes),
         latest: latest::Latest::default(),
+        queued: Default::default(),
         config,
     });
     let limit = state.config.max_body_bytes;
@@ -248,7 +261,8 @@ fn superseded(state: &AppState, t: &latest::Ticket) -> Response {
     )
 }
 
-/// 503 with `Retry-After`: every solve slot of the kind asked (`long` or not) is taken.
+/// 503 with `Retry-After`: every solve slot of the kind asked (`long` or not) is taken (and
+/// the queue for them is full, or the wait for one too long).
 fn busy(state: &AppState, long: bool) -> Response {
     let (n, kind) = if long {
         (
@@ -260,11 +274,50 @@ fn busy(state: &AppState, long: bool) -> Response {
     };
     let mut res = json_error(
         StatusCode::SERVICE_UNAVAILABLE,
-        format!("busy: {n} {kind} are already running; try again shortly"),
+        format!(
+            "busy: all {n} slots for {kind} are taken and no place in their queue (at most {} \
+             waiting, each for at most {} s) came free; try again shortly",
+            state.config.max_queued_solves, state.config.queue_wait_s
+        ),
     );
     res.headers_mut()
         .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
     res
+}
+
+/// A slot of the kind asked (`long` or not): at once if one is free, else after waiting in a
+/// first-come-first-served queue of at most [`ServeConfig::max_queued_solves`] requests for at
+/// most [`ServeConfig::queue_wait_s`]; otherwise 503. With no slots at all, 503 at once.
+async fn slot(
+    state: &Arc<AppState>,
+    long: bool,
+) -> Result<tokio::sync::OwnedSemaphorePermit, Response> {
+    use std::sync::atomic::Ordering;
+    let (slots, max) = if long {
+        (
+            &state.long_solves,
+            state.config.max_concurrent_long_searches,
+        )
+    } else {
+        (&state.solves, state.config.max_concurrent_solves)
+    };
+    if let Ok(p) = slots.clone().try_acquire_owned() {
+        return Ok(p);
+    }
+    let queued = &state.queued[usize::from(long)];
+    if max == 0 || queued.fetch_add(1, Ordering::SeqCst) >= state.config.max_queued_solves {
+        if max != 0 {
+            queued.fetch_sub(1, Ordering::SeqCst);
+        }
+        return Err(busy(state, long));
+    }
+    let wait = Duration::from_secs_f64(state.config.queue_wait_s.clamp(0.0, 3600.0));
+    let got = tokio::time::timeout(wait, slots.clone().acquire_owned()).await;
+    queued.fetch_sub(1, Ordering::SeqCst);
+    match got {
+        Ok(Ok(p)) => Ok(p),
+        _ => Err(busy(state, long)),
+    }
 }
 
 /// The body, or the answer to a body that could not be read (413 names the limit).
@@ -387,17 +440,13 @@ async fn handle<E: Endpoint>(
     if let Some(hit) = state.cache.get(&key) {
         return cached_reply(&hit, "hit");
     }
-    let slots = if E::LONG {
-        Some(&state.long_solves)
-    } else if E::HEAVY {
-        Some(&state.solves)
+    let permit = if E::HEAVY || E::LONG {
+        match slot(&state, E::LONG).await {
+            Ok(p) => Some(p),
+            Err(res) => return res,
+        }
     } else {
         None
-    };
-    let permit = match slots.map(|s| s.clone().try_acquire_owned()) {
-        None => None,
-        Some(Ok(p)) => Some(p),
-        Some(Err(_)) => return busy(&state, E::LONG),
     };
     let outcome = run_blocking(&state, permit, ticket.clone(), move |cancel| {
         request.run_cancellable(cancel)
@@ -435,8 +484,9 @@ async fn analyze(
         Ok(o) => o,
         Err(e) => return json_error(error_status(&e), e.to_string()),
     };
-    let Ok(permit) = state.long_solves.clone().try_acquire_owned() else {
-        return busy(&state, true);
+    let permit = match slot(&state, true).await {
+        Ok(p) => p,
+        Err(res) => return res,
     };
     let outcome = run_blocking(&state, Some(permit), None, move |_| {
         upload::analyze(&bytes, &options)
