@@ -15,12 +15,13 @@ pub struct ServeArgs {
     /// Open the page in the default browser (xdg-open / open).
     #[arg(long)]
     open: bool,
-    /// Searches (percentile, capable, predict) running at once; a request beyond that gets
-    /// 503 (1–64).
+    /// Searches (percentile, capable, predict) running at once; a request beyond that waits
+    /// (at most 8 waiting, each at most 10 s), then gets 503 (1–64).
     #[arg(long, default_value_t = 2)]
     max_solves: usize,
     /// Long searches (max-weight, the HTML report, a trial's analysis) running at once,
-    /// beside the others; a request beyond that gets 503 (1–64).
+    /// beside the others; a request beyond that waits as for --max-solves, then gets 503
+    /// (1–64).
     #[arg(long, default_value_t = 1)]
     max_long_searches: usize,
 }
