@@ -429,6 +429,51 @@ fn out_of_range_values_get_422_naming_the_field() {
 }
 
 #[test]
+fn errors_carry_the_clis_messages_for_the_same_bad_task() {
+    // The same out-of-range task as a file for `dynlift percentile` and as a body for
+    // `/api/percentile`: the messages agree but for the source (the file's path, "task").
+    let text = std::fs::read_to_string("examples/task.toml").unwrap();
+    let dir = std::env::temp_dir().join(format!("dynlift-serve-messages-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases = [
+        ("weight_n = 233.73", "weight_n = 2000.0"),
+        ("stature_m = 1.808", "stature_m = 3.1"),
+        ("duration_s = 1.44", "duration_s = -1.0"),
+    ];
+    rt().block_on(async {
+        let app = app();
+        for (i, (from, to)) in cases.into_iter().enumerate() {
+            assert!(text.contains(from), "examples/task.toml has no {from}");
+            let bad = text.replace(from, to);
+            let file = dir.join(format!("bad{i}.toml"));
+            std::fs::write(&file, &bad).unwrap();
+            let out = std::process::Command::new(env!("CARGO_BIN_EXE_dynlift"))
+                .arg("percentile")
+                .arg(&file)
+                .output()
+                .unwrap();
+            assert_eq!(out.status.code(), Some(2), "{to}");
+            let stderr = String::from_utf8(out.stderr).unwrap();
+            let cli = stderr
+                .trim()
+                .strip_prefix(&format!("dynlift: error: {}: ", file.display()))
+                .unwrap_or_else(|| panic!("{to}: {stderr}"))
+                .to_string();
+            let task: Value = toml::from_str(&bad).unwrap();
+            let a = post(&app, "/api/percentile", &json!({ "task": task })).await;
+            assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{to}");
+            let served = a.error();
+            assert_eq!(
+                served.strip_prefix("task: "),
+                Some(cli.as_str()),
+                "{to}: the server says {served:?}, the CLI {cli:?}"
+            );
+        }
+    });
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn an_oversize_body_gets_413() {
     rt().block_on(async {
         let app = router(ServeConfig {
@@ -850,6 +895,61 @@ fn a_running_search_is_cancelled_when_its_page_sends_a_newer_request() {
     });
 }
 
+#[test]
+fn predicts_certified_search_is_cancelled_with_its_request() {
+    use dynlift::percentile::Cancel;
+    use dynlift::serve::Endpoint;
+    let task = capped(example_task());
+    // z = −3 is far below this lift's z* (about 0.7): the motion is infeasible and predict
+    // runs its certified search, which stops on a cancelled handle; at z = 2 the motion is
+    // feasible, there is no search, and the same handle changes nothing.
+    let cancelled = Cancel::new();
+    cancelled.cancel();
+    let low = api::PredictRequest {
+        task: task.clone(),
+        z: -3.0,
+    };
+    match low.run_cancellable(&cancelled) {
+        Err(dynlift::error::Error::Cancelled) => {}
+        other => panic!("the certified search did not stop: {other:?}"),
+    }
+    let fresh = low.run_cancellable(&Cancel::new()).expect("uncancelled");
+    let dynlift::serve::Reply::Json(v) = fresh else {
+        panic!("not JSON")
+    };
+    assert!(
+        v["required_z"]["z_star"].as_f64().is_some(),
+        "an infeasible predict says the lift's z*: {v}"
+    );
+    let high = api::PredictRequest { task, z: 2.0 };
+    let dynlift::serve::Reply::Json(v) = high.run_cancellable(&cancelled).expect("feasible") else {
+        panic!("not JSON")
+    };
+    assert!(v.get("required_z").is_none(), "{v}");
+    // Through the server: a newer request from the same page cancels the running predict
+    // (its first solve ends, its search stops at once) and it is answered 409.
+    rt().block_on(async {
+        let app = app();
+        let task = capped(example_task());
+        let body = json!({ "task": task, "z": -3.0 });
+        let running = {
+            let app = app.clone();
+            tokio::spawn(async move { post_ticket(&app, "/api/predict", &body, "page-p", 1).await })
+        };
+        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+        let newer = post_ticket(&app, "/api/niosh", &json!({ "task": task }), "page-p", 2).await;
+        assert_eq!(newer.status, StatusCode::OK);
+        let a = running.await.expect("the request's task");
+        assert_eq!(
+            a.status,
+            StatusCode::CONFLICT,
+            "{}",
+            String::from_utf8_lossy(&a.body)
+        );
+        assert!(a.error().starts_with("superseded"), "{}", a.error());
+    });
+}
+
 /// A small deterministic generator for the fuzzed bodies.
 struct Lcg(u64);
 impl Lcg {
@@ -1019,5 +1119,55 @@ fn long_searches_have_their_own_cap_and_never_take_the_quick_questions_slots() {
         )
         .await;
         assert_eq!(a.status, StatusCode::OK);
+    });
+}
+
+#[test]
+fn requests_beyond_the_slots_wait_in_a_bounded_queue_instead_of_503() {
+    rt().block_on(async {
+        // One slot and room for three to wait: four different searches at once are all
+        // answered, one after the other, none with 503.
+        let app = router(ServeConfig {
+            max_concurrent_solves: 1,
+            max_queued_solves: 3,
+            queue_wait_s: 600.0,
+            max_solve_time_s: SOLVE_CAP_S,
+            ..ServeConfig::default()
+        });
+        let base = capped(example_task());
+        let jobs: Vec<_> = (0..4)
+            .map(|k| {
+                let app = app.clone();
+                let mut task = base.clone();
+                task.lift.hand_end.y_m += 0.01 * k as f64;
+                tokio::spawn(async move {
+                    post(
+                        &app,
+                        "/api/percentile",
+                        &json!({ "task": task, "per_joint": false }),
+                    )
+                    .await
+                })
+            })
+            .collect();
+        for j in jobs {
+            let a = j.await.unwrap();
+            assert_eq!(
+                a.status,
+                StatusCode::OK,
+                "{}",
+                String::from_utf8_lossy(&a.body)
+            );
+            assert_eq!(a.headers["x-dynlift-cache"], "miss");
+        }
+        // No room to wait: beyond the slots, 503 at once (no slot at all, so nothing runs).
+        let full = router(ServeConfig {
+            max_concurrent_solves: 0,
+            max_queued_solves: 3,
+            ..ServeConfig::default()
+        });
+        let a = post(&full, "/api/percentile", &json!({ "task": base })).await;
+        assert_eq!(a.status, StatusCode::SERVICE_UNAVAILABLE);
+        assert!(a.error().starts_with("busy"), "{}", a.error());
     });
 }

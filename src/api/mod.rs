@@ -33,8 +33,8 @@ mod study;
 
 pub use lift::{
     capable, capable_cancellable, max_weight, percentile, percentile_cancellable, predict,
-    CapableRequest, MaxWeightRequest, PercentileRequest, PredictRequest, PredictResponse,
-    WithPopulation,
+    predict_cancellable, CapableRequest, MaxWeightRequest, PercentileRequest, PredictRequest,
+    PredictResponse, WithPopulation,
 };
 pub use model::{
     inverse_dynamics, model, InverseDynamicsRequest, InverseDynamicsResponse, ModelRequest,
