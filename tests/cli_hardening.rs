@@ -361,7 +361,7 @@ fn a_full_disk_reports_every_failed_task_and_leaves_no_partial_file() {
     std::fs::create_dir_all(&tasks).unwrap();
     copy_study_tasks(&tasks, &["s03", "s14"]);
     let out = d.join("out");
-    // Every stick.png fails half-way with ENOSPC (an injected write error).
+    // Every stick.svg fails half-way with ENOSPC (an injected write error).
     let o = bin()
         .args([
             "study",
@@ -369,19 +369,19 @@ fn a_full_disk_reports_every_failed_task_and_leaves_no_partial_file() {
             "--out",
             out.to_str().unwrap(),
         ])
-        .env("DYNLIFT_FAIL_WRITES_MATCHING", "stick.png")
+        .env("DYNLIFT_FAIL_WRITES_MATCHING", "stick.svg")
         .output()
         .unwrap();
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("s03") && err.contains("s14"), "{err}");
     assert!(
-        err.contains("stick.png") && err.contains("No space left"),
+        err.contains("stick.svg") && err.contains("No space left"),
         "{err}"
     );
     assert!(temporaries(&out).is_empty(), "{:?}", temporaries(&out));
     for t in ["s03", "s14"] {
-        assert!(!out.join(t).join("stick.png").exists(), "partial stick.png");
+        assert!(!out.join(t).join("stick.svg").exists(), "partial stick.svg");
         assert!(!out.join(t).join("result.json").exists(), "{t} cached");
     }
     // With room again, both are computed (nothing half-done is reused).

@@ -1,6 +1,7 @@
 //! Figures of a motion prediction and of a study: every file is written, SVGs carry the labels
-//! a reader needs, PNGs decode and are neither blank nor flooded, and bad or odd data (empty,
-//! mismatched, NaN, unwritable directory) is an error or is drawn around, never a panic.
+//! a reader needs, the study's PNGs decode and are neither blank nor flooded, the box drawn is
+//! the box the constraint rows hold, and bad or odd data (empty, mismatched, NaN, unwritable
+//! directory) is an error or is drawn around, never a panic.
 
 use std::path::{Path, PathBuf};
 
@@ -8,7 +9,9 @@ use dynlift::dynamics::body_series::{body_series, BodySeries};
 use dynlift::lifting::formulation::problem_for_task;
 use dynlift::lifting::predict::{active_limits, time_series, ActiveLimit, TimeSeries};
 use dynlift::lifting::{Goal, LiftProblem, Task};
-use dynlift::report::{stick_frames, write_prediction_figures, write_study_figure, StudyFigureRow};
+use dynlift::report::{
+    stick_frames, write_prediction_figures, write_study_figure, HeldBox, StudyFigureRow,
+};
 use dynlift::strength::StrengthDb;
 
 fn tmp(name: &str) -> PathBuf {
@@ -45,7 +48,16 @@ fn figures(
     depth_m: f64,
     title: &str,
 ) -> dynlift::Result<Vec<PathBuf>> {
-    write_prediction_figures(dir, s, &body(p, s), active, depth_m, title)
+    write_prediction_figures(dir, s, &body(p, s), active, boxed(depth_m), title)
+}
+
+/// A box of `depth_m` with the default height (0.25 m), the hands under it.
+fn boxed(depth_m: f64) -> HeldBox {
+    HeldBox {
+        depth_m,
+        height_m: 0.25,
+        grip_height_m: 0.0,
+    }
 }
 
 fn hip_span() -> ActiveLimit {
@@ -123,10 +135,10 @@ fn prediction_figures_are_written_and_labelled() {
         .iter()
         .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
         .collect();
+    // SVG only (the README promises PNGs for the study figures alone, #14).
+    assert_eq!(names.len(), 4, "{names:?}");
     for stem in ["stick", "angles", "grf", "torques"] {
-        for ext in ["svg", "png"] {
-            assert!(names.contains(&format!("{stem}.{ext}")), "{names:?}");
-        }
+        assert!(names.contains(&format!("{stem}.svg")), "{names:?}");
     }
     for f in &files {
         assert!(f.is_file(), "{}", f.display());
@@ -167,35 +179,47 @@ fn prediction_figures_are_written_and_labelled() {
             "dynamic limit, upper (+)",
         ],
     );
-    for stem in ["stick", "angles", "grf", "torques"] {
-        check_png(&dir.join(format!("{stem}.png")), 0.01);
-    }
     // Six torque panels, each with its own title: the ankle's is there too.
     check_svg(&dir.join("torques.svg"), &["ankle (+ plantarflexion)"]);
     done(&dir);
 }
 
 #[test]
-fn active_span_is_shaded_in_the_png() {
-    // The same series with and without an active span: the shaded version has more ink, in the
-    // colour of the shade (orange-ish: red high, blue low).
+fn active_span_is_shaded_in_the_svg() {
+    // The same series with and without an active span: the shaded version has a filled panel
+    // rectangle in the colour of the shade (240, 120, 40), as wide as the hip's 0–0.45 s.
     let p = problem();
     let (_, s) = series(&p);
-    let count_orange = |dir: &Path| {
-        let img = image::load_from_memory(&read(&dir.join("torques.png")))
-            .unwrap()
-            .to_rgb8();
-        img.pixels()
-            .filter(|q| q.0[0] > 230 && q.0[1] > 180 && q.0[1] < 225 && q.0[2] < 190)
-            .count()
+    let shades = |dir: &Path| {
+        let svg = String::from_utf8(read(&dir.join("torques.svg"))).unwrap();
+        svg.split("<rect")
+            .skip(1)
+            .filter(|r| {
+                let tag = &r[..r.find('>').unwrap()];
+                tag.contains("fill=\"#F07828\"") && !tag.contains("opacity=\"0\"")
+            })
+            .map(|r| {
+                let tag = &r[..r.find('>').unwrap()];
+                let attr = |a: &str| -> f64 {
+                    let i = tag.find(&format!(" {a}=\"")).unwrap() + a.len() + 3;
+                    tag[i..i + tag[i..].find('"').unwrap()].parse().unwrap()
+                };
+                (attr("width"), attr("height"))
+            })
+            // The legend's key (28 × 14 px) is there in both.
+            .filter(|&(_, h)| h > 20.0)
+            .map(|(w, _)| w)
+            .collect::<Vec<f64>>()
     };
     let a = tmp("shade-none");
     let b = tmp("shade-hip");
     figures(&a, &p, &s, &[], 0.3, "none").unwrap();
     figures(&b, &p, &s, &[hip_span()], 0.3, "hip").unwrap();
-    let (na, nb) = (count_orange(&a), count_orange(&b));
-    // The hip panel is ~1/6 of the figure and the span ~0.45/1.44 of its width.
-    assert!(nb > na + 5000, "orange pixels without {na}, with {nb}");
+    let (na, nb) = (shades(&a), shades(&b));
+    assert!(na.is_empty(), "shades without an active span: {na:?}");
+    assert_eq!(nb.len(), 1, "{nb:?}");
+    // A panel is a third of 1500 px wide, less its labels; the span is 0.45 of 1.44 s.
+    assert!(nb[0] > 80.0 && nb[0] < 200.0, "shade width {} px", nb[0]);
     std::fs::remove_dir_all(&a).ok();
     std::fs::remove_dir_all(&b).ok();
 }
@@ -204,7 +228,7 @@ fn active_span_is_shaded_in_the_png() {
 fn stick_frames_are_evenly_spaced_and_end_at_the_targets() {
     let p = problem();
     let (_, s) = series(&p);
-    let frames = stick_frames(&s.t, &body(&p, &s), 0.3, 7);
+    let frames = stick_frames(&s.t, &body(&p, &s), boxed(0.3), 7);
     assert_eq!(frames.len(), 7);
     let dt = p.duration_s / 6.0;
     for (k, f) in frames.iter().enumerate() {
@@ -225,7 +249,10 @@ fn stick_frames_are_evenly_spaced_and_end_at_the_targets() {
         q: s.q[..3].to_vec(),
         ..s.clone()
     };
-    assert_eq!(stick_frames(&short.t, &body(&p, &short), 0.3, 7).len(), 3);
+    assert_eq!(
+        stick_frames(&short.t, &body(&p, &short), boxed(0.3), 7).len(),
+        3
+    );
 }
 
 #[test]
@@ -259,7 +286,8 @@ fn bad_series_are_input_errors_and_nan_is_drawn_around() {
         q: s.q[..3].to_vec(),
         ..s.clone()
     };
-    let e = write_prediction_figures(&dir, &s, &body(&p, &fewer), &[], 0.3, "t").unwrap_err();
+    let e =
+        write_prediction_figures(&dir, &s, &body(&p, &fewer), &[], boxed(0.3), "t").unwrap_err();
     assert!(e.is_input() && e.to_string().contains("body"), "{e}");
 
     // NaN and infinite samples everywhere, a single-sample series, and a NaN active span.
@@ -277,8 +305,8 @@ fn bad_series_are_input_errors_and_nan_is_drawn_around() {
         ..hip_span()
     };
     let files = figures(&dir, &p, &nan, &[weird], 0.3, "nan").unwrap();
-    assert_eq!(files.len(), 8);
-    check_png(&dir.join("torques.png"), 0.01);
+    assert_eq!(files.len(), 4);
+    check_svg(&dir.join("torques.svg"), &["torque (N·m)"]);
     let one = TimeSeries {
         t: vec![0.0],
         q: vec![s.q[0]],
@@ -311,7 +339,7 @@ fn unwritable_directory_is_an_io_error() {
 fn study_figures() {
     let p = problem();
     let (_, s) = series(&p);
-    let frames = stick_frames(&s.t, &body(&p, &s), 0.3, 6);
+    let frames = stick_frames(&s.t, &body(&p, &s), boxed(0.3), 6);
     let rows: Vec<StudyFigureRow> = [(1, Some(-0.8)), (2, Some(0.0)), (3, None), (4, Some(1.7))]
         .into_iter()
         .map(|(i, z)| StudyFigureRow {
@@ -355,4 +383,93 @@ fn study_figures() {
     write_study_figure(&dir, &one).unwrap();
     check_svg(&dir.join("study_z.svg"), &["only", "n/a"]);
     done(&dir);
+}
+
+/// The box the figures draw is the box the constraint rows hold (#12): at every snapshot, the
+/// drawn rectangle's bottom is the rows' "box bottom above the floor" value, and its distance
+/// to each leg and foot collision circle (computed here from the drawn corners, with the
+/// library's own rectangle distance) is the rows' clearance value. A box of another size or
+/// placement (the old square of side depth on the hands) fails.
+#[test]
+fn drawn_box_is_the_constrained_box() {
+    use dynlift::dynamics::{body_motion, JointState};
+    use dynlift::lifting::problem::{BOX_LEG_CIRCLES, FLOOR_ROW_NAMES};
+    use dynlift::lifting::rows::rectangle_distance;
+
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml");
+    let mut task = Task::from_file(&path).expect("example task");
+    // Not the default sizes, and the hands above the box's bottom: every parameter shows.
+    task.box_.depth_m = 0.40;
+    task.box_.height_m = 0.34;
+    task.box_.grip_height_m = 0.05;
+    let p = problem_for_task(&task, Goal::Effort { z: 0.0 }).expect("problem");
+    let x = p.initial_guess(0.0);
+    let s = time_series(&p, &x, 13, None).expect("series");
+    let frames = stick_frames(&s.t, &body(&p, &s), HeldBox::of(&task.box_), 7);
+    assert_eq!(frames.len(), 7);
+    let times: Vec<f64> = frames.iter().map(|f| f.t_s).collect();
+    let rows = p.quantities_at(&x, &times).expect("rows");
+    let model = &p.model;
+    let circles: Vec<_> = model.collision_circles[BOX_LEG_CIRCLES]
+        .iter()
+        .chain(&model.foot_circles)
+        .collect();
+    let first_box_row = FLOOR_ROW_NAMES
+        .iter()
+        .position(|n| n.starts_with("box clear of"))
+        .unwrap();
+    assert_eq!(FLOOR_ROW_NAMES[0], "box bottom above the floor");
+    let clearances = |corners: [[f64; 2]; 4], q: &[f64; 10]| -> Vec<f64> {
+        let (lo, hi) = (corners[0], corners[2]);
+        let centre = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
+        let half = [0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1])];
+        let m = body_motion(model, &JointState::at_rest(*q));
+        circles
+            .iter()
+            .map(|c| rectangle_distance(centre, half, m.landmark(&c.centre).p) - c.radius_m)
+            .collect()
+    };
+    let mut old_square_off = 0.0f64;
+    for (f, r) in frames.iter().zip(&rows) {
+        let corners = f.box_corners().expect("a box is drawn");
+        // The hand the box is drawn at is the rows' hand.
+        assert!((f.points.hand[0] - r.hand[0]).abs() < 1e-9);
+        assert!((f.points.hand[1] - r.hand[1]).abs() < 1e-9);
+        let bottom = corners.iter().map(|c| c[1]).fold(f64::INFINITY, f64::min);
+        assert!(
+            (bottom - r.floor[0]).abs() < 1e-9,
+            "t = {}: drawn bottom {bottom}, rows {}",
+            f.t_s,
+            r.floor[0]
+        );
+        let width = corners[1][0] - corners[0][0];
+        let height = corners[3][1] - corners[0][1];
+        assert!((width - 0.40).abs() < 1e-12 && (height - 0.34).abs() < 1e-12);
+        let q = &r.state.q;
+        for (k, d) in clearances(corners, q).into_iter().enumerate() {
+            let row = r.floor[first_box_row + k];
+            assert!(
+                (d - row).abs() < 1e-9,
+                "t = {}: {}: drawn {d}, rows {row}",
+                f.t_s,
+                FLOOR_ROW_NAMES[first_box_row + k]
+            );
+        }
+        // The box drawn before #12: a square of side depth with its bottom at the hands.
+        let h = f.points.hand;
+        let square = [
+            [h[0] - 0.2, h[1]],
+            [h[0] + 0.2, h[1]],
+            [h[0] + 0.2, h[1] + 0.4],
+            [h[0] - 0.2, h[1] + 0.4],
+        ];
+        for (k, d) in clearances(square, q).into_iter().enumerate() {
+            old_square_off = old_square_off.max((d - r.floor[first_box_row + k]).abs());
+        }
+        old_square_off = old_square_off.max((h[1] - r.floor[0]).abs());
+    }
+    assert!(
+        old_square_off > 0.01,
+        "the comparison cannot tell the old square from the box: {old_square_off}"
+    );
 }

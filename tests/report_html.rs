@@ -209,7 +209,39 @@ fn animation_data_obeys_the_task() {
         (mean / weight - 1.0).abs() < 0.01,
         "mean GRF {mean} vs weight {weight}"
     );
-    assert!((d["box"].as_f64().unwrap() - task.box_.depth_m).abs() < 1e-9);
+    // The box as the rows hold it: depth, height and the grip's height above its bottom.
+    let b = &d["box"];
+    assert!((b["depth"].as_f64().unwrap() - task.box_.depth_m).abs() < 1e-9);
+    assert!((b["height"].as_f64().unwrap() - task.box_.height_m).abs() < 1e-9);
+    assert!((b["grip"].as_f64().unwrap() - task.box_.grip_height_m).abs() < 1e-9);
+}
+
+/// One z everywhere (#12): the headline, the strength card, the per-joint table's note and the
+/// figure titles show z* rounded as the text output prints it (three places), and one
+/// paragraph says which z the motion shown was computed at (the summary's).
+#[test]
+fn one_z_everywhere() {
+    let (html, res) = task_report();
+    let z: f64 = attr(html, "answer", "data-z").parse().unwrap();
+    let z3 = format!("{z:.3}");
+    let answer = &html[html.find("id=\"answer\"").unwrap()..];
+    let answer = &answer[..answer.find("</p>").unwrap()];
+    assert!(answer.contains(&format!("z = <b>{z3}</b>")), "{answer}");
+    assert!(html.contains(&format!("<span class=\"big\">z = {z3}</span>")));
+    assert!(html.contains(&format!("The whole-body z* = {z3} ")));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(res.join("summary.json")).unwrap()).unwrap();
+    let motion_z = summary["prediction"]["z"].as_f64().unwrap();
+    assert!((num_attr(html, "motion-z", "data-z") - motion_z).abs() < 1e-4);
+    let note = &html[html.find("id=\"motion-z\"").unwrap()..];
+    let note = &note[..note.find("</p>").unwrap()];
+    assert!(
+        note.contains(&format!("computed at z = {motion_z:.3}")),
+        "{note}"
+    );
+    // The figure titles (stick, angles, grf, torques) carry the same z*.
+    let titles = html.matches(&format!("z* = {z3}")).count();
+    assert!(titles >= 4, "z* = {z3} in {titles} places");
 }
 
 #[test]

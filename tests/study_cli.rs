@@ -52,7 +52,7 @@ fn results_are_reused_until_forced() {
     assert!(run(&[]).contains("(2 reused"));
     // A result file cut short (as a power cut may leave it: the study writes without an
     // fsync per file) makes its task recomputed, not reused; a file removed likewise.
-    let torques = out.join("s03/torques.png");
+    let torques = out.join("s03/torques.svg");
     let full = std::fs::read(&torques).unwrap();
     std::fs::write(&torques, &full[..full.len() / 2]).unwrap();
     std::fs::remove_file(out.join("s14/motion.csv")).unwrap();
@@ -66,7 +66,7 @@ fn results_are_reused_until_forced() {
         "study_z.svg",
         "study_sticks.png",
         "s03/motion.csv",
-        "s03/torques.png",
+        "s03/torques.svg",
         "s14/summary.json",
     ] {
         assert!(out.join(f).is_file(), "{f} missing");

@@ -71,7 +71,7 @@ pub fn result_dir_in_memory(source: &Path, task: &Task, r: &PercentileResult) ->
         &series,
         &body_series(&model, &series.q),
         &p.active_limits,
-        task.box_.depth_m,
+        crate::report::HeldBox::of(&task.box_),
         &figure_title(&task.name, p.z, r.z),
     )?;
     ResultDir::in_memory(source, Summary::new(task, p, Some(r))?, &series, figures)

@@ -206,7 +206,7 @@ pub fn write_prediction(
         &series,
         &body,
         &p.active_limits,
-        task.box_.depth_m,
+        dynlift::report::HeldBox::of(&task.box_),
         &dynlift::report::figures::figure_title(
             &task.name,
             p.z,

@@ -348,7 +348,12 @@ fn write_study_figures(out: &Path, tasks: &[(&Task, &StudyRow, &Path)]) -> anyho
                 let model = dynlift::model::Model::new(&task.subject)?;
                 let q: Vec<_> = m.states.iter().map(|s| s.q).collect();
                 let body = dynlift::dynamics::body_series::body_series(&model, &q);
-                frames = stick_frames(&m.time_s, &body, task.box_.depth_m, STICK_FRAMES);
+                frames = stick_frames(
+                    &m.time_s,
+                    &body,
+                    dynlift::report::HeldBox::of(&task.box_),
+                    STICK_FRAMES,
+                );
             }
             Ok(StudyFigureRow {
                 label: task.name.clone(),

@@ -1,6 +1,7 @@
-//! One drawing, two files: every figure is drawn by the same code onto an SVG and a PNG backend.
-//! Both are rendered in memory and then written, so a write failure is an [`Error::Io`] on the
-//! file and a drawing failure an [`Error::Numerical`] naming it.
+//! One drawing, any backend: every figure is drawn by the same code onto an SVG and, where a PNG
+//! is promised (the study figures, the strength plots), a PNG backend. Both are rendered in
+//! memory and then written, so a write failure is an [`Error::Io`] on the file and a drawing
+//! failure an [`Error::Numerical`] naming it.
 
 use std::path::{Path, PathBuf};
 
@@ -24,29 +25,6 @@ pub(crate) trait Figure {
 /// A plotters drawing error as text.
 pub(crate) fn msg<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String {
     e.to_string()
-}
-
-/// Where drawn figures go: files in a directory, or SVG text kept in memory (for a report made
-/// without writing a result directory).
-pub(crate) enum FigureSink<'a> {
-    /// `<stem>.svg` and `<stem>.png` in the directory; the paths written.
-    Files(&'a Path, Vec<PathBuf>),
-    /// Each figure's stem and SVG text.
-    Svg(Vec<(String, String)>),
-}
-
-impl FigureSink<'_> {
-    /// Draw `fig` under `stem` into this sink.
-    pub(crate) fn emit(&mut self, stem: &str, fig: &(impl Figure + Sync)) -> Result<()> {
-        match self {
-            FigureSink::Files(dir, written) => written.extend(write_svg_png(dir, stem, fig)?),
-            FigureSink::Svg(figures) => {
-                font::ensure_font()?;
-                figures.push((stem.to_string(), render_svg(&format!("{stem}.svg"), fig)?));
-            }
-        }
-        Ok(())
-    }
 }
 
 /// The SVG text of `fig` (`name` names it in errors).

@@ -1,16 +1,18 @@
 //! Figures of a motion prediction and of a study, like the paper's (SPEC §8): stick-figure
 //! snapshots, joint angle profiles, ground reaction and ZMP, joint torques against their
 //! dynamic and static strength limits with the active limits shaded, and per-subject z-scores
-//! with small-multiple stick diagrams. Each is written as SVG and PNG by the same drawing code.
+//! with small-multiple stick diagrams. A prediction's figures are SVG; the two study figures
+//! SVG and PNG (README), both by the same drawing code.
 //!
 //! Drawing choices:
 //! - Angles and torques are in the model's sign with the anatomical name of the positive
 //!   direction in the legend (e.g. "hip (+ extension)"); angles are measured from the
 //!   anatomical neutral posture (the ankle from the flat foot), in degrees.
-//! - The box is a square of side `box_depth_m` whose bottom edge is centred on the hand (grip)
-//!   point: the hands hold it from below, as at handles near the bottom. The optimisation
-//!   itself treats the box as a circle of radius depth/2 centred on the hand; the stick figure
-//!   draws that clearance circle with the body's collision circles in the snapshot strip.
+//! - The box is the rectangle the constraint rows hold ([`HeldBox`]): the task's depth
+//!   front-to-back and height bottom-to-top, centred forward on the hand (grip) point, its
+//!   bottom the grip height below it (0: the hands under the box). The paper's collision rows
+//!   also keep the hand depth/2 clear of each body circle; the snapshot strip draws that
+//!   clearance circle with the body's collision circles.
 //! - The head is drawn as a circle beyond the shoulder along the trunk, for legibility only
 //!   (the model has no separate head segment).
 //! - Non-finite samples are skipped (lines break there); empty inputs are input errors.
@@ -25,7 +27,9 @@ mod stick;
 mod study;
 mod torques;
 
-use super::render::{write_svg_png, FigureSink};
+use super::font;
+use super::held_box::HeldBox;
+use super::render::{render_svg, write_svg_png};
 use crate::dynamics::body_series::BodySeries;
 use crate::dynamics::BodyPoints;
 use crate::lifting::predict::{ActiveLimit, TimeSeries};
@@ -48,8 +52,18 @@ pub struct BodyPointsFrame {
     pub t_s: f64,
     /// Joint and landmark positions, `[z, y]`, m.
     pub points: BodyPoints,
-    /// Front-to-back depth of the box, drawn as a square of this side on the hands (0: no box), m.
-    pub box_depth_m: f64,
+    /// The box held at the hands ([`HeldBox::NONE`]: no box).
+    pub held_box: HeldBox,
+}
+
+impl BodyPointsFrame {
+    /// The corners of the box as drawn (back bottom, front bottom, front top, back top), `[z, y]`,
+    /// m; `None` when there is no box or the hand is not drawable (not finite or beyond 1e9 m).
+    pub fn box_corners(&self) -> Option<[[f64; 2]; 4]> {
+        let hand = self.points.hand;
+        (self.held_box.is_drawn() && hand.iter().all(|&v| chart::drawable(v)))
+            .then(|| self.held_box.corners_at(hand))
+    }
 }
 
 /// One subject of a study figure.
@@ -64,11 +78,11 @@ pub struct StudyFigureRow {
 }
 
 /// `count` evenly spaced snapshots (first and last sample included) of a motion sampled at
-/// times `t_s` (s) with the body `body` drawn at each sample.
+/// times `t_s` (s) with the body `body` drawn at each sample, holding `held_box`.
 pub fn stick_frames(
     t_s: &[f64],
     body: &BodySeries,
-    box_depth_m: f64,
+    held_box: HeldBox,
     count: usize,
 ) -> Vec<BodyPointsFrame> {
     frame_indices(t_s.len().min(body.points.len()), count)
@@ -76,30 +90,27 @@ pub fn stick_frames(
         .map(|i| BodyPointsFrame {
             t_s: t_s[i],
             points: body.points[i],
-            box_depth_m,
+            held_box,
         })
         .collect()
 }
 
 /// Write the figures of one motion prediction into `dir` (created if missing): `stick`,
-/// `angles`, `grf` and `torques`, each `.svg` and `.png`. `body` is the body at every sample
-/// of `series` ([`crate::dynamics::body_series`]), `active` are the spans where a strength
-/// limit binds (shaded in `torques`), `box_depth_m` the box's front-to-back depth, m, and
-/// `title` heads every figure. Returns the files written.
+/// `angles`, `grf` and `torques`, each as `.svg` (vector: the report inlines them and any
+/// browser shows them; a PNG of each cost about ten times the SVG's drawing, #14). `body` is
+/// the body at every sample of `series` ([`crate::dynamics::body_series`]), `active` are the
+/// spans where a strength limit binds (shaded in `torques`), `held_box` the box at the hands,
+/// and `title` heads every figure ([`figure_title`]). Returns the files written.
 pub fn write_prediction_figures(
     dir: &Path,
     series: &TimeSeries,
     body: &BodySeries,
     active: &[ActiveLimit],
-    box_depth_m: f64,
+    held_box: HeldBox,
     title: &str,
 ) -> Result<Vec<PathBuf>> {
-    let mut sink = FigureSink::Files(dir, Vec::new());
-    draw_prediction_figures(&mut sink, series, body, active, box_depth_m, title)?;
-    match sink {
-        FigureSink::Files(_, written) => Ok(written),
-        FigureSink::Svg(_) => unreachable!("a file sink stays one"),
-    }
+    let figures = prediction_figures_svg(series, body, active, held_box, title)?;
+    write_svgs(dir, &figures)
 }
 
 /// The title of a prediction's figures: the search's z* (when there is one) and the z the motion
@@ -121,102 +132,123 @@ pub fn prediction_figures_svg(
     series: &TimeSeries,
     body: &BodySeries,
     active: &[ActiveLimit],
-    box_depth_m: f64,
+    held_box: HeldBox,
     title: &str,
 ) -> Result<Vec<(String, String)>> {
-    let mut sink = FigureSink::Svg(Vec::new());
-    draw_prediction_figures(&mut sink, series, body, active, box_depth_m, title)?;
-    match sink {
-        FigureSink::Svg(figures) => Ok(figures),
-        FigureSink::Files(..) => unreachable!("an SVG sink stays one"),
+    font::ensure_font()?;
+    let n = check_series(series, body)?;
+    held_box.check("figures")?;
+    let f = PredictionFigures::new(n, series, body, active, held_box, title);
+    Ok(vec![
+        ("stick".into(), render_svg("stick.svg", &f.stick)?),
+        ("angles".into(), render_svg("angles.svg", &f.angles)?),
+        ("grf".into(), render_svg("grf.svg", &f.grf)?),
+        ("torques".into(), render_svg("torques.svg", &f.torques)?),
+    ])
+}
+
+/// The four figures of a prediction, ready to draw.
+struct PredictionFigures {
+    stick: StickFigure,
+    angles: AnglesFigure,
+    grf: GrfFigure,
+    torques: TorquesFigure,
+}
+
+impl PredictionFigures {
+    /// The figures of `n` checked samples of `series` and `body`.
+    fn new(
+        n: usize,
+        series: &TimeSeries,
+        body: &BodySeries,
+        active: &[ActiveLimit],
+        held_box: HeldBox,
+        title: &str,
+    ) -> PredictionFigures {
+        let frames = stick_frames(&series.t, body, held_box, STICK_FRAMES);
+        let circles = frame_indices(n, STICK_FRAMES)
+            .into_iter()
+            .map(|i| {
+                let mut c = body.circles[i].clone();
+                if held_box.is_drawn() {
+                    c.push((body.points[i].hand, 0.5 * held_box.depth_m));
+                }
+                c
+            })
+            .collect();
+        let stick = StickFigure {
+            title: title.to_string(),
+            frames,
+            circles,
+            hand_path: series.hand.iter().map(|h| (h[0], h[1])).collect(),
+        };
+
+        let angles = AnglesFigure {
+            title: title.to_string(),
+            t: series.t.clone(),
+            lines: StrengthJoint::ALL
+                .iter()
+                .enumerate()
+                .map(|(k, j)| {
+                    let i = j.dof().index();
+                    let deg = body.angles_deg.iter().map(|a| a[i]).collect();
+                    (body.labels[i].clone(), JOINT_COLOURS[k], deg)
+                })
+                .collect(),
+        };
+
+        let grf = GrfFigure {
+            title: title.to_string(),
+            t: series.t.clone(),
+            grf: series.grf.clone(),
+            zmp: series.zmp.clone(),
+            fsr: series.fsr,
+            body_weight_n: body.body_weight_n,
+        };
+
+        let torques = TorquesFigure {
+            title: title.to_string(),
+            panels: StrengthJoint::ALL
+                .iter()
+                .enumerate()
+                .map(|(k, j)| TorquePanel {
+                    label: body.labels[j.dof().index()].clone(),
+                    tau: series.tau.iter().map(|t| t[j.dof().index()]).collect(),
+                    dynamic: series.dynamic_limits.iter().map(|l| l[k]).collect(),
+                    static_limits: series
+                        .static_limits
+                        .as_ref()
+                        .map(|s| s.iter().map(|l| l[k]).collect()),
+                    active: active
+                        .iter()
+                        .filter(|a| a.joint == j.name())
+                        .cloned()
+                        .collect(),
+                })
+                .collect(),
+            t: series.t.clone(),
+        };
+        PredictionFigures {
+            stick,
+            angles,
+            grf,
+            torques,
+        }
     }
 }
 
-fn draw_prediction_figures(
-    sink: &mut FigureSink<'_>,
-    series: &TimeSeries,
-    body: &BodySeries,
-    active: &[ActiveLimit],
-    box_depth_m: f64,
-    title: &str,
-) -> Result<()> {
-    let n = check_series(series, body)?;
-    if !(box_depth_m.is_finite() && (0.0..=2.0).contains(&box_depth_m)) {
-        return Err(Error::input(
-            "figures",
-            "box_depth_m",
-            format!("{box_depth_m} m is outside 0–2 m"),
-        ));
-    }
-
-    let frames = stick_frames(&series.t, body, box_depth_m, STICK_FRAMES);
-    let circles = frame_indices(n, STICK_FRAMES)
-        .into_iter()
-        .map(|i| {
-            let mut c = body.circles[i].clone();
-            if box_depth_m > 0.0 {
-                c.push((body.points[i].hand, 0.5 * box_depth_m));
-            }
-            c
+/// Write each `(stem, SVG text)` of `figures` as `dir/<stem>.svg` (`dir` created if missing);
+/// returns the paths written.
+fn write_svgs(dir: &Path, figures: &[(String, String)]) -> Result<Vec<PathBuf>> {
+    crate::files::atomic::create_dir(dir)?;
+    figures
+        .iter()
+        .map(|(stem, svg)| {
+            let path = dir.join(format!("{stem}.svg"));
+            crate::files::write_atomic(&path, svg.as_bytes())?;
+            Ok(path)
         })
-        .collect();
-    let stick = StickFigure {
-        title: title.to_string(),
-        frames,
-        circles,
-        hand_path: series.hand.iter().map(|h| (h[0], h[1])).collect(),
-    };
-    sink.emit("stick", &stick)?;
-
-    let angles = AnglesFigure {
-        title: title.to_string(),
-        t: series.t.clone(),
-        lines: StrengthJoint::ALL
-            .iter()
-            .enumerate()
-            .map(|(k, j)| {
-                let i = j.dof().index();
-                let deg = body.angles_deg.iter().map(|a| a[i]).collect();
-                (body.labels[i].clone(), JOINT_COLOURS[k], deg)
-            })
-            .collect(),
-    };
-    sink.emit("angles", &angles)?;
-
-    let grf = GrfFigure {
-        title: title.to_string(),
-        t: series.t.clone(),
-        grf: series.grf.clone(),
-        zmp: series.zmp.clone(),
-        fsr: series.fsr,
-        body_weight_n: body.body_weight_n,
-    };
-    sink.emit("grf", &grf)?;
-
-    let torques = TorquesFigure {
-        title: title.to_string(),
-        panels: StrengthJoint::ALL
-            .iter()
-            .enumerate()
-            .map(|(k, j)| TorquePanel {
-                label: body.labels[j.dof().index()].clone(),
-                tau: series.tau.iter().map(|t| t[j.dof().index()]).collect(),
-                dynamic: series.dynamic_limits.iter().map(|l| l[k]).collect(),
-                static_limits: series
-                    .static_limits
-                    .as_ref()
-                    .map(|s| s.iter().map(|l| l[k]).collect()),
-                active: active
-                    .iter()
-                    .filter(|a| a.joint == j.name())
-                    .cloned()
-                    .collect(),
-            })
-            .collect(),
-        t: series.t.clone(),
-    };
-    sink.emit("torques", &torques)?;
-    Ok(())
+        .collect()
 }
 
 /// Write the figures of a study into `dir` (created if missing): `study_z` (each subject's

@@ -50,10 +50,8 @@ pub(super) fn frame_extent(f: &BodyPointsFrame) -> Vec<[f64; 2]> {
         v.push([c[0] - r, c[1] + r]);
         v.push([c[0] + r, c[1] - r]);
     }
-    if f.box_depth_m > 0.0 {
-        let d = f.box_depth_m;
-        v.push([p.hand[0] - 0.5 * d, p.hand[1] + d]);
-        v.push([p.hand[0] + 0.5 * d, p.hand[1]]);
+    if let Some(corners) = f.box_corners() {
+        v.extend(corners);
     }
     v
 }
@@ -69,14 +67,8 @@ pub(super) fn draw_stick<DB: DrawingBackend>(
     let p = &f.points;
     let at = |a: [f64; 2]| (a[0] + dz, a[1]);
     let style = colour.stroke_width(width);
-    if f.box_depth_m > 0.0 && drawable(p.hand[0]) && drawable(p.hand[1]) {
-        let d = f.box_depth_m;
-        let (z0, z1, y0, y1) = (
-            p.hand[0] + dz - 0.5 * d,
-            p.hand[0] + dz + 0.5 * d,
-            p.hand[1],
-            p.hand[1] + d,
-        );
+    if let Some([lo, _, hi, _]) = f.box_corners() {
+        let (z0, z1, y0, y1) = (lo[0] + dz, hi[0] + dz, lo[1], hi[1]);
         chart
             .draw_series([
                 Rectangle::new([(z0, y0), (z1, y1)], colour.mix(0.12).filled()),

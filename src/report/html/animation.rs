@@ -5,6 +5,7 @@
 use super::page::js;
 use super::PredictionReport;
 use crate::dynamics::BodyPoints;
+use crate::report::held_box::HeldBox;
 use std::fmt::Write as _;
 
 /// One frame of the animation: the body's points, the ground reaction and the ZMP.
@@ -64,12 +65,16 @@ pub(super) fn animation_json(r: &PredictionReport) -> String {
             .collect::<Vec<_>>()
             .join(","),
     );
+    // The box as the rows hold it (HeldBox): the hand is at `grip` above its bottom.
+    let held = HeldBox::of(&r.task.box_);
     write!(
         s,
-        "],\"fsr\":[{},{}],\"box\":{},\"bw\":{}}}",
+        "],\"fsr\":[{},{}],\"box\":{{\"depth\":{},\"height\":{},\"grip\":{}}},\"bw\":{}}}",
         js(r.fsr_m.0, 4),
         js(r.fsr_m.1, 4),
-        js(r.task.box_.depth_m, 4),
+        js(held.depth_m, 4),
+        js(held.height_m, 4),
+        js(held.grip_height_m, 4),
         js(r.body_weight_n, 1)
     )
     .unwrap();
@@ -80,7 +85,7 @@ pub(super) fn animation_json(r: &PredictionReport) -> String {
 /// `(z_min, y_min, z_max, y_max)`, m.
 pub(super) fn animation_bounds(r: &PredictionReport) -> (f64, f64, f64, f64) {
     let (mut z0, mut y0, mut z1, mut y1) = (r.fsr_m.0.min(-0.2), 0.0f64, r.fsr_m.1, 1.0f64);
-    let d = r.task.box_.depth_m;
+    let held = HeldBox::of(&r.task.box_);
     let scale = 0.5 / r.body_weight_n.max(1.0);
     for f in &r.frames {
         let b = &f.points;
@@ -94,10 +99,16 @@ pub(super) fn animation_bounds(r: &PredictionReport) -> (f64, f64, f64, f64) {
                 y1 = y1.max(p[1]);
             }
         }
-        // Box around the hand, head above the shoulder.
-        z0 = z0.min(b.hand[0] - d / 2.0);
-        z1 = z1.max(b.hand[0] + d / 2.0);
-        y1 = y1.max(b.hand[1] + d).max(b.shoulder[1] + 0.3);
+        // The box at the hand, the head above the shoulder.
+        if held.is_drawn() && b.hand.iter().all(|v| v.is_finite()) {
+            for c in held.corners_at(b.hand) {
+                z0 = z0.min(c[0]);
+                z1 = z1.max(c[0]);
+                y0 = y0.min(c[1]);
+                y1 = y1.max(c[1]);
+            }
+        }
+        y1 = y1.max(b.shoulder[1] + 0.3);
         if f.grf_n[0].is_finite() && f.grf_n[1].is_finite() {
             let tip = f.zmp_m + scale * f.grf_n[0];
             z0 = z0.min(tip);
@@ -128,9 +139,11 @@ pub(super) const ANIMATION_JS: &str = r#"
     var hip = P(k, 0), sh = P(k, 1), dz = sh[0] - hip[0], dy = sh[1] - hip[1], L = Math.sqrt(dz * dz + dy * dy) || 1;
     el('head').setAttribute('cx', (sh[0] + 0.13 * dz / L).toFixed(4));
     el('head').setAttribute('cy', (sh[1] + 0.13 * dy / L).toFixed(4));
-    var h = P(k, 3), d = D.box;
-    el('box').setAttribute('x', (h[0] - d / 2).toFixed(4));
-    el('box').setAttribute('y', (h[1] - d).toFixed(4));
+    // The box: depth × height, centred forward on the hands, its bottom grip below them (y is
+    // flipped: the rectangle's top edge is at −(hand height − grip + height)).
+    var h = P(k, 3), B = D.box;
+    el('box').setAttribute('x', (h[0] - B.depth / 2).toFixed(4));
+    el('box').setAttribute('y', (h[1] + B.grip - B.height).toFixed(4));
     var z = D.zmp[k], g = D.grf[k], s = 0.5 / D.bw;
     if (z !== null && g[0] !== null && g[1] !== null) {
       el('grf').setAttribute('x1', z.toFixed(4)); el('grf').setAttribute('y1', '0');
@@ -168,14 +181,15 @@ pub(super) const ANIMATION_JS: &str = r#"
 pub(super) fn animation_html(r: &PredictionReport) -> String {
     let (z0, y0, z1, y1) = animation_bounds(r);
     let (w, h) = (z1 - z0, y1 - y0);
-    let d = r.task.box_.depth_m;
+    let held = HeldBox::of(&r.task.box_);
+    let (d, bh) = (held.depth_m, held.height_m);
     format!(
         r##"<div id="anim" data-frame="0">
 <svg id="anim-svg" viewBox="{:.4} {:.4} {:.4} {:.4}" xmlns="http://www.w3.org/2000/svg" role="img" aria-label="Animated stick figure of the predicted lift">
 <defs><marker id="arrowhead" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="5" markerHeight="5" orient="auto-start-reverse"><path d="M0,0 L10,5 L0,10 z" fill="#d55e00"/></marker></defs>
 <line x1="{:.4}" y1="0" x2="{:.4}" y2="0" stroke="#785f46" stroke-width="0.012"/>
 <line id="fsr" x1="{:.4}" y1="0.008" x2="{:.4}" y2="0.008" stroke="#009e73" stroke-width="0.016"/>
-<rect id="box" x="0" y="0" width="{d:.4}" height="{d:.4}" fill="#e69f00" fill-opacity="0.35" stroke="#a86f00" stroke-width="0.008"/>
+<rect id="box" x="0" y="0" width="{d:.4}" height="{bh:.4}" fill="#e69f00" fill-opacity="0.35" stroke="#a86f00" stroke-width="0.008"/>
 <polyline id="leg" fill="none" stroke="#1d1d1f" stroke-width="0.03" stroke-linecap="round" stroke-linejoin="round"/>
 <polyline id="foot" fill="none" stroke="#1d1d1f" stroke-width="0.02" stroke-linejoin="round"/>
 <polyline id="trunk" fill="none" stroke="#1d1d1f" stroke-width="0.045" stroke-linecap="round"/>
@@ -185,7 +199,7 @@ pub(super) fn animation_html(r: &PredictionReport) -> String {
 <circle id="zmp" cy="0" r="0.018" fill="#d55e00"/>
 </svg>
 <div class="controls"><button id="play" type="button">Play</button><input id="scrub" type="range" min="0" max="0" step="1" value="0" aria-label="time"><span id="time">t = 0.00 s</span></div>
-<p class="legend"><span><i class="sw" style="background:#1d1d1f"></i>body</span><span><i class="sw" style="background:#0072b2"></i>arms</span><span><i class="sw" style="background:#e69f00"></i>box ({d:.2} m, on the hands)</span><span><i class="sw" style="background:#d55e00"></i>ground reaction at the ZMP (0.5 m = body weight)</span><span><i class="sw" style="background:#009e73"></i>foot support region</span></p>
+<p class="legend"><span><i class="sw" style="background:#1d1d1f"></i>body</span><span><i class="sw" style="background:#0072b2"></i>arms</span><span><i class="sw" style="background:#e69f00"></i>box ({d:.2} m deep, {bh:.2} m high, held {:.2} m above its bottom)</span><span><i class="sw" style="background:#d55e00"></i>ground reaction at the ZMP (0.5 m = body weight)</span><span><i class="sw" style="background:#009e73"></i>foot support region</span></p>
 <script type="application/json" id="anim-data">{}</script>
 </div>"##,
         z0,
@@ -196,6 +210,7 @@ pub(super) fn animation_html(r: &PredictionReport) -> String {
         z1,
         r.fsr_m.0,
         r.fsr_m.1,
+        held.grip_height_m,
         animation_json(r)
     )
 }

@@ -41,6 +41,9 @@ pub struct Answer {
     pub limiting: Vec<LimitSpan>,
     /// Each strength-limited joint's own required z (the others unlimited); empty if not run.
     pub per_joint: Vec<(String, Option<f64>)>,
+    /// The z the motion shown (animation and figures) was computed at; for a search it may lie
+    /// just above z* (at z* itself the feasible set is a point).
+    pub motion_z: Option<f64>,
 }
 
 impl Answer {
@@ -169,6 +172,7 @@ impl PredictionReport {
                 capable_percent: e.capable_percent,
                 limiting: spans(&e.limiting),
                 per_joint: e.per_joint.iter().map(|j| (j.joint.clone(), j.z)).collect(),
+                motion_z: Some(p.z),
             },
             None => {
                 let z = Some(p.z);
@@ -179,6 +183,7 @@ impl PredictionReport {
                     capable_percent: z.map(|z| 100.0 - crate::strength::percentile_from_z(z)),
                     limiting: spans(&p.active_limits),
                     per_joint: Vec::new(),
+                    motion_z: z,
                 }
             }
         };
@@ -258,16 +263,28 @@ fn frames_from(
         .collect()
 }
 
+/// A headline: `template` with `{z}` (z to three places, as the text output, the figure titles
+/// and the per-joint table print it), `{p}` (percentile) and `{c}` (capable share) filled in,
+/// then the limiting direction.
+fn headline(template: &str, z: f64, a: &Answer) -> String {
+    format!(
+        "{}; limiting: <b>{}</b>.",
+        template
+            .replace("{z}", &num(Some(z), 3))
+            .replace("{p}", &num(a.percentile, 1))
+            .replace("{c}", &num(a.capable_percent, 1)),
+        escape(&a.limiting_direction())
+    )
+}
+
 pub(super) fn answer_sentence(a: &Answer) -> (String, bool) {
     let lim = a.limiting_direction();
     match (a.status.as_str(), a.z) {
         ("found", Some(z)) => (
-            format!(
-                "This lift needs the <b>{}th</b> strength percentile (z = <b>{}</b>): <b>{} %</b> of the population can do it; limiting: <b>{}</b>.",
-                num(a.percentile, 1),
-                num(Some(z), 2),
-                num(a.capable_percent, 1),
-                escape(&lim)
+            headline(
+                "This lift needs the <b>{p}th</b> strength percentile (z = <b>{z}</b>): <b>{c} %</b> of the population can do it",
+                z,
+                a,
             ),
             false,
         ),
@@ -287,17 +304,36 @@ pub(super) fn answer_sentence(a: &Answer) -> (String, bool) {
             true,
         ),
         ("prediction", Some(z)) => (
-            format!(
-                "Predicted lift at z = <b>{}</b> ({}th strength percentile; {} % of the population is at least this strong); limiting: <b>{}</b>.",
-                num(Some(z), 2),
-                num(a.percentile, 1),
-                num(a.capable_percent, 1),
-                escape(&lim)
+            headline(
+                "Predicted lift at z = <b>{z}</b> ({p}th strength percentile; {c} % of the population is at least this strong)",
+                z,
+                a,
             ),
             false,
         ),
         (s, _) => (format!("The search did not find an answer ({}).", escape(s)), true),
     }
+}
+
+/// The one place that says which z the motion shown was computed at (`#motion-z`), in the
+/// words of the text output.
+pub(super) fn motion_z_note(a: &Answer) -> String {
+    let Some(m) = a.motion_z else {
+        return String::new();
+    };
+    let at = match a.z {
+        Some(z) if a.status != "prediction" && (m - z).abs() >= 5e-4 => format!(
+            "z = {}, {} z* = {} (at z* itself the feasible set is a point)",
+            num(Some(m), 3),
+            if m > z { "just above" } else { "beside" },
+            num(Some(z), 3)
+        ),
+        _ => format!("z = {}", num(Some(m), 3)),
+    };
+    format!(
+        "<p id=\"motion-z\" data-z=\"{}\">The motion shown (animation and figures) was computed at {at}.</p>",
+        js(m, 4)
+    )
 }
 
 pub(super) fn task_table(t: &Task) -> String {
@@ -321,10 +357,12 @@ pub(super) fn task_table(t: &Task) -> String {
         &mut s,
         "Box",
         format!(
-            "{:.1} N ({:.1} kg), depth {:.2} m",
+            "{:.1} N ({:.1} kg), depth {:.2} m, height {:.2} m, held {:.2} m above its bottom",
             t.box_.weight_n,
             t.box_mass_kg(),
-            t.box_.depth_m
+            t.box_.depth_m,
+            t.box_.height_m,
+            t.box_.grip_height_m
         ),
     );
     row(&mut s, "Duration", format!("{:.2} s", t.lift.duration_s));
@@ -606,6 +644,7 @@ pub fn prediction_html(r: &PredictionReport) -> Result<String> {
     b.push_str(&niosh_block(&r.niosh));
     b.push_str("</section></div>");
     b.push_str("<section><h2>The predicted lift</h2>");
+    b.push_str(&motion_z_note(a));
     b.push_str(&animation_html(r));
     b.push_str("</section>");
     b.push_str("<section><h2>Each joint's required strength</h2>");
