@@ -351,7 +351,12 @@ fn write_study_figures(out: &Path, tasks: &[(&Task, &StudyRow, &Path)]) -> Resul
             let mut frames = Vec::new();
             if let Some(m) = motion.filter(|m| m.time_s.len() >= 2) {
                 let body = motion_body(task, &m)?;
-                frames = stick_frames(&m.time_s, &body, task.box_.depth_m, STICK_FRAMES);
+                frames = stick_frames(
+                    &m.time_s,
+                    &body,
+                    crate::report::HeldBox::of(&task.box_),
+                    STICK_FRAMES,
+                );
             }
             Ok(StudyFigureRow {
                 label: task.name.clone(),

@@ -756,10 +756,22 @@ impl LiftProblem {
             let i = dof.index();
             put(aux, &mut aux_vals[..], AUX_TAU + k, id.tau[i], &tan.tau[i]);
             put(aux, &mut aux_vals[..], AUX_Q + k, ds.q[i].re, &ds.q[i].eps);
-            put(aux, &mut aux_vals[..], AUX_QD + k, ds.qd[i].re, &ds.qd[i].eps);
+            put(
+                aux,
+                &mut aux_vals[..],
+                AUX_QD + k,
+                ds.qd[i].re,
+                &ds.qd[i].eps,
+            );
         }
         let mtp = Dof::Mtp.index();
-        put(aux, &mut aux_vals[..], AUX_TAU + 6, id.tau[mtp], &tan.tau[mtp]);
+        put(
+            aux,
+            &mut aux_vals[..],
+            AUX_TAU + 6,
+            id.tau[mtp],
+            &tan.tau[mtp],
+        );
         if let Some(r0) = offsets.range {
             for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
                 let a = self.model.joint_anatomy(*dof).expect("body joint");
