@@ -1171,3 +1171,43 @@ fn requests_beyond_the_slots_wait_in_a_bounded_queue_instead_of_503() {
         assert!(a.error().starts_with("busy"), "{}", a.error());
     });
 }
+
+#[test]
+fn identical_requests_in_flight_are_computed_once() {
+    rt().block_on(async {
+        let app = app();
+        let body = json!({ "task": capped(example_task()), "per_joint": false, "step": 0.02 });
+        let jobs: Vec<_> = (0..3)
+            .map(|_| {
+                let (app, body) = (app.clone(), body.clone());
+                tokio::spawn(async move { post(&app, "/api/percentile", &body).await })
+            })
+            .collect();
+        let mut answers = Vec::new();
+        for j in jobs {
+            answers.push(j.await.unwrap());
+        }
+        let kinds: Vec<String> = answers
+            .iter()
+            .map(|a| {
+                assert_eq!(
+                    a.status,
+                    StatusCode::OK,
+                    "{}",
+                    String::from_utf8_lossy(&a.body)
+                );
+                a.headers["x-dynlift-cache"].to_str().unwrap().to_string()
+            })
+            .collect();
+        // One computed it; the others waited for it (or came after it and found it cached).
+        assert_eq!(
+            kinds.iter().filter(|k| *k == "miss").count(),
+            1,
+            "{kinds:?}"
+        );
+        assert!(kinds
+            .iter()
+            .all(|k| ["miss", "shared", "hit"].contains(&k.as_str())));
+        assert!(answers.iter().all(|a| a.body == answers[0].body));
+    });
+}

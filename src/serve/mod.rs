@@ -28,9 +28,10 @@ use axum::http::{header, HeaderMap, HeaderValue, StatusCode, Uri};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::Router;
+use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::Duration;
-use tokio::sync::Semaphore;
+use tokio::sync::{watch, Semaphore};
 
 pub use crate::api::ReportRequest;
 pub use downloads::TaskFileRequest;
@@ -95,6 +96,75 @@ struct AppState {
     latest: latest::Latest,
     /// Requests waiting for a slot: searches, long searches.
     queued: [std::sync::atomic::AtomicUsize; 2],
+    /// The computations running, by cache key: a request identical to one of them waits for
+    /// its answer instead of computing it again.
+    inflight: std::sync::Mutex<HashMap<String, watch::Receiver<Option<Cached>>>>,
+}
+
+/// What a request that missed the cache does: wait for the identical request already being
+/// computed, take the answer cached meanwhile, or compute it (and be waited for).
+enum Share {
+    Join(watch::Receiver<Option<Cached>>),
+    Hit(Cached),
+    Lead(Leader),
+}
+
+/// The request computing an answer others may wait for: it publishes the answer, and on drop
+/// (answered, failed or cancelled) leaves the table, so that waiters whose leader failed
+/// compute the answer themselves.
+struct Leader {
+    state: Arc<AppState>,
+    key: String,
+    tx: watch::Sender<Option<Cached>>,
+}
+
+impl Drop for Leader {
+    fn drop(&mut self) {
+        let mut m = self
+            .state
+            .inflight
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        m.remove(&self.key);
+    }
+}
+
+impl AppState {
+    /// Join the computation of `key` already running, or take the answer cached since the
+    /// caller's own look-up, or lead its computation (under one lock: two identical requests
+    /// never both compute).
+    fn share(self: &Arc<Self>, key: &str) -> Share {
+        let mut m = self.inflight.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(rx) = m.get(key) {
+            return Share::Join(rx.clone());
+        }
+        if let Some(hit) = self.cache.get(key) {
+            return Share::Hit(hit);
+        }
+        let (tx, rx) = watch::channel(None);
+        m.insert(key.to_string(), rx);
+        Share::Lead(Leader {
+            state: self.clone(),
+            key: key.to_string(),
+            tx,
+        })
+    }
+}
+
+/// The answer of the identical request `rx` waits for, or `None` if that one failed, was
+/// cancelled or took longer than `deadline`.
+async fn joined(mut rx: watch::Receiver<Option<Cached>>, deadline: Duration) -> Option<Cached> {
+    let wait = async {
+        loop {
+            if let Some(c) = rx.borrow_and_update().clone() {
+                return Some(c);
+            }
+            if rx.changed().await.is_err() {
+                return rx.borrow().clone();
+            }
+        }
+    };
+    tokio::time::timeout(deadline, wait).await.ok().flatten()
 }
 
 /// An answer kept in the cache: its body, type and (for downloads) file name.
@@ -129,6 +199,7 @@ pub fn router(config: ServeConfig) -> Router {
         cache: cache::Cache::new(config.cache_entries, config.cache_bytes),
         latest: latest::Latest::default(),
         queued: Default::default(),
+        inflight: Default::default(),
         config,
     });
     let limit = state.config.max_body_bytes;
@@ -440,6 +511,16 @@ async fn handle<E: Endpoint>(
     if let Some(hit) = state.cache.get(&key) {
         return cached_reply(&hit, "hit");
     }
+    let deadline = Duration::from_secs_f64(state.config.request_deadline_s.max(0.001));
+    let leader = match state.share(&key) {
+        Share::Hit(hit) => return cached_reply(&hit, "hit"),
+        Share::Join(rx) => match joined(rx, deadline).await {
+            Some(c) => return cached_reply(&c, "shared"),
+            // The identical request failed or was cancelled: compute it here.
+            None => None,
+        },
+        Share::Lead(l) => Some(l),
+    };
     let permit = if E::HEAVY || E::LONG {
         match slot(&state, E::LONG).await {
             Ok(p) => Some(p),
@@ -456,6 +537,9 @@ async fn handle<E: Endpoint>(
         Ok(Outcome::Done(Ok(reply))) => match to_cached(reply) {
             Ok(c) => {
                 state.cache.insert(key, c.clone());
+                if let Some(l) = &leader {
+                    l.tx.send_replace(Some(c.clone()));
+                }
                 cached_reply(&c, "miss")
             }
             Err(e) => json_error(StatusCode::INTERNAL_SERVER_ERROR, e),
