@@ -471,7 +471,7 @@
   }
 
   // ---- the predicted lift: animation and plots --------------------------------------------
-  const anim = { motion: null, frame: 0, playing: true, advanced: 0, timer: 0, active: [] };
+  const anim = { motion: null, stature: 1.75, frame: 0, playing: true, advanced: 0, timer: 0, active: [] };
 
   function clearMotion() {
     anim.motion = null;
@@ -498,7 +498,8 @@
     const dz = b.shoulder[0] - b.hip[0];
     const dy = b.shoulder[1] - b.hip[1];
     const len = Math.hypot(dz, dy) || 1;
-    const headR = 0.11 * num("stature") / 1.75;
+    // The stature the motion was computed for, not the input (which may be mid-edit).
+    const headR = 0.11 * anim.stature / 1.75;
     const head = $("stick-head");
     head.setAttribute("cx", px(b.shoulder[0] + dz / len * headR * 1.5));
     head.setAttribute("cy", py(b.shoulder[1] + dy / len * headR * 1.5));
@@ -546,6 +547,7 @@
 
   function showMotion(m, pred, ctx) {
     anim.motion = m;
+    anim.stature = JSON.parse(ctx.task).subject.stature_m;
     anim.frame = 0;
     anim.active = pred.active_limits || [];
     const g = $("anim");
