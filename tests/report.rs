@@ -351,7 +351,8 @@ fn study_figures() {
     let dir = tmp("study");
     let files = write_study_figure(&dir, &rows).unwrap();
     assert_eq!(files.len(), 4);
-    // z = 0 is the 50th percentile, z = 1.7 the 95.5th (Φ(1.7) = 0.9554).
+    // z = 0 is the 50th percentile, z = 1.7 the 95.5th (Φ(1.7) = 0.9554), to three places as
+    // the study table prints z* (#12).
     // Every subject has its own axis label.
     let labels = texts(&dir.join("study_z.svg"));
     for l in ["S1", "S2", "S3", "S4"] {
@@ -363,8 +364,8 @@ fn study_figures() {
             "n/a",
             "percentile (%)",
             "z-score",
-            "0.00 (50 %)",
-            "1.70 (96 %)",
+            "0.000 (50.0 %)",
+            "1.700 (95.5 %)",
         ],
     );
     check_svg(

@@ -3,9 +3,8 @@
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::chart::{legend, line, range, time_chart, time_range, DrawResult, Key, WIDE};
-use crate::report::font::FAMILY as F;
-use crate::report::render::{msg, Figure};
+use super::chart::{legend, line, range, time_chart, time_range, titled, DrawResult, Key, WIDE};
+use crate::report::render::Figure;
 
 pub(super) struct AnglesFigure {
     pub(super) title: String,
@@ -19,8 +18,7 @@ impl Figure for AnglesFigure {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        root.fill(&WHITE).map_err(msg)?;
-        let root = root.titled(&self.title, (F, 22)).map_err(msg)?;
+        let root = titled(root, &self.title)?;
         let (plot, side) = root.split_horizontally(930);
         let (t0, t1) = time_range(&self.t);
         let (y0, y1) = range(self.lines.iter().flat_map(|l| l.2.iter().copied()), 0.05);

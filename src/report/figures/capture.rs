@@ -4,6 +4,7 @@
 
 use crate::capture::analysis::{LiftAnalysis, LIMITED_JOINTS};
 use crate::files::write_atomic;
+use crate::report::html::escape;
 use crate::Result;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -16,6 +17,26 @@ struct Series<'a> {
     label: String,
     values: &'a [f64],
     dashed: bool,
+}
+
+impl<'a> Series<'a> {
+    /// A solid line.
+    fn solid(label: impl Into<String>, values: &'a [f64]) -> Self {
+        Series {
+            label: label.into(),
+            values,
+            dashed: false,
+        }
+    }
+
+    /// A dashed line.
+    fn dashed(label: impl Into<String>, values: &'a [f64]) -> Self {
+        Series {
+            label: label.into(),
+            values,
+            dashed: true,
+        }
+    }
 }
 
 fn chart(title: &str, y_label: &str, t: &[f64], series: &[Series]) -> String {
@@ -121,12 +142,6 @@ fn chart(title: &str, y_label: &str, t: &[f64], series: &[Series]) -> String {
     s
 }
 
-fn escape(t: &str) -> String {
-    t.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
-
 /// Write `{stem}_required_z.svg`, `{stem}_grf.svg` and, with plates, `{stem}_cop_zmp.svg`
 /// into `dir`; returns the files written.
 pub fn write_lift_figures(dir: &Path, stem: &str, a: &LiftAnalysis) -> Result<Vec<PathBuf>> {
@@ -144,27 +159,27 @@ pub fn write_lift_figures(dir: &Path, stem: &str, a: &LiftAnalysis) -> Result<Ve
     let mut series: Vec<Series> = LIMITED_JOINTS
         .iter()
         .zip(&joints)
-        .map(|((_, j), v)| Series {
-            label: j.name().to_string(),
-            values: v,
-            dashed: false,
-        })
+        .map(|((_, j), v)| Series::solid(j.name(), v))
         .collect();
-    series.push(Series {
-        label: format!("z* = {:.2}", a.z),
-        values: &zline,
-        dashed: true,
-    });
+    series.push(Series::dashed(format!("z* = {:.3}", a.z), &zline));
     let title = format!(
-        "Required z per joint ({} limits, z* = {:.2}, {:.1}th percentile)",
+        "Required z per joint ({} limits, z* = {:.3}, {:.1}th percentile)",
         a.limiting_joint, a.z, a.percentile
     );
-    let p = dir.join(format!("{stem}_required_z.svg"));
-    write_atomic(&p, chart(&title, "required z", t, &series).as_bytes())?;
-    out.push(p);
+    let mut write_chart = |name: &str, title: &str, y_label: &str, s: &[Series]| -> Result<()> {
+        let p = dir.join(format!("{stem}_{name}.svg"));
+        write_atomic(&p, chart(title, y_label, t, s).as_bytes())?;
+        out.push(p);
+        Ok(())
+    };
+    write_chart("required_z", &title, "required z", &series)?;
 
     let mv: Vec<f64> = a.grf_n.iter().map(|g| g[1]).collect();
     let mh: Vec<f64> = a.grf_n.iter().map(|g| g[0]).collect();
+    let mut s = vec![
+        Series::solid("model vertical", &mv),
+        Series::solid("model horizontal", &mh),
+    ];
     let (pv, ph): (Vec<f64>, Vec<f64>) = match &a.plates {
         Some(p) => (
             p.measured_grf_n.iter().map(|g| g[1]).collect(),
@@ -172,55 +187,22 @@ pub fn write_lift_figures(dir: &Path, stem: &str, a: &LiftAnalysis) -> Result<Ve
         ),
         None => (Vec::new(), Vec::new()),
     };
-    let mut s = vec![
-        Series {
-            label: "model vertical".into(),
-            values: &mv,
-            dashed: false,
-        },
-        Series {
-            label: "model horizontal".into(),
-            values: &mh,
-            dashed: false,
-        },
-    ];
     if a.plates.is_some() {
-        s.push(Series {
-            label: "plate vertical".into(),
-            values: &pv,
-            dashed: true,
-        });
-        s.push(Series {
-            label: "plate horizontal".into(),
-            values: &ph,
-            dashed: true,
-        });
+        s.push(Series::dashed("plate vertical", &pv));
+        s.push(Series::dashed("plate horizontal", &ph));
     }
-    let p = dir.join(format!("{stem}_grf.svg"));
-    write_atomic(
-        &p,
-        chart("Ground reaction force", "GRF (N)", t, &s).as_bytes(),
-    )?;
-    out.push(p);
+    write_chart("grf", "Ground reaction force", "GRF (N)", &s)?;
     if let Some(pl) = &a.plates {
         let s = [
-            Series {
-                label: "model ZMP".into(),
-                values: &a.zmp_z_m,
-                dashed: false,
-            },
-            Series {
-                label: "plate CoP".into(),
-                values: &pl.measured_cop_z_m,
-                dashed: true,
-            },
+            Series::solid("model ZMP", &a.zmp_z_m),
+            Series::dashed("plate CoP", &pl.measured_cop_z_m),
         ];
-        let p = dir.join(format!("{stem}_cop_zmp.svg"));
-        write_atomic(
-            &p,
-            chart("CoP vs ZMP (forward)", "forward position (m)", t, &s).as_bytes(),
+        write_chart(
+            "cop_zmp",
+            "CoP vs ZMP (forward)",
+            "forward position (m)",
+            &s,
         )?;
-        out.push(p);
     }
     Ok(out)
 }

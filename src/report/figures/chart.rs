@@ -47,6 +47,24 @@ pub(super) const PANEL: ChartStyle = ChartStyle {
     grid: 246,
 };
 
+/// A chart on `area` headed by `caption` (16 px), with `(margin, x label area, y label area)`
+/// in px, over `x` and `y`.
+pub(super) fn cartesian<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: &str,
+    (margin, x_label_px, y_label_px): (u32, u32, u32),
+    x: (f64, f64),
+    y: (f64, f64),
+) -> std::result::Result<Chart<'a, DB>, String> {
+    ChartBuilder::on(area)
+        .margin(margin)
+        .caption(caption, (F, 16))
+        .x_label_area_size(x_label_px)
+        .y_label_area_size(y_label_px)
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)
+        .map_err(msg)
+}
+
 /// A chart with time (s) on x over `t` and `y_desc` on y over `y`, with a light grid.
 pub(super) fn time_chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
@@ -56,13 +74,13 @@ pub(super) fn time_chart<'a, DB: DrawingBackend>(
     y: (f64, f64),
     style: ChartStyle,
 ) -> std::result::Result<Chart<'a, DB>, String> {
-    let mut chart = ChartBuilder::on(area)
-        .margin(style.margin)
-        .caption(caption, (F, 16))
-        .x_label_area_size(style.x_label_px)
-        .y_label_area_size(style.y_label_px)
-        .build_cartesian_2d(t.0..t.1, y.0..y.1)
-        .map_err(msg)?;
+    let mut chart = cartesian(
+        area,
+        caption,
+        (style.margin, style.x_label_px, style.y_label_px),
+        t,
+        y,
+    )?;
     let g = style.grid;
     chart
         .configure_mesh()
@@ -74,6 +92,15 @@ pub(super) fn time_chart<'a, DB: DrawingBackend>(
         .draw()
         .map_err(msg)?;
     Ok(chart)
+}
+
+/// Fill `root` white and head it with `title` (22 px); returns the area below the title.
+pub(super) fn titled<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+) -> std::result::Result<DrawingArea<DB, Shift>, String> {
+    root.fill(&WHITE).map_err(msg)?;
+    root.titled(title, (F, 22)).map_err(msg)
 }
 
 /// Colours of the six strength-limited joints (Okabe–Ito, colour-blind safe; ankle dark grey).

@@ -4,10 +4,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::chart::{
-    dashed, drawable, legend, line, range, time_chart, time_range, DrawResult, Key, BLUE, GREEN,
-    ORANGE, TALL_LABELS, VERMILLION,
+    dashed, drawable, legend, line, range, time_chart, time_range, titled, DrawResult, Key, BLUE,
+    GREEN, ORANGE, TALL_LABELS, VERMILLION,
 };
-use crate::report::font::FAMILY as F;
 use crate::report::render::{msg, Figure};
 
 pub(super) struct GrfFigure {
@@ -25,8 +24,7 @@ impl Figure for GrfFigure {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        root.fill(&WHITE).map_err(msg)?;
-        let root = root.titled(&self.title, (F, 22)).map_err(msg)?;
+        let root = titled(root, &self.title)?;
         let (top, bottom) = root.split_vertically(420);
         let (t0, t1) = time_range(&self.t);
 

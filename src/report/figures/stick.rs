@@ -6,7 +6,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::chart::{
-    circle_path, drawable, line, range, Chart, DrawResult, BLUE, CIRCLE_BLUE, GROUND,
+    cartesian, circle_path, drawable, line, range, titled, Chart, DrawResult, BLUE, CIRCLE_BLUE,
+    GROUND,
 };
 use super::BodyPointsFrame;
 use crate::dynamics::BodyPoints;
@@ -15,12 +16,7 @@ use crate::report::render::{msg, Figure};
 
 /// Widen `(z, y)` ranges so that one metre has the same length on both axes in a plot of
 /// `w_px` × `h_px`; the ground (bottom of `y`) stays where it is.
-pub(super) fn equal_aspect(
-    z: (f64, f64),
-    y: (f64, f64),
-    w_px: f64,
-    h_px: f64,
-) -> ((f64, f64), (f64, f64)) {
+fn equal_aspect(z: (f64, f64), y: (f64, f64), w_px: f64, h_px: f64) -> ((f64, f64), (f64, f64)) {
     let (zw, yh) = ((z.1 - z.0).max(1e-6), (y.1 - y.0).max(1e-6));
     let scale = (w_px.max(1.0) / zw).min(h_px.max(1.0) / yh);
     let (nzw, nyh) = (w_px.max(1.0) / scale, h_px.max(1.0) / scale);
@@ -123,7 +119,7 @@ pub(super) fn ground<DB: DrawingBackend>(
 }
 
 /// The plotting-area size of a chart built on `area` with the given label areas and margin.
-pub(super) fn plot_px(
+fn plot_px(
     area_dim: (u32, u32),
     y_label: u32,
     x_label: u32,
@@ -184,25 +180,45 @@ impl StickFigure {
 }
 
 /// A stick panel's chart and the `(z, y)` ranges it shows, m.
-type PanelChart<'a, DB> = (Chart<'a, DB>, (f64, f64), (f64, f64));
+pub(super) type PanelChart<'a, DB> = (Chart<'a, DB>, (f64, f64), (f64, f64));
 
-/// One panel of the stick figure on `area`: its caption, and the `(z, y)` ranges, m, widened
-/// to equal scale on both axes; returns the chart and the ranges it shows.
-fn panel_chart<'a, DB: DrawingBackend>(
+/// Pixel sizes around an equal-aspect panel's plot: margin, x and y label areas, and the
+/// caption's height (its font is 16 px).
+#[derive(Clone, Copy)]
+pub(super) struct PanelPad {
+    pub(super) margin: u32,
+    pub(super) x_label: u32,
+    pub(super) y_label: u32,
+    pub(super) caption: u32,
+}
+
+/// The stick figure's panels.
+const STICK_PANEL: PanelPad = PanelPad {
+    margin: 10,
+    x_label: 45,
+    y_label: 55,
+    caption: 30,
+};
+
+/// An equal-aspect panel on `area` (the stick figure's and the study's small multiples): its
+/// caption, and the `(z, y)` ranges, m, widened so that one metre has the same length on both
+/// axes; returns the chart and the ranges it shows.
+pub(super) fn equal_aspect_chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     caption: &str,
     z: (f64, f64),
     y: (f64, f64),
+    pad: PanelPad,
 ) -> Result<PanelChart<'a, DB>, String> {
-    let (w, h) = plot_px(area.dim_in_pixel(), 55, 45, 30, 10);
+    let (w, h) = plot_px(
+        area.dim_in_pixel(),
+        pad.y_label,
+        pad.x_label,
+        pad.caption,
+        pad.margin,
+    );
     let (z, y) = equal_aspect(z, y, w, h);
-    let chart = ChartBuilder::on(area)
-        .margin(10)
-        .caption(caption, (F, 16))
-        .x_label_area_size(45)
-        .y_label_area_size(55)
-        .build_cartesian_2d(z.0..z.1, y.0..y.1)
-        .map_err(msg)?;
+    let chart = cartesian(area, caption, (pad.margin, pad.x_label, pad.y_label), z, y)?;
     Ok((chart, z, y))
 }
 
@@ -220,14 +236,14 @@ impl Figure for StickFigure {
             left_px,
             ..
         } = self.layout();
-        root.fill(&WHITE).map_err(msg)?;
-        let root = root.titled(&self.title, (F, 22)).map_err(msg)?;
+        let root = titled(root, &self.title)?;
         let (left, right) = root.split_horizontally(left_px);
         let n = self.frames.len();
 
         // Overlay of all snapshots.
         {
-            let (mut chart, z, y) = panel_chart(&left, "overlaid (light → dark)", zr, ys)?;
+            let (mut chart, z, y) =
+                equal_aspect_chart(&left, "overlaid (light → dark)", zr, ys, STICK_PANEL)?;
             chart
                 .configure_mesh()
                 .light_line_style(WHITE)
@@ -255,11 +271,12 @@ impl Figure for StickFigure {
         // Film strip: the snapshots side by side on the same scale, with collision circles.
         {
             let strip = (zr.0, zr.0 + slot_m * n.max(1) as f64 - 0.1);
-            let (mut chart, z, _) = panel_chart(
+            let (mut chart, z, _) = equal_aspect_chart(
                 &right,
                 "in time (blue: collision circles of the body, and of the box: radius depth/2 at the hands)",
                 strip,
                 ys,
+                STICK_PANEL,
             )?;
             chart
                 .configure_mesh()

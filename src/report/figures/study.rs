@@ -5,8 +5,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::chart::{drawable, range, DrawResult, BLUE};
-use super::stick::{draw_stick, equal_aspect, frame_extent, ground, plot_px, shade};
+use super::chart::{drawable, range, titled, DrawResult, BLUE};
+use super::stick::{draw_stick, equal_aspect_chart, frame_extent, ground, shade, PanelPad};
 use super::StudyFigureRow;
 use crate::report::font::FAMILY as F;
 use crate::report::render::{msg, Figure};
@@ -22,10 +22,7 @@ impl Figure for StudyZFigure<'_> {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        root.fill(&WHITE).map_err(msg)?;
-        let root = root
-            .titled("strength z-score per subject", (F, 22))
-            .map_err(msg)?;
+        let root = titled(root, "strength z-score per subject")?;
         let n = self.rows.len();
         let xr = (-0.5, n as f64 - 0.5);
         let zs: Vec<Option<f64>> = self
@@ -94,7 +91,7 @@ impl Figure for StudyZFigure<'_> {
                 let at = i as f64;
                 match z {
                     Some(z) => Text::new(
-                        format!("{z:.2} ({:.0} %)", percentile_from_z(*z)),
+                        format!("{z:.3} ({:.1} %)", percentile_from_z(*z)),
                         (at, *z + if *z >= 0.0 { 0.02 } else { -0.02 } * (y1 - y0)),
                         if *z >= 0.0 {
                             above.clone()
@@ -116,6 +113,14 @@ pub(super) struct StudySticksFigure<'a> {
 
 pub(super) const CELL: (u32, u32) = (320, 470);
 
+/// Each subject's panel.
+const SMALL_MULTIPLE: PanelPad = PanelPad {
+    margin: 8,
+    x_label: 35,
+    y_label: 45,
+    caption: 28,
+};
+
 impl StudySticksFigure<'_> {
     fn cols(&self) -> usize {
         self.rows.len().clamp(1, 5)
@@ -130,13 +135,10 @@ impl Figure for StudySticksFigure<'_> {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        root.fill(&WHITE).map_err(msg)?;
-        let root = root
-            .titled(
-                "predicted lifts (light → dark: start → end; one scale)",
-                (F, 22),
-            )
-            .map_err(msg)?;
+        let root = titled(
+            root,
+            "predicted lifts (light → dark: start → end; one scale)",
+        )?;
         let c = self.cols();
         let r = self.rows.len().div_ceil(c).max(1);
         let pts: Vec<[f64; 2]> = self
@@ -152,15 +154,8 @@ impl Figure for StudySticksFigure<'_> {
                 Some(z) => format!("{}: z* = {z:.3} ({:.1} %)", row.label, percentile_from_z(z)),
                 None => format!("{}: no result", row.label),
             };
-            let (w, h) = plot_px(area.dim_in_pixel(), 45, 35, 28, 8);
-            let (z, y) = equal_aspect(zr, (y_floor, yr.1), w, h);
-            let mut chart = ChartBuilder::on(&area)
-                .margin(8)
-                .caption(caption, (F, 16))
-                .x_label_area_size(35)
-                .y_label_area_size(45)
-                .build_cartesian_2d(z.0..z.1, y.0..y.1)
-                .map_err(msg)?;
+            let (mut chart, z, y) =
+                equal_aspect_chart(&area, &caption, zr, (y_floor, yr.1), SMALL_MULTIPLE)?;
             chart
                 .configure_mesh()
                 .disable_mesh()

@@ -4,11 +4,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::chart::{
-    dashed, drawable, legend, line, range, time_chart, time_range, DrawResult, Key, BLUE, PANEL,
-    VERMILLION,
+    dashed, drawable, legend, line, range, time_chart, time_range, titled, DrawResult, Key, BLUE,
+    PANEL, VERMILLION,
 };
 use crate::lifting::predict::ActiveLimit;
-use crate::report::font::FAMILY as F;
 use crate::report::render::{msg, Figure};
 
 pub(super) struct TorquePanel {
@@ -33,8 +32,7 @@ impl Figure for TorquesFigure {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        root.fill(&WHITE).map_err(msg)?;
-        let root = root.titled(&self.title, (F, 22)).map_err(msg)?;
+        let root = titled(root, &self.title)?;
         let (h_px, _) = (root.dim_in_pixel().1, ());
         let (grid, bottom) = root.split_vertically(h_px.saturating_sub(45));
         let (t0, t1) = time_range(&self.t);

@@ -6,7 +6,6 @@ use super::page::js;
 use super::PredictionReport;
 use crate::dynamics::BodyPoints;
 use crate::report::held_box::HeldBox;
-use std::fmt::Write as _;
 
 /// One frame of the animation: the body's points, the ground reaction and the ZMP.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,55 +20,36 @@ pub struct AnimationFrame {
     pub zmp_m: f64,
 }
 
+/// `f` of each item, joined by commas.
+fn joined<T>(items: &[T], f: impl Fn(&T) -> String) -> String {
+    items.iter().map(f).collect::<Vec<_>>().join(",")
+}
+
+/// The points the animation draws, in the order its script indexes them.
+fn animated_points(b: &BodyPoints) -> [[f64; 2]; 9] {
+    [
+        b.hip, b.shoulder, b.elbow, b.hand, b.knee, b.ankle, b.mtp, b.toe, b.heel,
+    ]
+}
+
 /// The animation's data as JSON: times, points per frame (hip, shoulder, elbow, hand, knee,
-/// ankle, mtp, toe, heel as z,y pairs), GRF, ZMP, FSR, box depth, body weight.
+/// ankle, mtp, toe, heel as z,y pairs), GRF, ZMP, FSR, the box (depth, height, grip height),
+/// body weight.
 pub(super) fn animation_json(r: &PredictionReport) -> String {
-    let mut s = String::from("{\"t\":[");
     let frames = &r.frames;
-    s.push_str(
-        &frames
-            .iter()
-            .map(|f| js(f.t_s, 4))
-            .collect::<Vec<_>>()
-            .join(","),
-    );
-    s.push_str("],\"p\":[");
-    let pts = frames
-        .iter()
-        .map(|f| {
-            let b = &f.points;
-            let v: Vec<String> = [
-                b.hip, b.shoulder, b.elbow, b.hand, b.knee, b.ankle, b.mtp, b.toe, b.heel,
-            ]
-            .iter()
-            .flat_map(|p| [js(p[0], 4), js(p[1], 4)])
-            .collect();
-            format!("[{}]", v.join(","))
-        })
-        .collect::<Vec<_>>()
-        .join(",");
-    s.push_str(&pts);
-    s.push_str("],\"grf\":[");
-    s.push_str(
-        &frames
-            .iter()
-            .map(|f| format!("[{},{}]", js(f.grf_n[0], 1), js(f.grf_n[1], 1)))
-            .collect::<Vec<_>>()
-            .join(","),
-    );
-    s.push_str("],\"zmp\":[");
-    s.push_str(
-        &frames
-            .iter()
-            .map(|f| js(f.zmp_m, 4))
-            .collect::<Vec<_>>()
-            .join(","),
-    );
+    let t = joined(frames, |f| js(f.t_s, 4));
+    let p = joined(frames, |f| {
+        let xy = |p: &[f64; 2]| format!("{},{}", js(p[0], 4), js(p[1], 4));
+        format!("[{}]", joined(&animated_points(&f.points), xy))
+    });
+    let grf = joined(frames, |f| {
+        format!("[{},{}]", js(f.grf_n[0], 1), js(f.grf_n[1], 1))
+    });
+    let zmp = joined(frames, |f| js(f.zmp_m, 4));
     // The box as the rows hold it (HeldBox): the hand is at `grip` above its bottom.
     let held = HeldBox::of(&r.task.box_);
-    write!(
-        s,
-        "],\"fsr\":[{},{}],\"box\":{{\"depth\":{},\"height\":{},\"grip\":{}}},\"bw\":{}}}",
+    format!(
+        "{{\"t\":[{t}],\"p\":[{p}],\"grf\":[{grf}],\"zmp\":[{zmp}],\"fsr\":[{},{}],\"box\":{{\"depth\":{},\"height\":{},\"grip\":{}}},\"bw\":{}}}",
         js(r.fsr_m.0, 4),
         js(r.fsr_m.1, 4),
         js(held.depth_m, 4),
@@ -77,8 +57,6 @@ pub(super) fn animation_json(r: &PredictionReport) -> String {
         js(held.grip_height_m, 4),
         js(r.body_weight_n, 1)
     )
-    .unwrap();
-    s
 }
 
 /// The world box the animation shows: every point, the box and the GRF arrow, with a margin;
@@ -89,9 +67,7 @@ pub(super) fn animation_bounds(r: &PredictionReport) -> (f64, f64, f64, f64) {
     let scale = 0.5 / r.body_weight_n.max(1.0);
     for f in &r.frames {
         let b = &f.points;
-        for p in [
-            b.hip, b.shoulder, b.elbow, b.hand, b.knee, b.ankle, b.mtp, b.toe, b.heel,
-        ] {
+        for p in animated_points(b) {
             if p[0].is_finite() && p[1].is_finite() {
                 z0 = z0.min(p[0]);
                 z1 = z1.max(p[0]);

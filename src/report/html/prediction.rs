@@ -5,7 +5,7 @@ use super::animation::{animation_html, AnimationFrame, ANIMATION_JS};
 use super::page::{escape, figures_html, js, num, page};
 use crate::dynamics::body_series::BodySeries;
 use crate::dynamics::BodyPoints;
-use crate::files::result_dir::{LimitSpanRecord, ResultDir};
+use crate::files::result_dir::{LimitSpanRecord, PredictionRecord, ResultDir};
 use crate::files::results::columns;
 use crate::lifting::Task;
 use crate::niosh::task::TaskNiosh;
@@ -68,28 +68,11 @@ impl Answer {
 /// The solver's status and timings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolverInfo {
-    /// dynlift's verdict on the motion at z* ("feasible", "infeasible", …).
-    pub status: String,
-    /// The backend's own word.
-    pub solver_status: String,
-    /// Backend name.
-    pub backend: String,
-    /// Iterations of the final solve.
-    pub iterations: usize,
-    /// Wall time of the final solve, s.
-    pub solve_time_s: f64,
-    /// Design variables and constraint rows.
-    pub n_vars: usize,
-    /// Constraint rows.
-    pub n_cons: usize,
-    /// Effort integral of the motion, s.
-    pub effort: f64,
-    /// Largest violation per constraint family (our check).
-    pub violations: Vec<(String, f64)>,
+    /// The final solve as the result directory records it: dynlift's verdict, the backend and
+    /// its own word, iterations, time, problem size, effort, violations per family.
+    pub prediction: PredictionRecord,
     /// Search method, solves and total time, s (absent for a single prediction).
     pub search: Option<(String, usize, f64)>,
-    /// A strength surface was evaluated outside its valid range.
-    pub strength_out_of_range: bool,
 }
 
 /// Everything one prediction's report shows.
@@ -189,17 +172,8 @@ impl PredictionReport {
         };
         let search = search_record.and_then(|e| Some((e.method.clone()?, e.solves?, e.time_s?)));
         let solver = SolverInfo {
-            status: p.status.kind.clone(),
-            solver_status: p.solver_status.clone(),
-            backend: p.backend.clone(),
-            iterations: p.iterations,
-            solve_time_s: p.solve_time_s,
-            n_vars: p.n_vars,
-            n_cons: p.n_cons,
-            effort: p.effort,
-            violations: p.violations.clone(),
+            prediction: p.clone(),
             search,
-            strength_out_of_range: p.strength_out_of_range,
         };
         let gsrc = r.dir.join("ground.csv").display().to_string();
         let col = |name: &str| {
@@ -524,12 +498,13 @@ pub(super) fn per_joint_table(a: &Answer) -> String {
     s
 }
 
-pub(super) fn solver_table(s: &SolverInfo) -> String {
+pub(super) fn solver_table(info: &SolverInfo) -> String {
+    let s = &info.prediction;
     let mut o = String::from("<table id=\"solver\"><tbody>");
     let row = |o: &mut String, k: &str, v: String| {
         write!(o, "<tr><td>{k}</td><td>{v}</td></tr>").unwrap();
     };
-    row(&mut o, "Motion at z*", escape(&s.status));
+    row(&mut o, "Motion at z*", escape(&s.status.kind));
     row(
         &mut o,
         "Final solve",
@@ -543,7 +518,7 @@ pub(super) fn solver_table(s: &SolverInfo) -> String {
             s.n_cons
         ),
     );
-    if let Some((m, n, t)) = &s.search {
+    if let Some((m, n, t)) = &info.search {
         row(
             &mut o,
             "Percentile search",
@@ -643,21 +618,21 @@ pub fn prediction_html(r: &PredictionReport) -> Result<String> {
     b.push_str("<section class=\"card\"><h2>NIOSH revised lifting equation</h2>");
     b.push_str(&niosh_block(&r.niosh));
     b.push_str("</section></div>");
-    b.push_str("<section><h2>The predicted lift</h2>");
-    b.push_str(&motion_z_note(a));
-    b.push_str(&animation_html(r));
-    b.push_str("</section>");
-    b.push_str("<section><h2>Each joint's required strength</h2>");
-    b.push_str(&per_joint_table(a));
-    b.push_str("</section>");
-    b.push_str("<section><h2>Figures</h2>");
-    b.push_str(&figures_html(&r.figures));
-    b.push_str("</section>");
-    b.push_str("<section><h2>Task inputs</h2>");
-    b.push_str(&task_table(&r.task));
-    b.push_str("</section><section><h2>Solver status and timings</h2>");
-    b.push_str(&solver_table(&r.solver));
-    b.push_str("</section>");
+    let lift = format!("{}{}", motion_z_note(a), animation_html(r));
+    for (heading, content) in [
+        ("The predicted lift", lift),
+        ("Each joint's required strength", per_joint_table(a)),
+        ("Figures", figures_html(&r.figures)),
+        ("Task inputs", task_table(&r.task)),
+        ("Solver status and timings", solver_table(&r.solver)),
+    ] {
+        write!(
+            b,
+            "<section><h2>{}</h2>{content}</section>",
+            escape(heading)
+        )
+        .unwrap();
+    }
     Ok(page(
         &format!("dynlift report: {}", r.task.name),
         &b,
