@@ -58,8 +58,7 @@ fn bench(c: &mut Criterion) {
     c.bench_function("ne_values_and_jacobian_workspace_cpu", |b| {
         b.iter_custom(|n| {
             cpu_time_of(n, || {
-                inverse_dynamics_jacobian_in(black_box(&model), black_box(&s), 10.0, &mut ws)
-                    .tau[3]
+                inverse_dynamics_jacobian_in(black_box(&model), black_box(&s), 10.0, &mut ws).tau[3]
                     + ws.tau[3][4]
             })
         })

@@ -20,6 +20,18 @@ fn perturbed(s: &JointState<f64>, j: usize, h: f64) -> JointState<f64> {
     p
 }
 
+/// Standing, each coordinate moved by up to ±`q_range`, velocities up to ±2·`scale`,
+/// accelerations up to ±4·`scale`.
+fn random_state(model: &Model, rng: &mut ChaCha8Rng, q_range: f64, scale: f64) -> JointState<f64> {
+    let mut s = JointState::at_rest(model.standing_posture());
+    for i in 0..NDOF {
+        s.q[i] += rng.random_range(-q_range..q_range);
+        s.qd[i] = rng.random_range(-2.0 * scale..2.0 * scale);
+        s.qdd[i] = rng.random_range(-4.0 * scale..4.0 * scale);
+    }
+    s
+}
+
 /// The outputs compared: 10 torques, 2 GRF components, ZMP.
 fn outputs(r: &InverseDynamics<f64>) -> [f64; NDOF + 3] {
     let mut o = [0.0; NDOF + 3];
@@ -37,12 +49,7 @@ fn jacobian_matches_central_differences() {
     let mut checked = 0;
     for _ in 0..40 {
         // Near-standing states with moderate motion, so the feet stay loaded.
-        let mut s = JointState::at_rest(model.standing_posture());
-        for i in 0..NDOF {
-            s.q[i] += rng.random_range(-0.5..0.5);
-            s.qd[i] = rng.random_range(-2.0..2.0);
-            s.qdd[i] = rng.random_range(-4.0..4.0);
-        }
+        let s = random_state(&model, &mut rng, 0.5, 1.0);
         let box_kg = rng.random_range(0.0..20.0);
         let jac = inverse_dynamics_jacobian(&model, &s, box_kg);
         let base = inverse_dynamics(&model, &s, box_kg);
@@ -133,12 +140,7 @@ fn jacobian_matches_num_dual() {
     let model = Model::new(&SubjectSpec::male(1.70, 65.0)).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     for _ in 0..20 {
-        let mut s = JointState::at_rest(model.standing_posture());
-        for i in 0..NDOF {
-            s.q[i] += rng.random_range(-0.5..0.5);
-            s.qd[i] = rng.random_range(-2.0..2.0);
-            s.qdd[i] = rng.random_range(-4.0..4.0);
-        }
+        let s = random_state(&model, &mut rng, 0.5, 1.0);
         let box_kg = rng.random_range(0.0..20.0);
         let jac = inverse_dynamics_jacobian(&model, &s, box_kg);
         let seed = |x: &[f64; NDOF], base: usize| -> [D; NDOF] {
@@ -179,12 +181,14 @@ fn jacobian_matches_num_dual() {
 /// scale), and the values agree.
 fn assert_same_jacobian(a: &IdJacobian, b: &IdJacobian, what: &str) {
     for (x, y) in outputs(&a.values).iter().zip(outputs(&b.values)) {
-        assert!((x - y).abs() <= 1e-12 * (1.0 + y.abs()), "{what}: value {x} vs {y}");
+        assert!(
+            (x - y).abs() <= 1e-12 * (1.0 + y.abs()),
+            "{what}: value {x} vs {y}"
+        );
     }
     assert_eq!(a.values.grf.part, b.values.grf.part, "{what}: foot part");
     assert_eq!(a.values.grf.lifts_off, b.values.grf.lifts_off, "{what}");
-    let mut rows: Vec<(&[f64; NVAR], &[f64; NVAR])> =
-        a.d_tau.iter().zip(b.d_tau.iter()).collect();
+    let mut rows: Vec<(&[f64; NVAR], &[f64; NVAR])> = a.d_tau.iter().zip(b.d_tau.iter()).collect();
     rows.push((&a.d_grf[0], &b.d_grf[0]));
     rows.push((&a.d_grf[1], &b.d_grf[1]));
     rows.push((&a.d_zmp, &b.d_zmp));
@@ -211,22 +215,20 @@ fn hand_derived_jacobian_matches_the_dual_pass() {
     let mut kept = Box::new(IdTangents::new());
     kept.seed_identity();
     let (mut fore, mut hind, mut off) = (0, 0, 0);
-    for (n, spec) in [SubjectSpec::male(1.808, 82.17), SubjectSpec {
-        sex: dynlift::model::Sex::Female,
-        ..SubjectSpec::male(1.60, 55.0)
-    }]
-        .iter()
-        .enumerate()
+    for (n, spec) in [
+        SubjectSpec::male(1.808, 82.17),
+        SubjectSpec {
+            sex: dynlift::model::Sex::Female,
+            ..SubjectSpec::male(1.60, 55.0)
+        },
+    ]
+    .iter()
+    .enumerate()
     {
         let model = Model::new(spec).unwrap();
         for case in 0..60 {
             let wild = 0.2 + 2.0 * (case % 4) as f64;
-            let mut s = JointState::at_rest(model.standing_posture());
-            for i in 0..NDOF {
-                s.q[i] += rng.random_range(-0.4..0.4) * wild;
-                s.qd[i] = rng.random_range(-2.0..2.0) * wild;
-                s.qdd[i] = rng.random_range(-4.0..4.0) * wild;
-            }
+            let s = random_state(&model, &mut rng, 0.4 * wild, wild);
             let box_kg = if case % 5 == 0 {
                 0.0
             } else {
@@ -254,5 +256,8 @@ fn hand_derived_jacobian_matches_the_dual_pass() {
         }
     }
     // Every branch of the ground reaction was exercised.
-    assert!(fore >= 5 && hind >= 5 && off >= 5, "fore {fore} hind {hind} off {off}");
+    assert!(
+        fore >= 5 && hind >= 5 && off >= 5,
+        "fore {fore} hind {hind} off {off}"
+    );
 }

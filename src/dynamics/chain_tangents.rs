@@ -20,8 +20,12 @@
 //! ([`super::derivatives::inverse_dynamics_jacobian_dual`]) is the independent check
 //! (tests/dynamics_derivatives.rs, tests/lifting.rs).
 
+// The tangent loops index several arrays by one direction index, as the formulas read.
+#![allow(clippy::needless_range_loop)]
+
 use super::ground::FootPart;
 use super::kinematics::{BodyMotion, SegmentMotion};
+use super::newton_euler::INWARD_CHAINS;
 use super::InverseDynamics;
 use crate::model::{Dof, Model, SegmentId, NDOF, NSEG};
 use crate::GRAVITY_M_S2;
@@ -258,16 +262,7 @@ impl<const N: usize, const A: usize> ChainTangents<N, A> {
         let fa = SegmentId::Forearm;
         let l = model.segment(fa).length_m;
         self.add_mass(motion, fa.index(), (l, 0.0), box_mass_kg, 0.0);
-        let chains: [&[SegmentId]; 2] = [
-            &[SegmentId::Forearm, SegmentId::UpperArm, SegmentId::Spine],
-            &[
-                SegmentId::ForeFoot,
-                SegmentId::HindFoot,
-                SegmentId::Shank,
-                SegmentId::Thigh,
-            ],
-        ];
-        for chain in chains {
+        for chain in INWARD_CHAINS {
             for w in chain.windows(2) {
                 let (child, parent) = (w[0].index(), w[1].index());
                 let (cp, pp) = (

@@ -17,9 +17,7 @@ pub mod newton_euler;
 pub mod recursive_lagrangian;
 
 pub use ground::{FootPart, GroundReaction};
-pub use kinematics::{
-    body_motion, body_points, BodyMotion, BodyPoints, JointState, SegmentPose,
-};
+pub use kinematics::{body_motion, body_points, BodyMotion, BodyPoints, JointState, SegmentPose};
 
 use crate::model::{Model, NDOF};
 use crate::Real;

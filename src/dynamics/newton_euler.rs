@@ -19,6 +19,18 @@ fn sub<T: Real>(a: [T; 2], b: [T; 2]) -> [T; 2] {
     [a[0] - b[0], a[1] - b[1]]
 }
 
+/// The two chains from their tips to the pelvis (children before parents), for the inward
+/// pass.
+pub(crate) const INWARD_CHAINS: [&[SegmentId]; 2] = [
+    &[SegmentId::Forearm, SegmentId::UpperArm, SegmentId::Spine],
+    &[
+        SegmentId::ForeFoot,
+        SegmentId::HindFoot,
+        SegmentId::Shank,
+        SegmentId::Thigh,
+    ],
+];
+
 /// Force needed to give mass `m` acceleration `a` against gravity: m·(a − g), g = [0, −9.81].
 #[inline]
 fn inertial_force<T: Real>(m: T, a: [T; 2]) -> [T; 2] {
@@ -57,16 +69,7 @@ pub fn generalized_forces<T: Real>(
     );
 
     // Inward pass over each chain: add the child's subtree force and moment.
-    let chains: [&[SegmentId]; 2] = [
-        &[SegmentId::Forearm, SegmentId::UpperArm, SegmentId::Spine],
-        &[
-            SegmentId::ForeFoot,
-            SegmentId::HindFoot,
-            SegmentId::Shank,
-            SegmentId::Thigh,
-        ],
-    ];
-    for chain in chains {
+    for chain in INWARD_CHAINS {
         for w in chain.windows(2) {
             let (child, parent) = (w[0].index(), w[1].index());
             let r = sub(

@@ -270,6 +270,13 @@ struct Sinks<'a> {
     aux_vals: &'a mut [f64; N_AUX],
 }
 
+impl Sinks<'_> {
+    /// The outputs' values and derivatives, the aux quantities' derivatives and values.
+    fn parts(&mut self) -> (&mut [f64], &mut [f64], &mut [f64], &mut [f64; N_AUX]) {
+        (self.values, self.grads, self.aux, self.aux_vals)
+    }
+}
+
 /// Row offsets inside one grid point's rows (layout of [`LiftProblem::point_rows`]).
 struct RowOffsets {
     strength: usize,
@@ -509,13 +516,7 @@ impl LiftProblem {
             self.pass::<N, N>(q, qd, qdd, Seed::Qd, offsets, &mut sinks);
             self.pass::<N, N>(q, qd, qdd, Seed::Qdd, offsets, &mut sinks);
         }
-        let Sinks {
-            values,
-            grads,
-            aux,
-            aux_vals,
-            ..
-        } = sinks;
+        let (values, grads, aux, aux_vals) = sinks.parts();
         let aux_vals = *aux_vals;
         // Strength ratios and the effort: the surfaces by three-direction duals in (model
         // angle, model velocity, z) of each joint, chained by hand to the nder directions.
@@ -605,13 +606,7 @@ impl LiftProblem {
             }
             dst[o * nder + base..o * nder + base + M].copy_from_slice(&v.eps);
         };
-        let Sinks {
-            values,
-            grads,
-            aux,
-            aux_vals,
-            ..
-        } = sinks;
+        let (values, grads, aux, aux_vals) = sinks.parts();
         macro_rules! row {
             ($o:expr, $v:expr) => {
                 put(grads, first.then_some(&mut values[..]), $o, &$v)
@@ -727,13 +722,7 @@ impl LiftProblem {
         let id = inverse_dynamics_of_motion(&self.model, &motion, self.box_mass_kg);
         tan.compute(&self.model, &motion, &id, self.box_mass_kg);
         let nder = sinks.nder;
-        let Sinks {
-            values,
-            grads,
-            aux,
-            aux_vals,
-            ..
-        } = sinks;
+        let (values, grads, aux, aux_vals) = sinks.parts();
         let put = |dst: &mut [f64], vals: &mut [f64], o: usize, v: f64, d: &[f64]| {
             vals[o] = v;
             dst[o * nder..o * nder + d.len()].copy_from_slice(d);
@@ -756,10 +745,22 @@ impl LiftProblem {
             let i = dof.index();
             put(aux, &mut aux_vals[..], AUX_TAU + k, id.tau[i], &tan.tau[i]);
             put(aux, &mut aux_vals[..], AUX_Q + k, ds.q[i].re, &ds.q[i].eps);
-            put(aux, &mut aux_vals[..], AUX_QD + k, ds.qd[i].re, &ds.qd[i].eps);
+            put(
+                aux,
+                &mut aux_vals[..],
+                AUX_QD + k,
+                ds.qd[i].re,
+                &ds.qd[i].eps,
+            );
         }
         let mtp = Dof::Mtp.index();
-        put(aux, &mut aux_vals[..], AUX_TAU + 6, id.tau[mtp], &tan.tau[mtp]);
+        put(
+            aux,
+            &mut aux_vals[..],
+            AUX_TAU + 6,
+            id.tau[mtp],
+            &tan.tau[mtp],
+        );
         if let Some(r0) = offsets.range {
             for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
                 let a = self.model.joint_anatomy(*dof).expect("body joint");
