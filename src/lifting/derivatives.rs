@@ -1,16 +1,19 @@
 //! Exact first derivatives of the lifting optimisation's objective and constraints, the fast
 //! path the solve uses.
 //!
-//! At every grid point the generic per-point code (state, kinematics, inverse dynamics,
-//! geometry) is evaluated once on dense dual numbers ([`crate::dynamics::dual::Fwd`]) with
-//! three directions per spline DOF, seeded in (q, q̇, q̈) (18 in the reduced formulation, 30
-//! in the paper's); then chained through the B-spline basis rows (the same at every
-//! evaluation, folded onto the free numbers once) to the design variables. What makes it
-//! faster than the reference path (BENCHMARKS.md):
-//! - one pass computes every value (sines, cosines, divisions) once per point; the earlier
-//!   split into a q pass and a (q̇, q̈) pass (`SINGLE_PASS` = false) paid for the values
-//!   twice, which a dense tangent no longer earns back (its zero entries cost as much as the
-//!   others); the split remains for comparison;
+//! At every grid point the 10-DOF state and its tangents come from the generic feet-fixed
+//! closed form on dense dual numbers ([`crate::dynamics::dual::Fwd`], three directions per
+//! spline DOF, seeded in (q, q̇, q̈): 18 in the reduced formulation, 30 in the paper's); the
+//! kinematics, inverse dynamics and ground reaction tangents come from the hand-derived
+//! [`ChainTangents`] (values from the f64 code), and the positional rows from N-direction duals
+//! built from the segment tangents. The derivatives are then chained through the B-spline basis
+//! rows (the same at every evaluation, folded onto the free numbers once) to the design
+//! variables. What makes it faster than the reference path (BENCHMARKS.md):
+//! - hand-derived tangents, in place in a kept workspace: no dual arithmetic or large dual
+//!   structs for the chain; the one-pass dual path (`SINGLE_PASS`, `HAND_TANGENTS` = false)
+//!   and the earlier split into a q pass and a (q̇, q̈) pass remain for comparison;
+//! - the chain through the basis knows which blocks each row depends on (positions: q alone)
+//!   and runs fixed-size loops per number of free numbers;
 //! - the strength surfaces depend on one joint's (angle, velocity) and z: they are evaluated
 //!   once per point with three-direction duals, and the strength ratios and the effort are
 //!   chained by hand (quotient rule) to the 3·nd + 1 directions;
