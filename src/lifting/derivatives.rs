@@ -1,16 +1,19 @@
 //! Exact first derivatives of the lifting optimisation's objective and constraints, the fast
 //! path the solve uses.
 //!
-//! At every grid point the generic per-point code (state, kinematics, inverse dynamics,
-//! geometry) is evaluated once on dense dual numbers ([`crate::dynamics::dual::Fwd`]) with
-//! three directions per spline DOF, seeded in (q, q̇, q̈) (18 in the reduced formulation, 30
-//! in the paper's); then chained through the B-spline basis rows (the same at every
-//! evaluation, folded onto the free numbers once) to the design variables. What makes it
-//! faster than the reference path (BENCHMARKS.md):
-//! - one pass computes every value (sines, cosines, divisions) once per point; the earlier
-//!   split into a q pass and a (q̇, q̈) pass (`SINGLE_PASS` = false) paid for the values
-//!   twice, which a dense tangent no longer earns back (its zero entries cost as much as the
-//!   others); the split remains for comparison;
+//! At every grid point the 10-DOF state and its tangents come from the generic feet-fixed
+//! closed form on dense dual numbers ([`crate::dynamics::dual::Fwd`], three directions per
+//! spline DOF, seeded in (q, q̇, q̈): 18 in the reduced formulation, 30 in the paper's); the
+//! kinematics, inverse dynamics and ground reaction tangents come from the hand-derived
+//! [`ChainTangents`] (values from the f64 code), and the positional rows from N-direction duals
+//! built from the segment tangents. The derivatives are then chained through the B-spline basis
+//! rows (the same at every evaluation, folded onto the free numbers once) to the design
+//! variables. What makes it faster than the reference path (BENCHMARKS.md):
+//! - hand-derived tangents, in place in a kept workspace: no dual arithmetic or large dual
+//!   structs for the chain; the one-pass dual path (`SINGLE_PASS`, `HAND_TANGENTS` = false)
+//!   and the earlier split into a q pass and a (q̇, q̈) pass remain for comparison;
+//! - the chain through the basis knows which blocks each row depends on (positions: q alone)
+//!   and runs fixed-size loops per number of free numbers;
 //! - the strength surfaces depend on one joint's (angle, velocity) and z: they are evaluated
 //!   once per point with three-direction duals, and the strength ratios and the effort are
 //!   chained by hand (quotient rule) to the 3·nd + 1 directions;
@@ -270,6 +273,13 @@ struct Sinks<'a> {
     aux_vals: &'a mut [f64; N_AUX],
 }
 
+impl Sinks<'_> {
+    /// The outputs' values and derivatives, the aux quantities' derivatives and values.
+    fn parts(&mut self) -> (&mut [f64], &mut [f64], &mut [f64], &mut [f64; N_AUX]) {
+        (self.values, self.grads, self.aux, self.aux_vals)
+    }
+}
+
 /// Row offsets inside one grid point's rows (layout of [`LiftProblem::point_rows`]).
 struct RowOffsets {
     strength: usize,
@@ -509,13 +519,7 @@ impl LiftProblem {
             self.pass::<N, N>(q, qd, qdd, Seed::Qd, offsets, &mut sinks);
             self.pass::<N, N>(q, qd, qdd, Seed::Qdd, offsets, &mut sinks);
         }
-        let Sinks {
-            values,
-            grads,
-            aux,
-            aux_vals,
-            ..
-        } = sinks;
+        let (values, grads, aux, aux_vals) = sinks.parts();
         let aux_vals = *aux_vals;
         // Strength ratios and the effort: the surfaces by three-direction duals in (model
         // angle, model velocity, z) of each joint, chained by hand to the nder directions.
@@ -605,13 +609,7 @@ impl LiftProblem {
             }
             dst[o * nder + base..o * nder + base + M].copy_from_slice(&v.eps);
         };
-        let Sinks {
-            values,
-            grads,
-            aux,
-            aux_vals,
-            ..
-        } = sinks;
+        let (values, grads, aux, aux_vals) = sinks.parts();
         macro_rules! row {
             ($o:expr, $v:expr) => {
                 put(grads, first.then_some(&mut values[..]), $o, &$v)
@@ -727,13 +725,7 @@ impl LiftProblem {
         let id = inverse_dynamics_of_motion(&self.model, &motion, self.box_mass_kg);
         tan.compute(&self.model, &motion, &id, self.box_mass_kg);
         let nder = sinks.nder;
-        let Sinks {
-            values,
-            grads,
-            aux,
-            aux_vals,
-            ..
-        } = sinks;
+        let (values, grads, aux, aux_vals) = sinks.parts();
         let put = |dst: &mut [f64], vals: &mut [f64], o: usize, v: f64, d: &[f64]| {
             vals[o] = v;
             dst[o * nder..o * nder + d.len()].copy_from_slice(d);
