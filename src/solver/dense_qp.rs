@@ -79,6 +79,9 @@ pub(crate) struct QpData<'a> {
 
 /// Relative size below which a new normal counts as dependent on the active ones.
 const DEPENDENCE: f64 = 1e-15;
+/// Least-squares multipliers: a normal whose part outside the span of the earlier active
+/// normals is below this share of its length counts as dependent.
+const LS_DEPENDENCE: f64 = 1e-10;
 /// Row feasibility tolerance of the QP, relative to 1 + |bound|.
 const ROW_TOLERANCE: f64 = 1e-10;
 
@@ -113,6 +116,10 @@ pub(crate) struct DenseQp {
     rv: Vec<f64>,
     /// Rows active at the end of the previous solve, tried first (warm start).
     warm: Vec<usize>,
+    /// Least-squares workspace: the active normals (n × q, column-major), then reflected.
+    ls_a: Vec<f64>,
+    /// Least-squares right-hand side (n).
+    ls_b: Vec<f64>,
     /// Active-set changes in the last solve.
     pub iterations: usize,
 }
@@ -458,6 +465,73 @@ impl DenseQp {
         }
     }
 
+    /// Least-squares forces on the final working set: the w_A minimising ‖Σ_A w_i a_i − g‖₂
+    /// (Householder QR of the active normals), written into `forces` for every row (0 off the
+    /// working set), each clipped to its sign range (≥ 0 at a lower bound, ≤ 0 at an upper
+    /// bound, free for an equality). Unlike the QP's own multipliers these do not carry the
+    /// step's term Bp, so where B is poor (a BFGS matrix after a gradient jump) they still show
+    /// a stationary point as one. False, with `forces` untouched, when the working set holds an
+    /// elastic row or its normals are numerically dependent; the caller then keeps the QP's.
+    pub fn least_squares_forces(&mut self, data: &QpData<'_>, forces: &mut [f64]) -> bool {
+        let n = self.n;
+        let q = self.active.len();
+        if self
+            .state
+            .iter()
+            .any(|s| matches!(s, RowState::ElasticLow | RowState::ElasticHigh))
+        {
+            return false;
+        }
+        self.ls_a.clear();
+        for &row in &self.active {
+            self.ls_a
+                .extend_from_slice(&data.normals[row * n..(row + 1) * n]);
+        }
+        self.ls_b.clear();
+        self.ls_b.extend_from_slice(data.gradient);
+        let (a, b) = (&mut self.ls_a, &mut self.ls_b);
+        for k in 0..q {
+            // Householder reflection of column k below the diagonal.
+            let col = &mut a[k * n..(k + 1) * n];
+            let norm = col[k..].iter().map(|v| v * v).sum::<f64>().sqrt();
+            if norm.is_nan() || norm <= LS_DEPENDENCE * self.norms[self.active[k]] {
+                return false;
+            }
+            let alpha = if col[k] > 0.0 { -norm } else { norm };
+            col[k] -= alpha;
+            let vnorm2 = col[k..].iter().map(|v| v * v).sum::<f64>();
+            let (head, tail) = a.split_at_mut((k + 1) * n);
+            let v = &head[k * n + k..(k + 1) * n];
+            for j in 0..q - k - 1 {
+                let c = &mut tail[j * n + k..(j + 1) * n];
+                let s = 2.0 * v.iter().zip(c.iter()).map(|(x, y)| x * y).sum::<f64>() / vnorm2;
+                for (cj, vj) in c.iter_mut().zip(v) {
+                    *cj -= s * vj;
+                }
+            }
+            let s = 2.0 * v.iter().zip(&b[k..]).map(|(x, y)| x * y).sum::<f64>() / vnorm2;
+            for (bj, vj) in b[k..].iter_mut().zip(v) {
+                *bj -= s * vj;
+            }
+            // R's diagonal entry.
+            head[k * n + k] = alpha;
+        }
+        // Back substitution R w = (Qᵀg)₁ (R above the diagonal of the reflected columns).
+        for k in (0..q).rev() {
+            let mut s = b[k];
+            for j in k + 1..q {
+                s -= a[j * n + k] * b[j];
+            }
+            b[k] = s / a[k * n + k];
+        }
+        forces.fill(0.0);
+        for (k, &row) in self.active.iter().enumerate() {
+            let (lo, hi) = Self::range(data, row, self.state[row]);
+            forces[row] = b[k].clamp(lo, hi);
+        }
+        true
+    }
+
     fn finish_warm(&mut self) {
         self.warm.clear();
         self.warm.extend_from_slice(&self.active);
@@ -800,6 +874,41 @@ mod tests {
         );
         assert_eq!(out, QpOutcome::Optimal);
         assert!((w.p[0] + 0.5).abs() < 1e-12 && (w.w[0] + 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn least_squares_forces_drop_the_step_term() {
+        // ½·10⁶|p|² − p₀ − p₁ with p₀ + p₁ ≤ 10⁻⁹ (row value −10⁻⁹, bound 0): the QP's force
+        // carries Bp = 5·10⁻⁴·(1, 1), −1 + 5·10⁻⁴; x is stationary with force −1 exactly.
+        let data = QpData {
+            hessian: &[1e6, 0.0, 0.0, 1e6],
+            gradient: &[-1.0, -1.0],
+            normals: &[1.0, 1.0],
+            values: &[-1e-9],
+            lower: &[f64::NEG_INFINITY],
+            upper: &[0.0],
+            soft: &[true],
+            weight: None,
+            max_iterations: 100,
+        };
+        let mut w = DenseQp::default();
+        assert_eq!(w.solve(&data), QpOutcome::Optimal);
+        assert_eq!(w.state[0], RowState::Upper);
+        assert!((w.w[0] + 1.0 - 5e-4).abs() < 1e-9, "{:?}", w.w);
+        let mut forces = [f64::NAN];
+        assert!(w.least_squares_forces(&data, &mut forces));
+        assert!((forces[0] + 1.0).abs() < 1e-14, "{forces:?}");
+        // Off the working set the force is 0.
+        let data = QpData {
+            gradient: &[1.0, 1.0],
+            values: &[0.0],
+            ..data
+        };
+        w.set_warm_rows([0]);
+        assert_eq!(w.solve(&data), QpOutcome::Optimal);
+        assert_eq!(w.state[0], RowState::Inactive);
+        assert!(w.least_squares_forces(&data, &mut forces));
+        assert_eq!(forces[0], 0.0);
     }
 
     #[test]

@@ -125,6 +125,10 @@ pub(crate) struct Workspace {
     penalties: Vec<f64>,
     /// Multipliers in our convention (λ rows, then ν).
     lambda: Vec<f64>,
+    /// The QP's multipliers while `lambda` holds least-squares ones on trial.
+    qp_lambda: Vec<f64>,
+    /// Least-squares forces on the QP's working set (rows).
+    forces: Vec<f64>,
     elastic: Vec<bool>,
     qp: DenseQp,
 }
@@ -207,6 +211,10 @@ impl Workspace {
             v.resize(m, 0.0);
         }
         self.lambda.resize(rows, 0.0);
+        self.qp_lambda.clear();
+        self.qp_lambda.resize(rows, 0.0);
+        self.forces.clear();
+        self.forces.resize(rows, 0.0);
         self.elastic.clear();
         self.elastic.resize(m, false);
     }
@@ -443,6 +451,47 @@ pub(crate) fn solve(
             }
             if violation <= ftol && stationarity <= tol && comp <= tol {
                 break 'run Stop::Converged;
+            }
+            // The QP's multipliers carry the step's term Bp: after a gradient jump (a kink
+            // of a C⁰ row or objective at the iterate) B can be so poor that Bp stays above
+            // the tolerance while p is at rounding level. Least-squares multipliers on the
+            // QP's working set see a stationary point as one; the test is the same.
+            if violation <= ftol {
+                let data = QpData {
+                    hessian: &ws.hessian,
+                    gradient: &ws.g,
+                    normals: &ws.normals,
+                    values: &ws.values,
+                    lower: &ws.lower,
+                    upper: &ws.upper,
+                    soft: &ws.soft,
+                    weight: gamma,
+                    max_iterations: 0,
+                };
+                if ws.qp.least_squares_forces(&data, &mut ws.forces) {
+                    std::mem::swap(&mut ws.lambda, &mut ws.qp_lambda);
+                    for (l, &w) in ws.lambda.iter_mut().zip(&ws.forces) {
+                        *l = if w == 0.0 { 0.0 } else { -w };
+                    }
+                    let mut grad_l = std::mem::take(&mut ws.grad_l);
+                    ws.lagrangian_gradient(n, m, &mut grad_l);
+                    for (gl, nu) in grad_l.iter_mut().zip(&ws.lambda[m..]) {
+                        *gl += nu;
+                    }
+                    let stationarity_ls = norm_inf(&grad_l);
+                    ws.grad_l = grad_l;
+                    let comp_ls = complementarity(ws, m, None, ftol);
+                    if settings.verbose {
+                        eprintln!(
+                            "         least-squares multipliers: stationarity = \
+                             {stationarity_ls:.3e}  complementarity = {comp_ls:.3e}"
+                        );
+                    }
+                    if stationarity_ls <= tol && comp_ls <= tol {
+                        break 'run Stop::Converged;
+                    }
+                    std::mem::swap(&mut ws.lambda, &mut ws.qp_lambda);
+                }
             }
             // Linearised rows and the rows the elastic QP leaves violated.
             let p = &ws.qp.p;
