@@ -29,6 +29,9 @@ pub enum Sex {
     Female,
 }
 
+/// The allowed range of a measured segment value by its unit: lengths (m), masses (kg).
+const SEGMENT_VALUE_RANGES: [(&str, f64, f64); 2] = [("m", 0.02, 1.2), ("kg", 0.05, 150.0)];
+
 /// Measured segment values that replace the stature/mass-based defaults. Lengths are of the
 /// model's links (both sides identical), masses of both sides together.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -105,32 +108,16 @@ impl SubjectSpec {
             let (lo, hi) = AGE_RANGE_YEARS;
             check_range(source_name, "age_years", age, lo, hi, "years")?;
         }
-        let s = &self.segments;
-        let lengths = [
-            ("segments.spine_length_m", s.spine_length_m),
-            ("segments.upper_arm_length_m", s.upper_arm_length_m),
-            ("segments.forearm_length_m", s.forearm_length_m),
-            ("segments.thigh_length_m", s.thigh_length_m),
-            ("segments.shank_length_m", s.shank_length_m),
-            ("segments.foot_length_m", s.foot_length_m),
-            ("segments.ankle_height_m", s.ankle_height_m),
-        ];
-        for (field, value) in lengths {
-            if let Some(v) = value {
-                check_range(source_name, field, v, 0.02, 1.2, "m")?;
-            }
-        }
-        let masses = [
-            ("segments.spine_mass_kg", s.spine_mass_kg),
-            ("segments.upper_arm_mass_kg", s.upper_arm_mass_kg),
-            ("segments.forearm_mass_kg", s.forearm_mass_kg),
-            ("segments.thigh_mass_kg", s.thigh_mass_kg),
-            ("segments.shank_mass_kg", s.shank_mass_kg),
-            ("segments.foot_mass_kg", s.foot_mass_kg),
-        ];
-        for (field, value) in masses {
-            if let Some(v) = value {
-                check_range(source_name, field, v, 0.05, 150.0, "kg")?;
+        // Every measured segment value by the rule of its unit, read from the field's name
+        // (`…_m`: a length, `…_kg`: a mass), so that no field can be left unchecked.
+        let fields = toml::Table::try_from(self.segments)
+            .map_err(|e| crate::Error::Numerical(format!("{source_name}: segments: {e}")))?;
+        for (unit, lo, hi) in SEGMENT_VALUE_RANGES {
+            let suffix = format!("_{unit}");
+            for (name, value) in fields.iter().filter(|(k, _)| k.ends_with(&suffix)) {
+                if let Some(v) = value.as_float() {
+                    check_range(source_name, &format!("segments.{name}"), v, lo, hi, unit)?;
+                }
             }
         }
         Ok(())
@@ -292,33 +279,24 @@ pub(super) fn build(subject: &SubjectSpec) -> Result<Model> {
         inertia_com_kg_m2,
     };
     let gyr = |i: usize, len: f64| (t[i].r_trans * len).powi(2);
+    // A segment of both sides (arm or leg) of de Leva's segment `i`, `len` long: COM on its
+    // line at de Leva's fraction, inertia from de Leva's transverse radius of gyration.
+    let limb = |id, i: usize, len: f64| {
+        seg(
+            id,
+            len,
+            2.0 * mass(i),
+            t[i].com * len,
+            0.0,
+            2.0 * mass(i) * gyr(i, len),
+        )
+    };
     let mut segments: [Segment; NSEG] = [
         seg(SegmentId::Spine, spine_len, m_sp, c_sp, 0.0, i_sp),
-        seg(
-            SegmentId::UpperArm,
-            ua_len,
-            2.0 * mass(UPPER_ARM),
-            t[UPPER_ARM].com * ua_len,
-            0.0,
-            2.0 * mass(UPPER_ARM) * gyr(UPPER_ARM, ua_len),
-        ),
+        limb(SegmentId::UpperArm, UPPER_ARM, ua_len),
         seg(SegmentId::Forearm, grip_len, m_fa, c_fa, 0.0, i_fa),
-        seg(
-            SegmentId::Thigh,
-            thigh_len,
-            2.0 * mass(THIGH),
-            t[THIGH].com * thigh_len,
-            0.0,
-            2.0 * mass(THIGH) * gyr(THIGH, thigh_len),
-        ),
-        seg(
-            SegmentId::Shank,
-            shank_len,
-            2.0 * mass(SHANK),
-            t[SHANK].com * shank_len,
-            0.0,
-            2.0 * mass(SHANK) * gyr(SHANK, shank_len),
-        ),
+        limb(SegmentId::Thigh, THIGH, thigh_len),
+        limb(SegmentId::Shank, SHANK, shank_len),
         seg(
             SegmentId::HindFoot,
             hind_len,
@@ -337,12 +315,17 @@ pub(super) fn build(subject: &SubjectSpec) -> Result<Model> {
             0.0,
         ),
     ];
-    with_mass(&mut segments[0], o.spine_mass_kg);
-    with_mass(&mut segments[1], o.upper_arm_mass_kg);
-    with_mass(&mut segments[2], o.forearm_mass_kg);
-    with_mass(&mut segments[3], o.thigh_mass_kg);
-    with_mass(&mut segments[4], o.shank_mass_kg);
-    with_mass(&mut segments[5], o.foot_mass_kg);
+    let measured_masses = [
+        o.spine_mass_kg,
+        o.upper_arm_mass_kg,
+        o.forearm_mass_kg,
+        o.thigh_mass_kg,
+        o.shank_mass_kg,
+        o.foot_mass_kg,
+    ];
+    for (segment, mass) in segments.iter_mut().zip(measured_masses) {
+        with_mass(segment, mass);
+    }
 
     let deg = f64::to_radians;
     let inf = f64::INFINITY;
