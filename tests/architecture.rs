@@ -134,9 +134,6 @@ const KNOWN_EXCEPTIONS: &[(&str, &str)] = &[
     // moves below both (into dynamics). Eval helper (owns lifting/feet_fixed.rs and dynamics).
     ("src/posture/reach.rs", "lifting"),
     ("src/posture/predict.rs", "lifting"),
-    // posture::markers: the old name of `capture`, kept for tests/fuzz_parsers.rs; removed when
-    // that test imports dynlift::capture (lead).
-    ("src/posture/mod.rs", "capture"),
     // solver::test_problems builds a spline test problem on the motion grid. Solver helper.
     ("src/solver/test_problems.rs", "motion"),
 ];

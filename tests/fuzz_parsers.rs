@@ -10,14 +10,14 @@
 //! `Error::Input` that names the source. Failing inputs shrink to a minimal case; any that ever
 //! crashed are kept in `tests/fixtures/fuzz/` and replayed by `regressions_stay_fixed`.
 
+use dynlift::capture::{
+    c3d::read_c3d, import_trial, motive::read_motive_csv, read_trial, trc::read_trc, ImportOptions,
+    MarkerFormat, MarkerModelConstants, MarkerTrial,
+};
 use dynlift::dynamics::JointState;
 use dynlift::files::motion_csv::{format_motion_csv, parse_motion_csv, MotionSamples};
 use dynlift::lifting::Task;
 use dynlift::model::{Model, SubjectSpec, NDOF};
-use dynlift::posture::markers::{
-    c3d::read_c3d, import_trial, motive::read_motive_csv, read_trial, trc::read_trc, ImportOptions,
-    MarkerFormat, MarkerModelConstants, MarkerTrial,
-};
 use dynlift::strength::{read_fit_csv, BodySize, FitSample, StrengthDb, StrengthJoint};
 use dynlift::Error;
 use proptest::prelude::*;

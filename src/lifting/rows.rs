@@ -9,7 +9,7 @@ use super::problem::{
     FOOT_CONTACT_ROWS, MIN_VERTICAL_GRF_N, MIN_Z_EFFORT_WEIGHT, MTP_NORMALISING_RANGE_NM,
     STRENGTH_JOINTS,
 };
-use super::task::{Parameterisation, POSTURE_JOINTS};
+use super::task::{box_rectangle, Parameterisation, POSTURE_JOINTS};
 use crate::dynamics::{body_motion, inverse_dynamics_of_motion, JointState, SegmentPose};
 use crate::error::Result;
 use crate::model::{Dof, Landmark, SegmentId, NDOF, NSEG};
@@ -146,11 +146,12 @@ impl LiftProblem {
         let (fz, fy) = (hand[0] - foot_c[0], hand[1] - foot_c[1]);
         // The box: a level rectangle centred forward on the hands, its bottom the grip height
         // below them.
-        let half = [self.box_radius_m, 0.5 * self.box_height_m];
-        let centre = [
-            hand[0],
-            hand[1] + (0.5 * self.box_height_m - self.box_grip_height_m),
-        ];
+        let (centre, half) = box_rectangle(
+            hand,
+            2.0 * self.box_radius_m,
+            self.box_height_m,
+            self.box_grip_height_m,
+        );
         let box_circles = model.collision_circles[BOX_LEG_CIRCLES]
             .iter()
             .chain(&model.foot_circles);

@@ -101,6 +101,20 @@ pub struct BoxSpec {
     pub grip_height_m: f64,
 }
 
+/// The held box as the rows hold it: a level rectangle `depth_m` front-to-back and `height_m`
+/// bottom-to-top, centred forward on the grip point `hand` (`[z, y]`, m), its bottom
+/// `grip_height_m` below it. Returns its centre `[z, y]` and half sizes `[depth/2, height/2]`,
+/// m. The floor and clearance rows and the figures both use this one definition.
+pub fn box_rectangle<T: crate::Real>(
+    hand: [T; 2],
+    depth_m: f64,
+    height_m: f64,
+    grip_height_m: f64,
+) -> ([T; 2], [f64; 2]) {
+    let half = [0.5 * depth_m, 0.5 * height_m];
+    ([hand[0], hand[1] + (0.5 * height_m - grip_height_m)], half)
+}
+
 fn default_box_depth() -> f64 {
     0.30
 }

@@ -1,10 +1,8 @@
 //! Posture prediction from hand positions without motion capture ([`predict`]).
 //!
 //! Motion capture (marker and force-plate readers, joint angles from markers, lift events, the
-//! measured lift's analysis) lives in [`crate::capture`]; `capture` is kept as an alias
-//! of it so existing code keeps compiling.
+//! measured lift's analysis) lives in [`crate::capture`].
 
-pub use crate::capture as markers;
 pub mod predict;
 pub mod reach;
 

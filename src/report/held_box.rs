@@ -1,11 +1,7 @@
 //! The box as the figures and the animation draw it: the same rectangle the constraint rows hold
-//! at the hands (`LiftProblem::geometry` in src/lifting/rows.rs, docs/TASK_FORMAT.md `box.*`).
-//!
-//! Stopgap until the library exposes the rectangle itself: `lifting` should give one function
-//! (e.g. `BoxSpec::rectangle_at(hand) -> (centre, half sizes)`) that both the rows and `report`
-//! call. Until then [`HeldBox::rectangle_at`] restates it here, and tests/report.rs
-//! (`drawn_box_is_the_constrained_box`) compares it with the rows' own values, so the two
-//! cannot drift apart unnoticed.
+//! at the hands. Both take it from one definition, [`crate::lifting::task::box_rectangle`]
+//! (docs/TASK_FORMAT.md `box.*`); tests/report.rs (`drawn_box_is_the_constrained_box`) also
+//! compares the drawn box with the rows' own floor and clearance values.
 
 use crate::lifting::task::BoxSpec;
 
@@ -46,9 +42,7 @@ impl HeldBox {
     /// The rectangle with the grip at `hand` (`[z, y]`, m): its centre `[z, y]` and half sizes
     /// `[depth/2, height/2]`, m, as the rows hold it.
     pub fn rectangle_at(&self, hand: [f64; 2]) -> ([f64; 2], [f64; 2]) {
-        let half = [0.5 * self.depth_m, 0.5 * self.height_m];
-        let centre = [hand[0], hand[1] - self.grip_height_m + half[1]];
-        (centre, half)
+        crate::lifting::task::box_rectangle(hand, self.depth_m, self.height_m, self.grip_height_m)
     }
 
     /// The four corners with the grip at `hand`, `[z, y]`, m: back bottom, front bottom, front
