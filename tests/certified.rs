@@ -283,3 +283,54 @@ fn with_ipopt_built_in_the_motion_at_z_star_is_the_best_effort_optimum_of_both_b
         }
     }
 }
+
+/// Monotonicity on bundled tasks (issue #12): a heavier box or a faster lift never needs a
+/// lower z. On three study tasks the certified z* must not fall (beyond the bracket's
+/// tolerance) as the box gets heavier (0 N, the task's, +100 N) or the lift faster (the task's
+/// duration, 80 %, 65 %). tests/random_tasks.rs checks the same on random tasks, where a few
+/// local misses of the easier task are allowed and printed.
+#[test]
+fn a_heavier_box_or_a_faster_lift_never_needs_a_lower_z_on_study_tasks() {
+    use rayon::prelude::*;
+    let tol = dynlift::percentile::certified::BRACKET_TOLERANCE;
+    let drops: Vec<String> = ["s05.toml", "s09.toml", "s16.toml"]
+        .par_iter()
+        .flat_map(|n| {
+            let base = study(n);
+            let weights = [0.0, base.box_.weight_n, base.box_.weight_n + 100.0];
+            let durations = [
+                base.lift.duration_s,
+                0.8 * base.lift.duration_s,
+                0.65 * base.lift.duration_s,
+            ];
+            let z = |t: &Task| certified(t).0.z.unwrap_or(f64::INFINITY);
+            let by_weight: Vec<f64> = weights
+                .iter()
+                .map(|&w| {
+                    let mut t = base.clone();
+                    t.box_.weight_n = w;
+                    z(&t)
+                })
+                .collect();
+            let by_speed: Vec<f64> = durations
+                .iter()
+                .map(|&d| {
+                    let mut t = base.clone();
+                    t.lift.duration_s = d;
+                    z(&t)
+                })
+                .collect();
+            eprintln!("{n}: z* by weight {weights:?}: {by_weight:?}; by duration {durations:?}: {by_speed:?}");
+            let mut out = Vec::new();
+            for (what, zs) in [("heavier box", &by_weight), ("faster lift", &by_speed)] {
+                for k in 1..zs.len() {
+                    if zs[k] < zs[k - 1] - tol {
+                        out.push(format!("{n}, {what}: z* {} → {}", zs[k - 1], zs[k]));
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    assert!(drops.is_empty(), "lower z* for a harder lift: {drops:#?}");
+}

@@ -369,3 +369,77 @@ fn a_heavier_box_or_a_faster_lift_needs_a_lower_z_on_at_most_a_few_random_tasks(
     );
     assert!(faster.len() <= 3, "lower z* for a faster lift: {faster:#?}");
 }
+
+/// CPU time of this process so far (every thread's, from /proc), s: robust to a loaded machine.
+fn process_cpu_s() -> f64 {
+    let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
+        return f64::NAN;
+    };
+    dir.flatten()
+        .filter_map(|e| std::fs::read_to_string(e.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .sum::<f64>()
+        * 1e-9
+}
+
+#[test]
+#[ignore = "a measurement for BENCHMARKS.md (no assertion on time): run by hand"]
+fn cost_of_the_certified_search_against_direct() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/studies/xiang2019");
+    let mut tasks: Vec<Task> = (1..=19)
+        .map(|i| Task::from_file(&dir.join(format!("s{i:02}.toml"))).unwrap())
+        .collect();
+    let n = std::env::var("DYNLIFT_RANDOM_TASKS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(40);
+    tasks.extend(random_tasks(n));
+    let mut rows = Vec::new();
+    for t in &tasks {
+        let one = |m: Method| {
+            let mut s = SearchSettings::for_task(t, m).unwrap();
+            s.per_joint = false;
+            let (c0, w0) = (process_cpu_s(), std::time::Instant::now());
+            let r = find_percentile(t, &s).unwrap();
+            (r, process_cpu_s() - c0, w0.elapsed().as_secs_f64())
+        };
+        let (d, dc, dw) = one(Method::Direct);
+        let (c, cc, cw) = one(Method::Certified);
+        eprintln!(
+            "| {} | {} | {} | {:.0} | {:.0} | {} | {} | {:.0} | {:.0} | {:.2} |",
+            t.name,
+            d.z.map_or("—".into(), |z| format!("{z:.3}")),
+            d.solves,
+            dc * 1e3,
+            dw * 1e3,
+            c.z.map_or("—".into(), |z| format!("{z:.3}")),
+            c.solves,
+            cc * 1e3,
+            cw * 1e3,
+            cc / dc
+        );
+        rows.push((t.name.starts_with('s'), dc, dw, cc, cw, d.solves, c.solves));
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    for (what, study) in [("study", true), ("random", false)] {
+        let r: Vec<_> = rows.iter().filter(|r| r.0 == study).collect();
+        let sum = |f: &dyn Fn(&&(bool, f64, f64, f64, f64, usize, usize)) -> f64| {
+            r.iter().map(f).sum::<f64>()
+        };
+        eprintln!(
+            "{what} ({} tasks): certified/direct CPU {:.2}x median per task, {:.2}x total; wall {:.2}x median, {:.2}x total; solves {} vs {}; CPU {:.2} s vs {:.2} s",
+            r.len(),
+            median(r.iter().map(|r| r.3 / r.1).collect()),
+            sum(&|r| r.3) / sum(&|r| r.1),
+            median(r.iter().map(|r| r.4 / r.2).collect()),
+            sum(&|r| r.4) / sum(&|r| r.2),
+            sum(&|r| r.6 as f64),
+            sum(&|r| r.5 as f64),
+            sum(&|r| r.3),
+            sum(&|r| r.1),
+        );
+    }
+}

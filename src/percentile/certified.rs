@@ -38,11 +38,14 @@ use std::time::Instant;
 /// Width of the certified bracket, z_hi − z_lo.
 pub const BRACKET_TOLERANCE: f64 = 0.01;
 /// Iteration cap of each certification solve. A start that has not reached a feasible point by
-/// then ends as evidence ("iteration_limit"), its end point still judged by our check. Measured
-/// on the example of issue #12 (uncapped), the starts that found a lower z converged in 18–36
-/// iterations; a cap of 30 lost its lowest z (−1.16 → −1.05), 40 keeps it and costs less
-/// than 60 (the capped starts on the study tasks are infeasible ones).
-pub const CERTIFY_MAX_ITERATIONS: usize = 40;
+/// then ends as evidence ("iteration_limit"), its end point (and the best feasible iterate it
+/// passed, see [`super::stall::StallWatch::feasible_iterate`]) still judged by our check.
+/// Measured on the example of issue #12 (uncapped), the starts that found a lower z converged
+/// in 18–36 iterations; a cap of 30 lost its lowest z (−1.16 → −1.05). Measured 2026-12-15 on
+/// every start solved to the end at z_lo on the study and the first 140 random tasks
+/// (BENCHMARKS.md): 40 lost the lowest z of the first round on random-088 (−1.863 → −1.814) and
+/// random-110 (−1.641 → −1.607), whose starts reach it after 41–49 iterations; 50 loses none.
+pub const CERTIFY_MAX_ITERATIONS: usize = 50;
 /// Fewest starts that must end without a feasible motion below z_hi for a bracket.
 pub const MIN_EVIDENCE: usize = 3;
 /// Most times z* may move down during certification (each move re-runs the starts that depend
@@ -307,8 +310,12 @@ impl Search<'_> {
             let results = run_round(&self.problems, self.settings, &pending, z_lo, &neighbour_x)?;
             pending.clear();
             let mut lowest: Option<Prediction> = None;
-            for (ev, found, solves) in results {
+            let mut converged: Vec<String> = Vec::new();
+            for (ev, found, solves, minimum) in results {
                 self.solves += solves;
+                if minimum {
+                    converged.push(ev.start.clone());
+                }
                 cert.evidence.push(ev);
                 if let Some(p) = found.filter(|p| p.z < z_hi - 1e-9) {
                     if lowest.as_ref().is_none_or(|l| p.z < l.z) {
@@ -328,16 +335,38 @@ impl Search<'_> {
             z_hi = p.z.max(self.settings.z_low);
             feasible_found.push(std::mem::replace(&mut best, p));
             cert.moves += 1;
-            // The starts built from the best motion run again from the new one, and so does
-            // every start that found a feasible motion at a higher bound; an infeasible
+            // The starts built from the best motion run again from the new one. An infeasible
             // start's evidence holds at the lower z_lo (the feasible set shrinks as z falls).
+            // A start whose minimum-z solve converged (a local minimum of z, not a capped,
+            // stopped or kept iterate) at a z above the new z_lo is evidence as the direct
+            // search's own minimum is for `generic`: from it, nothing lower was found at its
+            // bound, which covers the new one. Every other start that found a feasible motion
+            // runs again at the new bound.
             for &dep in &all_starts {
-                let latest = cert.evidence.iter().rev().find(|e| e.start == dep);
-                if follows_best(dep)
-                    || latest.is_some_and(|e| {
-                        !e.is_infeasible() && !matches!(e.outcome, StartOutcome::NotBuilt { .. })
-                    })
-                {
+                if follows_best(dep) {
+                    pending.push(dep);
+                    continue;
+                }
+                let Some(latest) = cert.evidence.iter().rev().find(|e| e.start == dep) else {
+                    continue;
+                };
+                let StartOutcome::FeasibleBelow { z } = latest.outcome else {
+                    continue;
+                };
+                if converged.iter().any(|c| c == dep) && z >= z_hi - 1e-12 {
+                    let ev = StartEvidence {
+                        start: dep.into(),
+                        z_bound: latest.z_bound,
+                        outcome: StartOutcome::MinimumAbove { z },
+                        solver_status: format!(
+                            "{} (its minimum-z solve at z ≤ {:.4} converged at z = {z:.4}; not solved again)",
+                            latest.solver_status, latest.z_bound
+                        ),
+                        iterations: 0,
+                        time_s: 0.0,
+                    };
+                    cert.evidence.push(ev);
+                } else {
                     pending.push(dep);
                 }
             }
@@ -440,8 +469,10 @@ impl Search<'_> {
     }
 }
 
-/// One start's result: its evidence, the feasible motion found (if any), the solves run.
-type StartRun = (StartEvidence, Option<Prediction>, usize);
+/// One start's result: its evidence, the feasible motion found (if any), the solves run, and
+/// whether it is a minimum-z solve that converged to a point our check calls feasible (a local
+/// minimum of z, not a capped, stopped or kept iterate).
+type StartRun = (StartEvidence, Option<Prediction>, usize, bool);
 
 /// The initial point of one certification start.
 enum StartPoint {
@@ -504,7 +535,7 @@ fn run_built(
                 iterations: 0,
                 time_s: began.elapsed().as_secs_f64(),
             };
-            return Ok((ev, None, 0));
+            return Ok((ev, None, 0, false));
         }
         StartPoint::MinZ(x) => {
             let mut problem = problems.problem(Goal::MinZ)?;
@@ -515,13 +546,14 @@ fn run_built(
         StartPoint::Effort(x) => (problems.problem(Goal::Effort { z: z_lo })?, x),
     };
     settings.cancel.check()?;
-    let stalled = std::cell::Cell::new(None);
-    let watch = super::stall::watched(problem.z_index(), &stalled);
+    let log = super::stall::WatchLog::default();
+    let watch = super::stall::watched(problem.z_index(), &log);
     let plain = crate::solver::solve;
     let inner: &crate::lifting::predict::SolveFn<'_> = if ipopt { &plain } else { &watch };
     let solve = super::cancel::cancellable(&settings.cancel, inner);
     let mut p = solve_problem_with(&mut problem, &x0, &options, &solve);
     settings.cancel.check()?;
+    let minimum = problem.z_index().is_some() && p.status == PredictionStatus::Feasible;
     if p.status == PredictionStatus::Capped {
         // A capped solve may still have reached a point our check calls feasible (the
         // minimum-z solve finds feasibility first, then lowers z).
@@ -530,11 +562,27 @@ fn run_built(
         p.solver_status = solver_status;
         p.iterations = iterations;
     }
+    if !p.is_feasible() {
+        // The solve may have passed a feasible point and left it (a minimum-z solve lowering z
+        // past the feasible set, a start stopped or capped after it): judged by our check, the
+        // lowest-z such iterate is this start's motion.
+        if let Some((_, x)) = log.feasible_iterate.take() {
+            let q = checked_point(&problem, x, &options);
+            if q.is_feasible() {
+                let (solver_status, iterations) = (p.solver_status.clone(), p.iterations);
+                p = q;
+                p.solver_status = format!(
+                    "{solver_status}; its lowest-z feasible iterate (dynlift's check) kept"
+                );
+                p.iterations = iterations;
+            }
+        }
+    }
     let outcome = if p.is_feasible() {
         StartOutcome::FeasibleBelow { z: p.z }
     } else {
         let (family, violation) = p.worst_violation();
-        match stalled.get() {
+        match log.stalled.get() {
             Some(iterate) => {
                 p.solver_status = super::stall::stopped_status(&p.solver_status);
                 StartOutcome::Stalled {
@@ -554,7 +602,7 @@ fn run_built(
         iterations: p.iterations,
         time_s: began.elapsed().as_secs_f64(),
     };
-    Ok((ev, p.is_feasible().then_some(p), 1))
+    Ok((ev, p.is_feasible().then_some(p), 1, minimum))
 }
 
 /// One round: every start in `names` at bound `z_lo`, solved in parallel. Named starts whose
@@ -594,13 +642,13 @@ fn run_round(
     let mut out = Vec::with_capacity(names.len());
     for (i, name) in names.iter().enumerate() {
         let k = same_as[i].unwrap_or(i);
-        let (ev, found, solves) = &solved
+        let (ev, found, solves, minimum) = &solved
             .iter()
             .find(|(j, _)| *j == k)
             .expect("every original start was solved")
             .1;
         if k == i {
-            out.push((ev.clone(), found.clone(), *solves));
+            out.push((ev.clone(), found.clone(), *solves, *minimum));
         } else {
             let mut copy = ev.clone();
             copy.start = name.to_string();
@@ -610,7 +658,7 @@ fn run_round(
             );
             copy.iterations = 0;
             copy.time_s = 0.0;
-            out.push((copy, None, 0));
+            out.push((copy, None, 0, false));
         }
     }
     Ok(out)
@@ -628,7 +676,7 @@ pub fn rerun_start(
 ) -> Result<(StartEvidence, Option<Prediction>)> {
     let problems = TaskProblems::new(task)?;
     let built = build_start(&problems, name, z_lo, neighbour_x)?;
-    let (ev, p, _) = run_built(&problems, settings, name, z_lo, built)?;
+    let (ev, p, _, _) = run_built(&problems, settings, name, z_lo, built)?;
     Ok((ev, p))
 }
 

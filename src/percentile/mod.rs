@@ -412,8 +412,8 @@ impl Search<'_> {
         // The warm probe (the certified search's first `neighbour` evidence) stops when it has
         // stalled on an infeasible point (see [`stall`]); the cold feasibility phase of
         // bisection and enumeration runs as before.
-        let stalled = std::cell::Cell::new(None);
-        let watch = stall::watched(phase1.z_index(), &stalled);
+        let log = stall::WatchLog::default();
+        let watch = stall::watched(phase1.z_index(), &log);
         let plain = crate::solver::solve;
         let solve: &crate::lifting::predict::SolveFn<'_> = if from_warm { &watch } else { &plain };
         self.check_cancel()?;
@@ -424,11 +424,19 @@ impl Search<'_> {
         if f.is_feasible() {
             return Ok(Some(f.x[..f.x.len() - 1].to_vec()));
         }
+        // A watched probe that passed a feasible iterate (z is fixed here) and left it: that
+        // point, if our check agrees.
+        if let Some((_, x)) = log.feasible_iterate.take() {
+            let q = checked_point(&phase1, x, &self.settings.predict);
+            if q.is_feasible() {
+                return Ok(Some(q.x[..q.x.len() - 1].to_vec()));
+            }
+        }
         if from_warm {
-            if stalled.get().is_some() {
+            if log.stalled.get().is_some() {
                 f.solver_status = stall::stopped_status(&f.solver_status);
             }
-            self.failed_probe = Some((z, f, stalled.get()));
+            self.failed_probe = Some((z, f, log.stalled.get()));
         }
         Ok(None)
     }

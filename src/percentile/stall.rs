@@ -1,52 +1,78 @@
 //! Stopping a solve that has stalled on an infeasible point (issue #14 "stop infeasible trials
-//! early on a certificate, not an iteration cap").
+//! early on a certificate, not an iteration cap"), and keeping the feasible points it passed.
 //!
 //! The backend asks for derivatives only at accepted iterates, so a wrapper around the
-//! problem sees each iterate's constraint violation and z: the progress of the feasibility
-//! search. A solve has stalled when, for [`STALL_ITERATIONS`] accepted iterates, no iterate's
-//! violation fell below [`STALL_RATIO`] of the least one before them and z did not fall by
-//! [`STALL_Z_STEP`], while the violation is above [`STALL_MIN_VIOLATION`]: it is settling on
-//! an infeasible point. Every later evaluation then reports "undefined here" (NaN, as the
-//! [`Nlp`] contract allows), so the backend's line search ends the solve at the last accepted
-//! iterate, which dynlift's own check then judges. A stalled solve is never called feasible:
-//! the verdict still comes from the check.
+//! problem sees each iterate's constraint violation, z and step: the progress of the
+//! feasibility search. A solve has stalled when it is settling on an infeasible point: for
+//! [`STALL_ITERATIONS`] accepted iterates no iterate's violation fell below [`STALL_RATIO`] of
+//! the least one before them, z did not fall by [`STALL_Z_STEP`], and no step moved a design
+//! variable by more than [`STALL_STEP`]; or, moving or not, nothing improved for
+//! [`STALL_LONG_ITERATIONS`] iterates. Violations at or below [`STALL_MIN_VIOLATION`] never
+//! count. Every later evaluation then reports "undefined here" (NaN, as the [`Nlp`] contract
+//! allows), so the backend's line search ends the solve at the last accepted iterate, which
+//! dynlift's own check then judges. A stalled solve is never called feasible: the verdict
+//! still comes from the check.
+//!
+//! The watch also keeps the lowest-z accepted iterate that meets every row of the problem
+//! within [`FEASIBILITY_TOLERANCE`] ([`Watch::feasible_iterate`]): a minimum-z solve can pass
+//! a feasible point and leave it again while it lowers z, and a capped or stopped solve would
+//! otherwise lose it. The caller judges that point with dynlift's own check (the dense check
+//! included) before using it.
 
+use crate::lifting::predict::FEASIBILITY_TOLERANCE;
 use crate::solver::{self, Nlp, Observed, Observer, Request, Solution, SolverSettings};
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 
-/// Accepted iterates without progress after which a certification start has stalled (see
-/// [`StallWatch`]). Measured 2026-12-15 (certified search, tasks' z* compared with a window of 8):
-/// 6 gives the same z* on the 19 study tasks and the first 60 random tasks of
-/// tests/random_tasks.rs at ~7 % less time; 5 lost a lower motion on one random task
-/// (random-052: −1.513 → −1.414).
-pub const STALL_ITERATIONS: usize = 6;
+/// Accepted iterates without progress, and without a large step, after which a certification
+/// start has stalled (see [`StallWatch`]). Chosen 2026-12-15 from the iterate histories of
+/// every certification start (squat, stoop, mixed, free, neighbour, effort) solved to the end
+/// at z_lo on the 19 study tasks and the first 140 random tasks of tests/random_tasks.rs
+/// (BENCHMARKS.md): with the step test, 4 loses no lower z that 6 found, at about the same
+/// iterations; without it, 6 stopped random-040's `stoop` start at iterate 17 of a plateau it
+/// leaves at iterate 27, for z = −1.70 (the miss of the previous session).
+pub const STALL_ITERATIONS: usize = 4;
+/// Accepted iterates without progress in violation or z after which a start has stalled even
+/// while its steps are large (it wanders without getting closer; same measurement: the longest
+/// plateau left for a lower feasible z was 16 iterates).
+pub const STALL_LONG_ITERATIONS: usize = 20;
 /// Progress in feasibility: a violation below this share of the least one before.
 pub const STALL_RATIO: f64 = 0.9;
 /// Progress in z (minimum-z starts): z lower by more than this than before the window.
 pub const STALL_Z_STEP: f64 = 1e-3;
+/// A start whose step (largest change of a design variable other than z, in the variable's
+/// unit: rad for the joints' control points, m for the paper formulation's translations)
+/// exceeded this within the last [`STALL_ITERATIONS`] iterates is still moving, not settled:
+/// it is not stopped (before [`STALL_LONG_ITERATIONS`]). Settled starts step by 1e-3 or less.
+pub const STALL_STEP: f64 = 0.05;
 /// Violations below this (in the rows' units) never count as a stall: the start may be
 /// closing in on a feasible point.
 pub const STALL_MIN_VIOLATION: f64 = 1e-4;
 
 /// Watches a certification start's solve through the [`Nlp`] calls: the backend asks for
-/// derivatives only at accepted iterates, so the constraint violation and z there are the
-/// start's progress. The start has stalled when, for [`STALL_ITERATIONS`] accepted iterates,
-/// no iterate's violation fell below [`STALL_RATIO`] of the least one before them and z did
-/// not fall by [`STALL_Z_STEP`], while the violation is above [`STALL_MIN_VIOLATION`]: it is
-/// settling on an infeasible point. Every later evaluation then reports "undefined here"
-/// (NaN, as the [`Nlp`] contract allows), so the backend's line search ends the solve at the
-/// last accepted iterate, which dynlift's own check then judges. Solve through
+/// derivatives only at accepted iterates, so the constraint violation, z and step there are
+/// the start's progress (see the module doc for when it has stalled). Every evaluation after
+/// the stall reports "undefined here" (NaN, as the [`Nlp`] contract allows), so the backend's
+/// line search ends the solve at the last accepted iterate, which dynlift's own check then
+/// judges. The constraint values of an accepted iterate are those the backend asked for at the
+/// same point (its line search's), not computed again. Solve through
 /// [`Observed`]`::new(problem, StallWatch::new(&problem, …))`.
 pub struct StallWatch {
     lower: Vec<f64>,
     upper: Vec<f64>,
     values: Vec<f64>,
+    /// The point `values` were computed at (empty: none).
+    values_at: Vec<f64>,
     /// Index of z among the design variables (minimum-z starts).
     z_index: Option<usize>,
-    /// (violation, z) at each accepted iterate.
-    history: Vec<(f64, f64)>,
+    /// The previous accepted iterate.
+    last: Vec<f64>,
+    /// (violation, z, step) at each accepted iterate.
+    history: Vec<(f64, f64, f64)>,
     /// The accepted iterate (1-based) at which the start was declared stalled.
     pub stalled_at: Option<usize>,
+    /// The lowest-z accepted iterate (for an effort solve, the last one) whose every row holds
+    /// within [`FEASIBILITY_TOLERANCE`]: its z and design variables.
+    pub feasible_iterate: Option<(f64, Vec<f64>)>,
 }
 
 impl StallWatch {
@@ -60,31 +86,63 @@ impl StallWatch {
             lower,
             upper,
             values: vec![0.0; m],
+            values_at: Vec::new(),
             z_index,
+            last: Vec::new(),
             history: Vec::new(),
             stalled_at: None,
+            feasible_iterate: None,
         }
     }
 
     fn observe(&mut self, nlp: &mut dyn Nlp, x: &[f64]) {
-        nlp.constraints(x, &mut self.values);
+        if self.values_at.as_slice() != x {
+            nlp.constraints(x, &mut self.values);
+        }
         let v = self
             .values
             .iter()
             .zip(self.lower.iter().zip(&self.upper))
             .map(|(c, (l, u))| (l - c).max(c - u).max(0.0))
             .fold(0.0, f64::max);
-        self.history.push((v, self.z_index.map_or(0.0, |i| x[i])));
+        let z = self.z_index.map_or(0.0, |i| x[i]);
+        let step = if self.last.len() == x.len() {
+            x.iter()
+                .zip(&self.last)
+                .enumerate()
+                .filter(|(i, _)| Some(*i) != self.z_index)
+                .map(|(_, (a, b))| (a - b).abs())
+                .fold(0.0, f64::max)
+        } else {
+            0.0
+        };
+        self.last.clear();
+        self.last.extend_from_slice(x);
+        self.history.push((v, z, step));
+        if v <= FEASIBILITY_TOLERANCE
+            && (self.z_index.is_none() || self.feasible_iterate.as_ref().is_none_or(|f| z < f.0))
+        {
+            self.feasible_iterate = Some((z, x.to_vec()));
+        }
         let k = self.history.len();
-        if k <= STALL_ITERATIONS || v <= STALL_MIN_VIOLATION {
+        if v <= STALL_MIN_VIOLATION {
             return;
         }
-        let (before, window) = self.history.split_at(k - STALL_ITERATIONS);
-        let least_before = before.iter().map(|h| h.0).fold(f64::INFINITY, f64::min);
-        let z_before = before.last().expect("k > window").1;
-        let feasibility = window.iter().any(|h| h.0 < STALL_RATIO * least_before);
-        let lower_z = window.iter().any(|h| h.1 < z_before - STALL_Z_STEP);
-        if !feasibility && !lower_z {
+        let no_progress = |w: usize| {
+            if k <= w {
+                return false;
+            }
+            let (before, window) = self.history.split_at(k - w);
+            let least_before = before.iter().map(|h| h.0).fold(f64::INFINITY, f64::min);
+            let z_before = before.last().expect("k > window").1;
+            let feasibility = window.iter().any(|h| h.0 < STALL_RATIO * least_before);
+            let lower_z = window.iter().any(|h| h.1 < z_before - STALL_Z_STEP);
+            !feasibility && !lower_z
+        };
+        let moving = self.history[k.saturating_sub(STALL_ITERATIONS)..]
+            .iter()
+            .any(|h| h.2 > STALL_STEP);
+        if (no_progress(STALL_ITERATIONS) && !moving) || no_progress(STALL_LONG_ITERATIONS) {
             self.stalled_at = Some(k);
         }
     }
@@ -96,25 +154,60 @@ impl Observer for StallWatch {
             return request.undefined();
         }
         let derivatives = request.wants_derivatives();
-        request.answer(nlp, x);
+        let Request {
+            objective,
+            gradient,
+            mut constraints,
+            jacobian_values,
+        } = request;
+        nlp.evaluate_all(
+            x,
+            objective,
+            gradient,
+            constraints.as_deref_mut(),
+            jacobian_values,
+        );
+        if let Some(c) = constraints.filter(|c| c.len() == self.values.len()) {
+            self.values.copy_from_slice(c);
+            self.values_at.clear();
+            self.values_at.extend_from_slice(x);
+        }
         if derivatives {
             self.observe(nlp, x);
         }
     }
 }
 
+/// What [`watched`] solves report: the iterate at which the last solve was stopped (`None`:
+/// it ended on its own), and the lowest-z feasible accepted iterate of all its solves (see
+/// [`StallWatch::feasible_iterate`]).
+#[derive(Default)]
+pub struct WatchLog {
+    /// The accepted iterate the last solve was stopped at.
+    pub stalled: Cell<Option<usize>>,
+    /// z and design variables of the lowest-z accepted iterate (over every solve) that met
+    /// every row within [`FEASIBILITY_TOLERANCE`]; for effort solves the last such iterate.
+    pub feasible_iterate: RefCell<Option<(f64, Vec<f64>)>>,
+}
+
 /// A solve function (for [`crate::lifting::predict::solve_problem_with`]) that watches each
-/// solve with a [`StallWatch`] and records in `stalled` the iterate at which the last solve
-/// was stopped (`None`: it ended on its own).
+/// solve with a [`StallWatch`] and records in `log` where it stopped and the best feasible
+/// iterate it passed.
 pub fn watched<'c>(
     z_index: Option<usize>,
-    stalled: &'c Cell<Option<usize>>,
+    log: &'c WatchLog,
 ) -> impl Fn(&mut dyn Nlp, &[f64], &SolverSettings) -> Solution + 'c {
     move |nlp: &mut dyn Nlp, x0: &[f64], s: &SolverSettings| {
         let watch = StallWatch::new(&*nlp, z_index);
         let mut w = Observed::new(nlp, watch);
         let sol = solver::solve(&mut w, x0, s);
-        stalled.set(w.observer.stalled_at);
+        log.stalled.set(w.observer.stalled_at);
+        if let Some((z, x)) = w.observer.feasible_iterate {
+            let mut best = log.feasible_iterate.borrow_mut();
+            if z_index.is_none() || best.as_ref().is_none_or(|b| z < b.0) {
+                *best = Some((z, x));
+            }
+        }
         sol
     }
 }
@@ -122,6 +215,6 @@ pub fn watched<'c>(
 /// The solver-status word of a stopped solve.
 pub fn stopped_status(backend_status: &str) -> String {
     format!(
-        "stopped by dynlift: no progress in violation or z over {STALL_ITERATIONS} iterates ({backend_status})"
+        "stopped by dynlift: no progress in violation or z over {STALL_ITERATIONS} iterates without a step above {STALL_STEP}, or over {STALL_LONG_ITERATIONS} ({backend_status})"
     )
 }
