@@ -38,7 +38,8 @@ const SEED: u64 = 12;
 /// Floor tolerance of the dense check, m (grid rows hold within 1e-5).
 const FLOOR_DENSE_TOLERANCE_M: f64 = 1e-3;
 /// Share of tasks on which the certified z* must be within [`AGREEMENT`] of the lowest feasible
-/// z found (measured 193/194 before the floor rows, 190/190 since; see BENCHMARKS.md).
+/// z found (measured 193/194 before the floor rows, 190/190 since, 188/189 with the box's
+/// leg and foot rows, 189/189 with the stall rule that looks at the step; see BENCHMARKS.md).
 const AGREEMENT_RATE: f64 = 0.97;
 /// Largest accepted gap between the default z* and the lowest z found feasible by anything.
 const AGREEMENT: f64 = 0.02;
@@ -370,6 +371,13 @@ fn a_heavier_box_or_a_faster_lift_needs_a_lower_z_on_at_most_a_few_random_tasks(
     assert!(faster.len() <= 3, "lower z* for a faster lift: {faster:#?}");
 }
 
+/// One task's cost: (CPU s, wall s, solves) of the direct and the certified search.
+struct CostRow {
+    study: bool,
+    direct: (f64, f64, usize),
+    certified: (f64, f64, usize),
+}
+
 /// CPU time of this process so far (every thread's, from /proc), s: robust to a loaded machine.
 fn process_cpu_s() -> f64 {
     let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
@@ -418,28 +426,30 @@ fn cost_of_the_certified_search_against_direct() {
             cw * 1e3,
             cc / dc
         );
-        rows.push((t.name.starts_with('s'), dc, dw, cc, cw, d.solves, c.solves));
+        rows.push(CostRow {
+            study: t.name.starts_with('s'),
+            direct: (dc, dw, d.solves),
+            certified: (cc, cw, c.solves),
+        });
     }
     let median = |mut v: Vec<f64>| {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
     for (what, study) in [("study", true), ("random", false)] {
-        let r: Vec<_> = rows.iter().filter(|r| r.0 == study).collect();
-        let sum = |f: &dyn Fn(&&(bool, f64, f64, f64, f64, usize, usize)) -> f64| {
-            r.iter().map(f).sum::<f64>()
-        };
+        let r: Vec<&CostRow> = rows.iter().filter(|r| r.study == study).collect();
+        let sum = |f: &dyn Fn(&CostRow) -> f64| r.iter().map(|r| f(r)).sum::<f64>();
         eprintln!(
             "{what} ({} tasks): certified/direct CPU {:.2}x median per task, {:.2}x total; wall {:.2}x median, {:.2}x total; solves {} vs {}; CPU {:.2} s vs {:.2} s",
             r.len(),
-            median(r.iter().map(|r| r.3 / r.1).collect()),
-            sum(&|r| r.3) / sum(&|r| r.1),
-            median(r.iter().map(|r| r.4 / r.2).collect()),
-            sum(&|r| r.4) / sum(&|r| r.2),
-            sum(&|r| r.6 as f64),
-            sum(&|r| r.5 as f64),
-            sum(&|r| r.3),
-            sum(&|r| r.1),
+            median(r.iter().map(|r| r.certified.0 / r.direct.0).collect()),
+            sum(&|r| r.certified.0) / sum(&|r| r.direct.0),
+            median(r.iter().map(|r| r.certified.1 / r.direct.1).collect()),
+            sum(&|r| r.certified.1) / sum(&|r| r.direct.1),
+            sum(&|r| r.certified.2 as f64),
+            sum(&|r| r.direct.2 as f64),
+            sum(&|r| r.certified.0),
+            sum(&|r| r.direct.0),
         );
     }
 }
