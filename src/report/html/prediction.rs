@@ -5,7 +5,7 @@ use super::animation::{animation_html, AnimationFrame, ANIMATION_JS};
 use super::page::{escape, figures_html, js, num, page};
 use crate::dynamics::body_series::BodySeries;
 use crate::dynamics::BodyPoints;
-use crate::files::result_dir::{LimitSpanRecord, ResultDir};
+use crate::files::result_dir::{LimitSpanRecord, PredictionRecord, ResultDir};
 use crate::files::results::columns;
 use crate::lifting::Task;
 use crate::niosh::task::TaskNiosh;
@@ -41,6 +41,9 @@ pub struct Answer {
     pub limiting: Vec<LimitSpan>,
     /// Each strength-limited joint's own required z (the others unlimited); empty if not run.
     pub per_joint: Vec<(String, Option<f64>)>,
+    /// The z the motion shown (animation and figures) was computed at; for a search it may lie
+    /// just above z* (at z* itself the feasible set is a point).
+    pub motion_z: Option<f64>,
 }
 
 impl Answer {
@@ -65,28 +68,11 @@ impl Answer {
 /// The solver's status and timings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolverInfo {
-    /// dynlift's verdict on the motion at z* ("feasible", "infeasible", …).
-    pub status: String,
-    /// The backend's own word.
-    pub solver_status: String,
-    /// Backend name.
-    pub backend: String,
-    /// Iterations of the final solve.
-    pub iterations: usize,
-    /// Wall time of the final solve, s.
-    pub solve_time_s: f64,
-    /// Design variables and constraint rows.
-    pub n_vars: usize,
-    /// Constraint rows.
-    pub n_cons: usize,
-    /// Effort integral of the motion, s.
-    pub effort: f64,
-    /// Largest violation per constraint family (our check).
-    pub violations: Vec<(String, f64)>,
+    /// The final solve as the result directory records it: dynlift's verdict, the backend and
+    /// its own word, iterations, time, problem size, effort, violations per family.
+    pub prediction: PredictionRecord,
     /// Search method, solves and total time, s (absent for a single prediction).
     pub search: Option<(String, usize, f64)>,
-    /// A strength surface was evaluated outside its valid range.
-    pub strength_out_of_range: bool,
 }
 
 /// Everything one prediction's report shows.
@@ -169,6 +155,7 @@ impl PredictionReport {
                 capable_percent: e.capable_percent,
                 limiting: spans(&e.limiting),
                 per_joint: e.per_joint.iter().map(|j| (j.joint.clone(), j.z)).collect(),
+                motion_z: Some(p.z),
             },
             None => {
                 let z = Some(p.z);
@@ -179,22 +166,14 @@ impl PredictionReport {
                     capable_percent: z.map(|z| 100.0 - crate::strength::percentile_from_z(z)),
                     limiting: spans(&p.active_limits),
                     per_joint: Vec::new(),
+                    motion_z: z,
                 }
             }
         };
         let search = search_record.and_then(|e| Some((e.method.clone()?, e.solves?, e.time_s?)));
         let solver = SolverInfo {
-            status: p.status.kind.clone(),
-            solver_status: p.solver_status.clone(),
-            backend: p.backend.clone(),
-            iterations: p.iterations,
-            solve_time_s: p.solve_time_s,
-            n_vars: p.n_vars,
-            n_cons: p.n_cons,
-            effort: p.effort,
-            violations: p.violations.clone(),
+            prediction: p.clone(),
             search,
-            strength_out_of_range: p.strength_out_of_range,
         };
         let gsrc = r.dir.join("ground.csv").display().to_string();
         let col = |name: &str| {
@@ -258,16 +237,28 @@ fn frames_from(
         .collect()
 }
 
+/// A headline: `template` with `{z}` (z to three places, as the text output, the figure titles
+/// and the per-joint table print it), `{p}` (percentile) and `{c}` (capable share) filled in,
+/// then the limiting direction.
+fn headline(template: &str, z: f64, a: &Answer) -> String {
+    format!(
+        "{}; limiting: <b>{}</b>.",
+        template
+            .replace("{z}", &num(Some(z), 3))
+            .replace("{p}", &num(a.percentile, 1))
+            .replace("{c}", &num(a.capable_percent, 1)),
+        escape(&a.limiting_direction())
+    )
+}
+
 pub(super) fn answer_sentence(a: &Answer) -> (String, bool) {
     let lim = a.limiting_direction();
     match (a.status.as_str(), a.z) {
         ("found", Some(z)) => (
-            format!(
-                "This lift needs the <b>{}th</b> strength percentile (z = <b>{}</b>): <b>{} %</b> of the population can do it; limiting: <b>{}</b>.",
-                num(a.percentile, 1),
-                num(Some(z), 2),
-                num(a.capable_percent, 1),
-                escape(&lim)
+            headline(
+                "This lift needs the <b>{p}th</b> strength percentile (z = <b>{z}</b>): <b>{c} %</b> of the population can do it",
+                z,
+                a,
             ),
             false,
         ),
@@ -287,17 +278,36 @@ pub(super) fn answer_sentence(a: &Answer) -> (String, bool) {
             true,
         ),
         ("prediction", Some(z)) => (
-            format!(
-                "Predicted lift at z = <b>{}</b> ({}th strength percentile; {} % of the population is at least this strong); limiting: <b>{}</b>.",
-                num(Some(z), 2),
-                num(a.percentile, 1),
-                num(a.capable_percent, 1),
-                escape(&lim)
+            headline(
+                "Predicted lift at z = <b>{z}</b> ({p}th strength percentile; {c} % of the population is at least this strong)",
+                z,
+                a,
             ),
             false,
         ),
         (s, _) => (format!("The search did not find an answer ({}).", escape(s)), true),
     }
+}
+
+/// The one place that says which z the motion shown was computed at (`#motion-z`), in the
+/// words of the text output.
+pub(super) fn motion_z_note(a: &Answer) -> String {
+    let Some(m) = a.motion_z else {
+        return String::new();
+    };
+    let at = match a.z {
+        Some(z) if a.status != "prediction" && (m - z).abs() >= 5e-4 => format!(
+            "z = {}, {} z* = {} (at z* itself the feasible set is a point)",
+            num(Some(m), 3),
+            if m > z { "just above" } else { "beside" },
+            num(Some(z), 3)
+        ),
+        _ => format!("z = {}", num(Some(m), 3)),
+    };
+    format!(
+        "<p id=\"motion-z\" data-z=\"{}\">The motion shown (animation and figures) was computed at {at}.</p>",
+        js(m, 4)
+    )
 }
 
 pub(super) fn task_table(t: &Task) -> String {
@@ -321,10 +331,12 @@ pub(super) fn task_table(t: &Task) -> String {
         &mut s,
         "Box",
         format!(
-            "{:.1} N ({:.1} kg), depth {:.2} m",
+            "{:.1} N ({:.1} kg), depth {:.2} m, height {:.2} m, held {:.2} m above its bottom",
             t.box_.weight_n,
             t.box_mass_kg(),
-            t.box_.depth_m
+            t.box_.depth_m,
+            t.box_.height_m,
+            t.box_.grip_height_m
         ),
     );
     row(&mut s, "Duration", format!("{:.2} s", t.lift.duration_s));
@@ -486,12 +498,13 @@ pub(super) fn per_joint_table(a: &Answer) -> String {
     s
 }
 
-pub(super) fn solver_table(s: &SolverInfo) -> String {
+pub(super) fn solver_table(info: &SolverInfo) -> String {
+    let s = &info.prediction;
     let mut o = String::from("<table id=\"solver\"><tbody>");
     let row = |o: &mut String, k: &str, v: String| {
         write!(o, "<tr><td>{k}</td><td>{v}</td></tr>").unwrap();
     };
-    row(&mut o, "Motion at z*", escape(&s.status));
+    row(&mut o, "Motion at z*", escape(&s.status.kind));
     row(
         &mut o,
         "Final solve",
@@ -505,7 +518,7 @@ pub(super) fn solver_table(s: &SolverInfo) -> String {
             s.n_cons
         ),
     );
-    if let Some((m, n, t)) = &s.search {
+    if let Some((m, n, t)) = &info.search {
         row(
             &mut o,
             "Percentile search",
@@ -605,20 +618,21 @@ pub fn prediction_html(r: &PredictionReport) -> Result<String> {
     b.push_str("<section class=\"card\"><h2>NIOSH revised lifting equation</h2>");
     b.push_str(&niosh_block(&r.niosh));
     b.push_str("</section></div>");
-    b.push_str("<section><h2>The predicted lift</h2>");
-    b.push_str(&animation_html(r));
-    b.push_str("</section>");
-    b.push_str("<section><h2>Each joint's required strength</h2>");
-    b.push_str(&per_joint_table(a));
-    b.push_str("</section>");
-    b.push_str("<section><h2>Figures</h2>");
-    b.push_str(&figures_html(&r.figures));
-    b.push_str("</section>");
-    b.push_str("<section><h2>Task inputs</h2>");
-    b.push_str(&task_table(&r.task));
-    b.push_str("</section><section><h2>Solver status and timings</h2>");
-    b.push_str(&solver_table(&r.solver));
-    b.push_str("</section>");
+    let lift = format!("{}{}", motion_z_note(a), animation_html(r));
+    for (heading, content) in [
+        ("The predicted lift", lift),
+        ("Each joint's required strength", per_joint_table(a)),
+        ("Figures", figures_html(&r.figures)),
+        ("Task inputs", task_table(&r.task)),
+        ("Solver status and timings", solver_table(&r.solver)),
+    ] {
+        write!(
+            b,
+            "<section><h2>{}</h2>{content}</section>",
+            escape(heading)
+        )
+        .unwrap();
+    }
     Ok(page(
         &format!("dynlift report: {}", r.task.name),
         &b,

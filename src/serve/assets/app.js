@@ -471,7 +471,7 @@
   }
 
   // ---- the predicted lift: animation and plots --------------------------------------------
-  const anim = { motion: null, frame: 0, playing: true, advanced: 0, timer: 0, active: [] };
+  const anim = { motion: null, stature: 1.75, frame: 0, playing: true, advanced: 0, timer: 0, active: [] };
 
   function clearMotion() {
     anim.motion = null;
@@ -498,7 +498,8 @@
     const dz = b.shoulder[0] - b.hip[0];
     const dy = b.shoulder[1] - b.hip[1];
     const len = Math.hypot(dz, dy) || 1;
-    const headR = 0.11 * num("stature") / 1.75;
+    // The stature the motion was computed for, not the input (which may be mid-edit).
+    const headR = 0.11 * anim.stature / 1.75;
     const head = $("stick-head");
     head.setAttribute("cx", px(b.shoulder[0] + dz / len * headR * 1.5));
     head.setAttribute("cy", py(b.shoulder[1] + dy / len * headR * 1.5));
@@ -546,6 +547,7 @@
 
   function showMotion(m, pred, ctx) {
     anim.motion = m;
+    anim.stature = JSON.parse(ctx.task).subject.stature_m;
     anim.frame = 0;
     anim.active = pred.active_limits || [];
     const g = $("anim");
@@ -704,45 +706,6 @@
     for (const w of j.warnings) html("p", "warning: " + w, out, "warning");
   }
 
-  // ---- self-test hook (tests/serve_browser.rs), from the URL's fragment:
-  // `#set=ID:VALUE,ID:VALUE` types values into inputs (each fires its input event), and
-  // `drag=start|end,DZ,DY` then drags that box by DZ, DY metres with pointer events on the
-  // figure, once the first answers are in.
-  function selfTest() {
-    const h = new URLSearchParams(location.hash.slice(1));
-    for (const pair of (h.get("set") || "").split(",").filter(Boolean)) {
-      const [id, value] = pair.split(":");
-      const e = $(id);
-      if (!e) continue;
-      e.value = value;
-      e.dispatchEvent(new Event("input", { bubbles: true }));
-    }
-    const m = /^(start|end),(-?[0-9.]+),(-?[0-9.]+)$/.exec(h.get("drag") || "");
-    if (!m) return;
-    const which = m[1];
-    const dz = Number(m[2]);
-    const dy = Number(m[3]);
-    const wait = setInterval(() => {
-      if (!$("capable").dataset.for) return;
-      clearInterval(wait);
-      const g = $("box-" + which);
-      const dot = g.querySelector("circle").getBoundingClientRect();
-      const scale = $("figure").getBoundingClientRect().width / 440;
-      const x0 = dot.left + dot.width / 2;
-      const y0 = dot.top + dot.height / 2;
-      const ev = (type, x, y) => g.dispatchEvent(new PointerEvent(type, {
-        bubbles: true, cancelable: true, clientX: x, clientY: y, pointerId: 1, isPrimary: true,
-      }));
-      ev("pointerdown", x0, y0);
-      const steps = 8;
-      for (let k = 1; k <= steps; k++) {
-        ev("pointermove", x0 + dz * PX_PER_M * scale * k / steps, y0 - dy * PX_PER_M * scale * k / steps);
-      }
-      ev("pointerup", x0 + dz * PX_PER_M * scale, y0 - dy * PX_PER_M * scale);
-      document.body.dataset.dragged = which;
-    }, 50);
-  }
-
   function init() {
     drawGrid();
     for (const id of FIELDS) $(id).addEventListener("input", changed);
@@ -765,7 +728,6 @@
     $("dl-json").addEventListener("click", downloadJson);
     $("trial-go").addEventListener("click", analyseTrial);
     changed();
-    selfTest();
   }
 
   document.addEventListener("DOMContentLoaded", init);
