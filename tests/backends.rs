@@ -7,7 +7,7 @@ use dynlift::lifting::predict::{solve_problem_with, TaskProblems};
 use dynlift::lifting::task::StrengthRange;
 use dynlift::lifting::{predict, Goal, PredictOptions, Task};
 use dynlift::percentile::{find_percentile, Method, SearchSettings};
-use dynlift::solver::{self, Backend, Nlp, Solution, SolverSettings, WarmStart};
+use dynlift::solver::{self, Backend, Nlp, Request, Solution, SolverSettings, WarmStart};
 use std::cell::RefCell;
 use std::path::Path;
 
@@ -22,7 +22,13 @@ fn kkt(nlp: &mut dyn Nlp, s: &Solution) -> (f64, f64, f64) {
     let (mut g, mut c) = (vec![0.0; n], vec![0.0; m]);
     let structure = nlp.jacobian_structure();
     let mut jv = vec![0.0; structure.len()];
-    nlp.evaluate_all(&s.x, None, Some(&mut g), Some(&mut c), Some(&mut jv));
+    nlp.evaluate_all(
+        &s.x,
+        Request::default()
+            .gradient(&mut g)
+            .constraints(&mut c)
+            .jacobian_values(&mut jv),
+    );
     let (mut cl, mut cu) = (vec![0.0; m], vec![0.0; m]);
     nlp.con_bounds(&mut cl, &mut cu);
     let lambda = s.constraint_multipliers.as_ref().expect("multipliers");

@@ -5,7 +5,9 @@ use dynlift::dynamics::recursive_lagrangian::inverse_dynamics_rl;
 use dynlift::lifting::formulation::problem_for_task;
 use dynlift::lifting::predict::{solve_problem_with, PredictionStatus};
 use dynlift::lifting::{predict, Goal, Parameterisation, PredictOptions, Task};
-use dynlift::solver::{check_derivatives, Backend, Nlp, Solution, SolveStatus, SolverSettings};
+use dynlift::solver::{
+    check_derivatives, Backend, Nlp, Request, Solution, SolveStatus, SolverSettings,
+};
 use std::path::Path;
 
 fn example() -> Task {
@@ -193,7 +195,14 @@ fn the_fast_jacobian_agrees_with_the_reference_path() {
                     let nnz = p.jacobian_structure().len();
                     let (mut f, mut g, mut c, mut j) =
                         (0.0, vec![0.0; n], vec![0.0; m], vec![0.0; nnz]);
-                    p.evaluate_all(&x, Some(&mut f), Some(&mut g), Some(&mut c), Some(&mut j));
+                    p.evaluate_all(
+                        &x,
+                        Request::default()
+                            .objective(&mut f)
+                            .gradient(&mut g)
+                            .constraints(&mut c)
+                            .jacobian_values(&mut j),
+                    );
                     let what = format!("{formulation:?} {goal:?} {range:?} wild={wild}");
                     let close = |a: &[f64], b: &[f64], name: &str| {
                         assert_eq!(a.len(), b.len(), "{what}: {name} length");

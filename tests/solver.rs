@@ -543,7 +543,14 @@ fn single_methods_default_to_evaluate_all() {
     let x = p.start();
     let (n, m, nnz) = (p.n_vars(), p.n_cons(), p.jacobian_structure().len());
     let (mut f, mut g, mut c, mut j) = (0.0, vec![0.0; n], vec![0.0; m], vec![0.0; nnz]);
-    p.evaluate_all(&x, Some(&mut f), Some(&mut g), Some(&mut c), Some(&mut j));
+    p.evaluate_all(
+        &x,
+        Request::default()
+            .objective(&mut f)
+            .gradient(&mut g)
+            .constraints(&mut c)
+            .jacobian_values(&mut j),
+    );
     let (mut g1, mut c1, mut j1) = (vec![f64::NAN; n], vec![f64::NAN; m], vec![f64::NAN; nnz]);
     assert_eq!(p.objective(&x), f);
     p.gradient(&x, &mut g1);

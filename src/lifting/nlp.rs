@@ -3,7 +3,7 @@
 //! sparsity structure.
 
 use super::problem::LiftProblem;
-use crate::solver::Nlp;
+use crate::solver::{Nlp, Request};
 
 impl Nlp for LiftProblem {
     fn n_vars(&self) -> usize {
@@ -50,39 +50,32 @@ impl Nlp for LiftProblem {
         self.structure()
     }
 
-    fn evaluate_all(
-        &mut self,
-        x: &[f64],
-        objective: Option<&mut f64>,
-        gradient: Option<&mut [f64]>,
-        constraints: Option<&mut [f64]>,
-        jacobian_values: Option<&mut [f64]>,
-    ) {
+    fn evaluate_all(&mut self, x: &[f64], request: Request<'_>) {
         // Trial points of a line search need values only: the f64 path is ~15x cheaper than
         // the dual-number evaluation. A cached full evaluation at x answers either way.
         let cached = self.cache.as_ref().is_some_and(|c| c.x == x);
-        if gradient.is_none() && jacobian_values.is_none() && !cached {
+        if request.gradient.is_none() && request.jacobian_values.is_none() && !cached {
             let (f, c) = self.values(x);
-            if let Some(o) = objective {
+            if let Some(o) = request.objective {
                 *o = f;
             }
-            if let Some(out) = constraints {
+            if let Some(out) = request.constraints {
                 out.copy_from_slice(&c);
             }
             return;
         }
         self.evaluate(x);
         let Some(e) = &self.cache else { return };
-        if let Some(o) = objective {
+        if let Some(o) = request.objective {
             *o = e.objective;
         }
-        if let Some(g) = gradient {
+        if let Some(g) = request.gradient {
             g.copy_from_slice(&e.gradient);
         }
-        if let Some(c) = constraints {
+        if let Some(c) = request.constraints {
             c.copy_from_slice(&e.cons);
         }
-        if let Some(j) = jacobian_values {
+        if let Some(j) = request.jacobian_values {
             j.copy_from_slice(&e.jac);
         }
     }

@@ -154,18 +154,13 @@ impl Observer for StallWatch {
             return request.undefined();
         }
         let derivatives = request.wants_derivatives();
-        let Request {
-            objective,
-            gradient,
-            mut constraints,
-            jacobian_values,
-        } = request;
+        let mut constraints = request.constraints;
         nlp.evaluate_all(
             x,
-            objective,
-            gradient,
-            constraints.as_deref_mut(),
-            jacobian_values,
+            Request {
+                constraints: constraints.as_deref_mut(),
+                ..request
+            },
         );
         if let Some(c) = constraints.filter(|c| c.len() == self.values.len()) {
             self.values.copy_from_slice(c);

@@ -1,6 +1,6 @@
 //! Gradient and Jacobian of an [`Nlp`] against central finite differences.
 
-use super::Nlp;
+use super::{Nlp, Request};
 
 /// Outcome of [`check_derivatives`]. Errors are "mixed": relative for large derivatives and
 /// absolute for small ones, `|analytic − fd| / max(1, |fd|)`.
@@ -49,8 +49,16 @@ pub fn check_derivatives(nlp: &mut dyn Nlp, x: &[f64], step: f64) -> DerivativeC
     let mut grad = vec![f64::NAN; n];
     let mut c0 = vec![f64::NAN; m];
     let mut jac_values = vec![f64::NAN; structure.len()];
-    nlp.evaluate_all(x, Some(&mut f0), None, Some(&mut c0), None);
-    nlp.evaluate_all(x, None, Some(&mut grad), None, Some(&mut jac_values));
+    nlp.evaluate_all(
+        x,
+        Request::default().objective(&mut f0).constraints(&mut c0),
+    );
+    nlp.evaluate_all(
+        x,
+        Request::default()
+            .gradient(&mut grad)
+            .jacobian_values(&mut jac_values),
+    );
 
     // evaluate_all against the single methods.
     let mut mismatch = 0.0_f64;
@@ -105,9 +113,15 @@ pub fn check_derivatives(nlp: &mut dyn Nlp, x: &[f64], step: f64) -> DerivativeC
         let h = step * x[j].abs().max(1.0);
         let (mut fp, mut fm) = (f64::NAN, f64::NAN);
         xp[j] = x[j] + h;
-        nlp.evaluate_all(&xp, Some(&mut fp), None, Some(&mut cp), None);
+        nlp.evaluate_all(
+            &xp,
+            Request::default().objective(&mut fp).constraints(&mut cp),
+        );
         xp[j] = x[j] - h;
-        nlp.evaluate_all(&xp, Some(&mut fm), None, Some(&mut cm), None);
+        nlp.evaluate_all(
+            &xp,
+            Request::default().objective(&mut fm).constraints(&mut cm),
+        );
         xp[j] = x[j];
         let width = 2.0 * h;
         let fd = (fp - fm) / width;

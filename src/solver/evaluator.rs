@@ -2,7 +2,7 @@
 //! derivatives (∇f, J) are each computed in one call and cached by point, so a backend that
 //! asks for f and then c at the same x (Ipopt) costs one evaluation.
 
-use super::Nlp;
+use super::{Nlp, Request};
 
 /// Cached evaluations of one problem during one solve.
 pub(crate) struct Evaluator<'a> {
@@ -43,10 +43,9 @@ impl<'a> Evaluator<'a> {
             self.evaluations += 1;
             self.nlp.evaluate_all(
                 x,
-                Some(&mut self.objective),
-                None,
-                Some(&mut self.constraints),
-                None,
+                Request::default()
+                    .objective(&mut self.objective)
+                    .constraints(&mut self.constraints),
             );
             self.values_at.copy_from_slice(x);
             self.values_valid = true;
@@ -63,10 +62,9 @@ impl<'a> Evaluator<'a> {
             self.evaluations += 1;
             self.nlp.evaluate_all(
                 x,
-                None,
-                Some(&mut self.gradient),
-                None,
-                Some(&mut self.jacobian),
+                Request::default()
+                    .gradient(&mut self.gradient)
+                    .jacobian_values(&mut self.jacobian),
             );
             self.derivatives_at.copy_from_slice(x);
             self.derivatives_valid = true;

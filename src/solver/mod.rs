@@ -42,7 +42,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::Instant;
 
 pub use derivative_check::{check_derivatives, DerivativeCheck};
-pub use observed::{Observed, Observer, Request};
+pub use observed::{Observed, Observer};
 
 /// A smooth nonlinear program with a sparse constraint Jacobian.
 ///
@@ -70,18 +70,18 @@ pub trait Nlp {
     /// Objective f(x). Default: through [`evaluate_all`](Self::evaluate_all).
     fn objective(&mut self, x: &[f64]) -> f64 {
         let mut f = f64::NAN;
-        self.evaluate_all(x, Some(&mut f), None, None, None);
+        self.evaluate_all(x, Request::default().objective(&mut f));
         f
     }
     /// Objective gradient ∇f(x) (length n). Default: through
     /// [`evaluate_all`](Self::evaluate_all).
     fn gradient(&mut self, x: &[f64], grad: &mut [f64]) {
-        self.evaluate_all(x, None, Some(grad), None, None);
+        self.evaluate_all(x, Request::default().gradient(grad));
     }
     /// Constraint values c(x) (length m). Default: through
     /// [`evaluate_all`](Self::evaluate_all).
     fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
-        self.evaluate_all(x, None, None, Some(c), None);
+        self.evaluate_all(x, Request::default().constraints(c));
     }
     /// Sparse Jacobian structure as (row, col) pairs, fixed for the problem's lifetime. It must
     /// hold every entry that can be nonzero anywhere; order is free; duplicate pairs are summed.
@@ -89,7 +89,7 @@ pub trait Nlp {
     /// Jacobian values ∂c_row/∂x_col in the order of [`jacobian_structure`](Self::jacobian_structure).
     /// Default: through [`evaluate_all`](Self::evaluate_all).
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
-        self.evaluate_all(x, None, None, None, Some(values));
+        self.evaluate_all(x, Request::default().jacobian_values(values));
     }
 
     /// Several quantities at the same `x` in one call; each `Some` output must be written.
@@ -97,26 +97,82 @@ pub trait Nlp {
     /// need: values (f and c together) at trial points, derivatives (∇f and J together) at
     /// accepted points. The default calls the single methods; override it to share work
     /// (e.g. compute the dynamics once per x).
-    fn evaluate_all(
-        &mut self,
-        x: &[f64],
-        objective: Option<&mut f64>,
-        gradient: Option<&mut [f64]>,
-        constraints: Option<&mut [f64]>,
-        jacobian_values: Option<&mut [f64]>,
-    ) {
-        if let Some(f) = objective {
+    fn evaluate_all(&mut self, x: &[f64], request: Request<'_>) {
+        if let Some(f) = request.objective {
             *f = self.objective(x);
         }
-        if let Some(g) = gradient {
+        if let Some(g) = request.gradient {
             self.gradient(x, g);
         }
-        if let Some(c) = constraints {
+        if let Some(c) = request.constraints {
             self.constraints(x, c);
         }
-        if let Some(j) = jacobian_values {
+        if let Some(j) = request.jacobian_values {
             self.jacobian_values(x, j);
         }
+    }
+}
+
+/// The outputs one [`Nlp::evaluate_all`] call asks for; each `Some` must be written.
+#[derive(Default)]
+pub struct Request<'o> {
+    /// f(x).
+    pub objective: Option<&'o mut f64>,
+    /// ∇f(x) (length n).
+    pub gradient: Option<&'o mut [f64]>,
+    /// c(x) (length m).
+    pub constraints: Option<&'o mut [f64]>,
+    /// The Jacobian values (structure order).
+    pub jacobian_values: Option<&'o mut [f64]>,
+}
+
+impl Request<'_> {
+    /// True if the gradient or the Jacobian is asked for (the backends ask at accepted
+    /// iterates only).
+    pub fn wants_derivatives(&self) -> bool {
+        self.gradient.is_some() || self.jacobian_values.is_some()
+    }
+
+    /// Answer from `nlp` at `x`.
+    pub fn answer(self, nlp: &mut dyn Nlp, x: &[f64]) {
+        nlp.evaluate_all(x, self);
+    }
+
+    /// Answer "undefined here": NaN in every requested output (a backend's line search then
+    /// shortens its step, see [`Nlp`]).
+    pub fn undefined(self) {
+        if let Some(f) = self.objective {
+            *f = f64::NAN;
+        }
+        for out in [self.gradient, self.constraints, self.jacobian_values]
+            .into_iter()
+            .flatten()
+        {
+            out.fill(f64::NAN);
+        }
+    }
+}
+
+impl<'o> Request<'o> {
+    /// Ask for f(x) too.
+    pub fn objective(mut self, f: &'o mut f64) -> Self {
+        self.objective = Some(f);
+        self
+    }
+    /// Ask for ∇f(x) too (length n).
+    pub fn gradient(mut self, g: &'o mut [f64]) -> Self {
+        self.gradient = Some(g);
+        self
+    }
+    /// Ask for c(x) too (length m).
+    pub fn constraints(mut self, c: &'o mut [f64]) -> Self {
+        self.constraints = Some(c);
+        self
+    }
+    /// Ask for the Jacobian values too (structure order).
+    pub fn jacobian_values(mut self, j: &'o mut [f64]) -> Self {
+        self.jacobian_values = Some(j);
+        self
     }
 }
 
@@ -522,7 +578,10 @@ fn finish(nlp: &mut dyn Nlp, r: BackendResult, backend: Backend, began: Instant)
         nlp.con_bounds(&mut cl, &mut cu);
         let mut f = f64::NAN;
         let mut c = vec![f64::NAN; m];
-        nlp.evaluate_all(&r.x, Some(&mut f), None, Some(&mut c), None);
+        nlp.evaluate_all(
+            &r.x,
+            Request::default().objective(&mut f).constraints(&mut c),
+        );
         let viol = bound_violation(&r.x, &xl, &xu).max(bound_violation(&c, &cl, &cu));
         // f64::max ignores NaN; keep a NaN from c visible.
         let viol = if c.iter().all(|v| v.is_finite()) {

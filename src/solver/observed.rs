@@ -1,52 +1,7 @@
 //! [`Observed`]: a problem seen through an [`Observer`] that wraps each evaluation, so that a
 //! caller can time, watch or stop a solve without writing out the [`Nlp`] forwarding again.
 
-use super::Nlp;
-
-/// The outputs one [`Nlp::evaluate_all`] call asks for; each `Some` must be written.
-pub struct Request<'o> {
-    /// f(x).
-    pub objective: Option<&'o mut f64>,
-    /// ∇f(x) (length n).
-    pub gradient: Option<&'o mut [f64]>,
-    /// c(x) (length m).
-    pub constraints: Option<&'o mut [f64]>,
-    /// The Jacobian values (structure order).
-    pub jacobian_values: Option<&'o mut [f64]>,
-}
-
-impl Request<'_> {
-    /// True if the gradient or the Jacobian is asked for (the backends ask at accepted
-    /// iterates only).
-    pub fn wants_derivatives(&self) -> bool {
-        self.gradient.is_some() || self.jacobian_values.is_some()
-    }
-
-    /// Answer from `nlp` at `x`.
-    pub fn answer(self, nlp: &mut dyn Nlp, x: &[f64]) {
-        nlp.evaluate_all(
-            x,
-            self.objective,
-            self.gradient,
-            self.constraints,
-            self.jacobian_values,
-        );
-    }
-
-    /// Answer "undefined here": NaN in every requested output (a backend's line search then
-    /// shortens its step, see [`Nlp`]).
-    pub fn undefined(self) {
-        if let Some(f) = self.objective {
-            *f = f64::NAN;
-        }
-        for out in [self.gradient, self.constraints, self.jacobian_values]
-            .into_iter()
-            .flatten()
-        {
-            out.fill(f64::NAN);
-        }
-    }
-}
+use super::{Nlp, Request};
 
 /// What an [`Observed`] problem does with each evaluation. The backends call
 /// [`Nlp::evaluate_all`] only, so this sees every evaluation of a solve.
@@ -87,20 +42,7 @@ impl<O: Observer> Nlp for Observed<'_, O> {
     fn jacobian_structure(&self) -> Vec<(usize, usize)> {
         self.inner.jacobian_structure()
     }
-    fn evaluate_all(
-        &mut self,
-        x: &[f64],
-        objective: Option<&mut f64>,
-        gradient: Option<&mut [f64]>,
-        constraints: Option<&mut [f64]>,
-        jacobian_values: Option<&mut [f64]>,
-    ) {
-        let request = Request {
-            objective,
-            gradient,
-            constraints,
-            jacobian_values,
-        };
+    fn evaluate_all(&mut self, x: &[f64], request: Request<'_>) {
         self.observer.evaluate(&mut *self.inner, x, request);
     }
 }

@@ -1,7 +1,7 @@
 //! Small reference problems with known answers, used by the solver tests and benchmarks and as
 //! worked examples of implementing [`Nlp`].
 
-use super::Nlp;
+use super::{Nlp, Request};
 use crate::motion::{quadrature_weights, uniform_grid, GridBasis};
 
 /// Hock–Schittkowski problem 71: minimise x₀x₃(x₀+x₁+x₂) + x₂ subject to x₀x₁x₂x₃ ≥ 25,
@@ -376,17 +376,10 @@ impl Nlp for TrackingProblem {
         s
     }
     // The single methods (objective, …) are the trait's defaults through this.
-    fn evaluate_all(
-        &mut self,
-        x: &[f64],
-        objective: Option<&mut f64>,
-        gradient: Option<&mut [f64]>,
-        constraints: Option<&mut [f64]>,
-        jacobian_values: Option<&mut [f64]>,
-    ) {
+    fn evaluate_all(&mut self, x: &[f64], request: Request<'_>) {
         self.fill_q(x);
         let (nd, n) = (Self::N_DOF, Self::N_CTRL);
-        if let Some(f) = objective {
+        if let Some(f) = request.objective {
             let mut sum = 0.0;
             for k in 0..Self::N_POINTS {
                 let mut s = 0.0;
@@ -398,7 +391,7 @@ impl Nlp for TrackingProblem {
             }
             *f = sum;
         }
-        if let Some(g) = gradient {
+        if let Some(g) = request.gradient {
             g.fill(0.0);
             for k in 0..Self::N_POINTS {
                 let row = self.grid.row(k);
@@ -413,7 +406,7 @@ impl Nlp for TrackingProblem {
             }
         }
         let ni = self.n_ineq();
-        if let Some(c) = constraints {
+        if let Some(c) = request.constraints {
             for k in 0..Self::N_POINTS {
                 for d in 0..nd {
                     let e = (d + 1) % nd;
@@ -426,7 +419,7 @@ impl Nlp for TrackingProblem {
             let (q0, q1) = self.end_values(x);
             c[ni + Self::N_LINEAR_EQ] = q0 + 0.2 * q1.powi(3);
         }
-        if let Some(v) = jacobian_values {
+        if let Some(v) = request.jacobian_values {
             let mut p = 0;
             for k in 0..Self::N_POINTS {
                 let row = self.grid.row(k);
