@@ -129,11 +129,6 @@ const ROOMS: &[(&str, &[&str])] = &[
 /// Uses that break the table today, each with who removes it. A listed use that is no longer
 /// in the source fails the test too, so the list only shrinks.
 const KNOWN_EXCEPTIONS: &[(&str, &str)] = &[
-    // posture::reach and posture::predict solve the feet-fixed chain of lifting::feet_fixed
-    // (and lifting::problem uses posture::reach): a cycle until feet_fixed, pure kinematics,
-    // moves below both (into dynamics). Eval helper (owns lifting/feet_fixed.rs and dynamics).
-    ("src/posture/reach.rs", "lifting"),
-    ("src/posture/predict.rs", "lifting"),
     // solver::test_problems builds a spline test problem on the motion grid. Solver helper.
     ("src/solver/test_problems.rs", "motion"),
 ];

@@ -3,8 +3,8 @@
 //! centre of mass (a different algorithm from the Newton–Euler ZMP the predictor uses); the
 //! strategies differ as described; targets that cannot be met are input errors.
 
+use dynlift::dynamics::feet_fixed::full_state;
 use dynlift::dynamics::kinematics::{body_points, center_of_mass};
-use dynlift::lifting::feet_fixed::full_state;
 use dynlift::model::{Dof, Model, SegmentId, SubjectSpec};
 use dynlift::posture::predict::{predict_posture, PostureOptions, PosturePrediction, Strategy};
 use dynlift::GRAVITY_M_S2;

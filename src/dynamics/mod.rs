@@ -10,6 +10,7 @@ pub mod chain_tangents;
 pub mod derivatives;
 pub mod dual;
 pub mod energy;
+pub mod feet_fixed;
 pub mod ground;
 pub mod id_series;
 pub mod kinematics;

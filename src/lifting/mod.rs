@@ -7,7 +7,6 @@
 //! [`reference`] keeps the first, all-dual derivative path the fast one is tested against.
 
 pub mod derivatives;
-pub mod feet_fixed;
 pub mod formulation;
 pub mod nlp;
 pub mod predict;

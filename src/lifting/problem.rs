@@ -6,8 +6,8 @@
 //! [`super::derivatives`], the [`crate::solver::Nlp`] implementation in [`super::nlp`].
 
 use super::derivatives::{Evaluation, JacobianLayout, Workspace};
-use super::feet_fixed;
 use super::task::{Parameterisation, StrengthRange, Task};
+use crate::dynamics::feet_fixed;
 use crate::error::Result;
 use crate::model::{Dof, Model, NDOF};
 use crate::motion::{quadrature_weights, uniform_grid, GridBasis, ZeroEndVelocity};

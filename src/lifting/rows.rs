@@ -3,13 +3,13 @@
 //! limits, GRF, ZMP, hand, collision and floor distances, effort), the row layout and bounds,
 //! and the independent recomputation of every row behind the feasibility verdict.
 
-use super::feet_fixed::{self, NFREE};
 use super::problem::{
     Family, Goal, LiftProblem, BOX_LEG_CIRCLES, COLLISION_ROWS, FLOOR_ROWS, FLOOR_ROW_NAMES,
     FOOT_CONTACT_ROWS, MIN_VERTICAL_GRF_N, MIN_Z_EFFORT_WEIGHT, MTP_NORMALISING_RANGE_NM,
     STRENGTH_JOINTS,
 };
 use super::task::{box_rectangle, Parameterisation, POSTURE_JOINTS};
+use crate::dynamics::feet_fixed::{self, NFREE};
 use crate::dynamics::{body_motion, inverse_dynamics_of_motion, JointState, SegmentPose};
 use crate::error::Result;
 use crate::model::{Dof, Landmark, SegmentId, NDOF, NSEG};

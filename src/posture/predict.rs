@@ -24,12 +24,11 @@
 //! feasible result of least objective is returned. Derivatives are exact (dual numbers).
 
 use super::reach::reach_hand;
+use crate::dynamics::feet_fixed::{full_state, NFREE};
 use crate::dynamics::kinematics::body_motion;
 use crate::dynamics::{body_points, inverse_dynamics};
 use crate::error::check_range;
-use crate::lifting::feet_fixed::{full_state, NFREE};
-use crate::lifting::task::POSTURE_JOINTS;
-use crate::model::{Model, SegmentId, NDOF};
+use crate::model::{Dof, Model, SegmentId, NDOF};
 use crate::solver::{solve, Nlp, SolveStatus, SolverSettings};
 use crate::{Error, Real, Result, GRAVITY_M_S2};
 use num_dual::DualSVec64;
@@ -98,7 +97,7 @@ impl Strategy {
         let flex = self.reference_flexion_deg();
         std::array::from_fn(|j| {
             let a = model
-                .joint_anatomy(POSTURE_JOINTS[j])
+                .joint_anatomy(Dof::DRIVEN[j])
                 .expect("posture joints are body joints");
             // flexion = sign·(q − neutral)  ⇒  q = neutral + flexion / sign (sign = ±1).
             a.neutral_rad + flex[j].to_radians() * a.flexion_sign
@@ -286,7 +285,7 @@ pub fn predict_posture_with(
     let e = problem.evaluate_f64(&q);
     let full = full_state(model, &q, &[0.0; NFREE], &[0.0; NFREE]).q;
     let flexion_deg = std::array::from_fn(|j| {
-        let a = model.joint_anatomy(POSTURE_JOINTS[j]).expect("body joint");
+        let a = model.joint_anatomy(Dof::DRIVEN[j]).expect("body joint");
         a.flexion_angle(q[j]).to_degrees()
     });
     Ok(PosturePrediction {
@@ -410,7 +409,7 @@ impl<'a> PostureProblem<'a> {
             torque_ref_n_m: 0.1 * model.total_mass_kg() * GRAVITY_M_S2 * model.subject.stature_m,
             // Heel and toe do not move with the feet flat and fixed.
             fsr: (p.heel[0], p.toe[0]),
-            bounds: std::array::from_fn(|j| model.joint_limits[POSTURE_JOINTS[j].index()]),
+            bounds: std::array::from_fn(|j| model.joint_limits[Dof::DRIVEN[j].index()]),
             cache: None,
         }
     }
@@ -428,7 +427,7 @@ impl<'a> PostureProblem<'a> {
             let clear = circle.radius_m + self.box_radius_m;
             *c = dz * dz + dy * dy - clear * clear;
         }
-        let tau: [T; NFREE] = std::array::from_fn(|j| id.tau[POSTURE_JOINTS[j].index()]);
+        let tau: [T; NFREE] = std::array::from_fn(|j| id.tau[Dof::DRIVEN[j].index()]);
         let mut deviation = zero;
         let mut effort = zero;
         for j in 0..NFREE {

@@ -3,7 +3,7 @@
 //! prediction.
 
 use crate::dynamics::body_motion;
-use crate::lifting::feet_fixed::{self, NFREE};
+use crate::dynamics::feet_fixed::{self, NFREE};
 use crate::model::{Dof, Model, SegmentId};
 
 /// A posture (six free joints, feet flat) with the shoulder and elbow solved in closed form so

@@ -8,8 +8,8 @@
 
 use dynlift::capture::LengthUnit;
 use dynlift::capture::MarkerTrial;
+use dynlift::dynamics::feet_fixed::full_state;
 use dynlift::dynamics::{body_points, inverse_dynamics, JointState};
-use dynlift::lifting::feet_fixed::full_state;
 use dynlift::model::Model;
 use rand::{Rng, SeedableRng};
 use std::collections::BTreeMap;
