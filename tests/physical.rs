@@ -322,3 +322,33 @@ fn posture_tracking_that_decides_the_motion_is_said_naming_the_joints() {
         .iter()
         .any(|l| l.contains("posture tracking")));
 }
+
+/// random-151 of tests/random_tasks.rs (issue #12): the certification starts' minimum-z solves
+/// converge on the grid below the direct search's z*, and the dense refinement's re-solve used
+/// to be stopped by the stall watch at a hand-position violation of 1.14e-4 (the certified z*
+/// stayed at -1.108 while bisection found -1.457 feasible). The re-solve now continues and the
+/// certified z* is bisection's, its motion feasible by our own check, the dense one included.
+#[test]
+fn a_dense_refinement_re_solve_stopped_near_feasibility_continues_to_the_lower_z() {
+    use dynlift::percentile::{find_percentile, Method, SearchSettings};
+    let text = "name = \"random-151\"\n\
+        [subject]\nstature_m = 1.998\nmass_kg = 107.9\nsex = \"male\"\n\
+        [box]\nweight_n = 215.3\n\
+        [lift]\nduration_s = 2.62\n\
+        hand_start = { z_m = 0.579, y_m = 0.240 }\n\
+        hand_end = { z_m = 0.575, y_m = 1.055 }\n\
+        [optimisation]\nformulation = \"reduced\"\n";
+    let task = Task::from_toml_str(text, "random-151").unwrap();
+    let mut s = SearchSettings::for_task(&task, Method::Certified).unwrap();
+    s.per_joint = false;
+    let r = find_percentile(&task, &s).unwrap();
+    let z = r.z.expect("a z* is found");
+    // Measured 2026-12-15: -1.4578 (before the fix -1.1083; bisection -1.457).
+    assert!(
+        z < -1.4,
+        "certified z* = {z}, bisection finds -1.457 feasible"
+    );
+    let p = r.prediction.expect("the motion at z*");
+    assert!(p.is_feasible(), "{:?}", p.status);
+    assert!(p.dense_rows.is_empty(), "{:?}", p.dense_rows);
+}
