@@ -84,6 +84,33 @@ const DEPENDENCE: f64 = 1e-15;
 const LS_DEPENDENCE: f64 = 1e-10;
 /// Row feasibility tolerance of the QP, relative to 1 + |bound|.
 const ROW_TOLERANCE: f64 = 1e-10;
+/// Working sets remembered for the cycle test: a working set (with its elastic rows) that
+/// recurs at a row's joining fixes p and the multipliers, so the method is cycling; exact
+/// arithmetic never repeats one (the dual objective rises at every full step).
+const REMEMBERED_SETS: usize = 256;
+/// Recurrences of one working set at which the solve gives up with
+/// [`QpOutcome::IterationLimit`] (the end it would reach at the iteration cap).
+const SET_RECURRENCES: usize = 3;
+
+/// A 64-bit code of row `i` in state `s` (0 for inactive), summed by XOR into the working
+/// set's fingerprint.
+fn state_code(i: usize, s: RowState) -> u64 {
+    let k = match s {
+        RowState::Inactive => return 0,
+        RowState::Lower => 1,
+        RowState::Upper => 2,
+        RowState::ElasticLow => 3,
+        RowState::ElasticHigh => 4,
+    };
+    // splitmix64 finaliser.
+    let mut z = (i as u64)
+        .wrapping_mul(8)
+        .wrapping_add(k)
+        .wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
 
 /// The QP workspace: every buffer is kept between solves (sizes only grow).
 #[derive(Debug, Default, Clone)]
@@ -122,6 +149,10 @@ pub(crate) struct DenseQp {
     ls_b: Vec<f64>,
     /// Active-set changes in the last solve.
     pub iterations: usize,
+    /// XOR of [`state_code`] over every row: the fingerprint of the working and elastic sets.
+    fingerprint: u64,
+    /// Fingerprints at the last [`REMEMBERED_SETS`] joinings (a ring).
+    seen: Vec<u64>,
 }
 
 /// A step: the row being added, the direction of its multiplier, its target bound.
@@ -363,6 +394,8 @@ impl DenseQp {
         let rows = data.values.len();
         self.resize(n, rows);
         self.iterations = 0;
+        self.fingerprint = 0;
+        self.seen.clear();
         if !self.factor(data.hessian) {
             return QpOutcome::NotPositiveDefinite;
         }
@@ -622,7 +655,16 @@ impl DenseQp {
             if t == t2 && t2 <= tq {
                 // Row i joins the active set.
                 self.append(i);
-                self.state[i] = cand.side;
+                self.set_state(i, cand.side);
+                let fp = self.fingerprint;
+                if self.seen.iter().filter(|&&s| s == fp).count() + 1 >= SET_RECURRENCES {
+                    return Err(QpOutcome::IterationLimit);
+                }
+                if self.seen.len() < REMEMBERED_SETS {
+                    self.seen.push(fp);
+                } else {
+                    self.seen[self.iterations % REMEMBERED_SETS] = fp;
+                }
                 self.dist[i] = f64::NEG_INFINITY;
                 return Ok(());
             }
@@ -630,7 +672,7 @@ impl DenseQp {
                 // Its multiplier reached a bound before the row did.
                 let high = sigma > 0.0;
                 self.w[i] = if high { hi_q } else { lo_q };
-                self.state[i] = Self::leave(data, i, cand.side, high);
+                self.set_state(i, Self::leave(data, i, cand.side, high));
                 self.dist[i] = f64::NEG_INFINITY;
                 return Ok(());
             }
@@ -642,10 +684,16 @@ impl DenseQp {
             if self.w[row] == 0.0 {
                 self.w[row] = 0.0;
             }
-            self.state[row] = Self::leave(data, row, side, high);
+            self.set_state(row, Self::leave(data, row, side, high));
             self.dist[row] = f64::NEG_INFINITY;
             self.remove(k);
         }
+    }
+
+    /// Set row i's state, keeping the fingerprint.
+    fn set_state(&mut self, i: usize, s: RowState) {
+        self.fingerprint ^= state_code(i, self.state[i]) ^ state_code(i, s);
+        self.state[i] = s;
     }
 
     /// Append the row whose d = Jᵀa is in `d` to the factorisation.
