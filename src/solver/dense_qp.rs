@@ -960,6 +960,37 @@ mod tests {
     }
 
     #[test]
+    fn the_fingerprint_follows_the_row_states() {
+        // The elastic case above ends with one row elastic low and one elastic high.
+        let (out, w) = qp(
+            &[1.0],
+            &[0.0],
+            &[1.0, 1.0],
+            &[0.0, 0.0],
+            &[1.0, f64::NEG_INFINITY],
+            &[f64::INFINITY, -1.0],
+            Some(10.0),
+        );
+        assert_eq!(out, QpOutcome::Optimal);
+        let fp = w
+            .state
+            .iter()
+            .enumerate()
+            .fold(0, |acc, (i, &s)| acc ^ state_code(i, s));
+        assert_ne!(fp, 0);
+        assert_eq!(w.fingerprint, fp);
+        assert_ne!(
+            state_code(0, RowState::Lower),
+            state_code(0, RowState::Upper)
+        );
+        assert_ne!(
+            state_code(0, RowState::Lower),
+            state_code(1, RowState::Lower)
+        );
+        assert_eq!(state_code(7, RowState::Inactive), 0);
+    }
+
+    #[test]
     fn a_non_positive_definite_hessian_is_reported() {
         let (out, _) = qp(
             &[1.0, 2.0, 2.0, 1.0],
