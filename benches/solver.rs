@@ -13,10 +13,12 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use dynlift::lifting::formulation::problem_for_task;
 use dynlift::lifting::task::StrengthRange;
 use dynlift::lifting::{Goal, PredictOptions, Task};
-use dynlift::solver::test_problems::TrackingProblem;
+#[path = "../tests/solver_problems/mod.rs"]
+mod solver_problems;
 use dynlift::solver::{
     check_derivatives, solve, Backend, Nlp, Observed, Observer, Request, Solver, SolverSettings,
 };
+use solver_problems::TrackingProblem;
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;

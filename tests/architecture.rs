@@ -128,10 +128,7 @@ const ROOMS: &[(&str, &[&str])] = &[
 
 /// Uses that break the table today, each with who removes it. A listed use that is no longer
 /// in the source fails the test too, so the list only shrinks.
-const KNOWN_EXCEPTIONS: &[(&str, &str)] = &[
-    // solver::test_problems builds a spline test problem on the motion grid. Solver helper.
-    ("src/solver/test_problems.rs", "motion"),
-];
+const KNOWN_EXCEPTIONS: &[(&str, &str)] = &[];
 
 /// The one file that may write files directly: the atomic writer.
 const ATOMIC_WRITER: &str = "src/files/atomic.rs";

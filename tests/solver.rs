@@ -1,12 +1,14 @@
 //! The `Nlp` backends on problems with known answers, their status mapping, caps, warm start,
 //! failure containment and the derivative checker.
 
-use dynlift::solver::test_problems::{
-    CircleLinear, DiskRosenbrock, Hs071, Infeasible, TrackingProblem, WeightedNorm,
-};
+mod solver_problems;
+
 use dynlift::solver::{
     check_derivatives, solve, solve_warm, Backend, Nlp, Observed, Observer, Request, SolveStatus,
     SolverSettings, WarmStart,
+};
+use solver_problems::{
+    CircleLinear, DiskRosenbrock, Hs071, Infeasible, TrackingProblem, WeightedNorm,
 };
 
 /// Every backend this build can run.

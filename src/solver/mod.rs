@@ -36,7 +36,6 @@ mod evaluator;
 mod ipopt;
 mod observed;
 mod sqp_craft;
-pub mod test_problems;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::Instant;

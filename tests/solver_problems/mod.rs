@@ -1,8 +1,11 @@
 //! Small reference problems with known answers, used by the solver tests and benchmarks and as
 //! worked examples of implementing [`Nlp`].
 
-use super::{Nlp, Request};
-use crate::motion::{quadrature_weights, uniform_grid, GridBasis};
+// Each test crate that includes this uses some of the problems only.
+#![allow(dead_code)]
+
+use dynlift::motion::{quadrature_weights, uniform_grid, GridBasis};
+use dynlift::solver::{Nlp, Request};
 
 /// Hock–Schittkowski problem 71: minimise x₀x₃(x₀+x₁+x₂) + x₂ subject to x₀x₁x₂x₃ ≥ 25,
 /// Σx² = 40, 1 ≤ x ≤ 5. Optimum f* = 17.0140173 at x* ≈ (1, 4.7430, 3.8211, 1.3794) from the
