@@ -1,11 +1,15 @@
 //! The subject's model and the inverse dynamics of a measured motion.
 
 use crate::dynamics::id_series::{inverse_dynamics_series, IdRecord};
+use crate::dynamics::kinematics::{body_points, center_of_mass};
 use crate::error::{check_range, Result};
-use crate::files::model_json::{model_report, ModelReport};
+use crate::files::model_json::{
+    DhEntry, JointEntry, LandmarkEntry, ModelReport, SegmentEntry, MODEL_FORMAT,
+    MODEL_FORMAT_VERSION,
+};
 use crate::files::motion_csv::{parse_motion_csv, DerivativeSource};
 use crate::lifting::task::MAX_BOX_WEIGHT_N;
-use crate::model::{Dof, Model, SubjectSpec};
+use crate::model::{Dof, Model, SegmentId, SubjectSpec};
 use serde::{Deserialize, Serialize};
 
 /// The subject a model is built for.
@@ -164,4 +168,124 @@ pub fn inverse_dynamics(request: &InverseDynamicsRequest) -> Result<InverseDynam
         joints: Dof::BODY.map(|d| d.name()),
         records,
     })
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+/// The exchange description of a model (docs/MODEL.md): its segments, joints, landmarks and
+/// the standing posture's body points and centre of mass, computed here for `files` to write.
+pub fn model_report(model: &Model) -> ModelReport {
+    let stand = model.standing_posture();
+    let pts = body_points(model, &stand);
+    let motion = crate::dynamics::body_motion(model, &crate::dynamics::JointState::at_rest(stand));
+    let segments = SegmentId::ALL
+        .into_iter()
+        .map(|id| {
+            let s = model.segment(id);
+            let c = s.com_in_dh_frame();
+            SegmentEntry {
+                name: id.name(),
+                joint: id.joint().name(),
+                length_m: s.length_m,
+                mass_kg: s.mass_kg,
+                com_along_m: s.com_along_m,
+                com_perp_m: s.com_perp_m,
+                com_dh_frame_m: [c[0], c[1]],
+                inertia_com_kg_m2: s.inertia_com_kg_m2,
+                pseudo_inertia: s.pseudo_inertia(),
+            }
+        })
+        .collect();
+    let dh = model
+        .dh
+        .iter()
+        .map(|r| DhEntry {
+            dof: r.dof.name(),
+            joint_type: if r.prismatic { "prismatic" } else { "revolute" },
+            theta_rad: r.theta_rad,
+            d_m: r.d_m,
+            a_m: r.a_m,
+            alpha_rad: r.alpha_rad,
+            parent_frame: r.parent.map_or("world", |p| Dof::ALL[p].name()),
+        })
+        .collect();
+    let joints = Dof::ALL
+        .into_iter()
+        .map(|d| {
+            let (lo, hi) = model.joint_limits[d.index()];
+            let an = model.joint_anatomy(d);
+            let (positive, negative) = match (d, an) {
+                (_, Some(a)) => (a.positive, a.negative),
+                (Dof::Z, _) => ("forward", "backward"),
+                (Dof::Y, _) => ("up", "down"),
+                _ => ("pelvis tilts forward", "pelvis tilts backward"),
+            };
+            let deg = |x: f64| finite(x).filter(|_| !d.is_prismatic()).map(f64::to_degrees);
+            JointEntry {
+                dof: d.name(),
+                unit: d.unit(),
+                lower: finite(lo),
+                upper: finite(hi),
+                lower_deg: deg(lo),
+                upper_deg: deg(hi),
+                positive,
+                negative,
+                flexion_sign: an.map(|a| a.flexion_sign),
+                neutral_rad: an.map(|a| a.neutral_rad),
+            }
+        })
+        .collect();
+    let end = |name, id: SegmentId, at: [f64; 2]| LandmarkEntry {
+        name,
+        segment: id.name(),
+        along_m: model.segment(id).length_m,
+        perp_m: 0.0,
+        radius_m: None,
+        standing_m: at,
+    };
+    let heel = &model.heel;
+    let landmarks = vec![
+        end("hand", SegmentId::Forearm, pts.hand),
+        end("ankle", SegmentId::Shank, pts.ankle),
+        LandmarkEntry {
+            name: heel.name,
+            segment: heel.segment.name(),
+            along_m: heel.along_m,
+            perp_m: heel.perp_m,
+            radius_m: None,
+            standing_m: pts.heel,
+        },
+        end("mtp", SegmentId::HindFoot, pts.mtp),
+        end("toe", SegmentId::ForeFoot, pts.toe),
+    ];
+    let collision_circles = model
+        .collision_circles
+        .iter()
+        .map(|c| LandmarkEntry {
+            name: c.centre.name,
+            segment: c.centre.segment.name(),
+            along_m: c.centre.along_m,
+            perp_m: c.centre.perp_m,
+            radius_m: Some(c.radius_m),
+            standing_m: motion.landmark(&c.centre).p,
+        })
+        .collect();
+    ModelReport {
+        format: MODEL_FORMAT,
+        version: MODEL_FORMAT_VERSION,
+        subject: model.subject,
+        hip_height_m: model.hip_height_m,
+        total_mass_kg: model.total_mass_kg(),
+        dof_order: Dof::ALL.map(Dof::name),
+        standing_posture: stand,
+        standing_com_m: center_of_mass(model, &stand),
+        segments,
+        dh,
+        joints,
+        foot: model.foot,
+        landmarks,
+        collision_circles,
+    }
 }
