@@ -247,6 +247,26 @@ impl Workspace {
         }
     }
 
+    /// Our multipliers from QP forces `w` (λ = −w: Bp + g = Σ w_i a_i ⇔ ∇f + Jᵀλ + ν = −Bp)
+    /// into `lambda`.
+    fn set_multipliers(lambda: &mut [f64], w: &[f64]) {
+        for (l, &w) in lambda.iter_mut().zip(w) {
+            *l = if w == 0.0 { 0.0 } else { -w };
+        }
+    }
+
+    /// Stationarity ‖∇f + Jᵀλ + ν‖∞ with the current multipliers (ν = λ[m..]).
+    fn stationarity(&mut self, n: usize, m: usize) -> f64 {
+        let mut grad_l = std::mem::take(&mut self.grad_l);
+        self.lagrangian_gradient(n, m, &mut grad_l);
+        for (gl, nu) in grad_l.iter_mut().zip(&self.lambda[m..]) {
+            *gl += nu;
+        }
+        let stationarity = norm_inf(&grad_l);
+        self.grad_l = grad_l;
+        stationarity
+    }
+
     /// Powell-damped BFGS update of B with s, y; false if it failed.
     fn bfgs_update(&mut self, n: usize) -> bool {
         if self.s.iter().all(|v| v.abs() < 1e-14) {
@@ -422,22 +442,13 @@ pub(crate) fn solve(
                     ws.qp.p[j] = problem.x_lower[j] - ws.x[j];
                 }
             }
-            // Our multipliers: λ = −w (Bp + g = Σ w_i a_i ⇔ ∇f + Jᵀλ + ν = −Bp).
-            for (l, &w) in ws.lambda.iter_mut().zip(&ws.qp.w) {
-                *l = if w == 0.0 { 0.0 } else { -w };
-            }
+            Workspace::set_multipliers(&mut ws.lambda, &ws.qp.w);
             have_multipliers = true;
             // 2. Convergence test at x.
             let violation = super::bound_violation(&ws.c, &problem.c_lower, &problem.c_upper).max(
                 super::bound_violation(&ws.x, &problem.x_lower, &problem.x_upper),
             );
-            let mut grad_l = std::mem::take(&mut ws.grad_l);
-            ws.lagrangian_gradient(n, m, &mut grad_l);
-            for (gl, nu) in grad_l.iter_mut().zip(&ws.lambda[m..]) {
-                *gl += nu;
-            }
-            let stationarity = norm_inf(&grad_l);
-            ws.grad_l = grad_l;
+            let stationarity = ws.stationarity(n, m);
             let comp = complementarity(ws, m, None, ftol);
             if settings.verbose {
                 eprintln!(
@@ -470,16 +481,8 @@ pub(crate) fn solve(
                 };
                 if ws.qp.least_squares_forces(&data, &mut ws.forces) {
                     std::mem::swap(&mut ws.lambda, &mut ws.qp_lambda);
-                    for (l, &w) in ws.lambda.iter_mut().zip(&ws.forces) {
-                        *l = if w == 0.0 { 0.0 } else { -w };
-                    }
-                    let mut grad_l = std::mem::take(&mut ws.grad_l);
-                    ws.lagrangian_gradient(n, m, &mut grad_l);
-                    for (gl, nu) in grad_l.iter_mut().zip(&ws.lambda[m..]) {
-                        *gl += nu;
-                    }
-                    let stationarity_ls = norm_inf(&grad_l);
-                    ws.grad_l = grad_l;
+                    Workspace::set_multipliers(&mut ws.lambda, &ws.forces);
+                    let stationarity_ls = ws.stationarity(n, m);
                     let comp_ls = complementarity(ws, m, None, ftol);
                     if settings.verbose {
                         eprintln!(
