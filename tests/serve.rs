@@ -865,6 +865,33 @@ fn a_superseded_request_is_refused_before_its_search_and_the_latest_is_answered(
     });
 }
 
+/// Post `body` to `path` as request 1 of `page`, then after `delay_ms` a NIOSH request of the
+/// same page (request 2): the newer one is answered, the running one 409 "superseded".
+async fn superseded_by_a_newer_request(
+    app: &Router,
+    path: &'static str,
+    body: Value,
+    task: &Task,
+    page: &'static str,
+    delay_ms: u64,
+) {
+    let running = {
+        let app = app.clone();
+        tokio::spawn(async move { post_ticket(&app, path, &body, page, 1).await })
+    };
+    tokio::time::sleep(std::time::Duration::from_millis(delay_ms)).await;
+    let newer = post_ticket(app, "/api/niosh", &json!({ "task": task }), page, 2).await;
+    assert_eq!(newer.status, StatusCode::OK);
+    let a = running.await.expect("the request's task");
+    assert_eq!(
+        a.status,
+        StatusCode::CONFLICT,
+        "{}",
+        String::from_utf8_lossy(&a.body)
+    );
+    assert!(a.error().starts_with("superseded"), "{}", a.error());
+}
+
 /// A search already running when a newer request of its page arrives is cancelled (it stops
 /// within a solver iteration and frees its slot) and answered 409, never with a stale answer.
 #[test]
@@ -875,23 +902,7 @@ fn a_running_search_is_cancelled_when_its_page_sends_a_newer_request() {
         // The paper's enumeration with a fine step: many solves, so it is still running when
         // the newer request arrives.
         let slow = json!({ "task": task, "method": "enumerate", "step": 0.02, "per_joint": false });
-        let running = {
-            let app = app.clone();
-            tokio::spawn(
-                async move { post_ticket(&app, "/api/percentile", &slow, "page-c", 1).await },
-            )
-        };
-        tokio::time::sleep(std::time::Duration::from_millis(150)).await;
-        let newer = post_ticket(&app, "/api/niosh", &json!({ "task": task }), "page-c", 2).await;
-        assert_eq!(newer.status, StatusCode::OK);
-        let a = running.await.expect("the request's task");
-        assert_eq!(
-            a.status,
-            StatusCode::CONFLICT,
-            "{}",
-            String::from_utf8_lossy(&a.body)
-        );
-        assert!(a.error().starts_with("superseded"), "{}", a.error());
+        superseded_by_a_newer_request(&app, "/api/percentile", slow, &task, "page-c", 150).await;
     });
 }
 
@@ -932,21 +943,7 @@ fn predicts_certified_search_is_cancelled_with_its_request() {
         let app = app();
         let task = capped(example_task());
         let body = json!({ "task": task, "z": -3.0 });
-        let running = {
-            let app = app.clone();
-            tokio::spawn(async move { post_ticket(&app, "/api/predict", &body, "page-p", 1).await })
-        };
-        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
-        let newer = post_ticket(&app, "/api/niosh", &json!({ "task": task }), "page-p", 2).await;
-        assert_eq!(newer.status, StatusCode::OK);
-        let a = running.await.expect("the request's task");
-        assert_eq!(
-            a.status,
-            StatusCode::CONFLICT,
-            "{}",
-            String::from_utf8_lossy(&a.body)
-        );
-        assert!(a.error().starts_with("superseded"), "{}", a.error());
+        superseded_by_a_newer_request(&app, "/api/predict", body, &task, "page-p", 50).await;
     });
 }
 

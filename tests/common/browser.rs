@@ -18,6 +18,17 @@ pub fn chromium() -> PathBuf {
     p
 }
 
+/// The flags of every headless run: no sandbox, GPU, first-run page or background traffic.
+const HEADLESS: [&str; 7] = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+];
+
 /// Run headless Chromium on `url` with `extra` flags and its own profile directory `profile`
 /// (removed afterwards), killed after `timeout_s`; returns (stdout, stderr). A failed run
 /// fails the test with Chromium's log.
@@ -25,17 +36,8 @@ pub fn run_chromium(url: &str, extra: &[&str], profile: &Path, timeout_s: u32) -
     let out = Command::new("timeout")
         .arg(timeout_s.to_string())
         .arg(chromium())
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--enable-logging=stderr",
-            "--v=0",
-        ])
+        .args(HEADLESS)
+        .args(["--enable-logging=stderr", "--v=0"])
         .arg(format!("--user-data-dir={}", profile.display()))
         .args(extra)
         .arg(url)
@@ -159,17 +161,8 @@ impl Cdp {
             .arg("exec 3<&0 4>&1 0</dev/null 1>&2; exec timeout \"$0\" \"$@\"")
             .arg(timeout_s.to_string())
             .arg(chromium())
-            .args([
-                "--headless",
-                "--no-sandbox",
-                "--disable-gpu",
-                "--no-first-run",
-                "--disable-background-networking",
-                "--disable-component-update",
-                "--disable-sync",
-                "--remote-debugging-pipe",
-                "--window-size=1400,1200",
-            ])
+            .args(HEADLESS)
+            .args(["--remote-debugging-pipe", "--window-size=1400,1200"])
             .arg(format!("--user-data-dir={}", profile.display()))
             .arg("about:blank")
             .stdin(Stdio::piped())
