@@ -4,6 +4,14 @@
 //! errors and peak memory. It stops by itself.
 //!
 //!     cargo run --release --example serve_load -- [CLIENTS=8] [REQUESTS=200] [DISTINCT=16]
+//!     cargo run --release --example serve_load -- page [CHANGES=16, at most 40]
+//!
+//! `page` replays what the page asks after each change of its inputs, one page, one change
+//! after another (each a new end height, so nothing comes from the cache): the percentile
+//! (`per_joint: false`, the answer sentence and its bracket), then the capable shares and the
+//! percentile with each joint's own z at once; it prints p50/p99 of the time from the change
+//! to the answer, to each joint's own z and to the capable shares (the page's 50 ms pause
+//! after a change is not included).
 //!
 //! Each client cycles through DISTINCT tasks of its own (the lift's end height differs), so
 //! CLIENTS × DISTINCT requests are computed and the rest come from the cache. A 503 (every
@@ -24,11 +32,21 @@ fn task_body(client: usize, k: usize) -> String {
 
 /// One POST; returns the status code and the `x-dynlift-cache` header.
 fn post(addr: SocketAddr, path: &str, body: &str) -> std::io::Result<(u16, String)> {
+    post_with(addr, path, body, "")
+}
+
+/// One POST with `extra` header lines (each ending in CRLF).
+fn post_with(
+    addr: SocketAddr,
+    path: &str,
+    body: &str,
+    extra: &str,
+) -> std::io::Result<(u16, String)> {
     let mut s = TcpStream::connect(addr)?;
     s.set_read_timeout(Some(Duration::from_secs(300)))?;
     write!(
         s,
-        "POST {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        "POST {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\nContent-Length: {}\r\n{extra}Connection: close\r\n\r\n{body}",
         body.len()
     )?;
     let mut out = Vec::new();
@@ -63,7 +81,60 @@ fn peak_rss_mb() -> Option<f64> {
     Some(kb / 1024.0)
 }
 
+/// The page's questions after each of `changes` changes (see the module doc).
+fn page(addr: SocketAddr, changes: usize) {
+    let mut rows = Vec::new(); // (answer, joints, capable) ms
+    let mut errors = 0;
+    for k in 0..changes {
+        let task = task_body(0, k);
+        let task = task.trim_end_matches(r#","per_joint":false}"#).to_string();
+        let headers = format!(
+            "x-dynlift-client: serve-load\r\nx-dynlift-seq: {}\r\n",
+            k + 1
+        );
+        let ask = |path: &str, tail: &str| {
+            let t0 = Instant::now();
+            let r = post_with(addr, path, &format!("{task},{tail}}}"), &headers);
+            (
+                r.map(|r| r.0).unwrap_or(0),
+                t0.elapsed().as_secs_f64() * 1e3,
+            )
+        };
+        let t0 = Instant::now();
+        let (s, answer) = ask("/api/percentile", r#""per_joint":false"#);
+        let base = t0.elapsed().as_secs_f64() * 1e3;
+        let ((sj, joints), (sc, capable)) = std::thread::scope(|sc| {
+            let j = sc.spawn(|| ask("/api/percentile", r#""per_joint":true"#));
+            let c = sc.spawn(|| ask("/api/capable", r#""per_joint":false"#));
+            (j.join().expect("joints"), c.join().expect("capable"))
+        });
+        if [s, sj, sc].iter().any(|&s| s != 200) {
+            errors += 1;
+            continue;
+        }
+        rows.push((answer, base + joints, base + capable));
+    }
+    println!("one page, {changes} changes (each computed: no cache), loopback {addr}");
+    println!("errors {errors}");
+    for (name, pick) in [
+        ("answer", 0usize),
+        ("each joint's own z", 1),
+        ("capable shares", 2),
+    ] {
+        let mut v: Vec<f64> = rows.iter().map(|r| [r.0, r.1, r.2][pick]).collect();
+        v.sort_by(f64::total_cmp);
+        println!(
+            "{name:>20}: n = {:>3}, p50 {:>8.1} ms, p99 {:>8.1} ms, max {:>8.1} ms",
+            v.len(),
+            quantile(&v, 0.5),
+            quantile(&v, 0.99),
+            v.last().copied().unwrap_or(f64::NAN)
+        );
+    }
+}
+
 fn main() {
+    let page_mode = std::env::args().nth(1).as_deref() == Some("page");
     let arg = |i: usize, d: usize| {
         std::env::args()
             .nth(i)
@@ -87,6 +158,14 @@ fn main() {
     let config = dynlift::serve::ServeConfig::default();
     let slots = config.max_concurrent_solves;
     runtime.spawn(dynlift::serve::serve(listener, config));
+    if page_mode {
+        page(addr, arg(2, 16).clamp(1, 40));
+        if let Some(mb) = peak_rss_mb() {
+            println!("peak memory (VmHWM, server and client in one process): {mb:.0} MB");
+        }
+        runtime.shutdown_timeout(Duration::from_secs(1));
+        return;
+    }
 
     let started = Instant::now();
     let handles: Vec<_> = (0..clients)

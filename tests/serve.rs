@@ -12,6 +12,8 @@ use serde_json::{json, Value};
 use std::path::Path;
 use tower::ServiceExt;
 
+mod capture_support;
+
 /// The server's cap on a solve's wall time, applied to the direct library calls too so that
 /// both solve the same task.
 const SOLVE_CAP_S: f64 = 5.0;
@@ -750,6 +752,167 @@ fn analyze_endpoint_answers_what_dynlift_analyze_prints_for_every_format() {
     });
 }
 
+/// `dynlift analyze` on `args` (after the trial file): its `--json` answer, with `prefix` (the
+/// directory the CLI names its files by) taken out of the text.
+fn cli_analyze(args: &[&str], prefix: &str) -> Value {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_dynlift"))
+        .arg("analyze")
+        .args(args)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_str(&String::from_utf8(out.stdout).unwrap().replace(prefix, "")).unwrap()
+}
+
+/// A trial with force plates, uploaded as the page sends it (the trial, then the plate file,
+/// in one body; `plate=BYTES:NAME`), gets `dynlift analyze --plates`'s answer: every
+/// repetition with the measured-vs-predicted GRF comparison. A C3D plate file and a C3D
+/// trial's own plates (`plate=trial`) go the CLI's way too.
+#[test]
+fn analyze_with_force_plates_answers_what_dynlift_analyze_plates_prints() {
+    use capture_support::*;
+    use dynlift::model::{Model, SubjectSpec};
+    let model = Model::new(&SubjectSpec::male(1.80, 80.0)).unwrap();
+    let g = generate(&model, 100.0, 2, 15.0, 21);
+    let lab = Lab::y_up(20.0);
+    let trial = markers(&model, &g, &lab, LAB_NOISE, true, 21);
+    let dir = std::env::temp_dir().join(format!("dynlift-serve-plates-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let take = write_motive(&trial, MotiveLayout::V1_22).into_bytes();
+    let plate = write_motive_plate_csv(&plate_samples(&model, &g, &lab, 10), 10, &lab).into_bytes();
+    std::fs::write(dir.join("take.csv"), &take).unwrap();
+    std::fs::write(dir.join("take_plate.csv"), &plate).unwrap();
+    let w = (15.0 * 9.81f64).to_string();
+    let prefix = format!("{}/", dir.display());
+    rt().block_on(async {
+        let app = app();
+        let body: Vec<u8> = take.iter().chain(&plate).copied().collect();
+        let a = upload(
+            &app,
+            &format!(
+                "format=motive-csv&name=take.csv&mass_kg=80&stature_m=1.8&box_weight_n={w}\
+                 &max_gap_s=0.5&plate={}:take_plate.csv",
+                plate.len()
+            ),
+            body,
+        )
+        .await;
+        assert_eq!(
+            a.status,
+            StatusCode::OK,
+            "{}",
+            String::from_utf8_lossy(&a.body)
+        );
+        let served = a.json();
+        let take_path = dir.join("take.csv");
+        let plate_path = dir.join("take_plate.csv");
+        let cli = cli_analyze(
+            &[
+                take_path.to_str().unwrap(),
+                "--mass",
+                "80",
+                "--stature",
+                "1.8",
+                "--box-weight",
+                &w,
+                "--max-gap",
+                "0.5",
+                "--plates",
+                plate_path.to_str().unwrap(),
+            ],
+            &prefix,
+        );
+        let reps = served["repetitions"].as_array().unwrap();
+        assert_eq!(reps.len(), 2, "{served}");
+        for r in reps {
+            let p = &r["analysis"]["plates"];
+            assert!(
+                p["rms_vertical_pct_of_measured"].as_f64().unwrap() < 10.0,
+                "the plates' comparison: {p}"
+            );
+        }
+        assert!(
+            served["warnings"].to_string().contains("duplicate"),
+            "the plate file's warning: {}",
+            served["warnings"]
+        );
+        assert_eq!(served, cli, "the server and `analyze --plates` differ");
+        // Without the plate the same trial has no comparison: the plates were used.
+        let a = upload(
+            &app,
+            &format!(
+                "format=motive-csv&name=take.csv&mass_kg=80&stature_m=1.8&box_weight_n={w}\
+                 &max_gap_s=0.5"
+            ),
+            take.clone(),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::OK);
+        assert!(a.json()["repetitions"][0]["analysis"]["plates"].is_null());
+
+        // A C3D plate file (ezc3d's type-2 platform) with the TRC fixture, and two of them.
+        let c3d_plate = fixture("ezc3d/ezc3d_plate.c3d");
+        let trc = fixture("lift.trc");
+        for copies in [1, 2] {
+            let mut body = trc.clone();
+            let mut query = "format=trc&name=lift.trc&mass_kg=75&box_weight_n=100".to_string();
+            let mut args = vec![
+                "tests/fixtures/markers/lift.trc",
+                "--mass",
+                "75",
+                "--box-weight",
+                "100",
+            ];
+            for _ in 0..copies {
+                body.extend_from_slice(&c3d_plate);
+                query += &format!("&plate={}:ezc3d/ezc3d_plate.c3d", c3d_plate.len());
+                args.extend(["--plates", "tests/fixtures/markers/ezc3d/ezc3d_plate.c3d"]);
+            }
+            let a = upload(&app, &query, body).await;
+            assert_eq!(
+                a.status,
+                StatusCode::OK,
+                "{}",
+                String::from_utf8_lossy(&a.body)
+            );
+            let cli = cli_analyze(&args, "tests/fixtures/markers/");
+            assert_eq!(a.json(), cli, "{copies} C3D plate file(s)");
+        }
+        // A C3D trial's own plates: lift.c3d has none, and says so as the CLI does.
+        let a = upload(
+            &app,
+            "format=c3d&name=lift.c3d&mass_kg=75&box_weight_n=100&plate=trial",
+            fixture("lift.c3d"),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY);
+        assert!(a.error().starts_with("lift.c3d"), "{}", a.error());
+        assert!(a.error().contains("FORCE_PLATFORM"), "{}", a.error());
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_dynlift"))
+            .args(["analyze", "tests/fixtures/markers/lift.c3d", "--mass", "75"])
+            .args([
+                "--box-weight",
+                "100",
+                "--plates",
+                "tests/fixtures/markers/lift.c3d",
+            ])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        let said = String::from_utf8_lossy(&out.stderr).replace("tests/fixtures/markers/", "");
+        assert!(
+            said.contains(&a.error()),
+            "CLI: {said}\nserver: {}",
+            a.error()
+        );
+    });
+}
+
 #[test]
 fn bad_uploads_get_4xx_naming_what_is_wrong() {
     rt().block_on(async {
@@ -818,6 +981,33 @@ fn bad_uploads_get_4xx_naming_what_is_wrong() {
                 "",
             ),
             (q, vec![b'x'; 100 * 1024], 413, "65536 bytes"),
+            (&format!("{q}&plate=trial"), trc.clone(), 422, "only a C3D"),
+            (&format!("{q}&plate=abc"), trc.clone(), 422, "BYTES:NAME"),
+            (
+                &format!("{q}&plate=0:p.csv"),
+                trc.clone(),
+                422,
+                "BYTES:NAME",
+            ),
+            (&format!("{q}&plate=12:"), trc.clone(), 422, "BYTES:NAME"),
+            (
+                &format!("{q}&plate=99999999:p.csv"),
+                trc.clone(),
+                422,
+                "leave no trial",
+            ),
+            (
+                &format!("{q}&plate=18446744073709551615:a.csv&plate=2:b.csv"),
+                trc.clone(),
+                422,
+                "leave no trial",
+            ),
+            (
+                &format!("{q}&plate=10:p.csv"),
+                [trc.clone(), b"not,plates".to_vec()].concat(),
+                422,
+                "p.csv",
+            ),
         ] {
             let a = upload(&app, query, body).await;
             assert_eq!(
@@ -903,6 +1093,57 @@ fn a_running_search_is_cancelled_when_its_page_sends_a_newer_request() {
         // the newer request arrives.
         let slow = json!({ "task": task, "method": "enumerate", "step": 0.02, "per_joint": false });
         superseded_by_a_newer_request(&app, "/api/percentile", slow, &task, "page-c", 150).await;
+    });
+}
+
+/// A request whose client goes away (the page aborts its requests when its inputs change; here
+/// the request's future is dropped, as the HTTP server drops it when the connection closes)
+/// has its search cancelled: the only solve slot comes free long before the search could have
+/// ended by itself (an enumeration of 80 000 z values), and the next search is answered.
+#[test]
+fn a_search_whose_request_is_dropped_is_cancelled_and_frees_its_slot() {
+    rt().block_on(async {
+        let app = router(ServeConfig {
+            max_concurrent_solves: 1,
+            max_queued_solves: 0,
+            max_solve_time_s: SOLVE_CAP_S,
+            ..ServeConfig::default()
+        });
+        let task = capped(example_task());
+        let endless =
+            json!({ "task": task, "method": "enumerate", "step": 0.0001, "per_joint": false });
+        let running = {
+            let app = app.clone();
+            tokio::spawn(async move { post(&app, "/api/percentile", &endless).await })
+        };
+        // The enumeration takes the only slot (it asks for it at once; this waits for that).
+        tokio::time::sleep(std::time::Duration::from_millis(300)).await;
+        let quick = json!({ "task": task, "method": "direct", "per_joint": false });
+        let a = post(&app, "/api/percentile", &quick).await;
+        assert_eq!(a.status, StatusCode::SERVICE_UNAVAILABLE, "{}", a.error());
+        assert!(
+            !running.is_finished(),
+            "the enumeration ended or was refused"
+        );
+        running.abort();
+        assert!(running.await.is_err_and(|e| e.is_cancelled()));
+        // The slot comes free (the enumeration would hold it for minutes: its request deadline
+        // is 120 s); bounded wait, not a timing assertion.
+        let mut other = task.clone();
+        other.box_.weight_n += 5.0;
+        let next = json!({ "task": other, "method": "direct", "per_joint": false });
+        for attempt in 0.. {
+            let a = post(&app, "/api/percentile", &next).await;
+            if a.status == StatusCode::OK {
+                break;
+            }
+            assert_eq!(a.status, StatusCode::SERVICE_UNAVAILABLE, "{}", a.error());
+            assert!(
+                attempt < 300,
+                "the dropped request's search still holds the slot"
+            );
+            tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+        }
     });
 }
 

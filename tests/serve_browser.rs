@@ -4,12 +4,15 @@
 //! come in, that any answer shown is for the inputs on screen; then that every output is for
 //! the final inputs, that the answer moved to what `dynlift percentile TASK.toml --json`
 //! gives for the same task, that the animation plays, that no console error was logged, and
-//! that a screenshot is not blank.
+//! that a screenshot is not blank. A second test uploads a motion-capture trial with its
+//! force-plate file through the page's file inputs and checks that every repetition is
+//! listed with its plates' comparison, as `dynlift analyze --plates` gives it.
 //!
 //! Ignored by default (needs Chromium), as tests/html_browser.rs:
 //! `cargo test --release --test serve_browser -- --ignored`. The screenshots are written to
 //! target/serve_browser/ (not in git).
 
+mod capture_support;
 mod common;
 use common::browser::{assert_no_console_errors, assert_screenshot_drawn, Cdp};
 use dynlift::lifting::Task;
@@ -253,4 +256,124 @@ fn a_screenshot_of_the_page_is_not_blank() {
     // The boxes, the GRF arrow, the foot support and the plots are coloured (most of the page
     // is text: about 0.25 % of the pixels are coloured when it is drawn, 0 when it is not).
     assert_screenshot_drawn(&png, &log, (1400, 1200), 0.001);
+}
+
+#[test]
+#[ignore = "needs Chromium (/usr/bin/chromium); run with --ignored"]
+fn an_uploaded_trial_with_its_force_plates_is_analysed_as_the_cli_analyses_it() {
+    use capture_support::*;
+    use dynlift::model::{Model, SubjectSpec};
+    // A two-lift Motive take and its Motive plate CSV (tests/capture_support), as files.
+    let model = Model::new(&SubjectSpec::male(1.80, 80.0)).unwrap();
+    let g = generate(&model, 100.0, 2, 15.0, 21);
+    let lab = Lab::y_up(20.0);
+    // Gaps within the page's (and the CLI's) default longest gap filled, 0.1 s.
+    let noise = Noise {
+        max_gap_s: 0.08,
+        ..LAB_NOISE
+    };
+    let trial = markers(&model, &g, &lab, noise, true, 21);
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/serve_browser/trial");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (take, plate) = (dir.join("take.csv"), dir.join("take_plate.csv"));
+    std::fs::write(&take, write_motive(&trial, MotiveLayout::V1_22)).unwrap();
+    std::fs::write(
+        &plate,
+        write_motive_plate_csv(&plate_samples(&model, &g, &lab, 10), 10, &lab),
+    )
+    .unwrap();
+    let w = 15.0 * 9.81;
+    let out = Command::new(env!("CARGO_BIN_EXE_dynlift"))
+        .arg("analyze")
+        .arg(&take)
+        .args(["--mass", "80", "--stature", "1.8", "--max-gap", "0.1"])
+        .arg("--box-weight")
+        .arg(w.to_string())
+        .arg("--plates")
+        .arg(&plate)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let cli: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let reps = cli["repetitions"].as_array().unwrap();
+    assert_eq!(reps.len(), 2, "{cli}");
+
+    let (_runtime, addr) = start_server();
+    let profile = std::env::temp_dir().join(format!("dynlift-serve-cdp-trial-{}", addr.port()));
+    let mut page = Cdp::launch(&profile, 600);
+    page.open(&format!("http://{addr}/"), 1400, 1200);
+    page.wait_for("!!document.getElementById('trial-go')", 120.0, "the page");
+    // The files chosen as a user chooses them (the file inputs' own files).
+    for (id, files) in [("trial-file", vec![&take]), ("trial-plates", vec![&plate])] {
+        let input = page.call(
+            "Runtime.evaluate",
+            serde_json::json!({ "expression": format!("document.getElementById('{id}')") }),
+        );
+        let files: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
+        page.call(
+            "DOM.setFileInputFiles",
+            serde_json::json!({ "files": files, "objectId": input["result"]["objectId"] }),
+        );
+    }
+    page.eval(&format!(
+        "(() => {{ const set = (id, v) => {{ document.getElementById(id).value = v; }}; \
+         set('trial-mass', '80'); set('trial-stature', '1.8'); set('trial-box', '{w}'); \
+         document.getElementById('trial-go').click(); return 1; }})()"
+    ));
+    page.wait_for(
+        "document.getElementById('trial-result').dataset.plates",
+        300.0,
+        "the trial's analysis",
+    );
+    let shown = page.eval(
+        "(() => { const r = document.getElementById('trial-result'); \
+         const rows = (id) => Array.from(document.querySelectorAll(`#${id} tbody tr`)) \
+           .map((tr) => Array.from(tr.children).map((td) => td.textContent)); \
+         return { reps: Number(r.dataset.reps), plates: Number(r.dataset.plates), \
+           z: rows('trial-result table:first-of-type').map((c) => c[3]), \
+           plateRows: rows('trial-plates-table'), \
+           plots: document.querySelectorAll('#trial-plate-plots svg').length, \
+           status: document.getElementById('trial-status').textContent }; })()",
+    );
+    assert_eq!(shown["reps"], 2, "{shown}");
+    assert_eq!(
+        shown["plates"], 2,
+        "every repetition has its plates: {shown}"
+    );
+    assert_eq!(shown["plots"], 2, "{shown}");
+    for (k, r) in reps.iter().enumerate() {
+        let a = &r["analysis"];
+        let p = &a["plates"];
+        assert_eq!(
+            shown["z"][k].as_str(),
+            Some(format!("{:.3}", a["z"].as_f64().unwrap()).as_str()),
+            "rep {}: {shown}",
+            k + 1
+        );
+        let row = &shown["plateRows"][k];
+        assert_eq!(
+            row[1].as_str(),
+            Some(p["frames"].to_string().as_str()),
+            "{row}"
+        );
+        let rms = format!("{:.1} N", p["rms_vertical_n"].as_f64().unwrap());
+        assert!(
+            row[2].as_str().unwrap().starts_with(&rms),
+            "{row} vs the CLI's {rms}"
+        );
+    }
+    assert!(
+        shown["status"]
+            .as_str()
+            .unwrap()
+            .contains("2 lift(s) found"),
+        "{shown}"
+    );
+    let errors = page.console_errors();
+    assert!(errors.is_empty(), "console errors: {errors:#?}");
 }

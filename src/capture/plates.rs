@@ -66,16 +66,26 @@ fn split(line: &str) -> Vec<String> {
 
 /// Read a plate file: Motive force-plate CSV, plain CSV or C3D (by extension and content).
 pub fn read_plates(path: &Path) -> Result<(Vec<ForcePlateSeries>, Vec<String>)> {
-    let source = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|e| Error::read(path, e))?;
-    let is_c3d = path
+    read_plates_bytes(&bytes, &path.display().to_string())
+}
+
+/// [`read_plates`] of a file's contents already in memory (`dynlift serve`'s upload):
+/// `source` is the file's name (its extension `.c3d`, any case, says C3D; anything else is
+/// read as CSV text) and names it in errors.
+pub fn read_plates_bytes(
+    bytes: &[u8],
+    source: &str,
+) -> Result<(Vec<ForcePlateSeries>, Vec<String>)> {
+    let source = source.to_string();
+    let is_c3d = Path::new(&source)
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("c3d"));
     if is_c3d {
-        return plates_from_c3d(&bytes, &source);
+        return plates_from_c3d(bytes, &source);
     }
-    let text = std::str::from_utf8(&bytes).map_err(|_| {
+    let text = std::str::from_utf8(bytes).map_err(|_| {
         Error::input(
             &source,
             "format",

@@ -412,11 +412,25 @@ enum Outcome<T> {
     Superseded,
 }
 
+/// Sets its [`Cancel`] when dropped while still armed: the request's future was dropped (the
+/// client closed the connection, e.g. the page aborted the request on a change of inputs)
+/// before its computation ended.
+struct CancelOnDrop(Option<Cancel>);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        if let Some(c) = self.0.take() {
+            c.cancel();
+        }
+    }
+}
+
 /// Run `work` off the async threads, holding `permit` until it ends; before it starts, a
 /// superseded ticket skips it. `work` gets a [`Cancel`] that is set when a newer request of
-/// the same page arrives (see [`latest`]) or the request deadline passes, so a search nobody
-/// waits for stops within a solver iteration and frees its slot. Answers 503 after the
-/// deadline.
+/// the same page arrives (see [`latest`]), when the request is dropped (its client went away:
+/// the page aborts its requests as soon as its inputs change) or when the request deadline
+/// passes, so a search nobody waits for stops within a solver iteration and frees its slot.
+/// Answers 503 after the deadline.
 async fn run_blocking<T: Send + 'static>(
     state: &Arc<AppState>,
     permit: Option<tokio::sync::OwnedSemaphorePermit>,
@@ -426,6 +440,7 @@ async fn run_blocking<T: Send + 'static>(
     let st = state.clone();
     let cancel = Cancel::new();
     let stop = cancel.clone();
+    let mut on_drop = CancelOnDrop(Some(cancel.clone()));
     let job = tokio::task::spawn_blocking(move || {
         // The slot is held until the search ends, even if the request has been answered.
         let _permit = permit;
@@ -445,7 +460,11 @@ async fn run_blocking<T: Send + 'static>(
         Outcome::Done(result)
     });
     let deadline = Duration::from_secs_f64(state.config.request_deadline_s.max(0.001));
-    match tokio::time::timeout(deadline, job).await {
+    let ended = tokio::time::timeout(deadline, job).await;
+    if ended.is_ok() {
+        on_drop.0 = None;
+    }
+    match ended {
         Ok(Ok(o)) => Ok(o),
         Ok(Err(_)) => Err(json_error(
             StatusCode::INTERNAL_SERVER_ERROR,

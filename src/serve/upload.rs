@@ -1,9 +1,15 @@
 //! `/api/analyze`: a motion-capture trial uploaded in the request body (C3D, TRC or Motive
 //! CSV, as `dynlift analyze` reads them), parsed in memory, every repetition found analysed.
-//! The answer is `dynlift analyze --json`'s (without figures: nothing is written).
+//! Force plates come with it as `dynlift analyze --plates` takes them: the plates of the
+//! uploaded C3D itself (`plate=trial`), or plate files (Motive force-plate CSV, plain CSV, C3D
+//! with `FORCE_PLATFORM`) appended to the body after the trial (`plate=BYTES:NAME`, one per
+//! file, in order). The answer is `dynlift analyze --json`'s (without figures: nothing is
+//! written).
 
+use crate::api::capture::{AnalyzeReport, AnalyzedRepetition, ANALYZE_FORMAT};
 use crate::capture::analysis::{analyse_lift, LoadSchedule, MeasuredMotion};
 use crate::capture::import::import_trial_bytes;
+use crate::capture::plates::{plates_in_frame, read_plates_bytes};
 use crate::capture::{
     EventRequest, ImportOptions, ImportedTrial, MarkerFormat, MarkerModelConstants,
     RepetitionSettings, Side,
@@ -12,7 +18,7 @@ use crate::error::{check_range, Error, Result};
 use crate::model::{Model, SubjectSpec};
 use crate::strength::StrengthDb;
 use crate::GRAVITY_M_S2;
-use serde_json::{json, Value};
+use serde_json::Value;
 
 /// Source name of the query's options in error messages.
 const QUERY: &str = "query";
@@ -38,6 +44,56 @@ pub struct AnalyzeOptions {
     pub cutoff_hz: f64,
     /// Longest gap filled, s (0–2).
     pub max_gap_s: f64,
+    /// Force plates, in the order given (`plate=…`, repeatable; none: no plates).
+    pub plates: Vec<PlateSource>,
+}
+
+/// Where an upload's force plates come from (the query's `plate=…`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum PlateSource {
+    /// `plate=trial`: the `FORCE_PLATFORM`s of the uploaded C3D trial itself
+    /// (`dynlift analyze trial.c3d --plates trial.c3d`).
+    Trial,
+    /// `plate=BYTES:NAME`: a plate file of `bytes` bytes appended to the body after the trial
+    /// (and after the plate files before it); `name` is its file name (`.c3d`: C3D, else CSV
+    /// text), only shown, never opened.
+    File {
+        /// Its length in the body, bytes.
+        bytes: usize,
+        /// Its file name.
+        name: String,
+    },
+}
+
+/// Most plate files one upload may carry.
+pub const MAX_PLATE_FILES: usize = 16;
+
+/// A file name as given by the browser: control characters dropped, at most 100 characters.
+fn clean_name(v: &str) -> String {
+    v.chars().filter(|c| !c.is_control()).take(100).collect()
+}
+
+fn plate_source(v: &str) -> Result<PlateSource> {
+    if v == "trial" {
+        return Ok(PlateSource::Trial);
+    }
+    let bad = || {
+        Error::input(
+            QUERY,
+            "plate",
+            format!(
+                "{v:?}; allowed: trial (the uploaded C3D's own plates) or BYTES:NAME (a plate \
+                 file of BYTES bytes appended to the body, e.g. 52000:take_plate.csv)"
+            ),
+        )
+    };
+    let (n, name) = v.split_once(':').ok_or_else(bad)?;
+    let bytes: usize = n.trim().parse().map_err(|_| bad())?;
+    let name = clean_name(name);
+    if bytes == 0 || name.trim().is_empty() {
+        return Err(bad());
+    }
+    Ok(PlateSource::File { bytes, name })
 }
 
 /// `%XX` and `+` decoding of one query value.
@@ -83,6 +139,7 @@ impl AnalyzeOptions {
         let mut side = Side::Right;
         let mut cutoff_hz = 6.0;
         let mut max_gap_s = 0.1;
+        let mut plates = Vec::new();
         for part in query.unwrap_or("").split('&').filter(|p| !p.is_empty()) {
             let (k, v) = part.split_once('=').unwrap_or((part, ""));
             let v = decode(v)?;
@@ -96,12 +153,16 @@ impl AnalyzeOptions {
                         )
                     })?)
                 }
-                "name" => {
-                    name = v
-                        .chars()
-                        .filter(|c| !c.is_control())
-                        .take(100)
-                        .collect::<String>();
+                "name" => name = clean_name(&v),
+                "plate" => {
+                    if plates.len() == MAX_PLATE_FILES {
+                        return Err(Error::input(
+                            QUERY,
+                            "plate",
+                            format!("more than {MAX_PLATE_FILES} plate sources"),
+                        ));
+                    }
+                    plates.push(plate_source(&v)?);
                 }
                 "mass_kg" => mass_kg = Some(number(k, &v)?),
                 "stature_m" if !v.trim().is_empty() => stature_m = Some(number(k, &v)?),
@@ -128,7 +189,7 @@ impl AnalyzeOptions {
                         QUERY,
                         k,
                         "unknown option; allowed: format, name, mass_kg, stature_m, \
-                         box_weight_n, strength, side, cutoff_hz, max_gap_s",
+                         box_weight_n, strength, side, cutoff_hz, max_gap_s, plate",
                     ))
                 }
             }
@@ -166,7 +227,15 @@ impl AnalyzeOptions {
                 ),
             ));
         }
+        if plates.contains(&PlateSource::Trial) && format != MarkerFormat::C3d {
+            return Err(Error::input(
+                QUERY,
+                "plate",
+                "trial: only a C3D trial carries force plates (give the plate file instead)",
+            ));
+        }
         Ok(AnalyzeOptions {
+            plates,
             format,
             name,
             mass_kg,
@@ -196,13 +265,57 @@ fn subject_model(stature_m: f64, mass_kg: f64) -> Result<Model> {
     Model::new(&spec)
 }
 
+/// The body split into the trial and its plate files (`plate=BYTES:NAME`, appended in order
+/// after the trial).
+fn split_body<'a>(
+    bytes: &'a [u8],
+    o: &'a AnalyzeOptions,
+) -> Result<(&'a [u8], Vec<(&'a str, &'a [u8])>)> {
+    let sizes: Vec<(&str, usize)> = o
+        .plates
+        .iter()
+        .filter_map(|p| match p {
+            PlateSource::File { bytes, name } => Some((name.as_str(), *bytes)),
+            PlateSource::Trial => None,
+        })
+        .collect();
+    let appended = sizes
+        .iter()
+        .try_fold(0usize, |sum, (_, n)| sum.checked_add(*n));
+    let trial_len = appended
+        .and_then(|a| bytes.len().checked_sub(a))
+        .filter(|&t| t > 0)
+        .ok_or_else(|| {
+            Error::input(
+                QUERY,
+                "plate",
+                format!(
+                    "the plate files' sizes ({} bytes in all) leave no trial in the {}-byte body \
+                     (the body is the trial, then each plate file in the order given)",
+                    appended.map_or("more than usize".to_string(), |a| a.to_string()),
+                    bytes.len()
+                ),
+            )
+        })?;
+    let (trial, mut rest) = bytes.split_at(trial_len);
+    let mut files = Vec::new();
+    for (name, n) in sizes {
+        let (file, after) = rest.split_at(n);
+        files.push((name, file));
+        rest = after;
+    }
+    Ok((trial, files))
+}
+
 /// Import the uploaded trial, find its lifts and analyse every repetition, as
-/// `dynlift analyze FILE --mass … --box-weight … --json` (the stature, when not given, is
-/// estimated from the markers' leg length in two passes, as the CLI does).
+/// `dynlift analyze FILE --mass … --box-weight … [--plates …] --json` (the stature, when not
+/// given, is estimated from the markers' leg length in two passes, as the CLI does; plates as
+/// [`AnalyzeOptions::plates`] says, in that order).
 pub fn analyze(bytes: &[u8], o: &AnalyzeOptions) -> Result<Value> {
     if bytes.is_empty() {
         return Err(Error::input(&o.name, "file", "the upload is empty"));
     }
+    let (bytes, plate_files) = split_body(bytes, o)?;
     let (trial, model, stature_note) = match o.stature_m {
         Some(s) => {
             let model = subject_model(s, o.mass_kg)?;
@@ -226,10 +339,34 @@ pub fn analyze(bytes: &[u8], o: &AnalyzeOptions) -> Result<Value> {
         }
     };
     let db = StrengthDb::builtin(&o.strength)?;
+    let mut warnings = trial.warnings.clone();
+    let planar = if o.plates.is_empty() {
+        None
+    } else {
+        let mut all = Vec::new();
+        let mut files = plate_files.into_iter();
+        for p in &o.plates {
+            let (plates, w) = match p {
+                PlateSource::Trial => crate::capture::plates::plates_from_c3d(bytes, &o.name)?,
+                PlateSource::File { .. } => {
+                    let (name, file) = files.next().ok_or_else(|| {
+                        Error::Numerical("a plate file went missing from the body".into())
+                    })?;
+                    read_plates_bytes(file, name)?
+                }
+            };
+            all.extend(plates);
+            warnings.extend(w);
+        }
+        let cutoff = (o.cutoff_hz > 0.0).then_some(o.cutoff_hz);
+        let planar = plates_in_frame(&all, &trial.frame, &trial.times_s, cutoff)?;
+        warnings.extend(planar.warnings.clone());
+        Some(planar)
+    };
     let q: Vec<[f64; 10]> = trial.postures.iter().map(|p| p.q).collect();
     let motion = MeasuredMotion::from_coordinates(&trial.times_s, &q);
     let box_mass_kg = o.box_weight_n / GRAVITY_M_S2;
-    let repetitions: Vec<Value> = trial
+    let repetitions: Vec<AnalyzedRepetition> = trial
         .lifts
         .iter()
         .enumerate()
@@ -239,25 +376,37 @@ pub fn analyze(bytes: &[u8], o: &AnalyzeOptions) -> Result<Value> {
                 on_s: l.start_s,
                 off_s: l.end_s,
             };
-            let an = analyse_lift(&model, &db, &motion, (l.start, l.end), load, None);
-            json!({"rep": i + 1, "analysis": an})
+            AnalyzedRepetition {
+                rep: i + 1,
+                analysis: analyse_lift(
+                    &model,
+                    &db,
+                    &motion,
+                    (l.start, l.end),
+                    load,
+                    planar.as_ref(),
+                ),
+            }
         })
         .collect();
-    Ok(json!({
-        "format": "dynlift-analyze",
-        "version": 1,
-        "source": trial.source,
-        "rate_hz": trial.rate_hz,
-        "frames": trial.times_s.len(),
-        "stature_m": model.subject.stature_m,
-        "stature_source": stature_note,
-        "mass_kg": model.subject.mass_kg,
-        "box_weight_n": o.box_weight_n,
-        "strength_database": db.name,
-        "lift_signal": trial.lift_signal,
-        "lifts_found": trial.lifts.iter().map(|l| [l.start_s, l.end_s]).collect::<Vec<_>>(),
-        "repetitions": repetitions,
-        "warnings": trial.warnings,
-        "figures": Vec::<String>::new(),
-    }))
+    let report = AnalyzeReport {
+        format: ANALYZE_FORMAT,
+        version: 1,
+        source: trial.source.clone(),
+        rate_hz: trial.rate_hz,
+        frames: trial.times_s.len(),
+        stature_m: model.subject.stature_m,
+        stature_source: stature_note.to_string(),
+        static_trial: None,
+        mass_kg: model.subject.mass_kg,
+        box_weight_n: o.box_weight_n,
+        strength_database: db.name.clone(),
+        lift_signal: trial.lift_signal,
+        lifts_found: trial.lifts.iter().map(|l| [l.start_s, l.end_s]).collect(),
+        repetitions,
+        warnings,
+        figures: Vec::new(),
+    };
+    serde_json::to_value(&report)
+        .map_err(|e| Error::Numerical(format!("serialising the answer: {e}")))
 }

@@ -15,7 +15,7 @@
     height: "box height", duration: "duration", sz: "start z", sy: "start y", ez: "end z",
     ey: "end y", frequency: "NIOSH frequency", mw_percentile: "percentile for the heaviest box",
   };
-  const DEBOUNCE_MS = 150;
+  const DEBOUNCE_MS = 50; // stale requests are aborted and cancelled on the server anyway
   const RETRY_MS = 150; // after a 503 (every solve slot busy), while still current
   const MAX_RETRIES = 200;
   const OUTPUTS = ["answer", "bracket", "limiting", "capable", "joints", "niosh", "max-weight"];
@@ -434,14 +434,18 @@
           .then((m) => { if (isCurrent(ctx)) showMotion(m.json, pred, ctx); })
           .catch(failed);
       }
-      const c = await post("/api/capable", { task: t.task, all: t.all, per_joint: false }, ctx);
-      times.push(`capable ${c.cache === "hit" ? "cached" : "done"}`);
-      if (!show("capable", ctx, (e) => showCapable(e, c.json))) return;
-      answers.capable = c.json;
-      const j = await post("/api/percentile", { task: t.task, per_joint: true }, ctx);
-      times.push(`joints ${took(j)}`);
-      if (!show("joints", ctx, (e) => showJoints(e, j.json))) return;
-      answers.per_joint = j.json.per_joint;
+      // The capable shares and each joint's own z at once (they take the two solve slots),
+      // each shown as soon as it is in; the heaviest box (its own slot) after both.
+      const capable = post("/api/capable", { task: t.task, all: t.all, per_joint: false }, ctx).then((c) => {
+        times.push(`capable ${c.cache === "hit" ? "cached" : "done"}`);
+        if (show("capable", ctx, (e) => showCapable(e, c.json))) answers.capable = c.json;
+      });
+      const joints = post("/api/percentile", { task: t.task, per_joint: true }, ctx).then((j) => {
+        times.push(`joints ${took(j)}`);
+        if (show("joints", ctx, (e) => showJoints(e, j.json))) answers.per_joint = j.json.per_joint;
+      });
+      await Promise.all([capable, joints]);
+      if (!isCurrent(ctx)) return;
       const z = zOfPercentile(t.mwPercentile);
       const mw = await post("/api/max-weight", { task: t.task, z }, ctx);
       times.push(`heaviest box ${took(mw)}`);
@@ -681,10 +685,16 @@
     }
     const q = new URLSearchParams({ format, name: file.name, mass_kg: $("trial-mass").value, box_weight_n: $("trial-box").value });
     if ($("trial-stature").value !== "") q.set("stature_m", $("trial-stature").value);
-    s.textContent = `analysing ${file.name}…`;
+    // Plates as `dynlift analyze --plates` takes them: the C3D trial's own, then each plate
+    // file appended to the body after the trial, in order (docs/API.md).
+    if ($("trial-own-plates").checked) q.append("plate", "trial");
+    const plates = Array.from($("trial-plates").files);
+    for (const p of plates) q.append("plate", `${p.size}:${p.name}`);
+    const body = plates.length ? new Blob([file].concat(plates)) : file;
+    s.textContent = `analysing ${file.name}${plates.length ? ` with ${plates.length} plate file(s)` : ""}…`;
     try {
       for (let attempt = 0; ; attempt++) {
-        const r = await fetch("/api/analyze?" + q.toString(), { method: "POST", headers: { "content-type": "application/octet-stream" }, body: file });
+        const r = await fetch("/api/analyze?" + q.toString(), { method: "POST", headers: { "content-type": "application/octet-stream" }, body });
         if (r.status === 503 && attempt < 50) { await new Promise((ok) => setTimeout(ok, 300)); continue; }
         const j = await r.json();
         if (!r.ok) { s.textContent = j.error || r.statusText; return; }
@@ -703,6 +713,32 @@
       j.repetitions.map((r) => [String(r.rep), fmt(r.analysis.start_s, 2), fmt(r.analysis.end_s, 2), fmt(r.analysis.z, 3),
         fmt(r.analysis.percentile, 1) + " %", r.analysis.limiting_joint,
         `${fmt(r.analysis.limiting_interval_s[0], 2)}–${fmt(r.analysis.limiting_interval_s[1], 2)}`]));
+    const withPlates = j.repetitions.filter((r) => r.analysis.plates);
+    if (withPlates.length) {
+      // The CLI's plate line of each repetition, and the measured against the model's vertical
+      // ground reaction over the lift.
+      const t = table(out, "Force plates: the measured ground reaction against the model's (from the measured motion)",
+        ["rep", "frames", "vertical GRF RMS error", "r (vertical)", "horizontal RMS error", "r (horizontal)", "CoP − ZMP RMS", "lag"],
+        withPlates.map((r) => {
+          const p = r.analysis.plates;
+          return [String(r.rep), String(p.frames),
+            `${fmt(p.rms_vertical_n, 1)} N (${fmt(p.rms_vertical_pct_bw, 1)} % BW, ${fmt(p.rms_vertical_pct_of_measured, 1)} % of measured)`,
+            fmt(p.correlation_vertical, 3), `${fmt(p.rms_horizontal_n, 1)} N (${fmt(p.rms_horizontal_pct_bw, 1)} % BW)`,
+            fmt(p.correlation_horizontal, 3), `${fmt(p.rms_cop_zmp_m, 3)} m`, `${p.lag_s >= 0 ? "+" : ""}${fmt(p.lag_s, 3)} s`];
+        }));
+      t.id = "trial-plates-table";
+      const plots = html("div", null, out);
+      plots.id = "trial-plate-plots";
+      for (const r of withPlates) {
+        const a = r.analysis;
+        const t0 = a.times_s[0];
+        const num = (v) => (v === null || v === undefined ? NaN : v);
+        timePlot(plots, `rep ${r.rep}: vertical GRF, measured (red) and model (black)`, a.times_s.map((x) => x - t0),
+          [{ y: a.plates.measured_grf_n.map((g) => num(g[1])), cls: "grf-h" }, { y: a.grf_n.map((g) => g[1]), cls: "torque" }], [], "N")
+          .querySelector(".cursor").remove(); // no animation time here
+      }
+    }
+    out.dataset.plates = String(withPlates.length);
     for (const w of j.warnings) html("p", "warning: " + w, out, "warning");
   }
 
