@@ -4,12 +4,13 @@
 //! errors and peak memory. It stops by itself.
 //!
 //!     cargo run --release --example serve_load -- [CLIENTS=8] [REQUESTS=200] [DISTINCT=16]
-//!     cargo run --release --example serve_load -- page [CHANGES=16, at most 40]
+//!     cargo run --release --example serve_load -- page [CHANGES=16, at most 40] [sequential]
 //!
 //! `page` replays what the page asks after each change of its inputs, one page, one change
 //! after another (each a new end height, so nothing comes from the cache): the percentile
 //! (`per_joint: false`, the answer sentence and its bracket), then the capable shares and the
-//! percentile with each joint's own z at once; it prints p50/p99 of the time from the change
+//! percentile with each joint's own z at once (`sequential`: one after the other, as the page
+//! asked before the fourth session); it prints p50/p99 of the time from the change
 //! to the answer, to each joint's own z and to the capable shares (the page's 50 ms pause
 //! after a change is not included).
 //!
@@ -82,7 +83,7 @@ fn peak_rss_mb() -> Option<f64> {
 }
 
 /// The page's questions after each of `changes` changes (see the module doc).
-fn page(addr: SocketAddr, changes: usize) {
+fn page(addr: SocketAddr, changes: usize, sequential: bool) {
     let mut rows = Vec::new(); // (answer, joints, capable) ms
     let mut errors = 0;
     for k in 0..changes {
@@ -103,18 +104,29 @@ fn page(addr: SocketAddr, changes: usize) {
         let t0 = Instant::now();
         let (s, answer) = ask("/api/percentile", r#""per_joint":false"#);
         let base = t0.elapsed().as_secs_f64() * 1e3;
-        let ((sj, joints), (sc, capable)) = std::thread::scope(|sc| {
-            let j = sc.spawn(|| ask("/api/percentile", r#""per_joint":true"#));
-            let c = sc.spawn(|| ask("/api/capable", r#""per_joint":false"#));
-            (j.join().expect("joints"), c.join().expect("capable"))
-        });
+        let ((sj, joints), (sc, capable)) = if sequential {
+            let (sc, capable) = ask("/api/capable", r#""per_joint":false"#);
+            let (sj, joints) = ask("/api/percentile", r#""per_joint":true"#);
+            ((sj, capable + joints), (sc, capable))
+        } else {
+            std::thread::scope(|sc| {
+                let j = sc.spawn(|| ask("/api/percentile", r#""per_joint":true"#));
+                let c = sc.spawn(|| ask("/api/capable", r#""per_joint":false"#));
+                (j.join().expect("joints"), c.join().expect("capable"))
+            })
+        };
         if [s, sj, sc].iter().any(|&s| s != 200) {
             errors += 1;
             continue;
         }
         rows.push((answer, base + joints, base + capable));
     }
-    println!("one page, {changes} changes (each computed: no cache), loopback {addr}");
+    let order = if sequential {
+        "capable, then each joint's own z"
+    } else {
+        "capable and each joint's own z at once"
+    };
+    println!("one page, {changes} changes (each computed: no cache; {order}), loopback {addr}");
     println!("errors {errors}");
     for (name, pick) in [
         ("answer", 0usize),
@@ -159,7 +171,8 @@ fn main() {
     let slots = config.max_concurrent_solves;
     runtime.spawn(dynlift::serve::serve(listener, config));
     if page_mode {
-        page(addr, arg(2, 16).clamp(1, 40));
+        let sequential = std::env::args().nth(3).as_deref() == Some("sequential");
+        page(addr, arg(2, 16).clamp(1, 40), sequential);
         if let Some(mb) = peak_rss_mb() {
             println!("peak memory (VmHWM, server and client in one process): {mb:.0} MB");
         }

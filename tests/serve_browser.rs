@@ -246,7 +246,7 @@ fn a_screenshot_of_the_page_is_not_blank() {
         &[
             "--virtual-time-budget=60000",
             &format!("--screenshot={}", png.display()),
-            "--window-size=1400,1200",
+            "--window-size=1400,1450",
             "--hide-scrollbars",
         ],
         "shot",
@@ -255,7 +255,11 @@ fn a_screenshot_of_the_page_is_not_blank() {
     assert_no_console_errors(&log);
     // The boxes, the GRF arrow, the foot support and the plots are coloured (most of the page
     // is text: about 0.25 % of the pixels are coloured when it is drawn, 0 when it is not).
-    assert_screenshot_drawn(&png, &log, (1400, 1200), 0.001);
+    assert_screenshot_drawn(&png, &log, (1400, 1450), 0.001);
+    // The README's screenshot: DYNLIFT_SERVE_SCREENSHOT=docs/serve.png (relative to the crate).
+    if let Some(to) = std::env::var_os("DYNLIFT_SERVE_SCREENSHOT") {
+        std::fs::copy(&png, Path::new(env!("CARGO_MANIFEST_DIR")).join(to)).unwrap();
+    }
 }
 
 #[test]

@@ -434,18 +434,16 @@
           .then((m) => { if (isCurrent(ctx)) showMotion(m.json, pred, ctx); })
           .catch(failed);
       }
-      // The capable shares and each joint's own z at once (they take the two solve slots),
-      // each shown as soon as it is in; the heaviest box (its own slot) after both.
-      const capable = post("/api/capable", { task: t.task, all: t.all, per_joint: false }, ctx).then((c) => {
-        times.push(`capable ${c.cache === "hit" ? "cached" : "done"}`);
-        if (show("capable", ctx, (e) => showCapable(e, c.json))) answers.capable = c.json;
-      });
-      const joints = post("/api/percentile", { task: t.task, per_joint: true }, ctx).then((j) => {
-        times.push(`joints ${took(j)}`);
-        if (show("joints", ctx, (e) => showJoints(e, j.json))) answers.per_joint = j.json.per_joint;
-      });
-      await Promise.all([capable, joints]);
-      if (!isCurrent(ctx)) return;
+      const c = await post("/api/capable", { task: t.task, all: t.all, per_joint: false }, ctx);
+      times.push(`capable ${c.cache === "hit" ? "cached" : "done"}`);
+      if (!show("capable", ctx, (e) => showCapable(e, c.json))) return;
+      answers.capable = c.json;
+      // One search after the other: asked at once they share the same two cores and each
+      // joint's own z came no sooner (BENCHMARKS.md, "The web app, fourth session").
+      const j = await post("/api/percentile", { task: t.task, per_joint: true }, ctx);
+      times.push(`joints ${took(j)}`);
+      if (!show("joints", ctx, (e) => showJoints(e, j.json))) return;
+      answers.per_joint = j.json.per_joint;
       const z = zOfPercentile(t.mwPercentile);
       const mw = await post("/api/max-weight", { task: t.task, z }, ctx);
       times.push(`heaviest box ${took(mw)}`);
