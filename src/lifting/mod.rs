@@ -6,6 +6,7 @@
 //! [`nlp`] (the solver interface); [`formulation`] re-exports them under the old path.
 //! [`reference`] keeps the first, all-dual derivative path the fast one is tested against.
 
+pub mod crossover;
 pub mod derivatives;
 pub mod formulation;
 pub mod nlp;
