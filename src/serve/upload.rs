@@ -265,12 +265,12 @@ fn subject_model(stature_m: f64, mass_kg: f64) -> Result<Model> {
     Model::new(&spec)
 }
 
+/// An upload's parts: the trial's bytes, and each plate file's name and bytes.
+type BodyParts<'a> = (&'a [u8], Vec<(&'a str, &'a [u8])>);
+
 /// The body split into the trial and its plate files (`plate=BYTES:NAME`, appended in order
 /// after the trial).
-fn split_body<'a>(
-    bytes: &'a [u8],
-    o: &'a AnalyzeOptions,
-) -> Result<(&'a [u8], Vec<(&'a str, &'a [u8])>)> {
+fn split_body<'a>(bytes: &'a [u8], o: &'a AnalyzeOptions) -> Result<BodyParts<'a>> {
     let sizes: Vec<(&str, usize)> = o
         .plates
         .iter()
