@@ -334,3 +334,53 @@ fn a_heavier_box_or_a_faster_lift_never_needs_a_lower_z_on_study_tasks() {
         .collect();
     assert!(drops.is_empty(), "lower z* for a harder lift: {drops:#?}");
 }
+
+/// Issue #14 "share work between starts": on s01 the posture starts settle on the point where
+/// the `effort` start (run first) stalled, and stop there as joined; that is infeasible
+/// evidence, and each joined start re-run on its own (nothing to join) ends infeasible too.
+#[test]
+fn starts_that_reach_the_effort_starts_stall_point_stop_there_as_evidence() {
+    use dynlift::percentile::StartOutcome;
+    let t = study("s01.toml");
+    let (r, settings) = certified(&t);
+    let b = r.bracket.expect("s01 is certified");
+    let effort = r
+        .evidence
+        .iter()
+        .rev()
+        .find(|e| e.start == "effort")
+        .expect("an effort start");
+    let StartOutcome::Stalled {
+        violation: stalled_at,
+        ..
+    } = effort.outcome
+    else {
+        panic!("effort did not stall: {effort:?}");
+    };
+    let joined: Vec<_> = r
+        .evidence
+        .iter()
+        .filter(|e| matches!(&e.outcome, StartOutcome::Joined { start, .. } if start == "effort"))
+        .collect();
+    // Measured 2026-12-15: squat, stoop, mixed and free all joined (1–3 iterates early).
+    assert!(joined.len() >= 2, "{:#?}", r.evidence);
+    for e in &joined {
+        assert!(e.is_infeasible(), "{e:?}");
+        let StartOutcome::Joined { violation, .. } = e.outcome else {
+            unreachable!()
+        };
+        // The same point: the same violation to within a few per cent.
+        assert!(
+            (violation - stalled_at).abs() <= 0.05 * stalled_at,
+            "{e:?} against effort's {stalled_at}"
+        );
+        assert!(e.solver_status.contains("`effort` stalled"), "{e:?}");
+        let (alone, found) = rerun_start(&t, &settings, &e.start, b.z_lo, &r.neighbour_x).unwrap();
+        assert!(found.is_none() && alone.is_infeasible(), "{alone:?}");
+    }
+    assert!(
+        r.certainty.starts_with("certified to 0.010"),
+        "{}",
+        r.certainty
+    );
+}

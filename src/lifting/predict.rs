@@ -361,25 +361,11 @@ fn refine_dense(
         let Ok(mut refined) = problem.with_constraint_times(&extra) else {
             break;
         };
-        let mut next = solve(&mut refined, &sol.x, &options.solver);
-        if !matches!(
-            next.status,
-            SolveStatus::Converged | SolveStatus::Acceptable
-        ) && next.x.len() == n
-        {
-            // The re-solve starts at an optimum feasible on the grid, and a minimum-z solve
-            // there trades a little violation for z before it settles: a solve function that
-            // stops on stalled progress (percentile's stall watch, whose window compares with
-            // the start's near-zero violation) can end it at ~1e-4 of violation (random-151:
-            // hand position 1.14e-4 at iterate 6, where the solve continued converges feasibly
-            // at z = -1.458). Continue once from where it ended, on the same constraint points;
-            // the verdict still comes from our own check.
-            let (iterations, time) = (next.iterations, next.solve_time_s);
-            let x = next.x.clone();
-            next = solve(&mut refined, &x, &options.solver);
-            next.iterations += iterations;
-            next.solve_time_s += time;
-        }
+        // (A re-solve stopped by percentile's stall watch near feasibility used to be
+        // continued once here, random-151; the watch no longer compares with the start's
+        // near-zero violation, src/percentile/stall.rs, and random-151 converges to -1.458
+        // without it.)
+        let next = solve(&mut refined, &sol.x, &options.solver);
         problem.evaluations += refined.evaluations;
         let (iterations, time) = (sol.iterations, sol.solve_time_s);
         *sol = next;

@@ -15,6 +15,11 @@
 //!      where Ipopt is built in, cargo feature `ipopt`, and the task uses another backend):
 //!      the minimum-z problem solved by Ipopt from the generic guess and from the best motion.
 //!
+//!    The `effort` start runs first; where it stalls infeasible, every other SQP minimum-z
+//!    start of the round stops when an accepted iterate reaches its stall point
+//!    ([`super::stall::JoinTarget`]): it ends as [`StartOutcome::Joined`], evidence as a
+//!    stalled start is (measured on the study: most starts settle on that same point).
+//!
 //!    A start that ends at a point our check calls feasible has found a motion below z_hi:
 //!    z* moves there (z_hi := its z, the bracket is re-established at the new z_lo, and the
 //!    starts that depend on the best motion run again). A start that ends infeasible is
@@ -90,6 +95,20 @@ pub enum StartOutcome {
         /// The accepted iterate at which the start was stopped.
         iterate: usize,
     },
+    /// Stopped at a point our check calls infeasible, where an earlier start of the same round
+    /// (`start`) had stalled: an accepted iterate came within
+    /// [`super::stall::JOIN_TOLERANCE`] of that start's stall point in every variable (see
+    /// [`super::stall::JoinTarget`]); the most violated family and its size there.
+    Joined {
+        /// The start whose stall point this one reached.
+        start: String,
+        /// Most violated constraint family.
+        family: Family,
+        /// Its violation, in the row's unit.
+        violation: f64,
+        /// The accepted iterate at which the start was stopped.
+        iterate: usize,
+    },
     /// The direct search from this start (the minimum-z problem, z free) stopped at its local
     /// minimum `z`, above the bound: no lower feasible point was found from it, at this or
     /// any lower bound.
@@ -129,6 +148,7 @@ impl StartEvidence {
             self.outcome,
             StartOutcome::Infeasible { .. }
                 | StartOutcome::Stalled { .. }
+                | StartOutcome::Joined { .. }
                 | StartOutcome::MinimumAbove { .. }
         )
     }
@@ -505,14 +525,17 @@ fn build_start(
     })
 }
 
-/// Solve one built start; the evidence, the feasible motion found (if any) and the solves run.
+/// Solve one built start, stopping it where it reaches `join` (an SQP start only); the
+/// evidence, the feasible motion found (if any) and the solves run, and the start's end point
+/// when it stalled there (a point a later start may join).
 fn run_built(
     problems: &TaskProblems,
     settings: &SearchSettings,
     name: &str,
     z_lo: f64,
     built: StartPoint,
-) -> Result<StartRun> {
+    join: Option<super::stall::JoinTarget>,
+) -> Result<(StartRun, Option<Vec<f64>>)> {
     let began = Instant::now();
     let mut options = settings.predict.clone();
     let ipopt = IPOPT_STARTS.contains(&name);
@@ -535,7 +558,7 @@ fn run_built(
                 iterations: 0,
                 time_s: began.elapsed().as_secs_f64(),
             };
-            return Ok((ev, None, 0, false));
+            return Ok(((ev, None, 0, false), None));
         }
         StartPoint::MinZ(x) => {
             let mut problem = problems.problem(Goal::MinZ)?;
@@ -547,7 +570,8 @@ fn run_built(
     };
     settings.cancel.check()?;
     let log = super::stall::WatchLog::default();
-    let watch = super::stall::watched(problem.z_index(), &log);
+    let join_name = join.as_ref().map(|j| j.start.clone());
+    let watch = super::stall::watched_joining(problem.z_index(), join, &log);
     let plain = crate::solver::solve;
     let inner: &crate::lifting::predict::SolveFn<'_> = if ipopt { &plain } else { &watch };
     let solve = super::cancel::cancellable(&settings.cancel, inner);
@@ -578,12 +602,23 @@ fn run_built(
             }
         }
     }
+    let mut stall_point = None;
     let outcome = if p.is_feasible() {
         StartOutcome::FeasibleBelow { z: p.z }
     } else {
         let (family, violation) = p.worst_violation();
-        match log.stalled.get() {
-            Some(iterate) => {
+        match (log.stalled.get(), log.joined.get(), join_name) {
+            (Some(iterate), Some(_), Some(start)) => {
+                p.solver_status = super::stall::joined_status(&start, &p.solver_status);
+                StartOutcome::Joined {
+                    start,
+                    family,
+                    violation,
+                    iterate,
+                }
+            }
+            (Some(iterate), _, _) => {
+                stall_point = Some(p.x.clone());
                 p.solver_status = super::stall::stopped_status(&p.solver_status);
                 StartOutcome::Stalled {
                     family,
@@ -591,7 +626,7 @@ fn run_built(
                     iterate,
                 }
             }
-            None => StartOutcome::Infeasible { family, violation },
+            _ => StartOutcome::Infeasible { family, violation },
         }
     };
     let ev = StartEvidence {
@@ -602,7 +637,7 @@ fn run_built(
         iterations: p.iterations,
         time_s: began.elapsed().as_secs_f64(),
     };
-    Ok((ev, p.is_feasible().then_some(p), 1, minimum))
+    Ok(((ev, p.is_feasible().then_some(p), 1, minimum), stall_point))
 }
 
 /// One round: every start in `names` at bound `z_lo`, solved in parallel. Named starts whose
@@ -630,15 +665,36 @@ fn run_round(
             _ => None,
         })
         .collect();
-    let jobs: Vec<(usize, StartPoint)> = built
+    let mut jobs: Vec<(usize, StartPoint)> = built
         .into_iter()
         .enumerate()
         .filter(|(i, _)| same_as[*i].is_none())
         .collect();
-    let solved: Vec<(usize, StartRun)> = jobs
+    // The `effort` start first (the cheapest: it starts at the best motion, z fixed): where it
+    // stalls infeasible, the other SQP starts of the round stop when they reach its stall
+    // point (measured on the study: most starts settle on the same point). The point is known
+    // before they begin, so the outcome does not depend on the threads.
+    let mut solved: Vec<(usize, StartRun)> = Vec::new();
+    let mut join = None;
+    if let Some(pos) = jobs.iter().position(|(i, _)| names[*i] == "effort") {
+        let (i, b) = jobs.remove(pos);
+        let (run, stall_point) = run_built(problems, settings, names[i], z_lo, b, None)?;
+        join = stall_point.map(|x| super::stall::JoinTarget {
+            start: names[i].to_string(),
+            x: x.into_iter().chain([z_lo]).collect(),
+        });
+        solved.push((i, run));
+    }
+    let rest: Vec<(usize, StartRun)> = jobs
         .into_par_iter()
-        .map(|(i, b)| run_built(problems, settings, names[i], z_lo, b).map(|r| (i, r)))
+        .map(|(i, b)| {
+            let j = (matches!(b, StartPoint::MinZ(_)) && !IPOPT_STARTS.contains(&names[i]))
+                .then(|| join.clone())
+                .flatten();
+            run_built(problems, settings, names[i], z_lo, b, j).map(|(r, _)| (i, r))
+        })
         .collect::<Result<_>>()?;
+    solved.extend(rest);
     let mut out = Vec::with_capacity(names.len());
     for (i, name) in names.iter().enumerate() {
         let k = same_as[i].unwrap_or(i);
@@ -676,7 +732,7 @@ pub fn rerun_start(
 ) -> Result<(StartEvidence, Option<Prediction>)> {
     let problems = TaskProblems::new(task)?;
     let built = build_start(&problems, name, z_lo, neighbour_x)?;
-    let (ev, p, _, _) = run_built(&problems, settings, name, z_lo, built)?;
+    let ((ev, p, _, _), _) = run_built(&problems, settings, name, z_lo, built, None)?;
     Ok((ev, p))
 }
 

@@ -602,31 +602,45 @@ impl Search<'_> {
 
     /// Each joint's own required z: minimum z with only that joint's limit enforced. Warm-started
     /// from `from` (the motion at z* and its z; feasible with every limit enforced, so with one)
-    /// when given: each joint's own z is then at most z*, as a relaxation's must be.
+    /// when given: each joint's own z is then at most z*, as a relaxation's must be. The six
+    /// solves are independent and run in parallel (rayon; each the same solve whatever the
+    /// thread count, so the same answers).
+    ///
+    /// Measured 2026-12-15 on the 19 study tasks (BENCHMARKS.md, "The certified search, fourth
+    /// session"): warm-starting each at the lowest z at which the z* motion itself meets that
+    /// joint's limit (instead of at z*) changed no answer and saved no iterations (4.6 s
+    /// against 4.4 s in all): the solve's first step already lowers z that far.
     fn per_joint(&mut self, from: Option<(Vec<f64>, f64)>) -> Result<Vec<JointRequirement>> {
+        use rayon::prelude::*;
         let warm: Option<Vec<f64>> = from.map(|(x, z)| x.into_iter().chain([z]).collect());
-        let mut out = Vec::new();
-        for (k, joint) in StrengthJoint::ALL.iter().enumerate() {
-            let mut problem = self.problems.problem(Goal::MinZ)?;
-            problem.strength_mask = [false; 6];
-            problem.strength_mask[k] = true;
-            self.check_cancel()?;
-            let solve = cancel::cancellable(&self.settings.cancel, &crate::solver::solve);
-            let p = solve_with_starts_with(
-                &mut problem,
-                warm.as_deref(),
-                0.0,
-                &self.settings.predict,
-                &solve,
-            );
-            self.solves += p.starts_tried;
-            self.check_cancel()?;
-            out.push(JointRequirement {
-                joint: joint.name().to_string(),
-                z: p.is_feasible().then_some(p.z),
-            });
-        }
-        Ok(out)
+        self.check_cancel()?;
+        let (problems, settings) = (&self.problems, self.settings);
+        let solved: Vec<(JointRequirement, usize)> = StrengthJoint::ALL
+            .par_iter()
+            .enumerate()
+            .map(|(k, joint)| {
+                let mut problem = problems.problem(Goal::MinZ)?;
+                problem.strength_mask = [false; 6];
+                problem.strength_mask[k] = true;
+                settings.cancel.check()?;
+                let solve = cancel::cancellable(&settings.cancel, &crate::solver::solve);
+                let p = solve_with_starts_with(
+                    &mut problem,
+                    warm.as_deref(),
+                    0.0,
+                    &settings.predict,
+                    &solve,
+                );
+                settings.cancel.check()?;
+                let requirement = JointRequirement {
+                    joint: joint.name().to_string(),
+                    z: p.is_feasible().then_some(p.z),
+                };
+                Ok((requirement, p.starts_tried))
+            })
+            .collect::<Result<_>>()?;
+        self.solves += solved.iter().map(|s| s.1).sum::<usize>();
+        Ok(solved.into_iter().map(|s| s.0).collect())
     }
 }
 
