@@ -18,6 +18,14 @@ use crate::dynamics::feet_fixed::{full_state, FIRST_FREE, NFREE};
 use crate::error::{Error, Result};
 use crate::solver::Nlp;
 
+/// The parameterisation's name as task files spell it.
+pub fn name(p: Parameterisation) -> &'static str {
+    match p {
+        Parameterisation::Reduced => "reduced",
+        Parameterisation::Paper => "paper",
+    }
+}
+
 /// The other parameterisation.
 pub fn other(p: Parameterisation) -> Parameterisation {
     match p {

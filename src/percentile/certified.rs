@@ -165,6 +165,13 @@ pub const CERTIFICATION_STARTS: [&str; 7] = [
     "effort",
 ];
 
+/// The start drawn from the other formulation (issue #12), when asked for
+/// ([`SearchSettings::other_formulation_start`]): the other parameterisation (`paper` for a
+/// `reduced` task and back) solves the minimum-z problem at z ≤ z_lo from its generic start;
+/// its motion, mapped into the task's own parameterisation, starts the task's minimum-z solve.
+/// About one paper-formulation solve more per round (2–3× a reduced one), so it is opt-in.
+pub const OTHER_FORMULATION_START: &str = "other-formulation";
+
 /// The certification starts solved by Ipopt when asked for ([`SearchSettings::ipopt_starts`]),
 /// where this build has it (cargo feature `ipopt`) and the task's own backend is another: the minimum-z problem from the generic guess and from the
 /// best motion so far (an interior point takes another path from the same start than the SQP).
@@ -186,6 +193,9 @@ pub fn uses_ipopt_starts(settings: &SearchSettings) -> bool {
 /// [`CERTIFICATION_STARTS`], then [`IPOPT_STARTS`] where [`uses_ipopt_starts`].
 pub fn certification_starts(settings: &SearchSettings) -> Vec<&'static str> {
     let mut v = CERTIFICATION_STARTS.to_vec();
+    if settings.other_formulation_start {
+        v.push(OTHER_FORMULATION_START);
+    }
     if uses_ipopt_starts(settings) {
         v.extend(IPOPT_STARTS);
     }
@@ -500,6 +510,9 @@ enum StartPoint {
     MinZ(Vec<f64>),
     /// An effort solve at z_lo (spline variables).
     Effort(Vec<f64>),
+    /// The other parameterisation's minimum-z motion at z ≤ z_lo (from its generic start),
+    /// mapped into this one ([`crate::lifting::crossover`]) as a minimum-z start.
+    OtherFormulation,
     /// Could not be built.
     Unavailable(String),
 }
@@ -518,6 +531,7 @@ fn build_start(
         }
         "ipopt-generic" => StartPoint::MinZ(problem.initial_guess(z_lo)),
         "effort" => StartPoint::Effort(neighbour_x.to_vec()),
+        OTHER_FORMULATION_START => StartPoint::OtherFormulation,
         n => match named_start(&problem, n, z_lo) {
             Ok(x) => StartPoint::MinZ(x),
             Err(e) => StartPoint::Unavailable(e.to_string()),
@@ -548,7 +562,42 @@ fn run_built(
     } else {
         options.solver.max_iterations = options.solver.max_iterations.min(CERTIFY_MAX_ITERATIONS);
     }
+    // Iterations and the status of the other formulation's solve (that start only).
+    let mut before: Option<(usize, String)> = None;
     let (mut problem, x0) = match built {
+        StartPoint::OtherFormulation => {
+            let mut other_task = problems.task().clone();
+            let own = other_task.optimisation.formulation;
+            other_task.optimisation.formulation = crate::lifting::crossover::other(own);
+            let other = TaskProblems::new(&other_task)?;
+            let mut op = other.problem(Goal::MinZ)?;
+            op.z_bounds = (settings.z_low, z_lo);
+            let x_other = op.initial_guess(z_lo);
+            let log = super::stall::WatchLog::default();
+            let watch = super::stall::watched_joining(op.z_index(), None, &log);
+            let solve = super::cancel::cancellable(&settings.cancel, &watch);
+            let q = solve_problem_with(&mut op, &x_other, &options, &solve);
+            settings.cancel.check()?;
+            let mut problem = problems.problem(Goal::MinZ)?;
+            problem.z_bounds = (settings.z_low, z_lo);
+            let x = crate::lifting::crossover::map_motion(
+                &op,
+                &q.x,
+                &problem,
+                q.z.clamp(settings.z_low, z_lo),
+            )?;
+            before = Some((
+                q.iterations,
+                format!(
+                    "from the {} formulation's minimum-z motion ({}, z = {:.4}, {} iterations)",
+                    crate::lifting::crossover::name(other_task.optimisation.formulation),
+                    q.solver_status,
+                    q.z,
+                    q.iterations
+                ),
+            ));
+            (problem, x)
+        }
         StartPoint::Unavailable(reason) => {
             let ev = StartEvidence {
                 start: name.into(),
@@ -629,15 +678,25 @@ fn run_built(
             _ => StartOutcome::Infeasible { family, violation },
         }
     };
+    let mut solves = 1;
+    let (mut solver_status, mut iterations) = (p.solver_status.clone(), p.iterations);
+    if let Some((n, status)) = before {
+        solves += 1;
+        iterations += n;
+        solver_status = format!("{solver_status} ({status})");
+    }
     let ev = StartEvidence {
         start: name.into(),
         z_bound: z_lo,
         outcome,
-        solver_status: p.solver_status.clone(),
-        iterations: p.iterations,
+        solver_status,
+        iterations,
         time_s: began.elapsed().as_secs_f64(),
     };
-    Ok(((ev, p.is_feasible().then_some(p), 1, minimum), stall_point))
+    Ok((
+        (ev, p.is_feasible().then_some(p), solves, minimum),
+        stall_point,
+    ))
 }
 
 /// One round: every start in `names` at bound `z_lo`, solved in parallel. Named starts whose

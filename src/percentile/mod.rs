@@ -92,6 +92,10 @@ pub struct SearchSettings {
     /// load ≈ 10) they cost 7–40 s per task against the default's 0.1–0.3 s (300× the direct
     /// search) and moved no z* (BENCHMARKS.md); the agreement tests turn them on.
     pub ipopt_starts: bool,
+    /// The certified search also draws a start from the other formulation
+    /// ([`certified::OTHER_FORMULATION_START`]). Default off (one more solve of the slower
+    /// paper formulation per round); `dynlift percentile --thorough` turns it on.
+    pub other_formulation_start: bool,
 }
 
 impl SearchSettings {
@@ -108,6 +112,7 @@ impl SearchSettings {
             per_joint: false,
             cancel: Cancel::new(),
             ipopt_starts: false,
+            other_formulation_start: false,
         })
     }
 
