@@ -261,3 +261,66 @@ fn hand_derived_jacobian_matches_the_dual_pass() {
         "fore {fore} hind {hind} off {off}"
     );
 }
+
+/// The reduced formulation's state tangents in closed form (the fast path) against the
+/// generic feet-fixed closed form on 18-direction duals and against central differences, on
+/// random free-joint states from gentle to wild, into one kept buffer (every row a state
+/// changes is rewritten; the constant rows are seeded once).
+#[test]
+fn feet_fixed_state_tangents_match_the_dual_closed_form() {
+    use dynlift::dynamics::dual::Fwd;
+    use dynlift::dynamics::feet_fixed::{full_state, seed_constant_tangents, state_tangents};
+    const A: usize = 18;
+    let mut rng = ChaCha8Rng::seed_from_u64(41);
+    let model = Model::new(&SubjectSpec::male(1.75, 75.0)).unwrap();
+    let (mut dq, mut dqd, mut dqdd) = ([[7.0; A]; NDOF], [[7.0; A]; NDOF], [[7.0; A]; NDOF]);
+    seed_constant_tangents(&mut dq, &mut dqd, &mut dqdd);
+    for case in 0..200 {
+        let wild = 0.2 + 2.0 * (case % 4) as f64;
+        let mut draw = |r: f64| -> [f64; 6] { std::array::from_fn(|_| rng.random_range(-r..r)) };
+        let (q, qd, qdd) = (draw(0.5 * wild), draw(2.0 * wild), draw(4.0 * wild));
+        state_tangents(&model, &q, &qd, &qdd, &mut dq, &mut dqd, &mut dqdd);
+        let lift = |v: &[f64; 6], base: usize| -> [Fwd<A>; 6] {
+            std::array::from_fn(|j| Fwd::<A>::variable(v[j], base + j))
+        };
+        let dual = full_state(&model, &lift(&q, 0), &lift(&qd, 6), &lift(&qdd, 12));
+        for i in 0..NDOF {
+            for (name, hand, d) in [
+                ("q", &dq[i], &dual.q[i]),
+                ("qd", &dqd[i], &dual.qd[i]),
+                ("qdd", &dqdd[i], &dual.qdd[i]),
+            ] {
+                for j in 0..A {
+                    assert!(
+                        (hand[j] - d.eps[j]).abs() <= 1e-12 * (1.0 + d.eps[j].abs()),
+                        "case {case}: ∂{name}[{i}]/∂{j}: hand {} vs dual {}",
+                        hand[j],
+                        d.eps[j]
+                    );
+                }
+            }
+        }
+        // Central differences of the f64 closed form.
+        let h = 1e-6;
+        for j in 0..A {
+            let moved = |sign: f64| {
+                let (mut a, mut b, mut c) = (q, qd, qdd);
+                [&mut a, &mut b, &mut c][j / 6][j % 6] += sign * h;
+                full_state(&model, &a, &b, &c)
+            };
+            let (p, m) = (moved(1.0), moved(-1.0));
+            for i in 0..NDOF {
+                for (name, hand, fd) in [
+                    ("q", dq[i][j], (p.q[i] - m.q[i]) / (2.0 * h)),
+                    ("qd", dqd[i][j], (p.qd[i] - m.qd[i]) / (2.0 * h)),
+                    ("qdd", dqdd[i][j], (p.qdd[i] - m.qdd[i]) / (2.0 * h)),
+                ] {
+                    assert!(
+                        (hand - fd).abs() <= 1e-6 * (1.0 + fd.abs()),
+                        "case {case}: ∂{name}[{i}]/∂{j}: hand {hand} vs fd {fd}"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -68,6 +68,116 @@ pub fn full_state<T: Real>(
     s
 }
 
+/// The tangents of [`full_state`] in closed form, for the solve's derivative path. With the
+/// `A` = 18 directions (q1…q6, then q̇1…q̇6, then q̈1…q̈6), writes the rows of the global DOF
+/// (z, y, β: the only ones that depend on the state) of ∂q, ∂q̇, ∂q̈ of the 10-DOF state into
+/// `dq`, `dqd`, `dqdd`, whole rows; [`seed_constant_tangents`] writes the other rows (the same
+/// at every state) once. `q`, `qd`, `qdd` as for [`full_state`].
+pub fn state_tangents<const A: usize>(
+    model: &Model,
+    q: &[f64; NFREE],
+    qd: &[f64; NFREE],
+    qdd: &[f64; NFREE],
+    dq: &mut [[f64; A]; NDOF],
+    dqd: &mut [[f64; A]; NDOF],
+    dqdd: &mut [[f64; A]; NDOF],
+) {
+    assert_eq!(
+        A,
+        3 * NFREE,
+        "the directions are (q, q̇, q̈) of the six free joints"
+    );
+    let n = NFREE;
+    let phi = model.foot.flat_ankle_angle_rad;
+    let l_sh = model.segment(crate::model::SegmentId::Shank).length_m;
+    let l_th = model.segment(crate::model::SegmentId::Thigh).length_m;
+    let (hip_j, knee_j, ankle_j) = (3, 4, 5);
+    let psi_sh = -q[ankle_j] + (PI + phi);
+    let w_sh = -qd[ankle_j];
+    let a_sh = -qdd[ankle_j];
+    let psi_th = psi_sh - q[knee_j];
+    let w_th = w_sh - qd[knee_j];
+    let a_th = a_sh - qdd[knee_j];
+    let (s_sh, c_sh) = psi_sh.sin_cos();
+    let (s_th, c_th) = psi_th.sin_cos();
+    // ∂ψ_sh = −e(ankle), ∂ψ_th = −e(ankle) − e(knee) in the q block; ψ̇ and ψ̈ likewise in the
+    // q̇ and q̈ blocks. A row's tangent in one block from its coefficients on the shank's and
+    // the thigh's angle (or rate) there:
+    let put = |row: &mut [f64; A], block: usize, [k_sh, k_th]: [f64; 2]| {
+        row[block * n + ankle_j] = -(k_sh + k_th);
+        row[block * n + knee_j] = -k_th;
+    };
+    for rows in [&mut *dq, &mut *dqd, &mut *dqdd] {
+        for row in &mut rows[..3] {
+            *row = [0.0; A];
+        }
+    }
+    // hip_z = −L_sh sin ψ_sh − L_th sin ψ_th; hip_y = −L_sh cos ψ_sh − L_th cos ψ_th + h.
+    put(&mut dq[0], 0, [-(l_sh * c_sh), -(l_th * c_th)]);
+    put(&mut dq[1], 0, [l_sh * s_sh, l_th * s_th]);
+    // v_z = −Σ L cos ψ ψ̇; v_y = Σ L sin ψ ψ̇.
+    put(&mut dqd[0], 0, [l_sh * s_sh * w_sh, l_th * s_th * w_th]);
+    put(&mut dqd[0], 1, [-(l_sh * c_sh), -(l_th * c_th)]);
+    put(&mut dqd[1], 0, [l_sh * c_sh * w_sh, l_th * c_th * w_th]);
+    put(&mut dqd[1], 1, [l_sh * s_sh, l_th * s_th]);
+    // a_z = −Σ L (cos ψ ψ̈ − sin ψ ψ̇²); a_y = Σ L (sin ψ ψ̈ + cos ψ ψ̇²).
+    put(
+        &mut dqdd[0],
+        0,
+        [
+            l_sh * (s_sh * a_sh + c_sh * w_sh * w_sh),
+            l_th * (s_th * a_th + c_th * w_th * w_th),
+        ],
+    );
+    put(
+        &mut dqdd[0],
+        1,
+        [2.0 * l_sh * s_sh * w_sh, 2.0 * l_th * s_th * w_th],
+    );
+    put(&mut dqdd[0], 2, [-(l_sh * c_sh), -(l_th * c_th)]);
+    put(
+        &mut dqdd[1],
+        0,
+        [
+            l_sh * (c_sh * a_sh - s_sh * w_sh * w_sh),
+            l_th * (c_th * a_th - s_th * w_th * w_th),
+        ],
+    );
+    put(
+        &mut dqdd[1],
+        1,
+        [2.0 * l_sh * c_sh * w_sh, 2.0 * l_th * c_th * w_th],
+    );
+    put(&mut dqdd[1], 2, [l_sh * s_sh, l_th * s_th]);
+    // β = ψ_th − q_hip − π, in each block.
+    for (block, rows) in [&mut *dq, &mut *dqd, &mut *dqdd].into_iter().enumerate() {
+        put(&mut rows[2], block, [0.0, 1.0]);
+        rows[2][block * n + hip_j] = -1.0;
+    }
+}
+
+/// The rows of [`full_state`]'s tangents that do not depend on the state (directions as for
+/// [`state_tangents`]): the free joints' unit vectors and the MTP's zeros.
+pub fn seed_constant_tangents<const A: usize>(
+    dq: &mut [[f64; A]; NDOF],
+    dqd: &mut [[f64; A]; NDOF],
+    dqdd: &mut [[f64; A]; NDOF],
+) {
+    assert_eq!(
+        A,
+        3 * NFREE,
+        "the directions are (q, q̇, q̈) of the six free joints"
+    );
+    for (block, rows) in [dq, dqd, dqdd].into_iter().enumerate() {
+        for (i, row) in rows.iter_mut().enumerate().skip(FIRST_FREE) {
+            *row = [0.0; A];
+            if i < FIRST_FREE + NFREE {
+                row[block * NFREE + i - FIRST_FREE] = 1.0;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -31,7 +31,8 @@ use super::problem::{FLOOR_ROWS, STRENGTH_JOINTS};
 use super::task::{Parameterisation, POSTURE_JOINTS};
 use crate::dynamics::chain_tangents::ChainTangents;
 use crate::dynamics::dual::Fwd;
-use crate::dynamics::{body_motion, inverse_dynamics_of_motion, JointState, SegmentPose};
+use crate::dynamics::feet_fixed;
+use crate::dynamics::{body_motion, inverse_dynamics_of_motion, SegmentPose};
 use crate::model::{Dof, NDOF, NSEG};
 use crate::motion::{GridBasis, ZeroEndVelocity};
 
@@ -215,18 +216,59 @@ enum Depends {
     Qd,
 }
 
-/// Where a formulation's chain tangents live in the [`Workspace`].
+/// Where a formulation's chain tangents live in the [`Workspace`], and how its 10-DOF state
+/// tangents are seeded.
 trait TangentSlot<const N: usize, const A: usize> {
     fn slot(ws: &mut Workspace) -> &mut Option<Box<ChainTangents<N, A>>>;
+    /// A new workspace with the state tangents that are the same at every point written.
+    fn new_tangents() -> Box<ChainTangents<N, A>>;
+    /// The state tangents that vary from point to point, in closed form.
+    fn state_tangents(
+        problem: &LiftProblem,
+        q: &[f64; N],
+        qd: &[f64; N],
+        qdd: &[f64; N],
+        tan: &mut ChainTangents<N, A>,
+    );
 }
 impl TangentSlot<6, 18> for Workspace {
     fn slot(ws: &mut Workspace) -> &mut Option<Box<ChainTangents<6, 18>>> {
         &mut ws.tangents6
     }
+    fn new_tangents() -> Box<ChainTangents<6, 18>> {
+        let mut t = Box::new(ChainTangents::new());
+        feet_fixed::seed_constant_tangents(&mut t.dq, &mut t.dqd, &mut t.dqdd);
+        t
+    }
+    fn state_tangents(
+        problem: &LiftProblem,
+        q: &[f64; 6],
+        qd: &[f64; 6],
+        qdd: &[f64; 6],
+        tan: &mut ChainTangents<6, 18>,
+    ) {
+        // The reduced formulation: the feet-fixed closed form's tangents.
+        let ChainTangents { dq, dqd, dqdd, .. } = tan;
+        feet_fixed::state_tangents(&problem.model, q, qd, qdd, dq, dqd, dqdd);
+    }
 }
 impl TangentSlot<10, 30> for Workspace {
     fn slot(ws: &mut Workspace) -> &mut Option<Box<ChainTangents<10, 30>>> {
         &mut ws.tangents10
+    }
+    fn new_tangents() -> Box<ChainTangents<10, 30>> {
+        // The paper formulation: the spline DOF are the 10 DOF.
+        let mut t = Box::new(ChainTangents::new());
+        t.seed_identity();
+        t
+    }
+    fn state_tangents(
+        _: &LiftProblem,
+        _: &[f64; 10],
+        _: &[f64; 10],
+        _: &[f64; 10],
+        _: &mut ChainTangents<10, 30>,
+    ) {
     }
 }
 
@@ -248,6 +290,16 @@ const SINGLE_PASS: bool = true;
 /// ([`ChainTangents`]) instead of a dual pass (the dual passes remain for comparison and as
 /// the check: tests/lifting.rs).
 const HAND_TANGENTS: bool = true;
+
+/// Whether the 10-DOF state's tangents come from the generic feet-fixed closed form on
+/// 3·N-direction duals (the earlier path, kept for comparison) instead of its hand-derived
+/// tangents ([`feet_fixed::state_tangents`]; the paper formulation's are the identity).
+const STATE_DUALS: bool = false;
+
+/// Whether the strength surfaces' derivatives come from three-direction duals of the generic
+/// code (the earlier path, kept for comparison) instead of their hand-derived form
+/// ([`crate::strength::StrengthDb::limits_with_gradient`]).
+const STRENGTH_DUALS: bool = false;
 
 /// Which inputs a dual pass seeds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -404,7 +456,7 @@ impl LiftProblem {
         self.output_kinds(&offsets, &mut ws.kinds);
         let mut tangents = <Workspace as TangentSlot<N, A>>::slot(ws)
             .take()
-            .unwrap_or_else(|| Box::new(ChainTangents::new()));
+            .unwrap_or_else(<Workspace as TangentSlot<N, A>>::new_tangents);
         let mut effort_integral = 0.0;
         let (mut q, mut qd, mut qdd) = ([0.0; N], [0.0; N], [0.0; N]);
         let last = self.n_points() - 1;
@@ -482,7 +534,9 @@ impl LiftProblem {
         offsets: &RowOffsets,
         ws: &mut Workspace,
         tangents: &mut ChainTangents<N, A>,
-    ) {
+    ) where
+        Workspace: TangentSlot<N, A>,
+    {
         let nd = N;
         let nder = 3 * nd + 1;
         let rpp = self.rows_per_point;
@@ -530,14 +584,18 @@ impl LiftProblem {
         let mut d_effort = [0.0; MAX_NDER];
         for k in 0..STRENGTH_JOINTS.len() {
             let tau = value(aux, AUX_TAU + k);
-            let lim = self.strength_limits(
-                k,
-                D3::variable(value(aux, AUX_Q + k), 0),
-                D3::variable(value(aux, AUX_QD + k), 1),
-                D3::variable(z, 2),
-            );
-            let (lo, hi) = (lim.lower.re, lim.upper.re);
-            let (dlo, dhi) = (lim.lower.eps, lim.upper.eps);
+            let (q_k, qd_k) = (value(aux, AUX_Q + k), value(aux, AUX_QD + k));
+            let (lo, hi, dlo, dhi) = if STRENGTH_DUALS {
+                let lim = self.strength_limits(
+                    k,
+                    D3::variable(q_k, 0),
+                    D3::variable(qd_k, 1),
+                    D3::variable(z, 2),
+                );
+                (lim.lower.re, lim.upper.re, lim.lower.eps, lim.upper.eps)
+            } else {
+                self.strength_limits_with_gradient(k, q_k, qd_k, z)
+            };
             let range = hi - lo;
             let ratio = (tau - lo) / (hi - lo);
             let r = tau / (hi - lo);
@@ -706,20 +764,22 @@ impl LiftProblem {
         offsets: &RowOffsets,
         sinks: &mut Sinks<'_>,
         tan: &mut ChainTangents<N, A>,
-    ) {
-        let lift = |v: &[f64; N], base: usize| -> [Fwd<A>; N] {
-            std::array::from_fn(|j| Fwd::<A>::variable(v[j], base + j))
-        };
-        let ds = self.full_state(&lift(q, 0), &lift(qd, N), &lift(qdd, 2 * N));
-        let state = JointState {
-            q: ds.q.map(|x| x.re),
-            qd: ds.qd.map(|x| x.re),
-            qdd: ds.qdd.map(|x| x.re),
-        };
-        for i in 0..NDOF {
-            tan.dq[i] = ds.q[i].eps;
-            tan.dqd[i] = ds.qd[i].eps;
-            tan.dqdd[i] = ds.qdd[i].eps;
+    ) where
+        Workspace: TangentSlot<N, A>,
+    {
+        let state = self.full_state(q, qd, qdd);
+        if STATE_DUALS {
+            let lift = |v: &[f64; N], base: usize| -> [Fwd<A>; N] {
+                std::array::from_fn(|j| Fwd::<A>::variable(v[j], base + j))
+            };
+            let ds = self.full_state(&lift(q, 0), &lift(qd, N), &lift(qdd, 2 * N));
+            for i in 0..NDOF {
+                tan.dq[i] = ds.q[i].eps;
+                tan.dqd[i] = ds.qd[i].eps;
+                tan.dqdd[i] = ds.qdd[i].eps;
+            }
+        } else {
+            <Workspace as TangentSlot<N, A>>::state_tangents(self, q, qd, qdd, tan);
         }
         let motion = body_motion(&self.model, &state);
         let id = inverse_dynamics_of_motion(&self.model, &motion, self.box_mass_kg);
@@ -731,7 +791,7 @@ impl LiftProblem {
             dst[o * nder..o * nder + d.len()].copy_from_slice(d);
         };
         for (r, &i) in self.angle_dofs.iter().enumerate() {
-            put(grads, values, r, ds.q[i].re, &ds.q[i].eps);
+            put(grads, values, r, state.q[i], &tan.dq[i]);
         }
         put(grads, values, offsets.zmp, id.grf.zmp_z_m, &tan.zmp);
         // In body weights, so the row is scaled like the others.
@@ -747,14 +807,8 @@ impl LiftProblem {
         for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
             let i = dof.index();
             put(aux, &mut aux_vals[..], AUX_TAU + k, id.tau[i], &tan.tau[i]);
-            put(aux, &mut aux_vals[..], AUX_Q + k, ds.q[i].re, &ds.q[i].eps);
-            put(
-                aux,
-                &mut aux_vals[..],
-                AUX_QD + k,
-                ds.qd[i].re,
-                &ds.qd[i].eps,
-            );
+            put(aux, &mut aux_vals[..], AUX_Q + k, state.q[i], &tan.dq[i]);
+            put(aux, &mut aux_vals[..], AUX_QD + k, state.qd[i], &tan.dqd[i]);
         }
         let mtp = Dof::Mtp.index();
         put(
@@ -767,10 +821,25 @@ impl LiftProblem {
         if let Some(r0) = offsets.range {
             for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
                 let a = self.model.joint_anatomy(*dof).expect("body joint");
-                let angle = a.flexion_angle(ds.q[dof.index()]);
-                let velocity = a.flexion_velocity(ds.qd[dof.index()]);
-                put(grads, values, r0 + 2 * k, angle.re, &angle.eps);
-                put(grads, values, r0 + 2 * k + 1, velocity.re, &velocity.eps);
+                let i = dof.index();
+                // Flexion angle and velocity are affine in q and q̇: (q − q₀)·sign, q̇·sign.
+                let sign = a.flexion_velocity(1.0);
+                let d_angle: [f64; A] = tan.dq[i].map(|x| x * sign);
+                let d_velocity: [f64; A] = tan.dqd[i].map(|x| x * sign);
+                put(
+                    grads,
+                    values,
+                    r0 + 2 * k,
+                    a.flexion_angle(state.q[i]),
+                    &d_angle,
+                );
+                put(
+                    grads,
+                    values,
+                    r0 + 2 * k + 1,
+                    a.flexion_velocity(state.qd[i]),
+                    &d_velocity,
+                );
             }
         }
         // Positions on N-direction duals: sin ψ, cos ψ and the proximal joints.

@@ -120,6 +120,32 @@ impl LiftProblem {
         )
     }
 
+    /// [`Self::strength_limits`] in f64 with the derivatives of (lower, upper) w.r.t. the model
+    /// angle, the model velocity and z, written out by hand
+    /// ([`StrengthDb::limits_with_gradient`](crate::strength::StrengthDb::limits_with_gradient)).
+    /// Returns (lower, upper, ∂lower, ∂upper), N·m and N·m per rad, per rad/s, per unit z.
+    pub(super) fn strength_limits_with_gradient(
+        &self,
+        k: usize,
+        q_rad: f64,
+        qd_rad_s: f64,
+        z: f64,
+    ) -> (f64, f64, [f64; 3], [f64; 3]) {
+        let (dof, joint) = STRENGTH_JOINTS[k];
+        let anatomy = self.model.joint_anatomy(dof).expect("body joint");
+        let lim = self.strength.limits_with_gradient(
+            joint,
+            &self.body,
+            anatomy.flexion_angle(q_rad),
+            anatomy.flexion_velocity(qd_rad_s),
+            z,
+        );
+        // Flexion angle and velocity are the model's times ±1 (plus a constant).
+        let sign = anatomy.flexion_velocity(1.0);
+        let model = |d: [f64; 3]| [d[0] * sign, d[1] * sign, d[2]];
+        (lim.lower, lim.upper, model(lim.d_lower), model(lim.d_upper))
+    }
+
     /// The positional rows of one time point (any scalar): grip centre, collision and floor
     /// distances, sole points (they depend on the joint angles only).
     pub(super) fn geometry<T: Real>(&self, poses: &[SegmentPose<T>; NSEG]) -> Geometry<T> {

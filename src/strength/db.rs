@@ -3,7 +3,7 @@
 //! `data/strength/README.md`).
 
 use super::surface::Surface;
-use super::{BodySize, Direction, StrengthJoint, TorqueLimits};
+use super::{BodySize, Direction, StrengthJoint, TorqueLimits, TorqueLimitsWithGradient};
 use crate::{Error, Real, Result, GRAVITY_M_S2};
 
 /// Names accepted by [`StrengthDb::builtin`].
@@ -156,6 +156,43 @@ impl DirectionStrength {
         (tau, q_out || w_out)
     }
 
+    /// [`Self::peak_torque`] in f64 with its derivatives, written out by hand for the solve's
+    /// derivative path: (τ, [∂τ/∂flexion angle, ∂τ/∂flexion velocity], out of range). N·m, N·m
+    /// per rad and per rad/s; a clamped variable has derivative 0.
+    #[inline]
+    pub fn peak_torque_with_gradient(
+        &self,
+        flexion_angle_rad: f64,
+        flexion_velocity_rad_s: f64,
+        reference_scale: f64,
+        m_g_h: f64,
+    ) -> (f64, [f64; 2], bool) {
+        let (q, q_out) = clamp(flexion_angle_rad, self.angle_range_rad);
+        let w_sign = self.surface_velocity(1.0);
+        let (w, w_out) = clamp(
+            self.surface_velocity(flexion_velocity_rad_s),
+            self.velocity_range_rad_s,
+        );
+        let (tau, [dq, dw]) = self
+            .surface
+            .peak_torque_with_gradient(q, w, reference_scale, m_g_h);
+        let side = self.side_factor();
+        let dq = if q_out { 0.0 } else { dq * side };
+        let dw = if w_out { 0.0 } else { dw * w_sign * side };
+        (tau * side, [dq, dw], q_out || w_out)
+    }
+
+    /// [`Self::percentile_factor`] with its derivative in z.
+    #[inline]
+    pub fn percentile_factor_with_slope(&self, z: f64) -> (f64, f64) {
+        let f = z * self.cv + 1.0;
+        if f > 0.0 {
+            (f, self.cv)
+        } else {
+            (0.0, 0.0)
+        }
+    }
+
     /// Percentile factor max(1 + z·CV, 0) (SPEC §4; floored so a limit never changes sign).
     #[inline]
     pub fn percentile_factor<T: Real>(&self, z: T) -> T {
@@ -286,6 +323,37 @@ impl StrengthDb {
         TorqueLimits {
             lower: -(lo * neg.percentile_factor(z)),
             upper: up * pos.percentile_factor(z),
+            out_of_range: out_up || out_lo,
+        }
+    }
+
+    /// [`Self::limits`] in f64 with the derivatives of both limits w.r.t. (flexion angle,
+    /// flexion velocity, z), written out by hand for the solve's derivative path (the same
+    /// values as on f64, the same derivatives as on dual numbers: tests in this module and
+    /// tests/lifting.rs).
+    #[inline]
+    pub fn limits_with_gradient(
+        &self,
+        joint: StrengthJoint,
+        body: &BodySize,
+        flexion_angle_rad: f64,
+        flexion_velocity_rad_s: f64,
+        z: f64,
+    ) -> TorqueLimitsWithGradient {
+        let scale = self.body_scaling.ratio(body);
+        let m_g_h = body.mass_kg * GRAVITY_M_S2 * body.stature_m;
+        let [pos, neg] = &self.entries[joint.index()];
+        let (up, dup, out_up) =
+            pos.peak_torque_with_gradient(flexion_angle_rad, flexion_velocity_rad_s, scale, m_g_h);
+        let (lo, dlo, out_lo) =
+            neg.peak_torque_with_gradient(flexion_angle_rad, flexion_velocity_rad_s, scale, m_g_h);
+        let (fu, dfu) = pos.percentile_factor_with_slope(z);
+        let (fl, dfl) = neg.percentile_factor_with_slope(z);
+        TorqueLimitsWithGradient {
+            lower: -(lo * fl),
+            upper: up * fu,
+            d_lower: [-(dlo[0] * fl), -(dlo[1] * fl), -(lo * dfl)],
+            d_upper: [dup[0] * fu, dup[1] * fu, up * dfu],
             out_of_range: out_up || out_lo,
         }
     }
@@ -886,4 +954,150 @@ fn parse_entry(ctx: &mut Ctx, t: &toml::Table) -> Result<DirectionStrength> {
         velocity_range_rad_s,
         source,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::dual::Fwd;
+    use crate::strength::Surface;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    type D3 = Fwd<3>;
+
+    fn close(a: f64, b: f64, tol: f64) -> bool {
+        (a - b).abs() <= tol * (1.0 + a.abs().max(b.abs()))
+    }
+
+    /// The hand-derived limits and derivatives against the generic code on three-direction
+    /// duals (values to rounding, derivatives to 1e-12) and against central differences, for
+    /// every built-in database (logistic, Anderson and constant surfaces), every joint, at
+    /// angles and velocities inside and outside the valid ranges (clamped), concentric and
+    /// eccentric, and z-scores down to where the percentile factor floors at 0.
+    #[test]
+    fn hand_derived_limits_match_duals_and_finite_differences() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let body = BodySize {
+            mass_kg: 70.0,
+            stature_m: 1.70,
+        };
+        let (mut clamped, mut floored, mut fd_checked) = (0, 0, 0);
+        for name in BUILTIN_NAMES {
+            let db = StrengthDb::builtin(name).unwrap();
+            for joint in StrengthJoint::ALL {
+                let [pos, neg] = &db.entries[joint.index()];
+                let lo_q = pos.angle_range_rad[0].min(neg.angle_range_rad[0]) - 0.3;
+                let hi_q = pos.angle_range_rad[1].max(neg.angle_range_rad[1]) + 0.3;
+                for case in 0..80 {
+                    let q = rng.random_range(lo_q..hi_q);
+                    let w = rng.random_range(-9.0..9.0) * if case % 3 == 0 { 0.1 } else { 1.0 };
+                    let z = rng.random_range(-12.0..3.0);
+                    let hand = db.limits_with_gradient(joint, &body, q, w, z);
+                    let dual = db.limits(
+                        joint,
+                        &body,
+                        D3::variable(q, 0),
+                        D3::variable(w, 1),
+                        D3::variable(z, 2),
+                    );
+                    let what = format!("{name} {joint:?} q {q} w {w} z {z}");
+                    assert!(
+                        close(hand.lower, dual.lower.re, 1e-12),
+                        "{what}: {} vs {}",
+                        hand.lower,
+                        dual.lower.re
+                    );
+                    assert!(close(hand.upper, dual.upper.re, 1e-12), "{what}");
+                    assert_eq!(hand.out_of_range, dual.out_of_range, "{what}");
+                    let plain = db.limits(joint, &body, q, w, z);
+                    assert_eq!(
+                        (hand.lower, hand.upper),
+                        (plain.lower, plain.upper),
+                        "{what}"
+                    );
+                    for i in 0..3 {
+                        assert!(
+                            close(hand.d_lower[i], dual.lower.eps[i], 1e-12),
+                            "{what}: d_lower[{i}] {} vs {}",
+                            hand.d_lower[i],
+                            dual.lower.eps[i]
+                        );
+                        assert!(
+                            close(hand.d_upper[i], dual.upper.eps[i], 1e-12),
+                            "{what}: d_upper[{i}] {} vs {}",
+                            hand.d_upper[i],
+                            dual.upper.eps[i]
+                        );
+                    }
+                    clamped += usize::from(hand.out_of_range);
+                    floored += usize::from(hand.upper == 0.0 || hand.lower == 0.0);
+                    // Central differences away from the kinks (range ends, ω = 0, the floors).
+                    let h = 1e-6;
+                    let at = |v: [f64; 3]| db.limits(joint, &body, v[0], v[1], v[2]);
+                    let inside = |e: &DirectionStrength| {
+                        let wq = e.surface_velocity(w);
+                        let r = (e.angle_range_rad, e.velocity_range_rad_s);
+                        (q - r.0[0]).min(r.0[1] - q) > 1e-3 && (wq - r.1[0]).min(r.1[1] - wq) > 1e-3
+                    };
+                    let smooth = inside(pos)
+                        && inside(neg)
+                        && w.abs() > 1e-3
+                        && (z * pos.cv + 1.0) > 1e-3
+                        && (z * neg.cv + 1.0) > 1e-3
+                        && hand.upper > 1e-3
+                        && hand.lower < -1e-3;
+                    if smooth {
+                        fd_checked += 1;
+                        for i in 0..3 {
+                            let (mut a, mut b) = ([q, w, z], [q, w, z]);
+                            a[i] += h;
+                            b[i] -= h;
+                            let (la, lb) = (at(a), at(b));
+                            let fd_lo = (la.lower - lb.lower) / (2.0 * h);
+                            let fd_hi = (la.upper - lb.upper) / (2.0 * h);
+                            assert!(close(hand.d_lower[i], fd_lo, 1e-5), "{what}: fd lower {i}");
+                            assert!(close(hand.d_upper[i], fd_hi, 1e-5), "{what}: fd upper {i}");
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            clamped > 100 && floored > 20 && fd_checked > 1000,
+            "clamped {clamped} floored {floored} fd {fd_checked}"
+        );
+    }
+
+    /// The surfaces' own derivative forms against duals, including a logistic surface that
+    /// goes negative (floored at 0) and Anderson's eccentric branch.
+    #[test]
+    fn hand_derived_surface_slopes_match_duals() {
+        let surfaces = [
+            Surface::Logistic {
+                c: [-40.0, 120.0, 0.3, 0.5, 30.0, 1.0, 2.0, 15.0],
+            },
+            Surface::Anderson2007 {
+                c: [0.15, 0.9, 0.4, 2.0, 5.0, 0.2],
+            },
+            Surface::Constant { torque_nm: 80.0 },
+        ];
+        let (mut neg, mut pos) = (0, 0);
+        for s in &surfaces {
+            for i in 0..400 {
+                let q = -2.0 + 4.0 * ((i as f64) * 0.37).sin().abs();
+                let w = 6.0 * ((i as f64) * 1.3).cos();
+                let (v, d) = s.peak_torque_with_gradient(q, w, 1.1, 1200.0);
+                let dual =
+                    s.peak_torque(Fwd::<2>::variable(q, 0), Fwd::variable(w, 1), 1.1, 1200.0);
+                assert!(close(v, dual.re, 1e-14), "{s:?} {q} {w}");
+                for k in 0..2 {
+                    assert!(close(d[k], dual.eps[k], 1e-12), "{s:?} {q} {w}: {k}");
+                }
+                neg += usize::from(v == 0.0);
+                pos += usize::from(v > 0.0 && w < 0.0);
+            }
+        }
+        assert!(neg > 10 && pos > 10, "floored {neg}, eccentric {pos}");
+    }
 }

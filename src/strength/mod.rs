@@ -236,6 +236,22 @@ pub struct BodySize {
     pub stature_m: f64,
 }
 
+/// Torque limits of one joint with their derivatives w.r.t. (anatomical flexion angle,
+/// flexion velocity, z-score) ([`StrengthDb::limits_with_gradient`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TorqueLimitsWithGradient {
+    /// Lower limit (≤ 0), N·m.
+    pub lower: f64,
+    /// Upper limit (≥ 0), N·m.
+    pub upper: f64,
+    /// ∂(lower)/∂(angle, velocity, z): N·m per rad, per rad/s, per unit z.
+    pub d_lower: [f64; 3],
+    /// ∂(upper)/∂(angle, velocity, z).
+    pub d_upper: [f64; 3],
+    /// As [`TorqueLimits::out_of_range`].
+    pub out_of_range: bool,
+}
+
 /// Torque limits of one joint at one (angle, velocity, z): model sign, N·m, both sides combined.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TorqueLimits<T> {

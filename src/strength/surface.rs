@@ -41,6 +41,25 @@ pub fn logistic_bell<T: Real>(x: T, a: f64, b: f64) -> T {
     e * 4.0 / (d * d)
 }
 
+/// [`logistic_bell`] in f64 with its derivative in x: (L, ∂L/∂x). Written out by hand for the
+/// solve's derivative path (the same operations as the generic form on values).
+#[inline]
+pub fn logistic_bell_with_slope(x: f64, a: f64, b: f64) -> (f64, f64) {
+    let u = (x - a) / b;
+    // d|u|/dx: the generic form takes u itself at u = 0 (where ∂L/∂|u| = 0 anyway).
+    let (u, du) = if u < 0.0 {
+        (-u, -1.0 / b)
+    } else {
+        (u, 1.0 / b)
+    };
+    let e = (-u).exp();
+    let d = e + 1.0;
+    let value = e * 4.0 / (d * d);
+    // ∂/∂|u| of 4e/(1+e)², e = exp(−|u|): 4e(e − 1)/(1 + e)³.
+    let slope = 4.0 * e * (e - 1.0) / (d * d * d);
+    (value, slope * du)
+}
+
 impl Surface {
     /// Short name of the kind as written in database files.
     pub fn kind_name(&self) -> &'static str {
@@ -74,6 +93,62 @@ impl Surface {
         } else {
             T::from(0.0)
         }
+    }
+}
+
+impl Surface {
+    /// [`Surface::peak_torque`] in f64 with its partial derivatives, written out by hand for the
+    /// solve's derivative path: (τ, [∂τ/∂q, ∂τ/∂w]), N·m and N·m per rad or per rad/s. Where
+    /// the surface is floored at 0 both derivatives are 0, as on dual numbers.
+    #[inline]
+    pub fn peak_torque_with_gradient(
+        &self,
+        q: f64,
+        w: f64,
+        reference_scale: f64,
+        m_g_h: f64,
+    ) -> (f64, [f64; 2]) {
+        let (value, grad) = match self {
+            Surface::Logistic { c } => {
+                let (lq, dlq) = logistic_bell_with_slope(q, c[2], c[3]);
+                let (lv, dlv) = logistic_bell_with_slope(w, c[5], c[6]);
+                let v = (lq * c[1] + lv * c[4] + lq * lv * c[7] + c[0]) * reference_scale;
+                let dq = (c[1] + lv * c[7]) * dlq * reference_scale;
+                let dw = (c[4] + lq * c[7]) * dlv * reference_scale;
+                (v, [dq, dw])
+            }
+            Surface::Anderson2007 { c } => {
+                let (s, cos) = ((q - c[2]) * c[1]).sin_cos();
+                let (f, df) = anderson_velocity_factor_with_slope(w, c[3], c[4], c[5]);
+                let k = c[0] * m_g_h;
+                (cos * f * k, [-(s * c[1]) * f * k, cos * df * k])
+            }
+            Surface::Constant { torque_nm } => (torque_nm * reference_scale, [0.0; 2]),
+        };
+        if value > 0.0 {
+            (value, grad)
+        } else {
+            (0.0, [0.0; 2])
+        }
+    }
+}
+
+/// [`anderson_velocity_factor`] in f64 with its derivative in ω: (f, ∂f/∂ω).
+#[inline]
+pub fn anderson_velocity_factor_with_slope(w: f64, c4: f64, c5: f64, c6: f64) -> (f64, f64) {
+    let a = 2.0 * c4 * c5;
+    let b = c5 - 3.0 * c4;
+    let c = 2.0 * c5 - 4.0 * c4;
+    if w >= 0.0 {
+        let den = w * c + a;
+        ((w * b + a) / den, a * (b - c) / (den * den))
+    } else {
+        // g(ω) = (a − bω)/(a − cω); f = g·(1 − C6·ω).
+        let den = -w * c + a;
+        let g = (-w * b + a) / den;
+        let dg = a * (c - b) / (den * den);
+        let e = -w * c6 + 1.0;
+        (g * e, dg * e - g * c6)
     }
 }
 
