@@ -162,22 +162,31 @@ impl<const N: usize, const A: usize> ChainTangents<N, A> {
         for sid in SegmentId::ALL {
             let k = sid.index();
             let j = sid.joint().index();
-            let (base, base_d, base_dd) = match sid.parent() {
-                None => (self.dq[beta], self.dqd[beta], self.dqdd[beta]),
-                Some(p) => (
-                    self.psi[p.index()],
-                    self.psi_d[p.index()],
-                    self.psi_dd[p.index()],
-                ),
-            };
-            for i in 0..n1 {
-                self.psi[k][i] = base[i] + self.dq[j][i];
-            }
-            for i in 0..n2 {
-                self.psi_d[k][i] = base_d[i] + self.dqd[j][i];
-            }
-            for i in 0..A {
-                self.psi_dd[k][i] = base_dd[i] + self.dqdd[j][i];
+            // ψ = (parent's ψ, or β) + q_joint, and its rates; read in place (no copies).
+            match sid.parent() {
+                None => {
+                    for i in 0..n1 {
+                        self.psi[k][i] = self.dq[beta][i] + self.dq[j][i];
+                    }
+                    for i in 0..n2 {
+                        self.psi_d[k][i] = self.dqd[beta][i] + self.dqd[j][i];
+                    }
+                    for i in 0..A {
+                        self.psi_dd[k][i] = self.dqdd[beta][i] + self.dqdd[j][i];
+                    }
+                }
+                Some(p) => {
+                    let pk = p.index();
+                    for i in 0..n1 {
+                        self.psi[k][i] = self.psi[pk][i] + self.dq[j][i];
+                    }
+                    for i in 0..n2 {
+                        self.psi_d[k][i] = self.psi_d[pk][i] + self.dqd[j][i];
+                    }
+                    for i in 0..A {
+                        self.psi_dd[k][i] = self.psi_dd[pk][i] + self.dqdd[j][i];
+                    }
+                }
             }
             match sid.parent() {
                 None => self.proximal[k] = self.hip,
@@ -228,8 +237,15 @@ impl<const N: usize, const A: usize> ChainTangents<N, A> {
         for (x, dfx) in df.iter_mut().enumerate() {
             let cq = -(r[x] * wd + t[x] * w * w);
             let cqd = -2.0 * w * r[x];
-            for i in 0..A {
+            // ∂ψ is zero past the first block, ∂ψ̇ past the second.
+            for i in 0..N {
                 dfx[i] = mass_kg * (pa[x][i] + cq * psi[i] + cqd * psi_d[i] + t[x] * psi_dd[i]);
+            }
+            for i in N..2 * N {
+                dfx[i] = mass_kg * (pa[x][i] + cqd * psi_d[i] + t[x] * psi_dd[i]);
+            }
+            for i in 2 * N..A {
+                dfx[i] = mass_kg * (pa[x][i] + t[x] * psi_dd[i]);
             }
         }
         let cpsi = f[0] * t[1] - f[1] * t[0];
@@ -376,18 +392,28 @@ fn point_tangents<const N: usize, const A: usize>(
     let r = [s * along + c * perp, c * along - s * perp];
     let t = [r[1], -r[0]];
     let (w, wd) = (sm.psi_d, sm.psi_dd);
+    // Per block: ∂ψ is zero past the first, ∂ψ̇ past the second (never written there).
     for x in 0..2 {
         for i in 0..N {
             out.p[x][i] = pr.p[x][i] + t[x] * psi[i];
         }
         let vq = -(w * r[x]);
-        for i in 0..2 * N {
+        for i in 0..N {
             out.v[x][i] = pr.v[x][i] + vq * psi[i] + t[x] * psi_d[i];
+        }
+        for i in N..2 * N {
+            out.v[x][i] = pr.v[x][i] + t[x] * psi_d[i];
         }
         let cq = -(r[x] * wd + t[x] * w * w);
         let cqd = -2.0 * w * r[x];
-        for i in 0..A {
+        for i in 0..N {
             out.a[x][i] = pr.a[x][i] + cq * psi[i] + cqd * psi_d[i] + t[x] * psi_dd[i];
+        }
+        for i in N..2 * N {
+            out.a[x][i] = pr.a[x][i] + cqd * psi_d[i] + t[x] * psi_dd[i];
+        }
+        for i in 2 * N..A {
+            out.a[x][i] = pr.a[x][i] + t[x] * psi_dd[i];
         }
     }
 }

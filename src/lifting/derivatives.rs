@@ -474,15 +474,12 @@ impl LiftProblem {
                 eval.gradient[*c] += w * g;
             }
             eval.cons[k * rpp..(k + 1) * rpp].copy_from_slice(&ws.values[..rpp]);
-            for r in 0..rpp {
-                let o = p.offset + r * ncols;
-                self.chain_kind::<N>(
-                    p,
-                    ws.kinds[r],
-                    &ws.grads[r * nder..(r + 1) * nder],
-                    &mut eval.jac[o..o + ncols],
-                );
-            }
+            self.chain_rows::<N>(
+                p,
+                &ws.kinds[..rpp],
+                &ws.grads[..rpp * nder],
+                &mut eval.jac[p.offset..p.offset + rpp * ncols],
+            );
             let hand_base = self.n_points() * rpp;
             for (h, hk) in [0, 0, last, last].into_iter().enumerate() {
                 if hk == k {
@@ -603,13 +600,24 @@ impl LiftProblem {
             let o = offsets.strength + k;
             values[o] = ratio;
             let (gt, gq, gqd) = (AUX_TAU + k, AUX_Q + k, AUX_QD + k);
+            // ∂ratio = (∂τ − ∂lo − ratio·∂range)/range, ∂(r²) = 2r(∂τ − r·∂range)/range, with
+            // ∂lo and ∂range through the joint's (q, q̇): the coefficients once, no division
+            // per direction.
+            let inv = 1.0 / range;
+            let (k_q, k_qd) = (dhi[0] - dlo[0], dhi[1] - dlo[1]);
+            let (g_q, g_qd) = ((dlo[0] + ratio * k_q) * inv, (dlo[1] + ratio * k_qd) * inv);
+            let e_tau = 2.0 * r * inv;
+            let (e_q, e_qd) = (e_tau * r * k_q, e_tau * r * k_qd);
+            let (t_row, q_row, qd_row) = (
+                &aux[gt * nder..gt * nder + zi],
+                &aux[gq * nder..gq * nder + zi],
+                &aux[gqd * nder..gqd * nder + zi],
+            );
+            let g_row = &mut grads[o * nder..o * nder + zi];
             for j in 0..zi {
-                let d_tau = aux[gt * nder + j];
-                let (a_q, a_qd) = (aux[gq * nder + j], aux[gqd * nder + j]);
-                let d_lo = dlo[0] * a_q + dlo[1] * a_qd;
-                let d_range = (dhi[0] - dlo[0]) * a_q + (dhi[1] - dlo[1]) * a_qd;
-                grads[o * nder + j] = (d_tau - d_lo - ratio * d_range) / range;
-                d_effort[j] += 2.0 * r * (d_tau - r * d_range) / range;
+                let (d_tau, a_q, a_qd) = (t_row[j], q_row[j], qd_row[j]);
+                g_row[j] = d_tau * inv - g_q * a_q - g_qd * a_qd;
+                d_effort[j] += e_tau * d_tau - e_q * a_q - e_qd * a_qd;
             }
             let d_range_z = dhi[2] - dlo[2];
             grads[o * nder + zi] = (-dlo[2] - ratio * d_range_z) / range;
@@ -786,9 +794,8 @@ impl LiftProblem {
         tan.compute(&self.model, &motion, &id, self.box_mass_kg);
         let nder = sinks.nder;
         let (values, grads, aux, aux_vals) = sinks.parts();
-        let put = |dst: &mut [f64], vals: &mut [f64], o: usize, v: f64, d: &[f64]| {
-            vals[o] = v;
-            dst[o * nder..o * nder + d.len()].copy_from_slice(d);
+        let put = |dst: &mut [f64], vals: &mut [f64], o: usize, v: f64, d: &[f64; A]| {
+            put_row(dst, vals, nder, o, v, d)
         };
         for (r, &i) in self.angle_dofs.iter().enumerate() {
             put(grads, values, r, state.q[i], &tan.dq[i]);
@@ -867,7 +874,7 @@ impl LiftProblem {
             }
         });
         let g = self.geometry(&poses);
-        let mut row = |o: usize, v: &Fwd<N>| put(grads, values, o, v.re, &v.eps);
+        let mut row = |o: usize, v: &Fwd<N>| put_row(grads, values, nder, o, v.re, &v.eps);
         for (c, v) in g.collision.iter().enumerate() {
             row(offsets.collision + c, v);
         }
@@ -923,6 +930,45 @@ impl LiftProblem {
         }
     }
 
+    /// [`Self::chain_kind`] for the consecutive rows of one point (`kinds[r]`, derivatives
+    /// `grads[r·nder..]`, Jacobian entries `out[r·ncols..]`), choosing the fixed-size loop once
+    /// per point instead of once per row.
+    fn chain_rows<const N: usize>(
+        &self,
+        p: &PointLayout,
+        kinds: &[Depends],
+        grads: &[f64],
+        out: &mut [f64],
+    ) {
+        let nder = 3 * N + 1;
+        let ncols = p.cols.len();
+        let has_z = self.layout.has_z;
+        let rows = kinds
+            .iter()
+            .zip(grads.chunks_exact(nder))
+            .zip(out.chunks_exact_mut(ncols));
+        macro_rules! fixed {
+            ($c:literal, $bt:expr) => {
+                for ((&kind, grad), out) in rows {
+                    chain_fixed::<N, $c>($bt, kind, grad, out);
+                    if has_z {
+                        out[N * $c] = grad[3 * N];
+                    }
+                }
+            };
+        }
+        match (&p.basis_t, p.count) {
+            (Some(bt), 4) => fixed!(4, bt),
+            (Some(bt), 3) => fixed!(3, bt),
+            (Some(bt), 2) => fixed!(2, bt),
+            _ => {
+                for ((&kind, grad), out) in rows {
+                    self.chain_kind::<N>(p, kind, grad, out);
+                }
+            }
+        }
+    }
+
     /// Chain the derivatives of a per-point value w.r.t. (q, q̇, q̈) of the spline DOF and z
     /// (`grad`, length 3·nd + 1) through the folded basis row of its grid point (`p`) to the
     /// point's local columns (`out`, overwritten).
@@ -930,6 +976,24 @@ impl LiftProblem {
     fn chain<const N: usize>(&self, p: &PointLayout, grad: &[f64], out: &mut [f64]) {
         self.chain_kind::<N>(p, Depends::All, grad, out)
     }
+}
+
+/// Output `o`'s value `v` into `vals` and its derivatives `d` into the first M entries of its
+/// row of `dst` (rows of `nder`): a copy of known length, no call to memcpy.
+#[inline(always)]
+fn put_row<const M: usize>(
+    dst: &mut [f64],
+    vals: &mut [f64],
+    nder: usize,
+    o: usize,
+    v: f64,
+    d: &[f64; M],
+) {
+    vals[o] = v;
+    let row: &mut [f64; M] = (&mut dst[o * nder..o * nder + M])
+        .try_into()
+        .expect("a row holds M entries");
+    *row = *d;
 }
 
 /// [`LiftProblem::chain_kind`] for a point with `C` free numbers per DOF (`bt`: the basis
