@@ -267,6 +267,7 @@ fn hand_derived_jacobian_matches_the_dual_pass() {
 /// random free-joint states from gentle to wild, into one kept buffer (every row a state
 /// changes is rewritten; the constant rows are seeded once).
 #[test]
+#[allow(clippy::needless_range_loop)]
 fn feet_fixed_state_tangents_match_the_dual_closed_form() {
     use dynlift::dynamics::dual::Fwd;
     use dynlift::dynamics::feet_fixed::{full_state, seed_constant_tangents, state_tangents};

@@ -957,6 +957,8 @@ fn parse_entry(ctx: &mut Ctx, t: &toml::Table) -> Result<DirectionStrength> {
 }
 
 #[cfg(test)]
+// The checks index the hand-derived, dual and finite-difference arrays by one index.
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
     use crate::dynamics::dual::Fwd;
