@@ -229,6 +229,7 @@ fn max_weight_predict_niosh_and_model_endpoints_answer_what_the_library_answers(
         z: 0.0,
         max_n: 1000.0,
         tolerance_n: 5.0,
+        method: Default::default(),
     })
     .unwrap();
     let pred = api::predict(&api::PredictRequest {

@@ -6,8 +6,8 @@ use crate::lifting::task::{check_z, MAX_BOX_WEIGHT_N};
 use crate::lifting::{PredictOptions, Prediction, Task};
 use crate::percentile::RequiredZ;
 use crate::percentile::{
-    capable, find_percentile, CapableResult, MaxWeightResult, Method, PercentileResult,
-    SearchSettings, Workforce,
+    capable, find_percentile, CapableResult, MaxWeightMethod, MaxWeightResult, Method,
+    PercentileResult, SearchSettings, Workforce,
 };
 use crate::strength::{Population, PopulationUsed};
 use serde::{Deserialize, Serialize};
@@ -257,6 +257,9 @@ pub struct MaxWeightRequest {
     /// Search tolerance, N (0.01–100; default 0.5).
     #[serde(default = "default_tolerance_n")]
     pub tolerance_n: f64,
+    /// The search: `"secant"` (default) or `"bisect"`.
+    #[serde(default)]
+    pub method: MaxWeightMethod,
 }
 
 fn default_max_n() -> f64 {
@@ -266,7 +269,8 @@ fn default_tolerance_n() -> f64 {
     0.5
 }
 
-/// The heaviest feasible box weight (bisection on the weight).
+/// The heaviest feasible box weight, by the request's search (default: a root-find on the
+/// required z-score as a function of the weight; see [`crate::percentile::max_weight`]).
 pub fn max_weight(request: &MaxWeightRequest) -> Result<MaxWeightResult> {
     let z = check_z("--z", "z", request.z)?;
     let max_n = check_range(
@@ -286,6 +290,7 @@ pub fn max_weight(request: &MaxWeightRequest) -> Result<MaxWeightResult> {
         "N",
     )?;
     let settings = crate::percentile::MaxWeightSettings::for_task(&request.task, z)?
-        .with_weights(max_n, tol)?;
+        .with_weights(max_n, tol)?
+        .with_method(request.method);
     crate::percentile::max_weight(&request.task, &settings)
 }

@@ -181,6 +181,26 @@ pub fn run(args: PercentileArgs) -> anyhow::Result<()> {
     verdict(&r)
 }
 
+/// Search of `dynlift max-weight`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default)]
+pub enum MaxWeightMethodArg {
+    /// Regula falsi (Illinois) on the required z as a function of the box weight, with
+    /// minimum-z solves; then the effort-optimal motion at the heaviest feasible weight.
+    #[default]
+    Secant,
+    /// Bisection on the box weight, an effort solve at the worker's z for each weight.
+    Bisect,
+}
+
+impl From<MaxWeightMethodArg> for dynlift::percentile::MaxWeightMethod {
+    fn from(m: MaxWeightMethodArg) -> Self {
+        match m {
+            MaxWeightMethodArg::Secant => Self::Secant,
+            MaxWeightMethodArg::Bisect => Self::Bisect,
+        }
+    }
+}
+
 /// Arguments of `dynlift max-weight`.
 #[derive(clap::Args, Debug)]
 #[command(group(clap::ArgGroup::new("level").required(true).args(["z", "percentile", "capable"])))]
@@ -204,9 +224,12 @@ pub struct MaxWeightArgs {
     /// Upper end of the search, N.
     #[arg(long, default_value_t = 1000.0)]
     max_n: f64,
-    /// Search tolerance, N.
+    /// Search tolerance: the width of the final bracket [feasible, infeasible], N.
     #[arg(long, default_value_t = 0.5)]
     tolerance_n: f64,
+    /// Search method.
+    #[arg(long, value_enum, default_value_t)]
+    method: MaxWeightMethodArg,
     /// Write the motion at the heaviest weight here.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -234,6 +257,7 @@ pub fn run_max_weight(args: MaxWeightArgs) -> anyhow::Result<()> {
         z,
         max_n: args.max_n,
         tolerance_n: args.tolerance_n,
+        method: args.method.into(),
     })?;
     let v = api::WithPopulation::new(&r, &task);
     let used = &v.population;
@@ -264,15 +288,21 @@ fn describe_max_weight(
 ) -> anyhow::Result<()> {
     let pct = dynlift::strength::percentile_from_z(z);
     match r.max_weight_n {
-        Some(w) => outln!(
-            "the heaviest box for a {pct:.1}th-percentile worker (z = {z:.2}; {:.1} % of {population} are at least as strong) is {w:.1} N ({:.1} kg); {} solves, {:.0} ms",
-            100.0 - pct,
-            w / GRAVITY_M_S2,
-            r.solves,
-            r.time_s * 1e3
-        ),
+        Some(w) => {
+            outln!(
+                "the heaviest box for a {pct:.1}th-percentile worker (z = {z:.2}; {:.1} % of {population} are at least as strong) is {w:.1} N ({:.1} kg); {} search, {} solves, {:.0} ms",
+                100.0 - pct,
+                w / GRAVITY_M_S2,
+                r.method.name(),
+                r.solves,
+                r.time_s * 1e3
+            );
+            outln!("{}", r.certainty);
+        }
         None => {
-            let (f, v) = r.blocking_without_box.expect("set when no weight is feasible");
+            let (f, v) = r
+                .blocking_without_box
+                .expect("set when no weight is feasible");
             outln!(
                 "not even the lift without a box is feasible at z = {z:.2} ({population}): {} is violated by {v:.3e}",
                 f.name()

@@ -291,6 +291,7 @@ pub fn max_weight_for_share(
         z,
         max_weight_n,
         tolerance_n,
+        method: Default::default(),
         predict: options.clone(),
     };
     let result = max_weight(&t, &settings)?;

@@ -1,26 +1,63 @@
-//! The heaviest box a worker of a given strength can lift in a task: a bisection on the box
-//! weight, each weight solved for its effort-optimal motion at the worker's z.
+//! The heaviest box a worker of a given strength can lift in a task.
+//!
+//! Two searches ([`MaxWeightMethod`]):
+//! - [`MaxWeightMethod::Secant`] (the default): z*(W), the smallest z-score at which a box of
+//!   weight W can be lifted, grows with W, and the heaviest box at z is where z*(W) = z. A
+//!   regula-falsi root-find (Illinois) on z*(W) − z, each z*(W) a minimum-z solve (z a design
+//!   variable, as in the direct percentile search) warm-started from the nearest weight solved,
+//!   closes a bracket [W_lo, W_hi] with W_hi − W_lo ≤ the tolerance: at W_lo a motion is
+//!   feasible at z (dynlift's own check), at W_hi the minimum-z solve found no motion below
+//!   some z*(W_hi) > z. Then one effort solve at W_lo gives the effort-optimal motion there.
+//! - [`MaxWeightMethod::Bisect`]: bisection on the box weight, each weight an effort solve at
+//!   z (with the task's multi-start), warm-started from the heaviest feasible motion.
+//!
+//! Both searches are local, as every search on this non-convex problem is: the infeasible end
+//! of the bracket is "no start tried found a motion", not a proof.
 
 use crate::error::Result;
 use crate::lifting::formulation::Z_BOUNDS;
 use crate::lifting::formulation::{Family, Goal};
 use crate::lifting::predict::{
-    solve_problem, solve_with_starts, PredictOptions, Prediction, TaskProblems,
+    checked_point, solve_problem, solve_with_starts, PredictOptions, Prediction, TaskProblems,
 };
-use crate::lifting::Task;
+use crate::lifting::{LiftProblem, Task};
 use serde::Serialize;
 use std::time::Instant;
+
+/// How to search for the heaviest box.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MaxWeightMethod {
+    /// Regula falsi (Illinois) on z*(W) − z with minimum-z solves, then one effort solve at
+    /// the heaviest feasible weight (default).
+    #[default]
+    Secant,
+    /// Bisection on the box weight with effort solves at z.
+    Bisect,
+}
+
+impl MaxWeightMethod {
+    /// Name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            MaxWeightMethod::Secant => "secant",
+            MaxWeightMethod::Bisect => "bisect",
+        }
+    }
+}
 
 /// Settings of a max-weight search ([`max_weight`]).
 #[derive(Clone, Debug)]
 pub struct MaxWeightSettings {
     /// The worker's z-score (within [`Z_BOUNDS`]).
     pub z: f64,
-    /// Upper end of the bisection on the box weight, N (1 to
+    /// Upper end of the search on the box weight, N (1 to
     /// [`crate::lifting::task::MAX_BOX_WEIGHT_N`]; default the latter).
     pub max_weight_n: f64,
-    /// Bisection tolerance on the weight, N (0.01 to 100; default 0.5).
+    /// Width of the final bracket on the weight, N (0.01 to 100; default 0.5).
     pub tolerance_n: f64,
+    /// Which search (default [`MaxWeightMethod::Secant`]).
+    pub method: MaxWeightMethod,
     /// Options of each solve.
     pub predict: PredictOptions,
 }
@@ -32,6 +69,7 @@ impl MaxWeightSettings {
             z,
             max_weight_n: crate::lifting::task::MAX_BOX_WEIGHT_N,
             tolerance_n: 0.5,
+            method: MaxWeightMethod::default(),
             predict: PredictOptions::from_task(task)?,
         }
         .validated()
@@ -42,6 +80,12 @@ impl MaxWeightSettings {
         self.max_weight_n = max_weight_n;
         self.tolerance_n = tolerance_n;
         self.validated()
+    }
+
+    /// These settings with the search method.
+    pub fn with_method(mut self, method: MaxWeightMethod) -> Self {
+        self.method = method;
+        self
     }
 
     /// The settings if they are valid; otherwise an error naming the field and its range.
@@ -56,77 +100,52 @@ impl MaxWeightSettings {
     }
 }
 
-/// The heaviest box (N) a worker of z-score `settings.z` can lift in the task, by bisection on
-/// the box weight between 0 and `settings.max_weight_n` to `settings.tolerance_n`, with the
-/// motion at that weight. Each weight is warm-started from the heaviest feasible motion so far;
-/// the model and strength database are built once.
+/// One box weight the search tried.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct WeightProbe {
+    /// Box weight, N.
+    pub weight_n: f64,
+    /// Whether a motion feasible at the worker's z was found (dynlift's own check).
+    pub feasible: bool,
+    /// The secant search's minimum z at this weight (z*(W), a local minimum; clipped at the
+    /// lower end of the z range); `None` for the bisection's probes, or when the minimum-z
+    /// solve found no feasible motion at any z up to the upper end of the range.
+    pub z_star: Option<f64>,
+    /// Solver iterations of the solve whose point was kept at this weight.
+    pub iterations: usize,
+    /// Starts tried at this weight.
+    pub starts: usize,
+    /// Wall time of the solves at this weight, s.
+    pub solve_time_s: f64,
+}
+
+/// The bracket the search ends with: the heaviest weight found feasible and the lightest found
+/// infeasible above it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct WeightBracket {
+    /// Heaviest box weight with a motion feasible at z (the answer), N.
+    pub feasible_n: f64,
+    /// Lightest box weight above it at which no start found a feasible motion at z, N;
+    /// `None` when the top of the search range is feasible.
+    pub infeasible_n: Option<f64>,
+    /// At `infeasible_n`, the lowest z the minimum-z solve reached (above z); `None` for the
+    /// bisection or when it found no feasible motion at any z.
+    pub infeasible_z_star: Option<f64>,
+}
+
+/// The heaviest box (N) a worker of z-score `settings.z` can lift in the task, with the motion
+/// at that weight, by the search `settings.method` between 0 and `settings.max_weight_n` to a
+/// bracket of width `settings.tolerance_n`. The model and strength database are built once.
 pub fn max_weight(task: &Task, settings: &MaxWeightSettings) -> Result<MaxWeightResult> {
     let settings = settings.clone().validated()?;
-    let (z, options) = (settings.z, &settings.predict);
     let start = Instant::now();
     let problems = TaskProblems::new(task)?;
-    let mut solves = 0;
-    let mut at = |w: f64, warm: Option<&[f64]>| -> Result<Prediction> {
-        let mut t = task.clone();
-        t.box_.weight_n = w;
-        let mut problem = problems.problem_with(&t, Goal::Effort { z })?;
-        let p = solve_with_starts(&mut problem, None, z, options);
-        solves += p.starts_tried;
-        if p.is_feasible() {
-            return Ok(p);
-        }
-        if let Some(w) = warm {
-            solves += 1;
-            let q = solve_problem(&mut problem, w, options);
-            if q.is_feasible() {
-                return Ok(q);
-            }
-        }
-        Ok(p)
+    let mut r = match settings.method {
+        MaxWeightMethod::Secant => secant(task, &problems, &settings)?,
+        MaxWeightMethod::Bisect => bisect(task, &problems, &settings)?,
     };
-    let zero = at(0.0, None)?;
-    if !zero.is_feasible() {
-        let (blocking, violation) = zero.worst_violation();
-        return Ok(MaxWeightResult {
-            z,
-            max_weight_n: None,
-            blocking_without_box: Some((blocking, violation)),
-            solves,
-            time_s: start.elapsed().as_secs_f64(),
-            prediction: Some(zero),
-        });
-    }
-    let (mut lo, mut hi) = (0.0, settings.max_weight_n);
-    let mut best = zero;
-    let top = at(hi, Some(&best.x))?;
-    if top.is_feasible() {
-        return Ok(MaxWeightResult {
-            z,
-            max_weight_n: Some(hi),
-            blocking_without_box: None,
-            solves,
-            time_s: start.elapsed().as_secs_f64(),
-            prediction: Some(top),
-        });
-    }
-    while hi - lo > settings.tolerance_n {
-        let mid = 0.5 * (lo + hi);
-        let p = at(mid, Some(&best.x))?;
-        if p.is_feasible() {
-            lo = mid;
-            best = p;
-        } else {
-            hi = mid;
-        }
-    }
-    Ok(MaxWeightResult {
-        z,
-        max_weight_n: Some(lo),
-        blocking_without_box: None,
-        solves,
-        time_s: start.elapsed().as_secs_f64(),
-        prediction: Some(best),
-    })
+    r.time_s = start.elapsed().as_secs_f64();
+    Ok(r)
 }
 
 /// Result of [`max_weight`].
@@ -134,14 +153,457 @@ pub fn max_weight(task: &Task, settings: &MaxWeightSettings) -> Result<MaxWeight
 pub struct MaxWeightResult {
     /// The z-score asked about.
     pub z: f64,
+    /// The search used.
+    pub method: MaxWeightMethod,
     /// Heaviest feasible box weight, N (`None`: not even an empty-handed lift is feasible).
     pub max_weight_n: Option<f64>,
+    /// How the answer is bracketed (`None` when no weight is feasible).
+    pub bracket: Option<WeightBracket>,
+    /// One line on how the answer was found and how sure it is.
+    pub certainty: String,
     /// When even the lift without a box is infeasible: the most violated constraint family.
     pub blocking_without_box: Option<(Family, f64)>,
+    /// Whether `prediction` is the effort-optimal motion at the answer's weight (false: the
+    /// effort solve there found no feasible motion, and the prediction is the secant search's
+    /// minimum-z motion, checked feasible at z by dynlift).
+    pub effort_optimal: bool,
+    /// Every weight tried, in order.
+    pub probes: Vec<WeightProbe>,
     /// Optimisations run.
     pub solves: usize,
     /// Wall time, s.
     pub time_s: f64,
-    /// The motion at the heaviest feasible weight.
+    /// The motion at the heaviest feasible weight (or, with no feasible weight, the best
+    /// attempt without a box).
     pub prediction: Option<Prediction>,
+}
+
+/// `task` with box weight `w`, N.
+fn with_weight(task: &Task, w: f64) -> Task {
+    let mut t = task.clone();
+    t.box_.weight_n = w;
+    t
+}
+
+/// The certainty line of a bracket.
+fn statement(method: MaxWeightMethod, z: f64, bracket: &WeightBracket, effort: bool) -> String {
+    let motion = if effort {
+        "its effort-optimal motion is feasible"
+    } else {
+        "a motion (the minimum-z one; the effort solve there found none) is feasible"
+    };
+    match (bracket.infeasible_n, bracket.infeasible_z_star) {
+        (None, _) => format!(
+            "{:.2} N, the top of the search range: {motion} at z = {z} (dynlift's own check)",
+            bracket.feasible_n
+        ),
+        (Some(hi), Some(zs)) => format!(
+            "bracketed by the {} search: at {:.2} N {motion} at z = {z} (dynlift's own check); at {:.2} N the lowest z found is {zs:.3} > {z}. The search is local: a heavier box is not excluded, only not found.",
+            method.name(),
+            bracket.feasible_n,
+            hi
+        ),
+        (Some(hi), None) => format!(
+            "bracketed by the {} search: at {:.2} N {motion} at z = {z} (dynlift's own check); at {:.2} N no start found a motion feasible at z. The search is local: a heavier box is not excluded, only not found.",
+            method.name(),
+            bracket.feasible_n,
+            hi
+        ),
+    }
+}
+
+/// The result when not even the lift without a box is feasible; `zero` is the best attempt.
+fn none_feasible(
+    z: f64,
+    method: MaxWeightMethod,
+    zero: Prediction,
+    probes: Vec<WeightProbe>,
+    solves: usize,
+) -> MaxWeightResult {
+    let (blocking, violation) = zero.worst_violation();
+    MaxWeightResult {
+        z,
+        method,
+        max_weight_n: None,
+        bracket: None,
+        certainty: format!(
+            "no motion feasible at z = {z} was found even without a box ({} violated by {violation:.3e}); the search is local",
+            blocking.name()
+        ),
+        blocking_without_box: Some((blocking, violation)),
+        effort_optimal: false,
+        probes,
+        solves,
+        time_s: 0.0,
+        prediction: Some(zero),
+    }
+}
+
+/// The heaviest box weight, N, within `[0, top]`, at which the motion `x` (a design point of
+/// the minimum-z `problem`, z last) keeps every enforced strength limit at z-score `z`, or
+/// `None` if no weight there does. For a fixed motion the joint torques are linear in the box
+/// weight (the box is a point mass at the hands) and the strength limits linear in z, so each
+/// strength row needs z ≥ a + b·W on the grid: three evaluations of the motion give every
+/// line. Only the strength rows are considered (the ZMP and GRF rows also move with the
+/// weight): a predictor for the next weight to try, never a verdict.
+fn fixed_motion_root(problem: &LiftProblem, x: &[f64], z: f64, top: f64) -> Option<f64> {
+    let zi = problem.z_index()?;
+    let (w_a, z_a) = (problem.box_mass_kg * crate::GRAVITY_M_S2, x[zi]);
+    let delta_n = 1.0;
+    let at_a = problem.evaluate_points(x);
+    let mut heavier = problem.clone();
+    heavier.box_mass_kg += delta_n / crate::GRAVITY_M_S2;
+    let at_b = heavier.evaluate_points(x);
+    let mut x_c = x.to_vec();
+    x_c[zi] += 1.0;
+    let at_c = problem.evaluate_points(&x_c);
+    let torque = |p: &crate::lifting::formulation::PointQuantities<f64>, k: usize| {
+        let (lo, hi) = p.limits[k];
+        lo + p.strength_ratio(k) * (hi - lo)
+    };
+    let (mut w_min, mut w_max) = (0.0_f64, top);
+    for ((a, b), c) in at_a.iter().zip(&at_b).zip(&at_c) {
+        for k in (0..6).filter(|&k| problem.strength_mask[k]) {
+            let tau = torque(a, k);
+            let dtau = (torque(b, k) - tau) / delta_n;
+            let (lower, upper) = a.limits[k];
+            let (d_lower, d_upper) = (c.limits[k].0 - lower, c.limits[k].1 - upper);
+            // Each row as z ≥ line_a + line_b·(W − w_a).
+            let mut rows = [None, None];
+            if d_upper > 0.0 {
+                rows[0] = Some((z_a + (tau - upper) / d_upper, dtau / d_upper));
+            }
+            if d_lower < 0.0 {
+                rows[1] = Some((z_a + (lower - tau) / -d_lower, dtau / d_lower));
+            }
+            for (line_a, line_b) in rows.into_iter().flatten() {
+                if line_b > 1e-12 {
+                    w_max = w_max.min(w_a + (z - line_a) / line_b);
+                } else if line_b < -1e-12 {
+                    w_min = w_min.max(w_a + (z - line_a) / line_b);
+                } else if line_a > z + 1e-9 {
+                    return None;
+                }
+            }
+        }
+    }
+    (w_min <= w_max && w_max.is_finite()).then_some(w_max)
+}
+
+/// The secant search's probes so far.
+struct Probes<'a, 'p> {
+    task: &'a Task,
+    problems: &'a TaskProblems<'p>,
+    options: &'a PredictOptions,
+    z: f64,
+    top: f64,
+    solves: usize,
+    probes: Vec<WeightProbe>,
+    /// Each weight, its minimum-z prediction (z last in its `x`), and the fixed-motion root
+    /// ([`fixed_motion_root`]) of its point if feasible.
+    solved: Vec<(f64, Prediction, Option<f64>)>,
+}
+
+impl Probes<'_, '_> {
+    /// z*(w) by a minimum-z solve, warm-started from the nearest weight solved feasibly so far
+    /// (cold, with the multi-start, for the first). The weight is feasible at z when z*(w) ≤ z
+    /// (a point feasible at z*(w) is feasible at any higher z: the strength limits only widen).
+    /// Returns (feasible at z, f = z*(w) − z if a feasible point was found).
+    fn probe(&mut self, w: f64) -> Result<(bool, Option<f64>)> {
+        let t = with_weight(self.task, w);
+        let mut problem = self.problems.problem_with(&t, Goal::MinZ)?;
+        let warm = self
+            .solved
+            .iter()
+            .filter(|s| s.1.is_feasible())
+            .min_by(|a, b| (a.0 - w).abs().total_cmp(&(b.0 - w).abs()))
+            .map(|s| s.1.x.clone());
+        let t0 = Instant::now();
+        let p = solve_with_starts(&mut problem, warm.as_deref(), 2.0, self.options);
+        self.solves += p.starts_tried;
+        let z_star = p.is_feasible().then_some(p.z);
+        let root = z_star.and_then(|_| fixed_motion_root(&problem, &p.x, self.z, self.top));
+        let solve_time_s = t0.elapsed().as_secs_f64();
+        let feasible = z_star.is_some_and(|zs| zs <= self.z);
+        self.probes.push(WeightProbe {
+            weight_n: w,
+            feasible,
+            z_star,
+            iterations: p.iterations,
+            starts: p.starts_tried,
+            solve_time_s,
+        });
+        self.solved.push((w, p, root));
+        Ok((feasible, z_star.map(|zs| zs - self.z)))
+    }
+
+    /// The fixed-motion root of the last probe at weight `w`, if any.
+    fn root_at(&self, w: f64) -> Option<f64> {
+        self.solved
+            .iter()
+            .rev()
+            .find(|s| s.0 == w)
+            .and_then(|s| s.2)
+    }
+
+    /// The minimum-z point found feasible at weight `w`, if any.
+    fn point_at(&self, w: f64) -> Option<&Prediction> {
+        self.solved
+            .iter()
+            .rev()
+            .find(|s| s.0 == w && s.1.is_feasible())
+            .map(|s| &s.1)
+    }
+}
+
+/// The error of a search that ended without a motion at its feasible weight `w` (N); never
+/// expected: a weight is feasible only with a point our check passed.
+fn no_motion(w: f64) -> crate::Error {
+    crate::Error::Numerical(format!(
+        "max-weight search: no motion recorded at its feasible weight {w} N"
+    ))
+}
+
+/// A probed weight and f = z*(W) − z there (`None`: no feasible motion at any z).
+type Point = (f64, Option<f64>);
+
+/// Regula falsi (Illinois) on f(W) = z*(W) − z; see the module documentation.
+fn secant(
+    task: &Task,
+    problems: &TaskProblems<'_>,
+    settings: &MaxWeightSettings,
+) -> Result<MaxWeightResult> {
+    let (z, tol, top) = (settings.z, settings.tolerance_n, settings.max_weight_n);
+    let options = &settings.predict;
+    let method = MaxWeightMethod::Secant;
+    let mut st = Probes {
+        task,
+        problems,
+        options,
+        z,
+        top,
+        solves: 0,
+        probes: Vec::new(),
+        solved: Vec::new(),
+    };
+    // The bracket: lo the heaviest weight found feasible, hi the lightest found infeasible;
+    // `below` the feasible weight before lo (for extrapolating upwards). `g_lo`, `g_hi`: f at
+    // lo and hi as the Illinois interpolation uses them (halved at an end that has stayed
+    // while the other moved twice in a row); `run` > 0: hi moved `run` times in a row, < 0: lo.
+    let (mut lo, mut hi, mut below): (Option<Point>, Option<Point>, Option<Point>) =
+        (None, None, None);
+    let (mut g_lo, mut g_hi, mut run) = (None, None, 0_i32);
+    // The first weight: the task's own (a quarter of the range for a task without a box or
+    // above the range).
+    let own = task.box_.weight_n;
+    let mut next = if own > 0.0 && own < top {
+        own
+    } else {
+        0.25 * top
+    };
+    loop {
+        let (feasible, f) = st.probe(next)?;
+        if feasible {
+            below = lo;
+            lo = Some((next, f));
+            g_lo = f;
+            run = run.min(0) - 1;
+            if run <= -2 {
+                g_hi = g_hi.map(|g: f64| 0.5 * g);
+            }
+        } else {
+            hi = Some((next, f));
+            g_hi = f;
+            run = run.max(0) + 1;
+            if run >= 2 {
+                g_lo = g_lo.map(|g: f64| 0.5 * g);
+            }
+        }
+        next = match (lo, hi) {
+            (Some(l), Some(h)) => {
+                if h.0 - l.0 <= tol {
+                    break;
+                }
+                let guess = match (g_lo, g_hi) {
+                    (Some(a), Some(b)) if b > a => l.0 + (h.0 - l.0) * (-a) / (b - a),
+                    _ => 0.5 * (l.0 + h.0),
+                };
+                // Aim just beyond the estimated root, on the side of the end that did not
+                // move last, so that the bracket closes from both ends.
+                let aim = if run < 0 {
+                    guess + 0.35 * tol
+                } else {
+                    guess - 0.35 * tol
+                };
+                let margin = 0.05 * tol.min(h.0 - l.0);
+                aim.clamp(l.0 + margin, h.0 - margin)
+            }
+            (None, Some(h)) => {
+                // Below the lightest infeasible weight: where its motion would keep the
+                // strength limits at z, else the empty-handed lift.
+                match st.root_at(h.0).filter(|w| *w < h.0 - 0.5 * tol) {
+                    Some(w) => w,
+                    None if h.0 > 0.0 => 0.0,
+                    None => {
+                        // Not even the empty-handed lift, by the minimum-z solves: they miss
+                        // what the effort solves may find, so the bisection decides.
+                        let mut r = bisect(task, problems, settings)?;
+                        r.solves += st.solves;
+                        st.probes.append(&mut r.probes);
+                        r.probes = st.probes;
+                        r.certainty = format!(
+                            "the minimum-z solves found no feasible motion even without a box, so the bisection searched: {}",
+                            r.certainty
+                        );
+                        return Ok(r);
+                    }
+                }
+            }
+            (Some(l), None) => {
+                if l.0 >= top {
+                    break;
+                }
+                // Above the heaviest feasible weight: the larger of its motion's fixed-motion
+                // root and the secant through the two heaviest feasible weights, aimed a
+                // little beyond.
+                let predicted = st.root_at(l.0).unwrap_or(l.0);
+                let extrapolated = match (below, l.1) {
+                    (Some((wb, Some(fb))), Some(fl)) if l.0 > wb && fl > fb => {
+                        l.0 - fl * (l.0 - wb) / (fl - fb)
+                    }
+                    _ => predicted,
+                };
+                (predicted.max(extrapolated) + 0.5 * tol).clamp(l.0 + tol, top)
+            }
+            (None, None) => break,
+        };
+    }
+    // The answer's motion: the effort solve at z and the weight lo, warm-started from its
+    // minimum-z point; that point itself (feasible at z*(lo) ≤ z, so at z) if the solve fails.
+    let Some(lo) = lo else {
+        return Err(no_motion(next));
+    };
+    let t = with_weight(task, lo.0);
+    let mut problem = problems.problem_with(&t, Goal::Effort { z })?;
+    let (prediction, effort_optimal) = match st.point_at(lo.0) {
+        Some(min_z) => {
+            let spline = min_z.x[..min_z.x.len() - 1].to_vec();
+            st.solves += 1;
+            let p = solve_problem(&mut problem, &spline, options);
+            if p.is_feasible() {
+                (p, true)
+            } else {
+                (checked_point(&problem, spline, options), false)
+            }
+        }
+        None => return Err(no_motion(lo.0)),
+    };
+    if !prediction.is_feasible() {
+        // A point our check called feasible at z*(lo) ≤ z fails at z: do not claim a weight
+        // without a feasible motion.
+        return Ok(none_feasible(z, method, prediction, st.probes, st.solves));
+    }
+    let bracket = WeightBracket {
+        feasible_n: lo.0,
+        infeasible_n: hi.map(|h| h.0),
+        infeasible_z_star: hi.and_then(|h| h.1).map(|f| f + z),
+    };
+    Ok(MaxWeightResult {
+        z,
+        method,
+        max_weight_n: Some(lo.0),
+        certainty: statement(method, z, &bracket, effort_optimal),
+        bracket: Some(bracket),
+        blocking_without_box: None,
+        effort_optimal,
+        probes: st.probes,
+        solves: st.solves,
+        time_s: 0.0,
+        prediction: Some(prediction),
+    })
+}
+
+/// Bisection on the box weight between 0 and `settings.max_weight_n` to `settings.tolerance_n`,
+/// each weight an effort solve at z with the multi-start, then one warm-started from the
+/// heaviest feasible motion so far.
+fn bisect(
+    task: &Task,
+    problems: &TaskProblems<'_>,
+    settings: &MaxWeightSettings,
+) -> Result<MaxWeightResult> {
+    let (z, options) = (settings.z, &settings.predict);
+    let method = MaxWeightMethod::Bisect;
+    let mut solves = 0;
+    let mut probes = Vec::new();
+    let mut at = |w: f64, warm: Option<&[f64]>| -> Result<Prediction> {
+        let t0 = Instant::now();
+        let t = with_weight(task, w);
+        let mut problem = problems.problem_with(&t, Goal::Effort { z })?;
+        let mut p = solve_with_starts(&mut problem, None, z, options);
+        solves += p.starts_tried;
+        let mut starts = p.starts_tried;
+        if !p.is_feasible() {
+            if let Some(w) = warm {
+                solves += 1;
+                starts += 1;
+                let q = solve_problem(&mut problem, w, options);
+                if q.is_feasible() {
+                    p = q;
+                }
+            }
+        }
+        probes.push(WeightProbe {
+            weight_n: w,
+            feasible: p.is_feasible(),
+            z_star: None,
+            iterations: p.iterations,
+            starts,
+            solve_time_s: t0.elapsed().as_secs_f64(),
+        });
+        Ok(p)
+    };
+    let zero = at(0.0, None)?;
+    if !zero.is_feasible() {
+        drop(at);
+        return Ok(none_feasible(z, method, zero, probes, solves));
+    }
+    let (mut lo, mut hi) = (0.0, settings.max_weight_n);
+    let mut best = zero;
+    let top = at(hi, Some(&best.x))?;
+    let mut infeasible_n = None;
+    if top.is_feasible() {
+        (lo, best) = (hi, top);
+    } else {
+        infeasible_n = Some(hi);
+        while hi - lo > settings.tolerance_n {
+            let mid = 0.5 * (lo + hi);
+            let p = at(mid, Some(&best.x))?;
+            if p.is_feasible() {
+                lo = mid;
+                best = p;
+            } else {
+                hi = mid;
+                infeasible_n = Some(hi);
+            }
+        }
+    }
+    drop(at);
+    let bracket = WeightBracket {
+        feasible_n: lo,
+        infeasible_n,
+        infeasible_z_star: None,
+    };
+    Ok(MaxWeightResult {
+        z,
+        method,
+        max_weight_n: Some(lo),
+        certainty: statement(method, z, &bracket, true),
+        bracket: Some(bracket),
+        blocking_without_box: None,
+        effort_optimal: true,
+        probes,
+        solves,
+        time_s: 0.0,
+        prediction: Some(best),
+    })
 }

@@ -689,7 +689,9 @@ pub fn required_z_cancellable(
 }
 
 pub mod max_weight;
-pub use max_weight::{max_weight, MaxWeightResult, MaxWeightSettings};
+pub use max_weight::{
+    max_weight, MaxWeightMethod, MaxWeightResult, MaxWeightSettings, WeightBracket, WeightProbe,
+};
 
 pub mod capable;
 pub mod study;
