@@ -319,8 +319,23 @@ impl Probes<'_, '_> {
             .min_by(|a, b| (a.0 - w).abs().total_cmp(&(b.0 - w).abs()))
             .map(|s| s.1.x.clone());
         let t0 = Instant::now();
-        let p = solve_with_starts(&mut problem, warm.as_deref(), 2.0, self.options);
+        let mut p = solve_with_starts(&mut problem, warm.as_deref(), 2.0, self.options);
         self.solves += p.starts_tried;
+        let mut starts = p.starts_tried;
+        let above = |p: &Prediction| !p.is_feasible() || p.z > self.z;
+        if warm.is_some() && above(&p) {
+            // An infeasible verdict from a warm start may be the neighbour's motion family
+            // running out while another exists (measured on random tasks: a chain of warm
+            // starts ended at 347 N where cold effort solves were feasible up to 453 N): the
+            // cold start too, keeping the lower z*.
+            let mut fresh = self.problems.problem_with(&t, Goal::MinZ)?;
+            let q = solve_with_starts(&mut fresh, None, 2.0, self.options);
+            self.solves += q.starts_tried;
+            starts += q.starts_tried;
+            if q.is_feasible() && (!p.is_feasible() || q.z < p.z) {
+                (p, problem) = (q, fresh);
+            }
+        }
         let z_star = p.is_feasible().then_some(p.z);
         let root = z_star.and_then(|_| fixed_motion_root(&problem, &p.x, self.z, self.top));
         let solve_time_s = t0.elapsed().as_secs_f64();
@@ -330,7 +345,7 @@ impl Probes<'_, '_> {
             feasible,
             z_star,
             iterations: p.iterations,
-            starts: p.starts_tried,
+            starts,
             solve_time_s,
         });
         self.solved.push((w, p, root));
