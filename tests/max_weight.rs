@@ -116,6 +116,9 @@ fn assert_evidence(task: &Task, r: &MaxWeightResult) {
     assert!(r.solves >= r.probes.len(), "{}", task.name);
 }
 
+/// One agreement case: task, z, the secant's and the bisection's weight (N) and solves.
+type Row = (String, f64, Option<f64>, Option<f64>, usize, usize);
+
 #[test]
 fn secant_and_bisection_agree_on_study_and_random_tasks() {
     let mut cases: Vec<(Task, f64)> = ["s01.toml", "s05.toml", "s09.toml", "s13.toml", "s18.toml"]
@@ -123,7 +126,7 @@ fn secant_and_bisection_agree_on_study_and_random_tasks() {
         .map(|n| (study(n), 0.0))
         .collect();
     cases.extend(random_tasks(4).into_iter().zip([0.0, 0.5, -0.5, 1.0]));
-    let rows: Vec<(String, f64, Option<f64>, Option<f64>, usize, usize)> = cases
+    let rows: Vec<Row> = cases
         .par_iter()
         .map(|(task, z)| {
             let secant = search(task, *z, MaxWeightMethod::Secant);

@@ -579,7 +579,6 @@ fn bisect(
     };
     let zero = at(0.0, None)?;
     if !zero.is_feasible() {
-        drop(at);
         return Ok(none_feasible(z, method, zero, probes, solves));
     }
     let (mut lo, mut hi) = (0.0, settings.max_weight_n);
@@ -602,7 +601,7 @@ fn bisect(
             }
         }
     }
-    drop(at);
+
     let bracket = WeightBracket {
         feasible_n: lo,
         infeasible_n,
