@@ -131,6 +131,8 @@ pub(crate) struct DenseQp {
     pub w: Vec<f64>,
     /// Row values at the reference point (exact there), or at p for checked rows.
     r: Vec<f64>,
+    /// Rows to evaluate in a screened pass (ascending).
+    pending: Vec<usize>,
     /// Distance of each row from violation at the reference point, in p units; −∞ when it
     /// must be checked.
     dist: Vec<f64>,
@@ -275,9 +277,9 @@ impl DenseQp {
     /// Exact values of every row at p; distances from violation; p_ref = p.
     fn refresh(&mut self, data: &QpData<'_>) {
         let n = self.n;
+        row_values(data.normals, n, data.values, &self.p, &mut self.r);
         for i in 0..self.rows {
-            let r = data.values[i] + Self::dot_row(data, i, &self.p);
-            self.r[i] = r;
+            let r = self.r[i];
             let (l, u) = (data.lower[i], data.upper[i]);
             let slack = match self.state[i] {
                 RowState::Inactive => (r - l).min(u - r),
@@ -353,15 +355,43 @@ impl DenseQp {
         if best.is_some() {
             return best.map(|b| b.1);
         }
+        if exact {
+            row_values(data.normals, self.n, data.values, &self.p, &mut self.r);
+            for i in 0..self.rows {
+                self.weigh(data, i, self.r[i], &mut best);
+            }
+            return best.map(|b| b.1);
+        }
         let margin = 1e-12 * (1.0 + delta);
         let mut checked = 0;
+        self.pending.clear();
         for i in 0..self.rows {
-            if exact || self.dist[i] <= delta + margin {
+            if self.dist[i] <= delta + margin {
                 checked += 1;
-                self.consider(data, i, &mut best);
+                if !matches!(self.state[i], RowState::Lower | RowState::Upper) {
+                    self.pending.push(i);
+                }
             }
         }
-        if !exact && checked * 4 > self.rows {
+        // Four rows at a time: four independent sums hide the add latency (same bits).
+        let n = self.n;
+        let pending = std::mem::take(&mut self.pending);
+        let mut blocks = pending.chunks_exact(4);
+        for b in &mut blocks {
+            let row = |i: usize| &data.normals[i * n..(i + 1) * n];
+            let p = &self.p[..];
+            let sums = dot4([row(b[0]), row(b[1]), row(b[2]), row(b[3])], [p; 4]);
+            for (&i, s) in b.iter().zip(sums) {
+                let r = data.values[i] + s;
+                self.r[i] = r;
+                self.weigh(data, i, r, &mut best);
+            }
+        }
+        for &i in blocks.remainder() {
+            self.consider(data, i, &mut best);
+        }
+        self.pending = pending;
+        if checked * 4 > self.rows {
             // Screening no longer pays: re-anchor the distances at p.
             self.refresh(data);
         }
@@ -376,6 +406,16 @@ impl DenseQp {
         }
         let r = data.values[i] + Self::dot_row(data, i, &self.p);
         self.r[i] = r;
+        self.weigh(data, i, r, best);
+    }
+
+    /// Keep row i (value `r` at p) in `best` if it is the most violated so far; active rows
+    /// are skipped.
+    fn weigh(&self, data: &QpData<'_>, i: usize, r: f64, best: &mut Option<(f64, Candidate)>) {
+        let state = self.state[i];
+        if matches!(state, RowState::Lower | RowState::Upper) {
+            return;
+        }
         if let Some((v, c)) = Self::violation(data, i, state, r) {
             let scaled = if self.norms[i] > 0.0 {
                 v / self.norms[i]
@@ -399,9 +439,19 @@ impl DenseQp {
         if !self.factor(data.hessian) {
             return QpOutcome::NotPositiveDefinite;
         }
-        for i in 0..rows {
-            let a = &data.normals[i * n..(i + 1) * n];
+        // ‖a_i‖, four rows at a time (the bits of `iter().map(|v| v * v).sum()`).
+        let mut blocks = data.normals[..rows * n].chunks_exact(4 * n);
+        let mut i = 0;
+        for b in &mut blocks {
+            let a = [&b[..n], &b[n..2 * n], &b[2 * n..3 * n], &b[3 * n..]];
+            for s in dot4(a, a) {
+                self.norms[i] = s.sqrt();
+                i += 1;
+            }
+        }
+        for a in blocks.remainder().chunks_exact(n) {
             self.norms[i] = a.iter().map(|v| v * v).sum::<f64>().sqrt();
+            i += 1;
         }
         // p = −J Jᵀ g.
         self.p.fill(0.0);
@@ -747,6 +797,48 @@ impl DenseQp {
             rotate_columns(&mut self.jmat, n, j, j + 1, c, s);
         }
     }
+}
+
+/// `out_i = values_i + a_i·p` for the first `out.len()` rows of the row-major normals (n
+/// per row), four rows at a time. Each row is summed in index order from −0.0, exactly as
+/// `values_i + a_i.iter().zip(p).map(|(a, b)| a * b).sum()` (the same bits); the four
+/// independent sums hide the latency of the additions.
+pub(crate) fn row_values(normals: &[f64], n: usize, values: &[f64], p: &[f64], out: &mut [f64]) {
+    let count = out.len().min(values.len());
+    let p = &p[..n];
+    let mut blocks = normals[..count * n].chunks_exact(4 * n);
+    let mut outs = out[..count].chunks_exact_mut(4);
+    let mut vals = values[..count].chunks_exact(4);
+    for ((b, o), v) in (&mut blocks).zip(&mut outs).zip(&mut vals) {
+        let s = dot4(
+            [&b[..n], &b[n..2 * n], &b[2 * n..3 * n], &b[3 * n..]],
+            [p; 4],
+        );
+        for j in 0..4 {
+            o[j] = v[j] + s[j];
+        }
+    }
+    let rest = blocks.remainder().chunks_exact(n);
+    for ((a, o), &v) in rest.zip(outs.into_remainder()).zip(vals.remainder()) {
+        *o = v + a.iter().zip(p).map(|(x, y)| x * y).sum::<f64>();
+    }
+}
+
+/// Four dot products `a_j · v_j`, each summed in index order from −0.0 (the bits of
+/// `iter().zip().map().sum()`), interleaved.
+#[inline(always)]
+fn dot4(a: [&[f64]; 4], v: [&[f64]; 4]) -> [f64; 4] {
+    let n = v[0].len();
+    let (a0, a1, a2, a3) = (&a[0][..n], &a[1][..n], &a[2][..n], &a[3][..n]);
+    let (v0, v1, v2, v3) = (&v[0][..n], &v[1][..n], &v[2][..n], &v[3][..n]);
+    let mut s = [-0.0_f64; 4];
+    for k in 0..n {
+        s[0] += a0[k] * v0[k];
+        s[1] += a1[k] * v1[k];
+        s[2] += a2[k] * v2[k];
+        s[3] += a3[k] * v3[k];
+    }
+    s
 }
 
 /// Columns (i, j) of a column-major n × n matrix ← (c·Cᵢ + s·Cⱼ, −s·Cᵢ + c·Cⱼ).

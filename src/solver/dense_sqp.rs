@@ -23,8 +23,8 @@
 
 use std::time::Instant;
 
-use super::dense_qp::{DenseQp, QpData, QpOutcome};
-use super::evaluator::Evaluator;
+use super::dense_qp::{row_values, DenseQp, QpData, QpOutcome};
+use super::evaluator::{EvaluationBuffers, Evaluator};
 use super::{BackendResult, Nlp, ProblemData, SolveStatus, SolverSettings, WarmStart};
 
 /// Powell's penalty margin: μ_i ≥ 1.1·|λ_i|.
@@ -131,6 +131,8 @@ pub(crate) struct Workspace {
     forces: Vec<f64>,
     elastic: Vec<bool>,
     qp: DenseQp,
+    /// The evaluation cache's buffers, kept between solves.
+    evaluations: EvaluationBuffers,
 }
 
 fn norm_inf(v: &[f64]) -> f64 {
@@ -154,13 +156,16 @@ fn weighted_violation(values: &[f64], lower: &[f64], upper: &[f64], weights: &[f
 impl Workspace {
     fn prepare(&mut self, p: &ProblemData) {
         let (n, m) = (p.n, p.m);
-        if self.structure != p.structure || self.dense_index.len() != p.structure.len() {
+        let rows = m + n;
+        if self.structure != p.structure
+            || self.dense_index.len() != p.structure.len()
+            || self.normals.len() != rows * n
+        {
             self.structure.clone_from(&p.structure);
             self.dense_index.clear();
             self.dense_index
                 .extend(p.structure.iter().map(|&(r, c)| r * n + c));
         }
-        let rows = m + n;
         self.normals.clear();
         self.normals.resize(rows * n, 0.0);
         for j in 0..n {
@@ -351,7 +356,7 @@ pub(crate) fn solve(
         ));
     }
     let nnz = problem.structure.len();
-    let mut eval = Evaluator::new(nlp, n, m, nnz);
+    let mut eval = Evaluator::reusing(nlp, n, m, nnz, std::mem::take(&mut ws.evaluations));
     ws.x.copy_from_slice(&problem.x0);
     // Warm rows from the caller's multipliers: rows they say are active.
     match (&warm.constraint_multipliers, &warm.bound_multipliers) {
@@ -499,9 +504,9 @@ pub(crate) fn solve(
             // Linearised rows and the rows the elastic QP leaves violated.
             let p = &ws.qp.p;
             let mut any_elastic = false;
+            row_values(&ws.normals, n, &ws.c, p, &mut ws.linear);
             for i in 0..m {
-                let lin = ws.c[i] + dot(&ws.normals[i * n..(i + 1) * n], p);
-                ws.linear[i] = lin;
+                let lin = ws.linear[i];
                 let e = gamma.is_some() && (ws.lower[i] - lin > ftol || lin - ws.upper[i] > ftol);
                 ws.elastic[i] = e;
                 any_elastic |= e;
@@ -666,6 +671,8 @@ pub(crate) fn solve(
             ws.f
         );
     }
+    let evaluations = eval.evaluations;
+    ws.evaluations = eval.into_buffers();
     Ok(BackendResult {
         status,
         backend_status: stop.as_str().to_string(),
@@ -673,7 +680,7 @@ pub(crate) fn solve(
         constraint_multipliers: have_multipliers.then(|| ws.lambda[..m].to_vec()),
         bound_multipliers: have_multipliers.then(|| ws.lambda[m..].to_vec()),
         iterations,
-        evaluations: eval.evaluations,
+        evaluations,
     })
 }
 

@@ -4,76 +4,104 @@
 
 use super::{Nlp, Request};
 
+/// The cache's buffers, which a caller may keep between solves ([`Evaluator::reusing`],
+/// [`Evaluator::into_buffers`]) so that a solve allocates nothing for them.
+#[derive(Debug, Default, Clone)]
+pub(crate) struct EvaluationBuffers {
+    values_at: Vec<f64>,
+    constraints: Vec<f64>,
+    derivatives_at: Vec<f64>,
+    gradient: Vec<f64>,
+    jacobian: Vec<f64>,
+}
+
 /// Cached evaluations of one problem during one solve.
 pub(crate) struct Evaluator<'a> {
     pub nlp: &'a mut dyn Nlp,
-    values_at: Vec<f64>,
     values_valid: bool,
     objective: f64,
-    constraints: Vec<f64>,
-    derivatives_at: Vec<f64>,
     derivatives_valid: bool,
-    gradient: Vec<f64>,
-    jacobian: Vec<f64>,
+    buffers: EvaluationBuffers,
     /// Calls of `evaluate_all`.
     pub evaluations: usize,
 }
 
 impl<'a> Evaluator<'a> {
     pub fn new(nlp: &'a mut dyn Nlp, n: usize, m: usize, nnz: usize) -> Self {
+        Self::reusing(nlp, n, m, nnz, EvaluationBuffers::default())
+    }
+
+    /// An empty cache for a problem of n variables, m rows and nnz Jacobian entries, in
+    /// `buffers` (resized; their contents are not used).
+    pub fn reusing(
+        nlp: &'a mut dyn Nlp,
+        n: usize,
+        m: usize,
+        nnz: usize,
+        mut buffers: EvaluationBuffers,
+    ) -> Self {
+        for (v, len) in [
+            (&mut buffers.values_at, n),
+            (&mut buffers.constraints, m),
+            (&mut buffers.derivatives_at, n),
+            (&mut buffers.gradient, n),
+            (&mut buffers.jacobian, nnz),
+        ] {
+            v.clear();
+            v.resize(len, f64::NAN);
+        }
         Self {
             nlp,
-            values_at: vec![f64::NAN; n],
             values_valid: false,
             objective: f64::NAN,
-            constraints: vec![f64::NAN; m],
-            derivatives_at: vec![f64::NAN; n],
             derivatives_valid: false,
-            gradient: vec![f64::NAN; n],
-            jacobian: vec![f64::NAN; nnz],
+            buffers,
             evaluations: 0,
         }
     }
 
+    /// The buffers back, for the next [`Evaluator::reusing`].
+    pub fn into_buffers(self) -> EvaluationBuffers {
+        self.buffers
+    }
+
     /// f(x) and c(x); `None` if any is not finite (the problem is undefined at x).
     pub fn values(&mut self, x: &[f64]) -> Option<(f64, &[f64])> {
-        if !(self.values_valid && self.values_at == x) {
+        let b = &mut self.buffers;
+        if !(self.values_valid && b.values_at == x) {
             self.objective = f64::NAN;
-            self.constraints.fill(f64::NAN);
+            b.constraints.fill(f64::NAN);
             self.evaluations += 1;
             self.nlp.evaluate_all(
                 x,
                 Request::default()
                     .objective(&mut self.objective)
-                    .constraints(&mut self.constraints),
+                    .constraints(&mut b.constraints),
             );
-            self.values_at.copy_from_slice(x);
+            b.values_at.copy_from_slice(x);
             self.values_valid = true;
         }
-        let ok = self.objective.is_finite() && self.constraints.iter().all(|v| v.is_finite());
-        ok.then_some((self.objective, &self.constraints[..]))
+        let ok = self.objective.is_finite() && b.constraints.iter().all(|v| v.is_finite());
+        ok.then_some((self.objective, &b.constraints[..]))
     }
 
     /// ∇f(x) and the Jacobian values; `None` if any is not finite.
     pub fn derivatives(&mut self, x: &[f64]) -> Option<(&[f64], &[f64])> {
-        if !(self.derivatives_valid && self.derivatives_at == x) {
-            self.gradient.fill(f64::NAN);
-            self.jacobian.fill(f64::NAN);
+        let b = &mut self.buffers;
+        if !(self.derivatives_valid && b.derivatives_at == x) {
+            b.gradient.fill(f64::NAN);
+            b.jacobian.fill(f64::NAN);
             self.evaluations += 1;
             self.nlp.evaluate_all(
                 x,
                 Request::default()
-                    .gradient(&mut self.gradient)
-                    .jacobian_values(&mut self.jacobian),
+                    .gradient(&mut b.gradient)
+                    .jacobian_values(&mut b.jacobian),
             );
-            self.derivatives_at.copy_from_slice(x);
+            b.derivatives_at.copy_from_slice(x);
             self.derivatives_valid = true;
         }
-        let ok = self
-            .gradient
-            .iter()
-            .chain(&self.jacobian)
-            .all(|v| v.is_finite());
-        ok.then_some((&self.gradient[..], &self.jacobian[..]))
+        let ok = b.gradient.iter().chain(&b.jacobian).all(|v| v.is_finite());
+        ok.then_some((&b.gradient[..], &b.jacobian[..]))
     }
 }

@@ -374,14 +374,31 @@ impl WarmStart {
 
 /// Solve `nlp` from `x0` with `settings`. Never panics: a bad problem, an unavailable backend or
 /// a panicking callback gives [`SolveStatus::Failed`]. `x0` is clipped into the variable bounds.
-/// Same as [`Solver::solve`] on a fresh [`Solver`].
+/// Same as [`Solver::solve`] on a fresh [`Solver`]; the workspace buffers are this thread's,
+/// kept between calls (nothing but buffers carries over, so the result is the same), so a
+/// search that calls `solve` many times on same-sized problems allocates no workspace after the
+/// first.
 pub fn solve(nlp: &mut dyn Nlp, x0: &[f64], settings: &SolverSettings) -> Solution {
-    Solver::new().solve(nlp, x0, settings)
+    let warm = WarmStart {
+        x: x0.to_vec(),
+        ..WarmStart::default()
+    };
+    solve_warm(nlp, &warm, settings)
 }
 
 /// [`solve`] from a [`WarmStart`] (point and, for Ipopt and our SQP, multipliers).
 pub fn solve_warm(nlp: &mut dyn Nlp, warm: &WarmStart, settings: &SolverSettings) -> Solution {
-    Solver::new().solve_warm(nlp, warm, settings)
+    // Taken out for the solve (a solve nested in a callback finds an empty one) and put back.
+    let mut workspace = THREAD_WORKSPACE.with(|w| w.take());
+    let solution = solve_with(&mut workspace, nlp, warm, settings);
+    THREAD_WORKSPACE.with(|w| w.replace(workspace));
+    solution
+}
+
+thread_local! {
+    /// The workspace of [`solve`] and [`solve_warm`] on this thread.
+    static THREAD_WORKSPACE: std::cell::RefCell<dense_sqp::Workspace> =
+        std::cell::RefCell::new(dense_sqp::Workspace::default());
 }
 
 /// A solver that keeps its workspaces (QP factors, dense Jacobian, BFGS matrix buffers)
