@@ -884,6 +884,34 @@ mod tests {
     }
 
     #[test]
+    fn row_values_have_the_bits_of_the_iterator_sum() {
+        // 7 rows of 5 (one block of four and a remainder), with signed zeros and mixed scales.
+        let n = 5;
+        let normals: Vec<f64> = (0..35)
+            .map(|k| match k % 7 {
+                0 => -0.0,
+                1 => 0.0,
+                _ => ((k * 37 % 11) as f64 - 5.3) * 10f64.powi(k % 5 - 2),
+            })
+            .collect();
+        let values = [-0.0, 0.0, 1e-17, -3.0, 2.5e8, -1.0, 0.1];
+        for p in [[0.3, -1e-9, 7.0, -0.0, 2.0], [-0.0; 5], [0.0; 5]] {
+            let mut out = [f64::NAN; 7];
+            row_values(&normals, n, &values, &p, &mut out);
+            for i in 0..7 {
+                let a = &normals[i * n..(i + 1) * n];
+                let want = values[i] + a.iter().zip(&p).map(|(x, y)| x * y).sum::<f64>();
+                assert_eq!(out[i].to_bits(), want.to_bits(), "row {i}, p {p:?}");
+            }
+        }
+        let rows: Vec<&[f64]> = normals.chunks_exact(n).collect();
+        let a = [rows[0], rows[2], rows[4], rows[6]];
+        for (s, r) in dot4(a, a).iter().zip(a) {
+            assert_eq!(s.to_bits(), r.iter().map(|v| v * v).sum::<f64>().to_bits());
+        }
+    }
+
+    #[test]
     fn unconstrained_minimum_when_no_row_binds() {
         let (out, w) = qp(
             &[2.0, 0.0, 0.0, 4.0],

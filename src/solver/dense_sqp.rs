@@ -103,6 +103,11 @@ pub(crate) struct Workspace {
     dense_index: Vec<usize>,
     /// The structure `dense_index` was built for.
     structure: Vec<(usize, usize)>,
+    /// True if no two structure entries share a dense position: each Jacobian store then
+    /// writes its entries without clearing the rest (which stays 0).
+    distinct_entries: bool,
+    /// Scratch for the duplicate test.
+    sorted_index: Vec<usize>,
     /// QP rows: m constraint rows then n variable-bound rows.
     normals: Vec<f64>,
     values: Vec<f64>,
@@ -165,6 +170,9 @@ impl Workspace {
             self.dense_index.clear();
             self.dense_index
                 .extend(p.structure.iter().map(|&(r, c)| r * n + c));
+            self.sorted_index.clone_from(&self.dense_index);
+            self.sorted_index.sort_unstable();
+            self.distinct_entries = self.sorted_index.windows(2).all(|w| w[0] != w[1]);
         }
         self.normals.clear();
         self.normals.resize(rows * n, 0.0);
@@ -233,6 +241,13 @@ impl Workspace {
 
     /// Write the Jacobian values into the first m normal rows.
     fn store_jacobian(&mut self, n: usize, m: usize, values: &[f64]) {
+        if self.distinct_entries {
+            // The positions outside the structure are 0 since `prepare`; 0 + v as below.
+            for (&k, &v) in self.dense_index.iter().zip(values) {
+                self.normals[k] = 0.0 + v;
+            }
+            return;
+        }
         self.normals[..m * n].fill(0.0);
         for (&k, &v) in self.dense_index.iter().zip(values) {
             self.normals[k] += v;

@@ -81,7 +81,7 @@ impl<'a> Evaluator<'a> {
             b.values_at.copy_from_slice(x);
             self.values_valid = true;
         }
-        let ok = self.objective.is_finite() && b.constraints.iter().all(|v| v.is_finite());
+        let ok = self.objective.is_finite() && all_finite(&b.constraints);
         ok.then_some((self.objective, &b.constraints[..]))
     }
 
@@ -101,7 +101,41 @@ impl<'a> Evaluator<'a> {
             b.derivatives_at.copy_from_slice(x);
             self.derivatives_valid = true;
         }
-        let ok = b.gradient.iter().chain(&b.jacobian).all(|v| v.is_finite());
+        let ok = all_finite(&b.gradient) && all_finite(&b.jacobian);
         ok.then_some((&b.gradient[..], &b.jacobian[..]))
+    }
+}
+
+/// True if every entry is finite: 0·x is ±0 for a finite x and NaN otherwise, summed in eight
+/// lanes (no branch per entry, so the loop vectorises).
+pub(crate) fn all_finite(v: &[f64]) -> bool {
+    let mut lanes = [0.0_f64; 8];
+    let mut chunks = v.chunks_exact(8);
+    for c in &mut chunks {
+        for (l, &x) in lanes.iter_mut().zip(c) {
+            // 0·x: 0 for a finite x, NaN for ±∞ or NaN.
+            *l += 0.0 * x;
+        }
+    }
+    chunks.remainder().iter().all(|x| x.is_finite()) && lanes.iter().all(|&l| l == 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::all_finite;
+
+    #[test]
+    fn all_finite_finds_any_non_finite_entry() {
+        let mut v: Vec<f64> = (0..37).map(|i| i as f64 * 1e300 - 3.0).collect();
+        assert!(all_finite(&v));
+        assert!(all_finite(&[]));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for i in [0, 7, 8, 31, 32, 36] {
+                let keep = v[i];
+                v[i] = bad;
+                assert!(!all_finite(&v), "{bad} at {i}");
+                v[i] = keep;
+            }
+        }
     }
 }
