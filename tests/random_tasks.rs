@@ -6,9 +6,18 @@
 //! heavier box or a faster lift never needs a lower z.
 //!
 //! The default run draws all 200 tasks and compares the certified search with the direct one
-//! on every task and with bisection on every 20th; `cargo test --release --test random_tasks
-//! -- --ignored` runs bisection on all 200 (≈ 15 min on 2 cores: too long for the 20-minute CI,
-//! so .ci/run does not; run it by hand before changing the search). Run with
+//! on every task, with bisection on every 20th, and the motion at z* with the effort optima
+//! from the named starts on every 20th. The same run is compared with the stored per-task
+//! reference, tests/fixtures/random_tasks_reference.json (each task's certified z* and the
+//! lowest z anything has found: bisection on all 200, Ipopt from several starts; see
+//! [`reference`]): a task whose certified z* rises more than 0.02 above its lowest known z
+//! fails, and every task whose z* moved is printed. `DYNLIFT_UPDATE_RANDOM_REFERENCE=1`
+//! regenerates it.
+//!
+//! `cargo test --release --test random_tasks -- --ignored` runs bisection on all 200 (≈ 25 min
+//! under load on 2 cores: too long for the 20-minute CI, so .ci/run does not; run it by hand,
+//! a range at a time with `DYNLIFT_RANDOM_TASKS=A..B`, before changing the search). With
+//! `--features ipopt`, an ignored test runs Ipopt from six starts on every 7th task. Run with
 //! `--nocapture` to see the agreement rate and the worst case (BENCHMARKS.md records them).
 
 use dynlift::lifting::formulation::problem_for_task;
@@ -24,14 +33,37 @@ use rayon::prelude::*;
 /// Tasks drawn by [`random_tasks`].
 const N_TASKS: usize = 200;
 
-/// Tasks the agreement and monotonicity tests search: [`N_TASKS`], or the first
-/// `DYNLIFT_RANDOM_TASKS` of them (a quicker subset while developing the search; the full
-/// set is the test).
-fn searched_tasks() -> usize {
-    std::env::var("DYNLIFT_RANDOM_TASKS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .map_or(N_TASKS, |n: usize| n.clamp(1, N_TASKS))
+/// Tasks the agreement and monotonicity tests search, by index: all [`N_TASKS`]; or, with
+/// `DYNLIFT_RANDOM_TASKS=N`, the first N of them (a quicker subset while developing the
+/// search); or, with `DYNLIFT_RANDOM_TASKS=A..B`, random-A … random-(B−1) (the generator still
+/// draws from the start, so these are the same tasks as in the full run: for running the slow
+/// ignored tests a range at a time). The full set is the test.
+fn searched_range() -> std::ops::Range<usize> {
+    let Ok(v) = std::env::var("DYNLIFT_RANDOM_TASKS") else {
+        return 0..N_TASKS;
+    };
+    let parse = |s: &str| -> usize {
+        s.trim().parse().unwrap_or_else(|_| {
+            panic!("DYNLIFT_RANDOM_TASKS={v:?}: expected N or A..B with 0 ≤ A < B ≤ {N_TASKS}")
+        })
+    };
+    let (a, b) = match v.split_once("..") {
+        Some((a, b)) => (parse(a), parse(b)),
+        None => (0, parse(&v)),
+    };
+    let (a, b) = (a.min(N_TASKS - 1), b.clamp(1, N_TASKS));
+    assert!(a < b, "DYNLIFT_RANDOM_TASKS={v:?}: empty range");
+    a..b
+}
+
+/// The tasks of [`searched_range`], with their indices.
+fn searched_tasks() -> Vec<(usize, Task)> {
+    let r = searched_range();
+    random_tasks(r.end)
+        .into_iter()
+        .enumerate()
+        .skip(r.start)
+        .collect()
 }
 /// Seed of the generator (fixed: the same tasks on every run).
 const SEED: u64 = 12;
@@ -135,17 +167,65 @@ fn search(task: &Task, method: Method) -> PercentileResult {
 
 /// One task's answers: the certified z*, and the lowest z any method or start found feasible.
 struct Agreement {
+    /// The task's index in the generator's order (random-`index`).
+    index: usize,
     name: String,
+    formulation: Parameterisation,
     certified: Option<f64>,
     direct: Option<f64>,
     bisect: Option<f64>,
-    lowest: Option<f64>,
+    /// Every feasible z found, and by what (`certified`, `direct`, `bisect`, `start <name>`,
+    /// `ipopt direct`).
+    found: Vec<(f64, String)>,
     /// (certified, direct) solves and wall times, s (printed for BENCHMARKS.md, not asserted).
     cost: ((usize, f64), (usize, f64)),
+    /// Where checked: the effort of the reported motion at its z, and the effort optima at the
+    /// same z from each named start ([`effort_from_named_starts`]).
+    effort: Option<EffortCheck>,
 }
 
-fn compare(task: &Task, with_bisect: bool) -> Agreement {
+/// The reported motion's effort against effort solves from the named starts at the same z.
+struct EffortCheck {
+    /// z of the reported motion (z*, or just above it: see `Search::effort_at`).
+    z: f64,
+    /// Its effort.
+    reported: f64,
+    /// (start, effort) of every named start whose effort solve our check calls feasible.
+    starts: Vec<(String, f64)>,
+}
+
+impl EffortCheck {
+    /// The lowest effort of the named starts, and which, if below the reported one.
+    fn best_start(&self) -> Option<(&str, f64)> {
+        self.starts
+            .iter()
+            .filter(|(_, e)| *e < self.reported)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(n, e)| (n.as_str(), *e))
+    }
+}
+
+impl Agreement {
+    /// The lowest feasible z found, and by what.
+    fn lowest(&self) -> Option<(f64, &str)> {
+        self.found
+            .iter()
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(z, by)| (*z, by.as_str()))
+    }
+}
+
+fn compare(index: usize, task: &Task, with_bisect: bool, with_effort: bool) -> Agreement {
     let c = search(task, Method::Certified);
+    let effort = c
+        .prediction
+        .as_ref()
+        .filter(|p| with_effort && c.z.is_some() && p.is_feasible())
+        .map(|p| EffortCheck {
+            z: p.z,
+            reported: p.effort,
+            starts: effort_from_named_starts(task, p.z),
+        });
     if let (Some(p), Some(_)) = (&c.prediction, c.z) {
         assert!(
             p.is_feasible(),
@@ -179,13 +259,17 @@ fn compare(task: &Task, with_bisect: bool) -> Agreement {
     let d = search(task, Method::Direct);
     let b = with_bisect.then(|| search(task, Method::Bisect));
     // Every feasible z found: the answers and every start that found a motion below.
-    let mut found: Vec<f64> = [c.z, d.z, b.as_ref().and_then(|b| b.z)]
-        .into_iter()
-        .flatten()
-        .collect();
+    let mut found: Vec<(f64, String)> = [
+        (c.z, "certified"),
+        (d.z, "direct"),
+        (b.as_ref().and_then(|b| b.z), "bisect"),
+    ]
+    .into_iter()
+    .filter_map(|(z, by)| z.map(|z| (z, by.to_string())))
+    .collect();
     for e in &c.evidence {
         if let dynlift::percentile::StartOutcome::FeasibleBelow { z } = e.outcome {
-            found.push(z);
+            found.push((z, format!("start {}", e.start)));
         }
     }
     // Where Ipopt is built in (`--features ipopt`): its own direct search (the minimum-z
@@ -198,34 +282,101 @@ fn compare(task: &Task, with_bisect: bool) -> Agreement {
         s.per_joint = false;
         s.predict.solver.backend = dynlift::solver::Backend::Ipopt;
         if let Some(z) = find_percentile(task, &s).unwrap().z {
-            found.push(z);
+            found.push((z, "ipopt direct".into()));
         }
     }
-    Agreement {
+    let a = Agreement {
+        index,
         name: task.name.clone(),
+        formulation: task.optimisation.formulation,
         certified: c.z,
         direct: d.z,
         bisect: b.and_then(|b| b.z),
-        lowest: found.into_iter().reduce(f64::min),
+        found,
         cost: ((c.solves, c.time_s), (d.solves, d.time_s)),
-    }
+        effort,
+    };
+    // Printed as each task ends (a long run stopped part-way keeps what it found).
+    eprintln!(
+        "{}: certified {:?}, direct {:?}, bisect {:?}, lowest {:?}",
+        a.name,
+        a.certified,
+        a.direct,
+        a.bisect,
+        a.lowest()
+    );
+    a
 }
 
-fn check_agreement(every_bisect: usize) {
-    let n = searched_tasks();
-    let tasks = random_tasks(n);
-    assert_eq!(tasks.len(), n);
+/// Largest accepted relative amount by which an effort solve from a named start at the
+/// reported motion's z may beat the reported motion's effort (see [`check_effort`]).
+const EFFORT_TOLERANCE: f64 = 1e-3;
+
+/// Issue #12: "the predicted motion at z* is the best effort optimum of the starts tried". The
+/// certified search solves the effort problem at z* from its minimum-z point, from the earlier
+/// best motions and (with Ipopt) cold; not from the named starts. So this checks the effort
+/// optima from the named starts (generic, squat, stoop, mixed, free) at the same z: none may be
+/// lower than the reported motion's effort by more than [`EFFORT_TOLERANCE`] (relative).
+/// Measured 2026-12-15 on every 20th random task (9 decided): on 8 the reported motion is the
+/// lowest (or within 1e-6); on random-120 all five named starts reach 1.52985 against the
+/// reported 1.53046 (4e-4 lower): within the tolerance, but strictly the claim does not hold.
+fn check_effort(results: &[Agreement]) {
+    let mut checked = 0;
+    let mut lower = Vec::new();
+    let mut beyond = Vec::new();
+    for a in results {
+        let Some(e) = &a.effort else { continue };
+        checked += 1;
+        let Some((start, best)) = e.best_start() else {
+            continue;
+        };
+        let rel = (e.reported - best) / e.reported;
+        let line = format!(
+            "{} at z = {:.4}: reported effort {:.6}, from `{start}` {best:.6} ({:.2e} lower)",
+            a.name, e.z, e.reported, rel
+        );
+        if rel > 1e-6 {
+            lower.push(line.clone());
+        }
+        if rel > EFFORT_TOLERANCE {
+            beyond.push(line);
+        }
+    }
+    for l in &lower {
+        eprintln!("effort: {l}");
+    }
+    eprintln!(
+        "effort at z*: {checked} tasks checked; a named start found a lower effort optimum (by > 1e-6 relative) on {}, by more than {EFFORT_TOLERANCE} on {}",
+        lower.len(),
+        beyond.len()
+    );
+    assert!(
+        beyond.is_empty(),
+        "the motion at z* is not the best effort optimum of the named starts:\n{}",
+        beyond.join("\n")
+    );
+}
+
+fn check_agreement(every_bisect: usize, every_effort: usize) {
+    let tasks = searched_tasks();
+    let n = tasks.len();
     let results: Vec<Agreement> = tasks
         .par_iter()
-        .enumerate()
-        .map(|(i, t)| compare(t, i.is_multiple_of(every_bisect)))
+        .map(|(i, t)| {
+            compare(
+                *i,
+                t,
+                i.is_multiple_of(every_bisect),
+                i.is_multiple_of(every_effort),
+            )
+        })
         .collect();
-    let mut worst = (0.0f64, String::new());
+    let mut worst = (0.0f64, "none".to_string());
     let mut agree = 0;
     let mut decided = 0;
     let mut lower_than_direct = 0;
     for a in &results {
-        let (Some(c), Some(lowest)) = (a.certified, a.lowest) else {
+        let (Some(c), Some((lowest, by))) = (a.certified, a.lowest()) else {
             // No method found any feasible z: nothing to disagree about, but the certified
             // search must not be the one missing a z another method found.
             assert!(
@@ -243,15 +394,14 @@ fn check_agreement(every_bisect: usize) {
             agree += 1;
         }
         if gap > worst.0 {
-            worst = (gap, a.name.clone());
+            worst = (
+                gap,
+                format!("{}: certified {c:.3}, {by} {lowest:.3}", a.name),
+            );
         }
         if a.direct.is_some_and(|d| c < d - 0.05) {
             lower_than_direct += 1;
         }
-        eprintln!(
-            "{}: certified {c:.3}, direct {:?}, bisect {:?}, lowest {lowest:.3}",
-            a.name, a.direct, a.bisect
-        );
     }
     let total = |f: &dyn Fn(&Agreement) -> f64| results.iter().map(f).sum::<f64>();
     let mut ratios: Vec<f64> = results
@@ -270,11 +420,265 @@ fn check_agreement(every_bisect: usize) {
         "agreement: {agree}/{decided} tasks within {AGREEMENT} of the lowest feasible z found; worst gap {:.3} ({}); certified below direct by > 0.05 on {lower_than_direct}",
         worst.0, worst.1
     );
+    // Against the stored reference (the lowest z known from earlier runs), from the same run.
+    let reference = reference::Reference::load_or_update(&results, true);
+    let rises = reference.check(&results);
     assert!(
         agree as f64 >= AGREEMENT_RATE * decided as f64 && decided >= n / 2,
         "the default z* is within {AGREEMENT} of the lowest feasible z on only {agree} of {decided} tasks (worst {:.3}, {})",
         worst.0, worst.1
     );
+    check_effort(&results);
+    assert!(
+        rises.is_empty(),
+        "the certified z* rose more than {AGREEMENT} above the stored lowest known z (tests/fixtures/random_tasks_reference.json) on {} task(s):\n{}",
+        rises.len(),
+        rises.join("\n")
+    );
+}
+
+/// The stored per-task reference, tests/fixtures/random_tasks_reference.json: each task's
+/// certified z* and the lowest z any method or start has found feasible (this run's and every
+/// earlier recorded run's: the bisection on all 200 tasks, the Ipopt starts). A merge that
+/// raises a task's certified z* more than [`AGREEMENT`] above its lowest known z fails the
+/// agreement tests, even when the same run found nothing lower (the agreement rate alone
+/// cannot see that: it compares only with what the same run found).
+///
+/// Regenerate with `DYNLIFT_UPDATE_RANDOM_REFERENCE=1` (the run's tasks: certified z* replaced,
+/// the lowest known z lowered to this run's where it is lower, never raised) or
+/// `DYNLIFT_UPDATE_RANDOM_REFERENCE=fresh` (the lowest known z from this run alone, for after a
+/// change that makes every task harder on purpose, e.g. new constraint rows). Tasks outside the
+/// run (`DYNLIFT_RANDOM_TASKS`) are left as stored.
+mod reference {
+    use super::{Agreement, AGREEMENT};
+    use dynlift::lifting::Parameterisation;
+    use serde::{Deserialize, Serialize};
+    use std::path::PathBuf;
+
+    /// A rise of the certified z* this small above its stored value is round-off (a known miss,
+    /// already more than [`AGREEMENT`] above the lowest known z, may move this much).
+    pub const ROUND_OFF: f64 = 0.005;
+    /// A certified z* that moved less than this is not printed as moved.
+    const PRINT_MOVE: f64 = 1e-4;
+
+    /// One task of the reference.
+    #[derive(Clone, Debug, Serialize, Deserialize)]
+    pub struct Entry {
+        /// Index in the generator's order.
+        pub index: usize,
+        /// Task name (random-`index`).
+        pub name: String,
+        /// `reduced` or `paper`.
+        pub formulation: String,
+        /// The certified (default) z* of the run that stored it; `null`: infeasible up to
+        /// z = 5.
+        pub certified_z: Option<f64>,
+        /// The lowest z any method or start has found feasible; `null`: none.
+        pub lowest_z: Option<f64>,
+        /// What found it (`certified`, `direct`, `bisect`, `start <name>`, `ipopt …`).
+        pub lowest_by: Option<String>,
+    }
+
+    /// The stored file.
+    #[derive(Clone, Debug, Serialize, Deserialize)]
+    pub struct Reference {
+        /// What the file is and how to regenerate it.
+        pub about: String,
+        /// The generator's seed.
+        pub seed: u64,
+        /// One entry per task, by index.
+        pub tasks: Vec<Entry>,
+    }
+
+    pub fn path() -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/random_tasks_reference.json")
+    }
+
+    fn formulation_name(f: Parameterisation) -> &'static str {
+        match f {
+            Parameterisation::Paper => "paper",
+            Parameterisation::Reduced => "reduced",
+        }
+    }
+
+    impl Reference {
+        /// The stored reference, or an empty one when there is none yet.
+        pub fn load() -> Option<Reference> {
+            let text = std::fs::read_to_string(path()).ok()?;
+            Some(serde_json::from_str(&text).unwrap_or_else(|e| {
+                panic!("{}: not a random-task reference: {e}", path().display())
+            }))
+        }
+
+        /// The stored reference; first updated from `results` and written back when
+        /// `DYNLIFT_UPDATE_RANDOM_REFERENCE` is set (`update_certified`: the run's certified z*
+        /// replace the stored ones; else only the lowest known z can fall).
+        pub fn load_or_update(results: &[Agreement], update_certified: bool) -> Reference {
+            let mode = std::env::var("DYNLIFT_UPDATE_RANDOM_REFERENCE").ok();
+            let stored = Reference::load();
+            let Some(mode) = mode else {
+                return stored.unwrap_or_else(|| {
+                    panic!(
+                        "{} is missing: make it with DYNLIFT_UPDATE_RANDOM_REFERENCE=fresh cargo test --release --test random_tasks",
+                        path().display()
+                    )
+                });
+            };
+            let fresh = mode == "fresh";
+            let mut r = stored.unwrap_or(Reference {
+                about: String::new(),
+                seed: super::SEED,
+                tasks: Vec::new(),
+            });
+            r.about = "Per-task reference of tests/random_tasks.rs (issue #12): each random task's certified z* and the lowest z any method or start found feasible (certified, direct, bisection on all 200, the certification's starts, Ipopt from several starts). Regenerate with DYNLIFT_UPDATE_RANDOM_REFERENCE=1 (lowest z only falls) or =fresh (lowest z from the run alone).".into();
+            assert_eq!(
+                r.seed,
+                super::SEED,
+                "the reference was made with another seed"
+            );
+            for a in results {
+                let lowest = a.lowest();
+                let pos = r.tasks.iter().position(|e| e.index == a.index);
+                let e = match pos {
+                    Some(p) => &mut r.tasks[p],
+                    None => {
+                        r.tasks.push(Entry {
+                            index: a.index,
+                            name: a.name.clone(),
+                            formulation: formulation_name(a.formulation).into(),
+                            certified_z: a.certified,
+                            lowest_z: None,
+                            lowest_by: None,
+                        });
+                        r.tasks.last_mut().unwrap()
+                    }
+                };
+                assert_eq!(
+                    e.name, a.name,
+                    "the reference's task {} is another task",
+                    a.index
+                );
+                if update_certified {
+                    e.certified_z = a.certified;
+                }
+                if fresh {
+                    e.lowest_z = None;
+                    e.lowest_by = None;
+                }
+                if let Some((z, by)) = lowest {
+                    if e.lowest_z.is_none_or(|l| z < l) {
+                        e.lowest_z = Some(z);
+                        e.lowest_by = Some(by.to_string());
+                    }
+                }
+            }
+            r.tasks.sort_by_key(|e| e.index);
+            std::fs::create_dir_all(path().parent().unwrap()).unwrap();
+            std::fs::write(path(), serde_json::to_string_pretty(&r).unwrap() + "\n").unwrap();
+            eprintln!(
+                "reference: {} written ({} tasks)",
+                path().display(),
+                r.tasks.len()
+            );
+            r
+        }
+
+        /// Compare the run with the stored reference: print every task whose certified z*
+        /// moved (up or down, old and new) or whose lowest known z the run beat; return one
+        /// line per task whose certified z* rose more than [`AGREEMENT`] above its lowest known
+        /// z (a stored known miss: more than [`ROUND_OFF`] above its stored z*), or lost its z*.
+        pub fn check(&self, results: &[Agreement]) -> Vec<String> {
+            let mut rises = Vec::new();
+            let (mut moved_up, mut moved_down, mut compared) = (0, 0, 0);
+            for a in results {
+                let Some(e) = self.tasks.iter().find(|e| e.index == a.index) else {
+                    eprintln!("reference: {} is not in the reference", a.name);
+                    continue;
+                };
+                compared += 1;
+                let fmt =
+                    |z: Option<f64>| z.map_or("infeasible".to_string(), |z| format!("{z:.4}"));
+                let moved = match (e.certified_z, a.certified) {
+                    (Some(o), Some(n)) => (n - o).abs() > PRINT_MOVE,
+                    (None, None) => false,
+                    _ => true,
+                };
+                if moved {
+                    let up = match (e.certified_z, a.certified) {
+                        (Some(o), Some(n)) => n > o,
+                        (_, None) => true,
+                        (None, Some(_)) => false,
+                    };
+                    if up {
+                        moved_up += 1;
+                    } else {
+                        moved_down += 1;
+                    }
+                    eprintln!(
+                        "reference: {} certified z* moved {}: {} → {} (lowest known {}, by {})",
+                        a.name,
+                        if up { "up" } else { "down" },
+                        fmt(e.certified_z),
+                        fmt(a.certified),
+                        fmt(e.lowest_z),
+                        e.lowest_by.as_deref().unwrap_or("—")
+                    );
+                }
+                if let (Some((z, by)), Some(l)) = (a.lowest(), e.lowest_z) {
+                    if z < l - PRINT_MOVE {
+                        eprintln!(
+                            "reference: {} this run found {z:.4} ({by}), below the lowest known {l:.4}: update the reference (DYNLIFT_UPDATE_RANDOM_REFERENCE=1)",
+                            a.name
+                        );
+                    }
+                }
+                let Some(l) = e.lowest_z else { continue };
+                let known_miss = e.certified_z.is_some_and(|o| o > l + AGREEMENT);
+                let limit = if known_miss {
+                    e.certified_z.unwrap() + ROUND_OFF
+                } else {
+                    l + AGREEMENT
+                };
+                match a.certified {
+                    None => rises.push(format!(
+                        "{}: no certified z* now (stored {}), lowest known {l:.4} ({})",
+                        a.name,
+                        fmt(e.certified_z),
+                        e.lowest_by.as_deref().unwrap_or("—")
+                    )),
+                    Some(c) if c > limit => rises.push(format!(
+                        "{}: certified z* {c:.4} (stored {}), lowest known {l:.4} ({}){}",
+                        a.name,
+                        fmt(e.certified_z),
+                        e.lowest_by.as_deref().unwrap_or("—"),
+                        if known_miss {
+                            ", a stored known miss that got worse"
+                        } else {
+                            ""
+                        }
+                    )),
+                    Some(_) => {}
+                }
+            }
+            let misses: Vec<String> = self
+                .tasks
+                .iter()
+                .filter(|e| results.iter().any(|a| a.index == e.index))
+                .filter_map(|e| match (e.certified_z, e.lowest_z) {
+                    (Some(c), Some(l)) if c > l + AGREEMENT => {
+                        Some(format!("{} ({c:.3} vs {l:.3})", e.name))
+                    }
+                    _ => None,
+                })
+                .collect();
+            eprintln!(
+                "reference: {compared} tasks compared; certified z* moved up on {moved_up}, down on {moved_down}; {} rose beyond the limit; stored known misses: {}",
+                rises.len(),
+                if misses.is_empty() { "none".to_string() } else { misses.join(", ") }
+            );
+            rises
+        }
+    }
 }
 
 #[test]
@@ -313,13 +717,13 @@ fn the_generator_draws_every_kind_of_valid_task() {
 
 #[test]
 fn the_default_z_star_is_within_0_02_of_the_lowest_found_on_200_random_tasks() {
-    check_agreement(20);
+    check_agreement(20, 20);
 }
 
 #[test]
 #[ignore = "bisection on all 200 random tasks takes ~15 min on 2 cores; run by hand"]
 fn the_default_z_star_agrees_with_bisection_on_all_200_random_tasks() {
-    check_agreement(1);
+    check_agreement(1, 20);
 }
 
 #[test]
@@ -332,9 +736,10 @@ fn a_heavier_box_or_a_faster_lift_needs_a_lower_z_on_at_most_a_few_random_tasks(
     // ranges (the default) and the stall stop: a heavier box on none, a faster lift on 2
     // (random-080 by 0.03, random-110 by 0.08); with the stall window of 6, a faster lift on 1
     // (random-110 by 0.08; BENCHMARKS.md). At most 1 and 3 may drop; each is printed.
-    let tasks: Vec<Task> = random_tasks(searched_tasks())
+    let tasks: Vec<Task> = searched_tasks()
         .into_iter()
-        .step_by(10)
+        .filter(|(i, _)| i.is_multiple_of(10))
+        .map(|(_, t)| t)
         .collect();
     let results: Vec<(String, f64, Option<f64>, Option<f64>)> = tasks
         .par_iter()
@@ -451,5 +856,174 @@ fn cost_of_the_certified_search_against_direct() {
             sum(&|r| r.certified.0),
             sum(&|r| r.direct.0),
         );
+    }
+}
+
+/// Every how many random tasks the Ipopt comparison takes one (random-000, random-007, …,
+/// random-196: 29 tasks, every kind represented since 7 is prime to the kinds' periods 2, 3,
+/// 4 and 5).
+#[cfg(feature = "ipopt")]
+const IPOPT_EVERY: usize = 7;
+
+/// Issue #12: the Ipopt backend from several starts on a subset of the random tasks. For each
+/// task (every [`IPOPT_EVERY`]th of [`searched_range`]) the default (certified, SQP, no Ipopt
+/// starts) z* is compared with the minimum-z problem solved by Ipopt from the named starts
+/// (generic, squat, stoop, mixed, free; z starting at 2 as the direct search's) and from the
+/// default's own best motion (z starting at the default's z*), each end point judged by
+/// dynlift's own check (a capped end point too). The lowest feasible z found is merged into the
+/// stored reference with `DYNLIFT_UPDATE_RANDOM_REFERENCE=1`.
+#[cfg(feature = "ipopt")]
+#[test]
+#[ignore = "Ipopt from six starts on 29 random tasks: tens of minutes on 2 cores; run by hand (--features ipopt)"]
+fn ipopt_from_several_starts_finds_no_z_below_the_default_on_every_7th_random_task() {
+    use dynlift::lifting::predict::{
+        checked_point, named_start, solve_problem, PredictionStatus, TaskProblems, NAMED_STARTS,
+    };
+    use dynlift::solver::Backend;
+    let tasks: Vec<(usize, Task)> = searched_tasks()
+        .into_iter()
+        .filter(|(i, _)| i.is_multiple_of(IPOPT_EVERY))
+        .collect();
+    let results: Vec<Agreement> = tasks
+        .par_iter()
+        .map(|(index, task)| {
+            let mut s = SearchSettings::for_task(task, Method::Certified).unwrap();
+            s.per_joint = false;
+            let began = std::time::Instant::now();
+            let c = find_percentile(task, &s).unwrap();
+            let default_s = began.elapsed().as_secs_f64();
+            let mut found: Vec<(f64, String)> =
+                c.z.map(|z| (z, "certified".into())).into_iter().collect();
+            let problems = TaskProblems::new(task).unwrap();
+            let mut options = s.predict.clone();
+            options.solver.backend = Backend::Ipopt;
+            let mut starts: Vec<(String, Vec<f64>)> = Vec::new();
+            for name in NAMED_STARTS {
+                let problem = problems.problem(Goal::MinZ).unwrap();
+                if let Ok(x) = named_start(&problem, name, 2.0) {
+                    starts.push((name.to_string(), x));
+                }
+            }
+            if let (Some(z), false) = (c.z, c.neighbour_x.is_empty()) {
+                starts.push((
+                    "default's motion".into(),
+                    c.neighbour_x.iter().copied().chain([z]).collect(),
+                ));
+            }
+            let began = std::time::Instant::now();
+            let mut lines = Vec::new();
+            for (name, x0) in &starts {
+                let mut problem = problems.problem(Goal::MinZ).unwrap();
+                let mut p = solve_problem(&mut problem, x0, &options);
+                if p.status == PredictionStatus::Capped {
+                    p = checked_point(&problem, p.x, &options);
+                }
+                lines.push(format!(
+                    "{name}: {} ({})",
+                    if p.is_feasible() {
+                        format!("{:.6}", p.z)
+                    } else {
+                        "infeasible".into()
+                    },
+                    p.solver_status
+                ));
+                if p.is_feasible() {
+                    found.push((p.z, format!("ipopt start {name}")));
+                }
+            }
+            eprintln!(
+                "{}: default {:?} ({default_s:.1} s); Ipopt ({:.1} s): {}",
+                task.name,
+                c.z,
+                began.elapsed().as_secs_f64(),
+                lines.join("; ")
+            );
+            Agreement {
+                index: *index,
+                name: task.name.clone(),
+                formulation: task.optimisation.formulation,
+                certified: c.z,
+                direct: None,
+                bisect: None,
+                found,
+                cost: ((c.solves, c.time_s), (0, 0.0)),
+                effort: None,
+            }
+        })
+        .collect();
+    let mut agree = 0;
+    let mut decided = 0;
+    let mut worst = (0.0f64, "none".to_string());
+    for a in &results {
+        let (Some(c), Some((lowest, by))) = (a.certified, a.lowest()) else {
+            assert!(
+                a.certified.is_some() || a.found.is_empty(),
+                "{}: the default found no z*, Ipopt found {:?}",
+                a.name,
+                a.found
+            );
+            continue;
+        };
+        decided += 1;
+        let gap = c - lowest;
+        if gap <= AGREEMENT {
+            agree += 1;
+        }
+        if gap > worst.0 {
+            worst = (gap, format!("{}: default {c:.4}, {by} {lowest:.4}", a.name));
+        }
+    }
+    eprintln!(
+        "Ipopt from several starts: {agree}/{decided} tasks with the default within {AGREEMENT} of the lowest feasible z found; worst gap {:.3} ({})",
+        worst.0, worst.1
+    );
+    let reference = reference::Reference::load_or_update(&results, false);
+    reference.check(&results);
+    assert!(
+        agree as f64 >= AGREEMENT_RATE * decided as f64 && decided >= tasks.len() / 2,
+        "Ipopt found a z more than {AGREEMENT} below the default on {} of {decided} tasks (worst {:.3}, {})",
+        decided - agree,
+        worst.0,
+        worst.1
+    );
+}
+
+/// Effort solves at `z` of `task` from each named start ([`NAMED_STARTS`]) with the task's
+/// options: (start, effort) of each that our check calls feasible.
+fn effort_from_named_starts(task: &Task, z: f64) -> Vec<(String, f64)> {
+    use dynlift::lifting::predict::{named_start, solve_problem, TaskProblems, NAMED_STARTS};
+    let problems = TaskProblems::new(task).unwrap();
+    let options = dynlift::lifting::PredictOptions::from_task(task).unwrap();
+    let mut out = Vec::new();
+    for name in NAMED_STARTS {
+        let mut problem = problems.problem(Goal::Effort { z }).unwrap();
+        let Ok(x0) = named_start(&problem, name, z) else {
+            continue;
+        };
+        let p = solve_problem(&mut problem, &x0, &options);
+        if p.is_feasible() {
+            out.push((name.to_string(), p.effort));
+        }
+    }
+    out
+}
+
+/// Writes the tasks of [`searched_range`] as task files into `DYNLIFT_RANDOM_TASKS_DIR`
+/// (`random-NNN.toml`), to reproduce one with the command line (`dynlift percentile FILE`);
+/// each file is read back and must be the same task.
+#[test]
+#[ignore = "writes task files for reproducing a task by hand: DYNLIFT_RANDOM_TASKS_DIR=DIR"]
+fn write_the_random_tasks_as_task_files() {
+    let dir = std::path::PathBuf::from(
+        std::env::var("DYNLIFT_RANDOM_TASKS_DIR").expect("DYNLIFT_RANDOM_TASKS_DIR=DIR"),
+    );
+    std::fs::create_dir_all(&dir).unwrap();
+    for (_, t) in searched_tasks() {
+        let path = dir.join(format!("{}.toml", t.name));
+        std::fs::write(&path, toml::to_string(&t).unwrap()).unwrap();
+        let mut back = Task::from_file(&path).unwrap();
+        back.base_dir = None;
+        assert_eq!(back, t, "{}", path.display());
+        eprintln!("{}", path.display());
     }
 }
