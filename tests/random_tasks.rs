@@ -1027,3 +1027,59 @@ fn write_the_random_tasks_as_task_files() {
         eprintln!("{}", path.display());
     }
 }
+
+/// The reference check itself, on made-up rows (no search): a rise of more than 0.02 above the
+/// lowest known z fails, a round-off move does not, a lost z* fails, a stored known miss may
+/// move by round-off only.
+#[test]
+fn the_reference_check_catches_a_rise_and_tolerates_round_off() {
+    use reference::{Entry, Reference};
+    let entry = |index: usize, certified: Option<f64>, lowest: Option<f64>| Entry {
+        index,
+        name: format!("random-{index:03}"),
+        formulation: "reduced".into(),
+        certified_z: certified,
+        lowest_z: lowest,
+        lowest_by: Some("bisect".into()),
+    };
+    let row = |index: usize, certified: Option<f64>| Agreement {
+        index,
+        name: format!("random-{index:03}"),
+        formulation: Parameterisation::Reduced,
+        certified,
+        direct: certified,
+        bisect: None,
+        found: certified
+            .map(|z| (z, "certified".to_string()))
+            .into_iter()
+            .collect(),
+        cost: ((0, 0.0), (0, 0.0)),
+        effort: None,
+    };
+    let reference = Reference {
+        about: String::new(),
+        seed: SEED,
+        tasks: vec![
+            entry(0, Some(-1.0), Some(-1.01)),
+            entry(1, Some(0.5), Some(0.5)),
+            entry(2, Some(0.5), Some(0.5)),
+            entry(3, None, None),
+            entry(4, Some(-1.0), Some(-1.1)),
+            entry(5, Some(-1.0), Some(-1.1)),
+        ],
+    };
+    let rises = reference.check(&[
+        row(0, Some(-1.005)), // round-off above the stored z*, within 0.02 of the lowest
+        row(1, Some(0.53)),   // 0.03 above the lowest known: a rise
+        row(2, None),         // lost its z*
+        row(3, Some(1.0)),    // newly decided: a move down, not a rise
+        row(4, Some(-0.997)), // a known miss moving by round-off
+        row(5, Some(-0.99)),  // a known miss getting worse
+    ]);
+    let names: Vec<&str> = rises.iter().map(|r| &r[..10]).collect();
+    assert_eq!(
+        names,
+        ["random-001", "random-002", "random-005"],
+        "{rises:#?}"
+    );
+}
