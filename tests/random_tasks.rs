@@ -14,7 +14,7 @@
 //! fails, and every task whose z* moved is printed. `DYNLIFT_UPDATE_RANDOM_REFERENCE=1`
 //! regenerates it.
 //!
-//! `cargo test --release --test random_tasks -- --ignored` runs bisection on all 200 (≈ 25 min
+//! `cargo test --release --test random_tasks -- --ignored` runs bisection on all 200 (≈ 55 min
 //! under load on 2 cores: too long for the 20-minute CI, so .ci/run does not; run it by hand,
 //! a range at a time with `DYNLIFT_RANDOM_TASKS=A..B`, before changing the search). With
 //! `--features ipopt`, an ignored test runs Ipopt from six starts on every 7th task. Run with
@@ -317,9 +317,10 @@ const EFFORT_TOLERANCE: f64 = 1e-3;
 /// best motions and (with Ipopt) cold; not from the named starts. So this checks the effort
 /// optima from the named starts (generic, squat, stoop, mixed, free) at the same z: none may be
 /// lower than the reported motion's effort by more than [`EFFORT_TOLERANCE`] (relative).
-/// Measured 2026-12-15 on every 20th random task (9 decided): on 8 the reported motion is the
-/// lowest (or within 1e-6); on random-120 all five named starts reach 1.52985 against the
-/// reported 1.53046 (4e-4 lower): within the tolerance, but strictly the claim does not hold.
+/// Measured 2026-12-15 on every 20th random task (9 decided): on 5 the reported motion is the
+/// lowest (within 1e-6); a named start is lower on random-000 (2e-6), random-100 (5.7e-5),
+/// random-180 (9.5e-5) and random-120 (4e-4: 1.52985 against the reported 1.53046): within the
+/// tolerance, but strictly the claim does not hold.
 fn check_effort(results: &[Agreement]) {
     let mut checked = 0;
     let mut lower = Vec::new();
@@ -721,7 +722,7 @@ fn the_default_z_star_is_within_0_02_of_the_lowest_found_on_200_random_tasks() {
 }
 
 #[test]
-#[ignore = "bisection on all 200 random tasks takes ~15 min on 2 cores; run by hand"]
+#[ignore = "bisection on all 200 random tasks: ~55 min under load on 2 cores; run by hand, a range at a time (DYNLIFT_RANDOM_TASKS=A..B)"]
 fn the_default_z_star_agrees_with_bisection_on_all_200_random_tasks() {
     check_agreement(1, 20);
 }
