@@ -384,3 +384,43 @@ fn starts_that_reach_the_effort_starts_stall_point_stop_there_as_evidence() {
         r.certainty
     );
 }
+
+/// Issue #12 asks for a start "from the other formulation": with
+/// `other_formulation_start`, the certification also starts the task's minimum-z problem from
+/// the other parameterisation's minimum-z motion, names it in the evidence, and the answer is
+/// never above the default's (the default's starts all run as well).
+#[test]
+fn the_other_formulations_motion_is_a_named_start_of_the_certification() {
+    use dynlift::lifting::Parameterisation;
+    for (name, formulation) in [
+        ("s05.toml", Parameterisation::Reduced),
+        ("s12.toml", Parameterisation::Paper),
+    ] {
+        let mut task = study(name);
+        task.optimisation.formulation = formulation;
+        let default = SearchSettings::for_task(&task, Method::Certified).unwrap();
+        let mut thorough = default.clone();
+        thorough.other_formulation_start = true;
+        assert!(certification_starts(&thorough).contains(&"other-formulation"));
+        assert!(!certification_starts(&default).contains(&"other-formulation"));
+        let a = find_percentile(&task, &default).unwrap();
+        let b = find_percentile(&task, &thorough).unwrap();
+        let (za, zb) = (a.z.unwrap(), b.z.unwrap());
+        assert!(zb <= za + 1e-9, "{name}: {zb} above the default's {za}");
+        let ev = b
+            .evidence
+            .iter()
+            .find(|e| e.start == "other-formulation")
+            .unwrap_or_else(|| panic!("{name}: no other-formulation evidence"));
+        assert!(
+            ev.solver_status.contains("formulation's minimum-z motion"),
+            "{name}: {}",
+            ev.solver_status
+        );
+        assert!(
+            !matches!(ev.outcome, StartOutcome::NotBuilt { .. }),
+            "{name}: {:?}",
+            ev.outcome
+        );
+    }
+}

@@ -127,6 +127,10 @@ pub struct PercentileRequest {
     /// Also each joint's own required z (six extra solves; default true).
     #[serde(default = "default_true")]
     pub per_joint: bool,
+    /// The certified search also starts from the other formulation and, where Ipopt is built
+    /// in, from Ipopt (several times slower; default false).
+    #[serde(default)]
+    pub thorough: bool,
 }
 
 fn default_method() -> Method {
@@ -156,6 +160,7 @@ impl PercentileRequest {
             z_low: default_z_low(),
             z_high: default_z_high(),
             per_joint: true,
+            thorough: false,
         }
     }
 
@@ -173,6 +178,8 @@ impl PercentileRequest {
             ));
         }
         s.per_joint = self.per_joint;
+        s.other_formulation_start = self.thorough;
+        s.ipopt_starts = self.thorough;
         Ok(s)
     }
 }

@@ -57,6 +57,10 @@ pub struct PercentileArgs {
     /// Skip each joint's own required z (six extra solves).
     #[arg(long)]
     no_per_joint: bool,
+    /// Certified search: also start from the other formulation and, in a build with Ipopt,
+    /// from Ipopt (several times slower; the evidence names each start).
+    #[arg(long)]
+    thorough: bool,
     /// Write the motion at z* (CSV, summary.json, figures) here.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -153,6 +157,7 @@ pub fn run(args: PercentileArgs) -> anyhow::Result<()> {
         z_low: args.z_low,
         z_high: args.z_high,
         per_joint: !args.no_per_joint,
+        thorough: args.thorough,
         ..api::PercentileRequest::new(task.clone())
     })?;
     // The result with the population it is against (JSON and the result directory).
