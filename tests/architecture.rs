@@ -364,6 +364,64 @@ fn path_prefix(s: &str) -> String {
 }
 
 /// The rooms a file uses that its room may not use: (file, its room, the room used, path).
+/// `code` (comments and strings already removed) without its `#[cfg(test)]` items: a unit test
+/// may check a room's code against another room's (strength's hand-derived derivatives against
+/// `dynamics::dual`), which the library itself never depends on.
+fn without_unit_tests(code: &str) -> String {
+    const ATTR: &str = "#[cfg(test)]";
+    let mut out = String::with_capacity(code.len());
+    let mut rest = code;
+    while let Some(at) = rest.find(ATTR) {
+        out.push_str(&rest[..at]);
+        let after = &rest[at + ATTR.len()..];
+        let brace = after.find('{');
+        let semi = after.find(';');
+        let end = match (brace, semi) {
+            (Some(b), Some(s)) if s < b => s + 1,
+            (None, Some(s)) => s + 1,
+            (Some(b), _) => {
+                let mut depth = 0usize;
+                let mut end = after.len();
+                for (i, c) in after[b..].char_indices() {
+                    match c {
+                        '{' => depth += 1,
+                        '}' => {
+                            depth -= 1;
+                            if depth == 0 {
+                                end = b + i + 1;
+                                break;
+                            }
+                        }
+                        _ => {}
+                    }
+                }
+                end
+            }
+            (None, None) => after.len(),
+        };
+        // Keep the line count, so that nothing after shifts.
+        out.extend(after[..end].chars().filter(|&c| c == '\n'));
+        rest = &after[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
+#[test]
+fn unit_test_items_are_left_out_and_the_rest_is_kept() {
+    let code = "use crate::model::X;\n#[cfg(test)]\nmod tests {\n use crate::dynamics::Y;\n fn f() { g(); }\n}\n#[cfg(test)] use crate::files::Z;\nfn h() {}\n";
+    let kept = without_unit_tests(code);
+    assert!(
+        kept.contains("crate::model::X") && kept.contains("fn h()"),
+        "{kept}"
+    );
+    assert!(
+        !kept.contains("dynamics") && !kept.contains("files"),
+        "{kept}"
+    );
+    assert_eq!(kept.lines().count(), code.lines().count());
+}
+
 fn violations() -> Vec<(String, String, String, String)> {
     let mut found = Vec::new();
     for (file, text) in sources() {
@@ -371,7 +429,7 @@ fn violations() -> Vec<(String, String, String, String)> {
         let Some(room) = room_of(&module) else {
             continue; // lib.rs: the crate root
         };
-        let code = code_only(&text);
+        let code = without_unit_tests(&code_only(&text));
         let prefix = if room == "cli" {
             "dynlift::"
         } else {
