@@ -355,3 +355,81 @@ pub fn trial_motion_csv(trial: &crate::capture::ImportedTrial) -> String {
         &q,
     )
 }
+
+/// The measured lift's own answer (`dynlift analyze`, and `/api/analyze` of `dynlift serve`)
+/// for an imported trial: each repetition in `reps` (1-based; `None`: every lift found)
+/// analysed with `model` and `db` under a box of `box_weight_n` N held from each lift's start
+/// to its end, and compared with the force plates in `plates` (each file's plates with its
+/// warnings, in the order given; low-pass filtered at `cutoff_hz` when given), put into the
+/// trial's frame. The report's `figures` is empty: a caller that draws them fills it in.
+#[allow(clippy::too_many_arguments)]
+pub fn analyze_trial(
+    trial: &crate::capture::ImportedTrial,
+    model: &crate::model::Model,
+    stature_source: &str,
+    db: &crate::strength::StrengthDb,
+    plates: Vec<(Vec<crate::capture::plates::ForcePlateSeries>, Vec<String>)>,
+    cutoff_hz: Option<f64>,
+    box_weight_n: f64,
+    reps: Option<&[usize]>,
+) -> Result<AnalyzeReport> {
+    use crate::capture::analysis::{analyse_lift, LoadSchedule, MeasuredMotion};
+    let mut warnings = trial.warnings.clone();
+    let planar = if plates.is_empty() {
+        None
+    } else {
+        let mut all = Vec::new();
+        for (p, w) in plates {
+            all.extend(p);
+            warnings.extend(w);
+        }
+        let planar =
+            crate::capture::plates::plates_in_frame(&all, &trial.frame, &trial.times_s, cutoff_hz)?;
+        warnings.extend(planar.warnings.clone());
+        Some(planar)
+    };
+    let q: Vec<[f64; 10]> = trial.postures.iter().map(|p| p.q).collect();
+    let motion = MeasuredMotion::from_coordinates(&trial.times_s, &q);
+    let box_mass_kg = box_weight_n / crate::GRAVITY_M_S2;
+    let all: Vec<usize> = (1..=trial.lifts.len()).collect();
+    let mut repetitions = Vec::new();
+    for &rep in reps.unwrap_or(&all) {
+        let Some(l) = rep.checked_sub(1).and_then(|i| trial.lifts.get(i)) else {
+            return Err(crate::Error::input(
+                &trial.source,
+                "rep",
+                format!(
+                    "repetition {rep} does not exist: {} lift(s) found",
+                    trial.lifts.len()
+                ),
+            ));
+        };
+        let load = LoadSchedule {
+            box_mass_kg,
+            on_s: l.start_s,
+            off_s: l.end_s,
+        };
+        repetitions.push(AnalyzedRepetition {
+            rep,
+            analysis: analyse_lift(model, db, &motion, (l.start, l.end), load, planar.as_ref()),
+        });
+    }
+    Ok(AnalyzeReport {
+        format: ANALYZE_FORMAT,
+        version: 1,
+        source: trial.source.clone(),
+        rate_hz: trial.rate_hz,
+        frames: trial.times_s.len(),
+        stature_m: model.subject.stature_m,
+        stature_source: stature_source.to_string(),
+        static_trial: trial.standing.clone(),
+        mass_kg: model.subject.mass_kg,
+        box_weight_n,
+        strength_database: db.name.clone(),
+        lift_signal: trial.lift_signal,
+        lifts_found: trial.lifts.iter().map(|l| [l.start_s, l.end_s]).collect(),
+        repetitions,
+        warnings,
+        figures: Vec::new(),
+    })
+}

@@ -1,9 +1,8 @@
 //! `dynlift analyze TRIAL …`: the measured lift's own answer, one result per repetition; and
 //! the trial options shared with `dynlift posture from-markers`.
 
-use dynlift::api::capture::{AnalyzeReport, AnalyzedRepetition, ANALYZE_FORMAT};
-use dynlift::capture::analysis::{analyse_lift, LiftAnalysis, LoadSchedule, MeasuredMotion};
-use dynlift::capture::plates::{plates_in_frame, read_plates};
+use dynlift::api::capture::AnalyzedRepetition;
+use dynlift::capture::plates::read_plates;
 use dynlift::capture::{
     import_trial, EventRequest, ImportOptions, ImportedTrial, LengthUnit, MarkerFormat, MarkerMap,
     MarkerModelConstants, RepetitionSettings, Side, SignedAxis,
@@ -12,7 +11,7 @@ use dynlift::error::check_range;
 use dynlift::model::{Model, SubjectSpec};
 use dynlift::report::figures::capture::write_lift_figures;
 use dynlift::strength::StrengthDb;
-use dynlift::{Error, GRAVITY_M_S2};
+use dynlift::Error;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -318,31 +317,14 @@ pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
             StrengthDb::builtin(&a.strength)?
         }
     };
-    let mut warnings = trial.warnings.clone();
     let cutoff = (a.trial.cutoff > 0.0).then_some(a.trial.cutoff);
-    let planar = if a.plates.is_empty() {
-        None
-    } else {
-        let mut all = Vec::new();
-        for p in &a.plates {
-            let (plates, w) = read_plates(p)?;
-            all.extend(plates);
-            warnings.extend(w);
-        }
-        let planar = plates_in_frame(&all, &trial.frame, &trial.times_s, cutoff)?;
-        warnings.extend(planar.warnings.clone());
-        Some(planar)
-    };
-    let q: Vec<[f64; 10]> = trial.postures.iter().map(|p| p.q).collect();
-    let motion = MeasuredMotion::from_coordinates(&trial.times_s, &q);
-    let box_mass_kg = a.box_weight / GRAVITY_M_S2;
-    let reps: Vec<usize> = match a.trial.rep {
-        Some(r) => vec![r],
-        None => (1..=trial.lifts.len()).collect(),
-    };
-    let mut results: Vec<(usize, LiftAnalysis)> = Vec::new();
-    for &r in &reps {
-        let Some(l) = trial.lifts.get(r - 1) else {
+    let plates = a
+        .plates
+        .iter()
+        .map(|p| read_plates(p))
+        .collect::<dynlift::Result<Vec<_>>>()?;
+    if let Some(r) = a.trial.rep {
+        if r == 0 || r > trial.lifts.len() {
             return Err(Error::input(
                 "command line",
                 "--rep",
@@ -352,50 +334,32 @@ pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
                 ),
             )
             .into());
-        };
-        let load = LoadSchedule {
-            box_mass_kg,
-            on_s: l.start_s,
-            off_s: l.end_s,
-        };
-        let analysis = analyse_lift(
-            &model,
-            &db,
-            &motion,
-            (l.start, l.end),
-            load,
-            planar.as_ref(),
-        );
-        results.push((r, analysis));
+        }
     }
+    let reps = a.trial.rep.map(|r| vec![r]);
+    let mut json = dynlift::api::capture::analyze_trial(
+        &trial,
+        &model,
+        stature_note,
+        &db,
+        plates,
+        cutoff,
+        a.box_weight,
+        reps.as_deref(),
+    )?;
+    let warnings = json.warnings.clone();
     let mut written = Vec::new();
     if let Some(dir) = &a.out {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        for (r, an) in &results {
-            written.extend(write_lift_figures(dir, &format!("rep{r}"), an)?);
+        for r in &json.repetitions {
+            written.extend(write_lift_figures(
+                dir,
+                &format!("rep{}", r.rep),
+                &r.analysis,
+            )?);
         }
     }
-    let json = AnalyzeReport {
-        format: ANALYZE_FORMAT,
-        version: 1,
-        source: trial.source.clone(),
-        rate_hz: trial.rate_hz,
-        frames: trial.times_s.len(),
-        stature_m: model.subject.stature_m,
-        stature_source: stature_note.to_string(),
-        static_trial: trial.standing.clone(),
-        mass_kg: model.subject.mass_kg,
-        box_weight_n: a.box_weight,
-        strength_database: db.name.clone(),
-        lift_signal: trial.lift_signal,
-        lifts_found: trial.lifts.iter().map(|l| [l.start_s, l.end_s]).collect(),
-        repetitions: results
-            .into_iter()
-            .map(|(rep, analysis)| AnalyzedRepetition { rep, analysis })
-            .collect(),
-        warnings: warnings.clone(),
-        figures: written.iter().map(|p| p.display().to_string()).collect(),
-    };
+    json.figures = written.iter().map(|p| p.display().to_string()).collect();
     if let Some(dir) = &a.out {
         dynlift::files::atomic::write_json(&dir.join("analysis.json"), &json)?;
     }

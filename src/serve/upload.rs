@@ -6,10 +6,8 @@
 //! file, in order). The answer is `dynlift analyze --json`'s (without figures: nothing is
 //! written).
 
-use crate::api::capture::{AnalyzeReport, AnalyzedRepetition, ANALYZE_FORMAT};
-use crate::capture::analysis::{analyse_lift, LoadSchedule, MeasuredMotion};
 use crate::capture::import::import_trial_bytes;
-use crate::capture::plates::{plates_in_frame, read_plates_bytes};
+use crate::capture::plates::read_plates_bytes;
 use crate::capture::{
     EventRequest, ImportOptions, ImportedTrial, MarkerFormat, MarkerModelConstants,
     RepetitionSettings, Side,
@@ -17,7 +15,6 @@ use crate::capture::{
 use crate::error::{check_range, Error, Result};
 use crate::model::{Model, SubjectSpec};
 use crate::strength::StrengthDb;
-use crate::GRAVITY_M_S2;
 use serde_json::Value;
 
 /// Source name of the query's options in error messages.
@@ -339,74 +336,30 @@ pub fn analyze(bytes: &[u8], o: &AnalyzeOptions) -> Result<Value> {
         }
     };
     let db = StrengthDb::builtin(&o.strength)?;
-    let mut warnings = trial.warnings.clone();
-    let planar = if o.plates.is_empty() {
-        None
-    } else {
-        let mut all = Vec::new();
-        let mut files = plate_files.into_iter();
-        for p in &o.plates {
-            let (plates, w) = match p {
-                PlateSource::Trial => crate::capture::plates::plates_from_c3d(bytes, &o.name)?,
-                PlateSource::File { .. } => {
-                    let (name, file) = files.next().ok_or_else(|| {
-                        Error::Numerical("a plate file went missing from the body".into())
-                    })?;
-                    read_plates_bytes(file, name)?
-                }
-            };
-            all.extend(plates);
-            warnings.extend(w);
-        }
-        let cutoff = (o.cutoff_hz > 0.0).then_some(o.cutoff_hz);
-        let planar = plates_in_frame(&all, &trial.frame, &trial.times_s, cutoff)?;
-        warnings.extend(planar.warnings.clone());
-        Some(planar)
-    };
-    let q: Vec<[f64; 10]> = trial.postures.iter().map(|p| p.q).collect();
-    let motion = MeasuredMotion::from_coordinates(&trial.times_s, &q);
-    let box_mass_kg = o.box_weight_n / GRAVITY_M_S2;
-    let repetitions: Vec<AnalyzedRepetition> = trial
-        .lifts
-        .iter()
-        .enumerate()
-        .map(|(i, l)| {
-            let load = LoadSchedule {
-                box_mass_kg,
-                on_s: l.start_s,
-                off_s: l.end_s,
-            };
-            AnalyzedRepetition {
-                rep: i + 1,
-                analysis: analyse_lift(
-                    &model,
-                    &db,
-                    &motion,
-                    (l.start, l.end),
-                    load,
-                    planar.as_ref(),
-                ),
+    let mut plates = Vec::new();
+    let mut files = plate_files.into_iter();
+    for p in &o.plates {
+        plates.push(match p {
+            PlateSource::Trial => crate::capture::plates::plates_from_c3d(bytes, &o.name)?,
+            PlateSource::File { .. } => {
+                let (name, file) = files.next().ok_or_else(|| {
+                    Error::Numerical("a plate file went missing from the body".into())
+                })?;
+                read_plates_bytes(file, name)?
             }
-        })
-        .collect();
-    let report = AnalyzeReport {
-        format: ANALYZE_FORMAT,
-        version: 1,
-        source: trial.source.clone(),
-        rate_hz: trial.rate_hz,
-        frames: trial.times_s.len(),
-        stature_m: model.subject.stature_m,
-        stature_source: stature_note.to_string(),
-        static_trial: None,
-        mass_kg: model.subject.mass_kg,
-        box_weight_n: o.box_weight_n,
-        strength_database: db.name.clone(),
-        lift_signal: trial.lift_signal,
-        lifts_found: trial.lifts.iter().map(|l| [l.start_s, l.end_s]).collect(),
-        repetitions,
-        warnings,
-        figures: Vec::new(),
-    };
+        });
+    }
+    let cutoff = (o.cutoff_hz > 0.0).then_some(o.cutoff_hz);
+    let report = crate::api::capture::analyze_trial(
+        &trial,
+        &model,
+        stature_note,
+        &db,
+        plates,
+        cutoff,
+        o.box_weight_n,
+        None,
+    )?;
     serde_json::to_value(&report)
         .map_err(|e| Error::Numerical(format!("serialising the answer: {e}")))
 }
