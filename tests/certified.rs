@@ -424,3 +424,138 @@ fn the_other_formulations_motion_is_a_named_start_of_the_certification() {
         );
     }
 }
+
+/// random-120 of tests/random_tasks.rs (seed 12), as `write_the_random_tasks_as_task_files`
+/// writes it: before the effort solves at z* from the named starts, the `squat` start's effort
+/// optimum at z* (1.52985) was below the reported motion's (1.53046).
+fn random_120() -> Task {
+    Task::from_toml_str(
+        r#"
+name = "random-120"
+description = ""
+
+[subject]
+stature_m = 1.719
+mass_kg = 62.8
+sex = "male"
+
+[subject.segments]
+
+[box]
+weight_n = 138.0
+depth_m = 0.3
+height_m = 0.25
+grip_height_m = 0.0
+
+[lift]
+duration_s = 1.35
+
+[lift.hand_start]
+z_m = 0.424
+y_m = 0.413
+
+[lift.hand_end]
+z_m = 0.505
+y_m = 0.876
+
+[postures]
+tolerance_rad = 0.1
+source = ""
+
+[postures.start]
+spine_deg = 30.78411384570193
+shoulder_deg = -61.05197012219772
+elbow_deg = -28.6478016609946
+hip_deg = -95.78414776180664
+knee_deg = 113.8770835774358
+ankle_deg = 4.35464167768321
+
+[postures.mid]
+
+[postures.end]
+spine_deg = 3.0402136045678065
+shoulder_deg = -38.9433520136271
+elbow_deg = -11.03397128762929
+hip_deg = -3.0402134587972456
+knee_deg = -3.5084083025324047
+ankle_deg = 23.6897187067589
+
+[strength]
+database = "default-male"
+
+[optimisation]
+formulation = "reduced"
+control_points = 5
+grid_points = 31
+backend = "sqp"
+max_iterations = 150
+max_time_s = 30.0
+contact_tolerance_m = 0.005
+strength_range = "enforce"
+
+[niosh]
+frequency_lifts_per_min = 1.0
+work_duration = "short"
+coupling = "fair"
+asymmetry_deg = 0.0
+"#,
+        "random-120",
+    )
+    .unwrap()
+}
+
+/// The effort of each named start's effort solve at `z` our check calls feasible, capped at
+/// `cap` iterations (`None`: the task's own cap).
+fn named_start_efforts(task: &Task, z: f64, cap: Option<usize>) -> Vec<(String, f64)> {
+    use dynlift::lifting::predict::{named_start, solve_problem, TaskProblems, NAMED_STARTS};
+    let problems = TaskProblems::new(task).unwrap();
+    let mut options = PredictOptions::from_task(task).unwrap();
+    if let Some(cap) = cap {
+        options.solver.max_iterations = options.solver.max_iterations.min(cap);
+    }
+    let mut out = Vec::new();
+    for name in NAMED_STARTS {
+        let mut problem = problems.problem(Goal::Effort { z }).unwrap();
+        let Ok(x0) = named_start(&problem, name, z) else {
+            continue;
+        };
+        let p = solve_problem(&mut problem, &x0, &options);
+        if p.is_feasible() {
+            out.push((name.to_string(), p.effort));
+        }
+    }
+    out
+}
+
+#[test]
+fn the_motion_at_z_star_has_no_more_effort_than_the_generic_starts_effort_solve_at_its_z() {
+    use dynlift::percentile::EFFORT_AT_Z_STAR_ITERATIONS;
+    for task in [random_120(), study("s01.toml")] {
+        let (r, _) = certified(&task);
+        let p = r.prediction.as_ref().unwrap();
+        assert!(p.is_feasible(), "{}", task.name);
+        for cap in [Some(EFFORT_AT_Z_STAR_ITERATIONS), None] {
+            let starts = named_start_efforts(&task, p.z, cap);
+            eprintln!(
+                "{}: z = {:.5}, reported effort {:.6}; named starts (cap {cap:?}): {starts:?}",
+                task.name, p.z, p.effort
+            );
+            if cap.is_some() {
+                assert!(!starts.is_empty(), "{}", task.name);
+                for (name, e) in &starts {
+                    // The generic start's effort solve is one the search runs: never below
+                    // the reported motion. The other named starts' are not run (their cost):
+                    // within 1e-6 relative (random-120 before: 4e-4 above).
+                    let tol = if name == "generic" { 1e-9 } else { 1e-6 };
+                    assert!(
+                        p.effort <= e * (1.0 + tol),
+                        "{}: the reported effort {} is above `{name}`'s effort optimum {e} at z = {}",
+                        task.name,
+                        p.effort,
+                        p.z
+                    );
+                }
+            }
+        }
+    }
+}

@@ -25,11 +25,18 @@
 //!    starts that depend on the best motion run again). A start that ends infeasible is
 //!    evidence that z ≤ z_lo is infeasible, and stays evidence at any lower z_lo: the feasible
 //!    set only shrinks as z falls (strength limits widen with z).
-//! 3. The effort-optimal motion at z*, from the minimum-z point and from every feasible point
-//!    the starts found (and, with the Ipopt starts, by Ipopt cold and from the chosen motion);
-//!    the lowest effort is reported.
+//! 3. The effort-optimal motion at z*: solved from the minimum-z point (capped at
+//!    [`EFFORT_AT_Z_STAR_ITERATIONS`], then just above z* where that ends infeasible), then, at
+//!    that motion's z, from every feasible motion any start found in any round (not only the
+//!    lowest of each round), and from the initial motions of [`NAMED_EFFORT_STARTS`] (capped
+//!    likewise); with the Ipopt starts, also by Ipopt cold and from the chosen motion. The
+//!    reported motion is the lowest-effort feasible one of these solves: it guarantees the
+//!    lowest effort among the minimum-z point's, every feasible motion's and the generic
+//!    start's effort solves at its z — not among the other named starts' (`squat`, `stoop`,
+//!    `mixed`, `free`), whose effort solves are not run (their cost, see
+//!    [`NAMED_EFFORT_STARTS`]).
 
-use super::{Method, Search, SearchSettings, SearchStatus};
+use super::{Method, Search, SearchSettings, SearchStatus, EFFORT_AT_Z_STAR_ITERATIONS};
 use crate::error::Result;
 use crate::lifting::formulation::{Family, Goal};
 use crate::lifting::predict::{
@@ -51,6 +58,13 @@ pub const BRACKET_TOLERANCE: f64 = 0.01;
 /// (BENCHMARKS.md): 40 lost the lowest z of the first round on random-088 (−1.863 → −1.814) and
 /// random-110 (−1.641 → −1.607), whose starts reach it after 41–49 iterations; 50 loses none.
 pub const CERTIFY_MAX_ITERATIONS: usize = 50;
+/// The named starts whose initial motions also start an effort solve at z* (step 3 of the
+/// module doc), each capped at [`EFFORT_AT_Z_STAR_ITERATIONS`] iterations. Only `generic`:
+/// measured 2026-12-15 (BENCHMARKS.md, "The motion at z*, fourth session"), all five named
+/// starts raised the certified search's cost on the study to a median 4.5× the direct search's
+/// (target ≤ 3×), while on random-120 the generic start alone closes the gap to within 2e-7
+/// relative of the lowest named start (1.529849 against the former 1.530457).
+pub const NAMED_EFFORT_STARTS: &[&str] = &["generic"];
 /// Fewest starts that must end without a feasible motion below z_hi for a bracket.
 pub const MIN_EVIDENCE: usize = 3;
 /// Most times z* may move down during certification (each move re-runs the starts that depend
@@ -347,9 +361,15 @@ impl Search<'_> {
                     converged.push(ev.start.clone());
                 }
                 cert.evidence.push(ev);
-                if let Some(p) = found.filter(|p| p.z < z_hi - 1e-9) {
-                    if lowest.as_ref().is_none_or(|l| p.z < l.z) {
-                        lowest = Some(p);
+                // Every feasible motion is kept for the effort solves at z* (step 3); the
+                // lowest below z_hi moves z*.
+                if let Some(p) = found.filter(|p| p.is_feasible()) {
+                    if p.z < z_hi - 1e-9 && lowest.as_ref().is_none_or(|l| p.z < l.z) {
+                        if let Some(l) = lowest.replace(p) {
+                            feasible_found.push(l);
+                        }
+                    } else {
+                        feasible_found.push(p);
                     }
                 }
             }
@@ -440,21 +460,59 @@ impl Search<'_> {
         best: &Prediction,
         others: &[Prediction],
     ) -> Result<Option<Prediction>> {
+        use rayon::prelude::*;
         let mut chosen = self.effort_at(z, &self.with_z(best)?)?;
-        for o in others {
-            let Some(c) = chosen.as_ref().filter(|c| c.is_feasible()) else {
-                break;
-            };
-            let mut problem = self.problems.problem(Goal::Effort { z: c.z })?;
+        if let Some(c) = chosen.clone().filter(|c| c.is_feasible()) {
+            // Every other start, at the chosen motion's z (fixed, so the solves are
+            // independent and run in parallel; the lowest feasible effort wins, ties to the
+            // earlier start): each feasible motion found, uncapped, then each named start's
+            // initial motion, capped as the solve at z* is.
             let n = self.spline_len;
-            self.solves += 1;
-            self.check_cancel()?;
-            let solve = super::cancel::cancellable(&self.settings.cancel, &crate::solver::solve);
-            let p = solve_problem_with(&mut problem, &o.x[..n], &self.settings.predict, &solve);
-            self.check_cancel()?;
-            if p.is_feasible() && p.effort < c.effort {
-                chosen = Some(p);
+            let problem = self.problems.problem(Goal::Effort { z: c.z })?;
+            let mut warm: Vec<(Vec<f64>, usize)> = others
+                .iter()
+                .map(|o| {
+                    (
+                        o.x[..n].to_vec(),
+                        self.settings.predict.solver.max_iterations,
+                    )
+                })
+                .collect();
+            for &name in NAMED_EFFORT_STARTS {
+                let Ok(x0) = named_start(&problem, name, c.z) else {
+                    continue;
+                };
+                if !warm.iter().any(|(x, _)| *x == x0) {
+                    let cap = self
+                        .settings
+                        .predict
+                        .solver
+                        .max_iterations
+                        .min(EFFORT_AT_Z_STAR_ITERATIONS);
+                    warm.push((x0, cap));
+                }
             }
+            self.solves += warm.len();
+            self.check_cancel()?;
+            let (problems, settings) = (&self.problems, self.settings);
+            let results: Vec<Prediction> = warm
+                .into_par_iter()
+                .map(|(x0, cap)| -> Result<Prediction> {
+                    let mut problem = problems.problem(Goal::Effort { z: c.z })?;
+                    let mut options = settings.predict.clone();
+                    options.solver.max_iterations = cap;
+                    let solve = super::cancel::cancellable(&settings.cancel, &crate::solver::solve);
+                    Ok(solve_problem_with(&mut problem, &x0, &options, &solve))
+                })
+                .collect::<Result<_>>()?;
+            self.check_cancel()?;
+            let mut lowest = c;
+            for p in results {
+                if p.is_feasible() && p.effort < lowest.effort {
+                    lowest = p;
+                }
+            }
+            chosen = Some(lowest);
         }
         // Ipopt's effort optimum at the same z, cold and from the chosen motion: the interior
         // point can end in a lower local optimum (measured on s09 with strength ranges
