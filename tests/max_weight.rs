@@ -254,3 +254,38 @@ fn bad_input_is_refused_with_the_field_and_its_range() {
     v["method"] = "golden".into();
     assert!(serde_json::from_value::<dynlift::api::MaxWeightRequest>(v).is_err());
 }
+
+#[test]
+fn a_search_cancelled_from_another_thread_returns_cancelled() {
+    // Cancelled (from another thread) before its first probe, each search answers
+    // `Err(Cancelled)`, never a partial answer; the API's cancellable call too. (A cancel
+    // inside a running solve: the unit test `a_search_cancelled_inside_a_solve_stops_there`.)
+    use dynlift::percentile::Cancel;
+    let task = example_task();
+    for method in [MaxWeightMethod::Secant, MaxWeightMethod::Bisect] {
+        let cancel = Cancel::new();
+        let settings = MaxWeightSettings::for_task(&task, 0.0)
+            .unwrap()
+            .with_method(method)
+            .with_cancel(cancel.clone());
+        let other = cancel.clone();
+        std::thread::spawn(move || other.cancel()).join().unwrap();
+        match max_weight(&task, &settings) {
+            Err(dynlift::error::Error::Cancelled) => {}
+            r => panic!("{method:?}: not cancelled: {r:?}"),
+        }
+        let request = dynlift::api::MaxWeightRequest {
+            task: task.clone(),
+            z: 0.0,
+            max_n: 1000.0,
+            tolerance_n: TOLERANCE_N,
+            method,
+        };
+        assert!(matches!(
+            dynlift::api::max_weight_cancellable(&request, &cancel),
+            Err(dynlift::error::Error::Cancelled)
+        ));
+        let fresh = dynlift::api::max_weight_cancellable(&request, &Cancel::new()).unwrap();
+        assert!(fresh.max_weight_n.is_some(), "{method:?}");
+    }
+}

@@ -279,6 +279,16 @@ fn default_tolerance_n() -> f64 {
 /// The heaviest feasible box weight, by the request's search (default: a root-find on the
 /// required z-score as a function of the weight; see [`crate::percentile::max_weight`]).
 pub fn max_weight(request: &MaxWeightRequest) -> Result<MaxWeightResult> {
+    max_weight_cancellable(request, &crate::percentile::Cancel::new())
+}
+
+/// [`max_weight`], stopped with `Err(Error::Cancelled)` once `cancel` (or a clone) is
+/// cancelled from another thread (checked between the weights tried and inside each solve);
+/// never a partial result. For a server whose request has been superseded or dropped.
+pub fn max_weight_cancellable(
+    request: &MaxWeightRequest,
+    cancel: &crate::percentile::Cancel,
+) -> Result<MaxWeightResult> {
     let z = check_z("--z", "z", request.z)?;
     let max_n = check_range(
         "--max-n",
@@ -298,6 +308,7 @@ pub fn max_weight(request: &MaxWeightRequest) -> Result<MaxWeightResult> {
     )?;
     let settings = crate::percentile::MaxWeightSettings::for_task(&request.task, z)?
         .with_weights(max_n, tol)?
-        .with_method(request.method);
+        .with_method(request.method)
+        .with_cancel(cancel.clone());
     crate::percentile::max_weight(&request.task, &settings)
 }

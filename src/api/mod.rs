@@ -32,9 +32,9 @@ mod strength;
 mod study;
 
 pub use lift::{
-    capable, capable_cancellable, max_weight, percentile, percentile_cancellable, predict,
-    predict_cancellable, CapableRequest, MaxWeightRequest, PercentileRequest, PredictRequest,
-    PredictResponse, WithPopulation,
+    capable, capable_cancellable, max_weight, max_weight_cancellable, percentile,
+    percentile_cancellable, predict, predict_cancellable, CapableRequest, MaxWeightRequest,
+    PercentileRequest, PredictRequest, PredictResponse, WithPopulation,
 };
 pub use model::{
     inverse_dynamics, model, InverseDynamicsRequest, InverseDynamicsResponse, ModelRequest,

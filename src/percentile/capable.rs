@@ -293,6 +293,7 @@ pub fn max_weight_for_share(
         tolerance_n,
         method: Default::default(),
         predict: options.clone(),
+        cancel: super::Cancel::new(),
     };
     let result = max_weight(&t, &settings)?;
     Ok(ShareMaxWeight {

@@ -13,14 +13,21 @@
 //!
 //! Both searches are local, as every search on this non-convex problem is: the infeasible end
 //! of the bracket is "no start tried found a motion", not a proof.
+//!
+//! Both stop on [`MaxWeightSettings::cancel`] (checked between probes and, through
+//! [`super::cancel::cancellable`], inside every solve) with [`crate::Error::Cancelled`], never a
+//! partial answer.
 
+use super::cancel::{cancellable, Cancel};
 use crate::error::Result;
 use crate::lifting::formulation::Z_BOUNDS;
 use crate::lifting::formulation::{Family, Goal};
 use crate::lifting::predict::{
-    checked_point, solve_problem, solve_with_starts, PredictOptions, Prediction, TaskProblems,
+    checked_point, solve_problem_with, solve_with_starts_with, PredictOptions, Prediction, SolveFn,
+    TaskProblems,
 };
 use crate::lifting::{LiftProblem, Task};
+use crate::solver::{Solution, SolveStatus, SolverSettings};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -60,6 +67,9 @@ pub struct MaxWeightSettings {
     pub method: MaxWeightMethod,
     /// Options of each solve.
     pub predict: PredictOptions,
+    /// Stops the search with [`crate::Error::Cancelled`] once cancelled from any thread
+    /// (default: a fresh handle nobody else holds, so never).
+    pub cancel: Cancel,
 }
 
 impl MaxWeightSettings {
@@ -71,6 +81,7 @@ impl MaxWeightSettings {
             tolerance_n: 0.5,
             method: MaxWeightMethod::default(),
             predict: PredictOptions::from_task(task)?,
+            cancel: Cancel::new(),
         }
         .validated()
     }
@@ -85,6 +96,12 @@ impl MaxWeightSettings {
     /// These settings with the search method.
     pub fn with_method(mut self, method: MaxWeightMethod) -> Self {
         self.method = method;
+        self
+    }
+
+    /// These settings, stopped when `cancel` (or a clone of it) is cancelled.
+    pub fn with_cancel(mut self, cancel: Cancel) -> Self {
+        self.cancel = cancel;
         self
     }
 
@@ -136,16 +153,58 @@ pub struct WeightBracket {
 /// The heaviest box (N) a worker of z-score `settings.z` can lift in the task, with the motion
 /// at that weight, by the search `settings.method` between 0 and `settings.max_weight_n` to a
 /// bracket of width `settings.tolerance_n`. The model and strength database are built once.
+///
+/// Once `settings.cancel` is cancelled (from any thread), returns [`crate::Error::Cancelled`]
+/// within a solver iteration.
 pub fn max_weight(task: &Task, settings: &MaxWeightSettings) -> Result<MaxWeightResult> {
+    max_weight_using(task, settings, &crate::solver::solve)
+}
+
+/// [`max_weight`] with every solve run by `inner` (a backend, or a test double), observed for
+/// the settings' cancel handle.
+fn max_weight_using(
+    task: &Task,
+    settings: &MaxWeightSettings,
+    inner: &SolveFn<'_>,
+) -> Result<MaxWeightResult> {
     let settings = settings.clone().validated()?;
+    settings.cancel.check()?;
     let start = Instant::now();
     let problems = TaskProblems::new(task)?;
-    let mut r = match settings.method {
-        MaxWeightMethod::Secant => secant(task, &problems, &settings)?,
-        MaxWeightMethod::Bisect => bisect(task, &problems, &settings)?,
+    let watched = cancellable(&settings.cancel, inner);
+    // Once cancelled, a solve the search still starts (the multi-start's next start, the dense
+    // refinement) is not run at all.
+    let solve = |nlp: &mut dyn crate::solver::Nlp, x0: &[f64], s: &SolverSettings| {
+        if settings.cancel.is_cancelled() {
+            stopped(x0, s)
+        } else {
+            watched(nlp, x0, s)
+        }
     };
+    let mut r = match settings.method {
+        MaxWeightMethod::Secant => secant(task, &problems, &settings, &solve)?,
+        MaxWeightMethod::Bisect => bisect(task, &problems, &settings, &solve)?,
+    };
+    settings.cancel.check()?;
     r.time_s = start.elapsed().as_secs_f64();
     Ok(r)
+}
+
+/// The "solution" of a solve not run because the search was cancelled: `x0`, failed.
+fn stopped(x0: &[f64], s: &SolverSettings) -> Solution {
+    Solution {
+        status: SolveStatus::Failed("cancelled".into()),
+        backend_status: "cancelled".into(),
+        backend: s.backend,
+        x: x0.to_vec(),
+        objective: f64::NAN,
+        constraint_multipliers: None,
+        bound_multipliers: None,
+        iterations: 0,
+        evaluations: 0,
+        solve_time_s: 0.0,
+        max_constraint_violation: f64::NAN,
+    }
 }
 
 /// Result of [`max_weight`].
@@ -295,6 +354,9 @@ struct Probes<'a, 'p> {
     task: &'a Task,
     problems: &'a TaskProblems<'p>,
     options: &'a PredictOptions,
+    /// Runs every solve (observed for `cancel`).
+    solve: &'a SolveFn<'a>,
+    cancel: &'a Cancel,
     z: f64,
     top: f64,
     solves: usize,
@@ -319,7 +381,10 @@ impl Probes<'_, '_> {
             .min_by(|a, b| (a.0 - w).abs().total_cmp(&(b.0 - w).abs()))
             .map(|s| s.1.x.clone());
         let t0 = Instant::now();
-        let mut p = solve_with_starts(&mut problem, warm.as_deref(), 2.0, self.options);
+        self.cancel.check()?;
+        let mut p =
+            solve_with_starts_with(&mut problem, warm.as_deref(), 2.0, self.options, self.solve);
+        self.cancel.check()?;
         self.solves += p.starts_tried;
         let mut starts = p.starts_tried;
         let above = |p: &Prediction| !p.is_feasible() || p.z > self.z;
@@ -329,7 +394,8 @@ impl Probes<'_, '_> {
             // starts ended at 347 N where cold effort solves were feasible up to 453 N): the
             // cold start too, keeping the lower z*.
             let mut fresh = self.problems.problem_with(&t, Goal::MinZ)?;
-            let q = solve_with_starts(&mut fresh, None, 2.0, self.options);
+            let q = solve_with_starts_with(&mut fresh, None, 2.0, self.options, self.solve);
+            self.cancel.check()?;
             self.solves += q.starts_tried;
             starts += q.starts_tried;
             if q.is_feasible() && (!p.is_feasible() || q.z < p.z) {
@@ -387,6 +453,7 @@ fn secant(
     task: &Task,
     problems: &TaskProblems<'_>,
     settings: &MaxWeightSettings,
+    solve: &SolveFn<'_>,
 ) -> Result<MaxWeightResult> {
     let (z, tol, top) = (settings.z, settings.tolerance_n, settings.max_weight_n);
     let options = &settings.predict;
@@ -395,6 +462,8 @@ fn secant(
         task,
         problems,
         options,
+        solve,
+        cancel: &settings.cancel,
         z,
         top,
         solves: 0,
@@ -462,7 +531,7 @@ fn secant(
                     None => {
                         // Not even the empty-handed lift, by the minimum-z solves: they miss
                         // what the effort solves may find, so the bisection decides.
-                        let mut r = bisect(task, problems, settings)?;
+                        let mut r = bisect(task, problems, settings, solve)?;
                         r.solves += st.solves;
                         st.probes.append(&mut r.probes);
                         r.probes = st.probes;
@@ -504,7 +573,9 @@ fn secant(
         Some(min_z) => {
             let spline = min_z.x[..min_z.x.len() - 1].to_vec();
             st.solves += 1;
-            let p = solve_problem(&mut problem, &spline, options);
+            settings.cancel.check()?;
+            let p = solve_problem_with(&mut problem, &spline, options, solve);
+            settings.cancel.check()?;
             if p.is_feasible() {
                 (p, true)
             } else {
@@ -545,7 +616,9 @@ fn bisect(
     task: &Task,
     problems: &TaskProblems<'_>,
     settings: &MaxWeightSettings,
+    solve: &SolveFn<'_>,
 ) -> Result<MaxWeightResult> {
+    let cancel = &settings.cancel;
     let (z, options) = (settings.z, &settings.predict);
     let method = MaxWeightMethod::Bisect;
     let mut solves = 0;
@@ -554,14 +627,17 @@ fn bisect(
         let t0 = Instant::now();
         let t = with_weight(task, w);
         let mut problem = problems.problem_with(&t, Goal::Effort { z })?;
-        let mut p = solve_with_starts(&mut problem, None, z, options);
+        cancel.check()?;
+        let mut p = solve_with_starts_with(&mut problem, None, z, options, solve);
+        cancel.check()?;
         solves += p.starts_tried;
         let mut starts = p.starts_tried;
         if !p.is_feasible() {
             if let Some(w) = warm {
                 solves += 1;
                 starts += 1;
-                let q = solve_problem(&mut problem, w, options);
+                let q = solve_problem_with(&mut problem, w, options, solve);
+                cancel.check()?;
                 if q.is_feasible() {
                     p = q;
                 }
@@ -620,4 +696,50 @@ fn bisect(
         time_s: 0.0,
         prediction: Some(best),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    fn example_task() -> Task {
+        Task::from_file(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml"),
+        )
+        .unwrap()
+    }
+
+    /// Cancelled from inside the third solve (after its first evaluation), each search stops
+    /// there: `Err(Cancelled)`, and no further solve is started.
+    #[test]
+    fn a_search_cancelled_inside_a_solve_stops_there() {
+        let task = example_task();
+        for method in [MaxWeightMethod::Secant, MaxWeightMethod::Bisect] {
+            let cancel = Cancel::new();
+            let settings = MaxWeightSettings::for_task(&task, 0.0)
+                .unwrap()
+                .with_method(method)
+                .with_cancel(cancel.clone());
+            let started = AtomicUsize::new(0);
+            let solve = |nlp: &mut dyn crate::solver::Nlp, x0: &[f64], s: &SolverSettings| {
+                if started.fetch_add(1, Ordering::SeqCst) == 2 {
+                    // Another thread's cancel, as the server's: this solve's evaluations are
+                    // answered "undefined" from now on.
+                    let c = cancel.clone();
+                    std::thread::spawn(move || c.cancel()).join().unwrap();
+                }
+                crate::solver::solve(nlp, x0, s)
+            };
+            match max_weight_using(&task, &settings, &solve) {
+                Err(crate::Error::Cancelled) => {}
+                other => panic!("{method:?}: not cancelled: {other:?}"),
+            }
+            assert_eq!(started.load(Ordering::SeqCst), 3, "{method:?}");
+            // The same search uncancelled runs more solves than that, so the cancel did stop it.
+            let fresh = settings.clone().with_cancel(Cancel::new());
+            let r = max_weight(&task, &fresh).unwrap();
+            assert!(r.solves > 3, "{method:?}: {} solves", r.solves);
+        }
+    }
 }

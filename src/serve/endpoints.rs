@@ -144,8 +144,11 @@ impl Endpoint for api::MaxWeightRequest {
         prepare_task(&mut self.task, config)
     }
     fn run(&self) -> Result<Reply> {
+        self.run_cancellable(&Cancel::new())
+    }
+    fn run_cancellable(&self, cancel: &Cancel) -> Result<Reply> {
         json(&api::WithPopulation::new(
-            api::max_weight(self)?,
+            api::max_weight_cancellable(self, cancel)?,
             &self.task,
         ))
     }
