@@ -232,30 +232,36 @@ impl<const N: usize, const A: usize> ChainTangents<N, A> {
         self.torque_value[k] += wd * inertia_kg_m2 + r[1] * f[0] - r[0] * f[1];
         let (psi, psi_d, psi_dd) = (&self.psi[k], &self.psi_d[k], &self.psi_dd[k]);
         let pa = &self.proximal[k].a;
-        // ∂f = m·∂a; ∂(moment) = r_y ∂f_z − r_z ∂f_y + (f_z t_y − f_y t_z)·∂ψ.
-        let mut df = [[0.0; A]; 2];
-        for (x, dfx) in df.iter_mut().enumerate() {
-            let cq = -(r[x] * wd + t[x] * w * w);
-            let cqd = -2.0 * w * r[x];
-            // ∂ψ is zero past the first block, ∂ψ̇ past the second.
-            for i in 0..N {
-                dfx[i] = mass_kg * (pa[x][i] + cq * psi[i] + cqd * psi_d[i] + t[x] * psi_dd[i]);
-            }
-            for i in N..2 * N {
-                dfx[i] = mass_kg * (pa[x][i] + cqd * psi_d[i] + t[x] * psi_dd[i]);
-            }
-            for i in 2 * N..A {
-                dfx[i] = mass_kg * (pa[x][i] + t[x] * psi_dd[i]);
-            }
-        }
+        // ∂f = m·∂a; ∂(moment) = I·∂ψ̈ + r_y ∂f_z − r_z ∂f_y + (f_z t_y − f_y t_z)·∂ψ: one
+        // fused loop per block (∂ψ is zero past the first block, ∂ψ̇ past the second), no
+        // temporary.
+        let cq = [-(r[0] * wd + t[0] * w * w), -(r[1] * wd + t[1] * w * w)];
+        let cqd = [-2.0 * w * r[0], -2.0 * w * r[1]];
         let cpsi = f[0] * t[1] - f[1] * t[0];
         let (force, torque) = (&mut self.force[k], &mut self.torque[k]);
-        for i in 0..A {
-            force[0][i] += df[0][i];
-            force[1][i] += df[1][i];
-            torque[i] += inertia_kg_m2 * psi_dd[i] + r[1] * df[0][i] - r[0] * df[1][i];
+        let [force_z, force_y] = force;
+        let m = mass_kg;
+        for i in 0..N {
+            let d0 = m * (pa[0][i] + cq[0] * psi[i] + cqd[0] * psi_d[i] + t[0] * psi_dd[i]);
+            let d1 = m * (pa[1][i] + cq[1] * psi[i] + cqd[1] * psi_d[i] + t[1] * psi_dd[i]);
+            force_z[i] += d0;
+            force_y[i] += d1;
+            torque[i] += inertia_kg_m2 * psi_dd[i] + r[1] * d0 - r[0] * d1 + cpsi * psi[i];
         }
-        axpy(torque, cpsi, psi, N);
+        for i in N..2 * N {
+            let d0 = m * (pa[0][i] + cqd[0] * psi_d[i] + t[0] * psi_dd[i]);
+            let d1 = m * (pa[1][i] + cqd[1] * psi_d[i] + t[1] * psi_dd[i]);
+            force_z[i] += d0;
+            force_y[i] += d1;
+            torque[i] += inertia_kg_m2 * psi_dd[i] + r[1] * d0 - r[0] * d1;
+        }
+        for i in 2 * N..A {
+            let d0 = m * (pa[0][i] + t[0] * psi_dd[i]);
+            let d1 = m * (pa[1][i] + t[1] * psi_dd[i]);
+            force_z[i] += d0;
+            force_y[i] += d1;
+            torque[i] += inertia_kg_m2 * psi_dd[i] + r[1] * d0 - r[0] * d1;
+        }
     }
 
     fn generalized_forces(&mut self, model: &Model, motion: &BodyMotion<f64>, box_mass_kg: f64) {
@@ -295,14 +301,18 @@ impl<const N: usize, const A: usize> ChainTangents<N, A> {
                 let (tp, tc) = (&mut lo[parent], &hi[0]);
                 let (flo, fhi) = self.force.split_at_mut(child);
                 let (fp, dfc) = (&mut flo[parent], &fhi[0]);
-                for i in 0..A {
-                    tp[i] += tc[i] + r[1] * dfc[0][i] - r[0] * dfc[1][i];
+                // The moment arm r moves with the coordinates only (first block).
+                let (pc, ppp) = (&self.proximal[child].p, &self.proximal[parent].p);
+                for i in 0..N {
+                    tp[i] += tc[i] + r[1] * dfc[0][i] - r[0] * dfc[1][i]
+                        + (fc[0] * (pc[1][i] - ppp[1][i]) - fc[1] * (pc[0][i] - ppp[0][i]));
                     fp[0][i] += dfc[0][i];
                     fp[1][i] += dfc[1][i];
                 }
-                let (pc, ppp) = (&self.proximal[child].p, &self.proximal[parent].p);
-                for i in 0..N {
-                    tp[i] += fc[0] * (pc[1][i] - ppp[1][i]) - fc[1] * (pc[0][i] - ppp[0][i]);
+                for i in N..A {
+                    tp[i] += tc[i] + r[1] * dfc[0][i] - r[0] * dfc[1][i];
+                    fp[0][i] += dfc[0][i];
+                    fp[1][i] += dfc[1][i];
                 }
             }
         }
