@@ -4,7 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dynlift::lifting::formulation::problem_for_task;
-use dynlift::lifting::{predict, Goal, PredictOptions, Task};
+use dynlift::lifting::{predict, Goal, Parameterisation, PredictOptions, Task};
 use dynlift::percentile::study::run_study;
 use dynlift::percentile::{find_percentile, Method, SearchSettings};
 use dynlift::solver::Nlp;
@@ -58,6 +58,21 @@ fn bench(c: &mut Criterion) {
                 k += 1;
                 x[0] += 1e-12 * (k as f64);
                 problem.gradient(black_box(&x), &mut grad);
+            })
+        })
+    });
+    // The same in the paper formulation (all 10 DOF as splines, 31 directions per point).
+    let mut paper_task = task.clone();
+    paper_task.optimisation.formulation = Parameterisation::Paper;
+    let mut paper = problem_for_task(&paper_task, Goal::Effort { z: 1.0 }).expect("paper problem");
+    let mut xp = paper.initial_guess(1.0);
+    let mut grad_p = vec![0.0; xp.len()];
+    c.bench_function("evaluation_with_derivatives_paper_cpu", |b| {
+        b.iter_custom(|n| {
+            cpu_time_of(n, || {
+                k += 1;
+                xp[0] += 1e-12 * (k as f64);
+                paper.gradient(black_box(&xp), &mut grad_p);
             })
         })
     });

@@ -207,8 +207,9 @@ impl<const N: usize, const A: usize> ChainTangents<N, A> {
     }
 
     /// Add a point mass `mass_kg` at (`along`, `perp`) on segment `k` with rotational inertia
-    /// `inertia_kg_m2` to the segment's force and moment about its proximal joint.
-    fn add_mass(
+    /// `inertia_kg_m2` to the segment's force and moment about its proximal joint (`INIT`:
+    /// the tangents are written, not added to: the segment's first mass).
+    fn add_mass<const INIT: bool>(
         &mut self,
         motion: &BodyMotion<f64>,
         k: usize,
@@ -241,39 +242,54 @@ impl<const N: usize, const A: usize> ChainTangents<N, A> {
         let (force, torque) = (&mut self.force[k], &mut self.torque[k]);
         let [force_z, force_y] = force;
         let m = mass_kg;
+        let put = |slot: &mut f64, v: f64| {
+            if INIT {
+                *slot = v;
+            } else {
+                *slot += v;
+            }
+        };
         for i in 0..N {
             let d0 = m * (pa[0][i] + cq[0] * psi[i] + cqd[0] * psi_d[i] + t[0] * psi_dd[i]);
             let d1 = m * (pa[1][i] + cq[1] * psi[i] + cqd[1] * psi_d[i] + t[1] * psi_dd[i]);
-            force_z[i] += d0;
-            force_y[i] += d1;
-            torque[i] += inertia_kg_m2 * psi_dd[i] + r[1] * d0 - r[0] * d1 + cpsi * psi[i];
+            put(&mut force_z[i], d0);
+            put(&mut force_y[i], d1);
+            put(
+                &mut torque[i],
+                inertia_kg_m2 * psi_dd[i] + r[1] * d0 - r[0] * d1 + cpsi * psi[i],
+            );
         }
         for i in N..2 * N {
             let d0 = m * (pa[0][i] + cqd[0] * psi_d[i] + t[0] * psi_dd[i]);
             let d1 = m * (pa[1][i] + cqd[1] * psi_d[i] + t[1] * psi_dd[i]);
-            force_z[i] += d0;
-            force_y[i] += d1;
-            torque[i] += inertia_kg_m2 * psi_dd[i] + r[1] * d0 - r[0] * d1;
+            put(&mut force_z[i], d0);
+            put(&mut force_y[i], d1);
+            put(
+                &mut torque[i],
+                inertia_kg_m2 * psi_dd[i] + r[1] * d0 - r[0] * d1,
+            );
         }
         for i in 2 * N..A {
             let d0 = m * (pa[0][i] + t[0] * psi_dd[i]);
             let d1 = m * (pa[1][i] + t[1] * psi_dd[i]);
-            force_z[i] += d0;
-            force_y[i] += d1;
-            torque[i] += inertia_kg_m2 * psi_dd[i] + r[1] * d0 - r[0] * d1;
+            put(&mut force_z[i], d0);
+            put(&mut force_y[i], d1);
+            put(
+                &mut torque[i],
+                inertia_kg_m2 * psi_dd[i] + r[1] * d0 - r[0] * d1,
+            );
         }
     }
 
     fn generalized_forces(&mut self, model: &Model, motion: &BodyMotion<f64>, box_mass_kg: f64) {
         for k in 0..NSEG {
-            self.force[k] = [[0.0; A]; 2];
-            self.torque[k] = [0.0; A];
             self.force_value[k] = [0.0; 2];
             self.torque_value[k] = 0.0;
         }
+        // Each segment's own mass writes its force and moment tangents (no zeroing first).
         for sid in SegmentId::ALL {
             let s = model.segment(sid);
-            self.add_mass(
+            self.add_mass::<true>(
                 motion,
                 sid.index(),
                 (s.com_along_m, s.com_perp_m),
@@ -283,7 +299,7 @@ impl<const N: usize, const A: usize> ChainTangents<N, A> {
         }
         let fa = SegmentId::Forearm;
         let l = model.segment(fa).length_m;
-        self.add_mass(motion, fa.index(), (l, 0.0), box_mass_kg, 0.0);
+        self.add_mass::<false>(motion, fa.index(), (l, 0.0), box_mass_kg, 0.0);
         for chain in INWARD_CHAINS {
             for w in chain.windows(2) {
                 let (child, parent) = (w[0].index(), w[1].index());
