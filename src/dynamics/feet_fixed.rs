@@ -14,6 +14,55 @@ pub const NFREE: usize = 6;
 /// Index of the first free joint in the 10-DOF state.
 pub const FIRST_FREE: usize = 3;
 
+/// Index of the hip among the six free joints.
+const HIP: usize = 3;
+/// Index of the knee among the six free joints.
+const KNEE: usize = 4;
+/// Index of the ankle among the six free joints.
+const ANKLE: usize = 5;
+
+/// The shank and thigh of the fixed-foot leg: lengths (m), angles ψ (rad), rates (rad/s),
+/// accelerations (rad/s²) and the angles' sines and cosines, shared by [`full_state`] and
+/// [`state_tangents`].
+struct Leg<T> {
+    l_sh: f64,
+    l_th: f64,
+    w_sh: T,
+    a_sh: T,
+    psi_th: T,
+    w_th: T,
+    a_th: T,
+    s_sh: T,
+    c_sh: T,
+    s_th: T,
+    c_th: T,
+}
+
+#[inline]
+fn leg<T: Real>(model: &Model, q: &[T; NFREE], qd: &[T; NFREE], qdd: &[T; NFREE]) -> Leg<T> {
+    let phi = model.foot.flat_ankle_angle_rad;
+    // Shank: ψ_hf = ψ_sh − π/2 + q6 with the hind foot fixed at ψ_hf = π/2 + φ.
+    let psi_sh = -q[ANKLE] + (PI + phi);
+    let psi_th = psi_sh - q[KNEE];
+    let (s_sh, c_sh) = psi_sh.sin_cos();
+    let (s_th, c_th) = psi_th.sin_cos();
+    let w_sh = -qd[ANKLE];
+    let a_sh = -qdd[ANKLE];
+    Leg {
+        l_sh: model.segment(crate::model::SegmentId::Shank).length_m,
+        l_th: model.segment(crate::model::SegmentId::Thigh).length_m,
+        w_sh,
+        a_sh,
+        psi_th,
+        w_th: w_sh - qd[KNEE],
+        a_th: a_sh - qdd[KNEE],
+        s_sh,
+        c_sh,
+        s_th,
+        c_th,
+    }
+}
+
 /// The full 10-DOF state from the free joints' angles, velocities and accelerations (rad, rad/s,
 /// rad/s²; order spine, shoulder, elbow, hip, knee, ankle), feet flat with the ankle at z = 0.
 pub fn full_state<T: Real>(
@@ -23,18 +72,21 @@ pub fn full_state<T: Real>(
     qdd: &[T; NFREE],
 ) -> JointState<T> {
     let phi = model.foot.flat_ankle_angle_rad;
-    let l_sh = model.segment(crate::model::SegmentId::Shank).length_m;
-    let l_th = model.segment(crate::model::SegmentId::Thigh).length_m;
-    let (hip_j, knee_j, ankle_j) = (3, 4, 5);
-    // Shank: ψ_hf = ψ_sh − π/2 + q6 with the hind foot fixed at ψ_hf = π/2 + φ.
-    let psi_sh = -q[ankle_j] + (PI + phi);
-    let w_sh = -qd[ankle_j];
-    let a_sh = -qdd[ankle_j];
-    let psi_th = psi_sh - q[knee_j];
-    let w_th = w_sh - qd[knee_j];
-    let a_th = a_sh - qdd[knee_j];
-    let (s_sh, c_sh) = psi_sh.sin_cos();
-    let (s_th, c_th) = psi_th.sin_cos();
+    let hip_j = HIP;
+    let Leg {
+        l_sh,
+        l_th,
+        w_sh,
+        a_sh,
+        psi_th,
+        w_th,
+        a_th,
+        s_sh,
+        c_sh,
+        s_th,
+        c_th,
+        ..
+    } = leg(model, q, qd, qdd);
     // hip = ankle − L_sh·d(ψ_sh) − L_th·d(ψ_th), d = [sin, cos], ḋ = ψ̇·[cos, −sin].
     let hip_z = -(s_sh * l_sh) - s_th * l_th;
     let hip_y = -(c_sh * l_sh) - c_th * l_th + model.foot.ankle_height_m;
@@ -88,18 +140,20 @@ pub fn state_tangents<const A: usize>(
         "the directions are (q, q̇, q̈) of the six free joints"
     );
     let n = NFREE;
-    let phi = model.foot.flat_ankle_angle_rad;
-    let l_sh = model.segment(crate::model::SegmentId::Shank).length_m;
-    let l_th = model.segment(crate::model::SegmentId::Thigh).length_m;
-    let (hip_j, knee_j, ankle_j) = (3, 4, 5);
-    let psi_sh = -q[ankle_j] + (PI + phi);
-    let w_sh = -qd[ankle_j];
-    let a_sh = -qdd[ankle_j];
-    let psi_th = psi_sh - q[knee_j];
-    let w_th = w_sh - qd[knee_j];
-    let a_th = a_sh - qdd[knee_j];
-    let (s_sh, c_sh) = psi_sh.sin_cos();
-    let (s_th, c_th) = psi_th.sin_cos();
+    let (hip_j, knee_j, ankle_j) = (HIP, KNEE, ANKLE);
+    let Leg {
+        l_sh,
+        l_th,
+        w_sh,
+        a_sh,
+        w_th,
+        a_th,
+        s_sh,
+        c_sh,
+        s_th,
+        c_th,
+        ..
+    } = leg(model, q, qd, qdd);
     // ∂ψ_sh = −e(ankle), ∂ψ_th = −e(ankle) − e(knee) in the q block; ψ̇ and ψ̈ likewise in the
     // q̇ and q̈ blocks. A row's tangent in one block from its coefficients on the shank's and
     // the thigh's angle (or rate) there:
