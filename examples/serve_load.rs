@@ -5,6 +5,20 @@
 //!
 //!     cargo run --release --example serve_load -- [CLIENTS=8] [REQUESTS=200] [DISTINCT=16]
 //!     cargo run --release --example serve_load -- page [CHANGES=16, at most 40] [sequential]
+//!     cargo run --release --example serve_load -- drag [POSITIONS=60] [DWELL_MS=1000] [ADDR]
+//!
+//! `drag` is what one user sees while dragging the box: one page moves the lift's end in
+//! 5 mm steps (as the page rounds a drag), each position new (nothing from the cache). After
+//! each move it waits the page's 50 ms pause, then asks what the page asks, in its order:
+//! NIOSH beside the percentile (`per_joint: false`, the headline), then the motion beside the
+//! capable shares, then each joint's own z, then the heaviest box at the 50th percentile, each
+//! request with the page's `x-dynlift-client` and `x-dynlift-seq`. DWELL_MS after a move the
+//! box moves again: whatever is still being asked for the old position is aborted (its
+//! connections closed, as the page's `AbortController` does). It prints p50/p99 of the time
+//! from the first request of a position to the headline answer and to the full update (every
+//! stage answered), over the positions that got that far, and how many were cut short. ADDR
+//! (`127.0.0.1:PORT`) measures a `dynlift serve` running elsewhere (e.g. another build) instead
+//! of one started in-process.
 //!
 //! `page` replays what the page asks after each change of its inputs, one page, one change
 //! after another (each a new end height, so nothing comes from the cache): the percentile
@@ -145,8 +159,307 @@ fn page(addr: SocketAddr, changes: usize, sequential: bool) {
     }
 }
 
+/// The open connections of one position's requests, closed all at once when the box moves on
+/// (the page's `AbortController`).
+#[derive(Default)]
+struct Aborter {
+    aborted: std::sync::atomic::AtomicBool,
+    open: std::sync::Mutex<Vec<TcpStream>>,
+}
+
+impl Aborter {
+    fn abort(&self) {
+        self.aborted
+            .store(true, std::sync::atomic::Ordering::SeqCst);
+        for s in self.open.lock().expect("connections").drain(..) {
+            let _ = s.shutdown(std::net::Shutdown::Both);
+        }
+    }
+    fn is_aborted(&self) -> bool {
+        self.aborted.load(std::sync::atomic::Ordering::SeqCst)
+    }
+}
+
+/// What one of a position's requests came to.
+enum Answer {
+    /// 200, with the body.
+    Ok(String),
+    /// 409: the server knows of a newer position.
+    Superseded,
+    /// Aborted by the client (the box moved on).
+    Aborted,
+    /// Anything else.
+    Failed(String),
+}
+
+/// One POST of the page for a position: the page's headers; a 503 is retried after 150 ms
+/// (as the page does) until `aborter` is set.
+fn page_post(addr: SocketAddr, path: &str, body: &str, seq: usize, aborter: &Aborter) -> Answer {
+    loop {
+        if aborter.is_aborted() {
+            return Answer::Aborted;
+        }
+        let reply = (|| -> std::io::Result<(u16, String)> {
+            let mut s = TcpStream::connect(addr)?;
+            s.set_read_timeout(Some(Duration::from_secs(300)))?;
+            aborter
+                .open
+                .lock()
+                .expect("connections")
+                .push(s.try_clone()?);
+            if aborter.is_aborted() {
+                return Ok((0, String::new()));
+            }
+            write!(
+                s,
+                "POST {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nx-dynlift-client: drag\r\nx-dynlift-seq: {seq}\r\nConnection: close\r\n\r\n{body}",
+                body.len()
+            )?;
+            let mut out = Vec::new();
+            s.read_to_end(&mut out)?;
+            let text = String::from_utf8_lossy(&out);
+            let status = text
+                .split_whitespace()
+                .nth(1)
+                .and_then(|c| c.parse().ok())
+                .unwrap_or(0);
+            let body = text
+                .split_once("\r\n\r\n")
+                .map(|(_, b)| b.to_string())
+                .unwrap_or_default();
+            Ok((status, body))
+        })();
+        match reply {
+            _ if aborter.is_aborted() => return Answer::Aborted,
+            Ok((200, body)) => return Answer::Ok(body),
+            Ok((409, _)) => return Answer::Superseded,
+            Ok((503, _)) => std::thread::sleep(Duration::from_millis(150)),
+            Ok((status, body)) => return Answer::Failed(format!("{path}: {status} {body}")),
+            Err(e) => return Answer::Failed(format!("{path}: {e}")),
+        }
+    }
+}
+
+/// The page's task (as its `screenTask` builds it) with the lift's end at height `end_y`.
+fn page_task(end_y: f64) -> String {
+    format!(
+        r#"{{"name":"page","subject":{{"stature_m":1.808,"mass_kg":82.17,"sex":"male"}},"box":{{"weight_n":233.73,"depth_m":0.3,"height_m":0.25}},"lift":{{"duration_s":1.44,"hand_start":{{"z_m":0.418,"y_m":0.07}},"hand_end":{{"z_m":0.417,"y_m":{end_y:.3}}}}},"niosh":{{"frequency_lifts_per_min":1,"work_duration":"short","coupling":"fair","asymmetry_deg":0}}}}"#
+    )
+}
+
+/// When each stage of one position answered, ms after its first request (`None`: not
+/// answered).
+#[derive(Default, Clone)]
+struct Stages {
+    niosh: Option<f64>,
+    headline: Option<f64>,
+    motion: Option<f64>,
+    capable: Option<f64>,
+    joints: Option<f64>,
+    max_weight: Option<f64>,
+    superseded: bool,
+    error: Option<String>,
+}
+
+impl Stages {
+    /// The full update: every stage answered (the motion only if the headline had one).
+    fn full(&self, has_motion: bool) -> Option<f64> {
+        let mut all = vec![
+            self.niosh?,
+            self.headline?,
+            self.capable?,
+            self.joints?,
+            self.max_weight?,
+        ];
+        if has_motion {
+            all.push(self.motion?);
+        }
+        all.into_iter().reduce(f64::max)
+    }
+}
+
+/// The page's questions for one position, in its order (see the module doc).
+fn page_stages(
+    addr: SocketAddr,
+    task: &str,
+    seq: usize,
+    aborter: &Aborter,
+    t0: Instant,
+) -> (Stages, bool) {
+    let ms = || t0.elapsed().as_secs_f64() * 1e3;
+    let mut st = Stages::default();
+    let mut has_motion = false;
+    let note = |st: &mut Stages, a: &Answer| match a {
+        Answer::Superseded => st.superseded = true,
+        Answer::Failed(e) => st.error = Some(e.clone()),
+        _ => {}
+    };
+    std::thread::scope(|sc| {
+        let niosh = sc.spawn(|| {
+            let a = page_post(
+                addr,
+                "/api/niosh",
+                &format!(r#"{{"task":{task}}}"#),
+                seq,
+                aborter,
+            );
+            (a, ms())
+        });
+        let mut motion = None;
+        let head = page_post(
+            addr,
+            "/api/percentile",
+            &format!(r#"{{"task":{task},"per_joint":false}}"#),
+            seq,
+            aborter,
+        );
+        'stages: {
+            let Answer::Ok(body) = &head else {
+                note(&mut st, &head);
+                break 'stages;
+            };
+            st.headline = Some(ms());
+            let p: serde_json::Value = serde_json::from_str(body).expect("percentile JSON");
+            let pred = &p["prediction"];
+            if pred["x"].is_array() {
+                has_motion = true;
+                let body = format!(r#"{{"task":{task},"z":{},"x":{}}}"#, pred["z"], pred["x"]);
+                motion = Some(sc.spawn(move || {
+                    let a = page_post(addr, "/api/motion", &body, seq, aborter);
+                    (a, ms())
+                }));
+            }
+            for (path, tail, slot) in [
+                ("/api/capable", r#""all":false,"per_joint":false"#, 0),
+                ("/api/percentile", r#""per_joint":true"#, 1),
+                ("/api/max-weight", r#""z":0"#, 2),
+            ] {
+                let a = page_post(
+                    addr,
+                    path,
+                    &format!(r#"{{"task":{task},{tail}}}"#),
+                    seq,
+                    aborter,
+                );
+                if !matches!(a, Answer::Ok(_)) {
+                    note(&mut st, &a);
+                    break 'stages;
+                }
+                *[&mut st.capable, &mut st.joints, &mut st.max_weight][slot] = Some(ms());
+            }
+        }
+        if let Some(m) = motion {
+            let (a, t) = m.join().expect("motion");
+            match a {
+                Answer::Ok(_) => st.motion = Some(t),
+                a => note(&mut st, &a),
+            }
+        }
+        let (a, t) = niosh.join().expect("niosh");
+        match a {
+            Answer::Ok(_) => st.niosh = Some(t),
+            a => note(&mut st, &a),
+        }
+    });
+    (st, has_motion)
+}
+
+/// The load average of the last minute, from /proc/loadavg.
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().map(str::to_string))
+        .unwrap_or_else(|| "?".into())
+}
+
+/// One user dragging the box (see the module doc).
+fn drag(addr: SocketAddr, positions: usize, dwell_ms: u64) {
+    const PAUSE_MS: u64 = 50; // the page's pause after a change (DEBOUNCE_MS)
+    let load_before = load_average();
+    let mut rows: Vec<(Stages, bool)> = Vec::new();
+    let started = Instant::now();
+    for k in 0..positions {
+        let moved = Instant::now();
+        let task = page_task(1.088 - 0.005 * k as f64);
+        std::thread::sleep(Duration::from_millis(PAUSE_MS));
+        let aborter = std::sync::Arc::new(Aborter::default());
+        let t0 = Instant::now();
+        let (tx, rx) = std::sync::mpsc::channel();
+        let worker = {
+            let aborter = aborter.clone();
+            std::thread::spawn(move || {
+                let r = page_stages(addr, &task, k + 1, &aborter, t0);
+                let _ = tx.send(());
+                r
+            })
+        };
+        let left = Duration::from_millis(dwell_ms).saturating_sub(moved.elapsed());
+        if rx.recv_timeout(left).is_err() {
+            aborter.abort();
+        }
+        let row = worker.join().expect("position");
+        // The next move comes DWELL_MS after this one, or at once if the update took longer.
+        std::thread::sleep(Duration::from_millis(dwell_ms).saturating_sub(moved.elapsed()));
+        rows.push(row);
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let load_after = load_average();
+    let pick = |f: &dyn Fn(&(Stages, bool)) -> Option<f64>| {
+        let mut v: Vec<f64> = rows.iter().filter_map(f).collect();
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    println!(
+        "one user dragging: {positions} positions 5 mm apart (each new: no cache), a move every {dwell_ms} ms, the page's {PAUSE_MS} ms pause not counted; loopback {addr}; wall {wall:.1} s; load average (1 min) {load_before} before, {load_after} after"
+    );
+    let full_n = rows.iter().filter(|r| r.0.full(r.1).is_some()).count();
+    let errors: Vec<&String> = rows.iter().filter_map(|r| r.0.error.as_ref()).collect();
+    println!(
+        "full update reached {full_n} of {positions}; superseded (409) {}; errors {}{}",
+        rows.iter().filter(|r| r.0.superseded).count(),
+        errors.len(),
+        errors
+            .first()
+            .map(|e| format!(" (first: {e})"))
+            .unwrap_or_default()
+    );
+    let stages: [(&str, &dyn Fn(&(Stages, bool)) -> Option<f64>); 8] = [
+        ("headline (percentile)", &|r| r.0.headline),
+        ("full update", &|r| r.0.full(r.1)),
+        ("niosh", &|r| r.0.niosh),
+        ("motion", &|r| r.0.motion),
+        ("capable shares", &|r| r.0.capable),
+        ("each joint's own z", &|r| r.0.joints),
+        ("heaviest box", &|r| r.0.max_weight),
+        ("cut short at", &|r| {
+            if r.0.full(r.1).is_some() {
+                None
+            } else {
+                Some(r.0.headline.map_or(0.0, |_| 1.0))
+            }
+        }),
+    ];
+    for (name, f) in &stages[..7] {
+        let v = pick(f);
+        println!(
+            "{name:>22}: n = {:>3}, p50 {:>7.1} ms, p99 {:>7.1} ms, max {:>7.1} ms",
+            v.len(),
+            quantile(&v, 0.5),
+            quantile(&v, 0.99),
+            v.last().copied().unwrap_or(f64::NAN)
+        );
+    }
+    let cut = pick(stages[7].1);
+    println!(
+        "cut short by the next move: {} (before the headline: {})",
+        cut.len(),
+        cut.iter().filter(|&&c| c == 0.0).count()
+    );
+}
+
 fn main() {
     let page_mode = std::env::args().nth(1).as_deref() == Some("page");
+    let drag_mode = std::env::args().nth(1).as_deref() == Some("drag");
     let arg = |i: usize, d: usize| {
         std::env::args()
             .nth(i)
@@ -158,6 +471,17 @@ fn main() {
         arg(2, 200).clamp(1, 1000),
         arg(3, 16).clamp(1, 16),
     );
+    if drag_mode {
+        if let Some(a) = std::env::args().nth(4) {
+            let addr: SocketAddr = a.parse().expect("ADDR: 127.0.0.1:PORT");
+            drag(
+                addr,
+                arg(2, 60).clamp(1, 400),
+                arg(3, 1000).clamp(1, 60_000) as u64,
+            );
+            return;
+        }
+    }
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -170,6 +494,15 @@ fn main() {
     let config = dynlift::serve::ServeConfig::default();
     let slots = config.max_concurrent_solves;
     runtime.spawn(dynlift::serve::serve(listener, config));
+    if drag_mode {
+        drag(
+            addr,
+            arg(2, 60).clamp(1, 400),
+            arg(3, 1000).clamp(1, 60_000) as u64,
+        );
+        runtime.shutdown_timeout(Duration::from_secs(1));
+        return;
+    }
     if page_mode {
         let sequential = std::env::args().nth(3).as_deref() == Some("sequential");
         page(addr, arg(2, 16).clamp(1, 40), sequential);

@@ -192,34 +192,62 @@ fn percentile_endpoint_answers_what_the_library_answers_and_caches_it() {
 #[test]
 fn capable_endpoint_answers_what_the_library_answers() {
     let task = example_task();
-    let direct = api::capable(&api::CapableRequest {
-        task: capped(task.clone()),
-        all: false,
-        workforce: None,
-        per_joint: false,
-    })
-    .unwrap();
+    let direct = |per_joint: bool| {
+        let r = api::capable(&api::CapableRequest {
+            task: capped(task.clone()),
+            all: false,
+            workforce: None,
+            per_joint,
+        })
+        .unwrap();
+        serde_json::to_value(&r).unwrap()
+    };
+    let (without, with) = (direct(false), direct(true));
+    assert_eq!(without["populations"].as_array().unwrap().len(), 2);
+    assert!(
+        with["populations"][0]["joints"].as_array().unwrap().len() == 6,
+        "{with}"
+    );
     rt().block_on(async {
-        let a = post(
-            &app(),
-            "/api/capable",
-            &json!({ "task": task, "per_joint": false }),
-        )
-        .await;
+        // Alone: every population's search computed, then the whole answer cached.
+        let app = app();
+        let body = json!({ "task": task, "per_joint": false });
+        let a = post(&app, "/api/capable", &body).await;
         assert_eq!(
             a.status,
             StatusCode::OK,
             "{}",
             String::from_utf8_lossy(&a.body)
         );
-        let v = a.json();
-        let pops = v["populations"].as_array().unwrap();
-        assert_eq!(pops.len(), direct.populations.len());
-        assert!(!pops.is_empty());
-        for (p, d) in pops.iter().zip(&direct.populations) {
-            assert_eq!(p["population"], serde_json::to_value(d.population).unwrap());
-            assert_eq!(p["capable_percent"].as_f64(), d.capable_percent);
-        }
+        assert_eq!(a.headers["x-dynlift-cache"], "miss");
+        assert_eq!(
+            a.json(),
+            without,
+            "the same JSON as `dynlift capable --json`"
+        );
+        let again = post(&app, "/api/capable", &body).await;
+        assert_eq!(again.headers["x-dynlift-cache"], "hit");
+        assert_eq!(again.body, a.body);
+        // After the page's headline search: the worker's own population comes from the cache
+        // (the very search /api/percentile ran), the other is computed; the same answer.
+        let app = self::app();
+        let p = post(&app, "/api/percentile", &body).await;
+        assert_eq!(p.status, StatusCode::OK);
+        let a = post(&app, "/api/capable", &body).await;
+        assert_eq!(a.headers["x-dynlift-cache"], "partial");
+        assert_eq!(a.json(), without);
+        let own = &a.json()["populations"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["used"] == p.json()["population"])
+            .cloned()
+            .expect("the worker's own population is among the default two");
+        assert_eq!(own["z"], p.json()["z"]);
+        assert_eq!(own["solves"], p.json()["solves"]);
+        // With each joint's own share (the API's default).
+        let a = post(&app, "/api/capable", &json!({ "task": task })).await;
+        assert_eq!(a.json(), with);
     });
 }
 

@@ -221,7 +221,7 @@ pub fn router(config: ServeConfig) -> Router {
             "/api/percentile",
             post(handle::<crate::api::PercentileRequest>),
         )
-        .route("/api/capable", post(handle::<crate::api::CapableRequest>))
+        .route("/api/capable", post(handle_capable))
         .route(
             "/api/max-weight",
             post(handle::<crate::api::MaxWeightRequest>),
@@ -493,17 +493,13 @@ fn error_status(e: &crate::error::Error) -> StatusCode {
     }
 }
 
-/// One API call: parse, check, look up the cache, run the `api::…` function off the async
-/// threads under the solve cap and the deadline (unless superseded), cache and answer.
-async fn handle<E: Endpoint>(
-    State(state): State<Arc<AppState>>,
-    headers: HeaderMap,
+/// A request's body parsed and checked (400 for malformed JSON, 422 for the wrong shape or
+/// out-of-range values).
+fn parse<E: Endpoint>(
+    state: &AppState,
     body: Result<Bytes, BytesRejection>,
-) -> Response {
-    let bytes = match body_bytes(body, state.config.max_body_bytes) {
-        Ok(b) => b,
-        Err(res) => return res,
-    };
+) -> Result<E, Response> {
+    let bytes = body_bytes(body, state.config.max_body_bytes)?;
     let mut request: E = match serde_json::from_slice(&bytes) {
         Ok(r) => r,
         Err(e) => {
@@ -511,65 +507,246 @@ async fn handle<E: Endpoint>(
                 serde_json::error::Category::Data => StatusCode::UNPROCESSABLE_ENTITY,
                 _ => StatusCode::BAD_REQUEST,
             };
-            return json_error(status, format!("request body: {e}"));
+            return Err(json_error(status, format!("request body: {e}")));
         }
     };
     if let Err(e) = request.prepare(&state.config) {
-        return json_error(error_status(&e), e.to_string());
+        return Err(json_error(error_status(&e), e.to_string()));
     }
-    let ticket = latest::ticket(&headers);
+    Ok(request)
+}
+
+/// The request's ticket, recorded; 409 if a newer request of its page has arrived.
+fn arrive(state: &AppState, headers: &HeaderMap) -> Result<Option<latest::Ticket>, Response> {
+    let ticket = latest::ticket(headers);
     if let Some(t) = &ticket {
         if !state.latest.arrive(t) {
-            return superseded(&state, t);
+            return Err(superseded(state, t));
         }
     }
-    let key = match serde_json::to_string(&request) {
-        Ok(k) => format!("{} {k}", E::PATH),
-        Err(e) => return json_error(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()),
+    Ok(ticket)
+}
+
+/// The cache key of a (checked) request.
+fn cache_key<E: Endpoint>(request: &E) -> Result<String, Response> {
+    serde_json::to_string(request)
+        .map(|k| format!("{} {k}", E::PATH))
+        .map_err(|e| json_error(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))
+}
+
+/// One API call: parse, check, look up the cache, run the `api::…` function off the async
+/// threads under the solve cap and the deadline (unless superseded), cache and answer.
+async fn handle<E: Endpoint>(
+    State(state): State<Arc<AppState>>,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Response {
+    let answered = async {
+        let request: E = parse(&state, body)?;
+        let ticket = arrive(&state, &headers)?;
+        let key = cache_key(&request)?;
+        answer(&state, request, key, ticket).await
     };
+    match answered.await {
+        Ok((c, cache)) => cached_reply(&c, cache),
+        Err(res) => res,
+    }
+}
+
+/// The answer to a checked request (its cache key `key`): from the cache, from the identical
+/// request being computed, or computed here (under the solve caps, unless superseded) and
+/// cached; with how it came (`x-dynlift-cache`: `hit`, `shared` or `miss`).
+async fn answer<E: Endpoint>(
+    state: &Arc<AppState>,
+    request: E,
+    key: String,
+    ticket: Option<latest::Ticket>,
+) -> Result<(Cached, &'static str), Response> {
     if let Some(hit) = state.cache.get(&key) {
-        return cached_reply(&hit, "hit");
+        return Ok((hit, "hit"));
     }
     let deadline = Duration::from_secs_f64(state.config.request_deadline_s.max(0.001));
     let leader = match state.share(&key) {
-        Share::Hit(hit) => return cached_reply(&hit, "hit"),
+        Share::Hit(hit) => return Ok((hit, "hit")),
         Share::Join(rx) => match joined(rx, deadline).await {
-            Some(c) => return cached_reply(&c, "shared"),
+            Some(c) => return Ok((c, "shared")),
             // The identical request failed or was cancelled: compute it here.
             None => None,
         },
         Share::Lead(l) => Some(l),
     };
     let permit = if E::HEAVY || E::LONG {
-        match slot(&state, E::LONG).await {
-            Ok(p) => Some(p),
-            Err(res) => return res,
-        }
+        Some(slot(state, E::LONG).await?)
     } else {
         None
     };
-    let outcome = run_blocking(&state, permit, ticket.clone(), move |cancel| {
+    let outcome = run_blocking(state, permit, ticket.clone(), move |cancel| {
         request.run_cancellable(cancel)
     })
-    .await;
+    .await?;
     match outcome {
-        Ok(Outcome::Done(Ok(reply))) => match to_cached(reply) {
+        Outcome::Done(Ok(reply)) => match to_cached(reply) {
             Ok(c) => {
                 state.cache.insert(key, c.clone());
                 if let Some(l) = &leader {
                     l.tx.send_replace(Some(c.clone()));
                 }
-                cached_reply(&c, "miss")
+                Ok((c, "miss"))
             }
-            Err(e) => json_error(StatusCode::INTERNAL_SERVER_ERROR, e),
+            Err(e) => Err(json_error(StatusCode::INTERNAL_SERVER_ERROR, e)),
         },
-        Ok(Outcome::Done(Err(e))) => json_error(error_status(&e), e.to_string()),
-        Ok(Outcome::Superseded) => match &ticket {
-            Some(t) => superseded(&state, t),
+        Outcome::Done(Err(e)) => Err(json_error(error_status(&e), e.to_string())),
+        Outcome::Superseded => Err(match &ticket {
+            Some(t) => superseded(state, t),
             None => json_error(StatusCode::INTERNAL_SERVER_ERROR, "superseded"),
-        },
+        }),
+    }
+}
+
+/// `/api/capable`: each population's share is the certified search against its database, the
+/// very search `/api/percentile` runs for the task with that database. So each is asked as
+/// that `/api/percentile` request, through the same cache: the page's headline search (the
+/// worker's own population) is not run again, and the other populations' searches run side by
+/// side, each in its own solve slot. The answer is assembled as `dynlift capable --json` prints
+/// it (see [`capable_share`]). `x-dynlift-cache` says `hit` when every search came from the
+/// cache, `partial` when some did, else `miss`. A workforce mix is answered by the library's
+/// own call.
+async fn handle_capable(
+    State(state): State<Arc<AppState>>,
+    headers: HeaderMap,
+    body: Result<Bytes, BytesRejection>,
+) -> Response {
+    let answered = async {
+        let request: crate::api::CapableRequest = parse(&state, body)?;
+        let ticket = arrive(&state, &headers)?;
+        let key = cache_key(&request)?;
+        if request.workforce.is_some() {
+            return answer(&state, request, key, ticket).await;
+        }
+        if let Some(hit) = state.cache.get(&key) {
+            return Ok((hit, "hit"));
+        }
+        let (value, cache) = shared_capable(&state, &request, ticket).await?;
+        let c = to_cached(Reply::Json(value))
+            .map_err(|e| json_error(StatusCode::INTERNAL_SERVER_ERROR, e))?;
+        state.cache.insert(key, c.clone());
+        Ok((c, cache))
+    };
+    match answered.await {
+        Ok((c, cache)) => cached_reply(&c, cache),
         Err(res) => res,
     }
+}
+
+/// The capable answer of `request` (no workforce) from one `/api/percentile` answer per
+/// population, and how they came (see [`handle_capable`]).
+async fn shared_capable(
+    state: &Arc<AppState>,
+    request: &crate::api::CapableRequest,
+    ticket: Option<latest::Ticket>,
+) -> Result<(serde_json::Value, &'static str), Response> {
+    use crate::percentile::capable::default_populations;
+    use crate::strength::Population;
+    let input = |e: crate::error::Error| json_error(error_status(&e), e.to_string());
+    let task = &request.task;
+    let subject_population = task.subject_population("task [subject]").map_err(input)?;
+    let populations = if request.all {
+        Population::ALL.to_vec()
+    } else {
+        default_populations(task).map_err(input)?
+    };
+    // Dropped with this request (the page moved on): every search still running is dropped
+    // too, and so cancelled.
+    let mut searches = tokio::task::JoinSet::new();
+    for (i, p) in populations.iter().enumerate() {
+        let mut t = task.clone();
+        t.strength.database = p.database_name();
+        let mut search = crate::api::PercentileRequest::new(t);
+        search.per_joint = request.per_joint;
+        search.prepare(&state.config).map_err(input)?;
+        let key = cache_key(&search)?;
+        let (st, ticket) = (state.clone(), ticket.clone());
+        searches.spawn(async move { (i, answer(&st, search, key, ticket).await) });
+    }
+    let mut answers: Vec<Option<Result<(Cached, &'static str), Response>>> =
+        populations.iter().map(|_| None).collect();
+    while let Some(done) = searches.join_next().await {
+        let (i, a) = done.map_err(|_| {
+            json_error(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                "internal error: the computation stopped unexpectedly",
+            )
+        })?;
+        answers[i] = Some(a);
+    }
+    let mut shares = Vec::new();
+    let mut from_cache = 0;
+    for (p, a) in populations.iter().zip(answers) {
+        let (c, how) = a.unwrap_or_else(|| {
+            Err(json_error(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                "internal error: a search gave no answer",
+            ))
+        })?;
+        from_cache += usize::from(how != "miss");
+        let v: serde_json::Value = serde_json::from_slice(&c.body)
+            .map_err(|e| json_error(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()))?;
+        shares.push(capable_share(*p, &v).map_err(input)?);
+    }
+    let cache = match from_cache {
+        0 => "miss",
+        n if n == populations.len() => "hit",
+        _ => "partial",
+    };
+    let value = serde_json::json!({
+        "task": task.name,
+        "subject_population": subject_population,
+        "populations": shares,
+        "workforce": serde_json::Value::Null,
+    });
+    Ok((value, cache))
+}
+
+/// One population's share (`crate::percentile::PopulationShare`, as `dynlift capable --json`
+/// prints it) from the `/api/percentile` answer against its database: the same fields
+/// `population_share` takes from the search (the share is 0 % when no strength up to the
+/// search's top makes the lift possible, none when the search failed; each joint's own share
+/// 100 − Φ(z) %).
+fn capable_share(
+    population: crate::strength::Population,
+    percentile: &serde_json::Value,
+) -> crate::error::Result<serde_json::Value> {
+    use serde_json::{json, Value};
+    let bad = || crate::error::Error::Numerical("the percentile answer lacks a field".into());
+    let status = percentile.get("status").ok_or_else(bad)?;
+    let capable_percent = match status.get("kind").and_then(Value::as_str) {
+        Some("found" | "feasible_at_lower_bound") => percentile["capable_percent"].clone(),
+        Some("infeasible_at_upper_bound") => json!(0.0),
+        Some("failed") => Value::Null,
+        _ => return Err(bad()),
+    };
+    let joints: Vec<Value> = percentile["per_joint"]
+        .as_array()
+        .ok_or_else(bad)?
+        .iter()
+        .map(|j| {
+            let z = j["z"].as_f64();
+            json!({
+                "joint": j["joint"],
+                "z": j["z"],
+                "capable_percent": z.map(|z| 100.0 - crate::strength::percentile_from_z(z)),
+            })
+        })
+        .collect();
+    Ok(json!({
+        "population": population,
+        "used": percentile.get("population").ok_or_else(bad)?,
+        "status": status,
+        "z": percentile["z"],
+        "capable_percent": capable_percent,
+        "joints": joints,
+        "solves": percentile.get("solves").ok_or_else(bad)?,
+    }))
 }
 
 /// `/api/analyze?format=…&mass_kg=…&box_weight_n=…`: the uploaded trial (the body, in memory)
