@@ -5,7 +5,7 @@
 //!
 //!     cargo run --release --example serve_load -- [CLIENTS=8] [REQUESTS=200] [DISTINCT=16]
 //!     cargo run --release --example serve_load -- page [CHANGES=16, at most 40] [sequential]
-//!     cargo run --release --example serve_load -- drag [POSITIONS=60] [DWELL_MS=1000] [ADDR]
+//!     cargo run --release --example serve_load -- drag [POSITIONS=60] [DWELL_MS=1000] [ADDR|-] [STOP_EVERY=0]
 //!
 //! `drag` is what one user sees while dragging the box: one page moves the lift's end in
 //! 5 mm steps (as the page rounds a drag), each position new (nothing from the cache). After
@@ -16,9 +16,11 @@
 //! box moves again: whatever is still being asked for the old position is aborted (its
 //! connections closed, as the page's `AbortController` does). It prints p50/p99 of the time
 //! from the first request of a position to the headline answer and to the full update (every
-//! stage answered), over the positions that got that far, and how many were cut short. ADDR
-//! (`127.0.0.1:PORT`) measures a `dynlift serve` running elsewhere (e.g. another build) instead
-//! of one started in-process.
+//! stage answered), over the positions that got that far, and how many were cut short. With
+//! STOP_EVERY = n, every n-th position is a stop: the user holds the box there until the full
+//! update has come (the times after a stop are printed apart: what a fast drag leaves
+//! behind shows there). ADDR (`127.0.0.1:PORT`) measures a `dynlift serve` running elsewhere
+//! (e.g. another build) instead of one started in-process (`-`).
 //!
 //! `page` replays what the page asks after each change of its inputs, one page, one change
 //! after another (each a new end height, so nothing comes from the cache): the percentile
@@ -306,6 +308,7 @@ fn page_stages(
             (a, ms())
         });
         let mut motion = None;
+        let mut heaviest = None;
         let head = page_post(
             addr,
             "/api/percentile",
@@ -329,11 +332,28 @@ fn page_stages(
                     (a, ms())
                 }));
             }
-            for (path, tail, slot) in [
+            // DRAG_ORDER=overlap: the heaviest box (its own long-search slot) is asked beside
+            // the motion, right after the headline, instead of last.
+            let overlap = std::env::var("DRAG_ORDER").is_ok_and(|o| o == "overlap");
+            heaviest = overlap.then(|| {
+                sc.spawn(move || {
+                    let a = page_post(
+                        addr,
+                        "/api/max-weight",
+                        &format!(r#"{{"task":{task},"z":0}}"#),
+                        seq,
+                        aborter,
+                    );
+                    (a, ms())
+                })
+            });
+            let asks: &[(&str, &str, usize)] = &[
                 ("/api/capable", r#""all":false,"per_joint":false"#, 0),
                 ("/api/percentile", r#""per_joint":true"#, 1),
                 ("/api/max-weight", r#""z":0"#, 2),
-            ] {
+            ];
+            let asks = if overlap { &asks[..2] } else { asks };
+            for &(path, tail, slot) in asks {
                 let a = page_post(
                     addr,
                     path,
@@ -346,6 +366,13 @@ fn page_stages(
                     break 'stages;
                 }
                 *[&mut st.capable, &mut st.joints, &mut st.max_weight][slot] = Some(ms());
+            }
+        }
+        if let Some(h) = heaviest {
+            let (a, t) = h.join().expect("heaviest box");
+            match a {
+                Answer::Ok(_) => st.max_weight = Some(t),
+                a => note(&mut st, &a),
             }
         }
         if let Some(m) = motion {
@@ -373,10 +400,12 @@ fn load_average() -> String {
 }
 
 /// One user dragging the box (see the module doc).
-fn drag(addr: SocketAddr, positions: usize, dwell_ms: u64) {
+fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) {
+    let (positions, dwell_ms) = (positions.clamp(1, 400), dwell_ms.clamp(1, 60_000) as u64);
     const PAUSE_MS: u64 = 50; // the page's pause after a change (DEBOUNCE_MS)
     let load_before = load_average();
     let mut rows: Vec<(Stages, bool)> = Vec::new();
+    let mut stops: Vec<bool> = Vec::new();
     let started = Instant::now();
     for k in 0..positions {
         let moved = Instant::now();
@@ -393,22 +422,30 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: u64) {
                 r
             })
         };
+        let stop = stop_every > 0 && (k + 1) % stop_every == 0;
         let left = Duration::from_millis(dwell_ms).saturating_sub(moved.elapsed());
-        if rx.recv_timeout(left).is_err() {
+        if !stop && rx.recv_timeout(left).is_err() {
             aborter.abort();
         }
         let row = worker.join().expect("position");
+        stops.push(stop);
         // The next move comes DWELL_MS after this one, or at once if the update took longer.
         std::thread::sleep(Duration::from_millis(dwell_ms).saturating_sub(moved.elapsed()));
         rows.push(row);
     }
     let wall = started.elapsed().as_secs_f64();
     let load_after = load_average();
-    let pick = |f: &dyn Fn(&(Stages, bool)) -> Option<f64>| {
-        let mut v: Vec<f64> = rows.iter().filter_map(f).collect();
+    let pick_where = |f: &dyn Fn(&(Stages, bool)) -> Option<f64>, at_stop: Option<bool>| {
+        let mut v: Vec<f64> = rows
+            .iter()
+            .zip(&stops)
+            .filter(|(_, s)| at_stop.is_none_or(|a| a == **s))
+            .filter_map(|(r, _)| f(r))
+            .collect();
         v.sort_by(f64::total_cmp);
         v
     };
+    let pick = |f: &dyn Fn(&(Stages, bool)) -> Option<f64>| pick_where(f, None);
     println!(
         "one user dragging: {positions} positions 5 mm apart (each new: no cache), a move every {dwell_ms} ms, the page's {PAUSE_MS} ms pause not counted; loopback {addr}; wall {wall:.1} s; load average (1 min) {load_before} before, {load_after} after"
     );
@@ -449,6 +486,19 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: u64) {
             v.last().copied().unwrap_or(f64::NAN)
         );
     }
+    if stop_every > 0 {
+        println!("after a stop (every {stop_every}th position, held until its full update):");
+        for (name, f) in &stages[..2] {
+            let v = pick_where(f, Some(true));
+            println!(
+                "{name:>22}: n = {:>3}, p50 {:>7.1} ms, p99 {:>7.1} ms, max {:>7.1} ms",
+                v.len(),
+                quantile(&v, 0.5),
+                quantile(&v, 0.99),
+                v.last().copied().unwrap_or(f64::NAN)
+            );
+        }
+    }
     let cut = pick(stages[7].1);
     println!(
         "cut short by the next move: {} (before the headline: {})",
@@ -472,13 +522,9 @@ fn main() {
         arg(3, 16).clamp(1, 16),
     );
     if drag_mode {
-        if let Some(a) = std::env::args().nth(4) {
+        if let Some(a) = std::env::args().nth(4).filter(|a| a != "-") {
             let addr: SocketAddr = a.parse().expect("ADDR: 127.0.0.1:PORT");
-            drag(
-                addr,
-                arg(2, 60).clamp(1, 400),
-                arg(3, 1000).clamp(1, 60_000) as u64,
-            );
+            drag(addr, arg(2, 60), arg(3, 1000), arg(5, 0));
             return;
         }
     }
@@ -495,11 +541,7 @@ fn main() {
     let slots = config.max_concurrent_solves;
     runtime.spawn(dynlift::serve::serve(listener, config));
     if drag_mode {
-        drag(
-            addr,
-            arg(2, 60).clamp(1, 400),
-            arg(3, 1000).clamp(1, 60_000) as u64,
-        );
+        drag(addr, arg(2, 60), arg(3, 1000), arg(5, 0));
         runtime.shutdown_timeout(Duration::from_secs(1));
         return;
     }

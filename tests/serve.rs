@@ -1125,6 +1125,19 @@ fn a_running_search_is_cancelled_when_its_page_sends_a_newer_request() {
     });
 }
 
+/// The capable shares ask one search per population; a newer request of the page cancels
+/// those still running (and those still waiting for a slot): 409, never a stale answer.
+#[test]
+fn a_running_capable_request_is_cancelled_when_its_page_sends_a_newer_request() {
+    rt().block_on(async {
+        let app = app();
+        let task = capped(example_task());
+        // Every population, each with its joints' own shares: six searches on two slots.
+        let slow = json!({ "task": task, "all": true, "per_joint": true });
+        superseded_by_a_newer_request(&app, "/api/capable", slow, &task, "page-d", 20).await;
+    });
+}
+
 /// A request whose client goes away (the page aborts its requests when its inputs change; here
 /// the request's future is dropped, as the HTTP server drops it when the connection closes)
 /// has its search cancelled: the only solve slot comes free long before the search could have
