@@ -399,6 +399,9 @@ fn load_average() -> String {
         .unwrap_or_else(|| "?".into())
 }
 
+/// When a position's stage answered (ms), from its stages and whether it had a motion.
+type StageTime = dyn Fn(&(Stages, bool)) -> Option<f64>;
+
 /// One user dragging the box (see the module doc).
 fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) {
     let (positions, dwell_ms) = (positions.clamp(1, 400), dwell_ms.clamp(1, 60_000) as u64);
@@ -435,7 +438,7 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) 
     }
     let wall = started.elapsed().as_secs_f64();
     let load_after = load_average();
-    let pick_where = |f: &dyn Fn(&(Stages, bool)) -> Option<f64>, at_stop: Option<bool>| {
+    let pick_where = |f: &StageTime, at_stop: Option<bool>| {
         let mut v: Vec<f64> = rows
             .iter()
             .zip(&stops)
@@ -445,7 +448,7 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) 
         v.sort_by(f64::total_cmp);
         v
     };
-    let pick = |f: &dyn Fn(&(Stages, bool)) -> Option<f64>| pick_where(f, None);
+    let pick = |f: &StageTime| pick_where(f, None);
     println!(
         "one user dragging: {positions} positions 5 mm apart (each new: no cache), a move every {dwell_ms} ms, the page's {PAUSE_MS} ms pause not counted; loopback {addr}; wall {wall:.1} s; load average (1 min) {load_before} before, {load_after} after"
     );
@@ -460,7 +463,7 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) 
             .map(|e| format!(" (first: {e})"))
             .unwrap_or_default()
     );
-    let stages: [(&str, &dyn Fn(&(Stages, bool)) -> Option<f64>); 8] = [
+    let stages: [(&str, &StageTime); 8] = [
         ("headline (percentile)", &|r| r.0.headline),
         ("full update", &|r| r.0.full(r.1)),
         ("niosh", &|r| r.0.niosh),
