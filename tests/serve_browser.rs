@@ -44,12 +44,18 @@ fn start_server() -> (tokio::runtime::Runtime, SocketAddr) {
 
 /// `dynlift percentile` on `task` written as a task file: its `--json` answer.
 fn cli_percentile(task: &Task, dir: &Path) -> serde_json::Value {
+    cli_json(task, dir, &["percentile"])
+}
+
+/// `dynlift ARGS TASK --json` on `task` written as a task file.
+fn cli_json(task: &Task, dir: &Path, args: &[&str]) -> serde_json::Value {
     std::fs::create_dir_all(dir).unwrap();
     let file = dir.join("page.toml");
     std::fs::write(&file, toml::to_string(task).unwrap()).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_dynlift"))
-        .arg("percentile")
+        .args(&args[..1])
         .arg(&file)
+        .args(&args[1..])
         .arg("--json")
         .output()
         .unwrap();
@@ -191,6 +197,23 @@ fn a_real_mouse_drag_moves_the_answer_to_the_clis_answer_for_the_inputs_on_scree
         .as_f64()
         .unwrap();
     assert!((page_z - z).abs() < 1e-9, "page z {page_z}, CLI z {z}");
+    // The capable shares (each population's search shared with /api/percentile through the
+    // server's cache) are those `dynlift capable --no-per-joint` gives for the same task.
+    let cli = cli_json(&task, &shots, &["capable", "--no-per-joint"]);
+    let want: Vec<(Option<f64>, Option<f64>)> = cli["populations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| (p["capable_percent"].as_f64(), p["z"].as_f64()))
+        .collect();
+    let shown = page
+        .eval("document.getElementById('capable').dataset.shares")
+        .as_str()
+        .map(str::to_string)
+        .expect("the capable shares are shown");
+    let shown: Vec<(Option<f64>, Option<f64>)> = serde_json::from_str(&shown).unwrap();
+    assert_eq!(shown.len(), 2, "{shown:?}");
+    assert_eq!(shown, want, "page's capable shares against the CLI's");
     assert!(
         (page_z - before).abs() > 1e-6,
         "the answer did not move ({before} before the drags)"

@@ -324,6 +324,8 @@
       p.used ? p.used.database : "",
     ]);
     const t = table(e, "Capable: the share strong enough", ["population", "capable", "z*", "database"], rows);
+    // The unrounded shares and z*, for the browser test's comparison with the CLI.
+    e.dataset.shares = JSON.stringify(r.populations.map((p) => [p.capable_percent, p.z]));
     if (r.workforce) html("p", `Workforce: ${fmt(r.workforce.capable_percent, 1)} %`, e);
     return t;
   }
@@ -390,6 +392,7 @@
       $(id).textContent = "";
       delete $(id).dataset.for;
       delete $(id).dataset.seq;
+      delete $(id).dataset.shares;
     }
     state.answers = null;
     clearMotion();
