@@ -71,9 +71,36 @@ pub fn full_state<T: Real>(
     qd: &[T; NFREE],
     qdd: &[T; NFREE],
 ) -> JointState<T> {
+    full_state_of_leg(model, q, qd, qdd, &leg(model, q, qd, qdd))
+}
+
+/// [`full_state`] and [`state_tangents`] together, the leg's sines and cosines computed once
+/// (the same values and tangents as the two calls, bit for bit).
+pub fn full_state_and_tangents<const A: usize>(
+    model: &Model,
+    q: &[f64; NFREE],
+    qd: &[f64; NFREE],
+    qdd: &[f64; NFREE],
+    dq: &mut [[f64; A]; NDOF],
+    dqd: &mut [[f64; A]; NDOF],
+    dqdd: &mut [[f64; A]; NDOF],
+) -> JointState<f64> {
+    let l = leg(model, q, qd, qdd);
+    tangents_of_leg(&l, dq, dqd, dqdd);
+    full_state_of_leg(model, q, qd, qdd, &l)
+}
+
+#[inline]
+fn full_state_of_leg<T: Real>(
+    model: &Model,
+    q: &[T; NFREE],
+    qd: &[T; NFREE],
+    qdd: &[T; NFREE],
+    leg: &Leg<T>,
+) -> JointState<T> {
     let phi = model.foot.flat_ankle_angle_rad;
     let hip_j = HIP;
-    let Leg {
+    let &Leg {
         l_sh,
         l_th,
         w_sh,
@@ -86,7 +113,7 @@ pub fn full_state<T: Real>(
         s_th,
         c_th,
         ..
-    } = leg(model, q, qd, qdd);
+    } = leg;
     // hip = ankle − L_sh·d(ψ_sh) − L_th·d(ψ_th), d = [sin, cos], ḋ = ψ̇·[cos, −sin].
     let hip_z = -(s_sh * l_sh) - s_th * l_th;
     let hip_y = -(c_sh * l_sh) - c_th * l_th + model.foot.ankle_height_m;
@@ -134,6 +161,16 @@ pub fn state_tangents<const A: usize>(
     dqd: &mut [[f64; A]; NDOF],
     dqdd: &mut [[f64; A]; NDOF],
 ) {
+    tangents_of_leg(&leg(model, q, qd, qdd), dq, dqd, dqdd);
+}
+
+#[inline]
+fn tangents_of_leg<const A: usize>(
+    leg: &Leg<f64>,
+    dq: &mut [[f64; A]; NDOF],
+    dqd: &mut [[f64; A]; NDOF],
+    dqdd: &mut [[f64; A]; NDOF],
+) {
     assert_eq!(
         A,
         3 * NFREE,
@@ -141,7 +178,7 @@ pub fn state_tangents<const A: usize>(
     );
     let n = NFREE;
     let (hip_j, knee_j, ankle_j) = (HIP, KNEE, ANKLE);
-    let Leg {
+    let &Leg {
         l_sh,
         l_th,
         w_sh,
@@ -153,7 +190,7 @@ pub fn state_tangents<const A: usize>(
         s_th,
         c_th,
         ..
-    } = leg(model, q, qd, qdd);
+    } = leg;
     // ∂ψ_sh = −e(ankle), ∂ψ_th = −e(ankle) − e(knee) in the q block; ψ̇ and ψ̈ likewise in the
     // q̇ and q̈ blocks. A row's tangent in one block from its coefficients on the shank's and
     // the thigh's angle (or rate) there:
@@ -237,6 +274,44 @@ mod tests {
     use super::*;
     use crate::dynamics::kinematics::body_motion;
     use crate::model::{SegmentId, SubjectSpec};
+
+    /// The combined call (the leg's sines and cosines once) gives the two separate calls'
+    /// state and tangents bit for bit, on states from gentle to wild.
+    #[test]
+    fn full_state_and_tangents_equal_the_two_calls() {
+        const A: usize = 18;
+        let model = Model::new(&SubjectSpec::male(1.75, 75.0)).unwrap();
+        let nan = [[f64::NAN; A]; NDOF];
+        let (mut dq, mut dqd, mut dqdd) = (nan, nan, nan);
+        let (mut eq, mut eqd, mut eqdd) = (nan, nan, nan);
+        seed_constant_tangents(&mut dq, &mut dqd, &mut dqdd);
+        seed_constant_tangents(&mut eq, &mut eqd, &mut eqdd);
+        for case in 0..50 {
+            let w = 0.1 + 0.3 * case as f64;
+            let v = |k: f64| -> [f64; 6] {
+                std::array::from_fn(|i| w * k * ((i as f64 + 1.0) * (case as f64 + k)).sin())
+            };
+            let (q, qd, qdd) = (v(0.5), v(2.0), v(5.0));
+            let both = full_state_and_tangents(&model, &q, &qd, &qdd, &mut dq, &mut dqd, &mut dqdd);
+            let state = full_state(&model, &q, &qd, &qdd);
+            state_tangents(&model, &q, &qd, &qdd, &mut eq, &mut eqd, &mut eqdd);
+            let bits = |a: &[f64], b: &[f64]| {
+                a.iter()
+                    .map(|x| x.to_bits())
+                    .eq(b.iter().map(|x| x.to_bits()))
+            };
+            assert!(
+                bits(&both.q, &state.q) && bits(&both.qd, &state.qd),
+                "case {case}"
+            );
+            assert!(bits(&both.qdd, &state.qdd), "case {case}");
+            for i in 0..NDOF {
+                assert!(bits(&dq[i], &eq[i]), "case {case}: ∂q[{i}]");
+                assert!(bits(&dqd[i], &eqd[i]), "case {case}: ∂q̇[{i}]");
+                assert!(bits(&dqdd[i], &eqdd[i]), "case {case}: ∂q̈[{i}]");
+            }
+        }
+    }
 
     #[test]
     fn feet_stay_flat_and_still() {

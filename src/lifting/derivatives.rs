@@ -32,7 +32,7 @@ use super::task::{Parameterisation, POSTURE_JOINTS};
 use crate::dynamics::chain_tangents::ChainTangents;
 use crate::dynamics::dual::Fwd;
 use crate::dynamics::feet_fixed;
-use crate::dynamics::{body_motion, inverse_dynamics_of_motion, SegmentPose};
+use crate::dynamics::{body_motion, inverse_dynamics_of_motion, JointState, SegmentPose};
 use crate::model::{Dof, NDOF, NSEG};
 use crate::motion::{GridBasis, ZeroEndVelocity};
 
@@ -46,7 +46,10 @@ pub(super) struct Evaluation {
     pub(super) objective: f64,
     pub(super) gradient: Vec<f64>,
     pub(super) cons: Vec<f64>,
+    /// The Jacobian values at x when `jac_held` (else a buffer kept for the next evaluation
+    /// into the cache: [`LiftProblem::jacobian_into`] writes straight into its caller's).
     pub(super) jac: Vec<f64>,
+    pub(super) jac_held: bool,
 }
 
 /// Where the Jacobian entries of one grid point's rows go, and how its basis row maps to them.
@@ -222,14 +225,14 @@ trait TangentSlot<const N: usize, const A: usize> {
     fn slot(ws: &mut Workspace) -> &mut Option<Box<ChainTangents<N, A>>>;
     /// A new workspace with the state tangents that are the same at every point written.
     fn new_tangents() -> Box<ChainTangents<N, A>>;
-    /// The state tangents that vary from point to point, in closed form.
-    fn state_tangents(
+    /// The 10-DOF state, and the state tangents that vary from point to point in closed form.
+    fn state_and_tangents(
         problem: &LiftProblem,
         q: &[f64; N],
         qd: &[f64; N],
         qdd: &[f64; N],
         tan: &mut ChainTangents<N, A>,
-    );
+    ) -> JointState<f64>;
 }
 impl TangentSlot<6, 18> for Workspace {
     fn slot(ws: &mut Workspace) -> &mut Option<Box<ChainTangents<6, 18>>> {
@@ -240,16 +243,17 @@ impl TangentSlot<6, 18> for Workspace {
         feet_fixed::seed_constant_tangents(&mut t.dq, &mut t.dqd, &mut t.dqdd);
         t
     }
-    fn state_tangents(
+    fn state_and_tangents(
         problem: &LiftProblem,
         q: &[f64; 6],
         qd: &[f64; 6],
         qdd: &[f64; 6],
         tan: &mut ChainTangents<6, 18>,
-    ) {
-        // The reduced formulation: the feet-fixed closed form's tangents.
+    ) -> JointState<f64> {
+        // The reduced formulation: the feet-fixed closed form and its tangents (the leg's
+        // sines and cosines once for both).
         let ChainTangents { dq, dqd, dqdd, .. } = tan;
-        feet_fixed::state_tangents(&problem.model, q, qd, qdd, dq, dqd, dqdd);
+        feet_fixed::full_state_and_tangents(&problem.model, q, qd, qdd, dq, dqd, dqdd)
     }
 }
 impl TangentSlot<10, 30> for Workspace {
@@ -262,13 +266,15 @@ impl TangentSlot<10, 30> for Workspace {
         t.seed_identity();
         t
     }
-    fn state_tangents(
-        _: &LiftProblem,
-        _: &[f64; 10],
-        _: &[f64; 10],
-        _: &[f64; 10],
+    fn state_and_tangents(
+        problem: &LiftProblem,
+        q: &[f64; 10],
+        qd: &[f64; 10],
+        qdd: &[f64; 10],
         _: &mut ChainTangents<10, 30>,
-    ) {
+    ) -> JointState<f64> {
+        // The identity tangents are seeded once (`new_tangents`).
+        problem.full_state(q, qd, qdd)
     }
 }
 
@@ -277,6 +283,12 @@ const AUX_TAU: usize = 0;
 const AUX_Q: usize = 7;
 const AUX_QD: usize = 13;
 const N_AUX: usize = 19;
+
+/// Whether the strength chain reads the tangents of the limited joints' q and q̇ from `aux`
+/// rows (the earlier path) instead of using that they are unit vectors (the joints are
+/// spline DOF in both formulations): 12 fewer rows copied and two products fewer per
+/// direction and joint.
+const AUX_STATE_ROWS: bool = false;
 
 /// Whether q̇ and q̈ share one dual pass of 2·N directions (else one pass each; the two
 /// measured within noise of each other on 2026-12-15, the shared pass slightly ahead).
@@ -344,6 +356,17 @@ struct RowOffsets {
 }
 
 impl LiftProblem {
+    /// The spline DOF (index into the N of a pass) of the k-th strength-limited joint: its q,
+    /// q̇ and q̈ are directions `j`, N + `j`, 2N + `j`.
+    #[inline]
+    fn strength_spline_dof(&self, k: usize) -> usize {
+        let i = STRENGTH_JOINTS[k].0.index();
+        match self.formulation {
+            Parameterisation::Reduced => i - feet_fixed::FIRST_FREE,
+            Parameterisation::Paper => i,
+        }
+    }
+
     fn row_offsets(&self) -> RowOffsets {
         let strength = self.angle_dofs.len();
         let zmp = strength + STRENGTH_JOINTS.len();
@@ -397,21 +420,60 @@ impl LiftProblem {
         }
     }
 
-    /// Full evaluation with exact derivatives at x (cached).
+    /// Full evaluation with exact derivatives at x (cached; the objective, gradient and
+    /// constraint values are then in the cache, the Jacobian values too unless an earlier
+    /// [`Self::jacobian_into`] at the same x wrote them elsewhere).
     pub(super) fn evaluate(&mut self, x: &[f64]) {
         if self.cache.as_ref().is_some_and(|c| c.x == x) {
             return;
         }
+        self.evaluate_to(x, None);
+    }
+
+    /// The Jacobian values at x into `out` (structure order), from the cache when it holds
+    /// them, else by a full evaluation that writes them into `out` directly (no copy of the
+    /// cache's, ≈ 240 kB on the study tasks) and caches the rest.
+    pub(super) fn jacobian_into(&mut self, x: &[f64], out: &mut [f64]) {
+        if let Some(c) = self.cache.as_ref().filter(|c| c.x == x && c.jac_held) {
+            out.copy_from_slice(&c.jac);
+            return;
+        }
+        self.evaluate_to(x, Some(out));
+    }
+
+    /// A full evaluation at x into the cache, the Jacobian values into `jac` (or the cache's
+    /// own buffer when `None`).
+    fn evaluate_to(&mut self, x: &[f64], jac: Option<&mut [f64]>) {
         self.evaluations += 1;
         if !self.layout_is_current() {
             self.layout = self.build_layout();
         }
         let mut eval = self.cache.take().unwrap_or_default();
         let mut ws = std::mem::take(&mut self.workspace);
+        let mut own = std::mem::take(&mut eval.jac);
+        let held = jac.is_none();
+        let out = match jac {
+            Some(j) => j,
+            None => {
+                // Every entry is written by the evaluation: no zeroing (a 300 kB memset per
+                // evaluation on the study tasks).
+                own.resize(self.layout.nnz(), 0.0);
+                &mut own[..]
+            }
+        };
+        assert_eq!(
+            out.len(),
+            self.layout.nnz(),
+            "Jacobian values buffer length"
+        );
         match self.formulation {
-            Parameterisation::Reduced => self.evaluate_into::<6, 12, 18>(x, &mut ws, &mut eval),
-            Parameterisation::Paper => self.evaluate_into::<10, 20, 30>(x, &mut ws, &mut eval),
+            Parameterisation::Reduced => {
+                self.evaluate_into::<6, 12, 18>(x, &mut ws, &mut eval, out)
+            }
+            Parameterisation::Paper => self.evaluate_into::<10, 20, 30>(x, &mut ws, &mut eval, out),
         }
+        eval.jac = own;
+        eval.jac_held = held;
         self.workspace = ws;
         self.cache = Some(eval);
     }
@@ -422,6 +484,7 @@ impl LiftProblem {
         x: &[f64],
         ws: &mut Workspace,
         eval: &mut Evaluation,
+        jac: &mut [f64],
     ) where
         Workspace: TangentSlot<N, A>,
     {
@@ -448,10 +511,8 @@ impl LiftProblem {
         eval.x.extend_from_slice(x);
         eval.gradient.clear();
         eval.gradient.resize(x.len(), 0.0);
-        // Every constraint value and Jacobian entry is written below: no zeroing (a 300 kB
-        // memset per evaluation on the study tasks).
+        // Every constraint value and Jacobian entry is written below: no zeroing.
         eval.cons.resize(self.n_cons, 0.0);
-        eval.jac.resize(layout.nnz(), 0.0);
         let offsets = self.row_offsets();
         self.output_kinds(&offsets, &mut ws.kinds);
         let mut tangents = <Workspace as TangentSlot<N, A>>::slot(ws)
@@ -478,7 +539,7 @@ impl LiftProblem {
                 p,
                 &ws.kinds[..rpp],
                 &ws.grads[..rpp * nder],
-                &mut eval.jac[p.offset..p.offset + rpp * ncols],
+                &mut jac[p.offset..p.offset + rpp * ncols],
             );
             let hand_base = self.n_points() * rpp;
             for (h, hk) in [0, 0, last, last].into_iter().enumerate() {
@@ -490,7 +551,7 @@ impl LiftProblem {
                         p,
                         Depends::Q,
                         &ws.grads[out * nder..(out + 1) * nder],
-                        &mut eval.jac[o..o + ncols],
+                        &mut jac[o..o + ncols],
                     );
                 }
             }
@@ -505,7 +566,7 @@ impl LiftProblem {
                     let mut g = [0.0; MAX_NDER];
                     g[d] = 1.0;
                     let o = layout.posture_offsets[r];
-                    self.chain_kind::<N>(p, Depends::Q, &g[..nder], &mut eval.jac[o..o + ncols]);
+                    self.chain_kind::<N>(p, Depends::Q, &g[..nder], &mut jac[o..o + ncols]);
                 }
             }
         }
@@ -608,16 +669,35 @@ impl LiftProblem {
             let (g_q, g_qd) = ((dlo[0] + ratio * k_q) * inv, (dlo[1] + ratio * k_qd) * inv);
             let e_tau = 2.0 * r * inv;
             let (e_q, e_qd) = (e_tau * r * k_q, e_tau * r * k_qd);
-            let (t_row, q_row, qd_row) = (
-                &aux[gt * nder..gt * nder + zi],
-                &aux[gq * nder..gq * nder + zi],
-                &aux[gqd * nder..gqd * nder + zi],
-            );
-            let g_row = &mut grads[o * nder..o * nder + zi];
-            for j in 0..zi {
-                let (d_tau, a_q, a_qd) = (t_row[j], q_row[j], qd_row[j]);
-                g_row[j] = d_tau * inv - g_q * a_q - g_qd * a_qd;
-                d_effort[j] += e_tau * d_tau - e_q * a_q - e_qd * a_qd;
+            if AUX_STATE_ROWS {
+                let (t_row, q_row, qd_row) = (
+                    &aux[gt * nder..gt * nder + zi],
+                    &aux[gq * nder..gq * nder + zi],
+                    &aux[gqd * nder..gqd * nder + zi],
+                );
+                let g_row = &mut grads[o * nder..o * nder + zi];
+                for j in 0..zi {
+                    let (d_tau, a_q, a_qd) = (t_row[j], q_row[j], qd_row[j]);
+                    g_row[j] = d_tau * inv - g_q * a_q - g_qd * a_qd;
+                    d_effort[j] += e_tau * d_tau - e_q * a_q - e_qd * a_qd;
+                }
+            } else {
+                // The joint's q and q̇ are spline DOF: their tangents are the unit vectors of
+                // directions `jq` and N + `jq`, so the products with them are ±0 everywhere
+                // else (the same sums as above, to the sign of a zero).
+                let jq = self.strength_spline_dof(k);
+                let t_row = &aux[gt * nder..gt * nder + zi];
+                let g_row = &mut grads[o * nder..o * nder + zi];
+                let (e_jq, e_jqd) = (d_effort[jq], d_effort[N + jq]);
+                for j in 0..zi {
+                    let d_tau = t_row[j];
+                    g_row[j] = d_tau * inv;
+                    d_effort[j] += e_tau * d_tau;
+                }
+                g_row[jq] = t_row[jq] * inv - g_q;
+                g_row[N + jq] = t_row[N + jq] * inv - g_qd;
+                d_effort[jq] = e_jq + (e_tau * t_row[jq] - e_q);
+                d_effort[N + jq] = e_jqd + (e_tau * t_row[N + jq] - e_qd);
             }
             let d_range_z = dhi[2] - dlo[2];
             grads[o * nder + zi] = (-dlo[2] - ratio * d_range_z) / range;
@@ -775,8 +855,7 @@ impl LiftProblem {
     ) where
         Workspace: TangentSlot<N, A>,
     {
-        let state = self.full_state(q, qd, qdd);
-        if STATE_DUALS {
+        let state = if STATE_DUALS {
             let lift = |v: &[f64; N], base: usize| -> [Fwd<A>; N] {
                 std::array::from_fn(|j| Fwd::<A>::variable(v[j], base + j))
             };
@@ -786,9 +865,10 @@ impl LiftProblem {
                 tan.dqd[i] = ds.qd[i].eps;
                 tan.dqdd[i] = ds.qdd[i].eps;
             }
+            self.full_state(q, qd, qdd)
         } else {
-            <Workspace as TangentSlot<N, A>>::state_tangents(self, q, qd, qdd, tan);
-        }
+            <Workspace as TangentSlot<N, A>>::state_and_tangents(self, q, qd, qdd, tan)
+        };
         let motion = body_motion(&self.model, &state);
         let id = inverse_dynamics_of_motion(&self.model, &motion, self.box_mass_kg);
         tan.compute(&self.model, &motion, &id, self.box_mass_kg);
@@ -814,8 +894,14 @@ impl LiftProblem {
         for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
             let i = dof.index();
             put(aux, &mut aux_vals[..], AUX_TAU + k, id.tau[i], &tan.tau[i]);
-            put(aux, &mut aux_vals[..], AUX_Q + k, state.q[i], &tan.dq[i]);
-            put(aux, &mut aux_vals[..], AUX_QD + k, state.qd[i], &tan.dqd[i]);
+            if AUX_STATE_ROWS {
+                put(aux, &mut aux_vals[..], AUX_Q + k, state.q[i], &tan.dq[i]);
+                put(aux, &mut aux_vals[..], AUX_QD + k, state.qd[i], &tan.dqd[i]);
+            } else {
+                // Unit vectors (the chain above knows where their one is).
+                aux_vals[AUX_Q + k] = state.q[i];
+                aux_vals[AUX_QD + k] = state.qd[i];
+            }
         }
         let mtp = Dof::Mtp.index();
         put(

@@ -64,26 +64,30 @@ impl Nlp for LiftProblem {
             }
             return;
         }
-        self.evaluate(x);
+        let Request {
+            objective,
+            gradient,
+            constraints,
+            jacobian_values,
+        } = request;
+        // The Jacobian goes straight into the caller's buffer (no copy through the cache).
+        match jacobian_values {
+            Some(j) => self.jacobian_into(x, j),
+            None => self.evaluate(x),
+        }
         let Some(e) = &self.cache else { return };
-        if let Some(o) = request.objective {
+        if let Some(o) = objective {
             *o = e.objective;
         }
-        if let Some(g) = request.gradient {
+        if let Some(g) = gradient {
             g.copy_from_slice(&e.gradient);
         }
-        if let Some(c) = request.constraints {
+        if let Some(c) = constraints {
             c.copy_from_slice(&e.cons);
-        }
-        if let Some(j) = request.jacobian_values {
-            j.copy_from_slice(&e.jac);
         }
     }
 
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
-        self.evaluate(x);
-        if let Some(e) = &self.cache {
-            values.copy_from_slice(&e.jac);
-        }
+        self.jacobian_into(x, values);
     }
 }

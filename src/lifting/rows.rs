@@ -156,9 +156,16 @@ impl LiftProblem {
         let landmark = |lm: &Landmark| poses[lm.segment.index()].position(lm.along_m, lm.perp_m);
         let hand = poses[SegmentId::Forearm.index()]
             .position(model.segment(SegmentId::Forearm).length_m, 0.0);
+        // The collision circles' centres: the collision, box and landmark rows all use them
+        // (computed once; the box's leg circles are five of them).
+        let centres: [[T; 2]; COLLISION_ROWS] =
+            std::array::from_fn(|i| landmark(&model.collision_circles[i].centre));
         let mut collision = [zero; COLLISION_ROWS];
-        for (c, circle) in collision.iter_mut().zip(&model.collision_circles) {
-            let p = landmark(&circle.centre);
+        for ((c, circle), &p) in collision
+            .iter_mut()
+            .zip(&model.collision_circles)
+            .zip(&centres)
+        {
             let (dz, dy) = (hand[0] - p[0], hand[1] - p[1]);
             let clear = circle.radius_m + self.box_radius_m;
             *c = dz * dz + dy * dy - clear * clear;
@@ -178,25 +185,28 @@ impl LiftProblem {
             self.box_height_m,
             self.box_grip_height_m,
         );
-        let box_circles = model.collision_circles[BOX_LEG_CIRCLES]
-            .iter()
-            .chain(&model.foot_circles);
         let mut floor = [zero; FLOOR_ROWS];
         floor[0] = hand[1] - self.box_grip_height_m;
         floor[1] = joint(SegmentId::Forearm)[1];
         floor[2] = joint(SegmentId::Shank)[1];
         floor[3] = fz * fz + fy * fy - foot_r2;
         let mut r = 4;
-        for circle in box_circles {
-            let p = landmark(&circle.centre);
+        let leg_circles = model.collision_circles[BOX_LEG_CIRCLES]
+            .iter()
+            .zip(centres[BOX_LEG_CIRCLES].iter().copied());
+        let foot_circles = model
+            .foot_circles
+            .iter()
+            .map(|circle| (circle, landmark(&circle.centre)));
+        for (circle, p) in leg_circles.chain(foot_circles) {
             floor[r] = rectangle_distance(centre, half, p) - circle.radius_m;
             r += 1;
         }
         floor[r] = joint(SegmentId::Thigh)[1];
         floor[r + 1] = joint(SegmentId::UpperArm)[1];
         r += 2;
-        for circle in &model.collision_circles {
-            floor[r] = landmark(&circle.centre)[1] - circle.radius_m;
+        for (circle, p) in model.collision_circles.iter().zip(&centres) {
+            floor[r] = p[1] - circle.radius_m;
             r += 1;
         }
         debug_assert_eq!(r, FLOOR_ROWS);
