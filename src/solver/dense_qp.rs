@@ -24,8 +24,11 @@
 //!
 //! Screening: the exact row values r_i are recomputed only at "refresh" points p_ref. Between
 //! refreshes a row whose distance from its nearest violation at p_ref exceeds ‖a_i‖·‖p − p_ref‖
-//! cannot be violated at p, so only the other rows are evaluated. Before the solution is
-//! accepted every row is evaluated exactly once more.
+//! cannot be violated at p, so only the other rows are evaluated. Every pass that evaluates all
+//! rows is a refresh: the first (deferred until the warm rows have been tried), those where
+//! screening would check more than a quarter of the rows, and the exact pass before the
+//! solution is accepted, which evaluates every row once more; its values are the caller's
+//! linearised rows ([`DenseQp::values_at_solution`]).
 
 /// What a row is doing in the QP.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -138,6 +141,8 @@ pub(crate) struct DenseQp {
     dist: Vec<f64>,
     norms: Vec<f64>,
     p_ref: Vec<f64>,
+    /// True until the first refresh of a solve: `dist` and `p_ref` are not yet set.
+    stale: bool,
     /// The QP solution p (n).
     pub p: Vec<f64>,
     d: Vec<f64>,
@@ -274,19 +279,26 @@ impl DenseQp {
             .sum()
     }
 
-    /// Exact values of every row at p; distances from violation; p_ref = p.
-    fn refresh(&mut self, data: &QpData<'_>) {
+    /// Exact values of every row at p; distances from violation; p_ref = p. Returns the most
+    /// violated row at p (as [`DenseQp::weigh`] over every row in ascending order would): a
+    /// row can only be violated where its slack is negative, so only those rows are weighed.
+    fn refresh(&mut self, data: &QpData<'_>) -> Option<(f64, Candidate)> {
         let n = self.n;
         row_values(data.normals, n, data.values, &self.p, &mut self.r);
+        let mut best = None;
         for i in 0..self.rows {
             let r = self.r[i];
             let (l, u) = (data.lower[i], data.upper[i]);
-            let slack = match self.state[i] {
+            let state = self.state[i];
+            let slack = match state {
                 RowState::Inactive => (r - l).min(u - r),
                 RowState::ElasticLow => l - r,
                 RowState::ElasticHigh => r - u,
                 _ => f64::NEG_INFINITY,
             };
+            if slack < 0.0 && !matches!(state, RowState::Lower | RowState::Upper) {
+                self.weigh(data, i, r, &mut best);
+            }
             self.dist[i] = if self.norms[i] > 0.0 {
                 slack / self.norms[i]
             } else if slack >= 0.0 {
@@ -296,6 +308,8 @@ impl DenseQp {
             };
         }
         self.p_ref[..n].copy_from_slice(&self.p[..n]);
+        self.stale = false;
+        best
     }
 
     /// How far row i is violated at p (exact value `r`), and how to add it.
@@ -333,17 +347,12 @@ impl DenseQp {
 
     /// The most violated row (scaled by its normal), checking the warm rows first and then
     /// every row that screening cannot rule out. `exact`: evaluate every row.
+    ///
+    /// Every pass over all rows is a refresh (the first of a solve, the exact pass, and a pass
+    /// where screening would check more than a quarter of the rows): it evaluates each row
+    /// once and re-anchors the screening at p. Rows screening rules out cannot be violated,
+    /// so the row chosen is the one the unscreened pass would choose.
     fn select(&mut self, data: &QpData<'_>, exact: bool) -> Option<Candidate> {
-        let delta = if exact {
-            f64::INFINITY
-        } else {
-            self.p
-                .iter()
-                .zip(&self.p_ref)
-                .map(|(a, b)| (a - b) * (a - b))
-                .sum::<f64>()
-                .sqrt()
-        };
         let mut best: Option<(f64, Candidate)> = None;
         let warm = std::mem::take(&mut self.warm);
         for &i in &warm {
@@ -355,13 +364,16 @@ impl DenseQp {
         if best.is_some() {
             return best.map(|b| b.1);
         }
-        if exact {
-            row_values(data.normals, self.n, data.values, &self.p, &mut self.r);
-            for i in 0..self.rows {
-                self.weigh(data, i, self.r[i], &mut best);
-            }
-            return best.map(|b| b.1);
+        if exact || self.stale {
+            return self.refresh(data).map(|b| b.1);
         }
+        let delta = self
+            .p
+            .iter()
+            .zip(&self.p_ref)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
         let margin = 1e-12 * (1.0 + delta);
         let mut checked = 0;
         self.pending.clear();
@@ -372,6 +384,10 @@ impl DenseQp {
                     self.pending.push(i);
                 }
             }
+        }
+        if checked * 4 > self.rows {
+            // Screening no longer pays: evaluate every row and re-anchor the distances at p.
+            return self.refresh(data).map(|b| b.1);
         }
         // Four rows at a time: four independent sums hide the add latency (same bits).
         let n = self.n;
@@ -391,10 +407,6 @@ impl DenseQp {
             self.consider(data, i, &mut best);
         }
         self.pending = pending;
-        if checked * 4 > self.rows {
-            // Screening no longer pays: re-anchor the distances at p.
-            self.refresh(data);
-        }
         best.map(|b| b.1)
     }
 
@@ -462,7 +474,9 @@ impl DenseQp {
                 *p -= s * c;
             }
         }
-        self.refresh(data);
+        // The first refresh waits for the first pass over every row: the warm rows are tried
+        // first and usually move p far from the unconstrained minimiser.
+        self.stale = true;
         let mut exact_pass = false;
         loop {
             let Some(cand) = self.select(data, exact_pass) else {
@@ -546,6 +560,12 @@ impl DenseQp {
         for k in 0..q {
             self.w[self.active[k]] = self.z[k];
         }
+    }
+
+    /// The row values c_i + a_iᵀp at the solution p of the last [`DenseQp::solve`] that
+    /// returned [`QpOutcome::Optimal`] (every row; the bits of [`row_values`] at p).
+    pub fn values_at_solution(&self) -> &[f64] {
+        &self.r[..self.rows]
     }
 
     /// Least-squares forces on the final working set: the w_A minimising ‖Σ_A w_i a_i − g‖₂
@@ -908,6 +928,78 @@ mod tests {
         let a = [rows[0], rows[2], rows[4], rows[6]];
         for (s, r) in dot4(a, a).iter().zip(a) {
             assert_eq!(s.to_bits(), r.iter().map(|v| v * v).sum::<f64>().to_bits());
+        }
+    }
+
+    #[test]
+    fn many_rows_screened_solve_is_feasible_stationary_and_reports_its_row_values() {
+        // 6 variables, 300 two-sided rows from a fixed pseudo-random sequence, a few of them
+        // binding (p = 0 is feasible, the gradient pushes out); solved cold, then again warm
+        // from the first working set.
+        let (n, rows) = (6, 300);
+        let mut seed = 0x2545_F491_4F6C_DD1D_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let normals: Vec<f64> = (0..rows * n).map(|_| next()).collect();
+        let values: Vec<f64> = (0..rows).map(|_| 0.1 * next()).collect();
+        let lower: Vec<f64> = (0..rows).map(|_| -1.0 - next().abs()).collect();
+        let upper: Vec<f64> = (0..rows).map(|_| 0.2 + next().abs()).collect();
+        let mut b = vec![0.0; n * n];
+        for j in 0..n {
+            b[j * n + j] = 1.0 + j as f64 * 0.1;
+        }
+        let g: Vec<f64> = (0..n).map(|j| 5.0 * (j as f64 - 2.5)).collect();
+        let soft = vec![false; rows];
+        let data = QpData {
+            hessian: &b,
+            gradient: &g,
+            normals: &normals,
+            values: &values,
+            lower: &lower,
+            upper: &upper,
+            soft: &soft,
+            weight: None,
+            max_iterations: 1000,
+        };
+        let mut w = DenseQp::default();
+        let mut first: Option<Vec<f64>> = None;
+        for _ in 0..2 {
+            assert_eq!(w.solve(&data), QpOutcome::Optimal);
+            let mut want = vec![f64::NAN; rows];
+            row_values(&normals, n, &values, &w.p, &mut want);
+            let got = w.values_at_solution();
+            assert_eq!(got.len(), rows);
+            let mut active = 0;
+            for i in 0..rows {
+                assert_eq!(got[i].to_bits(), want[i].to_bits(), "row {i}");
+                assert!(
+                    want[i] >= lower[i] - 1e-9 && want[i] <= upper[i] + 1e-9,
+                    "row {i}"
+                );
+                active += usize::from(w.w[i] != 0.0);
+            }
+            assert!(
+                active >= 2,
+                "only {active} rows bind: the test needs a working set"
+            );
+            // Bp + g = Σ w_i a_i.
+            for j in 0..n {
+                let bp: f64 = (0..n).map(|k| b[j * n + k] * w.p[k]).sum();
+                let aw: f64 = (0..rows).map(|i| w.w[i] * normals[i * n + j]).sum();
+                assert!((bp + g[j] - aw).abs() < 1e-9, "stationarity {j}");
+            }
+            match &first {
+                None => first = Some(w.p.clone()),
+                Some(p0) => {
+                    for (a, b) in p0.iter().zip(&w.p) {
+                        assert!((a - b).abs() < 1e-12);
+                    }
+                }
+            }
         }
     }
 

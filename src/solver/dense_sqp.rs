@@ -108,6 +108,9 @@ pub(crate) struct Workspace {
     distinct_entries: bool,
     /// Scratch for the duplicate test.
     sorted_index: Vec<usize>,
+    /// Runs of consecutive structure entries that land on consecutive dense positions:
+    /// (first entry, its dense index, length). Only used when `distinct_entries`.
+    runs: Vec<(usize, usize, usize)>,
     /// QP rows: m constraint rows then n variable-bound rows.
     normals: Vec<f64>,
     values: Vec<f64>,
@@ -173,6 +176,13 @@ impl Workspace {
             self.sorted_index.clone_from(&self.dense_index);
             self.sorted_index.sort_unstable();
             self.distinct_entries = self.sorted_index.windows(2).all(|w| w[0] != w[1]);
+            self.runs.clear();
+            for (k, &d) in self.dense_index.iter().enumerate() {
+                match self.runs.last_mut() {
+                    Some((_, start, len)) if *start + *len == d => *len += 1,
+                    _ => self.runs.push((k, d, 1)),
+                }
+            }
         }
         self.normals.clear();
         self.normals.resize(rows * n, 0.0);
@@ -232,6 +242,39 @@ impl Workspace {
         self.elastic.resize(m, false);
     }
 
+    /// The step QP (in the workspace) and its data borrowed from the workspace, with the
+    /// least-squares forces' buffer.
+    fn qp_parts(
+        &mut self,
+        weight: Option<f64>,
+        max_iterations: usize,
+    ) -> (&mut DenseQp, QpData<'_>, &mut [f64]) {
+        let Workspace {
+            qp,
+            hessian,
+            g,
+            normals,
+            values,
+            lower,
+            upper,
+            soft,
+            forces,
+            ..
+        } = self;
+        let data = QpData {
+            hessian,
+            gradient: g,
+            normals,
+            values,
+            lower,
+            upper,
+            soft,
+            weight,
+            max_iterations,
+        };
+        (qp, data, forces)
+    }
+
     fn reset_hessian(&mut self, n: usize, scale: f64) {
         self.hessian.fill(0.0);
         for j in 0..n {
@@ -242,9 +285,12 @@ impl Workspace {
     /// Write the Jacobian values into the first m normal rows.
     fn store_jacobian(&mut self, n: usize, m: usize, values: &[f64]) {
         if self.distinct_entries {
-            // The positions outside the structure are 0 since `prepare`; 0 + v as below.
-            for (&k, &v) in self.dense_index.iter().zip(values) {
-                self.normals[k] = 0.0 + v;
+            // The positions outside the structure are 0 since `prepare`; 0 + v as below,
+            // one contiguous run at a time.
+            for &(k, d, len) in &self.runs {
+                for (o, &v) in self.normals[d..d + len].iter_mut().zip(&values[k..k + len]) {
+                    *o = 0.0 + v;
+                }
             }
             return;
         }
@@ -428,17 +474,8 @@ pub(crate) fn solve(
             // 1. Step QP at x.
             ws.values[..m].copy_from_slice(&ws.c);
             ws.values[m..].copy_from_slice(&ws.x);
-            let outcome = ws.qp.solve(&QpData {
-                hessian: &ws.hessian,
-                gradient: &ws.g,
-                normals: &ws.normals,
-                values: &ws.values,
-                lower: &ws.lower,
-                upper: &ws.upper,
-                soft: &ws.soft,
-                weight: gamma,
-                max_iterations: 50 * (rows + n),
-            });
+            let (qp, data, _) = ws.qp_parts(gamma, 50 * (rows + n));
+            let outcome = qp.solve(&data);
             match outcome {
                 QpOutcome::Optimal => {}
                 QpOutcome::Infeasible => break 'run Stop::LinearInfeasible,
@@ -454,12 +491,15 @@ pub(crate) fn solve(
                 }
             }
             // The QP meets the bounds to its row tolerance: put overshoots on the bound.
+            let mut snapped = false;
             for j in 0..n {
                 let t = ws.x[j] + ws.qp.p[j];
                 if t > problem.x_upper[j] {
                     ws.qp.p[j] = problem.x_upper[j] - ws.x[j];
+                    snapped = true;
                 } else if t < problem.x_lower[j] {
                     ws.qp.p[j] = problem.x_lower[j] - ws.x[j];
+                    snapped = true;
                 }
             }
             Workspace::set_multipliers(&mut ws.lambda, &ws.qp.w);
@@ -488,18 +528,8 @@ pub(crate) fn solve(
             // the tolerance while p is at rounding level. Least-squares multipliers on the
             // QP's working set see a stationary point as one; the test is the same.
             if violation <= ftol {
-                let data = QpData {
-                    hessian: &ws.hessian,
-                    gradient: &ws.g,
-                    normals: &ws.normals,
-                    values: &ws.values,
-                    lower: &ws.lower,
-                    upper: &ws.upper,
-                    soft: &ws.soft,
-                    weight: gamma,
-                    max_iterations: 0,
-                };
-                if ws.qp.least_squares_forces(&data, &mut ws.forces) {
+                let (qp, data, forces) = ws.qp_parts(gamma, 0);
+                if qp.least_squares_forces(&data, forces) {
                     std::mem::swap(&mut ws.lambda, &mut ws.qp_lambda);
                     Workspace::set_multipliers(&mut ws.lambda, &ws.forces);
                     let stationarity_ls = ws.stationarity(n, m);
@@ -516,10 +546,15 @@ pub(crate) fn solve(
                     std::mem::swap(&mut ws.lambda, &mut ws.qp_lambda);
                 }
             }
-            // Linearised rows and the rows the elastic QP leaves violated.
+            // Linearised rows and the rows the elastic QP leaves violated: the QP's exact pass
+            // evaluated them at p (values c, the same bits), unless p was snapped above.
             let p = &ws.qp.p;
             let mut any_elastic = false;
-            row_values(&ws.normals, n, &ws.c, p, &mut ws.linear);
+            if snapped {
+                row_values(&ws.normals, n, &ws.c, p, &mut ws.linear);
+            } else {
+                ws.linear.copy_from_slice(&ws.qp.values_at_solution()[..m]);
+            }
             for i in 0..m {
                 let lin = ws.linear[i];
                 let e = gamma.is_some() && (ws.lower[i] - lin > ftol || lin - ws.upper[i] > ftol);
