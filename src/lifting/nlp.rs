@@ -91,3 +91,51 @@ impl Nlp for LiftProblem {
         self.jacobian_into(x, values);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::lifting::formulation::problem_for_task;
+    use crate::lifting::{Goal, Task};
+    use crate::solver::{Nlp, Request};
+
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// The Jacobian that `evaluate_all` writes straight into the caller's buffer equals, bit
+    /// for bit, the one the single methods copy from the cache; after it, `jacobian_values` at
+    /// the same x re-evaluates (the cache does not hold it) rather than answer stale values.
+    #[test]
+    fn the_jacobian_written_into_the_callers_buffer_equals_the_cached_one() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml");
+        let task = Task::from_file(&path).expect("example task");
+        let mut direct = problem_for_task(&task, Goal::MinZ).expect("problem");
+        let mut cached = direct.clone();
+        let x0 = direct.initial_guess(0.5);
+        let mut x1 = x0.clone();
+        x1[0] += 0.01;
+        let (n, nnz) = (direct.n_vars(), direct.jacobian_structure().len());
+        let (mut j_direct, mut g_direct) = (vec![f64::NAN; nnz], vec![f64::NAN; n]);
+        direct.evaluate_all(
+            &x0,
+            Request::default()
+                .gradient(&mut g_direct)
+                .jacobian_values(&mut j_direct),
+        );
+        let (mut j_cached, mut g_cached) = (vec![f64::NAN; nnz], vec![f64::NAN; n]);
+        cached.gradient(&x0, &mut g_cached);
+        cached.jacobian_values(&x0, &mut j_cached);
+        assert_eq!(cached.evaluations, 1, "the cache answers the second call");
+        assert_eq!(bits(&j_direct), bits(&j_cached));
+        assert_eq!(bits(&g_direct), bits(&g_cached));
+        let mut again = vec![f64::NAN; nnz];
+        direct.jacobian_values(&x0, &mut again);
+        assert_eq!(direct.evaluations, 2, "the cache did not hold the Jacobian");
+        assert_eq!(bits(&again), bits(&j_direct));
+        // Another x, another Jacobian (so the comparisons above can fail).
+        let mut j1 = vec![f64::NAN; nnz];
+        direct.evaluate_all(&x1, Request::default().jacobian_values(&mut j1));
+        assert_ne!(bits(&j1), bits(&j_direct));
+        assert!(j1.iter().all(|v| v.is_finite()));
+    }
+}
