@@ -252,3 +252,55 @@ fn an_unused_cancel_handle_changes_nothing() {
     assert_eq!(plain.z, watched.z);
     assert_eq!(plain.solves, watched.solves);
 }
+
+/// Each joint's own required z (only its limit enforced) on s05 and s08, against the values
+/// the relaxation's solves gave when each ran to convergence (main 7f1c032, 2026-12-15): the
+/// settled stop (src/percentile/per_joint.rs) moves none by more than 0.005. s08's knee is the
+/// case a stop on "z no longer falling" got wrong (it stopped while z rose, 0.008 too high).
+/// Every own z is at most z* (a relaxation), and the hip, the only joint limiting at z*,
+/// needs z* itself.
+#[test]
+fn each_joints_own_z_stays_where_the_converged_solves_put_it() {
+    let converged: [(&str, [f64; 6]); 2] = [
+        (
+            "s05.toml",
+            [
+                -0.366192, -2.109642, -2.488367, 0.743270, -2.952138, -2.292937,
+            ],
+        ),
+        (
+            "s08.toml",
+            [
+                -0.179220, -2.151584, -2.554509, 1.092687, -2.949394, -1.805988,
+            ],
+        ),
+    ];
+    for (name, expected) in converged {
+        let t = task(name);
+        let s = SearchSettings::for_task(&t, Method::Certified)
+            .unwrap()
+            .with_per_joint(true);
+        let r = find_percentile(&t, &s).unwrap();
+        let z_star = r.z.unwrap();
+        let names = ["spine", "shoulder", "elbow", "hip", "knee", "ankle"];
+        assert_eq!(r.per_joint.len(), 6, "{name}");
+        for ((j, want), joint) in r.per_joint.iter().zip(expected).zip(names) {
+            assert_eq!(j.joint, joint, "{name}");
+            let z = j.z.unwrap_or_else(|| panic!("{name} {joint}: no own z"));
+            assert!(
+                (z - want).abs() <= 0.005,
+                "{name} {joint}: own z {z:.5}, converged {want:.5}"
+            );
+            assert!(
+                z <= z_star + 1e-3,
+                "{name} {joint}: {z:.5} above z* {z_star:.5}"
+            );
+        }
+        assert!(r.limiting.iter().all(|l| l.joint == "hip"), "{name}");
+        let hip = r.per_joint[3].z.unwrap();
+        assert!(
+            (hip - z_star).abs() <= 0.005,
+            "{name}: hip {hip:.5}, z* {z_star:.5}"
+        );
+    }
+}

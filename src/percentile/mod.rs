@@ -33,6 +33,7 @@ pub const EFFORT_AT_Z_STAR_ITERATIONS: usize = 15;
 
 pub mod cancel;
 pub mod certified;
+mod per_joint;
 pub mod stall;
 
 pub use cancel::Cancel;
@@ -611,6 +612,12 @@ impl Search<'_> {
     /// solves are independent and run in parallel (rayon; each the same solve whatever the
     /// thread count, so the same answers).
     ///
+    /// Each solve (and each of its dense refinement's re-solves) ends once z has settled on a
+    /// feasible iterate ([`per_joint`]); the answer is still only a z whose point dynlift's own
+    /// check calls feasible. Measured 2026-12-15 on the 19 study tasks and random-000 …
+    /// random-039 (BENCHMARKS.md, "Each joint's own z, seventh session"): a third fewer
+    /// iterations, no own z moved by more than 0.0007.
+    ///
     /// Measured 2026-12-15 on the 19 study tasks (BENCHMARKS.md, "The certified search, fourth
     /// session"): warm-starting each at the lowest z at which the z* motion itself meets that
     /// joint's limit (instead of at z*) changed no answer and saved no iterations (4.6 s
@@ -628,7 +635,9 @@ impl Search<'_> {
                 problem.strength_mask = [false; 6];
                 problem.strength_mask[k] = true;
                 settings.cancel.check()?;
-                let solve = cancel::cancellable(&settings.cancel, &crate::solver::solve);
+                let z_index = problem.z_index().expect("the minimum-z goal has z");
+                let settling = per_joint::settling(z_index);
+                let solve = cancel::cancellable(&settings.cancel, &settling);
                 let p = solve_with_starts_with(
                     &mut problem,
                     warm.as_deref(),

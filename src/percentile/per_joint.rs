@@ -1,0 +1,242 @@
+//! Each joint's own required z: ending each minimum-z solve of the relaxation once z has
+//! settled on a feasible iterate (issue #14, "a cheaper stopping rule for the relaxation").
+//!
+//! The relaxation's objective is z + [`MIN_Z_EFFORT_WEIGHT`](crate::lifting::formulation::MIN_Z_EFFORT_WEIGHT)
+//! · effort. With five joints unlimited the effort of the lowest-z motions is large (hundreds
+//! of times the task's own), so after z has reached its value the solve spends many more
+//! iterates trading a little z against effort along a flat valley (measured on
+//! `examples/task.toml`: the knee's solve has z within 2e-4 of its end at iterate 27 of 51).
+//! Only z is reported, so the watch ends the solve there: once [`SETTLE_ITERATIONS`] + 1
+//! consecutive accepted iterates have z within [`SETTLE_Z_RANGE`] of each other and the last
+//! one meets every row within [`SETTLE_VIOLATION`].
+//!
+//! Such a solve is reported as converged at that iterate (its backend word says it was
+//! stopped), so that the dense refinement runs on it as on a converged solve; the verdict
+//! still comes from dynlift's own check of the point (every row on the grid and between the
+//! grid points), never from the watch.
+
+use crate::solver::{
+    self, Nlp, Observed, Observer, Request, Solution, SolveStatus, SolverSettings,
+};
+
+/// Accepted iterates over which z must stay within [`SETTLE_Z_RANGE`] (the window holds this
+/// many iterates after the first). Chosen 2026-12-15 on the 19 study tasks and random-000 …
+/// random-039 (BENCHMARKS.md, "Each joint's own z, seventh session"): 3 with a range of 1e-4
+/// moved one own z by 0.002, 2 by 0.005; 4 with 2e-4 moved none by more than 0.0007.
+pub const SETTLE_ITERATIONS: usize = 4;
+/// Largest spread of z over the window for the solve to count as settled (z-score units).
+pub const SETTLE_Z_RANGE: f64 = 2e-4;
+/// Largest violation of any row of the solved problem (rows' units) at the iterate the solve
+/// stops at: the SQP's own constraint tolerance, ten times below dynlift's
+/// [`FEASIBILITY_TOLERANCE`](crate::lifting::predict::FEASIBILITY_TOLERANCE).
+pub const SETTLE_VIOLATION: f64 = 1e-6;
+
+/// Watches a minimum-z solve through its [`Nlp`] calls (the backend asks for derivatives only
+/// at accepted iterates, so those are its iterates) and stops it once z has settled (see the
+/// module doc): every later evaluation away from the stop point reports "undefined here" (NaN,
+/// as the [`Nlp`] contract allows), so the backend's line search ends the solve at that
+/// iterate; an evaluation at the stop point itself (the backend's own final check) is answered.
+struct SettleWatch {
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    values: Vec<f64>,
+    /// The point `values` were computed at (empty: none).
+    values_at: Vec<f64>,
+    z_index: usize,
+    /// (violation, z) at each accepted iterate.
+    history: Vec<(f64, f64)>,
+    /// The accepted iterate (1-based) the solve was stopped at.
+    stopped_at: Option<usize>,
+    stop_x: Vec<f64>,
+}
+
+impl SettleWatch {
+    fn new(problem: &dyn Nlp, z_index: usize) -> Self {
+        let m = problem.n_cons();
+        let (mut lower, mut upper) = (vec![0.0; m], vec![0.0; m]);
+        problem.con_bounds(&mut lower, &mut upper);
+        SettleWatch {
+            lower,
+            upper,
+            values: vec![0.0; m],
+            values_at: Vec::new(),
+            z_index,
+            history: Vec::new(),
+            stopped_at: None,
+            stop_x: Vec::new(),
+        }
+    }
+
+    /// Record the accepted iterate `x`; stop there if z has settled.
+    fn observe(&mut self, nlp: &mut dyn Nlp, x: &[f64]) {
+        if self.values_at.as_slice() != x {
+            nlp.constraints(x, &mut self.values);
+        }
+        let v = self
+            .values
+            .iter()
+            .zip(self.lower.iter().zip(&self.upper))
+            .map(|(c, (l, u))| {
+                if c.is_nan() {
+                    f64::INFINITY
+                } else {
+                    (l - c).max(c - u).max(0.0)
+                }
+            })
+            .fold(0.0, f64::max);
+        let z = x[self.z_index];
+        self.history.push((v, z));
+        let k = self.history.len();
+        if v > SETTLE_VIOLATION || k <= SETTLE_ITERATIONS {
+            return;
+        }
+        let (lo, hi) = self.history[k - 1 - SETTLE_ITERATIONS..]
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), h| {
+                (lo.min(h.1), hi.max(h.1))
+            });
+        if hi - lo < SETTLE_Z_RANGE {
+            self.stopped_at = Some(k);
+            self.stop_x = x.to_vec();
+        }
+    }
+}
+
+impl Observer for SettleWatch {
+    fn evaluate(&mut self, nlp: &mut dyn Nlp, x: &[f64], request: Request<'_>) {
+        if self.stopped_at.is_some() {
+            if x == self.stop_x.as_slice() {
+                return request.answer(nlp, x);
+            }
+            return request.undefined();
+        }
+        let derivatives = request.wants_derivatives();
+        let mut constraints = request.constraints;
+        nlp.evaluate_all(
+            x,
+            Request {
+                constraints: constraints.as_deref_mut(),
+                ..request
+            },
+        );
+        if let Some(c) = constraints.filter(|c| c.len() == self.values.len()) {
+            self.values.copy_from_slice(c);
+            self.values_at.clear();
+            self.values_at.extend_from_slice(x);
+        }
+        if derivatives {
+            self.observe(nlp, x);
+        }
+    }
+}
+
+/// A solve function (for [`crate::lifting::predict::solve_with_starts_with`]) for a
+/// minimum-z problem whose z is design variable `z_index`: each solve (the first and each
+/// dense refinement's re-solve) is watched and ended once z has settled (module doc); such a
+/// solve comes back as [`SolveStatus::Converged`] at that iterate, its backend word saying it
+/// was stopped.
+pub(super) fn settling(
+    z_index: usize,
+) -> impl Fn(&mut dyn Nlp, &[f64], &SolverSettings) -> Solution {
+    move |nlp: &mut dyn Nlp, x0: &[f64], s: &SolverSettings| {
+        let watch = SettleWatch::new(&*nlp, z_index);
+        let mut w = Observed::new(nlp, watch);
+        let mut sol = solver::solve(&mut w, x0, s);
+        if let Some(k) = w.observer.stopped_at {
+            if sol.x == w.observer.stop_x {
+                sol.status = SolveStatus::Converged;
+                sol.backend_status = format!(
+                    "stopped by dynlift at iterate {k}: z settled (within {SETTLE_Z_RANGE} over {} iterates, every row within {SETTLE_VIOLATION}) ({})",
+                    SETTLE_ITERATIONS + 1,
+                    sol.backend_status
+                );
+            }
+        }
+        sol
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One row, c = x[0] ≤ 0 (its violation is x[0]); x[1] is z.
+    struct Toy;
+    impl Nlp for Toy {
+        fn n_vars(&self) -> usize {
+            2
+        }
+        fn n_cons(&self) -> usize {
+            1
+        }
+        fn var_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+            lower.fill(-10.0);
+            upper.fill(10.0);
+        }
+        fn con_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+            lower[0] = f64::NEG_INFINITY;
+            upper[0] = 0.0;
+        }
+        fn objective(&mut self, x: &[f64]) -> f64 {
+            x[1]
+        }
+        fn gradient(&mut self, _: &[f64], g: &mut [f64]) {
+            g.copy_from_slice(&[0.0, 1.0]);
+        }
+        fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
+            c[0] = x[0];
+        }
+        fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+            vec![(0, 0)]
+        }
+        fn jacobian_values(&mut self, _: &[f64], v: &mut [f64]) {
+            v[0] = 1.0;
+        }
+    }
+
+    /// The iterate (1-based) a watch stops at over accepted iterates (violation, z).
+    fn stops_at(iterates: &[(f64, f64)]) -> Option<usize> {
+        let mut nlp = Toy;
+        let mut w = SettleWatch::new(&nlp, 1);
+        for &(v, z) in iterates {
+            w.observe(&mut nlp, &[v, z]);
+            if w.stopped_at.is_some() {
+                break;
+            }
+        }
+        w.stopped_at
+    }
+
+    #[test]
+    fn a_solve_stops_once_z_has_settled_on_a_feasible_iterate() {
+        let iterates = [
+            (0.0, 0.7),
+            (0.1, -2.0),
+            (1e-3, -2.3),
+            (0.0, -2.35),
+            (0.0, -2.3501),
+            (0.0, -2.3501),
+            (1e-9, -2.3501),
+            (0.0, -2.3501),
+        ];
+        // Iterates 3..=7 still hold -2.3: not settled.
+        assert_eq!(stops_at(&iterates[..7]), None);
+        // Iterates 4..=8 within 1e-4, the last feasible: stopped there.
+        assert_eq!(stops_at(&iterates), Some(8));
+    }
+
+    #[test]
+    fn a_rising_or_infeasible_z_never_counts_as_settled() {
+        // z rising by 1e-3 per feasible iterate (the knee of s08 rose from -2.944 to -2.941
+        // before falling to -2.949): not settled.
+        let rising: Vec<(f64, f64)> = (0..10).map(|i| (0.0, -2.95 + 1e-3 * i as f64)).collect();
+        assert_eq!(stops_at(&rising), None);
+        // z constant, but the last iterate violates a row by 1e-5: not stopped there.
+        let mut flat: Vec<(f64, f64)> = vec![(0.0, -1.0); 5];
+        flat[4].0 = 1e-5;
+        assert_eq!(stops_at(&flat), None);
+        flat[4].0 = 0.0;
+        assert_eq!(stops_at(&flat), Some(5));
+        assert_eq!(stops_at(&vec![(1e-5, -1.0); 8]), None);
+    }
+}
