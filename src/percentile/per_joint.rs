@@ -237,6 +237,6 @@ mod tests {
         assert_eq!(stops_at(&flat), None);
         flat[4].0 = 0.0;
         assert_eq!(stops_at(&flat), Some(5));
-        assert_eq!(stops_at(&vec![(1e-5, -1.0); 8]), None);
+        assert_eq!(stops_at(&[(1e-5, -1.0); 8]), None);
     }
 }
