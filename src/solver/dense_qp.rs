@@ -143,6 +143,8 @@ pub(crate) struct DenseQp {
     p_ref: Vec<f64>,
     /// True until the first refresh of a solve: `dist` and `p_ref` are not yet set.
     stale: bool,
+    /// Rows in an elastic state.
+    elastic_rows: usize,
     /// The QP solution p (n).
     pub p: Vec<f64>,
     d: Vec<f64>,
@@ -201,6 +203,7 @@ impl DenseQp {
         }
         self.state.clear();
         self.state.resize(rows, RowState::Inactive);
+        self.elastic_rows = 0;
         self.active.clear();
     }
 
@@ -283,29 +286,53 @@ impl DenseQp {
     /// violated row at p (as [`DenseQp::weigh`] over every row in ascending order would): a
     /// row can only be violated where its slack is negative, so only those rows are weighed.
     fn refresh(&mut self, data: &QpData<'_>) -> Option<(f64, Candidate)> {
-        let n = self.n;
+        let (n, rows) = (self.n, self.rows);
         row_values(data.normals, n, data.values, &self.p, &mut self.r);
-        let mut best = None;
-        for i in 0..self.rows {
-            let r = self.r[i];
-            let (l, u) = (data.lower[i], data.upper[i]);
-            let state = self.state[i];
-            let slack = match state {
-                RowState::Inactive => (r - l).min(u - r),
-                RowState::ElasticLow => l - r,
-                RowState::ElasticHigh => r - u,
-                _ => f64::NEG_INFINITY,
-            };
-            if slack < 0.0 && !matches!(state, RowState::Lower | RowState::Upper) {
-                self.weigh(data, i, r, &mut best);
-            }
-            self.dist[i] = if self.norms[i] > 0.0 {
-                slack / self.norms[i]
+        let distance = |slack: f64, norm: f64| {
+            let d = slack / norm;
+            if norm > 0.0 {
+                d
             } else if slack >= 0.0 {
                 f64::INFINITY
             } else {
                 f64::NEG_INFINITY
-            };
+            }
+        };
+        // Every row as if inactive (no branch on the state), then the others: the active rows
+        // (never violated) and the elastic ones (violated when back inside their bounds).
+        let mut negative = false;
+        {
+            let (r, lower, upper) = (&self.r[..rows], &data.lower[..rows], &data.upper[..rows]);
+            let (norms, dist) = (&self.norms[..rows], &mut self.dist[..rows]);
+            for i in 0..rows {
+                let slack = (r[i] - lower[i]).min(upper[i] - r[i]);
+                negative |= slack < 0.0;
+                dist[i] = distance(slack, norms[i]);
+            }
+        }
+        if self.elastic_rows > 0 {
+            for i in 0..rows {
+                let slack = match self.state[i] {
+                    RowState::ElasticLow => data.lower[i] - self.r[i],
+                    RowState::ElasticHigh => self.r[i] - data.upper[i],
+                    _ => continue,
+                };
+                negative |= slack < 0.0;
+                self.dist[i] = distance(slack, self.norms[i]);
+            }
+        }
+        for &i in &self.active {
+            self.dist[i] = f64::NEG_INFINITY;
+        }
+        // A violated row has a slack below −1e-10, so a negative distance (finite normals:
+        // slack/‖a‖ stays below −5e-319, no underflow to −0).
+        let mut best = None;
+        if negative {
+            for i in 0..rows {
+                if self.dist[i] < 0.0 {
+                    self.weigh(data, i, self.r[i], &mut best);
+                }
+            }
         }
         self.p_ref[..n].copy_from_slice(&self.p[..n]);
         self.stale = false;
@@ -762,6 +789,9 @@ impl DenseQp {
 
     /// Set row i's state, keeping the fingerprint.
     fn set_state(&mut self, i: usize, s: RowState) {
+        let elastic = |s: RowState| matches!(s, RowState::ElasticLow | RowState::ElasticHigh);
+        self.elastic_rows =
+            self.elastic_rows + usize::from(elastic(s)) - usize::from(elastic(self.state[i]));
         self.fingerprint ^= state_code(i, self.state[i]) ^ state_code(i, s);
         self.state[i] = s;
     }
