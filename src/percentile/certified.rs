@@ -20,6 +20,9 @@
 //!    ([`super::stall::JoinTarget`]): it ends as [`StartOutcome::Joined`], evidence as a
 //!    stalled start is (measured on the study: most starts settle on that same point).
 //!
+//!    A start that reaches [`CERTIFY_MAX_ITERATIONS`] without the stall watch stopping it is
+//!    still progressing: it is continued from its end point, up to the task's own cap in all.
+//!
 //!    A start that ends at a point our check calls feasible has found a motion below z_hi:
 //!    z* moves there (z_hi := its z, the bracket is re-established at the new z_lo, and the
 //!    starts that depend on the best motion run again). A start that ends infeasible is
@@ -28,7 +31,7 @@
 //! 3. The effort-optimal motion at z*: solved from the minimum-z point (capped at
 //!    [`EFFORT_AT_Z_STAR_ITERATIONS`], then just above z* where that ends infeasible), then, at
 //!    that motion's z, from every feasible motion any start found in any round (not only the
-//!    lowest of each round), and from the initial motions of [`NAMED_EFFORT_STARTS`] (capped
+//!    lowest of each round; capped at [`FEASIBLE_EFFORT_ITERATIONS`]), and from the initial motions of [`NAMED_EFFORT_STARTS`] (capped
 //!    likewise); with the Ipopt starts, also by Ipopt cold and from the chosen motion. The
 //!    reported motion is the lowest-effort feasible one of these solves: it guarantees the
 //!    lowest effort among the minimum-z point's, every feasible motion's and the generic
@@ -57,6 +60,12 @@ pub const BRACKET_TOLERANCE: f64 = 0.01;
 /// every start solved to the end at z_lo on the study and the first 140 random tasks
 /// (BENCHMARKS.md): 40 lost the lowest z of the first round on random-088 (−1.863 → −1.814) and
 /// random-110 (−1.641 → −1.607), whose starts reach it after 41–49 iterations; 50 loses none.
+/// A start at the cap that the stall watch has not stopped (still progressing) is continued
+/// from its end point up to the task's own cap (`optimisation.max_iterations`) in all: with a
+/// hard cap the outcome was fragile to round-off (random-139's `free` and `stoop` starts ended
+/// at 50 after a change in the evaluation's round-off, z* −1.1035 → −0.9879; continued they
+/// converge 24–26 iterations later, z* −1.1031; measured on the 200 random tasks, 14 starts
+/// were continued, no z* rose, two fell).
 pub const CERTIFY_MAX_ITERATIONS: usize = 50;
 /// The named starts whose initial motions also start an effort solve at z* (step 3 of the
 /// module doc), each capped at [`EFFORT_AT_Z_STAR_ITERATIONS`] iterations. Only `generic`:
@@ -65,6 +74,12 @@ pub const CERTIFY_MAX_ITERATIONS: usize = 50;
 /// (target ≤ 3×), while on random-120 the generic start alone closes the gap to within 2e-7
 /// relative of the lowest named start (1.529849 against the former 1.530457).
 pub const NAMED_EFFORT_STARTS: &[&str] = &["generic"];
+/// Iteration cap of the effort solve at z* from each feasible motion a start found (step 3 of
+/// the module doc). Measured 2026-12-15 (BENCHMARKS.md, "Seventh session") on random tasks
+/// 0–39 and the study, uncapped: every one of these solves that ended feasible did so within
+/// 22 iterations, while 8 of 83 ran to the task's 150-iteration cap without a feasible point
+/// (half of all the effort iterations at z*).
+pub const FEASIBLE_EFFORT_ITERATIONS: usize = 30;
 /// Fewest starts that must end without a feasible motion below z_hi for a bracket.
 pub const MIN_EVIDENCE: usize = 3;
 /// Most times z* may move down during certification (each move re-runs the starts that depend
@@ -345,13 +360,23 @@ impl Search<'_> {
             }
         }
         let mut neighbour_x = best.x[..n].to_vec();
+        // The task in the other formulation, made once for every round's start; its problems
+        // share the task's model and strength database.
+        let other = other_task(self.problems.task(), &pending);
         while !pending.is_empty() {
             let z_lo = z_hi - BRACKET_TOLERANCE;
             if z_lo < self.settings.z_low {
                 break;
             }
             neighbour_x = best.x[..n].to_vec();
-            let results = run_round(&self.problems, self.settings, &pending, z_lo, &neighbour_x)?;
+            let results = run_round(
+                &self.problems,
+                other.as_ref(),
+                self.settings,
+                &pending,
+                z_lo,
+                &neighbour_x,
+            )?;
             pending.clear();
             let mut lowest: Option<Prediction> = None;
             let mut converged: Vec<String> = Vec::new();
@@ -465,8 +490,9 @@ impl Search<'_> {
         if let Some(c) = chosen.clone().filter(|c| c.is_feasible()) {
             // Every other start, at the chosen motion's z (fixed, so the solves are
             // independent and run in parallel; the lowest feasible effort wins, ties to the
-            // earlier start): each feasible motion found, uncapped, then each named start's
-            // initial motion, capped as the solve at z* is.
+            // earlier start): each feasible motion found, capped at
+            // FEASIBLE_EFFORT_ITERATIONS, then each named start's initial motion, capped as
+            // the solve at z* is.
             let n = self.spline_len;
             let problem = self.problems.problem(Goal::Effort { z: c.z })?;
             let mut warm: Vec<(Vec<f64>, usize)> = others
@@ -474,7 +500,11 @@ impl Search<'_> {
                 .map(|o| {
                     (
                         o.x[..n].to_vec(),
-                        self.settings.predict.solver.max_iterations,
+                        self.settings
+                            .predict
+                            .solver
+                            .max_iterations
+                            .min(FEASIBLE_EFFORT_ITERATIONS),
                     )
                 })
                 .collect();
@@ -597,11 +627,26 @@ fn build_start(
     })
 }
 
+/// The task in the other formulation, where `names` holds [`OTHER_FORMULATION_START`] (made
+/// once per search; its problems are built over the task's own model and strength database,
+/// [`TaskProblems::problem_with`]).
+fn other_task(task: &Task, names: &[&str]) -> Option<Task> {
+    if !names.contains(&OTHER_FORMULATION_START) {
+        return None;
+    }
+    let mut other = task.clone();
+    let own = other.optimisation.formulation;
+    other.optimisation.formulation = crate::lifting::crossover::other(own);
+    Some(other)
+}
+
 /// Solve one built start, stopping it where it reaches `join` (an SQP start only); the
 /// evidence, the feasible motion found (if any) and the solves run, and the start's end point
-/// when it stalled there (a point a later start may join).
+/// when it stalled there (a point a later start may join). `other` holds the other
+/// formulation's task for [`OTHER_FORMULATION_START`] ([`other_task`]).
 fn run_built(
     problems: &TaskProblems,
+    other: Option<&Task>,
     settings: &SearchSettings,
     name: &str,
     z_lo: f64,
@@ -624,11 +669,16 @@ fn run_built(
     let mut before: Option<(usize, String)> = None;
     let (mut problem, x0) = match built {
         StartPoint::OtherFormulation => {
-            let mut other_task = problems.task().clone();
-            let own = other_task.optimisation.formulation;
-            other_task.optimisation.formulation = crate::lifting::crossover::other(own);
-            let other = TaskProblems::new(&other_task)?;
-            let mut op = other.problem(Goal::MinZ)?;
+            let made;
+            let other = match other {
+                Some(o) => o,
+                None => {
+                    made = other_task(problems.task(), &[OTHER_FORMULATION_START])
+                        .expect("asked for the other formulation");
+                    &made
+                }
+            };
+            let mut op = problems.problem_with(other, Goal::MinZ)?;
             op.z_bounds = (settings.z_low, z_lo);
             let x_other = op.initial_guess(z_lo);
             let log = super::stall::WatchLog::default();
@@ -648,7 +698,7 @@ fn run_built(
                 q.iterations,
                 format!(
                     "from the {} formulation's minimum-z motion ({}, z = {:.4}, {} iterations)",
-                    crate::lifting::crossover::name(other_task.optimisation.formulation),
+                    crate::lifting::crossover::name(other.optimisation.formulation),
                     q.solver_status,
                     q.z,
                     q.iterations
@@ -684,6 +734,25 @@ fn run_built(
     let solve = super::cancel::cancellable(&settings.cancel, inner);
     let mut p = solve_problem_with(&mut problem, &x0, &options, &solve);
     settings.cancel.check()?;
+    // A start at the cap that the stall watch did not stop is still making progress (its
+    // violation or z still falling): it is continued from its end point, up to the task's own
+    // iteration cap in all (see [`CERTIFY_MAX_ITERATIONS`]), unless that end point already
+    // passes our check.
+    let mut continued: Option<(usize, String)> = None;
+    if !ipopt
+        && p.status == PredictionStatus::Capped
+        && log.stalled.get().is_none()
+        && settings.predict.solver.max_iterations > options.solver.max_iterations
+        && !checked_point(&problem, p.x.clone(), &options).is_feasible()
+    {
+        let mut more = options.clone();
+        more.solver.max_iterations =
+            settings.predict.solver.max_iterations - options.solver.max_iterations;
+        let x1 = p.x.clone();
+        continued = Some((p.iterations, p.solver_status.clone()));
+        p = solve_problem_with(&mut problem, &x1, &more, &solve);
+        settings.cancel.check()?;
+    }
     let minimum = problem.z_index().is_some() && p.status == PredictionStatus::Feasible;
     if p.status == PredictionStatus::Capped {
         // A capped solve may still have reached a point our check calls feasible (the
@@ -738,6 +807,13 @@ fn run_built(
     };
     let mut solves = 1;
     let (mut solver_status, mut iterations) = (p.solver_status.clone(), p.iterations);
+    if let Some((n, status)) = continued {
+        solves += 1;
+        iterations += n;
+        solver_status = format!(
+            "{solver_status} (continued from its end point at the {CERTIFY_MAX_ITERATIONS}-iteration cap, {status}, where it was still progressing)"
+        );
+    }
     if let Some((n, status)) = before {
         solves += 1;
         iterations += n;
@@ -762,6 +838,7 @@ fn run_built(
 /// not solved again: they share its outcome, and their status says so.
 fn run_round(
     problems: &TaskProblems,
+    other: Option<&Task>,
     settings: &SearchSettings,
     names: &[&str],
     z_lo: f64,
@@ -795,7 +872,7 @@ fn run_round(
     let mut join = None;
     if let Some(pos) = jobs.iter().position(|(i, _)| names[*i] == "effort") {
         let (i, b) = jobs.remove(pos);
-        let (run, stall_point) = run_built(problems, settings, names[i], z_lo, b, None)?;
+        let (run, stall_point) = run_built(problems, other, settings, names[i], z_lo, b, None)?;
         join = stall_point.map(|x| super::stall::JoinTarget {
             start: names[i].to_string(),
             x: x.into_iter().chain([z_lo]).collect(),
@@ -808,7 +885,7 @@ fn run_round(
             let j = (matches!(b, StartPoint::MinZ(_)) && !IPOPT_STARTS.contains(&names[i]))
                 .then(|| join.clone())
                 .flatten();
-            run_built(problems, settings, names[i], z_lo, b, j).map(|(r, _)| (i, r))
+            run_built(problems, other, settings, names[i], z_lo, b, j).map(|(r, _)| (i, r))
         })
         .collect::<Result<_>>()?;
     solved.extend(rest);
@@ -849,7 +926,9 @@ pub fn rerun_start(
 ) -> Result<(StartEvidence, Option<Prediction>)> {
     let problems = TaskProblems::new(task)?;
     let built = build_start(&problems, name, z_lo, neighbour_x)?;
-    let ((ev, p, _, _), _) = run_built(&problems, settings, name, z_lo, built, None)?;
+    let other = other_task(task, &[name]);
+    let ((ev, p, _, _), _) =
+        run_built(&problems, other.as_ref(), settings, name, z_lo, built, None)?;
     Ok((ev, p))
 }
 
