@@ -1084,3 +1084,29 @@ fn the_reference_check_catches_a_rise_and_tolerates_round_off() {
         "{rises:#?}"
     );
 }
+
+/// A certification start that reaches the 50-iteration cap without the stall watch stopping it
+/// is still progressing and is continued from its end point (src/percentile/certified.rs,
+/// `CERTIFY_MAX_ITERATIONS`): on random-139 (paper formulation) the `free` start at
+/// z ≤ −0.9979 ended at the cap with a strength violation of 1.4e-3 before, so z* stayed at
+/// −0.9879; continued, it converges to a motion our check calls feasible below that bound.
+#[test]
+fn a_start_at_the_iteration_cap_that_still_progresses_is_continued_on_random_139() {
+    use dynlift::percentile::certified::{rerun_start, CERTIFY_MAX_ITERATIONS};
+    use dynlift::percentile::StartOutcome;
+    let task = random_tasks(140).pop().unwrap();
+    assert_eq!(task.name, "random-139");
+    let mut settings = SearchSettings::for_task(&task, Method::Certified).unwrap();
+    settings.per_joint = false;
+    let z_lo = -0.9979058956479978;
+    let (ev, found) = rerun_start(&task, &settings, "free", z_lo, &[]).unwrap();
+    assert!(
+        ev.iterations > CERTIFY_MAX_ITERATIONS && ev.solver_status.contains("continued"),
+        "{ev:?}"
+    );
+    let StartOutcome::FeasibleBelow { z } = ev.outcome else {
+        panic!("not continued to a feasible motion: {ev:?}");
+    };
+    assert!(z <= z_lo + 1e-9, "{z}");
+    assert!(found.is_some_and(|p| p.is_feasible()));
+}

@@ -77,8 +77,8 @@ pub const NAMED_EFFORT_STARTS: &[&str] = &["generic"];
 /// Iteration cap of the effort solve at z* from each feasible motion a start found (step 3 of
 /// the module doc). Measured 2026-12-15 (BENCHMARKS.md, "Seventh session") on random tasks
 /// 0–39 and the study, uncapped: every one of these solves that ended feasible did so within
-/// 22 iterations, while 8 of 83 ran to the task's 150-iteration cap without a feasible point
-/// (half of all the effort iterations at z*).
+/// 22 iterations, while 8 (of 83 effort solves at z* from feasible motions and the `generic`
+/// start) ran to the task's 150-iteration cap without a feasible point.
 pub const FEASIBLE_EFFORT_ITERATIONS: usize = 30;
 /// Fewest starts that must end without a feasible motion below z_hi for a bracket.
 pub const MIN_EVIDENCE: usize = 3;
