@@ -304,3 +304,23 @@ fn each_joints_own_z_stays_where_the_converged_solves_put_it() {
         );
     }
 }
+
+/// `add_per_joint` on a search made without each joint's own z gives, bit for bit, the own z
+/// (and the solve count) of one search that computes them: a server can answer first and add
+/// them later without running the search twice. s08 (hip-limited) and s14 (several limits
+/// active at z*).
+#[test]
+fn adding_each_joints_own_z_later_gives_what_one_search_gives() {
+    for name in ["s08.toml", "s14.toml"] {
+        let t = task(name);
+        let base = SearchSettings::for_task(&t, Method::Certified).unwrap();
+        let whole = find_percentile(&t, &base.clone().with_per_joint(true)).unwrap();
+        let mut later = find_percentile(&t, &base.clone().with_per_joint(false)).unwrap();
+        assert!(later.per_joint.is_empty(), "{name}");
+        assert_eq!(later.z, whole.z, "{name}");
+        dynlift::percentile::add_per_joint(&t, &base, &mut later).unwrap();
+        assert_eq!(later.per_joint.len(), 6, "{name}");
+        assert_eq!(later.per_joint, whole.per_joint, "{name}");
+        assert_eq!(later.solves, whole.solves, "{name}");
+    }
+}

@@ -189,6 +189,50 @@ fn percentile_endpoint_answers_what_the_library_answers_and_caches_it() {
     });
 }
 
+/// The page asks for the headline (`per_joint: false`), then for each joint's own z: the second
+/// answer builds on the first search (kept by the server) and equals, field for field but the
+/// time, the library's one search with each joint's own z, solve count included.
+#[test]
+fn the_per_joint_request_after_the_headline_answers_what_one_search_answers() {
+    let task = example_task();
+    let whole = api::percentile(&api::PercentileRequest::new(capped(task.clone()))).unwrap();
+    assert_eq!(whole.per_joint.len(), 6);
+    let mut want = serde_json::to_value(api::WithPopulation::new(whole, &task)).unwrap();
+    rt().block_on(async {
+        let app = app();
+        let headline = post(
+            &app,
+            "/api/percentile",
+            &json!({ "task": task, "per_joint": false }),
+        )
+        .await;
+        assert_eq!(headline.status, StatusCode::OK);
+        assert_eq!(headline.json()["per_joint"], json!([]));
+        let joints = post(
+            &app,
+            "/api/percentile",
+            &json!({ "task": task, "per_joint": true }),
+        )
+        .await;
+        assert_eq!(
+            joints.status,
+            StatusCode::OK,
+            "{}",
+            String::from_utf8_lossy(&joints.body)
+        );
+        let mut got = joints.json();
+        // Each evidence entry and the whole search carry their own wall times.
+        for v in [&mut got, &mut want] {
+            v["time_s"] = json!(null);
+            for e in v["evidence"].as_array_mut().unwrap() {
+                e["time_s"] = json!(null);
+            }
+            v["prediction"]["solve_time_s"] = json!(null);
+        }
+        assert_eq!(got, want);
+    });
+}
+
 #[test]
 fn capable_endpoint_answers_what_the_library_answers() {
     let task = example_task();

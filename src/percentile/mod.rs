@@ -301,6 +301,43 @@ pub fn find_percentile(task: &Task, settings: &SearchSettings) -> Result<Percent
     })
 }
 
+/// Each joint's own required z added to a finished search's `result` (one made with
+/// `settings.per_joint` off): the six solves [`find_percentile`] runs when asked, from the same
+/// motion at z*, so the same answers (test: `adding_each_joints_own_z_later_gives_what_one_search_gives`).
+/// `solves` and `time_s` (s) grow by theirs. For a server that shows the answer first and each
+/// joint's own z after, without running the search twice. Nothing is added without a z*.
+pub fn add_per_joint(
+    task: &Task,
+    settings: &SearchSettings,
+    result: &mut PercentileResult,
+) -> Result<()> {
+    let settings = &settings.clone().validated()?;
+    settings.cancel.check()?;
+    if result.z.is_none() {
+        return Ok(());
+    }
+    let start = Instant::now();
+    let problems = TaskProblems::new(task)?;
+    let mut search = Search {
+        spline_len: problems.spline_len()?,
+        problems,
+        settings,
+        solves: 0,
+        failed_probe: None,
+    };
+    let from = result
+        .prediction
+        .as_ref()
+        .filter(|p| p.is_feasible())
+        .map(|p| (p.x[..search.spline_len].to_vec(), p.z));
+    let per_joint = search.per_joint(from)?;
+    settings.cancel.check()?;
+    result.per_joint = per_joint;
+    result.solves += search.solves;
+    result.time_s += start.elapsed().as_secs_f64();
+    Ok(())
+}
+
 /// The certainty line of a result without a bracket.
 fn uncertified_statement(method: Method, status: &SearchStatus) -> String {
     match status {

@@ -30,6 +30,37 @@ pub trait Endpoint: DeserializeOwned + Serialize + Send + 'static {
         let _ = cancel;
         self.run()
     }
+    /// [`Endpoint::run_cancellable`] with the server's finished searches at hand (`searches`),
+    /// for an endpoint that can build on one instead of searching again.
+    fn run_with(&self, searches: &Searches, cancel: &Cancel) -> Result<Reply> {
+        let _ = searches;
+        self.run_cancellable(cancel)
+    }
+}
+
+/// The server's finished percentile searches without each joint's own z, by their request
+/// (as JSON): `/api/percentile` with `per_joint: true` adds the six per-joint solves to the
+/// page's headline search instead of running it again.
+pub struct Searches(super::cache::Cache<Search>);
+
+impl Searches {
+    /// At most `capacity` searches and `max_bytes` (their JSON's length) in all.
+    pub(crate) fn new(capacity: usize, max_bytes: usize) -> Searches {
+        Searches(super::cache::Cache::new(capacity, max_bytes))
+    }
+}
+
+/// One finished search kept in [`Searches`] and what it weighs (its JSON's length, bytes).
+#[derive(Clone)]
+struct Search {
+    result: std::sync::Arc<crate::percentile::PercentileResult>,
+    bytes: usize,
+}
+
+impl super::cache::Weigh for Search {
+    fn bytes(&self) -> usize {
+        self.bytes
+    }
 }
 
 /// What an endpoint answers.
@@ -119,6 +150,37 @@ impl Endpoint for api::PercentileRequest {
             api::percentile_cancellable(self, cancel)?,
             &self.task,
         ))
+    }
+    /// The search without each joint's own z from `searches` (or run and kept there), then,
+    /// when asked, the six per-joint solves added to it: the same answer as one search with
+    /// them (`crate::percentile::add_per_joint`), without searching twice.
+    fn run_with(&self, searches: &Searches, cancel: &Cancel) -> Result<Reply> {
+        let mut headline = self.clone();
+        headline.per_joint = false;
+        let key = serde_json::to_string(&headline)
+            .map_err(|e| Error::Numerical(format!("serialising the request: {e}")))?;
+        let found = match searches.0.get(&key) {
+            Some(s) => s.result,
+            None => {
+                let r = api::percentile_cancellable(&headline, cancel)?;
+                let bytes = serde_json::to_vec(&r).map_or(usize::MAX, |v| v.len());
+                let result = std::sync::Arc::new(r);
+                searches.0.insert(
+                    key,
+                    Search {
+                        result: result.clone(),
+                        bytes,
+                    },
+                );
+                result
+            }
+        };
+        let mut result = (*found).clone();
+        if self.per_joint {
+            let settings = self.settings()?.with_cancel(cancel.clone());
+            crate::percentile::add_per_joint(&self.task, &settings, &mut result)?;
+        }
+        json(&api::WithPopulation::new(result, &self.task))
     }
 }
 

@@ -35,7 +35,7 @@ use tokio::sync::{watch, Semaphore};
 
 pub use crate::api::ReportRequest;
 pub use downloads::TaskFileRequest;
-pub use endpoints::{Endpoint, Reply};
+pub use endpoints::{Endpoint, Reply, Searches};
 pub use motion::MotionRequest;
 
 /// Limits of the web app.
@@ -99,6 +99,9 @@ struct AppState {
     /// The computations running, by cache key: a request identical to one of them waits for
     /// its answer instead of computing it again.
     inflight: std::sync::Mutex<HashMap<String, watch::Receiver<Option<Cached>>>>,
+    /// Finished percentile searches without each joint's own z, for the per-joint request
+    /// that follows the page's headline (see [`endpoints::Searches`]).
+    searches: endpoints::Searches,
 }
 
 /// What a request that missed the cache does: wait for the identical request already being
@@ -186,6 +189,10 @@ const INDEX_HTML: &str = include_str!("assets/index.html");
 const APP_JS: &str = include_str!("assets/app.js");
 const APP_CSS: &str = include_str!("assets/app.css");
 
+/// Finished searches kept for the per-joint request that follows a headline: a page's
+/// headline and its other populations', with room for a few pages.
+const SEARCHES_KEPT: usize = 64;
+
 /// Content-Security-Policy of every answer: the page's own scripts, styles and API only.
 pub const CONTENT_SECURITY_POLICY: &str = "default-src 'self'; script-src 'self'; \
      style-src 'self'; img-src 'self' data:; connect-src 'self'; object-src 'none'; \
@@ -200,6 +207,7 @@ pub fn router(config: ServeConfig) -> Router {
         latest: latest::Latest::default(),
         queued: Default::default(),
         inflight: Default::default(),
+        searches: endpoints::Searches::new(SEARCHES_KEPT, config.cache_bytes),
         config,
     });
     let limit = state.config.max_body_bytes;
@@ -580,8 +588,9 @@ async fn answer<E: Endpoint>(
     } else {
         None
     };
+    let st = state.clone();
     let outcome = run_blocking(state, permit, ticket.clone(), move |cancel| {
-        request.run_cancellable(cancel)
+        request.run_with(&st.searches, cancel)
     })
     .await?;
     match outcome {
