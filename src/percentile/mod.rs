@@ -239,14 +239,7 @@ pub fn find_percentile(task: &Task, settings: &SearchSettings) -> Result<Percent
     let settings = &settings.clone().validated()?;
     settings.cancel.check()?;
     let start = Instant::now();
-    let problems = TaskProblems::new(task)?;
-    let mut search = Search {
-        spline_len: problems.spline_len()?,
-        problems,
-        settings,
-        solves: 0,
-        failed_probe: None,
-    };
+    let mut search = Search::new(task, settings)?;
     let mut certificate = None;
     let mut neighbour_x = Vec::new();
     let (status, z, prediction) = match settings.method {
@@ -317,14 +310,7 @@ pub fn add_per_joint(
         return Ok(());
     }
     let start = Instant::now();
-    let problems = TaskProblems::new(task)?;
-    let mut search = Search {
-        spline_len: problems.spline_len()?,
-        problems,
-        settings,
-        solves: 0,
-        failed_probe: None,
-    };
+    let mut search = Search::new(task, settings)?;
     let from = result
         .prediction
         .as_ref()
@@ -367,6 +353,21 @@ struct Search<'a> {
     /// (the direct search's probe below its minimum; the certified search reuses it as the
     /// `neighbour` start's evidence), and the iterate it was stopped at if it stalled.
     failed_probe: Option<(f64, Prediction, Option<usize>)>,
+}
+
+impl<'a> Search<'a> {
+    /// A search of `task` under `settings` (already validated): its problems built once, no
+    /// solve run yet.
+    fn new(task: &'a Task, settings: &'a SearchSettings) -> Result<Search<'a>> {
+        let problems = TaskProblems::new(task)?;
+        Ok(Search {
+            spline_len: problems.spline_len()?,
+            problems,
+            settings,
+            solves: 0,
+            failed_probe: None,
+        })
+    }
 }
 
 type Outcome = (SearchStatus, Option<f64>, Option<Prediction>);

@@ -159,40 +159,7 @@ pub(super) fn settling(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// One row, c = x[0] ≤ 0 (its violation is x[0]); x[1] is z.
-    struct Toy;
-    impl Nlp for Toy {
-        fn n_vars(&self) -> usize {
-            2
-        }
-        fn n_cons(&self) -> usize {
-            1
-        }
-        fn var_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-            lower.fill(-10.0);
-            upper.fill(10.0);
-        }
-        fn con_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-            lower[0] = f64::NEG_INFINITY;
-            upper[0] = 0.0;
-        }
-        fn objective(&mut self, x: &[f64]) -> f64 {
-            x[1]
-        }
-        fn gradient(&mut self, _: &[f64], g: &mut [f64]) {
-            g.copy_from_slice(&[0.0, 1.0]);
-        }
-        fn constraints(&mut self, x: &[f64], c: &mut [f64]) {
-            c[0] = x[0];
-        }
-        fn jacobian_structure(&self) -> Vec<(usize, usize)> {
-            vec![(0, 0)]
-        }
-        fn jacobian_values(&mut self, _: &[f64], v: &mut [f64]) {
-            v[0] = 1.0;
-        }
-    }
+    use crate::percentile::stall::tests::Toy;
 
     /// The iterate (1-based) a watch stops at over accepted iterates (violation, z).
     fn stops_at(iterates: &[(f64, f64)]) -> Option<usize> {

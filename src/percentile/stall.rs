@@ -284,11 +284,11 @@ pub fn stopped_status(backend_status: &str) -> String {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
-    /// One row, c = x[0] ≤ 0 (its violation is x[0]); x[1] is z.
-    struct Toy;
+    /// One row, c = x[0] ≤ 0 (its violation is x[0]); x[1] is z (also per_joint's tests').
+    pub(crate) struct Toy;
     impl Nlp for Toy {
         fn n_vars(&self) -> usize {
             2
