@@ -15,6 +15,7 @@
 //! still comes from dynlift's own check of the point (every row on the grid and between the
 //! grid points), never from the watch.
 
+use super::stall::evaluate_keeping_rows;
 use crate::solver::{
     self, Nlp, Observed, Observer, Request, Solution, SolveStatus, SolverSettings,
 };
@@ -110,21 +111,7 @@ impl Observer for SettleWatch {
             }
             return request.undefined();
         }
-        let derivatives = request.wants_derivatives();
-        let mut constraints = request.constraints;
-        nlp.evaluate_all(
-            x,
-            Request {
-                constraints: constraints.as_deref_mut(),
-                ..request
-            },
-        );
-        if let Some(c) = constraints.filter(|c| c.len() == self.values.len()) {
-            self.values.copy_from_slice(c);
-            self.values_at.clear();
-            self.values_at.extend_from_slice(x);
-        }
-        if derivatives {
+        if evaluate_keeping_rows(nlp, x, request, &mut self.values, &mut self.values_at) {
             self.observe(nlp, x);
         }
     }

@@ -196,26 +196,39 @@ impl StallWatch {
     }
 }
 
+/// Answer `request` at `x` from `nlp`, keeping a copy of its constraint values in `values`
+/// (when it asks for all of them) and the point they belong to in `values_at`: a watch's
+/// evaluation. Returns whether derivatives were asked for (an accepted iterate to observe).
+pub(super) fn evaluate_keeping_rows(
+    nlp: &mut dyn Nlp,
+    x: &[f64],
+    request: Request<'_>,
+    values: &mut [f64],
+    values_at: &mut Vec<f64>,
+) -> bool {
+    let derivatives = request.wants_derivatives();
+    let mut constraints = request.constraints;
+    nlp.evaluate_all(
+        x,
+        Request {
+            constraints: constraints.as_deref_mut(),
+            ..request
+        },
+    );
+    if let Some(c) = constraints.filter(|c| c.len() == values.len()) {
+        values.copy_from_slice(c);
+        values_at.clear();
+        values_at.extend_from_slice(x);
+    }
+    derivatives
+}
+
 impl Observer for StallWatch {
     fn evaluate(&mut self, nlp: &mut dyn Nlp, x: &[f64], request: Request<'_>) {
         if self.stalled_at.is_some() {
             return request.undefined();
         }
-        let derivatives = request.wants_derivatives();
-        let mut constraints = request.constraints;
-        nlp.evaluate_all(
-            x,
-            Request {
-                constraints: constraints.as_deref_mut(),
-                ..request
-            },
-        );
-        if let Some(c) = constraints.filter(|c| c.len() == self.values.len()) {
-            self.values.copy_from_slice(c);
-            self.values_at.clear();
-            self.values_at.extend_from_slice(x);
-        }
-        if derivatives {
+        if evaluate_keeping_rows(nlp, x, request, &mut self.values, &mut self.values_at) {
             self.observe(nlp, x);
         }
     }
