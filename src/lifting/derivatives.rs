@@ -284,12 +284,6 @@ const AUX_Q: usize = 7;
 const AUX_QD: usize = 13;
 const N_AUX: usize = 19;
 
-/// Whether the strength chain reads the tangents of the limited joints' q and q̇ from `aux`
-/// rows (the earlier path) instead of using that they are unit vectors (the joints are
-/// spline DOF in both formulations): 12 fewer rows copied and two products fewer per
-/// direction and joint.
-const AUX_STATE_ROWS: bool = false;
-
 /// Whether q̇ and q̈ share one dual pass of 2·N directions (else one pass each; the two
 /// measured within noise of each other on 2026-12-15, the shared pass slightly ahead).
 const MERGED_VELOCITY_PASS: bool = true;
@@ -660,7 +654,7 @@ impl LiftProblem {
             effort += r * r;
             let o = offsets.strength + k;
             values[o] = ratio;
-            let (gt, gq, gqd) = (AUX_TAU + k, AUX_Q + k, AUX_QD + k);
+            let gt = AUX_TAU + k;
             // ∂ratio = (∂τ − ∂lo − ratio·∂range)/range, ∂(r²) = 2r(∂τ − r·∂range)/range, with
             // ∂lo and ∂range through the joint's (q, q̇): the coefficients once, no division
             // per direction.
@@ -669,36 +663,22 @@ impl LiftProblem {
             let (g_q, g_qd) = ((dlo[0] + ratio * k_q) * inv, (dlo[1] + ratio * k_qd) * inv);
             let e_tau = 2.0 * r * inv;
             let (e_q, e_qd) = (e_tau * r * k_q, e_tau * r * k_qd);
-            if AUX_STATE_ROWS {
-                let (t_row, q_row, qd_row) = (
-                    &aux[gt * nder..gt * nder + zi],
-                    &aux[gq * nder..gq * nder + zi],
-                    &aux[gqd * nder..gqd * nder + zi],
-                );
-                let g_row = &mut grads[o * nder..o * nder + zi];
-                for j in 0..zi {
-                    let (d_tau, a_q, a_qd) = (t_row[j], q_row[j], qd_row[j]);
-                    g_row[j] = d_tau * inv - g_q * a_q - g_qd * a_qd;
-                    d_effort[j] += e_tau * d_tau - e_q * a_q - e_qd * a_qd;
-                }
-            } else {
-                // The joint's q and q̇ are spline DOF: their tangents are the unit vectors of
-                // directions `jq` and N + `jq`, so the products with them are ±0 everywhere
-                // else (the same sums as above, to the sign of a zero).
-                let jq = self.strength_spline_dof(k);
-                let t_row = &aux[gt * nder..gt * nder + zi];
-                let g_row = &mut grads[o * nder..o * nder + zi];
-                let (e_jq, e_jqd) = (d_effort[jq], d_effort[N + jq]);
-                for j in 0..zi {
-                    let d_tau = t_row[j];
-                    g_row[j] = d_tau * inv;
-                    d_effort[j] += e_tau * d_tau;
-                }
-                g_row[jq] = t_row[jq] * inv - g_q;
-                g_row[N + jq] = t_row[N + jq] * inv - g_qd;
-                d_effort[jq] = e_jq + (e_tau * t_row[jq] - e_q);
-                d_effort[N + jq] = e_jqd + (e_tau * t_row[N + jq] - e_qd);
+            // The joint's q and q̇ are spline DOF: their tangents are the unit vectors of
+            // directions `jq` and N + `jq`, so the products with them are ±0 everywhere
+            // else (the same sums as with their whole tangent rows, to the sign of a zero).
+            let jq = self.strength_spline_dof(k);
+            let t_row = &aux[gt * nder..gt * nder + zi];
+            let g_row = &mut grads[o * nder..o * nder + zi];
+            let (e_jq, e_jqd) = (d_effort[jq], d_effort[N + jq]);
+            for j in 0..zi {
+                let d_tau = t_row[j];
+                g_row[j] = d_tau * inv;
+                d_effort[j] += e_tau * d_tau;
             }
+            g_row[jq] = t_row[jq] * inv - g_q;
+            g_row[N + jq] = t_row[N + jq] * inv - g_qd;
+            d_effort[jq] = e_jq + (e_tau * t_row[jq] - e_q);
+            d_effort[N + jq] = e_jqd + (e_tau * t_row[N + jq] - e_qd);
             let d_range_z = dhi[2] - dlo[2];
             grads[o * nder + zi] = (-dlo[2] - ratio * d_range_z) / range;
             d_effort[zi] += 2.0 * r * (-r * d_range_z) / range;
@@ -894,14 +874,10 @@ impl LiftProblem {
         for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
             let i = dof.index();
             put(aux, &mut aux_vals[..], AUX_TAU + k, id.tau[i], &tan.tau[i]);
-            if AUX_STATE_ROWS {
-                put(aux, &mut aux_vals[..], AUX_Q + k, state.q[i], &tan.dq[i]);
-                put(aux, &mut aux_vals[..], AUX_QD + k, state.qd[i], &tan.dqd[i]);
-            } else {
-                // Unit vectors (the chain above knows where their one is).
-                aux_vals[AUX_Q + k] = state.q[i];
-                aux_vals[AUX_QD + k] = state.qd[i];
-            }
+            // Their tangents are unit vectors (the strength chain knows where their one is):
+            // only the values are kept.
+            aux_vals[AUX_Q + k] = state.q[i];
+            aux_vals[AUX_QD + k] = state.qd[i];
         }
         let mtp = Dof::Mtp.index();
         put(
