@@ -27,13 +27,14 @@
 //! differences.
 
 use super::problem::{Goal, LiftProblem, MIN_Z_EFFORT_WEIGHT, MTP_NORMALISING_RANGE_NM};
-use super::problem::{FLOOR_ROWS, STRENGTH_JOINTS};
+use super::problem::{BOX_LEG_CIRCLES, COLLISION_ROWS, FLOOR_ROWS, STRENGTH_JOINTS};
+use super::task::box_rectangle;
 use super::task::{Parameterisation, POSTURE_JOINTS};
 use crate::dynamics::chain_tangents::ChainTangents;
 use crate::dynamics::dual::Fwd;
 use crate::dynamics::feet_fixed;
-use crate::dynamics::{body_motion, inverse_dynamics_of_motion, JointState, SegmentPose};
-use crate::model::{Dof, NDOF, NSEG};
+use crate::dynamics::{body_motion, inverse_dynamics_of_motion, BodyMotion, JointState};
+use crate::model::{CollisionCircle, Dof, Landmark, SegmentId, NDOF};
 use crate::motion::{GridBasis, ZeroEndVelocity};
 
 /// Largest number of derivative directions per point: (q, q̇, q̈) of 10 DOF and z.
@@ -911,47 +912,124 @@ impl LiftProblem {
                 );
             }
         }
-        // Positions on N-direction duals: sin ψ, cos ψ and the proximal joints.
-        let poses: [SegmentPose<Fwd<N>>; NSEG] = std::array::from_fn(|k| {
-            let sid = crate::model::SegmentId::ALL[k];
-            let (s, c) = motion.segments[k].sin_cos_psi;
-            let dpsi = tan.psi(sid);
+        self.positional_rows(&motion, tan, offsets, nder, grads, values);
+    }
+
+    /// The positional rows (collision, floor, box, hand, sole) of one point: values by the
+    /// f64 geometry, derivatives (q block, the first N entries of each row) in closed form
+    /// from the segment tangents. A landmark at offset r from its segment's proximal joint
+    /// moves as ∂p = ∂p₀ + r⊥·∂ψ (r⊥ = [r_y, −r_z]); each row is then chained by hand
+    /// (squares, the box's distance).
+    fn positional_rows<const N: usize, const A: usize>(
+        &self,
+        motion: &BodyMotion<f64>,
+        tan: &ChainTangents<N, A>,
+        offsets: &RowOffsets,
+        nder: usize,
+        grads: &mut [f64],
+        values: &mut [f64],
+    ) {
+        type Tan<const N: usize> = [[f64; N]; 2];
+        let model = &self.model;
+        let g = self.geometry(&motion.poses());
+        let joint = |sid: SegmentId| -> Tan<N> {
             let dp = tan.proximal_position(sid);
-            let p = motion.segments[k].proximal.p;
-            SegmentPose {
-                sin_cos_psi: (
-                    Fwd {
-                        re: s,
-                        eps: std::array::from_fn(|i| c * dpsi[i]),
-                    },
-                    Fwd {
-                        re: c,
-                        eps: std::array::from_fn(|i| -(s * dpsi[i])),
-                    },
-                ),
-                proximal: std::array::from_fn(|x| Fwd {
-                    re: p[x],
-                    eps: std::array::from_fn(|i| dp[x][i]),
-                }),
+            std::array::from_fn(|x| std::array::from_fn(|i| dp[x][i]))
+        };
+        let point = |sid: SegmentId, along: f64, perp: f64| -> Tan<N> {
+            let (s, c) = motion.segments[sid.index()].sin_cos_psi;
+            let r = [s * along + c * perp, c * along - s * perp];
+            let t = [r[1], -r[0]];
+            let (dp, dpsi) = (tan.proximal_position(sid), tan.psi(sid));
+            std::array::from_fn(|x| std::array::from_fn(|i| dp[x][i] + t[x] * dpsi[i]))
+        };
+        let landmark = |lm: &Landmark| point(lm.segment, lm.along_m, lm.perp_m);
+        let mut row = |o: usize, v: f64, d: &[f64; N]| put_row(grads, values, nder, o, v, d);
+        let fa = SegmentId::Forearm;
+        let d_hand = point(fa, model.segment(fa).length_m, 0.0);
+        let hand = g.hand;
+        let d_centres: [Tan<N>; COLLISION_ROWS] =
+            std::array::from_fn(|i| landmark(&model.collision_circles[i].centre));
+        // The same centres' values as `geometry` computes.
+        let centre_value =
+            |lm: &Landmark| motion.segments[lm.segment.index()].position(lm.along_m, lm.perp_m);
+        for (c, circle) in model.collision_circles.iter().enumerate() {
+            let p = centre_value(&circle.centre);
+            let (dz, dy) = (hand[0] - p[0], hand[1] - p[1]);
+            let dc = &d_centres[c];
+            let d: [f64; N] = std::array::from_fn(|i| {
+                2.0 * (dz * (d_hand[0][i] - dc[0][i]) + dy * (d_hand[1][i] - dc[1][i]))
+            });
+            row(offsets.collision + c, g.collision[c], &d);
+        }
+        let fl = offsets.floor;
+        row(fl, g.floor[0], &d_hand[1]);
+        row(fl + 1, g.floor[1], &joint(SegmentId::Forearm)[1]);
+        row(fl + 2, g.floor[2], &joint(SegmentId::Shank)[1]);
+        // Hand inside the foot's circle: (h − (a + m)/2)² − |a − m|²/4.
+        let (ankle, mtp) = (
+            motion.segment(SegmentId::HindFoot).proximal.p,
+            motion.segment(SegmentId::ForeFoot).proximal.p,
+        );
+        let (d_ankle, d_mtp) = (joint(SegmentId::HindFoot), joint(SegmentId::ForeFoot));
+        let f = [
+            hand[0] - (ankle[0] + mtp[0]) * 0.5,
+            hand[1] - (ankle[1] + mtp[1]) * 0.5,
+        ];
+        let am = [ankle[0] - mtp[0], ankle[1] - mtp[1]];
+        let d_foot: [f64; N] = std::array::from_fn(|i| {
+            let mut s = 0.0;
+            for x in 0..2 {
+                s += 2.0 * f[x] * (d_hand[x][i] - 0.5 * (d_ankle[x][i] + d_mtp[x][i]))
+                    - 0.5 * am[x] * (d_ankle[x][i] - d_mtp[x][i]);
             }
+            s
         });
-        let g = self.geometry(&poses);
-        let mut row = |o: usize, v: &Fwd<N>| put_row(grads, values, nder, o, v.re, &v.eps);
-        for (c, v) in g.collision.iter().enumerate() {
-            row(offsets.collision + c, v);
+        row(fl + 3, g.floor[3], &d_foot);
+        // The box's distance to the leg circles and the foot circles (its centre moves with
+        // the hands).
+        let (centre, half) = box_rectangle(
+            hand,
+            2.0 * self.box_radius_m,
+            self.box_height_m,
+            self.box_grip_height_m,
+        );
+        let mut r = 4;
+        let leg_circles = model.collision_circles[BOX_LEG_CIRCLES]
+            .iter()
+            .zip(&d_centres[BOX_LEG_CIRCLES]);
+        let foot_circles: [(&CollisionCircle, Tan<N>); 3] = std::array::from_fn(|i| {
+            (
+                &model.foot_circles[i],
+                landmark(&model.foot_circles[i].centre),
+            )
+        });
+        for (circle, dp) in leg_circles.chain(foot_circles.iter().map(|(c, d)| (*c, d))) {
+            let p = centre_value(&circle.centre);
+            let d = rectangle_distance_tangent(centre, half, p, &d_hand, dp);
+            row(fl + r, g.floor[r], &d);
+            r += 1;
         }
-        for (f, v) in g.floor.iter().enumerate() {
-            row(offsets.floor + f, v);
+        row(fl + r, g.floor[r], &joint(SegmentId::Thigh)[1]);
+        row(fl + r + 1, g.floor[r + 1], &joint(SegmentId::UpperArm)[1]);
+        r += 2;
+        for dc in &d_centres {
+            row(fl + r, g.floor[r], &dc[1]);
+            r += 1;
         }
+        debug_assert_eq!(r, FLOOR_ROWS);
         let rpp = self.rows_per_point;
-        row(rpp + 1, &g.hand[0]);
-        row(rpp + 2, &g.hand[1]);
+        row(rpp + 1, hand[0], &d_hand[0]);
+        row(rpp + 2, hand[1], &d_hand[1]);
         if let Some(s0) = offsets.sole {
-            row(s0, &(g.sole[0][0] - self.sole_ground[0][0]));
-            row(s0 + 1, &g.sole[0][1]);
-            row(s0 + 2, &(g.sole[1][0] - self.sole_ground[1][0]));
-            row(s0 + 3, &g.sole[1][1]);
-            row(s0 + 4, &g.sole[2][1]);
+            let ff = SegmentId::ForeFoot;
+            let d_heel = landmark(&model.heel);
+            let d_tip = point(ff, model.segment(ff).length_m, 0.0);
+            row(s0, g.sole[0][0] - self.sole_ground[0][0], &d_heel[0]);
+            row(s0 + 1, g.sole[0][1], &d_heel[1]);
+            row(s0 + 2, g.sole[1][0] - self.sole_ground[1][0], &d_mtp[0]);
+            row(s0 + 3, g.sole[1][1], &d_mtp[1]);
+            row(s0 + 4, g.sole[2][1], &d_tip[1]);
         }
     }
 
@@ -1096,6 +1174,40 @@ fn chain_fixed<const N: usize, const C: usize>(
                 for f in 0..C {
                     out[C * d + f] = b * b1[f];
                 }
+            }
+        }
+    }
+}
+
+/// ∂/∂(directions) of [`super::rows::rectangle_distance`] (the box centred at `c`, half sizes
+/// `half`, point `p`) from the tangents of the centre (`dc`) and the point (`dp`), in the same
+/// cases as the distance (|x|' = ±1 by the sign bit, as on dual numbers).
+#[inline]
+fn rectangle_distance_tangent<const N: usize>(
+    c: [f64; 2],
+    half: [f64; 2],
+    p: [f64; 2],
+    dc: &[[f64; N]; 2],
+    dp: &[[f64; N]; 2],
+) -> [f64; N] {
+    let (ez, ey) = (p[0] - c[0], p[1] - c[1]);
+    let (gz, gy) = (ez.abs() - half[0], ey.abs() - half[1]);
+    let sign = |e: f64| if e.is_sign_positive() { 1.0 } else { -1.0 };
+    let (sz, sy) = (sign(ez), sign(ey));
+    let dgz = |i: usize| sz * (dp[0][i] - dc[0][i]);
+    let dgy = |i: usize| sy * (dp[1][i] - dc[1][i]);
+    match (gz > 0.0, gy > 0.0) {
+        (true, true) => {
+            let inv = 1.0 / (gz * gz + gy * gy).sqrt();
+            std::array::from_fn(|i| (gz * dgz(i) + gy * dgy(i)) * inv)
+        }
+        (true, false) => std::array::from_fn(dgz),
+        (false, true) => std::array::from_fn(dgy),
+        (false, false) => {
+            if gz > gy {
+                std::array::from_fn(dgz)
+            } else {
+                std::array::from_fn(dgy)
             }
         }
     }
