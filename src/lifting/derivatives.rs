@@ -668,7 +668,13 @@ impl LiftProblem {
             // directions `jq` and N + `jq`, so the products with them are ±0 everywhere
             // else (the same sums as with their whole tangent rows, to the sign of a zero).
             let jq = self.strength_spline_dof(k);
-            let t_row = &aux[gt * nder..gt * nder + zi];
+            // The torque's tangents: in place in the chain tangents on the hand-derived path
+            // (no copy into `aux`), else the dual pass's `aux` row.
+            let t_row: &[f64] = if HAND_TANGENTS {
+                &tangents.tau[STRENGTH_JOINTS[k].0.index()][..zi]
+            } else {
+                &aux[gt * nder..gt * nder + zi]
+            };
             let g_row = &mut grads[o * nder..o * nder + zi];
             let (e_jq, e_jqd) = (d_effort[jq], d_effort[N + jq]);
             for j in 0..zi {
@@ -687,8 +693,13 @@ impl LiftProblem {
         let scale = 1.0 / MTP_NORMALISING_RANGE_NM;
         let m = value(aux, AUX_TAU + 6) * scale;
         effort += m * m;
+        let mtp_row: &[f64] = if HAND_TANGENTS {
+            &tangents.tau[Dof::Mtp.index()][..zi]
+        } else {
+            &aux[(AUX_TAU + 6) * nder..(AUX_TAU + 6) * nder + zi]
+        };
         for j in 0..zi {
-            d_effort[j] += 2.0 * m * scale * aux[(AUX_TAU + 6) * nder + j];
+            d_effort[j] += 2.0 * m * scale * mtp_row[j];
         }
         values[rpp] = effort;
         grads[rpp * nder..(rpp + 1) * nder].copy_from_slice(&d_effort[..nder]);
@@ -854,7 +865,7 @@ impl LiftProblem {
         let id = inverse_dynamics_of_motion(&self.model, &motion, self.box_mass_kg);
         tan.compute(&self.model, &motion, &id, self.box_mass_kg);
         let nder = sinks.nder;
-        let (values, grads, aux, aux_vals) = sinks.parts();
+        let (values, grads, _, aux_vals) = sinks.parts();
         let put = |dst: &mut [f64], vals: &mut [f64], o: usize, v: f64, d: &[f64; A]| {
             put_row(dst, vals, nder, o, v, d)
         };
@@ -874,20 +885,14 @@ impl LiftProblem {
         );
         for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
             let i = dof.index();
-            put(aux, &mut aux_vals[..], AUX_TAU + k, id.tau[i], &tan.tau[i]);
-            // Their tangents are unit vectors (the strength chain knows where their one is):
+            // The torques' tangents stay in `tan.tau` (the strength chain reads them there);
+            // the q and q̇ tangents are unit vectors (the chain knows where their one is):
             // only the values are kept.
+            aux_vals[AUX_TAU + k] = id.tau[i];
             aux_vals[AUX_Q + k] = state.q[i];
             aux_vals[AUX_QD + k] = state.qd[i];
         }
-        let mtp = Dof::Mtp.index();
-        put(
-            aux,
-            &mut aux_vals[..],
-            AUX_TAU + 6,
-            id.tau[mtp],
-            &tan.tau[mtp],
-        );
+        aux_vals[AUX_TAU + 6] = id.tau[Dof::Mtp.index()];
         if let Some(r0) = offsets.range {
             for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
                 let a = self.model.joint_anatomy(*dof).expect("body joint");
