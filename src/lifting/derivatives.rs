@@ -924,7 +924,10 @@ impl LiftProblem {
     /// f64 geometry, derivatives (q block, the first N entries of each row) in closed form
     /// from the segment tangents. A landmark at offset r from its segment's proximal joint
     /// moves as ∂p = ∂p₀ + r⊥·∂ψ (r⊥ = [r_y, −r_z]); each row is then chained by hand
-    /// (squares, the box's distance).
+    /// (squares, the box's distance). Every operation is the one the N-direction duals of
+    /// [`Self::geometry`] perform on the derivative parts, in their order (no values
+    /// recomputed, no temporaries), so the derivatives are theirs bit for bit
+    /// (`positional_rows_equal_the_dual_geometry_bit_for_bit`).
     fn positional_rows<const N: usize, const A: usize>(
         &self,
         motion: &BodyMotion<f64>,
@@ -941,12 +944,18 @@ impl LiftProblem {
             let dp = tan.proximal_position(sid);
             std::array::from_fn(|x| std::array::from_fn(|i| dp[x][i]))
         };
+        // In the operations of `SegmentPose::position` on duals (∂sin ψ = cos ψ·∂ψ, ∂cos ψ =
+        // −sin ψ·∂ψ), so the derivatives equal the generic path's bit for bit.
         let point = |sid: SegmentId, along: f64, perp: f64| -> Tan<N> {
             let (s, c) = motion.segments[sid.index()].sin_cos_psi;
-            let r = [s * along + c * perp, c * along - s * perp];
-            let t = [r[1], -r[0]];
             let (dp, dpsi) = (tan.proximal_position(sid), tan.psi(sid));
-            std::array::from_fn(|x| std::array::from_fn(|i| dp[x][i] + t[x] * dpsi[i]))
+            let mut out = [[0.0; N]; 2];
+            for i in 0..N {
+                let (ds, dc) = (c * dpsi[i], -(s * dpsi[i]));
+                out[0][i] = dp[0][i] + (ds * along + dc * perp);
+                out[1][i] = dp[1][i] + (dc * along - ds * perp);
+            }
+            out
         };
         let landmark = |lm: &Landmark| point(lm.segment, lm.along_m, lm.perp_m);
         let mut row = |o: usize, v: f64, d: &[f64; N]| put_row(grads, values, nder, o, v, d);
@@ -962,8 +971,10 @@ impl LiftProblem {
             let p = centre_value(&circle.centre);
             let (dz, dy) = (hand[0] - p[0], hand[1] - p[1]);
             let dc = &d_centres[c];
+            // ∂(x²) = 2·x·∂x, as the dual product ∂x·x + ∂x·x rounds.
             let d: [f64; N] = std::array::from_fn(|i| {
-                2.0 * (dz * (d_hand[0][i] - dc[0][i]) + dy * (d_hand[1][i] - dc[1][i]))
+                let (ddz, ddy) = (d_hand[0][i] - dc[0][i], d_hand[1][i] - dc[1][i]);
+                2.0 * (ddz * dz) + 2.0 * (ddy * dy)
             });
             row(offsets.collision + c, g.collision[c], &d);
         }
@@ -983,12 +994,10 @@ impl LiftProblem {
         ];
         let am = [ankle[0] - mtp[0], ankle[1] - mtp[1]];
         let d_foot: [f64; N] = std::array::from_fn(|i| {
-            let mut s = 0.0;
-            for x in 0..2 {
-                s += 2.0 * f[x] * (d_hand[x][i] - 0.5 * (d_ankle[x][i] + d_mtp[x][i]))
-                    - 0.5 * am[x] * (d_ankle[x][i] - d_mtp[x][i]);
-            }
-            s
+            let df = |x: usize| d_hand[x][i] - (d_ankle[x][i] + d_mtp[x][i]) * 0.5;
+            let dam = |x: usize| d_ankle[x][i] - d_mtp[x][i];
+            let d_r2 = (2.0 * (dam(0) * am[0]) + 2.0 * (dam(1) * am[1])) * 0.25;
+            (2.0 * (df(0) * f[0]) + 2.0 * (df(1) * f[1])) - d_r2
         });
         row(fl + 3, g.floor[3], &d_foot);
         // The box's distance to the leg circles and the foot circles (its centre moves with
@@ -1186,7 +1195,8 @@ fn chain_fixed<const N: usize, const C: usize>(
 
 /// ∂/∂(directions) of [`super::rows::rectangle_distance`] (the box centred at `c`, half sizes
 /// `half`, point `p`) from the tangents of the centre (`dc`) and the point (`dp`), in the same
-/// cases as the distance (|x|' = ±1 by the sign bit, as on dual numbers).
+/// cases as the distance (|x|' = ±1 by the sign bit) and in the operations of the dual numbers
+/// (the same derivatives bit for bit).
 #[inline]
 fn rectangle_distance_tangent<const N: usize>(
     c: [f64; 2],
@@ -1203,8 +1213,10 @@ fn rectangle_distance_tangent<const N: usize>(
     let dgy = |i: usize| sy * (dp[1][i] - dc[1][i]);
     match (gz > 0.0, gy > 0.0) {
         (true, true) => {
-            let inv = 1.0 / (gz * gz + gy * gy).sqrt();
-            std::array::from_fn(|i| (gz * dgz(i) + gy * dgy(i)) * inv)
+            // The dual sqrt's chain factor √v·(1/v)·½.
+            let v = gz * gz + gy * gy;
+            let f1 = v.sqrt() * v.recip() * 0.5;
+            std::array::from_fn(|i| (2.0 * (dgz(i) * gz) + 2.0 * (dgy(i) * gy)) * f1)
         }
         (true, false) => std::array::from_fn(dgz),
         (false, true) => std::array::from_fn(dgy),
@@ -1213,6 +1225,135 @@ fn rectangle_distance_tangent<const N: usize>(
                 std::array::from_fn(dgz)
             } else {
                 std::array::from_fn(dgy)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::SegmentPose;
+    use crate::lifting::formulation::problem_for_task;
+    use crate::lifting::Task;
+    use crate::model::NSEG;
+
+    /// The positional rows of one point by the generic geometry on N-direction duals built
+    /// from the segment tangents (the path before the closed form): rows (offset, value,
+    /// derivatives).
+    fn dual_rows<const N: usize, const A: usize>(
+        p: &LiftProblem,
+        motion: &BodyMotion<f64>,
+        tan: &ChainTangents<N, A>,
+        offsets: &RowOffsets,
+    ) -> Vec<(usize, f64, [f64; N])> {
+        let poses: [SegmentPose<Fwd<N>>; NSEG] = std::array::from_fn(|k| {
+            let sid = SegmentId::ALL[k];
+            let (s, c) = motion.segments[k].sin_cos_psi;
+            let (dpsi, dp) = (tan.psi(sid), tan.proximal_position(sid));
+            let pr = motion.segments[k].proximal.p;
+            SegmentPose {
+                sin_cos_psi: (
+                    Fwd {
+                        re: s,
+                        eps: std::array::from_fn(|i| c * dpsi[i]),
+                    },
+                    Fwd {
+                        re: c,
+                        eps: std::array::from_fn(|i| -(s * dpsi[i])),
+                    },
+                ),
+                proximal: std::array::from_fn(|x| Fwd {
+                    re: pr[x],
+                    eps: std::array::from_fn(|i| dp[x][i]),
+                }),
+            }
+        });
+        let g = p.geometry(&poses);
+        let mut rows = Vec::new();
+        for (c, v) in g.collision.iter().enumerate() {
+            rows.push((offsets.collision + c, v.re, v.eps));
+        }
+        for (f, v) in g.floor.iter().enumerate() {
+            rows.push((offsets.floor + f, v.re, v.eps));
+        }
+        let rpp = p.rows_per_point;
+        rows.push((rpp + 1, g.hand[0].re, g.hand[0].eps));
+        rows.push((rpp + 2, g.hand[1].re, g.hand[1].eps));
+        if let Some(s0) = offsets.sole {
+            let sole = [
+                g.sole[0][0] - p.sole_ground[0][0],
+                g.sole[0][1],
+                g.sole[1][0] - p.sole_ground[1][0],
+                g.sole[1][1],
+                g.sole[2][1],
+            ];
+            for (r, v) in sole.iter().enumerate() {
+                rows.push((s0 + r, v.re, v.eps));
+            }
+        }
+        rows
+    }
+
+    fn check<const N: usize, const A: usize>(p: &LiftProblem, x: &[f64])
+    where
+        Workspace: TangentSlot<N, A>,
+    {
+        let nder = 3 * N + 1;
+        let n_out = p.rows_per_point + 3;
+        let offsets = p.row_offsets();
+        let mut ctrl = vec![0.0; N * p.grid.n_ctrl()];
+        p.zev.expand_dofs(&x[..N * p.n_free_per_dof()], &mut ctrl);
+        let mut tan = <Workspace as TangentSlot<N, A>>::new_tangents();
+        let (mut q, mut qd, mut qdd) = ([0.0; N], [0.0; N], [0.0; N]);
+        let mut compared = 0;
+        for k in 0..p.n_points() {
+            p.grid.eval_dofs(k, &ctrl, &mut q, &mut qd, &mut qdd);
+            let state =
+                <Workspace as TangentSlot<N, A>>::state_and_tangents(p, &q, &qd, &qdd, &mut tan);
+            let motion = body_motion(&p.model, &state);
+            let id = inverse_dynamics_of_motion(&p.model, &motion, p.box_mass_kg);
+            tan.compute(&p.model, &motion, &id, p.box_mass_kg);
+            let (mut values, mut grads) = (vec![f64::NAN; n_out], vec![f64::NAN; n_out * nder]);
+            p.positional_rows(&motion, &tan, &offsets, nder, &mut grads, &mut values);
+            for (o, v, d) in dual_rows(p, &motion, &tan, &offsets) {
+                assert_eq!(values[o].to_bits(), v.to_bits(), "point {k} row {o} value");
+                for i in 0..N {
+                    assert_eq!(
+                        grads[o * nder + i].to_bits(),
+                        d[i].to_bits(),
+                        "point {k} row {o} direction {i}: {} vs {}",
+                        grads[o * nder + i],
+                        d[i]
+                    );
+                }
+                compared += 1;
+            }
+        }
+        let sole_rows = if offsets.sole.is_some() { 5 } else { 0 };
+        let rows = COLLISION_ROWS + FLOOR_ROWS + 2 + sole_rows;
+        assert_eq!(compared, rows * p.n_points(), "rows compared");
+    }
+
+    /// The closed-form positional rows equal the N-direction duals of the generic geometry
+    /// bit for bit (values and derivatives), in both formulations, at the initial guess and
+    /// at perturbed motions (the box's distance then takes its other cases too).
+    #[test]
+    fn positional_rows_equal_the_dual_geometry_bit_for_bit() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml");
+        for formulation in [Parameterisation::Reduced, Parameterisation::Paper] {
+            let mut task = Task::from_file(&path).expect("example task");
+            task.optimisation.formulation = formulation;
+            let p = problem_for_task(&task, Goal::Effort { z: 0.5 }).expect("problem");
+            for amplitude in [0.0, 0.05, 0.6] {
+                let mut x = p.initial_guess(0.5);
+                for (i, v) in x.iter_mut().enumerate() {
+                    *v += amplitude * ((i as f64) * 1.7).sin();
+                }
+                match formulation {
+                    Parameterisation::Reduced => check::<6, 18>(&p, &x),
+                    Parameterisation::Paper => check::<10, 30>(&p, &x),
+                }
             }
         }
     }

@@ -46,15 +46,18 @@ pub fn logistic_bell<T: Real>(x: T, a: f64, b: f64) -> T {
 #[inline]
 pub fn logistic_bell_with_slope(x: f64, a: f64, b: f64) -> (f64, f64) {
     let u = (x - a) / b;
-    // d|u|/dx = ±1/b: the generic form takes u itself at u = 0 (where ∂L/∂|u| = 0 anyway).
-    let (u, b_signed) = if u < 0.0 { (-u, -b) } else { (u, b) };
+    // d|u|/dx: the generic form takes u itself at u = 0 (where ∂L/∂|u| = 0 anyway).
+    let (u, du) = if u < 0.0 {
+        (-u, -1.0 / b)
+    } else {
+        (u, 1.0 / b)
+    };
     let e = (-u).exp();
     let d = e + 1.0;
     let value = e * 4.0 / (d * d);
-    // ∂/∂|u| of 4e/(1+e)², e = exp(−|u|), is 4e(e − 1)/(1 + e)³; times d|u|/dx in the same
-    // division (one division for the slope, not two).
-    let slope = 4.0 * e * (e - 1.0) / (d * d * d * b_signed);
-    (value, slope)
+    // ∂/∂|u| of 4e/(1+e)², e = exp(−|u|): 4e(e − 1)/(1 + e)³.
+    let slope = 4.0 * e * (e - 1.0) / (d * d * d);
+    (value, slope * du)
 }
 
 impl Surface {
