@@ -635,7 +635,7 @@ impl LiftProblem {
         let value = |_: &[f64], s: usize| aux_vals[s];
         let mut effort = 0.0;
         let mut d_effort = [0.0; MAX_NDER];
-        for k in 0..STRENGTH_JOINTS.len() {
+        for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
             let tau = value(aux, AUX_TAU + k);
             let (q_k, qd_k) = (value(aux, AUX_Q + k), value(aux, AUX_QD + k));
             let (lo, hi, dlo, dhi) = if STRENGTH_DUALS {
@@ -671,7 +671,7 @@ impl LiftProblem {
             // The torque's tangents: in place in the chain tangents on the hand-derived path
             // (no copy into `aux`), else the dual pass's `aux` row.
             let t_row: &[f64] = if HAND_TANGENTS {
-                &tangents.tau[STRENGTH_JOINTS[k].0.index()][..zi]
+                &tangents.tau[dof.index()][..zi]
             } else {
                 &aux[gt * nder..gt * nder + zi]
             };
