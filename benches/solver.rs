@@ -6,8 +6,7 @@
 //! - before the timed runs, a table of every study task's effort solve at z = 2.5 (comfortably
 //!   feasible for all 19) per backend: iterations, status and the median of 5 wall times, with
 //!   the median over the tasks (the issue #14 target is ≤ 3 ms), and the part of it spent
-//!   outside the problem's `evaluate_all` (the solver's own work); last, our SQP with
-//!   `sqp_hot_start`;
+//!   outside the problem's `evaluate_all` (the solver's own work);
 //! - one derivative check.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -91,16 +90,11 @@ fn study_table() {
     // Each backend on the tasks as they are (strength_range = "enforce", the default), then our
     // SQP with the strength-range rows left out ("clamp"): fewer rows, as before the default
     // changed.
-    // Last, our SQP with each step QP hot-started from the previous working set
-    // (`sqp_hot_start`).
     let configurations = backends()
         .into_iter()
-        .map(|b| (b, StrengthRange::Enforce, false))
-        .chain([
-            (Backend::Sqp, StrengthRange::Clamp, false),
-            (Backend::Sqp, StrengthRange::Enforce, true),
-        ]);
-    for (backend, range, hot) in configurations {
+        .map(|b| (b, StrengthRange::Enforce))
+        .chain([(Backend::Sqp, StrengthRange::Clamp)]);
+    for (backend, range) in configurations {
         let mut per_task = Vec::new();
         let mut rows = 0;
         let mut overheads = Vec::new();
@@ -112,7 +106,6 @@ fn study_table() {
             let t = &t;
             let mut settings = PredictOptions::from_task(t).expect("options").solver;
             settings.backend = backend;
-            settings.sqp_hot_start = hot;
             let mut problem = problem_for_task(t, Goal::Effort { z }).expect("problem");
             rows = rows.max(problem.n_cons());
             let x0 = problem.initial_guess(z);
@@ -159,12 +152,11 @@ fn study_table() {
             ));
         }
         eprintln!(
-            "study effort solves at z = {z}, backend {}{}, strength_range {range:?} (up to \
-             {rows} rows): median {:.2} ms per solve, of which the \
+            "study effort solves at z = {z}, backend {}, strength_range {range:?} (up to {rows} \
+             rows): median {:.2} ms per solve, of which the \
              solver's own work (outside evaluate_all) {:.2} ms; thread CPU time {:.2} ms, of \
              which the solver's own {:.2} ms\n{line}",
             backend.as_str(),
-            if hot { " (sqp_hot_start)" } else { "" },
             median(&mut per_task),
             median(&mut overheads),
             median(&mut cpu_per_task),
@@ -198,20 +190,6 @@ fn bench_backends(c: &mut Criterion) {
         group.bench_function(backend.as_str(), |b| {
             b.iter(|| solve(&mut p, black_box(&x0), &settings))
         });
-        if backend == Backend::Sqp {
-            let hot = SolverSettings {
-                sqp_hot_start: true,
-                ..settings.clone()
-            };
-            let s = solve(&mut p, &x0, &hot);
-            eprintln!(
-                "sqp_hot_start: status {:?}, {} iterations, f = {:.10}",
-                s.status, s.iterations, s.objective
-            );
-            group.bench_function("sqp_hot_start", |b| {
-                b.iter(|| solve(&mut p, black_box(&x0), &hot))
-            });
-        }
     }
     group.finish();
 
@@ -239,13 +217,6 @@ fn bench_backends(c: &mut Criterion) {
             let mut solver = Solver::new();
             group.bench_function("sqp_reused_workspace", |b| {
                 b.iter(|| solver.solve(&mut problem, black_box(&x0), &settings))
-            });
-            let hot = SolverSettings {
-                sqp_hot_start: true,
-                ..settings.clone()
-            };
-            group.bench_function("sqp_hot_start", |b| {
-                b.iter(|| solve(&mut problem, black_box(&x0), &hot))
             });
         }
     }

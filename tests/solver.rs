@@ -181,50 +181,6 @@ fn lifting_shaped_problem_is_solved_feasibly() {
     }
 }
 
-/// `sqp_hot_start` (each step QP from the previous working set) reaches the same optima as
-/// the default cold step QPs: the lifting-shaped problem (50 variables, 504 rows, tens of
-/// active rows), HS071 and the infeasible problem's verdict.
-#[test]
-fn the_hot_started_step_qp_reaches_the_same_answers() {
-    let hot = SolverSettings {
-        sqp_hot_start: true,
-        ..settings(Backend::Sqp)
-    };
-    let mut p = TrackingProblem::new();
-    let x0 = p.start();
-    let cold_s = solve(&mut p, &x0, &settings(Backend::Sqp));
-    let hot_s = solve(&mut p, &x0, &hot);
-    assert_eq!(
-        hot_s.status,
-        SolveStatus::Converged,
-        "{}",
-        hot_s.backend_status
-    );
-    assert!(hot_s.max_constraint_violation < 1e-6);
-    assert!(stationarity(&mut p, &hot_s) < 1e-4);
-    assert!(
-        (hot_s.objective - cold_s.objective).abs() <= 1e-8 * cold_s.objective.abs(),
-        "hot {} vs cold {}",
-        hot_s.objective,
-        cold_s.objective
-    );
-    let s = solve(&mut Hs071, &Hs071::START, &hot);
-    assert_eq!(s.status, SolveStatus::Converged, "{}", s.backend_status);
-    assert!(
-        (s.objective - Hs071::OPTIMUM).abs() < 1e-6,
-        "{}",
-        s.objective
-    );
-    let s = solve(&mut Infeasible, &Infeasible::START, &hot);
-    assert_eq!(
-        s.status,
-        SolveStatus::LocallyInfeasible,
-        "{}",
-        s.backend_status
-    );
-    assert!(s.max_constraint_violation > 0.1);
-}
-
 #[test]
 fn iteration_and_time_caps_are_reported_as_such() {
     for b in backends() {

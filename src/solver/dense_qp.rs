@@ -153,14 +153,13 @@ pub(crate) struct DenseQp {
     /// Rows to try first when adding rows (the caller's warm rows, see
     /// [`DenseQp::set_warm_rows`]).
     warm: Vec<usize>,
-    /// The working set of the last optimal solve (active rows with their side, in factor
-    /// order): the next solve starts from it (hot start, see [`DenseQp::hot_start`]). Empty
-    /// after [`DenseQp::set_warm_rows`], after a failed solve and after one that left rows
-    /// elastic.
+    /// The working set of the last optimal solve (active rows with their side in factor
+    /// order, then the elastic rows): the next solve starts from it (hot start, see
+    /// [`DenseQp::hot_start`]). Empty after [`DenseQp::set_warm_rows`] and after a failed solve.
     hot: Vec<(usize, RowState)>,
-    /// Start each solve from the last optimal solve's working set (default false: every
-    /// solve starts cold, from the unconstrained minimiser, trying the warm rows first).
-    pub hot_start: bool,
+    /// Start every solve cold, ignoring the carried working set (for comparisons; default
+    /// false).
+    pub no_hot_start: bool,
     /// Rows put into or taken out of the working set by the hot start of the last solve.
     pub hot_changes: usize,
     /// Least-squares workspace: the active normals (n × q, column-major), then reflected.
@@ -195,15 +194,16 @@ impl DenseQp {
 
     /// Start from the working set carried from the last optimal solve (same rows, new data):
     /// factorise its rows (skipping a row dependent on the earlier ones, an infinite target
-    /// or more than n rows), compute p and the multipliers on the set ([`DenseQp::polish`])
-    /// and drop the row whose multiplier is furthest outside its range until all are inside.
-    /// That is a dual-feasible start of the Goldfarb–Idnani method (p minimises the QP with
-    /// the working set's rows as equalities), so the method's finite termination and its
-    /// optimum are those of a cold start; only the path, and where the optimum's multipliers
-    /// are not unique (a degenerate active set) the multipliers, can differ. False, with the
-    /// QP left cold, when there is nothing to carry or p or a multiplier comes out non-finite.
+    /// or more than n rows), put its elastic rows at ±γ, compute p and the multipliers on the
+    /// set ([`DenseQp::polish`]) and drop the row whose multiplier is furthest outside its
+    /// range until all are inside. That is a dual-feasible start of the Goldfarb–Idnani method
+    /// (p minimises the QP with the working set's rows as equalities, the elastic ones at
+    /// their fixed forces), so the method's finite termination and its optimum are those of
+    /// a cold start; only the path, and where the optimum's multipliers are not unique (a
+    /// degenerate active set) the multipliers, can differ. False, with the QP left cold, when
+    /// there is nothing to carry or p or a multiplier comes out non-finite.
     fn hot_start(&mut self, data: &QpData<'_>) -> bool {
-        if !self.hot_start || self.hot.is_empty() {
+        if self.no_hot_start || self.hot.is_empty() {
             return false;
         }
         let n = self.n;
@@ -214,30 +214,44 @@ impl DenseQp {
                 continue;
             }
             let (l, u) = (data.lower[row], data.upper[row]);
-            let side = if l == u || side != RowState::Upper {
-                RowState::Lower
-            } else {
-                RowState::Upper
-            };
-            let target = if side == RowState::Upper { u } else { l };
-            if !target.is_finite() || self.active.len() >= n {
-                continue;
+            match side {
+                RowState::Lower | RowState::Upper => {
+                    let side = if l == u { RowState::Lower } else { side };
+                    let target = if side == RowState::Upper { u } else { l };
+                    if !target.is_finite() || self.active.len() >= n {
+                        continue;
+                    }
+                    let a = &data.normals[row * n..(row + 1) * n];
+                    for k in 0..n {
+                        let col = &self.jmat[k * n..(k + 1) * n];
+                        self.d[k] = col.iter().zip(a).map(|(x, y)| x * y).sum();
+                    }
+                    let q = self.active.len();
+                    let dd: f64 = self.d.iter().map(|v| v * v).sum();
+                    let zz: f64 = self.d[q..].iter().map(|v| v * v).sum();
+                    if !(dd > 0.0 && dd.is_finite()) || zz <= DEPENDENCE * dd {
+                        continue;
+                    }
+                    self.append(row);
+                    self.set_state(row, side);
+                    self.hot_changes += 1;
+                    any = true;
+                }
+                RowState::ElasticLow | RowState::ElasticHigh => {
+                    let Some(gamma) = data.weight.filter(|_| data.soft[row]) else {
+                        continue;
+                    };
+                    let low = side == RowState::ElasticLow;
+                    if !(if low { l } else { u }).is_finite() {
+                        continue;
+                    }
+                    self.set_state(row, side);
+                    self.w[row] = if low { gamma } else { -gamma };
+                    self.hot_changes += 1;
+                    any = true;
+                }
+                RowState::Inactive => {}
             }
-            let a = &data.normals[row * n..(row + 1) * n];
-            for k in 0..n {
-                let col = &self.jmat[k * n..(k + 1) * n];
-                self.d[k] = col.iter().zip(a).map(|(x, y)| x * y).sum();
-            }
-            let q = self.active.len();
-            let dd: f64 = self.d.iter().map(|v| v * v).sum();
-            let zz: f64 = self.d[q..].iter().map(|v| v * v).sum();
-            if !(dd > 0.0 && dd.is_finite()) || zz <= DEPENDENCE * dd {
-                continue;
-            }
-            self.append(row);
-            self.set_state(row, side);
-            self.hot_changes += 1;
-            any = true;
         }
         self.hot = hot;
         if !any {
@@ -271,7 +285,7 @@ impl DenseQp {
         let finite = self.p.iter().all(|v| v.is_finite())
             && self.active.iter().all(|&row| self.w[row].is_finite());
         if !finite {
-            // Back to the cold start; the appends rotated J, so it is formed again.
+            // Back to the cold start (the factor of B is kept).
             for i in 0..self.rows {
                 self.set_state(i, RowState::Inactive);
                 self.w[i] = 0.0;
@@ -285,8 +299,8 @@ impl DenseQp {
             let (lo, hi) = Self::range(data, row, self.state[row]);
             self.w[row] = self.w[row].clamp(lo, hi);
         }
-        // The warm rows (the last solve's active rows) are the carried set: the most
-        // violated row comes next, as in the cold method.
+        // The rows the caller named are in the carried set already; the most violated row
+        // comes next, as in the method.
         self.warm.clear();
         true
     }
@@ -641,14 +655,15 @@ impl DenseQp {
             }
         }
         self.finish_warm();
-        // Carry the working set unless rows were left elastic: there the forces are not
-        // unique (a row at its bound with force γ or elastic at γ, p the same), a hot start
-        // ends at other forces than the cold one, and they set the merit's penalties (carried
-        // elastic sets moved certified z* on random tasks, BENCHMARKS.md, eighth session).
         self.hot.clear();
-        if self.elastic_rows == 0 {
-            for &row in &self.active {
-                self.hot.push((row, self.state[row]));
+        for &row in &self.active {
+            self.hot.push((row, self.state[row]));
+        }
+        if self.elastic_rows > 0 {
+            for (i, &st) in self.state.iter().enumerate() {
+                if matches!(st, RowState::ElasticLow | RowState::ElasticHigh) {
+                    self.hot.push((i, st));
+                }
             }
         }
         QpOutcome::Optimal
@@ -1298,10 +1313,7 @@ mod tests {
             weight: None,
             max_iterations: 1000,
         };
-        let mut w = DenseQp {
-            hot_start: true,
-            ..DenseQp::default()
-        };
+        let mut w = DenseQp::default();
         assert_eq!(w.solve(&data), QpOutcome::Optimal);
         assert_eq!(w.hot_changes, 0, "the first solve is cold");
         let (p, m, cold) = (w.p.clone(), w.w.clone(), w.iterations);
@@ -1317,11 +1329,11 @@ mod tests {
         assert_eq!(w.hot_changes, w.active.len());
         assert!(w.iterations < cold, "hot {} vs cold {cold}", w.iterations);
         // Switched off: cold again, the same path as the first solve.
-        w.hot_start = false;
+        w.no_hot_start = true;
         assert_eq!(w.solve(&data), QpOutcome::Optimal);
         same(&w);
         assert_eq!((w.hot_changes, w.iterations), (0, cold));
-        w.hot_start = true;
+        w.no_hot_start = false;
         // A wrong working set (every row at a bound, dependent ones among them, an elastic row
         // without a weight) is repaired, not trusted: the same optimum.
         w.hot = (0..rows)
@@ -1348,46 +1360,47 @@ mod tests {
     }
 
     #[test]
-    fn a_solve_that_leaves_rows_elastic_carries_no_working_set() {
-        // ½p² with the soft row 10p ≥ 10 (γ = 0.02) and the hard row p ≤ 5: the soft row
-        // stays violated at p = 0.2 (elastic), so the next solve starts cold; one without
-        // elastic rows (γ = 1: the row is met at p = 1) is carried.
-        let soft = [true, false];
+    fn a_carried_elastic_row_returns_when_the_new_data_let_it_be_met() {
+        // ½p² with the soft row 10p ≥ 10 (γ = 0.02): it stays violated at p = 0.2 (elastic).
+        // Then the row's value moves up by 9.9, so p = 0.01 meets it: the carried elastic row
+        // (at p = 0.2 inside its bound) must come back to its bound with a force below γ, as
+        // from a cold start.
+        let soft = [true];
         let data = QpData {
             hessian: &[1.0],
             gradient: &[0.0],
-            normals: &[10.0, 1.0],
-            values: &[0.0, 0.0],
-            lower: &[10.0, f64::NEG_INFINITY],
-            upper: &[f64::INFINITY, 5.0],
+            normals: &[10.0],
+            values: &[0.0],
+            lower: &[10.0],
+            upper: &[f64::INFINITY],
             soft: &soft,
             weight: Some(0.02),
             max_iterations: 100,
         };
-        let mut w = DenseQp {
-            hot_start: true,
-            ..DenseQp::default()
-        };
+        let mut w = DenseQp::default();
         assert_eq!(w.solve(&data), QpOutcome::Optimal);
         assert_eq!(w.state[0], RowState::ElasticLow);
         assert!((w.p[0] - 0.2).abs() < 1e-12, "{:?}", w.p);
-        assert!(w.hot.is_empty());
-        assert_eq!(w.solve(&data), QpOutcome::Optimal);
-        assert_eq!(w.hot_changes, 0);
         let data = QpData {
-            weight: Some(1.0),
+            values: &[9.9],
             ..data
         };
+        let mut cold = DenseQp::default();
+        assert_eq!(cold.solve(&data), QpOutcome::Optimal);
         assert_eq!(w.solve(&data), QpOutcome::Optimal);
-        assert_eq!(w.state[0], RowState::Lower);
-        assert!((w.p[0] - 1.0).abs() < 1e-12, "{:?}", w.p);
-        assert_eq!(w.hot, [(0, RowState::Lower)]);
-        assert_eq!(w.solve(&data), QpOutcome::Optimal);
-        assert_eq!((w.hot_changes, w.state[0]), (1, RowState::Lower));
+        assert_eq!(w.hot_changes, 1);
+        assert_eq!(w.state[0], cold.state[0]);
         assert!(
-            (w.p[0] - 1.0).abs() < 1e-12 && (w.w[0] - 0.1).abs() < 1e-12,
-            "{:?}",
-            w.w
+            (w.p[0] - cold.p[0]).abs() < 1e-12,
+            "{:?} vs {:?}",
+            w.p,
+            cold.p
+        );
+        assert!(
+            (w.w[0] - cold.w[0]).abs() < 1e-12,
+            "{:?} vs {:?}",
+            w.w,
+            cold.w
         );
     }
 

@@ -5,8 +5,7 @@
 //!   blended with Bs until the curvature is 0.2·sᵀBs. A failed update resets B (at most
 //!   [`MAX_HESSIAN_RESETS`] times).
 //! - Step QP: [`DenseQp`], Goldfarb–Idnani on the Cholesky factor of B, warm-started with the
-//!   previous step's active rows (tried first), or with `sqp_hot_start` hot-started from the
-//!   previous step's working set, with row screening. The variable bounds are hard rows; in
+//!   previous step's active rows, with row screening. The variable bounds are hard rows; in
 //!   elastic mode (default) every constraint row is ℓ1-elastic with weight γ, so the QP is
 //!   always feasible. γ starts at 10⁴·max(1, ‖∇f(x₀)‖∞) and rises ×10 (at most
 //!   [`MAX_ELASTIC_INCREASES`] times) whenever x is stationary for f + γ·violation with rows still
@@ -431,8 +430,6 @@ pub(crate) fn solve(
         ),
         _ => ws.qp.set_warm_rows(std::iter::empty()),
     }
-
-    ws.qp.hot_start = settings.sqp_hot_start;
 
     let mut iterations = 0;
     let mut elastic_increases = 0;

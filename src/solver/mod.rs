@@ -263,16 +263,6 @@ pub struct SolverSettings {
     /// example task at z = −0.5…2; 0.01–0.1 were faster still but fell into a worse local
     /// optimum at one z).
     pub sqp_initial_hessian_scale: f64,
-    /// SQP only: start each step QP from the previous SQP iteration's working set (factorised
-    /// at once, dual-infeasible rows dropped; not after a QP that left rows elastic) instead
-    /// of re-adding its rows one by one from the unconstrained minimiser. Default false: it
-    /// cuts the QP's active-set changes per step (on the example's effort solve at z = 2
-    /// from 18.7 to 2.1, plus 11.7 rows placed directly) and the certified percentile's CPU
-    /// by ≈ 10–20 %, with the same working set in every step QP and the same step to
-    /// rounding, but the rounding differs, and the certified search's path is sensitive to
-    /// it: on the 200 random tasks one certified z* rose by 0.085 (random-052), beyond the
-    /// reference's 0.02 (BENCHMARKS.md, solver, eighth session).
-    pub sqp_hot_start: bool,
     /// Ipopt only: extra options passed verbatim after ours (e.g. `("mu_strategy",
     /// Str("adaptive"))`). An option Ipopt rejects makes the solve `Failed`. Default none.
     pub ipopt_options: Vec<(String, OptionValue)>,
@@ -289,7 +279,6 @@ impl Default for SolverSettings {
             verbose: false,
             sqp_elastic_mode: true,
             sqp_initial_hessian_scale: 0.3,
-            sqp_hot_start: false,
             ipopt_options: Vec::new(),
         }
     }
