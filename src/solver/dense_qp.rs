@@ -150,18 +150,8 @@ pub(crate) struct DenseQp {
     d: Vec<f64>,
     z: Vec<f64>,
     rv: Vec<f64>,
-    /// Rows to try first when adding rows (the caller's warm rows, see
-    /// [`DenseQp::set_warm_rows`]).
+    /// Rows active at the end of the previous solve, tried first (warm start).
     warm: Vec<usize>,
-    /// The working set of the last optimal solve (active rows with their side in factor
-    /// order, then the elastic rows): the next solve starts from it (hot start, see
-    /// [`DenseQp::hot_start`]). Empty after [`DenseQp::set_warm_rows`] and after a failed solve.
-    hot: Vec<(usize, RowState)>,
-    /// Start every solve cold, ignoring the carried working set (for comparisons; default
-    /// false).
-    pub no_hot_start: bool,
-    /// Rows put into or taken out of the working set by the hot start of the last solve.
-    pub hot_changes: usize,
     /// Least-squares workspace: the active normals (n × q, column-major), then reflected.
     ls_a: Vec<f64>,
     /// Least-squares right-hand side (n).
@@ -185,124 +175,9 @@ struct Candidate {
 
 impl DenseQp {
     /// Rows to try first in the next solve (e.g. from a previous solution's multipliers).
-    /// Forgets the working set carried from the last solve: the next solve starts cold.
     pub fn set_warm_rows(&mut self, rows: impl IntoIterator<Item = usize>) {
         self.warm.clear();
         self.warm.extend(rows);
-        self.hot.clear();
-    }
-
-    /// Start from the working set carried from the last optimal solve (same rows, new data):
-    /// factorise its rows (skipping a row dependent on the earlier ones, an infinite target
-    /// or more than n rows), put its elastic rows at ±γ, compute p and the multipliers on the
-    /// set ([`DenseQp::polish`]) and drop the row whose multiplier is furthest outside its
-    /// range until all are inside. That is a dual-feasible start of the Goldfarb–Idnani method
-    /// (p minimises the QP with the working set's rows as equalities, the elastic ones at
-    /// their fixed forces), so the method's finite termination and its optimum are those of
-    /// a cold start; only the path, and where the optimum's multipliers are not unique (a
-    /// degenerate active set) the multipliers, can differ. False, with the QP left cold, when
-    /// there is nothing to carry or p or a multiplier comes out non-finite.
-    fn hot_start(&mut self, data: &QpData<'_>) -> bool {
-        if self.no_hot_start || self.hot.is_empty() {
-            return false;
-        }
-        let n = self.n;
-        let hot = std::mem::take(&mut self.hot);
-        let mut any = false;
-        for &(row, side) in &hot {
-            if row >= self.rows || self.state[row] != RowState::Inactive {
-                continue;
-            }
-            let (l, u) = (data.lower[row], data.upper[row]);
-            match side {
-                RowState::Lower | RowState::Upper => {
-                    let side = if l == u { RowState::Lower } else { side };
-                    let target = if side == RowState::Upper { u } else { l };
-                    if !target.is_finite() || self.active.len() >= n {
-                        continue;
-                    }
-                    let a = &data.normals[row * n..(row + 1) * n];
-                    for k in 0..n {
-                        let col = &self.jmat[k * n..(k + 1) * n];
-                        self.d[k] = col.iter().zip(a).map(|(x, y)| x * y).sum();
-                    }
-                    let q = self.active.len();
-                    let dd: f64 = self.d.iter().map(|v| v * v).sum();
-                    let zz: f64 = self.d[q..].iter().map(|v| v * v).sum();
-                    if !(dd > 0.0 && dd.is_finite()) || zz <= DEPENDENCE * dd {
-                        continue;
-                    }
-                    self.append(row);
-                    self.set_state(row, side);
-                    self.hot_changes += 1;
-                    any = true;
-                }
-                RowState::ElasticLow | RowState::ElasticHigh => {
-                    let Some(gamma) = data.weight.filter(|_| data.soft[row]) else {
-                        continue;
-                    };
-                    let low = side == RowState::ElasticLow;
-                    if !(if low { l } else { u }).is_finite() {
-                        continue;
-                    }
-                    self.set_state(row, side);
-                    self.w[row] = if low { gamma } else { -gamma };
-                    self.hot_changes += 1;
-                    any = true;
-                }
-                RowState::Inactive => {}
-            }
-        }
-        self.hot = hot;
-        if !any {
-            return false;
-        }
-        loop {
-            self.polish(data);
-            let mut worst: Option<(usize, f64)> = None;
-            for k in 0..self.active.len() {
-                let row = self.active[k];
-                let (lo, hi) = Self::range(data, row, self.state[row]);
-                let w = self.w[row];
-                let excess = (lo - w).max(w - hi);
-                if excess.is_nan() {
-                    worst = None;
-                    break;
-                }
-                if excess > 1e-12 * (1.0 + w.abs()) && worst.is_none_or(|(_, e)| excess > e) {
-                    worst = Some((k, excess));
-                }
-            }
-            let Some((k, _)) = worst else {
-                break;
-            };
-            let row = self.active[k];
-            self.set_state(row, RowState::Inactive);
-            self.w[row] = 0.0;
-            self.remove(k);
-            self.hot_changes += 1;
-        }
-        let finite = self.p.iter().all(|v| v.is_finite())
-            && self.active.iter().all(|&row| self.w[row].is_finite());
-        if !finite {
-            // Back to the cold start (the factor of B is kept).
-            for i in 0..self.rows {
-                self.set_state(i, RowState::Inactive);
-                self.w[i] = 0.0;
-            }
-            self.active.clear();
-            let _ = self.factor(data.hessian);
-            return false;
-        }
-        for k in 0..self.active.len() {
-            let row = self.active[k];
-            let (lo, hi) = Self::range(data, row, self.state[row]);
-            self.w[row] = self.w[row].clamp(lo, hi);
-        }
-        // The rows the caller named are in the carried set already; the most violated row
-        // comes next, as in the method.
-        self.warm.clear();
-        true
     }
 
     fn resize(&mut self, n: usize, rows: usize) {
@@ -617,16 +492,13 @@ impl DenseQp {
             self.norms[i] = a.iter().map(|v| v * v).sum::<f64>().sqrt();
             i += 1;
         }
-        self.hot_changes = 0;
-        if !self.hot_start(data) {
-            // p = −J Jᵀ g.
-            self.p.fill(0.0);
-            for k in 0..n {
-                let col = &self.jmat[k * n..(k + 1) * n];
-                let s: f64 = col.iter().zip(data.gradient).map(|(a, b)| a * b).sum();
-                for (p, c) in self.p.iter_mut().zip(col) {
-                    *p -= s * c;
-                }
+        // p = −J Jᵀ g.
+        self.p.fill(0.0);
+        for k in 0..n {
+            let col = &self.jmat[k * n..(k + 1) * n];
+            let s: f64 = col.iter().zip(data.gradient).map(|(a, b)| a * b).sum();
+            for (p, c) in self.p.iter_mut().zip(col) {
+                *p -= s * c;
             }
         }
         // The first refresh waits for the first pass over every row: the warm rows are tried
@@ -649,23 +521,11 @@ impl DenseQp {
                 Ok(()) => {}
                 Err(outcome) => {
                     self.finish_warm();
-                    self.hot.clear();
                     return outcome;
                 }
             }
         }
         self.finish_warm();
-        self.hot.clear();
-        for &row in &self.active {
-            self.hot.push((row, self.state[row]));
-        }
-        if self.elastic_rows > 0 {
-            for (i, &st) in self.state.iter().enumerate() {
-                if matches!(st, RowState::ElasticLow | RowState::ElasticHigh) {
-                    self.hot.push((i, st));
-                }
-            }
-        }
         QpOutcome::Optimal
     }
 
@@ -677,7 +537,7 @@ impl DenseQp {
         let q = self.active.len();
         // ĝ into z.
         self.z.copy_from_slice(data.gradient);
-        for i in 0..if self.elastic_rows > 0 { self.rows } else { 0 } {
+        for i in 0..self.rows {
             if matches!(self.state[i], RowState::ElasticLow | RowState::ElasticHigh) {
                 let w = self.w[i];
                 for (z, a) in self.z.iter_mut().zip(&data.normals[i * n..(i + 1) * n]) {
@@ -1275,133 +1135,6 @@ mod tests {
         assert_eq!(w.w[0], 0.0);
         assert_eq!(w.state[0], RowState::Inactive);
         assert!((w.w[1] - 2.0).abs() < 1e-12, "{:?}", w.w);
-    }
-
-    #[test]
-    fn a_hot_start_from_the_last_working_set_gives_the_same_optimum_with_fewer_changes() {
-        // 30 variables, 60 rows p_j + p_{j+1} ≤ 0.1·j − 0.5 and p_j ≥ −1, B tridiagonal.
-        let n = 30;
-        let mut b = vec![0.0; n * n];
-        for i in 0..n {
-            b[i * n + i] = 2.0 + 0.1 * i as f64;
-            if i + 1 < n {
-                b[i * n + i + 1] = 0.5;
-                b[(i + 1) * n + i] = 0.5;
-            }
-        }
-        let g: Vec<f64> = (0..n).map(|i| -1.0 - (i as f64 * 0.7).sin()).collect();
-        let rows = 2 * n;
-        let mut a = vec![0.0; rows * n];
-        let (mut l, mut u) = (vec![f64::NEG_INFINITY; rows], vec![f64::INFINITY; rows]);
-        for j in 0..n {
-            a[j * n + j] = 1.0;
-            a[j * n + (j + 1) % n] = 1.0;
-            u[j] = 0.1 * j as f64 - 0.5;
-            a[(n + j) * n + j] = 1.0;
-            l[n + j] = -1.0;
-        }
-        let c = vec![0.0; rows];
-        let soft = vec![false; rows];
-        let data = QpData {
-            hessian: &b,
-            gradient: &g,
-            normals: &a,
-            values: &c,
-            lower: &l,
-            upper: &u,
-            soft: &soft,
-            weight: None,
-            max_iterations: 1000,
-        };
-        let mut w = DenseQp::default();
-        assert_eq!(w.solve(&data), QpOutcome::Optimal);
-        assert_eq!(w.hot_changes, 0, "the first solve is cold");
-        let (p, m, cold) = (w.p.clone(), w.w.clone(), w.iterations);
-        assert!(w.active.len() > 5, "{} active", w.active.len());
-        let same = |w: &DenseQp| {
-            for (x, y) in w.p.iter().zip(&p).chain(w.w.iter().zip(&m)) {
-                assert!((x - y).abs() < 1e-10, "{x} vs {y}");
-            }
-        };
-        // Carried: the same optimum, the working set rebuilt without the dual method's adds.
-        assert_eq!(w.solve(&data), QpOutcome::Optimal);
-        same(&w);
-        assert_eq!(w.hot_changes, w.active.len());
-        assert!(w.iterations < cold, "hot {} vs cold {cold}", w.iterations);
-        // Switched off: cold again, the same path as the first solve.
-        w.no_hot_start = true;
-        assert_eq!(w.solve(&data), QpOutcome::Optimal);
-        same(&w);
-        assert_eq!((w.hot_changes, w.iterations), (0, cold));
-        w.no_hot_start = false;
-        // A wrong working set (every row at a bound, dependent ones among them, an elastic row
-        // without a weight) is repaired, not trusted: the same optimum.
-        w.hot = (0..rows)
-            .map(|i| {
-                (
-                    i,
-                    if i < n {
-                        RowState::Upper
-                    } else {
-                        RowState::Lower
-                    },
-                )
-            })
-            .chain([(3, RowState::ElasticLow)])
-            .collect();
-        assert_eq!(w.solve(&data), QpOutcome::Optimal);
-        same(&w);
-        assert!(w.hot_changes > w.active.len(), "rows were dropped");
-        // The caller's warm rows start the next solve cold.
-        w.set_warm_rows([0]);
-        assert_eq!(w.solve(&data), QpOutcome::Optimal);
-        same(&w);
-        assert_eq!(w.hot_changes, 0);
-    }
-
-    #[test]
-    fn a_carried_elastic_row_returns_when_the_new_data_let_it_be_met() {
-        // ½p² with the soft row 10p ≥ 10 (γ = 0.02): it stays violated at p = 0.2 (elastic).
-        // Then the row's value moves up by 9.9, so p = 0.01 meets it: the carried elastic row
-        // (at p = 0.2 inside its bound) must come back to its bound with a force below γ, as
-        // from a cold start.
-        let soft = [true];
-        let data = QpData {
-            hessian: &[1.0],
-            gradient: &[0.0],
-            normals: &[10.0],
-            values: &[0.0],
-            lower: &[10.0],
-            upper: &[f64::INFINITY],
-            soft: &soft,
-            weight: Some(0.02),
-            max_iterations: 100,
-        };
-        let mut w = DenseQp::default();
-        assert_eq!(w.solve(&data), QpOutcome::Optimal);
-        assert_eq!(w.state[0], RowState::ElasticLow);
-        assert!((w.p[0] - 0.2).abs() < 1e-12, "{:?}", w.p);
-        let data = QpData {
-            values: &[9.9],
-            ..data
-        };
-        let mut cold = DenseQp::default();
-        assert_eq!(cold.solve(&data), QpOutcome::Optimal);
-        assert_eq!(w.solve(&data), QpOutcome::Optimal);
-        assert_eq!(w.hot_changes, 1);
-        assert_eq!(w.state[0], cold.state[0]);
-        assert!(
-            (w.p[0] - cold.p[0]).abs() < 1e-12,
-            "{:?} vs {:?}",
-            w.p,
-            cold.p
-        );
-        assert!(
-            (w.w[0] - cold.w[0]).abs() < 1e-12,
-            "{:?} vs {:?}",
-            w.w,
-            cold.w
-        );
     }
 
     #[test]
