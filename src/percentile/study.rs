@@ -8,10 +8,9 @@ use super::{find_percentile, Method, PercentileResult, SearchSettings, SearchSta
 use crate::error::{Error, Result};
 use crate::lifting::Task;
 use crate::strength::percentile_from_z;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// How a study row ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -214,29 +213,46 @@ where
         .num_threads(jobs)
         .build()
         .map_err(|e| crate::Error::Numerical(format!("cannot start the worker threads: {e}")))?;
-    let rows = pool.install(|| {
-        tasks
-            .par_iter()
-            .enumerate()
-            .map(|(index, task)| {
-                if stop.load(Ordering::SeqCst) {
-                    return None;
-                }
-                let outcome = settings(task).and_then(|s| find_percentile(task, &s));
-                let (row, result) = match outcome {
-                    Ok(r) => (StudyRow::from_result(task, &r), Some(r)),
-                    Err(e) => (
-                        StudyRow::error_row(&task.name, Some(task), e.to_string()),
-                        None,
-                    ),
-                };
-                if done(index, &row, result.as_ref()) {
-                    stop.store(true, Ordering::SeqCst);
-                }
-                Some((row, result))
-            })
-            .collect()
+    // Each worker thread takes the next task not yet started (a shared counter), so no worker waits
+    // while a task is left: rayon's split of the task list gave each thread a run of
+    // consecutive tasks, and at the end one thread could have two tasks left while the other
+    // had none (#14). The searches' own parallel starts still share the pool's threads.
+    let next = AtomicUsize::new(0);
+    let slots: Vec<std::sync::Mutex<Option<FinishedTask>>> =
+        tasks.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    let run_one = |index: usize| {
+        let task = &tasks[index];
+        let outcome = settings(task).and_then(|s| find_percentile(task, &s));
+        let (row, result) = match outcome {
+            Ok(r) => (StudyRow::from_result(task, &r), Some(r)),
+            Err(e) => (
+                StudyRow::error_row(&task.name, Some(task), e.to_string()),
+                None,
+            ),
+        };
+        if done(index, &row, result.as_ref()) {
+            stop.store(true, Ordering::SeqCst);
+        }
+        if let Ok(mut slot) = slots[index].lock() {
+            *slot = Some((row, result));
+        }
+    };
+    // One loop per pool thread (a broadcast, so a thread waiting inside a search's own
+    // parallel starts cannot take up another worker's loop).
+    pool.broadcast(|_| loop {
+        if stop.load(Ordering::SeqCst) {
+            break;
+        }
+        let index = next.fetch_add(1, Ordering::SeqCst);
+        if index >= tasks.len() {
+            break;
+        }
+        run_one(index);
     });
+    let rows = slots
+        .into_iter()
+        .map(|s| s.into_inner().unwrap_or_else(|p| p.into_inner()))
+        .collect();
     Ok(rows)
 }
 
