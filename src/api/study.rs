@@ -5,6 +5,7 @@
 //! and cache entry written as soon as it finishes, then the study's table and figures.
 
 use super::report::{motion_body, write_prediction_dir};
+use crate::dynamics::body_series::body_series;
 use crate::error::{Error, Result};
 use crate::files::atomic::{remove_stale_temporaries, write_atomic, write_json};
 use crate::files::motion_csv::read_motion_csv;
@@ -12,13 +13,14 @@ use crate::files::result_dir::{MOTION_FILE, STUDY_RESULTS_CSV, STUDY_RESULTS_JSO
 use crate::files::results::format_study_csv;
 use crate::files::OutputDir;
 use crate::lifting::Task;
+use crate::model::Model;
 use crate::percentile::study::{
     cache_key, read_study_tasks, reuse_cached, run_study, run_study_until, worker_threads,
     CachedFile, CachedRow, OutputLock, RowStatus, StudyRow, StudyTask, CACHE_FILE,
 };
 use crate::percentile::{Method, PercentileResult, SearchSettings};
 use crate::report::figures::STICK_FRAMES;
-use crate::report::{stick_frames, write_study_figure, StudyFigureRow};
+use crate::report::{stick_frames, write_study_figure, BodyPointsFrame, StudyFigureRow};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -175,16 +177,34 @@ fn apply_population(study: &mut [StudyTask], population: &str, method: Method) -
 }
 
 /// Write a finished task's result files (when its search gave a motion) and then its cache
-/// entry (unless the row is an error), so a killed run keeps every finished task.
+/// entry (unless the row is an error), so a killed run keeps every finished task. Returns the
+/// study figure's snapshots of the motion written (the ones [`motion_frames`] would read back
+/// from its `motion.csv`), or `None` without a motion.
 fn save_task(
     study: &StudyTask,
     task_dir: &Path,
     row: &StudyRow,
     result: Option<&PercentileResult>,
-) -> Result<()> {
+) -> Result<Option<Vec<BodyPointsFrame>>> {
     let mut files = Vec::new();
+    let mut frames = None;
     if let Some(p) = result.and_then(|r| r.prediction.as_ref()) {
-        files = write_prediction_dir(task_dir, &study.task, p, result)?.0;
+        let (written, series) = write_prediction_dir(task_dir, &study.task, p, result)?;
+        files = written;
+        // motion.csv holds series.t and series.q in shortest round-trip decimals, so these are
+        // the values read back from it, to the bit.
+        frames = Some(if series.t.len() >= 2 {
+            let model = Model::new(&study.task.subject)?;
+            let body = body_series(&model, &series.q);
+            stick_frames(
+                &series.t,
+                &body,
+                crate::report::HeldBox::of(&study.task.box_),
+                STICK_FRAMES,
+            )
+        } else {
+            Vec::new()
+        });
     }
     if row.status != RowStatus::Error {
         let cached = CachedRow {
@@ -194,7 +214,7 @@ fn save_task(
         };
         write_json(&task_dir.join(CACHE_FILE), &cached)?;
     }
-    Ok(())
+    Ok(frames)
 }
 
 /// Run a study of a directory of task files into an output directory, as `dynlift study`:
@@ -248,14 +268,25 @@ pub fn study_dir(
     });
     let finished = AtomicUsize::new(0);
     let save_errors = Mutex::new(Vec::<(usize, String)>::new());
+    // Each saved task's study-figure snapshots, so the study figures need not read its motion
+    // back (reused tasks are read from their motion.csv).
+    let saved_frames: Vec<Mutex<Option<Vec<BodyPointsFrame>>>> =
+        todo.iter().map(|_| Mutex::new(None)).collect();
     let settings = |t: &Task| SearchSettings::for_task(t, method);
     let results = run_study_until(&todo_tasks, &settings, jobs, None, |j, row, result| {
         let i = todo[j];
         let saved = save_task(&study[i], &task_dirs[i], row, result);
         let failed = saved.is_err() || !row.status.has_answer();
-        if let Err(e) = saved {
-            if let Ok(mut v) = save_errors.lock() {
-                v.push((j, format!("cannot write its results: {e}")));
+        match saved {
+            Err(e) => {
+                if let Ok(mut v) = save_errors.lock() {
+                    v.push((j, format!("cannot write its results: {e}")));
+                }
+            }
+            Ok(frames) => {
+                if let Ok(mut slot) = saved_frames[j].lock() {
+                    *slot = frames;
+                }
             }
         }
         let done = finished.fetch_add(1, Ordering::SeqCst) + 1;
@@ -311,16 +342,21 @@ pub fn study_dir(
         }
     }
     write_json(&out.path().join(STUDY_RESULTS_JSON), &rows)?;
-    let figure_tasks: Vec<(&Task, &StudyRow, &Path)> = study
+    let mut frames_of: Vec<Option<Vec<BodyPointsFrame>>> = vec![None; study.len()];
+    for (j, f) in saved_frames.into_iter().enumerate() {
+        frames_of[todo[j]] = f.into_inner().unwrap_or_default();
+    }
+    let figure_tasks: Vec<FigureTask<'_>> = study
         .iter()
         .zip(&task_dirs)
-        .filter_map(|(t, d)| {
+        .zip(frames_of)
+        .filter_map(|((t, d), frames)| {
             rows.iter()
                 .find(|r| r.task == t.task.name)
-                .map(|r| (&t.task, r, d.as_path()))
+                .map(|r| (&t.task, r, d.as_path(), frames))
         })
         .collect();
-    write_study_figures(out.path(), &figure_tasks)?;
+    write_study_figures(out.path(), figure_tasks)?;
     write_atomic(
         &out.path().join(STUDY_RESULTS_CSV),
         format_study_csv(&rows).as_bytes(),
@@ -340,28 +376,48 @@ pub fn study_dir(
     })
 }
 
+/// A task of the study figures: its task, row and directory, and its snapshots when it was
+/// saved by this run (`None`: read them from its `motion.csv`).
+type FigureTask<'a> = (
+    &'a Task,
+    &'a StudyRow,
+    &'a Path,
+    Option<Vec<BodyPointsFrame>>,
+);
+
+/// The study figure's snapshots of the motion in a task's directory (none when it has no
+/// readable motion of two samples or more).
+fn motion_frames(task: &Task, tdir: &Path) -> Result<Vec<BodyPointsFrame>> {
+    let motion = read_motion_csv(&tdir.join(MOTION_FILE)).ok();
+    let mut frames = Vec::new();
+    if let Some(m) = motion.filter(|m| m.time_s.len() >= 2) {
+        let body = motion_body(task, &m)?;
+        frames = stick_frames(
+            &m.time_s,
+            &body,
+            crate::report::HeldBox::of(&task.box_),
+            STICK_FRAMES,
+        );
+    }
+    Ok(frames)
+}
+
 /// The study figures (z per subject; every subject's stick diagram), drawn from each task's
-/// written motion so that reused results are drawn too (the motions are read in parallel).
-fn write_study_figures(out: &Path, tasks: &[(&Task, &StudyRow, &Path)]) -> Result<()> {
+/// motion: the snapshots kept when this run saved it, else read back from its written motion
+/// (so reused results are drawn too; those are read in parallel).
+fn write_study_figures(out: &Path, tasks: Vec<FigureTask<'_>>) -> Result<()> {
     use rayon::prelude::*;
     let fig_rows = tasks
-        .par_iter()
-        .map(|(task, row, tdir)| -> Result<StudyFigureRow> {
-            let motion = read_motion_csv(&tdir.join(MOTION_FILE)).ok();
-            let mut frames = Vec::new();
-            if let Some(m) = motion.filter(|m| m.time_s.len() >= 2) {
-                let body = motion_body(task, &m)?;
-                frames = stick_frames(
-                    &m.time_s,
-                    &body,
-                    crate::report::HeldBox::of(&task.box_),
-                    STICK_FRAMES,
-                );
-            }
+        .into_par_iter()
+        .map(|(task, row, tdir, frames)| -> Result<StudyFigureRow> {
+            let stick_frames = match frames {
+                Some(f) => f,
+                None => motion_frames(task, tdir)?,
+            };
             Ok(StudyFigureRow {
                 label: task.name.clone(),
                 z: row.z,
-                stick_frames: frames,
+                stick_frames,
             })
         })
         .collect::<Result<Vec<_>>>()?;

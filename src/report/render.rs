@@ -20,6 +20,16 @@ pub(crate) trait Figure {
         &self,
         root: &DrawingArea<DB, Shift>,
     ) -> std::result::Result<(), String>;
+
+    /// Draw onto `rgb`, an RGB8 bitmap of [`Figure::size`] (the PNG's pixels): by default
+    /// [`Figure::draw`] on one bitmap backend; a figure of independent panels may draw them in
+    /// parallel to the same pixels.
+    fn draw_rgb(&self, rgb: &mut [u8]) -> std::result::Result<(), String> {
+        let (w, h) = self.size();
+        let root = BitMapBackend::with_buffer(rgb, (w, h)).into_drawing_area();
+        self.draw(&root)?;
+        root.present().map_err(msg)
+    }
 }
 
 /// A plotters drawing error as text.
@@ -68,11 +78,7 @@ fn render_png(path: &Path, fig: &impl Figure) -> Result<Vec<u8>> {
     let (w, h) = fig.size();
     let failed = |m: String| Error::Numerical(format!("{}: drawing failed: {m}", path.display()));
     let mut rgb = vec![0u8; w as usize * h as usize * 3];
-    {
-        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        fig.draw(&root).map_err(failed)?;
-        root.present().map_err(|m| failed(msg(m)))?;
-    }
+    fig.draw_rgb(&mut rgb).map_err(failed)?;
     let mut png = Vec::new();
     image::ImageEncoder::write_image(
         image::codecs::png::PngEncoder::new_with_quality(
