@@ -28,8 +28,8 @@
 //!    starts that depend on the best motion run again). A start that ends infeasible is
 //!    evidence that z ≤ z_lo is infeasible, and stays evidence at any lower z_lo: the feasible
 //!    set only shrinks as z falls (strength limits widen with z).
-//! 3. The effort-optimal motion at z*: solved from the minimum-z point (capped at
-//!    [`EFFORT_AT_Z_STAR_ITERATIONS`], then just above z* where that ends infeasible), then, at
+//! 3. The effort-optimal motion at z*: solved from the minimum-z point just above z*
+//!    ([`EFFORT_ABOVE_Z_STAR`]: at z* itself the feasible set is a point), then, at
 //!    that motion's z, from every feasible motion any start found in any round (not only the
 //!    lowest of each round; capped at [`FEASIBLE_EFFORT_ITERATIONS`]), and from the initial motions of [`NAMED_EFFORT_STARTS`] (capped
 //!    likewise); with the Ipopt starts, also by Ipopt cold and from the chosen motion. The
@@ -80,6 +80,15 @@ pub const NAMED_EFFORT_STARTS: &[&str] = &["generic"];
 /// 22 iterations, while 8 (of 83 effort solves at z* from feasible motions and the `generic`
 /// start) ran to the task's 150-iteration cap without a feasible point.
 pub const FEASIBLE_EFFORT_ITERATIONS: usize = 30;
+/// The z above z* at which the certified search solves the effort problem for the motion it
+/// reports (step 3 of the module doc), in turn until one is feasible: z* + 0.002, then
+/// z* + 0.01. Not z* itself, as the direct search first tries ([`super::EFFORT_AT_STEPS`]):
+/// there the feasible set is a point and the effort solve ill-posed. Measured 2026-12-15 on
+/// random tasks 0–39 and the study (58 decided tasks, BENCHMARKS.md "Seventh session"): the
+/// 15-iteration solve at z* ended infeasible on 46 of 58 (556 iterations in all), each then
+/// solved again at z* + 0.002 (468 more); measured 2026-12-16 (BENCHMARKS.md, "Eighth
+/// session"), going there at once is the larger part of the cost it saves.
+pub const EFFORT_ABOVE_Z_STAR: [f64; 2] = [0.002, 0.01];
 /// Fewest starts that must end without a feasible motion below z_hi for a bracket.
 pub const MIN_EVIDENCE: usize = 3;
 /// Most times z* may move down during certification (each move re-runs the starts that depend
@@ -486,7 +495,7 @@ impl Search<'_> {
         others: &[Prediction],
     ) -> Result<Option<Prediction>> {
         use rayon::prelude::*;
-        let mut chosen = self.effort_at(z, &self.with_z(best)?)?;
+        let mut chosen = self.effort_above(z, &self.with_z(best)?, &EFFORT_ABOVE_Z_STAR)?;
         if let Some(c) = chosen.clone().filter(|c| c.is_feasible()) {
             // Every other start, at the chosen motion's z (fixed, so the solves are
             // independent and run in parallel; the lowest feasible effort wins, ties to the

@@ -31,6 +31,12 @@ pub const DIRECT_PROBE_STEP: f64 = 0.005;
 /// Iteration cap of the effort solve exactly at z* (see `Search::effort_at`).
 pub const EFFORT_AT_Z_STAR_ITERATIONS: usize = 15;
 
+/// The z above z* at which the direct search (and bisection's callers) solve the effort
+/// problem at z*, in turn until one is feasible: z* itself (capped at
+/// [`EFFORT_AT_Z_STAR_ITERATIONS`]), z* + 0.002, z* + 0.01. The certified search starts at
+/// z* + 0.002 ([`certified::EFFORT_ABOVE_Z_STAR`]).
+pub const EFFORT_AT_STEPS: [f64; 3] = [0.0, 0.002, 0.01];
+
 pub mod cancel;
 pub mod certified;
 mod per_joint;
@@ -555,9 +561,20 @@ impl Search<'_> {
     /// [`EFFORT_AT_Z_STAR_ITERATIONS`] iterations, and then tried at z* + 0.002 and
     /// z* + 0.01; the prediction says which z it is for.
     fn effort_at(&mut self, z: f64, min_z_x: &[f64]) -> Result<Option<Prediction>> {
+        self.effort_above(z, min_z_x, &EFFORT_AT_STEPS)
+    }
+
+    /// [`Search::effort_at`] at z + each of `steps` in turn (the first feasible wins; a step
+    /// of 0 is capped at [`EFFORT_AT_Z_STAR_ITERATIONS`]).
+    fn effort_above(
+        &mut self,
+        z: f64,
+        min_z_x: &[f64],
+        steps: &[f64],
+    ) -> Result<Option<Prediction>> {
         let warm = &min_z_x[..min_z_x.len() - 1];
         let mut last = None;
-        for dz in [0.0, 0.002, 0.01] {
+        for &dz in steps {
             let saved = self.settings.predict.solver.max_iterations;
             let mut settings = self.settings.clone();
             if dz == 0.0 {
