@@ -11,6 +11,9 @@ use dynlift::percentile::{
 };
 use std::path::Path;
 
+mod common;
+use common::effort::effort_from_named_starts;
+
 /// The example of issue #12: no postures, a tall light subject, a 242.4 N box; strength
 /// clamped outside its valid ranges, as when the issue was written (the default now enforces
 /// them).
@@ -504,29 +507,6 @@ asymmetry_deg = 0.0
     .unwrap()
 }
 
-/// The effort of each named start's effort solve at `z` our check calls feasible, capped at
-/// `cap` iterations (`None`: the task's own cap).
-fn named_start_efforts(task: &Task, z: f64, cap: Option<usize>) -> Vec<(String, f64)> {
-    use dynlift::lifting::predict::{named_start, solve_problem, TaskProblems, NAMED_STARTS};
-    let problems = TaskProblems::new(task).unwrap();
-    let mut options = PredictOptions::from_task(task).unwrap();
-    if let Some(cap) = cap {
-        options.solver.max_iterations = options.solver.max_iterations.min(cap);
-    }
-    let mut out = Vec::new();
-    for name in NAMED_STARTS {
-        let mut problem = problems.problem(Goal::Effort { z }).unwrap();
-        let Ok(x0) = named_start(&problem, name, z) else {
-            continue;
-        };
-        let p = solve_problem(&mut problem, &x0, &options);
-        if p.is_feasible() {
-            out.push((name.to_string(), p.effort));
-        }
-    }
-    out
-}
-
 #[test]
 fn the_motion_at_z_star_has_no_more_effort_than_the_generic_starts_effort_solve_at_its_z() {
     use dynlift::percentile::EFFORT_AT_Z_STAR_ITERATIONS;
@@ -535,7 +515,7 @@ fn the_motion_at_z_star_has_no_more_effort_than_the_generic_starts_effort_solve_
         let p = r.prediction.as_ref().unwrap();
         assert!(p.is_feasible(), "{}", task.name);
         for cap in [Some(EFFORT_AT_Z_STAR_ITERATIONS), None] {
-            let starts = named_start_efforts(&task, p.z, cap);
+            let starts = effort_from_named_starts(&task, p.z, cap);
             eprintln!(
                 "{}: z = {:.5}, reported effort {:.6}; named starts (cap {cap:?}): {starts:?}",
                 task.name, p.z, p.effort

@@ -30,6 +30,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+mod common;
+use common::effort::effort_from_named_starts;
+
 /// Tasks drawn by [`random_tasks`].
 const N_TASKS: usize = 200;
 
@@ -224,7 +227,7 @@ fn compare(index: usize, task: &Task, with_bisect: bool, with_effort: bool) -> A
         .map(|p| EffortCheck {
             z: p.z,
             reported: p.effort,
-            starts: effort_from_named_starts(task, p.z),
+            starts: effort_from_named_starts(task, p.z, None),
         });
     if let (Some(p), Some(_)) = (&c.prediction, c.z) {
         assert!(
@@ -987,26 +990,6 @@ fn ipopt_from_several_starts_finds_no_z_below_the_default_on_every_7th_random_ta
         worst.0,
         worst.1
     );
-}
-
-/// Effort solves at `z` of `task` from each named start ([`NAMED_STARTS`]) with the task's
-/// options: (start, effort) of each that our check calls feasible.
-fn effort_from_named_starts(task: &Task, z: f64) -> Vec<(String, f64)> {
-    use dynlift::lifting::predict::{named_start, solve_problem, TaskProblems, NAMED_STARTS};
-    let problems = TaskProblems::new(task).unwrap();
-    let options = dynlift::lifting::PredictOptions::from_task(task).unwrap();
-    let mut out = Vec::new();
-    for name in NAMED_STARTS {
-        let mut problem = problems.problem(Goal::Effort { z }).unwrap();
-        let Ok(x0) = named_start(&problem, name, z) else {
-            continue;
-        };
-        let p = solve_problem(&mut problem, &x0, &options);
-        if p.is_feasible() {
-            out.push((name.to_string(), p.effort));
-        }
-    }
-    out
 }
 
 /// Writes the tasks of [`searched_range`] as task files into `DYNLIFT_RANDOM_TASKS_DIR`
