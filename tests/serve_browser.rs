@@ -352,10 +352,19 @@ fn an_uploaded_trial_with_its_force_plates_is_analysed_as_the_cli_analyses_it() 
          set('trial-mass', '80'); set('trial-stature', '1.8'); set('trial-box', '{w}'); \
          document.getElementById('trial-go').click(); return 1; }})()"
     ));
-    page.wait_for(
-        "document.getElementById('trial-result').dataset.plates",
+    // The result, or the page's status once it no longer says "analysing" (an early return
+    // or an error): a failure then says what the page said at once, and a timeout means the
+    // request itself never returned.
+    let ended = page.wait_for(
+        "(() => { const p = document.getElementById('trial-result').dataset.plates; \
+         const s = document.getElementById('trial-status').textContent; \
+         return p || (s && !s.startsWith('analysing') ? 'status: ' + s : ''); })()",
         300.0,
-        "the trial's analysis",
+        "the trial's analysis (the page still says \"analysing\": /api/analyze did not answer)",
+    );
+    assert!(
+        !ended.as_str().is_some_and(|s| s.starts_with("status: ")),
+        "the page's analysis ended without a result: {ended}"
     );
     let shown = page.eval(
         "(() => { const r = document.getElementById('trial-result'); \
