@@ -4,7 +4,7 @@
 //! reuse of every task whose inputs and files are unchanged (resume), each task's result files
 //! and cache entry written as soon as it finishes, then the study's table and figures.
 
-use super::report::{motion_body, write_prediction_dir};
+use super::report::write_prediction_dir;
 use crate::dynamics::body_series::body_series;
 use crate::error::{Error, Result};
 use crate::files::atomic::{remove_stale_temporaries, write_atomic, write_json};
@@ -13,7 +13,7 @@ use crate::files::result_dir::{MOTION_FILE, STUDY_RESULTS_CSV, STUDY_RESULTS_JSO
 use crate::files::results::format_study_csv;
 use crate::files::OutputDir;
 use crate::lifting::Task;
-use crate::model::Model;
+use crate::model::{Model, NDOF};
 use crate::percentile::study::{
     cache_key, read_study_tasks, reuse_cached, run_study, run_study_until, worker_threads,
     CachedFile, CachedRow, OutputLock, RowStatus, StudyRow, StudyTask, CACHE_FILE,
@@ -193,18 +193,7 @@ fn save_task(
         files = written;
         // motion.csv holds series.t and series.q in shortest round-trip decimals, so these are
         // the values read back from it, to the bit.
-        frames = Some(if series.t.len() >= 2 {
-            let model = Model::new(&study.task.subject)?;
-            let body = body_series(&model, &series.q);
-            stick_frames(
-                &series.t,
-                &body,
-                crate::report::HeldBox::of(&study.task.box_),
-                STICK_FRAMES,
-            )
-        } else {
-            Vec::new()
-        });
+        frames = Some(study_frames(&study.task, &series.t, &series.q)?);
     }
     if row.status != RowStatus::Error {
         let cached = CachedRow {
@@ -385,21 +374,31 @@ type FigureTask<'a> = (
     Option<Vec<BodyPointsFrame>>,
 );
 
+/// The study figure's snapshots of a task's motion, sampled at `t` (s) with coordinates `q`
+/// (none for fewer than two samples).
+fn study_frames(task: &Task, t: &[f64], q: &[[f64; NDOF]]) -> Result<Vec<BodyPointsFrame>> {
+    if t.len() < 2 {
+        return Ok(Vec::new());
+    }
+    let body = body_series(&Model::new(&task.subject)?, q);
+    Ok(stick_frames(
+        t,
+        &body,
+        crate::report::HeldBox::of(&task.box_),
+        STICK_FRAMES,
+    ))
+}
+
 /// The study figure's snapshots of the motion in a task's directory (none when it has no
 /// readable motion of two samples or more).
 fn motion_frames(task: &Task, tdir: &Path) -> Result<Vec<BodyPointsFrame>> {
-    let motion = read_motion_csv(&tdir.join(MOTION_FILE)).ok();
-    let mut frames = Vec::new();
-    if let Some(m) = motion.filter(|m| m.time_s.len() >= 2) {
-        let body = motion_body(task, &m)?;
-        frames = stick_frames(
-            &m.time_s,
-            &body,
-            crate::report::HeldBox::of(&task.box_),
-            STICK_FRAMES,
-        );
+    match read_motion_csv(&tdir.join(MOTION_FILE)) {
+        Ok(m) => {
+            let q: Vec<[f64; NDOF]> = m.states.iter().map(|s| s.q).collect();
+            study_frames(task, &m.time_s, &q)
+        }
+        Err(_) => Ok(Vec::new()),
     }
-    Ok(frames)
 }
 
 /// The study figures (z per subject; every subject's stick diagram), drawn from each task's

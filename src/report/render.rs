@@ -25,11 +25,20 @@ pub(crate) trait Figure {
     /// [`Figure::draw`] on one bitmap backend; a figure of independent panels may draw them in
     /// parallel to the same pixels.
     fn draw_rgb(&self, rgb: &mut [u8]) -> std::result::Result<(), String> {
-        let (w, h) = self.size();
-        let root = BitMapBackend::with_buffer(rgb, (w, h)).into_drawing_area();
-        self.draw(&root)?;
-        root.present().map_err(msg)
+        draw_on_bitmap(self, rgb)
     }
+}
+
+/// [`Figure::draw`] on one bitmap backend over `rgb` (RGB8, [`Figure::size`]): the default
+/// [`Figure::draw_rgb`], and the reference a figure's own `draw_rgb` must equal.
+pub(crate) fn draw_on_bitmap<F: Figure + ?Sized>(
+    fig: &F,
+    rgb: &mut [u8],
+) -> std::result::Result<(), String> {
+    let (w, h) = fig.size();
+    let root = BitMapBackend::with_buffer(rgb, (w, h)).into_drawing_area();
+    fig.draw(&root)?;
+    root.present().map_err(msg)
 }
 
 /// A plotters drawing error as text.

@@ -9,7 +9,7 @@ use super::chart::{drawable, range, titled, DrawResult, BLUE};
 use super::stick::{draw_stick, equal_aspect_chart, frame_extent, ground, shade, PanelPad};
 use super::StudyFigureRow;
 use crate::report::font::FAMILY as F;
-use crate::report::render::{msg, Figure};
+use crate::report::render::{draw_on_bitmap, msg, Figure};
 use crate::strength::percentile_from_z;
 
 pub(super) struct StudyZFigure<'a> {
@@ -174,9 +174,7 @@ impl Figure for StudySticksFigure<'_> {
         let ordered = bands.windows(2).all(|b| b[0].0 + b[0].1 <= b[1].0)
             && bands.last().is_none_or(|b| b.0 + b.1 <= h as usize);
         if !ordered {
-            let root = BitMapBackend::with_buffer(rgb, (w, h)).into_drawing_area();
-            self.draw(&root)?;
-            return root.present().map_err(msg);
+            return draw_on_bitmap(self, rgb);
         }
         let row_bytes = w as usize * 3;
         let mut slices = Vec::with_capacity(bands.len());
@@ -327,11 +325,7 @@ mod tests {
             let fig = StudySticksFigure { rows: &rows };
             let (w, h) = fig.size();
             let mut whole = vec![0u8; w as usize * h as usize * 3];
-            {
-                let root = BitMapBackend::with_buffer(&mut whole, (w, h)).into_drawing_area();
-                fig.draw(&root).unwrap();
-                root.present().unwrap();
-            }
+            draw_on_bitmap(&fig, &mut whole).unwrap();
             let mut banded = vec![0u8; whole.len()];
             fig.draw_rgb(&mut banded).unwrap();
             let differing = whole.iter().zip(&banded).filter(|(a, b)| a != b).count();
