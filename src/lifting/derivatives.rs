@@ -157,6 +157,12 @@ impl JacobianLayout {
         }
     }
 
+    /// The design-variable columns of each grid point's entries, in point order: with the rows
+    /// per point and the posture rows' points, all that [`Self::structure`] depends on.
+    pub(super) fn point_columns(&self) -> impl ExactSizeIterator<Item = &[usize]> + '_ {
+        self.points.iter().map(|p| &p.cols[..])
+    }
+
     /// Number of Jacobian entries.
     pub(super) fn nnz(&self) -> usize {
         self.nnz
@@ -383,7 +389,7 @@ impl LiftProblem {
     }
 
     /// The layout for the current goal (the stored one unless the goal changed since).
-    fn layout_is_current(&self) -> bool {
+    pub(super) fn layout_is_current(&self) -> bool {
         self.layout.has_z == self.z_index().is_some()
     }
 

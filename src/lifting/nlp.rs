@@ -4,6 +4,7 @@
 
 use super::problem::LiftProblem;
 use crate::solver::{Nlp, Request};
+use std::sync::{Arc, Mutex};
 
 impl Nlp for LiftProblem {
     fn n_vars(&self) -> usize {
@@ -21,10 +22,10 @@ impl Nlp for LiftProblem {
     }
 
     fn con_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-        for (i, (_, lo, hi)) in self.row_bounds().into_iter().enumerate() {
+        self.for_each_row_bound(&self.point_row_bounds(), |i, _, lo, hi| {
             lower[i] = lo;
             upper[i] = hi;
-        }
+        });
     }
 
     fn objective(&mut self, x: &[f64]) -> f64 {
@@ -50,17 +51,21 @@ impl Nlp for LiftProblem {
         self.structure()
     }
 
+    fn shared_jacobian_structure(&self) -> Arc<Vec<(usize, usize)>> {
+        self.shared_structure()
+    }
+
     fn evaluate_all(&mut self, x: &[f64], request: Request<'_>) {
         // Trial points of a line search need values only: the f64 path is ~15x cheaper than
         // the dual-number evaluation. A cached full evaluation at x answers either way.
         let cached = self.cache.as_ref().is_some_and(|c| c.x == x);
         if request.gradient.is_none() && request.jacobian_values.is_none() && !cached {
-            let (f, c) = self.values(x);
+            let f = match request.constraints {
+                Some(out) => self.values_into(x, out),
+                None => self.values(x).0,
+            };
             if let Some(o) = request.objective {
                 *o = f;
-            }
-            if let Some(out) = request.constraints {
-                out.copy_from_slice(&c);
             }
             return;
         }
@@ -89,6 +94,72 @@ impl Nlp for LiftProblem {
 
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
         self.jacobian_into(x, values);
+    }
+}
+
+/// Most structures a [`SharedStructures`] keeps (the oldest goes first): a search's problems
+/// have a few shapes (minimum z, effort, the other formulation's, refined ones with added
+/// constraint points).
+const MAX_SHARED_STRUCTURES: usize = 8;
+
+/// Jacobian structures shared by the problems of one task ([`super::TaskProblems`] gives every
+/// problem it builds the same one; clones share it too; a problem with added constraint points
+/// has its own, as its shape is seldom seen twice), so that each solve of a search gets
+/// its problem's structure without rebuilding the list of every entry (≈ 40 000 pairs, 0.6 MB
+/// on the example task). A structure is found by what it is built from: the rows per point,
+/// the posture rows' grid points and each grid point's columns.
+#[derive(Debug, Default)]
+pub(crate) struct SharedStructures(Mutex<Vec<StructureEntry>>);
+
+#[derive(Debug)]
+struct StructureEntry {
+    rows_per_point: usize,
+    posture_points: Vec<usize>,
+    columns: Vec<Vec<usize>>,
+    structure: Arc<Vec<(usize, usize)>>,
+}
+
+impl StructureEntry {
+    fn fits(&self, p: &LiftProblem) -> bool {
+        let columns = p.layout.point_columns();
+        self.rows_per_point == p.rows_per_point
+            && self
+                .posture_points
+                .iter()
+                .copied()
+                .eq(p.posture_rows.iter().map(|&(k, _, _)| k))
+            && self.columns.len() == columns.len()
+            && self.columns.iter().zip(columns).all(|(a, b)| a[..] == *b)
+    }
+}
+
+impl LiftProblem {
+    /// The Jacobian structure from the shared cache, built and added on a miss.
+    fn shared_structure(&self) -> Arc<Vec<(usize, usize)>> {
+        if !self.layout_is_current() {
+            // The goal changed since the layout was built: no key to look it up by.
+            return Arc::new(self.structure());
+        }
+        let lock = || self.structures.0.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(e) = lock().iter().find(|e| e.fits(self)) {
+            return Arc::clone(&e.structure);
+        }
+        let structure = Arc::new(self.structure());
+        let mut entries = lock();
+        if let Some(e) = entries.iter().find(|e| e.fits(self)) {
+            // Built meanwhile by another thread: share that one.
+            return Arc::clone(&e.structure);
+        }
+        if entries.len() >= MAX_SHARED_STRUCTURES {
+            entries.remove(0);
+        }
+        entries.push(StructureEntry {
+            rows_per_point: self.rows_per_point,
+            posture_points: self.posture_rows.iter().map(|&(k, _, _)| k).collect(),
+            columns: self.layout.point_columns().map(<[usize]>::to_vec).collect(),
+            structure: Arc::clone(&structure),
+        });
+        structure
     }
 }
 

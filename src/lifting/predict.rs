@@ -505,6 +505,8 @@ pub struct TaskProblems<'a> {
     task: &'a Task,
     model: crate::model::Model,
     strength: StrengthDb,
+    /// The Jacobian structures of the problems built here, shared by them.
+    structures: std::sync::Arc<super::nlp::SharedStructures>,
 }
 
 impl<'a> TaskProblems<'a> {
@@ -515,7 +517,14 @@ impl<'a> TaskProblems<'a> {
             task,
             model: crate::model::Model::new(&task.subject)?,
             strength: super::formulation::load_strength(task)?,
+            structures: Default::default(),
         })
+    }
+
+    /// `problem` sharing this task's Jacobian structures.
+    fn sharing(&self, mut problem: LiftProblem) -> LiftProblem {
+        problem.structures = std::sync::Arc::clone(&self.structures);
+        problem
     }
 
     /// The task these problems are built for.
@@ -526,6 +535,7 @@ impl<'a> TaskProblems<'a> {
     /// A fresh problem of `goal` over the shared model and database.
     pub fn problem(&self, goal: Goal) -> Result<LiftProblem> {
         LiftProblem::new(self.task, self.model.clone(), self.strength.clone(), goal)
+            .map(|p| self.sharing(p))
     }
 
     /// A problem of `goal` for `variant`, a variant of the task with the same subject and
@@ -543,6 +553,7 @@ impl<'a> TaskProblems<'a> {
             ));
         }
         LiftProblem::new(variant, self.model.clone(), self.strength.clone(), goal)
+            .map(|p| self.sharing(p))
     }
 
     /// Number of spline variables of the task's problems (the design variables without z).

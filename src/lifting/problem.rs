@@ -6,6 +6,7 @@
 //! [`super::derivatives`], the [`crate::solver::Nlp`] implementation in [`super::nlp`].
 
 use super::derivatives::{Evaluation, JacobianLayout, Workspace};
+use super::nlp::SharedStructures;
 use super::task::{Parameterisation, StrengthRange, Task};
 use crate::dynamics::feet_fixed;
 use crate::error::Result;
@@ -14,6 +15,7 @@ use crate::motion::{quadrature_weights, uniform_grid, GridBasis, ZeroEndVelocity
 use crate::posture::reach::reach_hand;
 use crate::solver::Nlp;
 use crate::strength::{BodySize, StrengthDb, StrengthJoint};
+use std::sync::Arc;
 
 /// The six strength-limited joints and their DOF.
 pub const STRENGTH_JOINTS: [(Dof, StrengthJoint); 6] = [
@@ -217,6 +219,8 @@ pub struct LiftProblem {
     pub(super) layout: JacobianLayout,
     /// Scratch of the derivative evaluation, reused from call to call.
     pub(super) workspace: Workspace,
+    /// Jacobian structures shared with the other problems of the task (and clones).
+    pub(super) structures: Arc<SharedStructures>,
     /// Count of full evaluations (for reports).
     pub evaluations: usize,
 }
@@ -314,6 +318,7 @@ impl LiftProblem {
             cache: None,
             layout,
             workspace: Workspace::default(),
+            structures: Arc::default(),
             evaluations: 0,
             model,
             strength,
@@ -350,20 +355,57 @@ impl LiftProblem {
                 weights[i] = self.weights[*k];
             }
         }
-        let mut p = self.clone();
-        p.posture_rows = self
+        let posture_rows: Vec<_> = self
             .posture_rows
             .iter()
             .map(|&(k, j, t)| (new_index[k], j, t))
             .collect();
-        p.n_cons = ts.len() * self.rows_per_point + 4 + p.posture_rows.len();
-        p.grid = grid;
-        p.weights = weights;
-        p.cache = None;
-        p.workspace = Workspace::default();
-        p.evaluations = 0;
-        p.layout = p.build_layout();
-        Ok(p)
+        let posture_points: Vec<usize> = posture_rows.iter().map(|&(k, _, _)| k).collect();
+        let layout = JacobianLayout::new(
+            &grid,
+            &self.zev,
+            self.n_spline_dofs(),
+            self.rows_per_point,
+            &posture_points,
+            self.z_index(),
+        );
+        // Field by field rather than `self.clone()`: the grid, the layout, the evaluation cache
+        // and the scratch are replaced, so copying them (the layout's per-point lists, the
+        // cached values) would be wasted work.
+        Ok(LiftProblem {
+            model: self.model.clone(),
+            strength: self.strength.clone(),
+            body: self.body,
+            box_mass_kg: self.box_mass_kg,
+            box_radius_m: self.box_radius_m,
+            box_grip_height_m: self.box_grip_height_m,
+            box_height_m: self.box_height_m,
+            duration_s: self.duration_s,
+            hand_targets: self.hand_targets,
+            postures: self.postures,
+            tolerance_rad: self.tolerance_rad,
+            formulation: self.formulation,
+            goal: self.goal,
+            strength_mask: self.strength_mask,
+            z_bounds: self.z_bounds,
+            contact_tolerance_m: self.contact_tolerance_m,
+            strength_ranges: self.strength_ranges,
+            sole_ground: self.sole_ground,
+            n_cons: ts.len() * self.rows_per_point + 4 + posture_rows.len(),
+            grid,
+            weights,
+            zev: self.zev,
+            spline_dofs: self.spline_dofs.clone(),
+            angle_dofs: self.angle_dofs.clone(),
+            rows_per_point: self.rows_per_point,
+            posture_rows,
+            cache: None,
+            layout,
+            workspace: Workspace::default(),
+            // Its own: a shape with these added points is seldom built twice.
+            structures: Arc::default(),
+            evaluations: 0,
+        })
     }
 
     /// Tracked posture rows: (grid point, posture-joint index in [`POSTURE_JOINTS`] order,

@@ -385,23 +385,42 @@ impl LiftProblem {
 
     /// Family, lower and upper bound of every constraint row.
     pub fn row_bounds(&self) -> Vec<(Family, f64, f64)> {
-        let per_point = self.point_row_bounds();
         let mut b = Vec::with_capacity(self.n_cons);
+        self.for_each_row_bound(&self.point_row_bounds(), |_, fam, lo, hi| {
+            b.push((fam, lo, hi))
+        });
+        b
+    }
+
+    /// `f(row, family, lower, upper)` for every constraint row in order, the per-point rows'
+    /// from `per_point` ([`Self::point_row_bounds`]): the rows' bounds without a list of them.
+    pub(super) fn for_each_row_bound(
+        &self,
+        per_point: &[(Family, f64, f64)],
+        mut f: impl FnMut(usize, Family, f64, f64),
+    ) {
+        let mut row = 0;
         for _ in 0..self.n_points() {
-            b.extend_from_slice(&per_point);
+            for &(fam, lo, hi) in per_point {
+                f(row, fam, lo, hi);
+                row += 1;
+            }
         }
         for t in self.hand_targets {
-            b.push((Family::HandPosition, t[0], t[0]));
-            b.push((Family::HandPosition, t[1], t[1]));
+            for v in t {
+                f(row, Family::HandPosition, v, v);
+                row += 1;
+            }
         }
         for &(_, _, target) in &self.posture_rows {
-            b.push((
+            f(
+                row,
                 Family::PostureTracking,
                 target - self.tolerance_rad,
                 target + self.tolerance_rad,
-            ));
+            );
+            row += 1;
         }
-        b
     }
 
     /// Values at grid point k of the spline DOF (q, q̇, q̈) from control points.
@@ -456,9 +475,10 @@ impl LiftProblem {
     /// the problem's grid, plus hand and posture rows, recomputed from scratch (no solver data).
     pub fn violations(&self, x: &[f64]) -> Vec<(Family, f64)> {
         let (_, values) = self.values(x);
-        let bounds = self.row_bounds();
+        let per_point = self.point_row_bounds();
         let mut worst: Vec<(Family, f64)> = Family::ALL.iter().map(|f| (*f, 0.0)).collect();
-        for (v, (fam, lo, hi)) in values.iter().zip(&bounds) {
+        self.for_each_row_bound(&per_point, |i, fam, lo, hi| {
+            let v = values[i];
             let viol = if v.is_nan() {
                 f64::INFINITY
             } else {
@@ -466,39 +486,56 @@ impl LiftProblem {
             };
             let slot = worst
                 .iter_mut()
-                .find(|(f, _)| f == fam)
+                .find(|(f, _)| *f == fam)
                 .expect("family listed");
             slot.1 = slot.1.max(viol);
-        }
+        });
         worst
     }
 
     /// Objective and every constraint row at x, in plain f64 (no derivatives): the cheap path
     /// for line-search trial points, and the recomputation behind [`Self::violations`].
     pub fn values(&self, x: &[f64]) -> (f64, Vec<f64>) {
-        let points = self.evaluate_points(x);
-        let mut rows = vec![0.0; self.rows_per_point];
-        let mut values = Vec::with_capacity(self.n_cons);
+        let mut values = vec![0.0; self.n_cons];
+        let f = self.values_into(x, &mut values);
+        (f, values)
+    }
+
+    /// [`Self::values`] into `out` (length n_cons, every entry written): the objective is
+    /// returned. One grid point at a time, straight into `out`: nothing is allocated for the
+    /// points or the rows.
+    pub fn values_into(&self, x: &[f64], out: &mut [f64]) -> f64 {
+        assert_eq!(out.len(), self.n_cons, "constraint values buffer length");
+        let ctrl = self.control_points(x);
+        let z = self.z_at(x);
+        let nd = self.n_spline_dofs();
+        let (mut q, mut qd, mut qdd) = ([0.0; NDOF], [0.0; NDOF], [0.0; NDOF]);
+        let (q, qd, qdd) = (&mut q[..nd], &mut qd[..nd], &mut qdd[..nd]);
+        let rpp = self.rows_per_point;
+        let last = self.n_points() - 1;
+        let hand_base = self.n_points() * rpp;
         let mut effort_integral = 0.0;
-        for (p, w) in points.iter().zip(&self.weights) {
-            self.point_rows(p, &mut rows);
-            values.extend_from_slice(&rows);
+        for (k, w) in (0..self.n_points()).zip(&self.weights) {
+            self.spline_values(k, &ctrl, q, qd, qdd);
+            let p = self.point_quantities(q, qd, qdd, z);
+            self.point_rows(&p, &mut out[k * rpp..(k + 1) * rpp]);
             effort_integral += w * p.effort;
+            if k == 0 {
+                out[hand_base..hand_base + 2].copy_from_slice(&p.hand);
+            }
+            if k == last {
+                out[hand_base + 2..hand_base + 4].copy_from_slice(&p.hand);
+            }
+            for (r, &(pk, j, _)) in self.posture_rows.iter().enumerate() {
+                if pk == k {
+                    let d = match self.formulation {
+                        Parameterisation::Reduced => j,
+                        Parameterisation::Paper => POSTURE_JOINTS[j].index(),
+                    };
+                    out[hand_base + 4 + r] = p.state.q[self.spline_dofs[d]];
+                }
+            }
         }
-        let last = points.len() - 1;
-        values.extend_from_slice(&[
-            points[0].hand[0],
-            points[0].hand[1],
-            points[last].hand[0],
-            points[last].hand[1],
-        ]);
-        for &(k, j, _) in &self.posture_rows {
-            let d = match self.formulation {
-                Parameterisation::Reduced => j,
-                Parameterisation::Paper => POSTURE_JOINTS[j].index(),
-            };
-            values.push(points[k].state.q[self.spline_dofs[d]]);
-        }
-        (self.objective_of(effort_integral, self.z_at(x)), values)
+        self.objective_of(effort_integral, self.z_at(x))
     }
 }

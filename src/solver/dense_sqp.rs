@@ -101,8 +101,8 @@ impl Stop {
 pub(crate) struct Workspace {
     /// Structure entry k → index row·n + col in the dense Jacobian.
     dense_index: Vec<usize>,
-    /// The structure `dense_index` was built for.
-    structure: Vec<(usize, usize)>,
+    /// The structure `dense_index` was built for (shared with the problem: no copy).
+    structure: std::sync::Arc<Vec<(usize, usize)>>,
     /// True if no two structure entries share a dense position: each Jacobian store then
     /// writes its entries without clearing the rest (which stays 0).
     distinct_entries: bool,
@@ -165,11 +165,13 @@ impl Workspace {
     fn prepare(&mut self, p: &ProblemData) {
         let (n, m) = (p.n, p.m);
         let rows = m + n;
-        if self.structure != p.structure
+        let same_structure = std::sync::Arc::ptr_eq(&self.structure, &p.structure)
+            || self.structure[..] == p.structure[..];
+        if !same_structure
             || self.dense_index.len() != p.structure.len()
             || self.normals.len() != rows * n
         {
-            self.structure.clone_from(&p.structure);
+            self.structure = p.structure.clone();
             self.dense_index.clear();
             self.dense_index
                 .extend(p.structure.iter().map(|&(r, c)| r * n + c));

@@ -38,6 +38,7 @@ mod observed;
 mod sqp_craft;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Arc;
 use std::time::Instant;
 
 pub use derivative_check::{check_derivatives, DerivativeCheck};
@@ -85,6 +86,13 @@ pub trait Nlp {
     /// Sparse Jacobian structure as (row, col) pairs, fixed for the problem's lifetime. It must
     /// hold every entry that can be nonzero anywhere; order is free; duplicate pairs are summed.
     fn jacobian_structure(&self) -> Vec<(usize, usize)>;
+    /// [`jacobian_structure`](Self::jacobian_structure), shared: the backends call this once
+    /// per solve, so a problem that keeps its structure (or shares one between problems of the
+    /// same shape) hands out the same allocation instead of building a fresh list of every
+    /// entry for each solve. Must equal `jacobian_structure()`. Default: that, in a new `Arc`.
+    fn shared_jacobian_structure(&self) -> Arc<Vec<(usize, usize)>> {
+        Arc::new(self.jacobian_structure())
+    }
     /// Jacobian values ∂c_row/∂x_col in the order of [`jacobian_structure`](Self::jacobian_structure).
     /// Default: through [`evaluate_all`](Self::evaluate_all).
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
@@ -493,7 +501,8 @@ pub(crate) struct ProblemData {
     pub x_upper: Vec<f64>,
     pub c_lower: Vec<f64>,
     pub c_upper: Vec<f64>,
-    pub structure: Vec<(usize, usize)>,
+    /// The Jacobian structure ([`Nlp::shared_jacobian_structure`]).
+    pub structure: Arc<Vec<(usize, usize)>>,
     /// The start point clipped into the bounds.
     pub x0: Vec<f64>,
 }
@@ -533,7 +542,7 @@ impl ProblemData {
         nlp.con_bounds(&mut c_lower, &mut c_upper);
         check_bounds(&x_lower, &x_upper, "variable")?;
         check_bounds(&c_lower, &c_upper, "constraint")?;
-        let structure = nlp.jacobian_structure();
+        let structure = nlp.shared_jacobian_structure();
         if let Some(&(r, c)) = structure.iter().find(|&&(r, c)| r >= m || c >= n) {
             return Err(format!(
                 "Jacobian structure entry ({r}, {c}) is outside the {m} × {n} matrix"

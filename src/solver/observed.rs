@@ -42,6 +42,9 @@ impl<O: Observer> Nlp for Observed<'_, O> {
     fn jacobian_structure(&self) -> Vec<(usize, usize)> {
         self.inner.jacobian_structure()
     }
+    fn shared_jacobian_structure(&self) -> std::sync::Arc<Vec<(usize, usize)>> {
+        self.inner.shared_jacobian_structure()
+    }
     fn evaluate_all(&mut self, x: &[f64], request: Request<'_>) {
         self.observer.evaluate(&mut *self.inner, x, request);
     }
