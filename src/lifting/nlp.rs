@@ -3,7 +3,7 @@
 //! sparsity structure.
 
 use super::problem::LiftProblem;
-use crate::solver::{Nlp, Request};
+use crate::solver::{all_finite, Nlp, Request};
 use std::sync::{Arc, Mutex};
 
 impl Nlp for LiftProblem {
@@ -55,6 +55,13 @@ impl Nlp for LiftProblem {
         self.shared_structure()
     }
 
+    /// Every gradient and Jacobian entry is written (the evaluation writes each one, see
+    /// `LiftProblem::evaluate_to`), and a non-finite Jacobian entry makes the gradient NaN
+    /// ([`Nlp::evaluate_all`] below).
+    fn checks_own_derivatives(&self) -> bool {
+        true
+    }
+
     fn evaluate_all(&mut self, x: &[f64], request: Request<'_>) {
         // Trial points of a line search need values only: the f64 path is ~15x cheaper than
         // the dual-number evaluation. A cached full evaluation at x answers either way.
@@ -76,16 +83,26 @@ impl Nlp for LiftProblem {
             jacobian_values,
         } = request;
         // The Jacobian goes straight into the caller's buffer (no copy through the cache).
-        match jacobian_values {
-            Some(j) => self.jacobian_into(x, j),
-            None => self.evaluate(x),
-        }
+        let jacobian_finite = match jacobian_values {
+            Some(j) => {
+                self.jacobian_into(x, j);
+                all_finite(j)
+            }
+            None => {
+                self.evaluate(x);
+                true
+            }
+        };
         let Some(e) = &self.cache else { return };
         if let Some(o) = objective {
             *o = e.objective;
         }
         if let Some(g) = gradient {
             g.copy_from_slice(&e.gradient);
+            if !jacobian_finite {
+                // `checks_own_derivatives`: a non-finite Jacobian shows in the gradient.
+                g.fill(f64::NAN);
+            }
         }
         if let Some(c) = constraints {
             c.copy_from_slice(&e.cons);
@@ -208,5 +225,71 @@ mod tests {
         direct.evaluate_all(&x1, Request::default().jacobian_values(&mut j1));
         assert_ne!(bits(&j1), bits(&j_direct));
         assert!(j1.iter().all(|v| v.is_finite()));
+    }
+
+    /// What `checks_own_derivatives` promises: every gradient and Jacobian entry is written
+    /// (buffers pre-filled with NaN or with 12345 come out the same, bit for bit, and finite),
+    /// and a point where the evaluation is not finite gives a NaN gradient.
+    #[test]
+    fn every_derivative_entry_is_written_and_a_nan_jacobian_shows_in_the_gradient() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml");
+        let task = Task::from_file(&path).expect("example task");
+        for goal in [Goal::MinZ, Goal::Effort { z: 1.0 }] {
+            let mut a = problem_for_task(&task, goal).expect("problem");
+            let mut b = a.clone();
+            assert!(a.checks_own_derivatives());
+            let x = a.initial_guess(0.5);
+            let (n, nnz) = (a.n_vars(), a.shared_jacobian_structure().len());
+            let mut outs = [f64::NAN, 12345.0].map(|fill| (vec![fill; n], vec![fill; nnz]));
+            for ((g, j), p) in outs.iter_mut().zip([&mut a, &mut b]) {
+                p.evaluate_all(&x, Request::default().gradient(g).jacobian_values(j));
+            }
+            assert_eq!(bits(&outs[0].0), bits(&outs[1].0));
+            assert_eq!(bits(&outs[0].1), bits(&outs[1].1));
+            assert!(outs[0].0.iter().chain(&outs[0].1).all(|v| v.is_finite()));
+            let mut bad = x.clone();
+            bad[0] = f64::NAN;
+            let (mut g, mut j) = (vec![0.0; n], vec![0.0; nnz]);
+            a.evaluate_all(
+                &bad,
+                Request::default().gradient(&mut g).jacobian_values(&mut j),
+            );
+            assert!(g.iter().all(|v| v.is_nan()), "{goal:?}");
+        }
+    }
+
+    /// The problems of one task share one structure per shape, equal to the one built afresh;
+    /// a problem of another shape (constraint points added) gets its own.
+    #[test]
+    fn problems_of_a_task_share_their_jacobian_structure() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml");
+        let task = Task::from_file(&path).expect("example task");
+        let problems = crate::lifting::predict::TaskProblems::new(&task).expect("problems");
+        let shared = |goal| {
+            problems
+                .problem(goal)
+                .expect("problem")
+                .shared_jacobian_structure()
+        };
+        let (z1, z2, min_z) = (
+            shared(Goal::Effort { z: 1.0 }),
+            shared(Goal::Effort { z: -2.0 }),
+            shared(Goal::MinZ),
+        );
+        assert!(std::sync::Arc::ptr_eq(&z1, &z2));
+        assert!(!std::sync::Arc::ptr_eq(&z1, &min_z));
+        for (s, goal) in [(&z1, Goal::Effort { z: 0.0 }), (&min_z, Goal::MinZ)] {
+            let fresh = problem_for_task(&task, goal).expect("problem");
+            assert_eq!(**s, fresh.jacobian_structure());
+        }
+        let p = problems.problem(Goal::MinZ).expect("problem");
+        let refined = p.with_constraint_times(&[0.123]).expect("refined");
+        let r = refined.shared_jacobian_structure();
+        assert!(r.len() > min_z.len());
+        assert_eq!(*r, refined.jacobian_structure());
+        assert!(std::sync::Arc::ptr_eq(
+            &r,
+            &refined.clone().shared_jacobian_structure()
+        ));
     }
 }

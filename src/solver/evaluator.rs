@@ -21,6 +21,8 @@ pub(crate) struct Evaluator<'a> {
     values_valid: bool,
     objective: f64,
     derivatives_valid: bool,
+    /// [`Nlp::checks_own_derivatives`]: no NaN pre-fill and no Jacobian scan.
+    checks_own_derivatives: bool,
     buffers: EvaluationBuffers,
     /// Calls of `evaluate_all`.
     pub evaluations: usize,
@@ -51,6 +53,7 @@ impl<'a> Evaluator<'a> {
             v.resize(len, f64::NAN);
         }
         Self {
+            checks_own_derivatives: nlp.checks_own_derivatives(),
             nlp,
             values_valid: false,
             objective: f64::NAN,
@@ -89,8 +92,11 @@ impl<'a> Evaluator<'a> {
     pub fn derivatives(&mut self, x: &[f64]) -> Option<(&[f64], &[f64])> {
         let b = &mut self.buffers;
         if !(self.derivatives_valid && b.derivatives_at == x) {
-            b.gradient.fill(f64::NAN);
-            b.jacobian.fill(f64::NAN);
+            if !self.checks_own_derivatives {
+                // Entries the problem failed to write read as undefined.
+                b.gradient.fill(f64::NAN);
+                b.jacobian.fill(f64::NAN);
+            }
             self.evaluations += 1;
             self.nlp.evaluate_all(
                 x,
@@ -101,12 +107,15 @@ impl<'a> Evaluator<'a> {
             b.derivatives_at.copy_from_slice(x);
             self.derivatives_valid = true;
         }
-        let ok = all_finite(&b.gradient) && all_finite(&b.jacobian);
+        // A problem that checks its own derivatives makes the gradient NaN for a non-finite
+        // Jacobian entry.
+        let ok =
+            all_finite(&b.gradient) && (self.checks_own_derivatives || all_finite(&b.jacobian));
         ok.then_some((&b.gradient[..], &b.jacobian[..]))
     }
 }
 
-/// True if every entry is finite: 0·x is ±0 for a finite x and NaN otherwise, summed in eight
+/// True if every entry is finite (a NaN or ±∞ in `v` gives false): 0·x is ±0 for a finite x and NaN otherwise, summed in eight
 /// lanes (no branch per entry, so the loop vectorises).
 pub(crate) fn all_finite(v: &[f64]) -> bool {
     let mut lanes = [0.0_f64; 8];
@@ -122,7 +131,68 @@ pub(crate) fn all_finite(v: &[f64]) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::all_finite;
+    use super::{all_finite, Evaluator};
+    use crate::solver::{Nlp, Request};
+
+    /// One variable, one row; asked for derivatives it writes a finite gradient and, in its
+    /// Jacobian, NaN (`nan_jacobian`) or nothing at all.
+    struct Toy {
+        checks: bool,
+        nan_jacobian: bool,
+    }
+    impl Nlp for Toy {
+        fn n_vars(&self) -> usize {
+            1
+        }
+        fn n_cons(&self) -> usize {
+            1
+        }
+        fn var_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+            (l[0], u[0]) = (-1.0, 1.0);
+        }
+        fn con_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+            (l[0], u[0]) = (-1.0, 1.0);
+        }
+        fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+            vec![(0, 0)]
+        }
+        fn checks_own_derivatives(&self) -> bool {
+            self.checks
+        }
+        fn evaluate_all(&mut self, x: &[f64], r: Request<'_>) {
+            if let Some(g) = r.gradient {
+                g[0] = 2.0 * x[0];
+            }
+            if let (Some(j), true) = (r.jacobian_values, self.nan_jacobian) {
+                j[0] = f64::NAN;
+            }
+        }
+    }
+
+    /// Without the flag the cache pre-fills with NaN and scans the Jacobian: an entry left
+    /// unwritten or written NaN makes the point undefined. With it, the cache trusts the
+    /// problem's gradient (so the problem must do as the flag says).
+    #[test]
+    fn the_jacobian_is_scanned_unless_the_problem_checks_its_own() {
+        for nan_jacobian in [true, false] {
+            let mut p = Toy {
+                checks: false,
+                nan_jacobian,
+            };
+            let mut e = Evaluator::new(&mut p, 1, 1, 1);
+            assert!(
+                e.derivatives(&[0.5]).is_none(),
+                "nan_jacobian {nan_jacobian}"
+            );
+            let mut p = Toy {
+                checks: true,
+                nan_jacobian,
+            };
+            let mut e = Evaluator::new(&mut p, 1, 1, 1);
+            let (g, _) = e.derivatives(&[0.5]).expect("trusted");
+            assert_eq!(g, [1.0]);
+        }
+    }
 
     #[test]
     fn all_finite_finds_any_non_finite_entry() {

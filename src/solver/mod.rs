@@ -42,6 +42,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 pub use derivative_check::{check_derivatives, DerivativeCheck};
+pub(crate) use evaluator::all_finite;
 pub use observed::{Observed, Observer};
 
 /// A smooth nonlinear program with a sparse constraint Jacobian.
@@ -92,6 +93,15 @@ pub trait Nlp {
     /// entry for each solve. Must equal `jacobian_structure()`. Default: that, in a new `Arc`.
     fn shared_jacobian_structure(&self) -> Arc<Vec<(usize, usize)>> {
         Arc::new(self.jacobian_structure())
+    }
+    /// True if this problem, asked for the gradient and the Jacobian values together, writes
+    /// every entry of both and, when any Jacobian entry is not finite, makes the gradient not
+    /// finite too (NaN in every entry). The backends' evaluation cache then neither fills the
+    /// two buffers with NaN before the call nor scans the Jacobian after it (both ≈ 0.25 MB of
+    /// memory traffic per evaluation on the lifting problems): it checks the gradient only.
+    /// Default false.
+    fn checks_own_derivatives(&self) -> bool {
+        false
     }
     /// Jacobian values ∂c_row/∂x_col in the order of [`jacobian_structure`](Self::jacobian_structure).
     /// Default: through [`evaluate_all`](Self::evaluate_all).
@@ -543,11 +553,7 @@ impl ProblemData {
         check_bounds(&x_lower, &x_upper, "variable")?;
         check_bounds(&c_lower, &c_upper, "constraint")?;
         let structure = nlp.shared_jacobian_structure();
-        if let Some(&(r, c)) = structure.iter().find(|&&(r, c)| r >= m || c >= n) {
-            return Err(format!(
-                "Jacobian structure entry ({r}, {c}) is outside the {m} × {n} matrix"
-            ));
-        }
+        check_structure(&structure, m, n)?;
         let x0 = x0
             .iter()
             .zip(x_lower.iter().zip(&x_upper))
@@ -564,6 +570,43 @@ impl ProblemData {
             x0,
         })
     }
+}
+
+thread_local! {
+    /// The last shared Jacobian structure this thread found inside its m × n matrix, with m
+    /// and n. While the `Weak` lives, the allocation is neither freed nor changed
+    /// (`Arc::get_mut` refuses, `Arc::make_mut` moves the data elsewhere), so a live one at the
+    /// same address is the same structure.
+    static CHECKED_STRUCTURE: std::cell::RefCell<CheckedStructure> =
+        const { std::cell::RefCell::new((std::sync::Weak::new(), 0, 0)) };
+}
+
+/// A checked structure, its m and n.
+type CheckedStructure = (std::sync::Weak<Vec<(usize, usize)>>, usize, usize);
+
+/// Every entry of `structure` inside the m × n matrix. A structure the problem keeps and
+/// shares ([`Nlp::shared_jacobian_structure`]: ≈ 30 000 entries on the lifting problems) is
+/// checked on its first solve on a thread, not on every solve.
+fn check_structure(structure: &Arc<Vec<(usize, usize)>>, m: usize, n: usize) -> Result<(), String> {
+    let checked = CHECKED_STRUCTURE.with(|c| {
+        let (known, km, kn) = &*c.borrow();
+        (*km, *kn) == (m, n)
+            && known.strong_count() > 0
+            && std::ptr::eq(known.as_ptr(), Arc::as_ptr(structure))
+    });
+    if checked {
+        return Ok(());
+    }
+    if let Some(&(r, c)) = structure.iter().find(|&&(r, c)| r >= m || c >= n) {
+        return Err(format!(
+            "Jacobian structure entry ({r}, {c}) is outside the {m} × {n} matrix"
+        ));
+    }
+    // Only a structure held elsewhere too (the problem's) can come back.
+    if Arc::strong_count(structure) > 1 {
+        CHECKED_STRUCTURE.with(|c| *c.borrow_mut() = (Arc::downgrade(structure), m, n));
+    }
+    Ok(())
 }
 
 fn check_bounds(lower: &[f64], upper: &[f64], what: &str) -> Result<(), String> {

@@ -7,7 +7,8 @@ use super::{Nlp, Request};
 /// [`Nlp::evaluate_all`] only, so this sees every evaluation of a solve.
 pub trait Observer {
     /// Answer `request` at `x`: usually `request.answer(nlp, x)` with the observer's work
-    /// around it; it may also answer otherwise, e.g. [`Request::undefined`].
+    /// around it; it may also answer otherwise, e.g. [`Request::undefined`], as long as a
+    /// problem that [checks its own derivatives](Nlp::checks_own_derivatives) still does.
     fn evaluate(&mut self, nlp: &mut dyn Nlp, x: &[f64], request: Request<'_>);
 }
 
@@ -44,6 +45,11 @@ impl<O: Observer> Nlp for Observed<'_, O> {
     }
     fn shared_jacobian_structure(&self) -> std::sync::Arc<Vec<(usize, usize)>> {
         self.inner.shared_jacobian_structure()
+    }
+    fn checks_own_derivatives(&self) -> bool {
+        // Observers answer through the problem or with NaN everywhere (`Request::undefined`),
+        // which keeps the property.
+        self.inner.checks_own_derivatives()
     }
     fn evaluate_all(&mut self, x: &[f64], request: Request<'_>) {
         self.observer.evaluate(&mut *self.inner, x, request);
