@@ -114,19 +114,28 @@ impl Nlp for LiftProblem {
     }
 }
 
-/// Most structures a [`SharedStructures`] keeps (the oldest goes first): a search's problems
-/// have a few shapes (minimum z, effort, the other formulation's, refined ones with added
-/// constraint points).
+/// Most structures a [`SharedStructures`] keeps (the least recently used goes first): a
+/// search's problems have a few shapes (minimum z, effort, the other formulation's), and the
+/// tasks of a study mostly share them.
 const MAX_SHARED_STRUCTURES: usize = 8;
 
-/// Jacobian structures shared by the problems of one task ([`super::TaskProblems`] gives every
-/// problem it builds the same one; clones share it too; a problem with added constraint points
-/// has its own, as its shape is seldom seen twice), so that each solve of a search gets
-/// its problem's structure without rebuilding the list of every entry (≈ 40 000 pairs, 0.6 MB
-/// on the example task). A structure is found by what it is built from: the rows per point,
-/// the posture rows' grid points and each grid point's columns.
+/// Jacobian structures shared between problems, so that each solve of a search gets its
+/// problem's structure without rebuilding the list of every entry (≈ 30 000 pairs, 0.5 MB on
+/// the example task; in new memory each time, which the kernel must zero). Every
+/// [`super::TaskProblems`] shares the process's ([`process_structures`]), a problem built alone
+/// has its own, and clones share their original's; a problem with added constraint points has
+/// its own too, as its shape is seldom seen twice. A structure is found by what it is built
+/// from: the rows per point, the posture rows' grid points and each grid point's columns.
 #[derive(Debug, Default)]
 pub(crate) struct SharedStructures(Mutex<Vec<StructureEntry>>);
+
+/// The structures shared by the problems of every [`super::TaskProblems`] of this process (at
+/// most [`MAX_SHARED_STRUCTURES`], ≈ 0.5–1.3 MB each): the searches of a study or a server then
+/// build each shape once.
+pub(crate) fn process_structures() -> Arc<SharedStructures> {
+    static SHARED: std::sync::OnceLock<Arc<SharedStructures>> = std::sync::OnceLock::new();
+    Arc::clone(SHARED.get_or_init(Arc::default))
+}
 
 #[derive(Debug)]
 struct StructureEntry {
@@ -158,14 +167,22 @@ impl LiftProblem {
             return Arc::new(self.structure());
         }
         let lock = || self.structures.0.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(e) = lock().iter().find(|e| e.fits(self)) {
-            return Arc::clone(&e.structure);
+        // A hit moves to the end: the front is the least recently used.
+        let hit = |entries: &mut Vec<StructureEntry>| {
+            let i = entries.iter().position(|e| e.fits(self))?;
+            let e = entries.remove(i);
+            let s = Arc::clone(&e.structure);
+            entries.push(e);
+            Some(s)
+        };
+        if let Some(s) = hit(&mut lock()) {
+            return s;
         }
         let structure = Arc::new(self.structure());
         let mut entries = lock();
-        if let Some(e) = entries.iter().find(|e| e.fits(self)) {
+        if let Some(s) = hit(&mut entries) {
             // Built meanwhile by another thread: share that one.
-            return Arc::clone(&e.structure);
+            return s;
         }
         if entries.len() >= MAX_SHARED_STRUCTURES {
             entries.remove(0);

@@ -505,7 +505,7 @@ pub struct TaskProblems<'a> {
     task: &'a Task,
     model: crate::model::Model,
     strength: StrengthDb,
-    /// The Jacobian structures of the problems built here, shared by them.
+    /// The Jacobian structures of the problems built here (the process's, shared by them).
     structures: std::sync::Arc<super::nlp::SharedStructures>,
 }
 
@@ -517,7 +517,7 @@ impl<'a> TaskProblems<'a> {
             task,
             model: crate::model::Model::new(&task.subject)?,
             strength: super::formulation::load_strength(task)?,
-            structures: Default::default(),
+            structures: super::nlp::process_structures(),
         })
     }
 

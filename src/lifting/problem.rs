@@ -219,7 +219,7 @@ pub struct LiftProblem {
     pub(super) layout: JacobianLayout,
     /// Scratch of the derivative evaluation, reused from call to call.
     pub(super) workspace: Workspace,
-    /// Jacobian structures shared with the other problems of the task (and clones).
+    /// Jacobian structures shared with other problems (`super::nlp::SharedStructures`).
     pub(super) structures: Arc<SharedStructures>,
     /// Count of full evaluations (for reports).
     pub evaluations: usize,
