@@ -33,6 +33,16 @@ const PENALTY_MARGIN: f64 = 1.1;
 const ARMIJO: f64 = 1e-4;
 /// Step halvings per line search.
 const MAX_BACKTRACKS: usize = 25;
+/// Active-set changes allowed per step QP, per row and variable: the cap is
+/// `QP_CHANGES_PER_ROW · (rows + n)`. Counted 2026-12-16 over every step QP of `dynlift
+/// percentile` on the 19 study and 200 random tasks (165 283 QPs that ended optimal): median 8
+/// changes, 99.99th percentile 1 211, the most 2 785 (random-049, 1 895 rows: 1.47 per row), so
+/// 3 per row leaves twice the most ever needed. The cap was 50 per row (85 800 changes at
+/// 1 697 rows): one QP of random-106's `free` certification start wandered that far in 2.7–3.4 s
+/// and ended at the cap all the same (`qp_failure`, where the SQP stops at its current point
+/// whatever the cap), the certified search's worst task; the cycle test catches the other 17
+/// QPs that ended at the cap, after 71–265 changes.
+const QP_CHANGES_PER_ROW: usize = 3;
 /// Hessian resets allowed (failed updates, non-descent retries, indefinite B).
 pub(crate) const MAX_HESSIAN_RESETS: usize = 3;
 /// Elastic-weight rises before an infeasible stationary point ends the solve.
@@ -474,7 +484,7 @@ pub(crate) fn solve(
             // 1. Step QP at x.
             ws.values[..m].copy_from_slice(&ws.c);
             ws.values[m..].copy_from_slice(&ws.x);
-            let (qp, data, _) = ws.qp_parts(gamma, 50 * (rows + n));
+            let (qp, data, _) = ws.qp_parts(gamma, QP_CHANGES_PER_ROW * (rows + n));
             let outcome = qp.solve(&data);
             match outcome {
                 QpOutcome::Optimal => {}
