@@ -266,7 +266,10 @@ fn with_ipopt_built_in_the_motion_at_z_star_is_the_best_effort_optimum_of_both_b
                 "{name}: no {start} start"
             );
         }
-        assert!(certification_starts(&settings).len() > 7);
+        assert!(
+            certification_starts(&settings).len()
+                > dynlift::percentile::certified::CERTIFICATION_STARTS.len()
+        );
         let p = r.prediction.as_ref().unwrap();
         assert!(p.is_feasible(), "{name}");
         let mut options = PredictOptions::from_task(&t).unwrap();
@@ -538,4 +541,45 @@ fn the_motion_at_z_star_has_no_more_effort_than_the_generic_starts_effort_solve_
             }
         }
     }
+}
+
+/// The continuation of a certification solve (src/percentile/certified.rs,
+/// `CERTIFY_MAX_ITERATIONS`), independent of any task's iteration count: s05's `free` start at
+/// z ≤ 0.9 (above its z* ≈ 0.74, so a feasible motion exists) solved with the certification cap
+/// made tiny (3 iterations) ends where the same start solved with no certification cap ends
+/// (the task's own cap only): it is continued from its end point, not judged there.
+#[test]
+fn a_certification_solve_stopped_at_a_tiny_cap_is_continued_to_the_uncapped_end() {
+    let t = study("s05.toml");
+    let mut settings = SearchSettings::for_task(&t, Method::Certified).unwrap();
+    settings.per_joint = false;
+    let z_lo = 0.9;
+    let mut uncapped = settings.clone();
+    uncapped.certify_max_iterations = settings.predict.solver.max_iterations;
+    let (full, full_p) = rerun_start(&t, &uncapped, "free", z_lo, &[]).unwrap();
+    let mut tiny = settings.clone();
+    tiny.certify_max_iterations = 3;
+    let (cont, cont_p) = rerun_start(&t, &tiny, "free", z_lo, &[]).unwrap();
+    eprintln!("uncapped: {full:?}\ncontinued: {cont:?}");
+    assert!(
+        full.iterations > 3 && !full.solver_status.contains("continued"),
+        "{full:?}"
+    );
+    assert!(
+        cont.solver_status
+            .contains("continued from its end point at the 3-iteration cap"),
+        "{cont:?}"
+    );
+    let (StartOutcome::FeasibleBelow { z: z_full }, StartOutcome::FeasibleBelow { z: z_cont }) =
+        (&full.outcome, &cont.outcome)
+    else {
+        panic!("both should find a feasible motion below {z_lo}: {full:?} / {cont:?}");
+    };
+    assert!(*z_full <= z_lo + 1e-9 && *z_cont <= z_lo + 1e-9);
+    assert!(
+        (z_full - z_cont).abs() < 1e-4,
+        "continued to {z_cont}, uncapped to {z_full}"
+    );
+    assert!(full_p.is_some_and(|p| p.is_feasible()));
+    assert!(cont_p.is_some_and(|p| p.is_feasible()));
 }

@@ -218,8 +218,24 @@ impl Agreement {
     }
 }
 
+/// With `DYNLIFT_PRINT_EVIDENCE` set, one JSON line per search: the task, its z*, solves and
+/// every start's evidence (for measuring which starts decide z*; BENCHMARKS.md).
+fn print_evidence(task: &Task, r: &PercentileResult) {
+    if std::env::var_os("DYNLIFT_PRINT_EVIDENCE").is_none() {
+        return;
+    }
+    let line = serde_json::json!({
+        "task": task.name,
+        "z": r.z,
+        "solves": r.solves,
+        "evidence": r.evidence,
+    });
+    eprintln!("EVIDENCE {line}");
+}
+
 fn compare(index: usize, task: &Task, with_bisect: bool, with_effort: bool) -> Agreement {
     let c = search(task, Method::Certified);
+    print_evidence(task, &c);
     let effort = c
         .prediction
         .as_ref()
@@ -822,6 +838,7 @@ fn cost_of_the_certified_search_against_direct() {
         };
         let (d, dc, dw) = one(Method::Direct);
         let (c, cc, cw) = one(Method::Certified);
+        print_evidence(t, &c);
         eprintln!(
             "| {} | {} | {} | {:.0} | {:.0} | {} | {} | {:.0} | {:.0} | {:.2} |",
             t.name,
@@ -1068,28 +1085,30 @@ fn the_reference_check_catches_a_rise_and_tolerates_round_off() {
     );
 }
 
-/// A certification start that reaches the 50-iteration cap without the stall watch stopping it
-/// is still progressing and is continued from its end point (src/percentile/certified.rs,
-/// `CERTIFY_MAX_ITERATIONS`): on random-139 (paper formulation) the `free` start at
-/// z ≤ −0.9979 ended at the cap with a strength violation of 1.4e-3 before, so z* stayed at
-/// −0.9879; continued, it converges to a motion our check calls feasible below that bound.
+/// random-139 (paper formulation) is where a hard certification cap made z* fragile: after a
+/// change in the evaluation's round-off its `free` and `stoop` starts ended at the 50-iteration
+/// cap with a small strength violation, and z* rose from −1.1035 to −0.9879; continued from
+/// their end points (src/percentile/certified.rs, `CERTIFY_MAX_ITERATIONS`) they converge. This
+/// pins the answer, not a solver path: the certified z* stays at or below its stored value
+/// within [`AGREEMENT`]. (The continuation itself is tested apart from any task's iteration
+/// count in tests/certified.rs.)
 #[test]
-fn a_start_at_the_iteration_cap_that_still_progresses_is_continued_on_random_139() {
-    use dynlift::percentile::certified::{rerun_start, CERTIFY_MAX_ITERATIONS};
-    use dynlift::percentile::StartOutcome;
+fn the_certified_z_star_of_random_139_stays_at_or_below_its_stored_value() {
     let task = random_tasks(140).pop().unwrap();
     assert_eq!(task.name, "random-139");
+    let stored = reference::Reference::load()
+        .expect("the stored reference")
+        .tasks[139]
+        .certified_z
+        .expect("random-139 has a z*");
     let mut settings = SearchSettings::for_task(&task, Method::Certified).unwrap();
     settings.per_joint = false;
-    let z_lo = -0.9979058956479978;
-    let (ev, found) = rerun_start(&task, &settings, "free", z_lo, &[]).unwrap();
+    let r = find_percentile(&task, &settings).unwrap();
+    let z = r.z.expect("random-139 has a z*");
     assert!(
-        ev.iterations > CERTIFY_MAX_ITERATIONS && ev.solver_status.contains("continued"),
-        "{ev:?}"
+        z <= stored + AGREEMENT,
+        "random-139: certified z* {z:.4} above its stored {stored:.4} + {AGREEMENT}: {:#?}",
+        r.evidence
     );
-    let StartOutcome::FeasibleBelow { z } = ev.outcome else {
-        panic!("not continued to a feasible motion: {ev:?}");
-    };
-    assert!(z <= z_lo + 1e-9, "{z}");
-    assert!(found.is_some_and(|p| p.is_feasible()));
+    assert!(r.prediction.is_some_and(|p| p.is_feasible()));
 }

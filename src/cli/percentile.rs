@@ -14,7 +14,8 @@ use std::path::PathBuf;
 #[derive(clap::ValueEnum, Clone, Copy, Debug, Default)]
 pub enum MethodArg {
     /// The direct search, then the bracket [z* − 0.01, z*] certified from named starts (squat,
-    /// stoop, mixed, free and generic postures, the neighbouring motion, an effort solve);
+    /// stoop, free and generic postures, the arms tucked at their strength ranges' edge, the
+    /// neighbouring motion, an effort solve);
     /// z* moves down when a start finds a lower feasible motion.
     #[default]
     Certified,
@@ -57,8 +58,9 @@ pub struct PercentileArgs {
     /// Skip each joint's own required z (six extra solves).
     #[arg(long)]
     no_per_joint: bool,
-    /// Certified search: also start from the other formulation and, in a build with Ipopt,
-    /// from Ipopt (several times slower; the evidence names each start).
+    /// Certified search: also start from the mixed predicted posture and the other
+    /// formulation and, in a build with Ipopt, from Ipopt (several times slower; the evidence
+    /// names each start).
     #[arg(long)]
     thorough: bool,
     /// Write the motion at z* (CSV, summary.json, figures) here.

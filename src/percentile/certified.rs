@@ -5,8 +5,10 @@
 //!    first z_hi with a motion our own check calls feasible. If it finds none, bisection decides.
 //! 2. Certification: with z_lo = z_hi − [`BRACKET_TOLERANCE`], every start of a named, diverse
 //!    set solves the minimum-z problem with z restricted to [z_low, z_lo]:
-//!    - `generic`, `squat`, `stoop`, `mixed`, `free`: the initial motions of
-//!      [`named_start`] (predicted postures);
+//!    - `generic`, `squat`, `stoop`, `free`: the initial motions of [`named_start`] (predicted
+//!      postures; `mixed` too with [`SearchSettings::thorough_posture_starts`]);
+//!    - `tucked`: the `free` start's postures with the arms at their strength ranges' flexion
+//!      edge ([`tucked_start`]);
 //!    - `neighbour`: the best motion found so far (at z_hi, the neighbouring z);
 //!    - `effort`: the other method's way — the effort-optimal problem at z_lo (as bisection
 //!      solves it), warm-started from the neighbour, its result then handed to the
@@ -193,15 +195,25 @@ impl StartEvidence {
 }
 
 /// The names of all certification starts, in the order tried.
+///
+/// `mixed` is not among them by default ([`THOROUGH_POSTURE_STARTS`]): measured 2026-12-16 on
+/// the 200 random tasks and the study (BENCHMARKS.md, "Arms at the range edge"), it was the
+/// only start to find the lowest z on one task of 219 (random-047, 0.0021 below the next
+/// start's), while `free` (the mixed reference with small deviation weights) found the same
+/// z on 20 of its 21 moves; its cost pays for [`TUCKED_START`].
 pub const CERTIFICATION_STARTS: [&str; 7] = [
     "generic",
     "squat",
     "stoop",
-    "mixed",
     "free",
     "neighbour",
     "effort",
+    TUCKED_START,
 ];
+
+/// Posture starts the certified search adds when asked for
+/// ([`SearchSettings::thorough_posture_starts`]; `dynlift percentile --thorough`).
+pub const THOROUGH_POSTURE_STARTS: [&str; 1] = ["mixed"];
 
 /// The start drawn from the other formulation (issue #12), when asked for
 /// ([`SearchSettings::other_formulation_start`]): the other parameterisation (`paper` for a
@@ -231,6 +243,9 @@ pub fn uses_ipopt_starts(settings: &SearchSettings) -> bool {
 /// [`CERTIFICATION_STARTS`], then [`IPOPT_STARTS`] where [`uses_ipopt_starts`].
 pub fn certification_starts(settings: &SearchSettings) -> Vec<&'static str> {
     let mut v = CERTIFICATION_STARTS.to_vec();
+    if settings.thorough_posture_starts {
+        v.extend(THOROUGH_POSTURE_STARTS);
+    }
     if settings.other_formulation_start {
         v.push(OTHER_FORMULATION_START);
     }
@@ -614,6 +629,90 @@ enum StartPoint {
     Unavailable(String),
 }
 
+/// The arms-at-the-edge start: the shoulder and the elbow held at their strength surfaces'
+/// flexion edge ([`arm_edges`]) over the whole lift, the other joints as the `free` start's
+/// ([`tucked_start`]), solved as every minimum-z start is (z ≤ z_lo, capped and watched).
+/// Some lowest-z motions hold the arms there: Ipopt's on random-028 (shoulder flexion 143.2°,
+/// elbow −2.5 rad the whole lift, z = −1.7367), which no other SQP start reached. Measured
+/// 2026-12-16 (BENCHMARKS.md, "Arms at the range edge"): at the certification's z_lo it ends
+/// at z = −1.7368 on random-028 (26 iterations; certified before −1.7062) and −1.0815 on
+/// random-008 (before −0.9264); over the 200 random tasks and the study it was the only start
+/// to find the lowest z on random-008, random-028, random-176 and s18.
+pub const TUCKED_START: &str = "tucked";
+
+/// The arm joints that the `tucked` start holds at an edge of their valid strength range.
+pub const TUCKED_JOINTS: [crate::model::Dof; 2] =
+    [crate::model::Dof::Shoulder, crate::model::Dof::Elbow];
+
+/// The model angles (rad) of [`TUCKED_JOINTS`] at the flexion edge of the valid angle range
+/// of their strength surfaces (both directions' ranges intersected,
+/// [`crate::lifting::problem::valid_strength_ranges`]), with each joint's index among the six
+/// posture joints ([`crate::model::Dof::DRIVEN`]).
+pub fn arm_edges(problem: &crate::lifting::LiftProblem) -> Result<Vec<(usize, f64)>> {
+    use crate::lifting::problem::{valid_strength_ranges, STRENGTH_JOINTS};
+    let ranges = valid_strength_ranges(&problem.strength);
+    let mut out = Vec::new();
+    for dof in TUCKED_JOINTS {
+        let k = STRENGTH_JOINTS
+            .iter()
+            .position(|(d, _)| *d == dof)
+            .expect("the arm joints have strength surfaces");
+        let j = crate::model::Dof::DRIVEN
+            .iter()
+            .position(|d| *d == dof)
+            .expect("the arm joints are posture joints");
+        let anatomy = problem
+            .model
+            .joint_anatomy(dof)
+            .expect("the arm joints are body joints");
+        let flexion_edge = ranges[k].0[1];
+        if !flexion_edge.is_finite() {
+            return Err(crate::Error::input(
+                "strength",
+                "angle_range_rad",
+                format!("{} has no finite flexion edge", dof.name()),
+            ));
+        }
+        // flexion = sign·(q − neutral) ⇒ q = neutral + flexion·sign (sign = ±1).
+        out.push((j, anatomy.neutral_rad + flexion_edge * anatomy.flexion_sign));
+    }
+    Ok(out)
+}
+
+/// The `tucked` start's initial motion for `problem` (z at `z0` for the minimum-z goal): the
+/// `free` start's predicted start and upright end postures with [`TUCKED_JOINTS`] at their
+/// flexion edge ([`arm_edges`]) at start, middle and end (tracked postures take precedence),
+/// in either formulation ([`crate::lifting::LiftProblem::initial_guess_from`]).
+pub fn tucked_start(problem: &crate::lifting::LiftProblem, z0: f64) -> Result<Vec<f64>> {
+    use crate::posture::predict::{predict_posture_with, PostureOptions, Strategy};
+    let weight = problem.box_mass_kg * crate::GRAVITY_M_S2;
+    let mut options = PostureOptions {
+        box_depth_m: 2.0 * problem.box_radius_m,
+        ..PostureOptions::default()
+    };
+    let end = predict_posture_with(
+        &problem.model,
+        problem.hand_targets[1],
+        Strategy::Upright,
+        weight,
+        &options,
+    )?;
+    options.deviation_weights = [crate::lifting::predict::FREE_POSTURE_DEVIATION_WEIGHT; 6];
+    let start = predict_posture_with(
+        &problem.model,
+        problem.hand_targets[0],
+        Strategy::Mixed,
+        weight,
+        &options,
+    )?;
+    let (mut s, mut e) = (start.q, end.q);
+    for (j, q) in arm_edges(problem)? {
+        s[j] = q;
+        e[j] = q;
+    }
+    Ok(problem.initial_guess_from(s, e, z0))
+}
+
 /// Build the named start at bound `z_lo`; `neighbour_x` is the best motion's spline variables.
 fn build_start(
     problems: &TaskProblems,
@@ -629,6 +728,10 @@ fn build_start(
         "ipopt-generic" => StartPoint::MinZ(problem.initial_guess(z_lo)),
         "effort" => StartPoint::Effort(neighbour_x.to_vec()),
         OTHER_FORMULATION_START => StartPoint::OtherFormulation,
+        TUCKED_START => match tucked_start(&problem, z_lo) {
+            Ok(x) => StartPoint::MinZ(x),
+            Err(e) => StartPoint::Unavailable(e.to_string()),
+        },
         n => match named_start(&problem, n, z_lo) {
             Ok(x) => StartPoint::MinZ(x),
             Err(e) => StartPoint::Unavailable(e.to_string()),
@@ -672,7 +775,10 @@ fn run_built(
             .max_iterations
             .min(IPOPT_CERTIFY_MAX_ITERATIONS);
     } else {
-        options.solver.max_iterations = options.solver.max_iterations.min(CERTIFY_MAX_ITERATIONS);
+        options.solver.max_iterations = options
+            .solver
+            .max_iterations
+            .min(settings.certify_max_iterations.max(1));
     }
     // Iterations and the status of the other formulation's solve (that start only).
     let mut before: Option<(usize, String)> = None;
@@ -817,10 +923,11 @@ fn run_built(
     let mut solves = 1;
     let (mut solver_status, mut iterations) = (p.solver_status.clone(), p.iterations);
     if let Some((n, status)) = continued {
+        let cap = options.solver.max_iterations;
         solves += 1;
         iterations += n;
         solver_status = format!(
-            "{solver_status} (continued from its end point at the {CERTIFY_MAX_ITERATIONS}-iteration cap, {status}, where it was still progressing)"
+            "{solver_status} (continued from its end point at the {cap}-iteration cap, {status}, where it was still progressing)"
         );
     }
     if let Some((n, status)) = before {
