@@ -3,7 +3,8 @@
 //! sparsity structure.
 
 use super::problem::LiftProblem;
-use crate::solver::{Nlp, Request};
+use crate::solver::{all_finite, Nlp, Request};
+use std::sync::{Arc, Mutex};
 
 impl Nlp for LiftProblem {
     fn n_vars(&self) -> usize {
@@ -21,10 +22,10 @@ impl Nlp for LiftProblem {
     }
 
     fn con_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-        for (i, (_, lo, hi)) in self.row_bounds().into_iter().enumerate() {
+        self.for_each_row_bound(&self.point_row_bounds(), |i, _, lo, hi| {
             lower[i] = lo;
             upper[i] = hi;
-        }
+        });
     }
 
     fn objective(&mut self, x: &[f64]) -> f64 {
@@ -50,17 +51,28 @@ impl Nlp for LiftProblem {
         self.structure()
     }
 
+    fn shared_jacobian_structure(&self) -> Arc<Vec<(usize, usize)>> {
+        self.shared_structure()
+    }
+
+    /// Every gradient and Jacobian entry is written (the evaluation writes each one, see
+    /// `LiftProblem::evaluate_to`), and a non-finite Jacobian entry makes the gradient NaN
+    /// ([`Nlp::evaluate_all`] below).
+    fn checks_own_derivatives(&self) -> bool {
+        true
+    }
+
     fn evaluate_all(&mut self, x: &[f64], request: Request<'_>) {
         // Trial points of a line search need values only: the f64 path is ~15x cheaper than
         // the dual-number evaluation. A cached full evaluation at x answers either way.
         let cached = self.cache.as_ref().is_some_and(|c| c.x == x);
         if request.gradient.is_none() && request.jacobian_values.is_none() && !cached {
-            let (f, c) = self.values(x);
+            let f = match request.constraints {
+                Some(out) => self.values_into(x, out),
+                None => self.values(x).0,
+            };
             if let Some(o) = request.objective {
                 *o = f;
-            }
-            if let Some(out) = request.constraints {
-                out.copy_from_slice(&c);
             }
             return;
         }
@@ -71,16 +83,26 @@ impl Nlp for LiftProblem {
             jacobian_values,
         } = request;
         // The Jacobian goes straight into the caller's buffer (no copy through the cache).
-        match jacobian_values {
-            Some(j) => self.jacobian_into(x, j),
-            None => self.evaluate(x),
-        }
+        let jacobian_finite = match jacobian_values {
+            Some(j) => {
+                self.jacobian_into(x, j);
+                all_finite(j)
+            }
+            None => {
+                self.evaluate(x);
+                true
+            }
+        };
         let Some(e) = &self.cache else { return };
         if let Some(o) = objective {
             *o = e.objective;
         }
         if let Some(g) = gradient {
             g.copy_from_slice(&e.gradient);
+            if !jacobian_finite {
+                // `checks_own_derivatives`: a non-finite Jacobian shows in the gradient.
+                g.fill(f64::NAN);
+            }
         }
         if let Some(c) = constraints {
             c.copy_from_slice(&e.cons);
@@ -89,6 +111,72 @@ impl Nlp for LiftProblem {
 
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
         self.jacobian_into(x, values);
+    }
+}
+
+/// Most structures a [`SharedStructures`] keeps (the oldest goes first): a search's problems
+/// have a few shapes (minimum z, effort, the other formulation's, refined ones with added
+/// constraint points).
+const MAX_SHARED_STRUCTURES: usize = 8;
+
+/// Jacobian structures shared by the problems of one task ([`super::TaskProblems`] gives every
+/// problem it builds the same one; clones share it too; a problem with added constraint points
+/// has its own, as its shape is seldom seen twice), so that each solve of a search gets
+/// its problem's structure without rebuilding the list of every entry (≈ 40 000 pairs, 0.6 MB
+/// on the example task). A structure is found by what it is built from: the rows per point,
+/// the posture rows' grid points and each grid point's columns.
+#[derive(Debug, Default)]
+pub(crate) struct SharedStructures(Mutex<Vec<StructureEntry>>);
+
+#[derive(Debug)]
+struct StructureEntry {
+    rows_per_point: usize,
+    posture_points: Vec<usize>,
+    columns: Vec<Vec<usize>>,
+    structure: Arc<Vec<(usize, usize)>>,
+}
+
+impl StructureEntry {
+    fn fits(&self, p: &LiftProblem) -> bool {
+        let columns = p.layout.point_columns();
+        self.rows_per_point == p.rows_per_point
+            && self
+                .posture_points
+                .iter()
+                .copied()
+                .eq(p.posture_rows.iter().map(|&(k, _, _)| k))
+            && self.columns.len() == columns.len()
+            && self.columns.iter().zip(columns).all(|(a, b)| a[..] == *b)
+    }
+}
+
+impl LiftProblem {
+    /// The Jacobian structure from the shared cache, built and added on a miss.
+    fn shared_structure(&self) -> Arc<Vec<(usize, usize)>> {
+        if !self.layout_is_current() {
+            // The goal changed since the layout was built: no key to look it up by.
+            return Arc::new(self.structure());
+        }
+        let lock = || self.structures.0.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(e) = lock().iter().find(|e| e.fits(self)) {
+            return Arc::clone(&e.structure);
+        }
+        let structure = Arc::new(self.structure());
+        let mut entries = lock();
+        if let Some(e) = entries.iter().find(|e| e.fits(self)) {
+            // Built meanwhile by another thread: share that one.
+            return Arc::clone(&e.structure);
+        }
+        if entries.len() >= MAX_SHARED_STRUCTURES {
+            entries.remove(0);
+        }
+        entries.push(StructureEntry {
+            rows_per_point: self.rows_per_point,
+            posture_points: self.posture_rows.iter().map(|&(k, _, _)| k).collect(),
+            columns: self.layout.point_columns().map(<[usize]>::to_vec).collect(),
+            structure: Arc::clone(&structure),
+        });
+        structure
     }
 }
 
@@ -137,5 +225,71 @@ mod tests {
         direct.evaluate_all(&x1, Request::default().jacobian_values(&mut j1));
         assert_ne!(bits(&j1), bits(&j_direct));
         assert!(j1.iter().all(|v| v.is_finite()));
+    }
+
+    /// What `checks_own_derivatives` promises: every gradient and Jacobian entry is written
+    /// (buffers pre-filled with NaN or with 12345 come out the same, bit for bit, and finite),
+    /// and a point where the evaluation is not finite gives a NaN gradient.
+    #[test]
+    fn every_derivative_entry_is_written_and_a_nan_jacobian_shows_in_the_gradient() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml");
+        let task = Task::from_file(&path).expect("example task");
+        for goal in [Goal::MinZ, Goal::Effort { z: 1.0 }] {
+            let mut a = problem_for_task(&task, goal).expect("problem");
+            let mut b = a.clone();
+            assert!(a.checks_own_derivatives());
+            let x = a.initial_guess(0.5);
+            let (n, nnz) = (a.n_vars(), a.shared_jacobian_structure().len());
+            let mut outs = [f64::NAN, 12345.0].map(|fill| (vec![fill; n], vec![fill; nnz]));
+            for ((g, j), p) in outs.iter_mut().zip([&mut a, &mut b]) {
+                p.evaluate_all(&x, Request::default().gradient(g).jacobian_values(j));
+            }
+            assert_eq!(bits(&outs[0].0), bits(&outs[1].0));
+            assert_eq!(bits(&outs[0].1), bits(&outs[1].1));
+            assert!(outs[0].0.iter().chain(&outs[0].1).all(|v| v.is_finite()));
+            let mut bad = x.clone();
+            bad[0] = f64::NAN;
+            let (mut g, mut j) = (vec![0.0; n], vec![0.0; nnz]);
+            a.evaluate_all(
+                &bad,
+                Request::default().gradient(&mut g).jacobian_values(&mut j),
+            );
+            assert!(g.iter().all(|v| v.is_nan()), "{goal:?}");
+        }
+    }
+
+    /// The problems of one task share one structure per shape, equal to the one built afresh;
+    /// a problem of another shape (constraint points added) gets its own.
+    #[test]
+    fn problems_of_a_task_share_their_jacobian_structure() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml");
+        let task = Task::from_file(&path).expect("example task");
+        let problems = crate::lifting::predict::TaskProblems::new(&task).expect("problems");
+        let shared = |goal| {
+            problems
+                .problem(goal)
+                .expect("problem")
+                .shared_jacobian_structure()
+        };
+        let (z1, z2, min_z) = (
+            shared(Goal::Effort { z: 1.0 }),
+            shared(Goal::Effort { z: -2.0 }),
+            shared(Goal::MinZ),
+        );
+        assert!(std::sync::Arc::ptr_eq(&z1, &z2));
+        assert!(!std::sync::Arc::ptr_eq(&z1, &min_z));
+        for (s, goal) in [(&z1, Goal::Effort { z: 0.0 }), (&min_z, Goal::MinZ)] {
+            let fresh = problem_for_task(&task, goal).expect("problem");
+            assert_eq!(**s, fresh.jacobian_structure());
+        }
+        let p = problems.problem(Goal::MinZ).expect("problem");
+        let refined = p.with_constraint_times(&[0.123]).expect("refined");
+        let r = refined.shared_jacobian_structure();
+        assert!(r.len() > min_z.len());
+        assert_eq!(*r, refined.jacobian_structure());
+        assert!(std::sync::Arc::ptr_eq(
+            &r,
+            &refined.clone().shared_jacobian_structure()
+        ));
     }
 }
