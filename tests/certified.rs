@@ -583,3 +583,58 @@ fn a_certification_solve_stopped_at_a_tiny_cap_is_continued_to_the_uncapped_end(
     assert!(full_p.is_some_and(|p| p.is_feasible()));
     assert!(cont_p.is_some_and(|p| p.is_feasible()));
 }
+
+/// The `tucked` start (src/percentile/certified.rs, `TUCKED_START`) holds the shoulder and the
+/// elbow at the flexion edge of their strength surfaces' valid angle range over the whole lift,
+/// in both formulations, and the edge comes from the task's strength database: with the elbow's
+/// range narrowed to 2.2 rad in a copy of the default database, the elbow follows it.
+#[test]
+fn the_tucked_start_holds_the_arms_at_their_strength_ranges_flexion_edge_in_both_formulations() {
+    use dynlift::lifting::problem::valid_strength_ranges;
+    use dynlift::lifting::Parameterisation;
+    use dynlift::model::Dof;
+    use dynlift::percentile::certified::{arm_edges, tucked_start};
+    let dir = std::env::temp_dir().join(format!("dynlift-tucked-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let db = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("data/strength/default-male.toml"),
+    )
+    .unwrap();
+    assert_eq!(
+        db.matches("[0.0, 2.5]").count(),
+        2,
+        "the elbow's two ranges"
+    );
+    let narrowed = dir.join("narrow-elbow.toml");
+    std::fs::write(&narrowed, db.replace("[0.0, 2.5]", "[0.0, 2.2]")).unwrap();
+    for (database, elbow_edge) in [(None, 2.5), (Some(&narrowed), 2.2)] {
+        for formulation in [Parameterisation::Reduced, Parameterisation::Paper] {
+            let mut t = issue_example();
+            t.optimisation.formulation = formulation;
+            if let Some(path) = database {
+                t.strength.database = path.to_string_lossy().into_owned();
+            }
+            let problem = problem_for_task(&t, Goal::Effort { z: 0.0 }).unwrap();
+            let ranges = valid_strength_ranges(&problem.strength);
+            assert!((ranges[2].0[1] - elbow_edge).abs() < 1e-12, "{ranges:?}");
+            // Flexion is negative in the model's sign for both arm joints.
+            let shoulder = -ranges[1].0[1];
+            let elbow = -elbow_edge;
+            let edges = arm_edges(&problem).unwrap();
+            assert_eq!(edges, vec![(1, shoulder), (2, elbow)]);
+            let x = tucked_start(&problem, 0.0).unwrap();
+            let ts = time_series(&problem, &x, 61, None).unwrap();
+            for q in &ts.q {
+                for (dof, edge) in [(Dof::Shoulder, shoulder), (Dof::Elbow, elbow)] {
+                    assert!(
+                        (q[dof.index()] - edge).abs() < 1e-9,
+                        "{formulation:?}, {database:?}: {} at {} rad, edge {edge}",
+                        dof.name(),
+                        q[dof.index()]
+                    );
+                }
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
