@@ -561,3 +561,159 @@ fn single_methods_default_to_evaluate_all() {
     assert_eq!((g1, c1, j1), (g, c, j));
     assert!(f > 0.0);
 }
+
+/// Rosenbrock in the disk with the Gauss–Newton matrix of its residuals (1 − x, 10·(y − x²))
+/// offered to the solver.
+struct GaussNewtonRosenbrock;
+
+impl Nlp for GaussNewtonRosenbrock {
+    fn n_vars(&self) -> usize {
+        DiskRosenbrock.n_vars()
+    }
+    fn n_cons(&self) -> usize {
+        DiskRosenbrock.n_cons()
+    }
+    fn var_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        DiskRosenbrock.var_bounds(lower, upper)
+    }
+    fn con_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        DiskRosenbrock.con_bounds(lower, upper)
+    }
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        DiskRosenbrock.jacobian_structure()
+    }
+    fn evaluate_all(&mut self, x: &[f64], request: Request<'_>) {
+        request.answer(&mut DiskRosenbrock, x)
+    }
+    fn objective_hessian_approximation(&mut self, x: &[f64], h: &mut [f64]) -> bool {
+        // J = [[−1, 0], [−20x, 10]]; G = 2·JᵀJ.
+        let j = [[-1.0, 0.0], [-20.0 * x[0], 10.0]];
+        for a in 0..2 {
+            for b in 0..2 {
+                h[a * 2 + b] = 2.0 * (j[0][a] * j[0][b] + j[1][a] * j[1][b]);
+            }
+        }
+        true
+    }
+}
+
+/// Our SQP uses an offered objective-Hessian approximation (structured quasi-Newton) only when
+/// `sqp_gauss_newton` is on: it then reaches the same optimum in fewer iterations; with it off
+/// the result is the plain problem's, bit for bit; a problem that offers none is solved the
+/// same either way; an observed problem forwards the approximation.
+#[test]
+fn the_structured_quasi_newton_matrix_is_used_when_offered_and_asked_for() {
+    let on = settings(Backend::Sqp);
+    let off = SolverSettings {
+        sqp_gauss_newton: false,
+        ..settings(Backend::Sqp)
+    };
+    let plain = solve(&mut DiskRosenbrock, &DiskRosenbrock::START, &on);
+    let plain_off = solve(&mut DiskRosenbrock, &DiskRosenbrock::START, &off);
+    let gn = solve(&mut GaussNewtonRosenbrock, &DiskRosenbrock::START, &on);
+    let gn_off = solve(&mut GaussNewtonRosenbrock, &DiskRosenbrock::START, &off);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&plain.x), bits(&plain_off.x));
+    assert_eq!(plain.iterations, plain_off.iterations);
+    assert_eq!(bits(&gn_off.x), bits(&plain.x));
+    assert_eq!(gn_off.iterations, plain.iterations);
+    assert_eq!(gn.status, SolveStatus::Converged, "{}", gn.backend_status);
+    for (a, e) in gn.x.iter().zip(DiskRosenbrock::X_STAR) {
+        assert!((a - e).abs() < 1e-5, "{:?}", gn.x);
+    }
+    assert!(stationarity(&mut DiskRosenbrock, &gn) < 1e-5);
+    // (Here, with G far from ∇²f away from the optimum, it takes more iterations than BFGS:
+    // 24 against 11 when written.)
+    assert_ne!(gn.iterations, plain.iterations, "the matrix was used");
+    // The tracking problem's objective is quadratic: G = ∇²f, and only the constraints'
+    // curvature is left to learn (13 BFGS iterations, 8 structured when written).
+    let mut tracking = TrackingProblem::new();
+    let x0 = tracking.start();
+    let bfgs = solve(&mut tracking, &x0, &on);
+    let mut exact = ExactObjectiveHessian(TrackingProblem::new());
+    let structured = solve(&mut exact, &x0, &on);
+    eprintln!(
+        "disk Rosenbrock: {} iterations with BFGS, {} structured; tracking problem: {} with \
+         BFGS, {} structured",
+        plain.iterations, gn.iterations, bfgs.iterations, structured.iterations
+    );
+    assert!(
+        structured.is_feasible_optimum(1e-6),
+        "{}",
+        structured.backend_status
+    );
+    assert!(bfgs.is_feasible_optimum(1e-6));
+    assert!(
+        (structured.objective - bfgs.objective).abs() <= 1e-7 * bfgs.objective.abs().max(1.0),
+        "structured f = {}, BFGS f = {}",
+        structured.objective,
+        bfgs.objective
+    );
+    assert!(
+        structured.iterations + 3 <= bfgs.iterations,
+        "structured {} iterations, BFGS {}",
+        structured.iterations,
+        bfgs.iterations
+    );
+    // Through an Observed wrapper: the same path.
+    struct Pass;
+    impl Observer for Pass {
+        fn evaluate(&mut self, nlp: &mut dyn Nlp, x: &[f64], request: Request<'_>) {
+            request.answer(nlp, x)
+        }
+    }
+    let mut inner = GaussNewtonRosenbrock;
+    let mut observed = Observed::new(&mut inner, Pass);
+    let seen = solve(&mut observed, &DiskRosenbrock::START, &on);
+    assert_eq!(bits(&seen.x), bits(&gn.x));
+    assert_eq!(seen.iterations, gn.iterations);
+}
+
+/// A problem with its objective's Hessian, by central differences of the gradient (exact up to
+/// rounding for a quadratic objective), offered as the approximation G.
+struct ExactObjectiveHessian<P>(P);
+
+impl<P: Nlp> Nlp for ExactObjectiveHessian<P> {
+    fn n_vars(&self) -> usize {
+        self.0.n_vars()
+    }
+    fn n_cons(&self) -> usize {
+        self.0.n_cons()
+    }
+    fn var_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        self.0.var_bounds(lower, upper)
+    }
+    fn con_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        self.0.con_bounds(lower, upper)
+    }
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        self.0.jacobian_structure()
+    }
+    fn evaluate_all(&mut self, x: &[f64], request: Request<'_>) {
+        self.0.evaluate_all(x, request)
+    }
+    fn objective_hessian_approximation(&mut self, x: &[f64], h: &mut [f64]) -> bool {
+        let n = x.len();
+        let (mut gp, mut gm) = (vec![0.0; n], vec![0.0; n]);
+        let mut xs = x.to_vec();
+        let step = 1e-4;
+        for j in 0..n {
+            xs[j] = x[j] + step;
+            self.0.gradient(&xs, &mut gp);
+            xs[j] = x[j] - step;
+            self.0.gradient(&xs, &mut gm);
+            xs[j] = x[j];
+            for i in 0..n {
+                h[i * n + j] = (gp[i] - gm[i]) / (2.0 * step);
+            }
+        }
+        for i in 0..n {
+            for j in 0..i {
+                let v = 0.5 * (h[i * n + j] + h[j * n + i]);
+                h[i * n + j] = v;
+                h[j * n + i] = v;
+            }
+        }
+        true
+    }
+}

@@ -51,6 +51,10 @@ pub(super) struct Evaluation {
     /// into the cache: [`LiftProblem::jacobian_into`] writes straight into its caller's).
     pub(super) jac: Vec<f64>,
     pub(super) jac_held: bool,
+    /// The effort's Gauss–Newton matrix 2·Σ_k w_k·Σ_j ∇r_kj·∇r_kjᵀ at x (dense n × n,
+    /// row-major) when `gn_held` (see [`LiftProblem::gauss_newton_into`]).
+    pub(super) gn: Vec<f64>,
+    pub(super) gn_held: bool,
 }
 
 /// Where the Jacobian entries of one grid point's rows go, and how its basis row maps to them.
@@ -207,7 +211,16 @@ pub(super) struct Workspace {
     /// Hand-derived chain tangents of the reduced (6 DOF) and paper (10 DOF) formulations.
     tangents6: Option<Box<ChainTangents<6, 18>>>,
     tangents10: Option<Box<ChainTangents<10, 30>>>,
+    /// Whether the full evaluations also assemble the effort's Gauss–Newton matrix (set by
+    /// the first [`LiftProblem::gauss_newton_into`]).
+    want_gn: bool,
+    /// Derivatives of the effort's residuals r_j = τ_j/(τU,j − τL,j) (six limited joints) and
+    /// τ_MTP/range at the current point w.r.t. (q, q̇, q̈, z): `resid[j * nder..]`.
+    resid: Vec<f64>,
 }
+
+/// Residuals per grid point in the effort (six strength-limited joints and the MTP).
+const EFFORT_RESIDUALS: usize = 7;
 
 /// What a per-point output depends on: its derivative blocks that can be nonzero.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -436,6 +449,20 @@ impl LiftProblem {
         self.evaluate_to(x, Some(out));
     }
 
+    /// The effort's Gauss–Newton matrix G = 2·Σ_k w_k·Σ_j ∇r_kj·∇r_kjᵀ at x (residuals
+    /// r = τ/(τU − τL) of the six limited joints and τ_MTP/range at every grid point, w_k the
+    /// quadrature weights) into `out` (dense n × n, row-major), in the effort's units per
+    /// variable². From the cache when it holds it; else a full evaluation, after which every
+    /// full evaluation assembles it too (≈ 7·ncols² products per grid point).
+    pub(super) fn gauss_newton_into(&mut self, x: &[f64], out: &mut [f64]) {
+        if !self.cache.as_ref().is_some_and(|c| c.x == x && c.gn_held) {
+            self.workspace.want_gn = true;
+            self.evaluate_to(x, None);
+        }
+        let c = self.cache.as_ref().expect("evaluated");
+        out.copy_from_slice(&c.gn);
+    }
+
     /// A full evaluation at x into the cache, the Jacobian values into `jac` (or the cache's
     /// own buffer when `None`).
     fn evaluate_to(&mut self, x: &[f64], jac: Option<&mut [f64]>) {
@@ -506,6 +533,14 @@ impl LiftProblem {
         eval.x.extend_from_slice(x);
         eval.gradient.clear();
         eval.gradient.resize(x.len(), 0.0);
+        let want_gn = ws.want_gn;
+        eval.gn.clear();
+        eval.gn_held = want_gn;
+        if want_gn {
+            eval.gn.resize(x.len() * x.len(), 0.0);
+            ws.resid.resize(EFFORT_RESIDUALS * nder, 0.0);
+        }
+        let n = x.len();
         // Every constraint value and Jacobian entry is written below: no zeroing.
         eval.cons.resize(self.n_cons, 0.0);
         let offsets = self.row_offsets();
@@ -528,6 +563,19 @@ impl LiftProblem {
             self.chain::<N>(p, &ws.grads[rpp * nder..(rpp + 1) * nder], &mut ws.buf);
             for (c, g) in p.cols.iter().zip(&ws.buf) {
                 eval.gradient[*c] += w * g;
+            }
+            if want_gn {
+                // 2w·(∇r)(∇r)ᵀ of each residual, upper triangle (mirrored below).
+                for r in 0..EFFORT_RESIDUALS {
+                    self.chain::<N>(p, &ws.resid[r * nder..(r + 1) * nder], &mut ws.buf);
+                    for (i, (&ci, &gi)) in p.cols.iter().zip(&ws.buf).enumerate() {
+                        let s = 2.0 * w * gi;
+                        let row = &mut eval.gn[ci * n..(ci + 1) * n];
+                        for (&cj, &gj) in p.cols[i..].iter().zip(&ws.buf[i..]) {
+                            row[cj] += s * gj;
+                        }
+                    }
+                }
             }
             eval.cons[k * rpp..(k + 1) * rpp].copy_from_slice(&ws.values[..rpp]);
             self.chain_rows::<N>(
@@ -566,6 +614,14 @@ impl LiftProblem {
             }
         }
         *<Workspace as TangentSlot<N, A>>::slot(ws) = Some(tangents);
+        if want_gn {
+            // The point's columns ascend, so every product sits at (min, max): mirror it.
+            for i in 0..n {
+                for j in 0..i {
+                    eval.gn[i * n + j] = eval.gn[j * n + i];
+                }
+            }
+        }
         eval.objective = self.objective_of(effort_integral, z);
         if let Goal::MinZ = self.goal {
             for g in eval.gradient.iter_mut() {
@@ -594,8 +650,14 @@ impl LiftProblem {
         let nder = 3 * nd + 1;
         let rpp = self.rows_per_point;
         let Workspace {
-            values, grads, aux, ..
+            values,
+            grads,
+            aux,
+            resid,
+            want_gn,
+            ..
         } = ws;
+        let want_gn = *want_gn;
         // The hand-derived pass rewrites, at every point, every derivative entry `chain_kind`
         // reads (an output's z entry, when it does not depend on z, is never written and stays
         // zero); the dual passes write only the blocks they seed.
@@ -689,6 +751,16 @@ impl LiftProblem {
             let d_range_z = dhi[2] - dlo[2];
             grads[o * nder + zi] = (-dlo[2] - ratio * d_range_z) / range;
             d_effort[zi] += 2.0 * r * (-r * d_range_z) / range;
+            if want_gn {
+                // ∂r = (∂τ − r·∂range)/range.
+                let dr = &mut resid[k * nder..(k + 1) * nder];
+                for (d, &t) in dr[..zi].iter_mut().zip(t_row) {
+                    *d = t * inv;
+                }
+                dr[jq] = (t_row[jq] - r * k_q) * inv;
+                dr[N + jq] = (t_row[N + jq] - r * k_qd) * inv;
+                dr[zi] = -r * d_range_z * inv;
+            }
         }
         let scale = 1.0 / MTP_NORMALISING_RANGE_NM;
         let m = value(aux, AUX_TAU + 6) * scale;
@@ -700,6 +772,13 @@ impl LiftProblem {
         };
         for j in 0..zi {
             d_effort[j] += 2.0 * m * scale * mtp_row[j];
+        }
+        if want_gn {
+            let dr = &mut resid[6 * nder..7 * nder];
+            for (d, &t) in dr[..zi].iter_mut().zip(mtp_row) {
+                *d = t * scale;
+            }
+            dr[zi] = 0.0;
         }
         values[rpp] = effort;
         grads[rpp * nder..(rpp + 1) * nder].copy_from_slice(&d_effort[..nder]);

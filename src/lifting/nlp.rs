@@ -2,7 +2,7 @@
 //! derivatives, the cheap value-only path for line-search trial points, and the Jacobian's
 //! sparsity structure.
 
-use super::problem::LiftProblem;
+use super::problem::{Goal, LiftProblem};
 use crate::solver::{Nlp, Request};
 
 impl Nlp for LiftProblem {
@@ -90,6 +90,16 @@ impl Nlp for LiftProblem {
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) {
         self.jacobian_into(x, values);
     }
+
+    /// The effort's Gauss–Newton matrix (effort goal only; the minimum-z objective is z plus
+    /// a 10⁻⁴-weighted effort, whose curvature the BFGS matrix keeps).
+    fn objective_hessian_approximation(&mut self, x: &[f64], hessian: &mut [f64]) -> bool {
+        if !matches!(self.goal, Goal::Effort { .. }) {
+            return false;
+        }
+        self.gauss_newton_into(x, hessian);
+        true
+    }
 }
 
 #[cfg(test)]
@@ -137,5 +147,82 @@ mod tests {
         direct.evaluate_all(&x1, Request::default().jacobian_values(&mut j1));
         assert_ne!(bits(&j1), bits(&j_direct));
         assert!(j1.iter().all(|v| v.is_finite()));
+    }
+
+    /// The effort's Gauss–Newton matrix assembled in the evaluation equals 2·JᵀJ of the
+    /// residuals √w·τ/(τU − τL) (and √w·τ_MTP/range) differentiated by central differences of
+    /// the value path, on both formulations; the minimum-z problem offers none.
+    #[test]
+    fn the_gauss_newton_matrix_matches_differences_of_the_residuals() {
+        use crate::lifting::problem::{LiftProblem, MTP_NORMALISING_RANGE_NM, STRENGTH_JOINTS};
+        use crate::lifting::task::Parameterisation;
+        use crate::model::Dof;
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml");
+        let mut task = Task::from_file(&path).expect("example task");
+        for formulation in [Parameterisation::Reduced, Parameterisation::Paper] {
+            task.optimisation.formulation = formulation;
+            let mut p = problem_for_task(&task, Goal::Effort { z: 1.0 }).expect("problem");
+            let n = p.n_vars();
+            let mut x = p.initial_guess(1.0);
+            for (j, v) in x.iter_mut().enumerate() {
+                *v += 0.01 * ((j * 7 % 5) as f64 - 2.0);
+            }
+            let residuals = |p: &LiftProblem, x: &[f64]| -> Vec<f64> {
+                let mut out = Vec::new();
+                for (pq, w) in p.evaluate_points(x).iter().zip(&p.weights) {
+                    let sw = w.sqrt();
+                    for (k, (dof, _)) in STRENGTH_JOINTS.iter().enumerate() {
+                        let (lo, hi) = pq.limits[k];
+                        out.push(sw * pq.tau[dof.index()] / (hi - lo));
+                    }
+                    out.push(sw * pq.tau[Dof::Mtp.index()] / MTP_NORMALISING_RANGE_NM);
+                }
+                out
+            };
+            let rows = residuals(&p, &x).len();
+            let mut jac = vec![0.0; rows * n];
+            for j in 0..n {
+                let h = 1e-6;
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[j] += h;
+                xm[j] -= h;
+                let (rp, rm) = (residuals(&p, &xp), residuals(&p, &xm));
+                for i in 0..rows {
+                    jac[i * n + j] = (rp[i] - rm[i]) / (2.0 * h);
+                }
+            }
+            let mut expected = vec![0.0; n * n];
+            for row in jac.chunks(n) {
+                for a in 0..n {
+                    for b in 0..n {
+                        expected[a * n + b] += 2.0 * row[a] * row[b];
+                    }
+                }
+            }
+            let mut gn = vec![f64::NAN; n * n];
+            assert!(p.objective_hessian_approximation(&x, &mut gn));
+            let scale = expected
+                .iter()
+                .fold(0.0_f64, |a: f64, v: &f64| a.max(v.abs()));
+            assert!(scale > 0.0);
+            for a in 0..n {
+                for b in 0..n {
+                    let (g, e) = (gn[a * n + b], expected[a * n + b]);
+                    assert!(
+                        (g - e).abs() <= 1e-6 * scale,
+                        "{formulation:?} G[{a}][{b}] = {g}, differences {e} (scale {scale})"
+                    );
+                    assert_eq!(g.to_bits(), gn[b * n + a].to_bits(), "symmetric");
+                }
+            }
+            // Held by the cache now: the next full evaluation elsewhere replaces it.
+            let mut again = vec![f64::NAN; n * n];
+            assert!(p.objective_hessian_approximation(&x, &mut again));
+            assert_eq!(bits(&again), bits(&gn));
+        }
+        let mut min_z = problem_for_task(&task, Goal::MinZ).expect("problem");
+        let x = min_z.initial_guess(0.5);
+        let n = min_z.n_vars();
+        assert!(!min_z.objective_hessian_approximation(&x, &mut vec![0.0; n * n]));
     }
 }

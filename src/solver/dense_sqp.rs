@@ -4,6 +4,14 @@
 //! - Damped BFGS (Powell): B starts at `sqp_initial_hessian_scale`·I; when sᵀy < 0.2·sᵀBs, y is
 //!   blended with Bs until the curvature is 0.2·sᵀBs. A failed update resets B (at most
 //!   [`MAX_HESSIAN_RESETS`] times).
+//! - Structured quasi-Newton (`sqp_gauss_newton`, default on) when the problem gives an
+//!   objective-Hessian approximation G ([`Nlp::objective_hessian_approximation`], the
+//!   effort's Gauss–Newton matrix): B = G(x) + A, A₀ = [`STRUCTURED_DIAGONAL`]·I. At each
+//!   accepted step B is first rebuilt as G(x⁺) + A, then given the damped BFGS update with the
+//!   usual secant pair, and A = B⁺ − G(x⁺) carries the rest (the constraints' curvature). An
+//!   indefinite G(x⁺) + A, a failed update or a non-descent step restarts A (not counted
+//!   against the BFGS resets); after [`MAX_HESSIAN_RESETS`] such restarts the solve goes on
+//!   with plain BFGS. On the study's effort solves this takes a third fewer iterations.
 //! - Step QP: [`DenseQp`], Goldfarb–Idnani on the Cholesky factor of B, warm-started with the
 //!   previous step's active rows, with row screening. The variable bounds are hard rows; in
 //!   elastic mode (default) every constraint row is ℓ1-elastic with weight γ, so the QP is
@@ -39,6 +47,11 @@ pub(crate) const MAX_HESSIAN_RESETS: usize = 3;
 pub(crate) const MAX_ELASTIC_INCREASES: usize = 6;
 /// Initial elastic weight relative to max(1, ‖∇f(x₀)‖∞).
 const ELASTIC_WEIGHT: f64 = 1e4;
+/// Structured mode: A starts (and restarts) at this times the identity in B = G + A. On the
+/// study's effort solves at z = 2.5, 0.1 reached the plain-BFGS optima on all 19 tasks in
+/// 35 % fewer iterations; 0.01–0.03 took fewer still but ended in a worse local optimum on
+/// two tasks (BENCHMARKS.md).
+const STRUCTURED_DIAGONAL: f64 = 0.1;
 /// Consecutive steps taken with a non-positive predicted decrease at rounding level.
 const MAX_NOISE_STEPS: usize = 3;
 
@@ -118,6 +131,10 @@ pub(crate) struct Workspace {
     upper: Vec<f64>,
     soft: Vec<bool>,
     hessian: Vec<f64>,
+    /// The problem's objective-Hessian approximation G at x (structured mode).
+    gn: Vec<f64>,
+    /// The rest A of B = G + A (structured mode).
+    aug: Vec<f64>,
     bs: Vec<f64>,
     rvec: Vec<f64>,
     s: Vec<f64>,
@@ -218,6 +235,10 @@ impl Workspace {
             v.clear();
         }
         self.hessian.resize(n * n, 0.0);
+        for v in [&mut self.gn, &mut self.aug] {
+            v.clear();
+            v.resize(n * n, 0.0);
+        }
         for v in [
             &mut self.bs,
             &mut self.rvec,
@@ -279,6 +300,17 @@ impl Workspace {
         self.hessian.fill(0.0);
         for j in 0..n {
             self.hessian[j * n + j] = scale;
+        }
+    }
+
+    /// Structured reset: A = σ·I, B = G + A.
+    fn reset_structured(&mut self, n: usize, sigma: f64) {
+        self.aug.fill(0.0);
+        for j in 0..n {
+            self.aug[j * n + j] = sigma;
+        }
+        for (b, (g, a)) in self.hessian.iter_mut().zip(self.gn.iter().zip(&self.aug)) {
+            *b = g + a;
         }
     }
 
@@ -417,6 +449,8 @@ pub(crate) fn solve(
         ));
     }
     let nnz = problem.structure.len();
+    // Structured quasi-Newton B = G + A while the problem gives G (see the module docs).
+    let mut gn_on = false;
     let mut eval = Evaluator::reusing(nlp, n, m, nnz, std::mem::take(&mut ws.evaluations));
     ws.x.copy_from_slice(&problem.x0);
     // Warm rows from the caller's multipliers: rows they say are active.
@@ -434,6 +468,7 @@ pub(crate) fn solve(
     let mut iterations = 0;
     let mut elastic_increases = 0;
     let mut resets = 0;
+    let mut gn_resets = 0;
     let mut have_multipliers = false;
     let stop = 'run: {
         if let Some(s) = budget.stop(eval.evaluations) {
@@ -456,10 +491,39 @@ pub(crate) fn solve(
             }
             None => break 'run Stop::UndefinedStart,
         }
+        if settings.sqp_gauss_newton {
+            gn_on = eval.nlp.objective_hessian_approximation(&ws.x, &mut ws.gn)
+                && ws.gn.iter().all(|v| v.is_finite());
+        }
         let mut gamma = settings
             .sqp_elastic_mode
             .then(|| ELASTIC_WEIGHT * norm_inf(&ws.g).max(1.0));
-        ws.reset_hessian(n, scale0);
+        // A structured reset (A = σ·I) does not count against the BFGS resets; after
+        // MAX_HESSIAN_RESETS of them the solve goes on with plain BFGS.
+        macro_rules! reset {
+            ($why:expr) => {{
+                if settings.verbose {
+                    eprintln!("sqp {iterations:4}  Hessian reset: {}", $why);
+                }
+                if gn_on && gn_resets < MAX_HESSIAN_RESETS {
+                    gn_resets += 1;
+                    ws.reset_structured(n, STRUCTURED_DIAGONAL);
+                    true
+                } else if resets < MAX_HESSIAN_RESETS {
+                    gn_on = false;
+                    resets += 1;
+                    ws.reset_hessian(n, scale0);
+                    true
+                } else {
+                    false
+                }
+            }};
+        }
+        if gn_on {
+            ws.reset_structured(n, STRUCTURED_DIAGONAL);
+        } else {
+            ws.reset_hessian(n, scale0);
+        }
         let mut have_penalties = false;
         let mut elastic_phase = false;
         let mut retry_descent = false;
@@ -481,11 +545,9 @@ pub(crate) fn solve(
                 QpOutcome::Infeasible => break 'run Stop::LinearInfeasible,
                 QpOutcome::IterationLimit => break 'run Stop::QpFailure,
                 QpOutcome::NotPositiveDefinite => {
-                    if resets >= MAX_HESSIAN_RESETS {
+                    if !reset!("QP: B not positive definite") {
                         break 'run Stop::NumericalFailure;
                     }
-                    resets += 1;
-                    ws.reset_hessian(n, scale0);
                     retry_descent = false;
                     continue;
                 }
@@ -529,7 +591,8 @@ pub(crate) fn solve(
             // QP's working set see a stationary point as one; the test is the same.
             if violation <= ftol {
                 let (qp, data, forces) = ws.qp_parts(gamma, 0);
-                if qp.least_squares_forces(&data, forces) {
+                let ok = qp.least_squares_forces(&data, forces);
+                if ok {
                     std::mem::swap(&mut ws.lambda, &mut ws.qp_lambda);
                     Workspace::set_multipliers(&mut ws.lambda, &ws.forces);
                     let stationarity_ls = ws.stationarity(n, m);
@@ -613,9 +676,7 @@ pub(crate) fn solve(
             }
             let mut noise = None;
             if predicted <= 0.0 {
-                if !retry_descent && resets < MAX_HESSIAN_RESETS {
-                    ws.reset_hessian(n, scale0);
-                    resets += 1;
+                if !retry_descent && reset!("no predicted descent") {
                     retry_descent = true;
                     continue;
                 }
@@ -640,7 +701,8 @@ pub(crate) fn solve(
                     let t = ws.x[j] + alpha * ws.qp.p[j];
                     ws.trial[j] = t.clamp(problem.x_lower[j], problem.x_upper[j]);
                 }
-                let Some((f, c)) = eval.values(&ws.trial) else {
+                let vals = eval.values(&ws.trial);
+                let Some((f, c)) = vals else {
                     alpha *= 0.5;
                     continue;
                 };
@@ -658,7 +720,8 @@ pub(crate) fn solve(
                 if let Some(s) = budget.stop(eval.evaluations) {
                     break 'run s;
                 }
-                let Some((g, jv)) = eval.derivatives(&ws.trial) else {
+                let ders = eval.derivatives(&ws.trial);
+                let Some((g, jv)) = ders else {
                     alpha *= 0.5;
                     continue;
                 };
@@ -692,12 +755,29 @@ pub(crate) fn solve(
             }
             noise_steps = if noise.is_some() { noise_steps + 1 } else { 0 };
             iterations += 1;
-            if !ws.bfgs_update(n) {
-                if resets >= MAX_HESSIAN_RESETS {
+            if gn_on {
+                // B = G(x⁺) + A, updated by damped BFGS with the secant pair; A = B⁺ − G(x⁺)
+                // keeps the rest (the constraints' curvature) for the next iterate.
+                gn_on = eval.nlp.objective_hessian_approximation(&ws.x, &mut ws.gn)
+                    && ws.gn.iter().all(|v| v.is_finite());
+                if gn_on {
+                    for (b, (g, a)) in ws.hessian.iter_mut().zip(ws.gn.iter().zip(&ws.aug)) {
+                        *b = g + a;
+                    }
+                } else {
+                    ws.reset_hessian(n, scale0);
+                }
+            }
+            let updated = ws.bfgs_update(n);
+            if updated && gn_on {
+                for (a, (b, g)) in ws.aug.iter_mut().zip(ws.hessian.iter().zip(&ws.gn)) {
+                    *a = b - g;
+                }
+            }
+            if !updated {
+                if !reset!("update failed") {
                     break 'run Stop::NumericalFailure;
                 }
-                resets += 1;
-                ws.reset_hessian(n, scale0);
             }
             retry_descent = false;
         }

@@ -91,6 +91,17 @@ pub trait Nlp {
         self.evaluate_all(x, Request::default().jacobian_values(values));
     }
 
+    /// Optional: a positive semidefinite approximation G(x) of the objective's Hessian ∇²f(x)
+    /// into `hessian` (dense n × n, row-major, symmetric), e.g. the Gauss–Newton matrix
+    /// 2·J_rᵀ·W·J_r of an objective f = Σ w_k·r_k(x)². Returns false (the default: nothing
+    /// written) when the problem has none; our SQP then keeps its plain BFGS matrix (see
+    /// [`SolverSettings::sqp_gauss_newton`]). Called at accepted iterates only, after
+    /// [`evaluate_all`](Self::evaluate_all) asked for the derivatives at the same `x`.
+    fn objective_hessian_approximation(&mut self, x: &[f64], hessian: &mut [f64]) -> bool {
+        let _ = (x, hessian);
+        false
+    }
+
     /// Several quantities at the same `x` in one call; each `Some` output must be written.
     /// Backends always call this (never the single methods), asking for exactly what they
     /// need: values (f and c together) at trial points, derivatives (∇f and J together) at
@@ -263,6 +274,12 @@ pub struct SolverSettings {
     /// example task at z = −0.5…2; 0.01–0.1 were faster still but fell into a worse local
     /// optimum at one z).
     pub sqp_initial_hessian_scale: f64,
+    /// SQP only: when the problem offers an objective-Hessian approximation G
+    /// ([`Nlp::objective_hessian_approximation`], e.g. the Gauss–Newton matrix of a
+    /// sum-of-squares objective), use the structured quasi-Newton matrix B = G(x) + A, with A
+    /// a damped-BFGS estimate of the rest (the constraints' curvature), instead of plain
+    /// BFGS. Problems without one are solved as before. Default true.
+    pub sqp_gauss_newton: bool,
     /// Ipopt only: extra options passed verbatim after ours (e.g. `("mu_strategy",
     /// Str("adaptive"))`). An option Ipopt rejects makes the solve `Failed`. Default none.
     pub ipopt_options: Vec<(String, OptionValue)>,
@@ -279,6 +296,7 @@ impl Default for SolverSettings {
             verbose: false,
             sqp_elastic_mode: true,
             sqp_initial_hessian_scale: 0.3,
+            sqp_gauss_newton: true,
             ipopt_options: Vec::new(),
         }
     }

@@ -45,4 +45,7 @@ impl<O: Observer> Nlp for Observed<'_, O> {
     fn evaluate_all(&mut self, x: &[f64], request: Request<'_>) {
         self.observer.evaluate(&mut *self.inner, x, request);
     }
+    fn objective_hessian_approximation(&mut self, x: &[f64], hessian: &mut [f64]) -> bool {
+        self.inner.objective_hessian_approximation(x, hessian)
+    }
 }
