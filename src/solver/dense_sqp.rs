@@ -41,6 +41,16 @@ const PENALTY_MARGIN: f64 = 1.1;
 const ARMIJO: f64 = 1e-4;
 /// Step halvings per line search.
 const MAX_BACKTRACKS: usize = 25;
+/// Active-set changes allowed per step QP, per row and variable: the cap is
+/// `QP_CHANGES_PER_ROW · (rows + n)`. Counted 2026-12-16 over every step QP of `dynlift
+/// percentile` on the 19 study and 200 random tasks (165 283 QPs that ended optimal): median 8
+/// changes, 99.99th percentile 1 211, the most 2 785 (random-049, 1 895 rows: 1.47 per row), so
+/// 3 per row leaves twice the most ever needed. The cap was 50 per row (85 800 changes at
+/// 1 697 rows): one QP of random-106's `free` certification start wandered that far in 2.7–3.4 s
+/// and ended at the cap all the same (`qp_failure`, where the SQP stops at its current point
+/// whatever the cap), the certified search's worst task; the cycle test catches the other 17
+/// QPs that ended at the cap, after 71–265 changes.
+const QP_CHANGES_PER_ROW: usize = 3;
 /// Hessian resets allowed (failed updates, non-descent retries, indefinite B).
 pub(crate) const MAX_HESSIAN_RESETS: usize = 3;
 /// Elastic-weight rises before an infeasible stationary point ends the solve.
@@ -114,8 +124,8 @@ impl Stop {
 pub(crate) struct Workspace {
     /// Structure entry k → index row·n + col in the dense Jacobian.
     dense_index: Vec<usize>,
-    /// The structure `dense_index` was built for.
-    structure: Vec<(usize, usize)>,
+    /// The structure `dense_index` was built for (shared with the problem: no copy).
+    structure: std::sync::Arc<Vec<(usize, usize)>>,
     /// True if no two structure entries share a dense position: each Jacobian store then
     /// writes its entries without clearing the rest (which stays 0).
     distinct_entries: bool,
@@ -182,11 +192,13 @@ impl Workspace {
     fn prepare(&mut self, p: &ProblemData) {
         let (n, m) = (p.n, p.m);
         let rows = m + n;
-        if self.structure != p.structure
+        let same_structure = std::sync::Arc::ptr_eq(&self.structure, &p.structure)
+            || self.structure[..] == p.structure[..];
+        if !same_structure
             || self.dense_index.len() != p.structure.len()
             || self.normals.len() != rows * n
         {
-            self.structure.clone_from(&p.structure);
+            self.structure = p.structure.clone();
             self.dense_index.clear();
             self.dense_index
                 .extend(p.structure.iter().map(|&(r, c)| r * n + c));
@@ -538,7 +550,7 @@ pub(crate) fn solve(
             // 1. Step QP at x.
             ws.values[..m].copy_from_slice(&ws.c);
             ws.values[m..].copy_from_slice(&ws.x);
-            let (qp, data, _) = ws.qp_parts(gamma, 50 * (rows + n));
+            let (qp, data, _) = ws.qp_parts(gamma, QP_CHANGES_PER_ROW * (rows + n));
             let outcome = qp.solve(&data);
             match outcome {
                 QpOutcome::Optimal => {}
