@@ -6,7 +6,8 @@
 //! - before the timed runs, a table of every study task's effort solve at z = 2.5 (comfortably
 //!   feasible for all 19) per backend: iterations, status and the median of 5 wall times, with
 //!   the median over the tasks (the issue #14 target is ≤ 3 ms), and the part of it spent
-//!   outside the problem's `evaluate_all` (the solver's own work);
+//!   outside the problem's `evaluate_all` (the solver's own work); our SQP with and without
+//!   `sqp_gauss_newton` (the structured quasi-Newton matrix);
 //! - one derivative check.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -90,12 +91,18 @@ fn study_table() {
     // Each backend on the tasks as they are (strength_range = "enforce", the default), then our
     // SQP with the strength-range rows left out ("clamp"): fewer rows, as before the default
     // changed.
+    // Our SQP also without the structured (Gauss–Newton) quasi-Newton matrix: plain BFGS, as
+    // before #14's hessian round.
     let configurations = backends()
         .into_iter()
-        .map(|b| (b, StrengthRange::Enforce))
-        .chain([(Backend::Sqp, StrengthRange::Clamp)]);
-    for (backend, range) in configurations {
+        .map(|b| (b, StrengthRange::Enforce, true))
+        .chain([
+            (Backend::Sqp, StrengthRange::Enforce, false),
+            (Backend::Sqp, StrengthRange::Clamp, true),
+        ]);
+    for (backend, range, gauss_newton) in configurations {
         let mut per_task = Vec::new();
+        let mut iterations = Vec::new();
         let mut rows = 0;
         let mut overheads = Vec::new();
         let (mut cpu_per_task, mut cpu_overheads) = (Vec::new(), Vec::new());
@@ -106,6 +113,7 @@ fn study_table() {
             let t = &t;
             let mut settings = PredictOptions::from_task(t).expect("options").solver;
             settings.backend = backend;
+            settings.sqp_gauss_newton = gauss_newton;
             let mut problem = problem_for_task(t, Goal::Effort { z }).expect("problem");
             rows = rows.max(problem.n_cons());
             let x0 = problem.initial_guess(z);
@@ -130,6 +138,7 @@ fn study_table() {
                 last = Some(s);
             }
             let s = last.expect("solved");
+            iterations.push(s.iterations as f64);
             let ms = median(&mut times);
             let overhead = median(&mut own);
             per_task.push(ms);
@@ -152,12 +161,14 @@ fn study_table() {
             ));
         }
         eprintln!(
-            "study effort solves at z = {z}, backend {}, strength_range {range:?} (up to {rows} \
-             rows): median {:.2} ms per solve, of which the \
+            "study effort solves at z = {z}, backend {}, strength_range {range:?}, sqp_gauss_newton \
+             {gauss_newton} (up to {rows} rows): median {:.2} ms per solve, {} iterations; of \
+             which the \
              solver's own work (outside evaluate_all) {:.2} ms; thread CPU time {:.2} ms, of \
              which the solver's own {:.2} ms\n{line}",
             backend.as_str(),
             median(&mut per_task),
+            median(&mut iterations),
             median(&mut overheads),
             median(&mut cpu_per_task),
             median(&mut cpu_overheads)
@@ -217,6 +228,18 @@ fn bench_backends(c: &mut Criterion) {
             let mut solver = Solver::new();
             group.bench_function("sqp_reused_workspace", |b| {
                 b.iter(|| solver.solve(&mut problem, black_box(&x0), &settings))
+            });
+            let plain = SolverSettings {
+                sqp_gauss_newton: false,
+                ..settings.clone()
+            };
+            let s = solve(&mut problem, &x0, &plain);
+            eprintln!(
+                "example z = 1, sqp plain BFGS: {:?}, {} iterations, {} evaluations, f = {:.8}",
+                s.status, s.iterations, s.evaluations, s.objective
+            );
+            group.bench_function("sqp_plain_bfgs", |b| {
+                b.iter(|| solver.solve(&mut problem, black_box(&x0), &plain))
             });
         }
     }

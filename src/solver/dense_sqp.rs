@@ -786,10 +786,8 @@ pub(crate) fn solve(
                     *a = b - g;
                 }
             }
-            if !updated {
-                if !reset!("update failed") {
-                    break 'run Stop::NumericalFailure;
-                }
+            if !updated && !reset!("update failed") {
+                break 'run Stop::NumericalFailure;
             }
             retry_descent = false;
         }
