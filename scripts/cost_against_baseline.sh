@@ -40,7 +40,7 @@ shift 2
 export RAYON_NUM_THREADS=1
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-cpu() { perf stat -x, -e task-clock "$@" 2>&1 >/dev/null | grep task-clock | cut -d, -f1; }
+cpu() { perf stat -x, -e task-clock "$@" 2>&1 >/dev/null | grep task-clock | cut -d, -f1 || true; }
 z() { "$@" 2>/dev/null | grep -o 'z = -\?[0-9.]*' | head -1 | cut -d' ' -f3 || true; }
 old_copy() {
     local dst="$work/$(basename "$1")" out line
