@@ -682,6 +682,80 @@ pub fn named_start(problem: &LiftProblem, name: &str, z0: f64) -> Result<Vec<f64
     Ok(problem.initial_guess_from(start.q, end.q, z0))
 }
 
+/// The arm joints that the certified search's `tucked` start
+/// ([`crate::percentile::certified::TUCKED_START`]) holds at an edge of their valid strength range.
+pub const TUCKED_JOINTS: [crate::model::Dof; 2] =
+    [crate::model::Dof::Shoulder, crate::model::Dof::Elbow];
+
+/// The model angles (rad) of [`TUCKED_JOINTS`] at the flexion edge of the valid angle range
+/// of their strength surfaces (both directions' ranges intersected,
+/// [`super::problem::valid_strength_ranges`]), with each joint's index among the six
+/// posture joints ([`crate::model::Dof::DRIVEN`]).
+pub fn arm_edges(problem: &LiftProblem) -> Result<Vec<(usize, f64)>> {
+    use super::problem::{valid_strength_ranges, STRENGTH_JOINTS};
+    let ranges = valid_strength_ranges(&problem.strength);
+    let mut out = Vec::new();
+    for dof in TUCKED_JOINTS {
+        let k = STRENGTH_JOINTS
+            .iter()
+            .position(|(d, _)| *d == dof)
+            .expect("the arm joints have strength surfaces");
+        let j = crate::model::Dof::DRIVEN
+            .iter()
+            .position(|d| *d == dof)
+            .expect("the arm joints are posture joints");
+        let anatomy = problem
+            .model
+            .joint_anatomy(dof)
+            .expect("the arm joints are body joints");
+        let flexion_edge = ranges[k].0[1];
+        if !flexion_edge.is_finite() {
+            return Err(crate::Error::input(
+                "strength",
+                "angle_range_rad",
+                format!("{} has no finite flexion edge", dof.name()),
+            ));
+        }
+        // flexion = sign·(q − neutral) ⇒ q = neutral + flexion·sign (sign = ±1).
+        out.push((j, anatomy.neutral_rad + flexion_edge * anatomy.flexion_sign));
+    }
+    Ok(out)
+}
+
+/// The `tucked` start's initial motion for `problem` (z at `z0` for the minimum-z goal): the
+/// `free` start's predicted start and upright end postures with [`TUCKED_JOINTS`] at their
+/// flexion edge ([`arm_edges`]) at start, middle and end (tracked postures take precedence),
+/// in either formulation ([`LiftProblem::initial_guess_from`]).
+pub fn tucked_start(problem: &LiftProblem, z0: f64) -> Result<Vec<f64>> {
+    use crate::posture::predict::{predict_posture_with, PostureOptions, Strategy};
+    let weight = problem.box_mass_kg * crate::GRAVITY_M_S2;
+    let mut options = PostureOptions {
+        box_depth_m: 2.0 * problem.box_radius_m,
+        ..PostureOptions::default()
+    };
+    let end = predict_posture_with(
+        &problem.model,
+        problem.hand_targets[1],
+        Strategy::Upright,
+        weight,
+        &options,
+    )?;
+    options.deviation_weights = [FREE_POSTURE_DEVIATION_WEIGHT; 6];
+    let start = predict_posture_with(
+        &problem.model,
+        problem.hand_targets[0],
+        Strategy::Mixed,
+        weight,
+        &options,
+    )?;
+    let (mut s, mut e) = (start.q, end.q);
+    for (j, q) in arm_edges(problem)? {
+        s[j] = q;
+        e[j] = q;
+    }
+    Ok(problem.initial_guess_from(s, e, z0))
+}
+
 fn effort_integral(problem: &LiftProblem, points: &[PointQuantities<f64>]) -> f64 {
     let w = crate::motion::quadrature_weights(points.len(), problem.duration_s)
         .expect("grid validated with the task");
