@@ -637,10 +637,17 @@ pub const FREE_POSTURE_DEVIATION_WEIGHT: f64 = 1e-3;
 /// Tracked postures take precedence where given. Errors: an unknown name, or a posture the
 /// predictor could not satisfy.
 pub fn named_start(problem: &LiftProblem, name: &str, z0: f64) -> Result<Vec<f64>> {
-    use crate::posture::predict::{predict_posture_with, PostureOptions, Strategy};
     if name == "generic" {
         return Ok(problem.initial_guess(z0));
     }
+    let (start, end) = predicted_postures(problem, name)?;
+    Ok(problem.initial_guess_from(start, end, z0))
+}
+
+/// The predicted start and end postures (the six posture joints' angles, rad) of the named
+/// start `name` (`squat`, `stoop`, `mixed` or `free`; see [`named_start`]).
+fn predicted_postures(problem: &LiftProblem, name: &str) -> Result<([f64; 6], [f64; 6])> {
+    use crate::posture::predict::{predict_posture_with, PostureOptions, Strategy};
     let weight = problem.box_mass_kg * crate::GRAVITY_M_S2;
     let mut options = PostureOptions {
         box_depth_m: 2.0 * problem.box_radius_m,
@@ -679,7 +686,7 @@ pub fn named_start(problem: &LiftProblem, name: &str, z0: f64) -> Result<Vec<f64
         weight,
         &options,
     )?;
-    Ok(problem.initial_guess_from(start.q, end.q, z0))
+    Ok((start.q, end.q))
 }
 
 /// The arm joints that the certified search's `tucked` start
@@ -727,28 +734,7 @@ pub fn arm_edges(problem: &LiftProblem) -> Result<Vec<(usize, f64)>> {
 /// flexion edge ([`arm_edges`]) at start, middle and end (tracked postures take precedence),
 /// in either formulation ([`LiftProblem::initial_guess_from`]).
 pub fn tucked_start(problem: &LiftProblem, z0: f64) -> Result<Vec<f64>> {
-    use crate::posture::predict::{predict_posture_with, PostureOptions, Strategy};
-    let weight = problem.box_mass_kg * crate::GRAVITY_M_S2;
-    let mut options = PostureOptions {
-        box_depth_m: 2.0 * problem.box_radius_m,
-        ..PostureOptions::default()
-    };
-    let end = predict_posture_with(
-        &problem.model,
-        problem.hand_targets[1],
-        Strategy::Upright,
-        weight,
-        &options,
-    )?;
-    options.deviation_weights = [FREE_POSTURE_DEVIATION_WEIGHT; 6];
-    let start = predict_posture_with(
-        &problem.model,
-        problem.hand_targets[0],
-        Strategy::Mixed,
-        weight,
-        &options,
-    )?;
-    let (mut s, mut e) = (start.q, end.q);
+    let (mut s, mut e) = predicted_postures(problem, "free")?;
     for (j, q) in arm_edges(problem)? {
         s[j] = q;
         e[j] = q;
