@@ -32,7 +32,7 @@
 use std::time::Instant;
 
 use super::dense_qp::{row_values, DenseQp, QpData, QpOutcome};
-use super::evaluator::{EvaluationBuffers, Evaluator};
+use super::evaluator::{all_finite, EvaluationBuffers, Evaluator};
 use super::{BackendResult, Nlp, ProblemData, SolveStatus, SolverSettings, WarmStart};
 
 /// Powell's penalty margin: μ_i ≥ 1.1·|λ_i|.
@@ -321,6 +321,11 @@ impl Workspace {
         for j in 0..n {
             self.aug[j * n + j] = sigma;
         }
+        self.structured_hessian();
+    }
+
+    /// B = G + A (structured mode).
+    fn structured_hessian(&mut self) {
         for (b, (g, a)) in self.hessian.iter_mut().zip(self.gn.iter().zip(&self.aug)) {
             *b = g + a;
         }
@@ -504,8 +509,8 @@ pub(crate) fn solve(
             None => break 'run Stop::UndefinedStart,
         }
         if settings.sqp_gauss_newton {
-            gn_on = eval.nlp.objective_hessian_approximation(&ws.x, &mut ws.gn)
-                && ws.gn.iter().all(|v| v.is_finite());
+            gn_on =
+                eval.nlp.objective_hessian_approximation(&ws.x, &mut ws.gn) && all_finite(&ws.gn);
         }
         let mut gamma = settings
             .sqp_elastic_mode
@@ -603,8 +608,7 @@ pub(crate) fn solve(
             // QP's working set see a stationary point as one; the test is the same.
             if violation <= ftol {
                 let (qp, data, forces) = ws.qp_parts(gamma, 0);
-                let ok = qp.least_squares_forces(&data, forces);
-                if ok {
+                if qp.least_squares_forces(&data, forces) {
                     std::mem::swap(&mut ws.lambda, &mut ws.qp_lambda);
                     Workspace::set_multipliers(&mut ws.lambda, &ws.forces);
                     let stationarity_ls = ws.stationarity(n, m);
@@ -713,8 +717,7 @@ pub(crate) fn solve(
                     let t = ws.x[j] + alpha * ws.qp.p[j];
                     ws.trial[j] = t.clamp(problem.x_lower[j], problem.x_upper[j]);
                 }
-                let vals = eval.values(&ws.trial);
-                let Some((f, c)) = vals else {
+                let Some((f, c)) = eval.values(&ws.trial) else {
                     alpha *= 0.5;
                     continue;
                 };
@@ -732,8 +735,7 @@ pub(crate) fn solve(
                 if let Some(s) = budget.stop(eval.evaluations) {
                     break 'run s;
                 }
-                let ders = eval.derivatives(&ws.trial);
-                let Some((g, jv)) = ders else {
+                let Some((g, jv)) = eval.derivatives(&ws.trial) else {
                     alpha *= 0.5;
                     continue;
                 };
@@ -771,11 +773,9 @@ pub(crate) fn solve(
                 // B = G(x⁺) + A, updated by damped BFGS with the secant pair; A = B⁺ − G(x⁺)
                 // keeps the rest (the constraints' curvature) for the next iterate.
                 gn_on = eval.nlp.objective_hessian_approximation(&ws.x, &mut ws.gn)
-                    && ws.gn.iter().all(|v| v.is_finite());
+                    && all_finite(&ws.gn);
                 if gn_on {
-                    for (b, (g, a)) in ws.hessian.iter_mut().zip(ws.gn.iter().zip(&ws.aug)) {
-                        *b = g + a;
-                    }
+                    ws.structured_hessian();
                 } else {
                     ws.reset_hessian(n, scale0);
                 }

@@ -115,8 +115,8 @@ impl<'a> Evaluator<'a> {
     }
 }
 
-/// True if every entry is finite (a NaN or ±∞ in `v` gives false): 0·x is ±0 for a finite x and NaN otherwise, summed in eight
-/// lanes (no branch per entry, so the loop vectorises).
+/// True if every entry is finite (a NaN or ±∞ in `v` gives false): 0·x is ±0 for a finite x
+/// and NaN otherwise, summed in eight lanes (no branch per entry, so the loop vectorises).
 pub(crate) fn all_finite(v: &[f64]) -> bool {
     let mut lanes = [0.0_f64; 8];
     let mut chunks = v.chunks_exact(8);
