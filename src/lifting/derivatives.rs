@@ -29,7 +29,7 @@
 use super::problem::{Goal, LiftProblem, MIN_Z_EFFORT_WEIGHT, MTP_NORMALISING_RANGE_NM};
 use super::problem::{BOX_LEG_CIRCLES, COLLISION_ROWS, FLOOR_ROWS, STRENGTH_JOINTS};
 use super::task::box_rectangle;
-use super::task::{Parameterisation, POSTURE_JOINTS};
+use super::task::Parameterisation;
 use crate::dynamics::chain_tangents::ChainTangents;
 use crate::dynamics::dual::Fwd;
 use crate::dynamics::feet_fixed;
@@ -606,11 +606,7 @@ impl LiftProblem {
             }
             for (r, &(pk, j, _)) in self.posture_rows.iter().enumerate() {
                 if pk == k {
-                    // Posture joint j is spline DOF j (reduced) or DOF 3 + j (paper).
-                    let d = match self.formulation {
-                        Parameterisation::Reduced => j,
-                        Parameterisation::Paper => POSTURE_JOINTS[j].index(),
-                    };
+                    let d = self.posture_spline_dof(j);
                     eval.cons[hand_base + 4 + r] = q[d];
                     let mut g = [0.0; MAX_NDER];
                     g[d] = 1.0;

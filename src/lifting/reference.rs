@@ -5,7 +5,7 @@
 //! against (benches/lifting.rs); nothing in the solve uses it.
 
 use super::problem::{Goal, LiftProblem, MIN_Z_EFFORT_WEIGHT};
-use super::task::{Parameterisation, POSTURE_JOINTS};
+use super::task::Parameterisation;
 use crate::Real;
 use num_dual::DualSVec64;
 
@@ -152,11 +152,7 @@ impl LiftProblem {
             }
             for (p, &(pk, j, _)) in self.posture_rows.iter().enumerate() {
                 if pk == k {
-                    // Posture joint j is spline DOF j (reduced) or DOF 3 + j (paper).
-                    let d = match self.formulation {
-                        Parameterisation::Reduced => j,
-                        Parameterisation::Paper => POSTURE_JOINTS[j].index(),
-                    };
+                    let d = self.posture_spline_dof(j);
                     let mut g = vec![0.0; nder];
                     g[d] = 1.0;
                     posture_vals[p] = Some((q[d], g));

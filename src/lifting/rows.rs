@@ -423,6 +423,15 @@ impl LiftProblem {
         }
     }
 
+    /// The spline DOF of posture joint `j` (index in [`POSTURE_JOINTS`] order): j itself in the
+    /// reduced formulation, its model DOF (3 + j) in the paper's.
+    pub(super) fn posture_spline_dof(&self, j: usize) -> usize {
+        match self.formulation {
+            Parameterisation::Reduced => j,
+            Parameterisation::Paper => POSTURE_JOINTS[j].index(),
+        }
+    }
+
     /// Values at grid point k of the spline DOF (q, q̇, q̈) from control points.
     pub(super) fn spline_values(
         &self,
@@ -528,10 +537,7 @@ impl LiftProblem {
             }
             for (r, &(pk, j, _)) in self.posture_rows.iter().enumerate() {
                 if pk == k {
-                    let d = match self.formulation {
-                        Parameterisation::Reduced => j,
-                        Parameterisation::Paper => POSTURE_JOINTS[j].index(),
-                    };
+                    let d = self.posture_spline_dof(j);
                     out[hand_base + 4 + r] = p.state.q[self.spline_dofs[d]];
                 }
             }
