@@ -24,11 +24,13 @@
 //!
 //! Screening: the exact row values r_i are recomputed only at "refresh" points p_ref. Between
 //! refreshes a row whose distance from its nearest violation at p_ref exceeds ‖a_i‖·‖p − p_ref‖
-//! cannot be violated at p, so only the other rows are evaluated. Every pass that evaluates all
-//! rows is a refresh: the first (deferred until the warm rows have been tried), those where
-//! screening would check more than a quarter of the rows, and the exact pass before the
-//! solution is accepted, which evaluates every row once more; its values are the caller's
-//! linearised rows ([`DenseQp::values_at_solution`]).
+//! cannot be violated at p, so only the other rows are evaluated. A solve starts anchored at
+//! p_ref = 0, where the row values are the given c_i (no dot product). Every pass that
+//! evaluates all rows is a refresh: those where screening would check more than a quarter of
+//! the rows, and the exact pass before the solution is accepted, which evaluates every row once
+//! more; its values are the caller's linearised rows ([`DenseQp::values_at_solution`]).
+//! Screening only skips rows that cannot be violated, so the rows chosen, the steps and the
+//! solution do not depend on where the refreshes fall.
 
 /// What a row is doing in the QP.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -95,6 +97,19 @@ const REMEMBERED_SETS: usize = 256;
 /// [`QpOutcome::IterationLimit`] (the end it would reach at the iteration cap).
 const SET_RECURRENCES: usize = 3;
 
+/// A row's distance from violation in p units: its slack (negative when violated) over its
+/// normal's length; ±∞ for a zero normal (the row never changes).
+fn distance(slack: f64, norm: f64) -> f64 {
+    let d = slack / norm;
+    if norm > 0.0 {
+        d
+    } else if slack >= 0.0 {
+        f64::INFINITY
+    } else {
+        f64::NEG_INFINITY
+    }
+}
+
 /// A 64-bit code of row `i` in state `s` (0 for inactive), summed by XOR into the working
 /// set's fingerprint.
 fn state_code(i: usize, s: RowState) -> u64 {
@@ -140,9 +155,8 @@ pub(crate) struct DenseQp {
     /// must be checked.
     dist: Vec<f64>,
     norms: Vec<f64>,
+    /// The reference point of the screening (0 at the start of a solve).
     p_ref: Vec<f64>,
-    /// True until the first refresh of a solve: `dist` and `p_ref` are not yet set.
-    stale: bool,
     /// Rows in an elastic state.
     elastic_rows: usize,
     /// The QP solution p (n).
@@ -282,22 +296,32 @@ impl DenseQp {
             .sum()
     }
 
+    /// Screening anchored at p_ref = 0 at the start of a solve, where every row's value is its
+    /// value c_i (a_i·0 is ±0, so c_i + a_i·0 is c_i up to the sign of a zero): the distances
+    /// cost no dot product, and where the solution p is short (the SQP's late iterations) the
+    /// screened passes check few rows until the exact pass. The working and elastic sets are
+    /// empty here, so every row is weighed as inactive.
+    fn anchor_at_zero(&mut self, data: &QpData<'_>) {
+        let rows = self.rows;
+        let (c, lower, upper) = (
+            &data.values[..rows],
+            &data.lower[..rows],
+            &data.upper[..rows],
+        );
+        let (norms, dist) = (&self.norms[..rows], &mut self.dist[..rows]);
+        for i in 0..rows {
+            let slack = (c[i] - lower[i]).min(upper[i] - c[i]);
+            dist[i] = distance(slack, norms[i]);
+        }
+        self.p_ref.fill(0.0);
+    }
+
     /// Exact values of every row at p; distances from violation; p_ref = p. Returns the most
     /// violated row at p (as [`DenseQp::weigh`] over every row in ascending order would): a
     /// row can only be violated where its slack is negative, so only those rows are weighed.
     fn refresh(&mut self, data: &QpData<'_>) -> Option<(f64, Candidate)> {
         let (n, rows) = (self.n, self.rows);
         row_values(data.normals, n, data.values, &self.p, &mut self.r);
-        let distance = |slack: f64, norm: f64| {
-            let d = slack / norm;
-            if norm > 0.0 {
-                d
-            } else if slack >= 0.0 {
-                f64::INFINITY
-            } else {
-                f64::NEG_INFINITY
-            }
-        };
         // Every row as if inactive (no branch on the state), then the others: the active rows
         // (never violated) and the elastic ones (violated when back inside their bounds).
         let mut negative = false;
@@ -335,7 +359,6 @@ impl DenseQp {
             }
         }
         self.p_ref[..n].copy_from_slice(&self.p[..n]);
-        self.stale = false;
         best
     }
 
@@ -375,8 +398,8 @@ impl DenseQp {
     /// The most violated row (scaled by its normal), checking the warm rows first and then
     /// every row that screening cannot rule out. `exact`: evaluate every row.
     ///
-    /// Every pass over all rows is a refresh (the first of a solve, the exact pass, and a pass
-    /// where screening would check more than a quarter of the rows): it evaluates each row
+    /// Every pass over all rows is a refresh (the exact pass, and a pass where screening would
+    /// check more than a quarter of the rows): it evaluates each row
     /// once and re-anchors the screening at p. Rows screening rules out cannot be violated,
     /// so the row chosen is the one the unscreened pass would choose.
     fn select(&mut self, data: &QpData<'_>, exact: bool) -> Option<Candidate> {
@@ -391,7 +414,7 @@ impl DenseQp {
         if best.is_some() {
             return best.map(|b| b.1);
         }
-        if exact || self.stale {
+        if exact {
             return self.refresh(data).map(|b| b.1);
         }
         let delta = self
@@ -402,28 +425,33 @@ impl DenseQp {
             .sum::<f64>()
             .sqrt();
         let margin = 1e-12 * (1.0 + delta);
-        let mut checked = 0;
-        self.pending.clear();
-        for i in 0..self.rows {
-            if self.dist[i] <= delta + margin {
-                checked += 1;
-                if !matches!(self.state[i], RowState::Lower | RowState::Upper) {
-                    self.pending.push(i);
-                }
-            }
-        }
-        if checked * 4 > self.rows {
+        let reach = delta + margin;
+        let rows = self.rows;
+        let dist = &self.dist[..rows];
+        // Counted without a branch first (the loop vectorises); the rows are listed only when
+        // the screened pass is taken.
+        let checked = dist
+            .iter()
+            .fold(0usize, |c, &d| c + usize::from(d <= reach));
+        if checked * 4 > rows {
             // Screening no longer pays: evaluate every row and re-anchor the distances at p.
             return self.refresh(data).map(|b| b.1);
         }
-        // Four rows at a time: four independent sums hide the add latency (same bits).
+        self.pending.clear();
+        let state = &self.state[..rows];
+        for (i, (&d, s)) in dist.iter().zip(state).enumerate() {
+            if d <= reach && !matches!(s, RowState::Lower | RowState::Upper) {
+                self.pending.push(i);
+            }
+        }
+        // Eight rows at a time: eight independent sums hide the add latency (same bits).
         let n = self.n;
         let pending = std::mem::take(&mut self.pending);
-        let mut blocks = pending.chunks_exact(4);
+        let mut blocks = pending.chunks_exact(8);
         for b in &mut blocks {
             let row = |i: usize| &data.normals[i * n..(i + 1) * n];
-            let p = &self.p[..];
-            let sums = dot4([row(b[0]), row(b[1]), row(b[2]), row(b[3])], [p; 4]);
+            let p = &self.p[..n];
+            let sums = dot_rows(std::array::from_fn::<_, 8, _>(|j| row(b[j])), p);
             for (&i, s) in b.iter().zip(sums) {
                 let r = data.values[i] + s;
                 self.r[i] = r;
@@ -478,20 +506,7 @@ impl DenseQp {
         if !self.factor(data.hessian) {
             return QpOutcome::NotPositiveDefinite;
         }
-        // ‖a_i‖, four rows at a time (the bits of `iter().map(|v| v * v).sum()`).
-        let mut blocks = data.normals[..rows * n].chunks_exact(4 * n);
-        let mut i = 0;
-        for b in &mut blocks {
-            let a = [&b[..n], &b[n..2 * n], &b[2 * n..3 * n], &b[3 * n..]];
-            for s in dot4(a, a) {
-                self.norms[i] = s.sqrt();
-                i += 1;
-            }
-        }
-        for a in blocks.remainder().chunks_exact(n) {
-            self.norms[i] = a.iter().map(|v| v * v).sum::<f64>().sqrt();
-            i += 1;
-        }
+        row_norms(data.normals, n, &mut self.norms[..rows]);
         // p = −J Jᵀ g.
         self.p.fill(0.0);
         for k in 0..n {
@@ -501,9 +516,9 @@ impl DenseQp {
                 *p -= s * c;
             }
         }
-        // The first refresh waits for the first pass over every row: the warm rows are tried
-        // first and usually move p far from the unconstrained minimiser.
-        self.stale = true;
+        // No first refresh: the screening starts from p = 0, and a pass that would check more
+        // than a quarter of the rows refreshes at p (after the warm rows have been tried).
+        self.anchor_at_zero(data);
         let mut exact_pass = false;
         loop {
             let Some(cand) = self.select(data, exact_pass) else {
@@ -850,21 +865,18 @@ impl DenseQp {
 }
 
 /// `out_i = values_i + a_i·p` for the first `out.len()` rows of the row-major normals (n
-/// per row), four rows at a time. Each row is summed in index order from −0.0, exactly as
-/// `values_i + a_i.iter().zip(p).map(|(a, b)| a * b).sum()` (the same bits); the four
+/// per row), eight rows at a time. Each row is summed in index order from −0.0, exactly as
+/// `values_i + a_i.iter().zip(p).map(|(a, b)| a * b).sum()` (the same bits); the eight
 /// independent sums hide the latency of the additions.
 pub(crate) fn row_values(normals: &[f64], n: usize, values: &[f64], p: &[f64], out: &mut [f64]) {
     let count = out.len().min(values.len());
     let p = &p[..n];
-    let mut blocks = normals[..count * n].chunks_exact(4 * n);
-    let mut outs = out[..count].chunks_exact_mut(4);
-    let mut vals = values[..count].chunks_exact(4);
+    let mut blocks = normals[..count * n].chunks_exact(8 * n);
+    let mut outs = out[..count].chunks_exact_mut(8);
+    let mut vals = values[..count].chunks_exact(8);
     for ((b, o), v) in (&mut blocks).zip(&mut outs).zip(&mut vals) {
-        let s = dot4(
-            [&b[..n], &b[n..2 * n], &b[2 * n..3 * n], &b[3 * n..]],
-            [p; 4],
-        );
-        for j in 0..4 {
+        let s = dot_rows(block_rows(b, n), p);
+        for j in 0..8 {
             o[j] = v[j] + s[j];
         }
     }
@@ -874,21 +886,59 @@ pub(crate) fn row_values(normals: &[f64], n: usize, values: &[f64], p: &[f64], o
     }
 }
 
-/// Four dot products `a_j · v_j`, each summed in index order from −0.0 (the bits of
-/// `iter().zip().map().sum()`), interleaved.
+/// `out_i = ‖a_i‖` for the first `out.len()` rows of the row-major normals (n per row), eight
+/// rows at a time; each square sum in index order from −0.0 (the bits of
+/// `a_i.iter().map(|v| v * v).sum::<f64>().sqrt()`).
+fn row_norms(normals: &[f64], n: usize, out: &mut [f64]) {
+    let count = out.len();
+    let mut blocks = normals[..count * n].chunks_exact(8 * n);
+    let mut outs = out.chunks_exact_mut(8);
+    for (b, o) in (&mut blocks).zip(&mut outs) {
+        let s = square_sums(block_rows(b, n), n);
+        for j in 0..8 {
+            o[j] = s[j].sqrt();
+        }
+    }
+    let rest = blocks.remainder().chunks_exact(n);
+    for (a, o) in rest.zip(outs.into_remainder()) {
+        *o = a.iter().map(|v| v * v).sum::<f64>().sqrt();
+    }
+}
+
+/// The K dot products `r_j · p` (each row of r at least n = `p.len()` long), each summed in
+/// index order from −0.0 (the bits of `iter().zip().map().sum()`), interleaved: K independent
+/// sums hide the latency of the additions.
 #[inline(always)]
-fn dot4(a: [&[f64]; 4], v: [&[f64]; 4]) -> [f64; 4] {
-    let n = v[0].len();
-    let (a0, a1, a2, a3) = (&a[0][..n], &a[1][..n], &a[2][..n], &a[3][..n]);
-    let (v0, v1, v2, v3) = (&v[0][..n], &v[1][..n], &v[2][..n], &v[3][..n]);
-    let mut s = [-0.0_f64; 4];
+fn dot_rows<const K: usize>(r: [&[f64]; K], p: &[f64]) -> [f64; K] {
+    let n = p.len();
+    let r: [&[f64]; K] = std::array::from_fn(|j| &r[j][..n]);
+    let mut s = [-0.0_f64; K];
     for k in 0..n {
-        s[0] += a0[k] * v0[k];
-        s[1] += a1[k] * v1[k];
-        s[2] += a2[k] * v2[k];
-        s[3] += a3[k] * v3[k];
+        let pk = p[k];
+        for j in 0..K {
+            s[j] += r[j][k] * pk;
+        }
     }
     s
+}
+
+/// The K square sums `r_j · r_j` (first n entries of each row), as [`dot_rows`].
+#[inline(always)]
+fn square_sums<const K: usize>(r: [&[f64]; K], n: usize) -> [f64; K] {
+    let r: [&[f64]; K] = std::array::from_fn(|j| &r[j][..n]);
+    let mut s = [-0.0_f64; K];
+    for k in 0..n {
+        for j in 0..K {
+            s[j] += r[j][k] * r[j][k];
+        }
+    }
+    s
+}
+
+/// The rows of a block of eight consecutive rows (8·n entries, row-major).
+#[inline(always)]
+fn block_rows(block: &[f64], n: usize) -> [&[f64]; 8] {
+    std::array::from_fn(|j| &block[j * n..(j + 1) * n])
 }
 
 /// Columns (i, j) of a column-major n × n matrix ← (c·Cᵢ + s·Cⱼ, −s·Cᵢ + c·Cⱼ).
@@ -935,29 +985,43 @@ mod tests {
 
     #[test]
     fn row_values_have_the_bits_of_the_iterator_sum() {
-        // 7 rows of 5 (one block of four and a remainder), with signed zeros and mixed scales.
-        let n = 5;
-        let normals: Vec<f64> = (0..35)
+        // 11 rows of 5 (one block of eight and a remainder), with signed zeros and mixed
+        // scales.
+        let (n, count) = (5, 11);
+        let normals: Vec<f64> = (0..n * count)
             .map(|k| match k % 7 {
                 0 => -0.0,
                 1 => 0.0,
-                _ => ((k * 37 % 11) as f64 - 5.3) * 10f64.powi(k % 5 - 2),
+                _ => ((k * 37 % 11) as f64 - 5.3) * 10f64.powi(k as i32 % 5 - 2),
             })
             .collect();
-        let values = [-0.0, 0.0, 1e-17, -3.0, 2.5e8, -1.0, 0.1];
+        let values = [
+            -0.0, 0.0, 1e-17, -3.0, 2.5e8, -1.0, 0.1, 4.0, -0.0, 7e-3, 1e12,
+        ];
         for p in [[0.3, -1e-9, 7.0, -0.0, 2.0], [-0.0; 5], [0.0; 5]] {
-            let mut out = [f64::NAN; 7];
+            let mut out = [f64::NAN; 11];
             row_values(&normals, n, &values, &p, &mut out);
-            for i in 0..7 {
+            for i in 0..count {
                 let a = &normals[i * n..(i + 1) * n];
                 let want = values[i] + a.iter().zip(&p).map(|(x, y)| x * y).sum::<f64>();
                 assert_eq!(out[i].to_bits(), want.to_bits(), "row {i}, p {p:?}");
             }
         }
+        let mut norms = [f64::NAN; 11];
+        row_norms(&normals, n, &mut norms);
+        for i in 0..count {
+            let a = &normals[i * n..(i + 1) * n];
+            let want = a.iter().map(|v| v * v).sum::<f64>().sqrt();
+            assert_eq!(norms[i].to_bits(), want.to_bits(), "norm {i}");
+        }
         let rows: Vec<&[f64]> = normals.chunks_exact(n).collect();
         let a = [rows[0], rows[2], rows[4], rows[6]];
-        for (s, r) in dot4(a, a).iter().zip(a) {
+        for (s, r) in square_sums(a, n).iter().zip(a) {
             assert_eq!(s.to_bits(), r.iter().map(|v| v * v).sum::<f64>().to_bits());
+        }
+        for (s, r) in dot_rows(a, rows[3]).iter().zip(a) {
+            let want = r.iter().zip(rows[3]).map(|(x, y)| x * y).sum::<f64>();
+            assert_eq!(s.to_bits(), want.to_bits());
         }
     }
 
