@@ -25,10 +25,11 @@
 //! Screening: the exact row values r_i are recomputed only at "refresh" points p_ref. Between
 //! refreshes a row whose distance from its nearest violation at p_ref exceeds ‖a_i‖·‖p − p_ref‖
 //! cannot be violated at p, so only the other rows are evaluated. A solve starts anchored at
-//! p_ref = 0, where the row values are the given c_i (no dot product). Every pass that
-//! evaluates all rows is a refresh: those where screening would check more than a quarter of
-//! the rows, and the exact pass before the solution is accepted, which evaluates every row once
-//! more; its values are the caller's linearised rows ([`DenseQp::values_at_solution`]).
+//! p_ref = 0, where the row values are the given c_i (no dot product). A pass where screening
+//! would check more than a quarter of the rows evaluates every row and re-anchors at p (a
+//! refresh). The exact pass before the solution is accepted (after p is recomputed from the
+//! working set) is screened the same way; its values and the refresh values of the rows it
+//! rules out are the caller's linearised rows ([`DenseQp::values_at_solution`]).
 //! Screening only skips rows that cannot be violated, so the rows chosen, the steps and the
 //! solution do not depend on where the refreshes fall.
 
@@ -151,6 +152,8 @@ pub(crate) struct DenseQp {
     r: Vec<f64>,
     /// Rows to evaluate in a screened pass (ascending).
     pending: Vec<usize>,
+    /// Their values at p.
+    pending_r: Vec<f64>,
     /// Distance of each row from violation at the reference point, in p units; −∞ when it
     /// must be checked.
     dist: Vec<f64>,
@@ -313,6 +316,7 @@ impl DenseQp {
             let slack = (c[i] - lower[i]).min(upper[i] - c[i]);
             dist[i] = distance(slack, norms[i]);
         }
+        self.r[..rows].copy_from_slice(c);
         self.p_ref.fill(0.0);
     }
 
@@ -396,12 +400,13 @@ impl DenseQp {
     }
 
     /// The most violated row (scaled by its normal), checking the warm rows first and then
-    /// every row that screening cannot rule out. `exact`: evaluate every row.
+    /// every row that screening cannot rule out. `exact`: the pass before acceptance, which
+    /// when it finds no violated row leaves the caller's row values in `r` (see
+    /// [`DenseQp::values_at_solution`]).
     ///
-    /// Every pass over all rows is a refresh (the exact pass, and a pass where screening would
-    /// check more than a quarter of the rows): it evaluates each row
-    /// once and re-anchors the screening at p. Rows screening rules out cannot be violated,
-    /// so the row chosen is the one the unscreened pass would choose.
+    /// A pass where screening would check more than a quarter of the rows is a refresh: it
+    /// evaluates each row once and re-anchors the screening at p. Rows screening rules out
+    /// cannot be violated, so the row chosen is the one the unscreened pass would choose.
     fn select(&mut self, data: &QpData<'_>, exact: bool) -> Option<Candidate> {
         let mut best: Option<(f64, Candidate)> = None;
         let warm = std::mem::take(&mut self.warm);
@@ -413,9 +418,6 @@ impl DenseQp {
         self.warm = warm;
         if best.is_some() {
             return best.map(|b| b.1);
-        }
-        if exact {
-            return self.refresh(data).map(|b| b.1);
         }
         let delta = self
             .p
@@ -444,9 +446,13 @@ impl DenseQp {
                 self.pending.push(i);
             }
         }
-        // Eight rows at a time: eight independent sums hide the add latency (same bits).
+        // Eight rows at a time: eight independent sums hide the add latency (same bits). The
+        // values are kept (in `r`) only by the exact pass, and only once it has found no
+        // violated row: every other row's `r` stays its value at p_ref, inside its bounds.
         let n = self.n;
         let pending = std::mem::take(&mut self.pending);
+        let mut values = std::mem::take(&mut self.pending_r);
+        values.clear();
         let mut blocks = pending.chunks_exact(8);
         for b in &mut blocks {
             let row = |i: usize| &data.normals[i * n..(i + 1) * n];
@@ -454,14 +460,35 @@ impl DenseQp {
             let sums = dot_rows(std::array::from_fn::<_, 8, _>(|j| row(b[j])), p);
             for (&i, s) in b.iter().zip(sums) {
                 let r = data.values[i] + s;
-                self.r[i] = r;
+                values.push(r);
                 self.weigh(data, i, r, &mut best);
             }
         }
         for &i in blocks.remainder() {
-            self.consider(data, i, &mut best);
+            let r = data.values[i] + Self::dot_row(data, i, &self.p);
+            values.push(r);
+            self.weigh(data, i, r, &mut best);
+        }
+        if exact && best.is_none() {
+            for (&i, &r) in pending.iter().zip(&values) {
+                self.r[i] = r;
+            }
+            // The working set and the elastic rows are outside the screening: their values at
+            // p are the caller's too.
+            for k in 0..self.active.len() {
+                let i = self.active[k];
+                self.r[i] = data.values[i] + Self::dot_row(data, i, &self.p);
+            }
+            if self.elastic_rows > 0 {
+                for i in 0..rows {
+                    if matches!(self.state[i], RowState::ElasticLow | RowState::ElasticHigh) {
+                        self.r[i] = data.values[i] + Self::dot_row(data, i, &self.p);
+                    }
+                }
+            }
         }
         self.pending = pending;
+        self.pending_r = values;
         best.map(|b| b.1)
     }
 
@@ -604,8 +631,13 @@ impl DenseQp {
         }
     }
 
-    /// The row values c_i + a_iᵀp at the solution p of the last [`DenseQp::solve`] that
-    /// returned [`QpOutcome::Optimal`] (every row; the bits of [`row_values`] at p).
+    /// The row values at the solution p of the last [`DenseQp::solve`] that returned
+    /// [`QpOutcome::Optimal`], for every row: c_i + a_iᵀp with the bits of [`row_values`] at p
+    /// for each row the exact pass had to evaluate (the rows screening could not rule out,
+    /// the working set and the elastic rows); every other row is strictly inside its bounds at
+    /// p and holds its exact value at the last refresh point (or c_i), also strictly inside.
+    /// So each row's violation max(l − r, r − u, 0) and every test of a bound against `ftol` > 0
+    /// are those of the exact values.
     pub fn values_at_solution(&self) -> &[f64] {
         &self.r[..self.rows]
     }
@@ -1067,18 +1099,33 @@ mod tests {
             row_values(&normals, n, &values, &w.p, &mut want);
             let got = w.values_at_solution();
             assert_eq!(got.len(), rows);
-            let mut active = 0;
+            let (mut active, mut ruled_out) = (0, 0);
             for i in 0..rows {
-                assert_eq!(got[i].to_bits(), want[i].to_bits(), "row {i}");
+                // Exact, or (a row the exact pass ruled out) strictly inside the bounds like
+                // the exact value, off the working set.
+                if got[i].to_bits() != want[i].to_bits() {
+                    ruled_out += 1;
+                    assert_eq!(w.state[i], RowState::Inactive, "row {i}");
+                    assert!(got[i] > lower[i] && got[i] < upper[i], "row {i}");
+                    assert!(want[i] > lower[i] && want[i] < upper[i], "row {i}");
+                }
                 assert!(
                     want[i] >= lower[i] - 1e-9 && want[i] <= upper[i] + 1e-9,
                     "row {i}"
                 );
-                active += usize::from(w.w[i] != 0.0);
+                if w.w[i] != 0.0 {
+                    active += 1;
+                    assert_eq!(got[i].to_bits(), want[i].to_bits(), "active row {i}");
+                }
             }
             assert!(
                 active >= 2,
                 "only {active} rows bind: the test needs a working set"
+            );
+            // The warm solve ends with a screened exact pass (few rows in reach of p).
+            assert!(
+                first.is_none() || ruled_out > 0,
+                "no row ruled out: the screened exact pass is not exercised"
             );
             // Bp + g = Σ w_i a_i.
             for j in 0..n {

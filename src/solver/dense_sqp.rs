@@ -626,7 +626,9 @@ pub(crate) fn solve(
                 }
             }
             // Linearised rows and the rows the elastic QP leaves violated: the QP's exact pass
-            // evaluated them at p (values c, the same bits), unless p was snapped above.
+            // evaluated at p (values c, the same bits) every row it could not rule out, unless
+            // p was snapped above; the others hold values inside their bounds, so they enter
+            // the elastic test and the linearised penalty as the exact values would (as 0).
             let p = &ws.qp.p;
             let mut any_elastic = false;
             if snapped {
