@@ -429,28 +429,27 @@ impl DenseQp {
         let margin = 1e-12 * (1.0 + delta);
         let reach = delta + margin;
         let rows = self.rows;
-        let dist = &self.dist[..rows];
-        // Counted without a branch first (the loop vectorises); the rows are listed only when
-        // the screened pass is taken.
-        let checked = dist
-            .iter()
-            .fold(0usize, |c, &d| c + usize::from(d <= reach));
+        // The rows in reach (with the working set, at −∞), listed without a branch: each index
+        // is written and kept when in reach.
+        let mut pending = std::mem::take(&mut self.pending);
+        pending.resize(rows, 0);
+        let mut checked = 0;
+        for (i, &d) in self.dist[..rows].iter().enumerate() {
+            pending[checked] = i;
+            checked += usize::from(d <= reach);
+        }
+        pending.truncate(checked);
         if checked * 4 > rows {
             // Screening no longer pays: evaluate every row and re-anchor the distances at p.
+            self.pending = pending;
             return self.refresh(data).map(|b| b.1);
         }
-        self.pending.clear();
-        let state = &self.state[..rows];
-        for (i, (&d, s)) in dist.iter().zip(state).enumerate() {
-            if d <= reach && !matches!(s, RowState::Lower | RowState::Upper) {
-                self.pending.push(i);
-            }
-        }
+        let state = &self.state;
+        pending.retain(|&i| !matches!(state[i], RowState::Lower | RowState::Upper));
         // Eight rows at a time: eight independent sums hide the add latency (same bits). The
         // values are kept (in `r`) only by the exact pass, and only once it has found no
         // violated row: every other row's `r` stays its value at p_ref, inside its bounds.
         let n = self.n;
-        let pending = std::mem::take(&mut self.pending);
         let mut values = std::mem::take(&mut self.pending_r);
         values.clear();
         let mut blocks = pending.chunks_exact(8);

@@ -838,6 +838,10 @@ fn complementarity(ws: &Workspace, m: usize, weight: Option<f64>, ftol: f64) -> 
     let mut worst = 0.0_f64;
     let rows = ws.lambda.len();
     for i in 0..rows {
+        // A row without a multiplier adds nothing unless it is an elastic row (most rows).
+        if ws.lambda[i] == 0.0 && (weight.is_none() || i >= m) {
+            continue;
+        }
         let v = if i < m { ws.c[i] } else { ws.x[i - m] };
         let (mut l, mut u) = (ws.lower[i], ws.upper[i]);
         // Force w = −λ: w > 0 at a lower bound.
