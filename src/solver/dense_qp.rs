@@ -98,19 +98,6 @@ const REMEMBERED_SETS: usize = 256;
 /// [`QpOutcome::IterationLimit`] (the end it would reach at the iteration cap).
 const SET_RECURRENCES: usize = 3;
 
-/// A row's distance from violation in p units: its slack (negative when violated) over its
-/// normal's length; ±∞ for a zero normal (the row never changes).
-fn distance(slack: f64, norm: f64) -> f64 {
-    let d = slack / norm;
-    if norm > 0.0 {
-        d
-    } else if slack >= 0.0 {
-        f64::INFINITY
-    } else {
-        f64::NEG_INFINITY
-    }
-}
-
 /// A 64-bit code of row `i` in state `s` (0 for inactive), summed by XOR into the working
 /// set's fingerprint.
 fn state_code(i: usize, s: RowState) -> u64 {
@@ -154,9 +141,10 @@ pub(crate) struct DenseQp {
     pending: Vec<usize>,
     /// Their values at p.
     pending_r: Vec<f64>,
-    /// Distance of each row from violation at the reference point, in p units; −∞ when it
-    /// must be checked.
-    dist: Vec<f64>,
+    /// Slack of each row at the reference point, min(r − l, u − r) in row units (for an
+    /// elastic row its distance from returning inside its bounds, negative once inside); −∞
+    /// when it must be checked. Row i can be violated at p only if slack_i ≤ ‖a_i‖·‖p − p_ref‖.
+    slack: Vec<f64>,
     norms: Vec<f64>,
     /// The reference point of the screening (0 at the start of a solve).
     p_ref: Vec<f64>,
@@ -214,7 +202,7 @@ impl DenseQp {
             v.clear();
             v.resize(n, 0.0);
         }
-        for v in [&mut self.w, &mut self.r, &mut self.dist, &mut self.norms] {
+        for v in [&mut self.w, &mut self.r, &mut self.slack, &mut self.norms] {
             v.clear();
             v.resize(rows, 0.0);
         }
@@ -300,7 +288,7 @@ impl DenseQp {
     }
 
     /// Screening anchored at p_ref = 0 at the start of a solve, where every row's value is its
-    /// value c_i (a_i·0 is ±0, so c_i + a_i·0 is c_i up to the sign of a zero): the distances
+    /// value c_i (a_i·0 is ±0, so c_i + a_i·0 is c_i up to the sign of a zero): the slacks
     /// cost no dot product, and where the solution p is short (the SQP's late iterations) the
     /// screened passes check few rows until the exact pass. The working and elastic sets are
     /// empty here, so every row is weighed as inactive.
@@ -311,16 +299,15 @@ impl DenseQp {
             &data.lower[..rows],
             &data.upper[..rows],
         );
-        let (norms, dist) = (&self.norms[..rows], &mut self.dist[..rows]);
+        let out = &mut self.slack[..rows];
         for i in 0..rows {
-            let slack = (c[i] - lower[i]).min(upper[i] - c[i]);
-            dist[i] = distance(slack, norms[i]);
+            out[i] = (c[i] - lower[i]).min(upper[i] - c[i]);
         }
         self.r[..rows].copy_from_slice(c);
         self.p_ref.fill(0.0);
     }
 
-    /// Exact values of every row at p; distances from violation; p_ref = p. Returns the most
+    /// Exact values of every row at p; slacks; p_ref = p. Returns the most
     /// violated row at p (as [`DenseQp::weigh`] over every row in ascending order would): a
     /// row can only be violated where its slack is negative, so only those rows are weighed.
     fn refresh(&mut self, data: &QpData<'_>) -> Option<(f64, Candidate)> {
@@ -331,11 +318,11 @@ impl DenseQp {
         let mut negative = false;
         {
             let (r, lower, upper) = (&self.r[..rows], &data.lower[..rows], &data.upper[..rows]);
-            let (norms, dist) = (&self.norms[..rows], &mut self.dist[..rows]);
+            let out = &mut self.slack[..rows];
             for i in 0..rows {
                 let slack = (r[i] - lower[i]).min(upper[i] - r[i]);
                 negative |= slack < 0.0;
-                dist[i] = distance(slack, norms[i]);
+                out[i] = slack;
             }
         }
         if self.elastic_rows > 0 {
@@ -346,18 +333,17 @@ impl DenseQp {
                     _ => continue,
                 };
                 negative |= slack < 0.0;
-                self.dist[i] = distance(slack, self.norms[i]);
+                self.slack[i] = slack;
             }
         }
         for &i in &self.active {
-            self.dist[i] = f64::NEG_INFINITY;
+            self.slack[i] = f64::NEG_INFINITY;
         }
-        // A violated row has a slack below −1e-10, so a negative distance (finite normals:
-        // slack/‖a‖ stays below −5e-319, no underflow to −0).
+        // A violated row has a slack below −1e-10.
         let mut best = None;
         if negative {
             for i in 0..rows {
-                if self.dist[i] < 0.0 {
+                if self.slack[i] < 0.0 {
                     self.weigh(data, i, self.r[i], &mut best);
                 }
             }
@@ -434,13 +420,14 @@ impl DenseQp {
         let mut pending = std::mem::take(&mut self.pending);
         pending.resize(rows, 0);
         let mut checked = 0;
-        for (i, &d) in self.dist[..rows].iter().enumerate() {
+        let (slack, norms) = (&self.slack[..rows], &self.norms[..rows]);
+        for (i, (&d, &a)) in slack.iter().zip(norms).enumerate() {
             pending[checked] = i;
-            checked += usize::from(d <= reach);
+            checked += usize::from(d <= a * reach);
         }
         pending.truncate(checked);
         if checked * 4 > rows {
-            // Screening no longer pays: evaluate every row and re-anchor the distances at p.
+            // Screening no longer pays: evaluate every row and re-anchor the slacks at p.
             self.pending = pending;
             return self.refresh(data).map(|b| b.1);
         }
@@ -808,7 +795,7 @@ impl DenseQp {
                 } else {
                     self.seen[self.iterations % REMEMBERED_SETS] = fp;
                 }
-                self.dist[i] = f64::NEG_INFINITY;
+                self.slack[i] = f64::NEG_INFINITY;
                 return Ok(());
             }
             if t == tq {
@@ -816,7 +803,7 @@ impl DenseQp {
                 let high = sigma > 0.0;
                 self.w[i] = if high { hi_q } else { lo_q };
                 self.set_state(i, Self::leave(data, i, cand.side, high));
-                self.dist[i] = f64::NEG_INFINITY;
+                self.slack[i] = f64::NEG_INFINITY;
                 return Ok(());
             }
             let (k, high) = drop.expect("a finite dual limit names its row");
@@ -828,7 +815,7 @@ impl DenseQp {
                 self.w[row] = 0.0;
             }
             self.set_state(row, Self::leave(data, row, side, high));
-            self.dist[row] = f64::NEG_INFINITY;
+            self.slack[row] = f64::NEG_INFINITY;
             self.remove(k);
         }
     }
