@@ -942,6 +942,7 @@ fn dot_rows<const K: usize>(r: [&[f64]; K], p: &[f64]) -> [f64; K] {
 
 /// The K square sums `r_j · r_j` (first n entries of each row), as [`dot_rows`].
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // k walks the K rows together: the sums interleave
 fn square_sums<const K: usize>(r: [&[f64]; K], n: usize) -> [f64; K] {
     let r: [&[f64]; K] = std::array::from_fn(|j| &r[j][..n]);
     let mut s = [-0.0_f64; K];
