@@ -74,6 +74,10 @@ impl Observer for CancelWatch<'_> {
             request.answer(nlp, x);
         }
     }
+
+    fn stop_requested(&self) -> bool {
+        self.cancel.is_cancelled()
+    }
 }
 
 /// `solve` with every problem it is given observed by a [`CancelWatch`] for `cancel`.

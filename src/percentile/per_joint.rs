@@ -37,6 +37,8 @@ pub const SETTLE_VIOLATION: f64 = 1e-6;
 /// module doc): every later evaluation away from the stop point reports "undefined here" (NaN,
 /// as the [`Nlp`] contract allows), so the backend's line search ends the solve at that
 /// iterate; an evaluation at the stop point itself (the backend's own final check) is answered.
+/// It says so ([`Observer::stop_requested`]), so our SQP ends there at once, without the step
+/// QP and the undefined trials.
 struct SettleWatch {
     lower: Vec<f64>,
     upper: Vec<f64>,
@@ -114,6 +116,10 @@ impl Observer for SettleWatch {
         if evaluate_keeping_rows(nlp, x, request, &mut self.values, &mut self.values_at) {
             self.observe(nlp, x);
         }
+    }
+
+    fn stop_requested(&self) -> bool {
+        self.stopped_at.is_some()
     }
 }
 

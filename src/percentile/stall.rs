@@ -13,7 +13,10 @@
 //! also stops where it reaches the point an earlier start of its round stalled at
 //! ([`JoinTarget`], "joined"). Every later evaluation then reports "undefined here" (NaN, as the [`Nlp`] contract
 //! allows), so the backend's line search ends the solve at the last accepted iterate, which
-//! dynlift's own check then judges. A stalled solve is never called feasible: the verdict
+//! dynlift's own check then judges; the watch also says so
+//! ([`Observer::stop_requested`](crate::solver::Observer::stop_requested)), and our SQP ends the
+//! solve there at once, without the step QP and the 26 undefined trials (same point, status
+//! `line_search_failure`; measured in BENCHMARKS.md, "Iterations and solves, tenth session"). A stalled solve is never called feasible: the verdict
 //! still comes from the check.
 //!
 //! The watch also keeps the lowest-z accepted iterate that meets every row of the problem
@@ -231,6 +234,10 @@ impl Observer for StallWatch {
         if evaluate_keeping_rows(nlp, x, request, &mut self.values, &mut self.values_at) {
             self.observe(nlp, x);
         }
+    }
+
+    fn stop_requested(&self) -> bool {
+        self.stalled_at.is_some()
     }
 }
 

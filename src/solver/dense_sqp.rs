@@ -552,6 +552,11 @@ pub(crate) fn solve(
             if iterations >= settings.max_iterations {
                 break 'run Stop::IterationLimit;
             }
+            // A watch has ended the solve (every later evaluation is undefined): end it here,
+            // as the line search would after its last halving, without the QP and trials.
+            if eval.nlp.stop_requested() {
+                break 'run Stop::LineSearchFailure;
+            }
             // 1. Step QP at x.
             ws.values[..m].copy_from_slice(&ws.c);
             ws.values[m..].copy_from_slice(&ws.x);

@@ -120,6 +120,14 @@ pub trait Nlp {
         false
     }
 
+    /// True once this problem will answer every further evaluation "undefined here" (NaN):
+    /// e.g. an [`Observed`] problem whose watch has ended the solve. Our SQP then ends at its
+    /// current iterate at once, as its line search would after halving the step to nothing
+    /// (status `line_search_failure`), without the step QP and the trials. Default false.
+    fn stop_requested(&self) -> bool {
+        false
+    }
+
     /// Several quantities at the same `x` in one call; each `Some` output must be written.
     /// Backends always call this (never the single methods), asking for exactly what they
     /// need: values (f and c together) at trial points, derivatives (∇f and J together) at
