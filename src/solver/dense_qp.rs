@@ -163,6 +163,8 @@ pub(crate) struct DenseQp {
     ls_b: Vec<f64>,
     /// Active-set changes in the last solve.
     pub iterations: usize,
+    /// Full passes over the rows (refreshes) in the last solve.
+    pub refreshes: usize,
     /// XOR of [`state_code`] over every row: the fingerprint of the working and elastic sets.
     fingerprint: u64,
     /// Fingerprints at the last [`REMEMBERED_SETS`] joinings (a ring).
@@ -290,7 +292,7 @@ impl DenseQp {
     /// Screening anchored at p_ref = 0 at the start of a solve, where every row's value is its
     /// value c_i (a_i·0 is ±0, so c_i + a_i·0 is c_i up to the sign of a zero): the slacks
     /// cost no dot product, and where the solution p is short (the SQP's late iterations) the
-    /// screened passes check few rows until the exact pass. The working and elastic sets are
+    /// screened passes, the exact one included, check few rows. The working and elastic sets are
     /// empty here, so every row is weighed as inactive.
     fn anchor_at_zero(&mut self, data: &QpData<'_>) {
         let rows = self.rows;
@@ -312,6 +314,7 @@ impl DenseQp {
     /// row can only be violated where its slack is negative, so only those rows are weighed.
     fn refresh(&mut self, data: &QpData<'_>) -> Option<(f64, Candidate)> {
         let (n, rows) = (self.n, self.rows);
+        self.refreshes += 1;
         row_values(data.normals, n, data.values, &self.p, &mut self.r);
         // Every row as if inactive (no branch on the state), then the others: the active rows
         // (never violated) and the elastic ones (violated when back inside their bounds).
@@ -435,7 +438,9 @@ impl DenseQp {
         pending.retain(|&i| !matches!(state[i], RowState::Lower | RowState::Upper));
         // Eight rows at a time: eight independent sums hide the add latency (same bits). The
         // values are kept (in `r`) only by the exact pass, and only once it has found no
-        // violated row: every other row's `r` stays its value at p_ref, inside its bounds.
+        // violated row. A row `r` holds otherwise is its value at p_ref (inside its bounds
+        // when out of reach), or for a warm row its value at the p of the pass, which the
+        // exact pass evaluates again first.
         let n = self.n;
         let mut values = std::mem::take(&mut self.pending_r);
         values.clear();
@@ -514,6 +519,7 @@ impl DenseQp {
         let rows = data.values.len();
         self.resize(n, rows);
         self.iterations = 0;
+        self.refreshes = 0;
         self.fingerprint = 0;
         self.seen.clear();
         if !self.factor(data.hessian) {
@@ -1128,6 +1134,81 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn a_short_step_is_solved_without_a_full_pass_over_the_rows() {
+        // 6 variables, 400 rows c_i + a_iᵀp in [l_i, u_i] with p = 0 well inside (slack ≥ 0.2)
+        // but three rows close to their upper bound, which a gradient along −a bends into:
+        // the screening anchored at p = 0 sees the few rows in reach, no pass evaluates all.
+        let (n, rows) = (6, 400);
+        let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let normals: Vec<f64> = (0..rows * n).map(|_| next()).collect();
+        let mut values: Vec<f64> = (0..rows).map(|_| 0.1 * next()).collect();
+        let lower: Vec<f64> = (0..rows).map(|_| -3.0 - next().abs()).collect();
+        let upper: Vec<f64> = (0..rows).map(|_| 3.0 + next().abs()).collect();
+        // Rows 7, 123 and 301 start 0.01 below their upper bounds.
+        for i in [7, 123, 301] {
+            values[i] = upper[i] - 0.01;
+        }
+        let b: Vec<f64> = (0..n * n)
+            .map(|k| if k % (n + 1) == 0 { 1.0 } else { 0.0 })
+            .collect();
+        // g = −Σ of the three normals, scaled: the unconstrained step pushes them out.
+        let g: Vec<f64> = (0..n)
+            .map(|j| {
+                -0.05
+                    * [7, 123, 301]
+                        .iter()
+                        .map(|&i| normals[i * n + j])
+                        .sum::<f64>()
+            })
+            .collect();
+        let soft = vec![false; rows];
+        let data = QpData {
+            hessian: &b,
+            gradient: &g,
+            normals: &normals,
+            values: &values,
+            lower: &lower,
+            upper: &upper,
+            soft: &soft,
+            weight: None,
+            max_iterations: 1000,
+        };
+        let mut w = DenseQp::default();
+        assert_eq!(w.solve(&data), QpOutcome::Optimal);
+        assert_eq!(w.refreshes, 0, "a full pass was made");
+        let mut want = vec![f64::NAN; rows];
+        row_values(&normals, n, &values, &w.p, &mut want);
+        let got = w.values_at_solution();
+        let mut active = 0;
+        for i in 0..rows {
+            assert!(
+                want[i] >= lower[i] - 1e-10 && want[i] <= upper[i] + 1e-10,
+                "row {i}"
+            );
+            if w.state[i] != RowState::Inactive {
+                active += 1;
+                assert_eq!(got[i].to_bits(), want[i].to_bits(), "active row {i}");
+            } else if got[i].to_bits() != want[i].to_bits() {
+                // Ruled out: its value at p = 0, inside like the exact one.
+                assert_eq!(got[i].to_bits(), values[i].to_bits(), "row {i}");
+                assert!(got[i] > lower[i] && got[i] < upper[i], "row {i}");
+            }
+        }
+        assert!(active >= 1, "no row binds: the test needs a working set");
+        // Bp + g = Σ w_i a_i.
+        for j in 0..n {
+            let aw: f64 = (0..rows).map(|i| w.w[i] * normals[i * n + j]).sum();
+            assert!((w.p[j] + g[j] - aw).abs() < 1e-12, "stationarity {j}");
         }
     }
 
