@@ -61,6 +61,26 @@ fn bench(c: &mut Criterion) {
             })
         })
     });
+    // What one iteration of the dense SQP asks at an accepted point: the gradient and the
+    // Jacobian values in one call, then the effort's Gauss–Newton matrix at the same x.
+    let nnz = problem.shared_jacobian_structure().len();
+    let n = x.len();
+    let (mut jac, mut gn) = (vec![0.0; nnz], vec![0.0; n * n]);
+    c.bench_function("iteration_derivatives_with_gauss_newton_cpu", |b| {
+        b.iter_custom(|iters| {
+            cpu_time_of(iters, || {
+                k += 1;
+                x[0] += 1e-12 * (k as f64);
+                problem.evaluate_all(
+                    black_box(&x),
+                    dynlift::solver::Request::default()
+                        .gradient(&mut grad)
+                        .jacobian_values(&mut jac),
+                );
+                problem.objective_hessian_approximation(black_box(&x), &mut gn);
+            })
+        })
+    });
     // The same in the paper formulation (all 10 DOF as splines, 31 directions per point).
     let mut paper_task = task.clone();
     paper_task.optimisation.formulation = Parameterisation::Paper;

@@ -51,6 +51,11 @@ pub(super) struct Evaluation {
     /// into the cache: [`LiftProblem::jacobian_into`] writes straight into its caller's).
     pub(super) jac: Vec<f64>,
     pub(super) jac_held: bool,
+    /// Derivatives of the effort's residuals at every grid point w.r.t. (q, q̇, q̈, z), point
+    /// by point: `resid[(k·EFFORT_RESIDUALS + j)·nder..]` for residual j of point k (r_j =
+    /// τ_j/(τU,j − τL,j) of the six limited joints, then τ_MTP/range). Kept by every full evaluation, so that the Gauss–Newton matrix at
+    /// x is assembled from them when asked, without evaluating again.
+    pub(super) resid: Vec<f64>,
     /// The effort's Gauss–Newton matrix 2·Σ_k w_k·Σ_j ∇r_kj·∇r_kjᵀ at x (dense n × n,
     /// row-major) when `gn_held` (see [`LiftProblem::gauss_newton_into`]).
     pub(super) gn: Vec<f64>,
@@ -74,6 +79,10 @@ pub(super) struct PointLayout {
     cols: Vec<usize>,
     /// Offset in the Jacobian values of this point's first per-point row.
     offset: usize,
+    /// For each local column j, the end of the run of consecutive design-variable columns
+    /// that holds it (`cols[j..run_end[j]]` ascend by one): the Gauss–Newton assembly adds a
+    /// run as one slice.
+    run_end: Vec<usize>,
 }
 
 /// The sparsity of the Jacobian, built once per problem: per-point columns and offsets, the
@@ -127,12 +136,21 @@ impl JacobianLayout {
                         std::array::from_fn(|f| if f < count { basis[f][o] } else { 0.0 })
                     })
                 });
+                let mut run_end = vec![cols.len(); cols.len()];
+                for j in (0..cols.len().saturating_sub(1)).rev() {
+                    if cols[j + 1] != cols[j] + 1 {
+                        run_end[j] = j + 1;
+                    } else {
+                        run_end[j] = run_end[j + 1];
+                    }
+                }
                 let p = PointLayout {
                     count,
                     basis_t,
                     basis,
                     cols,
                     offset,
+                    run_end,
                 };
                 offset += rows_per_point * p.cols.len();
                 p
@@ -217,12 +235,6 @@ pub(super) struct Workspace {
     /// Hand-derived chain tangents of the reduced (6 DOF) and paper (10 DOF) formulations.
     tangents6: Option<Box<ChainTangents<6, 18>>>,
     tangents10: Option<Box<ChainTangents<10, 30>>>,
-    /// Whether the full evaluations also assemble the effort's Gauss–Newton matrix (set by
-    /// the first [`LiftProblem::gauss_newton_into`]).
-    want_gn: bool,
-    /// Derivatives of the effort's residuals r_j = τ_j/(τU,j − τL,j) (six limited joints) and
-    /// τ_MTP/range at the current point w.r.t. (q, q̇, q̈, z): `resid[j * nder..]`.
-    resid: Vec<f64>,
 }
 
 /// Residuals per grid point in the effort (six strength-limited joints and the MTP).
@@ -458,15 +470,75 @@ impl LiftProblem {
     /// The effort's Gauss–Newton matrix G = 2·Σ_k w_k·Σ_j ∇r_kj·∇r_kjᵀ at x (residuals
     /// r = τ/(τU − τL) of the six limited joints and τ_MTP/range at every grid point, w_k the
     /// quadrature weights) into `out` (dense n × n, row-major), in the effort's units per
-    /// variable². From the cache when it holds it; else a full evaluation, after which every
-    /// full evaluation assembles it too (≈ 7·ncols² products per grid point).
+    /// variable². Assembled (≈ 3.5·ncols² products per residual and grid point) from the
+    /// residuals' derivatives that the full evaluation at x kept, so a solver that asks for it
+    /// after the derivatives at the same x costs no second evaluation; held by the cache until
+    /// the next evaluation.
     pub(super) fn gauss_newton_into(&mut self, x: &[f64], out: &mut [f64]) {
-        if !self.cache.as_ref().is_some_and(|c| c.x == x && c.gn_held) {
-            self.workspace.want_gn = true;
+        if !self.cache.as_ref().is_some_and(|c| c.x == x) {
             self.evaluate_to(x, None);
         }
-        let c = self.cache.as_ref().expect("evaluated");
+        let mut c = self.cache.take().expect("evaluated");
+        if !c.gn_held {
+            let mut buf = std::mem::take(&mut self.workspace.buf);
+            match self.formulation {
+                Parameterisation::Reduced => self.assemble_gauss_newton::<6>(&mut c, &mut buf),
+                Parameterisation::Paper => self.assemble_gauss_newton::<10>(&mut c, &mut buf),
+            }
+            self.workspace.buf = buf;
+            c.gn_held = true;
+        }
         out.copy_from_slice(&c.gn);
+        self.cache = Some(c);
+    }
+
+    /// The Gauss–Newton matrix of [`Self::gauss_newton_into`] into `eval.gn` from the
+    /// residuals' derivatives in `eval.resid`: at each grid point, each residual's derivatives
+    /// chained to the point's columns, 2w·(∇r)(∇r)ᵀ added to the upper triangle (the columns
+    /// ascend, so every product sits at (min, max)), points and residuals in order; then
+    /// mirrored. `buf`: scratch.
+    fn assemble_gauss_newton<const N: usize>(&self, eval: &mut Evaluation, buf: &mut Vec<f64>) {
+        let nder = 3 * N + 1;
+        let n = eval.x.len();
+        eval.gn.clear();
+        eval.gn.resize(n * n, 0.0);
+        const R: usize = EFFORT_RESIDUALS;
+        for (k, p) in self.layout.points.iter().enumerate() {
+            let w = self.weights[k];
+            let m = p.cols.len();
+            // The point's residuals chained to its columns: residual r in `buf[r·m..]`.
+            buf.resize(R * m, 0.0);
+            for (r, out) in buf.chunks_exact_mut(m).enumerate() {
+                let o = (k * R + r) * nder;
+                self.chain::<N>(p, &eval.resid[o..o + nder], out);
+            }
+            let g: [&[f64]; R] = std::array::from_fn(|r| &buf[r * m..(r + 1) * m]);
+            for (i, &ci) in p.cols.iter().enumerate() {
+                let s: [f64; R] = std::array::from_fn(|r| 2.0 * w * g[r][i]);
+                let row = &mut eval.gn[ci * n..(ci + 1) * n];
+                // Columns i.. in runs of consecutive design variables, each entry taking the
+                // residuals' products in order (the sums of adding one residual's matrix
+                // after the other, bit for bit).
+                let mut j = i;
+                while j < m {
+                    let end = p.run_end[j];
+                    let c0 = p.cols[j];
+                    for (t, e) in row[c0..c0 + (end - j)].iter_mut().enumerate() {
+                        let mut acc = *e;
+                        for r in 0..R {
+                            acc += s[r] * g[r][j + t];
+                        }
+                        *e = acc;
+                    }
+                    j = end;
+                }
+            }
+        }
+        for i in 0..n {
+            for j in 0..i {
+                eval.gn[i * n + j] = eval.gn[j * n + i];
+            }
+        }
     }
 
     /// A full evaluation at x into the cache, the Jacobian values into `jac` (or the cache's
@@ -539,14 +611,11 @@ impl LiftProblem {
         eval.x.extend_from_slice(x);
         eval.gradient.clear();
         eval.gradient.resize(x.len(), 0.0);
-        let want_gn = ws.want_gn;
-        eval.gn.clear();
-        eval.gn_held = want_gn;
-        if want_gn {
-            eval.gn.resize(x.len() * x.len(), 0.0);
-            ws.resid.resize(EFFORT_RESIDUALS * nder, 0.0);
-        }
-        let n = x.len();
+        // The Gauss–Newton matrix is assembled when asked, from the residuals' derivatives
+        // kept here (`gauss_newton_into`).
+        eval.gn_held = false;
+        let per_point = EFFORT_RESIDUALS * nder;
+        eval.resid.resize(self.n_points() * per_point, 0.0);
         // Every constraint value and Jacobian entry is written below: no zeroing.
         eval.cons.resize(self.n_cons, 0.0);
         let offsets = self.row_offsets();
@@ -559,7 +628,8 @@ impl LiftProblem {
         let last = self.n_points() - 1;
         for k in 0..self.n_points() {
             self.grid.eval_dofs(k, &ws.ctrl, &mut q, &mut qd, &mut qdd);
-            self.point_derivatives::<N, W, A>(&q, &qd, &qdd, z, &offsets, ws, &mut tangents);
+            let resid = &mut eval.resid[k * per_point..(k + 1) * per_point];
+            self.point_derivatives::<N, W, A>(&q, &qd, &qdd, z, &offsets, ws, &mut tangents, resid);
             let p = &layout.points[k];
             let ncols = p.cols.len();
             // Objective (effort is output rpp).
@@ -569,19 +639,6 @@ impl LiftProblem {
             self.chain::<N>(p, &ws.grads[rpp * nder..(rpp + 1) * nder], &mut ws.buf);
             for (c, g) in p.cols.iter().zip(&ws.buf) {
                 eval.gradient[*c] += w * g;
-            }
-            if want_gn {
-                // 2w·(∇r)(∇r)ᵀ of each residual, upper triangle (mirrored below).
-                for r in 0..EFFORT_RESIDUALS {
-                    self.chain::<N>(p, &ws.resid[r * nder..(r + 1) * nder], &mut ws.buf);
-                    for (i, (&ci, &gi)) in p.cols.iter().zip(&ws.buf).enumerate() {
-                        let s = 2.0 * w * gi;
-                        let row = &mut eval.gn[ci * n..(ci + 1) * n];
-                        for (&cj, &gj) in p.cols[i..].iter().zip(&ws.buf[i..]) {
-                            row[cj] += s * gj;
-                        }
-                    }
-                }
             }
             eval.cons[k * rpp..(k + 1) * rpp].copy_from_slice(&ws.values[..rpp]);
             self.chain_rows::<N>(
@@ -616,14 +673,6 @@ impl LiftProblem {
             }
         }
         *<Workspace as TangentSlot<N, A>>::slot(ws) = Some(tangents);
-        if want_gn {
-            // The point's columns ascend, so every product sits at (min, max): mirror it.
-            for i in 0..n {
-                for j in 0..i {
-                    eval.gn[i * n + j] = eval.gn[j * n + i];
-                }
-            }
-        }
         eval.objective = self.objective_of(effort_integral, z);
         if let Goal::MinZ = self.goal {
             for g in eval.gradient.iter_mut() {
@@ -634,7 +683,8 @@ impl LiftProblem {
     }
 
     /// Values and derivatives w.r.t. (q, q̇, q̈, z) of every output of one grid point into
-    /// `ws.values` and `ws.grads` (layout of [`Workspace`]). N = spline DOF, W = 2·N.
+    /// `ws.values` and `ws.grads` (layout of [`Workspace`]), the effort's residuals' derivatives
+    /// into `resid` (layout of one point's [`Evaluation::resid`]). N = spline DOF, W = 2·N.
     #[allow(clippy::too_many_arguments)]
     fn point_derivatives<const N: usize, const W: usize, const A: usize>(
         &self,
@@ -645,6 +695,7 @@ impl LiftProblem {
         offsets: &RowOffsets,
         ws: &mut Workspace,
         tangents: &mut ChainTangents<N, A>,
+        resid: &mut [f64],
     ) where
         Workspace: TangentSlot<N, A>,
     {
@@ -652,14 +703,8 @@ impl LiftProblem {
         let nder = 3 * nd + 1;
         let rpp = self.rows_per_point;
         let Workspace {
-            values,
-            grads,
-            aux,
-            resid,
-            want_gn,
-            ..
+            values, grads, aux, ..
         } = ws;
-        let want_gn = *want_gn;
         // The hand-derived pass rewrites, at every point, every derivative entry `chain_kind`
         // reads (an output's z entry, when it does not depend on z, is never written and stays
         // zero); the dual passes write only the blocks they seed.
@@ -753,8 +798,8 @@ impl LiftProblem {
             let d_range_z = dhi[2] - dlo[2];
             grads[o * nder + zi] = (-dlo[2] - ratio * d_range_z) / range;
             d_effort[zi] += 2.0 * r * (-r * d_range_z) / range;
-            if want_gn {
-                // ∂r = (∂τ − r·∂range)/range.
+            {
+                // ∂r = (∂τ − r·∂range)/range (the Gauss–Newton matrix's residuals).
                 let dr = &mut resid[k * nder..(k + 1) * nder];
                 for (d, &t) in dr[..zi].iter_mut().zip(t_row) {
                     *d = t * inv;
@@ -775,7 +820,7 @@ impl LiftProblem {
         for j in 0..zi {
             d_effort[j] += 2.0 * m * scale * mtp_row[j];
         }
-        if want_gn {
+        {
             let dr = &mut resid[6 * nder..7 * nder];
             for (d, &t) in dr[..zi].iter_mut().zip(mtp_row) {
                 *d = t * scale;
@@ -1414,6 +1459,79 @@ mod tests {
         let sole_rows = if offsets.sole.is_some() { 5 } else { 0 };
         let rows = COLLISION_ROWS + FLOOR_ROWS + 2 + sole_rows;
         assert_eq!(compared, rows * p.n_points(), "rows compared");
+    }
+
+    /// The Gauss–Newton matrix assembled when asked (blocked by runs of consecutive columns,
+    /// the residuals of a point together) equals, bit for bit, the plain sum that adds each
+    /// residual's 2w·(∇r)(∇r)ᵀ entry by entry, point after point (the assembly inside the
+    /// evaluation before), with all columns of a point consecutive (5 control points) and not
+    /// (9: four free numbers of six per DOF), with and without the z column; asked after the
+    /// derivatives at the same x, it costs no evaluation.
+    #[test]
+    fn the_blocked_gauss_newton_assembly_equals_the_plain_sum_bit_for_bit() {
+        use crate::solver::{Nlp, Request};
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml");
+        for control_points in [5, 9] {
+            for goal in [Goal::Effort { z: 0.5 }, Goal::MinZ] {
+                let mut task = Task::from_file(&path).expect("example task");
+                task.optimisation.control_points = control_points;
+                let mut p = problem_for_task(&task, goal).expect("problem");
+                let mut x = p.initial_guess(0.5);
+                for (i, v) in x.iter_mut().enumerate() {
+                    *v += 0.03 * ((i as f64) * 1.3).sin();
+                }
+                let n = x.len();
+                let nnz = p.shared_jacobian_structure().len();
+                let (mut g, mut j) = (vec![0.0; n], vec![0.0; nnz]);
+                p.evaluate_all(
+                    &x,
+                    Request::default().gradient(&mut g).jacobian_values(&mut j),
+                );
+                assert_eq!(p.evaluations, 1);
+                let mut gn = vec![f64::NAN; n * n];
+                p.gauss_newton_into(&x, &mut gn);
+                assert_eq!(p.evaluations, 1, "assembled from the kept residuals");
+                let eval = p.cache.as_ref().expect("cached");
+                let nder = 3 * p.n_spline_dofs() + 1;
+                let mut plain = vec![0.0; n * n];
+                let mut buf = Vec::new();
+                let mut split = false;
+                for (k, pl) in p.layout.points.iter().enumerate() {
+                    split |= pl.run_end[0] < pl.cols.len();
+                    let w = p.weights[k];
+                    buf.resize(pl.cols.len(), 0.0);
+                    for r in 0..EFFORT_RESIDUALS {
+                        let o = (k * EFFORT_RESIDUALS + r) * nder;
+                        let d = &eval.resid[o..o + nder];
+                        match p.formulation {
+                            Parameterisation::Reduced => p.chain::<6>(pl, d, &mut buf),
+                            Parameterisation::Paper => p.chain::<10>(pl, d, &mut buf),
+                        }
+                        for (i, (&ci, &gi)) in pl.cols.iter().zip(&buf).enumerate() {
+                            let s = 2.0 * w * gi;
+                            for (&cj, &gj) in pl.cols[i..].iter().zip(&buf[i..]) {
+                                plain[ci * n + cj] += s * gj;
+                            }
+                        }
+                    }
+                }
+                for a in 0..n {
+                    for b in 0..a {
+                        plain[a * n + b] = plain[b * n + a];
+                    }
+                }
+                assert_eq!(split, control_points == 9, "runs of columns split");
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&gn), bits(&plain), "{control_points} {goal:?}");
+                assert!(plain.iter().any(|v| *v != 0.0));
+                // A fresh problem asked for it first (one evaluation, into its own cache).
+                let mut fresh = problem_for_task(&task, goal).expect("problem");
+                let mut again = vec![f64::NAN; n * n];
+                fresh.gauss_newton_into(&x, &mut again);
+                assert_eq!(fresh.evaluations, 1);
+                assert_eq!(bits(&again), bits(&gn));
+            }
+        }
     }
 
     /// The closed-form positional rows equal the N-direction duals of the generic geometry
