@@ -285,7 +285,7 @@ pub fn solve_problem_with(
         }
         _ => solve(problem, x0, &options.solver),
     };
-    let refined_points = refine_dense(problem, x0.len(), seed, &mut sol, options, solve);
+    let (refined_points, sample) = refine_dense(problem, x0.len(), seed, &mut sol, options, solve);
     let x = if sol.x.len() == x0.len() {
         sol.x.clone()
     } else {
@@ -306,6 +306,7 @@ pub fn solve_problem_with(
         options,
         &status,
         PredictionStatus::ConvergedButViolated,
+        sample,
     );
     p.refined_points = refined_points;
     p.solver_status = sol.backend_status.clone();
@@ -319,7 +320,9 @@ pub fn solve_problem_with(
 /// violation above [`DENSE_TOLERANCE`], add the dense samples violated by more than
 /// [`REFINE_THRESHOLD`] as constraint points ([`LiftProblem::with_constraint_times`]) and solve
 /// again from that point, at most [`MAX_REFINEMENTS`] times; `sol` becomes the last solve's
-/// (iterations and time summed). Returns the number of constraint points added.
+/// (iterations and time summed). Returns the number of constraint points added, and the last
+/// check's sampling when it was made at the final `sol.x` (the assessment of that point then
+/// reuses it).
 fn refine_dense(
     problem: &mut LiftProblem,
     n: usize,
@@ -327,18 +330,16 @@ fn refine_dense(
     sol: &mut solver::Solution,
     options: &PredictOptions,
     solve: &SolveFn<'_>,
-) -> usize {
+) -> (usize, Option<DenseSample>) {
     let times = dense_times(problem, options.dense_factor);
+    let mut sample = None;
     for _ in 0..MAX_REFINEMENTS {
         let converged = matches!(sol.status, SolveStatus::Converged | SolveStatus::Acceptable);
         if !converged || sol.x.len() != n {
             break;
         }
-        let grid_worst = problem
-            .violations(&sol.x)
-            .iter()
-            .map(|v| v.1)
-            .fold(0.0, f64::max);
+        let violations = problem.violations(&sol.x);
+        let grid_worst = violations.iter().map(|v| v.1).fold(0.0, f64::max);
         if grid_worst > FEASIBILITY_TOLERANCE {
             break;
         }
@@ -346,6 +347,12 @@ fn refine_dense(
             break;
         };
         let check = dense_check(problem, &times, &points);
+        // Valid until `sol` changes below.
+        sample = Some(DenseSample {
+            x: sol.x.clone(),
+            violations,
+            points,
+        });
         if check.worst <= DENSE_TOLERANCE {
             break;
         }
@@ -369,10 +376,21 @@ fn refine_dense(
         problem.evaluations += refined.evaluations;
         let (iterations, time) = (sol.iterations, sol.solve_time_s);
         *sol = next;
+        sample = None;
         sol.iterations += iterations;
         sol.solve_time_s += time;
     }
-    extra.len()
+    (extra.len(), sample)
+}
+
+/// Our own check's recomputation at one design point: the grid violations
+/// ([`LiftProblem::violations`]) and the dense sampling
+/// (`quantities_at(x, dense_times(problem, options.dense_factor))`), kept so that the
+/// assessment of the same point does not compute them again.
+struct DenseSample {
+    x: Vec<f64>,
+    violations: Vec<(Family, f64)>,
+    points: Vec<PointQuantities<f64>>,
 }
 
 /// The constraint points a warm start carries over: when `x0` is feasible on the grid, the
@@ -429,26 +447,43 @@ pub fn checked_point(problem: &LiftProblem, x: Vec<f64>, options: &PredictOption
             PredictionStatus::Infeasible
         }
     };
-    let mut p = assess_point(problem, x, options, &status, PredictionStatus::Infeasible);
+    let mut p = assess_point(
+        problem,
+        x,
+        options,
+        &status,
+        PredictionStatus::Infeasible,
+        None,
+    );
     p.solver_status = "not solved: a feasibility-phase point checked by dynlift".into();
     p
 }
 
 /// Everything our own check says about design point x; `status` maps the worst violation on
 /// the grid to a verdict, and a feasible one becomes `dense_failure` when the dense check finds
-/// a violation above [`DENSE_TOLERANCE`] between the grid points.
+/// a violation above [`DENSE_TOLERANCE`] between the grid points. `sample`: the same check's
+/// recomputation if already made (used only when made at x, bit for bit).
 fn assess_point(
     problem: &LiftProblem,
     x: Vec<f64>,
     options: &PredictOptions,
     status: &dyn Fn(f64) -> PredictionStatus,
     dense_failure: PredictionStatus,
+    sample: Option<DenseSample>,
 ) -> Prediction {
-    let violations = problem.violations(&x);
-    let worst = violations.iter().map(|v| v.1).fold(0.0, f64::max);
     // One dense sampling serves both the between-grid check and the active-limit spans.
     let times = dense_times(problem, options.dense_factor);
-    let dense_points = problem.quantities_at(&x, &times).unwrap_or_default();
+    let same_x = |s: &DenseSample| {
+        s.x.len() == x.len() && s.x.iter().zip(&x).all(|(a, b)| a.to_bits() == b.to_bits())
+    };
+    let (violations, dense_points) = match sample.filter(same_x) {
+        Some(s) => (s.violations, s.points),
+        None => (
+            problem.violations(&x),
+            problem.quantities_at(&x, &times).unwrap_or_default(),
+        ),
+    };
+    let worst = violations.iter().map(|v| v.1).fold(0.0, f64::max);
     let dense = dense_check(problem, &times, &dense_points);
     let mut verdict = status(worst);
     if verdict == PredictionStatus::Feasible && dense.worst > DENSE_TOLERANCE {
