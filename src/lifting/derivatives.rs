@@ -53,9 +53,12 @@ pub(super) struct Evaluation {
     pub(super) jac_held: bool,
     /// Derivatives of the effort's residuals at every grid point w.r.t. (q, q̇, q̈, z), point
     /// by point: `resid[(k·EFFORT_RESIDUALS + j)·nder..]` for residual j of point k (r_j =
-    /// τ_j/(τU,j − τL,j) of the six limited joints, then τ_MTP/range). Kept by every full evaluation, so that the Gauss–Newton matrix at
-    /// x is assembled from them when asked, without evaluating again.
+    /// τ_j/(τU,j − τL,j) of the six limited joints, then τ_MTP/range), when `resid_held`. Kept
+    /// by every full evaluation of an effort problem (and of a minimum-z problem once asked for
+    /// its Gauss–Newton matrix), so that the matrix at x is assembled from them when asked,
+    /// without evaluating again.
     pub(super) resid: Vec<f64>,
+    pub(super) resid_held: bool,
     /// The effort's Gauss–Newton matrix 2·Σ_k w_k·Σ_j ∇r_kj·∇r_kjᵀ at x (dense n × n,
     /// row-major) when `gn_held` (see [`LiftProblem::gauss_newton_into`]).
     pub(super) gn: Vec<f64>,
@@ -235,6 +238,10 @@ pub(super) struct Workspace {
     /// Hand-derived chain tangents of the reduced (6 DOF) and paper (10 DOF) formulations.
     tangents6: Option<Box<ChainTangents<6, 18>>>,
     tangents10: Option<Box<ChainTangents<10, 30>>>,
+    /// Whether the full evaluations of a minimum-z problem keep the effort's residuals'
+    /// derivatives too (set by its first [`LiftProblem::gauss_newton_into`]; the solver asks
+    /// for the matrix of effort problems only, whose evaluations always keep them).
+    min_z_resid: bool,
 }
 
 /// Residuals per grid point in the effort (six strength-limited joints and the MTP).
@@ -475,7 +482,12 @@ impl LiftProblem {
     /// after the derivatives at the same x costs no second evaluation; held by the cache until
     /// the next evaluation.
     pub(super) fn gauss_newton_into(&mut self, x: &[f64], out: &mut [f64]) {
-        if !self.cache.as_ref().is_some_and(|c| c.x == x) {
+        if !self
+            .cache
+            .as_ref()
+            .is_some_and(|c| c.x == x && c.resid_held)
+        {
+            self.workspace.min_z_resid = true;
             self.evaluate_to(x, None);
         }
         let mut c = self.cache.take().expect("evaluated");
@@ -615,7 +627,16 @@ impl LiftProblem {
         // kept here (`gauss_newton_into`).
         eval.gn_held = false;
         let per_point = EFFORT_RESIDUALS * nder;
-        eval.resid.resize(self.n_points() * per_point, 0.0);
+        let keep_resid = matches!(self.goal, Goal::Effort { .. }) || ws.min_z_resid;
+        eval.resid_held = keep_resid;
+        eval.resid.resize(
+            if keep_resid {
+                self.n_points() * per_point
+            } else {
+                0
+            },
+            0.0,
+        );
         // Every constraint value and Jacobian entry is written below: no zeroing.
         eval.cons.resize(self.n_cons, 0.0);
         let offsets = self.row_offsets();
@@ -628,7 +649,7 @@ impl LiftProblem {
         let last = self.n_points() - 1;
         for k in 0..self.n_points() {
             self.grid.eval_dofs(k, &ws.ctrl, &mut q, &mut qd, &mut qdd);
-            let resid = &mut eval.resid[k * per_point..(k + 1) * per_point];
+            let resid = eval.resid.get_mut(k * per_point..(k + 1) * per_point);
             self.point_derivatives::<N, W, A>(&q, &qd, &qdd, z, &offsets, ws, &mut tangents, resid);
             let p = &layout.points[k];
             let ncols = p.cols.len();
@@ -684,7 +705,8 @@ impl LiftProblem {
 
     /// Values and derivatives w.r.t. (q, q̇, q̈, z) of every output of one grid point into
     /// `ws.values` and `ws.grads` (layout of [`Workspace`]), the effort's residuals' derivatives
-    /// into `resid` (layout of one point's [`Evaluation::resid`]). N = spline DOF, W = 2·N.
+    /// into `resid` if given (layout of one point's [`Evaluation::resid`]). N = spline DOF,
+    /// W = 2·N.
     #[allow(clippy::too_many_arguments)]
     fn point_derivatives<const N: usize, const W: usize, const A: usize>(
         &self,
@@ -695,7 +717,7 @@ impl LiftProblem {
         offsets: &RowOffsets,
         ws: &mut Workspace,
         tangents: &mut ChainTangents<N, A>,
-        resid: &mut [f64],
+        mut resid: Option<&mut [f64]>,
     ) where
         Workspace: TangentSlot<N, A>,
     {
@@ -798,7 +820,7 @@ impl LiftProblem {
             let d_range_z = dhi[2] - dlo[2];
             grads[o * nder + zi] = (-dlo[2] - ratio * d_range_z) / range;
             d_effort[zi] += 2.0 * r * (-r * d_range_z) / range;
-            {
+            if let Some(resid) = resid.as_deref_mut() {
                 // ∂r = (∂τ − r·∂range)/range (the Gauss–Newton matrix's residuals).
                 let dr = &mut resid[k * nder..(k + 1) * nder];
                 for (d, &t) in dr[..zi].iter_mut().zip(t_row) {
@@ -820,7 +842,7 @@ impl LiftProblem {
         for j in 0..zi {
             d_effort[j] += 2.0 * m * scale * mtp_row[j];
         }
-        {
+        if let Some(resid) = resid {
             let dr = &mut resid[6 * nder..7 * nder];
             for (d, &t) in dr[..zi].iter_mut().zip(mtp_row) {
                 *d = t * scale;
@@ -1490,7 +1512,19 @@ mod tests {
                 assert_eq!(p.evaluations, 1);
                 let mut gn = vec![f64::NAN; n * n];
                 p.gauss_newton_into(&x, &mut gn);
-                assert_eq!(p.evaluations, 1, "assembled from the kept residuals");
+                // An effort problem's evaluation kept the residuals; a minimum-z problem's
+                // keeps them from its first request on.
+                let first = if goal == Goal::MinZ { 2 } else { 1 };
+                assert_eq!(p.evaluations, first, "assembled from the kept residuals");
+                if goal == Goal::MinZ {
+                    x[0] += 1e-9;
+                    p.evaluate_all(
+                        &x,
+                        Request::default().gradient(&mut g).jacobian_values(&mut j),
+                    );
+                    p.gauss_newton_into(&x, &mut gn);
+                    assert_eq!(p.evaluations, 3, "kept from the first request on");
+                }
                 let eval = p.cache.as_ref().expect("cached");
                 let nder = 3 * p.n_spline_dofs() + 1;
                 let mut plain = vec![0.0; n * n];
