@@ -982,6 +982,16 @@ fn rotate_columns(m: &mut [f64], n: usize, i: usize, j: usize, c: f64, s: f64) {
 mod tests {
     use super::*;
 
+    /// A fixed pseudo-random sequence in [−1, 1) (xorshift64 from `seed`), for the many-row tests.
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    }
+
     fn qp(
         b: &[f64],
         g: &[f64],
@@ -1056,13 +1066,7 @@ mod tests {
         // binding (p = 0 is feasible, the gradient pushes out); solved cold, then again warm
         // from the first working set.
         let (n, rows) = (6, 300);
-        let mut seed = 0x2545_F491_4F6C_DD1D_u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut next = uniform(0x2545_F491_4F6C_DD1D_u64);
         let normals: Vec<f64> = (0..rows * n).map(|_| next()).collect();
         let values: Vec<f64> = (0..rows).map(|_| 0.1 * next()).collect();
         let lower: Vec<f64> = (0..rows).map(|_| -1.0 - next().abs()).collect();
@@ -1143,13 +1147,7 @@ mod tests {
         // but three rows close to their upper bound, which a gradient along −a bends into:
         // the screening anchored at p = 0 sees the few rows in reach, no pass evaluates all.
         let (n, rows) = (6, 400);
-        let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut next = uniform(0x9E37_79B9_7F4A_7C15_u64);
         let normals: Vec<f64> = (0..rows * n).map(|_| next()).collect();
         let mut values: Vec<f64> = (0..rows).map(|_| 0.1 * next()).collect();
         let lower: Vec<f64> = (0..rows).map(|_| -3.0 - next().abs()).collect();
