@@ -11,13 +11,14 @@
 //! count, neither as a stall nor as the least violation a window is compared with (a start
 //! that left a nearly feasible point to lower z is judged on its progress since). A start
 //! also stops where it reaches the point an earlier start of its round stalled at
-//! ([`JoinTarget`], "joined"). Every later evaluation then reports "undefined here" (NaN, as the [`Nlp`] contract
-//! allows), so the backend's line search ends the solve at the last accepted iterate, which
-//! dynlift's own check then judges; the watch also says so
-//! ([`Observer::stop_requested`](crate::solver::Observer::stop_requested)), and our SQP ends the
-//! solve there at once, without the step QP and the 26 undefined trials (same point, status
-//! `line_search_failure`; measured in BENCHMARKS.md, "Iterations and solves, tenth session"). A stalled solve is never called feasible: the verdict
-//! still comes from the check.
+//! ([`JoinTarget`], "joined"). Every later evaluation then reports "undefined here" (NaN, as
+//! the [`Nlp`] contract allows), so the backend's line search ends the solve at the last
+//! accepted iterate, which dynlift's own check then judges; the watch also says so
+//! ([`Observer::stop_requested`](crate::solver::Observer::stop_requested)), and our SQP ends
+//! the solve there at once, without the step QP and the 26 undefined trials (same point,
+//! status `line_search_failure`; measured in BENCHMARKS.md, "Iterations and solves, tenth
+//! session"). A stalled solve is never called feasible: the verdict still comes from the
+//! check.
 //!
 //! The watch also keeps the lowest-z accepted iterate that meets every row of the problem
 //! within [`FEASIBILITY_TOLERANCE`] ([`Watch::feasible_iterate`]): a minimum-z solve can pass
