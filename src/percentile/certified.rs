@@ -387,6 +387,8 @@ impl Search<'_> {
         // The task in the other formulation, made once for every round's start; its problems
         // share the task's model and strength database.
         let other = other_task(self.problems.task(), &pending);
+        // The posture starts' predicted postures, made in the first round and reused after.
+        let postures = StartPostures::default();
         while !pending.is_empty() {
             let z_lo = z_hi - BRACKET_TOLERANCE;
             if z_lo < self.settings.z_low {
@@ -395,6 +397,7 @@ impl Search<'_> {
             neighbour_x = best.x[..n].to_vec();
             let results = run_round(
                 &self.problems,
+                &postures,
                 other.as_ref(),
                 self.settings,
                 &pending,
@@ -642,9 +645,91 @@ pub const TUCKED_START: &str = "tucked";
 
 pub use crate::lifting::predict::{arm_edges, tucked_start, TUCKED_JOINTS};
 
-/// Build the named start at bound `z_lo`; `neighbour_x` is the best motion's spline variables.
+/// The predicted postures the posture starts are built from (`squat`, `stoop`, `mixed`,
+/// `free`, and `tucked` from `free`'s), each predicted once per search: the same as
+/// [`named_start`] and [`tucked_start`] predict, which do not depend on z, so every round and
+/// every start that shares one reuses it. The upright end posture is the same for every
+/// start. Measured 2026-12-16 (BENCHMARKS.md, "Per certification start, eleventh session"):
+/// building the starts of a round predicted eight postures (four starts, each its start and
+/// the upright end posture; `tucked` again `free`'s), about 15 % of the certification starts'
+/// own solve time on the study; with the cache a search predicts four.
+#[derive(Default)]
+struct StartPostures {
+    /// The upright end posture (six posture joints' angles, rad), or why it failed.
+    end: std::cell::OnceCell<std::result::Result<[f64; 6], String>>,
+    /// Each strategy's start posture by start name, or why it failed.
+    starts: std::cell::RefCell<Vec<(&'static str, std::result::Result<[f64; 6], String>)>>,
+}
+
+impl StartPostures {
+    /// The predicted start and end postures of posture start `name` (`squat`, `stoop`,
+    /// `mixed` or `free`) for `problem` (the task's minimum-z problem, the same each call), as
+    /// [`crate::lifting::predict::named_start`] predicts them; `None` for another name.
+    fn of(
+        &self,
+        problem: &crate::lifting::LiftProblem,
+        name: &str,
+    ) -> Option<std::result::Result<([f64; 6], [f64; 6]), String>> {
+        use crate::lifting::predict::FREE_POSTURE_DEVIATION_WEIGHT;
+        use crate::posture::predict::{predict_posture_with, PostureOptions, Strategy};
+        let (key, strategy, free) = match name {
+            "squat" => ("squat", Strategy::Squat, false),
+            "stoop" => ("stoop", Strategy::Stoop, false),
+            "mixed" => ("mixed", Strategy::Mixed, false),
+            "free" => ("free", Strategy::Mixed, true),
+            _ => return None,
+        };
+        let weight = problem.box_mass_kg * crate::GRAVITY_M_S2;
+        let mut options = PostureOptions {
+            box_depth_m: 2.0 * problem.box_radius_m,
+            ..PostureOptions::default()
+        };
+        let end = self.end.get_or_init(|| {
+            predict_posture_with(
+                &problem.model,
+                problem.hand_targets[1],
+                Strategy::Upright,
+                weight,
+                &options,
+            )
+            .map(|p| p.q)
+            .map_err(|e| e.to_string())
+        });
+        let end = match end {
+            Ok(e) => *e,
+            Err(why) => return Some(Err(why.clone())),
+        };
+        let known = self
+            .starts
+            .borrow()
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, s)| s.clone());
+        let start = known.unwrap_or_else(|| {
+            if free {
+                options.deviation_weights = [FREE_POSTURE_DEVIATION_WEIGHT; 6];
+            }
+            let s = predict_posture_with(
+                &problem.model,
+                problem.hand_targets[0],
+                strategy,
+                weight,
+                &options,
+            )
+            .map(|p| p.q)
+            .map_err(|e| e.to_string());
+            self.starts.borrow_mut().push((key, s.clone()));
+            s
+        });
+        Some(start.map(|s| (s, end)))
+    }
+}
+
+/// Build the named start at bound `z_lo`; `neighbour_x` is the best motion's spline variables;
+/// the posture starts' predicted postures come from (and go into) `postures`.
 fn build_start(
     problems: &TaskProblems,
+    postures: &StartPostures,
     name: &str,
     z_lo: f64,
     neighbour_x: &[f64],
@@ -657,13 +742,30 @@ fn build_start(
         "ipopt-generic" => StartPoint::MinZ(problem.initial_guess(z_lo)),
         "effort" => StartPoint::Effort(neighbour_x.to_vec()),
         OTHER_FORMULATION_START => StartPoint::OtherFormulation,
-        TUCKED_START => match tucked_start(&problem, z_lo) {
-            Ok(x) => StartPoint::MinZ(x),
-            Err(e) => StartPoint::Unavailable(e.to_string()),
-        },
-        n => match named_start(&problem, n, z_lo) {
-            Ok(x) => StartPoint::MinZ(x),
-            Err(e) => StartPoint::Unavailable(e.to_string()),
+        // As [`tucked_start`]: `free`'s postures with the arms at their flexion edge.
+        TUCKED_START => {
+            let built = postures
+                .of(&problem, "free")
+                .expect("`free` is a posture start")
+                .and_then(|(mut s, mut e)| {
+                    for (j, q) in arm_edges(&problem).map_err(|e| e.to_string())? {
+                        s[j] = q;
+                        e[j] = q;
+                    }
+                    Ok(problem.initial_guess_from(s, e, z_lo))
+                });
+            match built {
+                Ok(x) => StartPoint::MinZ(x),
+                Err(why) => StartPoint::Unavailable(why),
+            }
+        }
+        n => match postures.of(&problem, n) {
+            Some(Ok((s, e))) => StartPoint::MinZ(problem.initial_guess_from(s, e, z_lo)),
+            Some(Err(why)) => StartPoint::Unavailable(why),
+            None => match named_start(&problem, n, z_lo) {
+                Ok(x) => StartPoint::MinZ(x),
+                Err(e) => StartPoint::Unavailable(e.to_string()),
+            },
         },
     })
 }
@@ -883,6 +985,7 @@ fn run_built(
 /// not solved again: they share its outcome, and their status says so.
 fn run_round(
     problems: &TaskProblems,
+    postures: &StartPostures,
     other: Option<&Task>,
     settings: &SearchSettings,
     names: &[&str],
@@ -892,7 +995,7 @@ fn run_round(
     use rayon::prelude::*;
     let built: Vec<StartPoint> = names
         .iter()
-        .map(|n| build_start(problems, n, z_lo, neighbour_x))
+        .map(|n| build_start(problems, postures, n, z_lo, neighbour_x))
         .collect::<Result<_>>()?;
     // Which earlier start each one duplicates (minimum-z starts of the same backend only).
     let same_as: Vec<Option<usize>> = (0..built.len())
@@ -970,7 +1073,13 @@ pub fn rerun_start(
     neighbour_x: &[f64],
 ) -> Result<(StartEvidence, Option<Prediction>)> {
     let problems = TaskProblems::new(task)?;
-    let built = build_start(&problems, name, z_lo, neighbour_x)?;
+    let built = build_start(
+        &problems,
+        &StartPostures::default(),
+        name,
+        z_lo,
+        neighbour_x,
+    )?;
     let other = other_task(task, &[name]);
     let ((ev, p, _, _), _) =
         run_built(&problems, other.as_ref(), settings, name, z_lo, built, None)?;
@@ -980,4 +1089,50 @@ pub fn rerun_start(
 /// Whether `method` attaches a certificate.
 pub fn is_certified(method: Method) -> bool {
     method == Method::Certified
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The x of a minimum-z start, or why it was not built.
+    fn point(p: StartPoint) -> std::result::Result<Vec<f64>, String> {
+        match p {
+            StartPoint::MinZ(x) => Ok(x),
+            StartPoint::Unavailable(why) => Err(why),
+            _ => panic!("not a minimum-z start"),
+        }
+    }
+
+    #[test]
+    fn posture_starts_from_the_shared_postures_are_the_named_starts_bit_for_bit() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/studies/xiang2019");
+        for file in ["s05.toml", "s12.toml", "s18.toml"] {
+            let task = Task::from_file(&dir.join(file)).unwrap();
+            let problems = TaskProblems::new(&task).unwrap();
+            let problem = problems.problem(Goal::MinZ).unwrap();
+            let postures = StartPostures::default();
+            // Two rounds at different bounds: the second reuses the first's postures.
+            for z_lo in [0.3, -0.45] {
+                for name in ["squat", "stoop", "mixed", "free", TUCKED_START] {
+                    let built = point(build_start(&problems, &postures, name, z_lo, &[]).unwrap());
+                    let direct = if name == TUCKED_START {
+                        tucked_start(&problem, z_lo)
+                    } else {
+                        named_start(&problem, name, z_lo)
+                    }
+                    .map_err(|e| e.to_string());
+                    let bits = |r: &std::result::Result<Vec<f64>, String>| {
+                        r.as_ref()
+                            .map(|x| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+                            .map_err(|e| e.clone())
+                    };
+                    assert_eq!(bits(&built), bits(&direct), "{file}: {name} at {z_lo}");
+                }
+            }
+            // Five postures predicted in all: the upright end and the four strategies' starts.
+            assert!(postures.end.get().is_some());
+            assert_eq!(postures.starts.borrow().len(), 4, "{file}");
+        }
+    }
 }
