@@ -655,21 +655,23 @@ pub use crate::lifting::predict::{arm_edges, tucked_start, TUCKED_JOINTS};
 /// own solve time on the study; with the cache a search predicts four.
 #[derive(Default)]
 struct StartPostures {
-    /// The upright end posture (six posture joints' angles, rad), or why it failed.
-    end: std::cell::OnceCell<std::result::Result<[f64; 6], String>>,
+    /// The upright end posture, or why it failed.
+    end: std::cell::OnceCell<Posture>,
     /// Each strategy's start posture by start name, or why it failed.
-    starts: std::cell::RefCell<Vec<(&'static str, std::result::Result<[f64; 6], String>)>>,
+    starts: std::cell::RefCell<Vec<(&'static str, Posture)>>,
 }
+
+/// A predicted posture (the six posture joints' angles, rad), or why the predictor failed.
+type Posture = std::result::Result<[f64; 6], String>;
+
+/// A posture start's predicted start and end postures (rad), or why the predictor failed.
+type StartAndEnd = std::result::Result<([f64; 6], [f64; 6]), String>;
 
 impl StartPostures {
     /// The predicted start and end postures of posture start `name` (`squat`, `stoop`,
     /// `mixed` or `free`) for `problem` (the task's minimum-z problem, the same each call), as
     /// [`crate::lifting::predict::named_start`] predicts them; `None` for another name.
-    fn of(
-        &self,
-        problem: &crate::lifting::LiftProblem,
-        name: &str,
-    ) -> Option<std::result::Result<([f64; 6], [f64; 6]), String>> {
+    fn of(&self, problem: &crate::lifting::LiftProblem, name: &str) -> Option<StartAndEnd> {
         use crate::lifting::predict::FREE_POSTURE_DEVIATION_WEIGHT;
         use crate::posture::predict::{predict_posture_with, PostureOptions, Strategy};
         let (key, strategy, free) = match name {
