@@ -649,10 +649,11 @@ pub use crate::lifting::predict::{arm_edges, tucked_start, TUCKED_JOINTS};
 /// `free`, and `tucked` from `free`'s), each predicted once per search: the same as
 /// [`named_start`] and [`tucked_start`] predict, which do not depend on z, so every round and
 /// every start that shares one reuses it. The upright end posture is the same for every
-/// start. Measured 2026-12-16 (BENCHMARKS.md, "Per certification start, eleventh session"):
-/// building the starts of a round predicted eight postures (four starts, each its start and
-/// the upright end posture; `tucked` again `free`'s), about 15 % of the certification starts'
-/// own solve time on the study; with the cache a search predicts four.
+/// start. Measured 2026-12-16 (BENCHMARKS.md, "Per certification start: where the time goes,
+/// eleventh session"): building the starts of a round predicted eight postures (four starts,
+/// each its start and the upright end posture; `tucked` again `free`'s), 13 % of the
+/// certification starts' own solve time on the study; with the cache a search predicts four
+/// (one-core CPU of `percentile --no-per-joint` on the study: median 0.94×).
 #[derive(Default)]
 struct StartPostures {
     /// The upright end posture, or why it failed.
