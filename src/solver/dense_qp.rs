@@ -61,13 +61,14 @@ pub(crate) enum QpOutcome {
     NotPositiveDefinite,
 }
 
-/// One QP's data. All matrices are dense row-major.
+/// One QP's data. B is dense row-major; the row normals are row-blocked (see [`BLOCK`]).
 pub(crate) struct QpData<'a> {
     /// B (n × n), symmetric positive definite.
     pub hessian: &'a [f64],
     /// g (n).
     pub gradient: &'a [f64],
-    /// Row normals a_i (rows × n).
+    /// Row normals a_i (rows × n), row-blocked: entry (i, j) at [`blocked_index`]`(n, i, j)`,
+    /// [`blocked_len`]`(n, rows)` entries with the last block's padding rows 0.
     pub normals: &'a [f64],
     /// Row values at p = 0 (rows).
     pub values: &'a [f64],
@@ -161,6 +162,8 @@ pub(crate) struct DenseQp {
     ls_a: Vec<f64>,
     /// Least-squares right-hand side (n).
     ls_b: Vec<f64>,
+    /// The normal of the row being added, gathered (n).
+    row: Vec<f64>,
     /// Active-set changes in the last solve.
     pub iterations: usize,
     /// Full passes over the rows (refreshes) in the last solve.
@@ -281,12 +284,7 @@ impl DenseQp {
     }
 
     fn dot_row(data: &QpData<'_>, i: usize, v: &[f64]) -> f64 {
-        let n = v.len();
-        data.normals[i * n..(i + 1) * n]
-            .iter()
-            .zip(v)
-            .map(|(a, b)| a * b)
-            .sum()
+        dot_blocked_row(data.normals, i, v)
     }
 
     /// Screening anchored at p_ref = 0 at the start of a solve, where every row's value is its
@@ -446,9 +444,8 @@ impl DenseQp {
         values.clear();
         let mut blocks = pending.chunks_exact(8);
         for b in &mut blocks {
-            let row = |i: usize| &data.normals[i * n..(i + 1) * n];
             let p = &self.p[..n];
-            let sums = dot_rows(std::array::from_fn::<_, 8, _>(|j| row(b[j])), p);
+            let sums = gathered_dots::<8>(data.normals, std::array::from_fn(|j| b[j]), p);
             for (&i, s) in b.iter().zip(sums) {
                 let r = data.values[i] + s;
                 values.push(r);
@@ -574,7 +571,7 @@ impl DenseQp {
         for i in 0..self.rows {
             if matches!(self.state[i], RowState::ElasticLow | RowState::ElasticHigh) {
                 let w = self.w[i];
-                for (z, a) in self.z.iter_mut().zip(&data.normals[i * n..(i + 1) * n]) {
+                for (z, a) in self.z.iter_mut().zip(blocked_row(data.normals, n, i)) {
                     *z -= w * a;
                 }
             }
@@ -653,8 +650,7 @@ impl DenseQp {
         }
         self.ls_a.clear();
         for &row in &self.active {
-            self.ls_a
-                .extend_from_slice(&data.normals[row * n..(row + 1) * n]);
+            self.ls_a.extend(blocked_row(data.normals, n, row));
         }
         self.ls_b.clear();
         self.ls_b.extend_from_slice(data.gradient);
@@ -709,6 +705,17 @@ impl DenseQp {
     /// Bring row `cand.row` to its target (or its multiplier to a bound), dropping active rows
     /// whose multipliers reach a bound on the way.
     fn add(&mut self, data: &QpData<'_>, cand: Candidate) -> Result<(), QpOutcome> {
+        // Row i's normal, contiguous (the same entries in the same order: the same sums).
+        let mut a = std::mem::take(&mut self.row);
+        a.clear();
+        a.extend(blocked_row(data.normals, self.n, cand.row));
+        let outcome = self.add_row(data, cand, &a);
+        self.row = a;
+        outcome
+    }
+
+    /// [`DenseQp::add`] with the row's normal `a` gathered.
+    fn add_row(&mut self, data: &QpData<'_>, cand: Candidate, a: &[f64]) -> Result<(), QpOutcome> {
         let n = self.n;
         let i = cand.row;
         let sigma = cand.sigma;
@@ -719,7 +726,6 @@ impl DenseQp {
                 return Err(QpOutcome::IterationLimit);
             }
             let q = self.active.len();
-            let a = &data.normals[i * n..(i + 1) * n];
             // d = Jᵀa.
             for k in 0..n {
                 let col = &self.jmat[k * n..(k + 1) * n];
@@ -748,7 +754,7 @@ impl DenseQp {
                 self.rv[ii] = s / self.rmat[ii * n + ii];
             }
             // Full step.
-            let r_now = data.values[i] + Self::dot_row(data, i, &self.p);
+            let r_now = data.values[i] + dot(a, &self.p);
             let gap = (sigma * (cand.target - r_now)).max(0.0);
             let t2 = if dependent { f64::INFINITY } else { gap / zz };
             // Dual limits of the active rows: dw_k = −σ·rv_k per unit step.
@@ -888,82 +894,121 @@ impl DenseQp {
     }
 }
 
-/// `out_i = values_i + a_i·p` for the first `out.len()` rows of the row-major normals (n
-/// per row), eight rows at a time. Each row is summed in index order from −0.0, exactly as
-/// `values_i + a_i.iter().zip(p).map(|(a, b)| a * b).sum()` (the same bits); the eight
-/// independent sums hide the latency of the additions.
+/// Rows per block of the row-blocked normals ([`QpData::normals`]): each block holds `BLOCK`
+/// consecutive rows column by column (column j's `BLOCK` entries contiguous), so a pass over
+/// the rows reads memory in order with one SIMD lane per row. The last block is padded with
+/// zero rows, which no pass selects or counts (every loop over rows stops at the row count).
+pub(crate) const BLOCK: usize = 8;
+
+/// Position of entry (row i, column j) in the row-blocked normals of n columns.
+#[inline(always)]
+pub(crate) fn blocked_index(n: usize, i: usize, j: usize) -> usize {
+    (i / BLOCK) * BLOCK * n + j * BLOCK + i % BLOCK
+}
+
+/// Entries of the row-blocked storage of `rows` rows of n columns (whole blocks).
+pub(crate) fn blocked_len(n: usize, rows: usize) -> usize {
+    rows.div_ceil(BLOCK) * BLOCK * n
+}
+
+/// Row i's n entries of the row-blocked normals, in column order.
+#[inline(always)]
+pub(crate) fn blocked_row(normals: &[f64], n: usize, i: usize) -> impl Iterator<Item = f64> + '_ {
+    normals[blocked_index(n, i, 0)..]
+        .iter()
+        .step_by(BLOCK)
+        .take(n)
+        .copied()
+}
+
+/// `a_i · v` for row i of the row-blocked normals (n = `v.len()`), summed in column order from
+/// −0.0: the bits of `a_i.iter().zip(v).map(|(a, b)| a * b).sum()` on the row.
+#[inline]
+pub(crate) fn dot_blocked_row(normals: &[f64], i: usize, v: &[f64]) -> f64 {
+    let a = &normals[blocked_index(v.len(), i, 0)..];
+    let mut s = -0.0_f64;
+    for (k, &vk) in v.iter().enumerate() {
+        s += a[k * BLOCK] * vk;
+    }
+    s
+}
+
+/// `out_i = values_i + a_i·p` for the first `out.len()` rows of the row-blocked normals (n
+/// columns), a block at a time. Each row is summed in column order from −0.0, exactly as
+/// `values_i + a_i.iter().zip(p).map(|(a, b)| a * b).sum()` (the same bits); the block's
+/// rows are independent sums, one SIMD lane each.
 pub(crate) fn row_values(normals: &[f64], n: usize, values: &[f64], p: &[f64], out: &mut [f64]) {
     let count = out.len().min(values.len());
     let p = &p[..n];
-    let mut blocks = normals[..count * n].chunks_exact(8 * n);
-    let mut outs = out[..count].chunks_exact_mut(8);
-    let mut vals = values[..count].chunks_exact(8);
-    for ((b, o), v) in (&mut blocks).zip(&mut outs).zip(&mut vals) {
-        let s = dot_rows(block_rows(b, n), p);
-        for j in 0..8 {
-            o[j] = v[j] + s[j];
+    let blocks = normals[..blocked_len(n, count)].chunks_exact(BLOCK * n);
+    let outs = out[..count].chunks_mut(BLOCK);
+    for ((o, v), b) in outs.zip(values[..count].chunks(BLOCK)).zip(blocks) {
+        let s = block_dots(b, p);
+        for ((o, v), s) in o.iter_mut().zip(v).zip(s) {
+            *o = v + s;
         }
-    }
-    let rest = blocks.remainder().chunks_exact(n);
-    for ((a, o), &v) in rest.zip(outs.into_remainder()).zip(vals.remainder()) {
-        *o = v + a.iter().zip(p).map(|(x, y)| x * y).sum::<f64>();
     }
 }
 
-/// `out_i = ‖a_i‖` for the first `out.len()` rows of the row-major normals (n per row), eight
-/// rows at a time; each square sum in index order from −0.0 (the bits of
+/// `out_i = ‖a_i‖` for the first `out.len()` rows of the row-blocked normals (n columns), a
+/// block at a time; each square sum in column order from −0.0 (the bits of
 /// `a_i.iter().map(|v| v * v).sum::<f64>().sqrt()`).
 fn row_norms(normals: &[f64], n: usize, out: &mut [f64]) {
     let count = out.len();
-    let mut blocks = normals[..count * n].chunks_exact(8 * n);
-    let mut outs = out.chunks_exact_mut(8);
-    for (b, o) in (&mut blocks).zip(&mut outs) {
-        let s = square_sums(block_rows(b, n), n);
-        for j in 0..8 {
-            o[j] = s[j].sqrt();
+    let blocks = normals[..blocked_len(n, count)].chunks_exact(BLOCK * n);
+    for (o, b) in out.chunks_mut(BLOCK).zip(blocks) {
+        let s = block_square_sums(b);
+        for (o, s) in o.iter_mut().zip(s) {
+            *o = s.sqrt();
         }
-    }
-    let rest = blocks.remainder().chunks_exact(n);
-    for (a, o) in rest.zip(outs.into_remainder()) {
-        *o = a.iter().map(|v| v * v).sum::<f64>().sqrt();
     }
 }
 
-/// The K dot products `r_j · p` (each row of r at least n = `p.len()` long), each summed in
-/// index order from −0.0 (the bits of `iter().zip().map().sum()`), interleaved: K independent
-/// sums hide the latency of the additions.
+/// The [`BLOCK`] dot products of one block's rows (`BLOCK`·n entries, column by column) with
+/// p (n = `p.len()`), each summed in column order from −0.0, one lane per row.
 #[inline(always)]
-fn dot_rows<const K: usize>(r: [&[f64]; K], p: &[f64]) -> [f64; K] {
+fn block_dots(block: &[f64], p: &[f64]) -> [f64; BLOCK] {
+    let mut s = [-0.0_f64; BLOCK];
+    for (col, &pk) in block.chunks_exact(BLOCK).zip(p) {
+        for j in 0..BLOCK {
+            s[j] += col[j] * pk;
+        }
+    }
+    s
+}
+
+/// The [`BLOCK`] square sums of one block's rows, as [`block_dots`].
+#[inline(always)]
+fn block_square_sums(block: &[f64]) -> [f64; BLOCK] {
+    let mut s = [-0.0_f64; BLOCK];
+    for col in block.chunks_exact(BLOCK) {
+        for j in 0..BLOCK {
+            s[j] += col[j] * col[j];
+        }
+    }
+    s
+}
+
+/// The K dot products `a_{rows_j} · p` of rows anywhere in the row-blocked normals (n =
+/// `p.len()` columns), each summed in column order from −0.0 (the bits of
+/// [`dot_blocked_row`]), interleaved: K independent sums hide the latency of the additions.
+#[inline(always)]
+fn gathered_dots<const K: usize>(normals: &[f64], rows: [usize; K], p: &[f64]) -> [f64; K] {
     let n = p.len();
-    let r: [&[f64]; K] = std::array::from_fn(|j| &r[j][..n]);
+    let r: [&[f64]; K] = std::array::from_fn(|j| &normals[blocked_index(n, rows[j], 0)..]);
     let mut s = [-0.0_f64; K];
     for k in 0..n {
         let pk = p[k];
         for j in 0..K {
-            s[j] += r[j][k] * pk;
+            s[j] += r[j][k * BLOCK] * pk;
         }
     }
     s
 }
 
-/// The K square sums `r_j · r_j` (first n entries of each row), as [`dot_rows`].
-#[inline(always)]
-#[allow(clippy::needless_range_loop)] // k walks the K rows together: the sums interleave
-fn square_sums<const K: usize>(r: [&[f64]; K], n: usize) -> [f64; K] {
-    let r: [&[f64]; K] = std::array::from_fn(|j| &r[j][..n]);
-    let mut s = [-0.0_f64; K];
-    for k in 0..n {
-        for j in 0..K {
-            s[j] += r[j][k] * r[j][k];
-        }
-    }
-    s
-}
-
-/// The rows of a block of eight consecutive rows (8·n entries, row-major).
-#[inline(always)]
-fn block_rows(block: &[f64], n: usize) -> [&[f64]; 8] {
-    std::array::from_fn(|j| &block[j * n..(j + 1) * n])
+/// `a · b` summed in index order (the bits of `iter().zip().map().sum()`).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// Columns (i, j) of a column-major n × n matrix ← (c·Cᵢ + s·Cⱼ, −s·Cᵢ + c·Cⱼ).
@@ -992,6 +1037,18 @@ mod tests {
         }
     }
 
+    /// Row-major rows (n each) → the row-blocked layout of [`QpData::normals`], zero-padded.
+    fn blocked(row_major: &[f64], n: usize) -> Vec<f64> {
+        let rows = row_major.len() / n;
+        let mut out = vec![0.0; blocked_len(n, rows)];
+        for i in 0..rows {
+            for j in 0..n {
+                out[blocked_index(n, i, j)] = row_major[i * n + j];
+            }
+        }
+        out
+    }
+
     fn qp(
         b: &[f64],
         g: &[f64],
@@ -1002,10 +1059,11 @@ mod tests {
         weight: Option<f64>,
     ) -> (QpOutcome, DenseQp) {
         let soft = vec![true; c.len()];
+        let a = blocked(a, g.len());
         let data = QpData {
             hessian: b,
             gradient: g,
-            normals: a,
+            normals: &a,
             values: c,
             lower: l,
             upper: u,
@@ -1019,44 +1077,55 @@ mod tests {
     }
 
     #[test]
-    fn row_values_have_the_bits_of_the_iterator_sum() {
-        // 11 rows of 5 (one block of eight and a remainder), with signed zeros and mixed
-        // scales.
+    fn blocked_row_values_norms_and_dots_have_the_bits_of_the_row_major_sums() {
+        // 11 rows of 5 (one block of eight and a padded one), with signed zeros and mixed
+        // scales, stored row-blocked; each kernel against the plain row-major iterator sum.
         let (n, count) = (5, 11);
-        let normals: Vec<f64> = (0..n * count)
+        let row_major: Vec<f64> = (0..n * count)
             .map(|k| match k % 7 {
                 0 => -0.0,
                 1 => 0.0,
                 _ => ((k * 37 % 11) as f64 - 5.3) * 10f64.powi(k as i32 % 5 - 2),
             })
             .collect();
+        let normals = blocked(&row_major, n);
+        assert_eq!(normals.len(), 2 * BLOCK * n);
+        let row = |i: usize| &row_major[i * n..(i + 1) * n];
+        for i in 0..count {
+            let got: Vec<u64> = blocked_row(&normals, n, i).map(f64::to_bits).collect();
+            let want: Vec<u64> = row(i).iter().map(|v| v.to_bits()).collect();
+            assert_eq!(got, want, "row {i}");
+        }
         let values = [
             -0.0, 0.0, 1e-17, -3.0, 2.5e8, -1.0, 0.1, 4.0, -0.0, 7e-3, 1e12,
         ];
         for p in [[0.3, -1e-9, 7.0, -0.0, 2.0], [-0.0; 5], [0.0; 5]] {
             let mut out = [f64::NAN; 11];
             row_values(&normals, n, &values, &p, &mut out);
+            // The first 9 rows only: the rest of `out` is left alone.
+            let mut part = [f64::NAN; 10];
+            row_values(&normals, n, &values[..9], &p, &mut part);
+            assert!(part[9].is_nan());
             for i in 0..count {
-                let a = &normals[i * n..(i + 1) * n];
-                let want = values[i] + a.iter().zip(&p).map(|(x, y)| x * y).sum::<f64>();
+                let dot = row(i).iter().zip(&p).map(|(x, y)| x * y).sum::<f64>();
+                let want = values[i] + dot;
                 assert_eq!(out[i].to_bits(), want.to_bits(), "row {i}, p {p:?}");
+                if i < 9 {
+                    assert_eq!(part[i].to_bits(), want.to_bits(), "row {i}, p {p:?}");
+                }
+                assert_eq!(dot_blocked_row(&normals, i, &p).to_bits(), dot.to_bits());
+            }
+            let rows = [10, 0, 3, 8, 9, 7, 1, 4];
+            for (s, i) in gathered_dots(&normals, rows, &p).iter().zip(rows) {
+                let want = row(i).iter().zip(&p).map(|(x, y)| x * y).sum::<f64>();
+                assert_eq!(s.to_bits(), want.to_bits(), "gathered row {i}");
             }
         }
         let mut norms = [f64::NAN; 11];
         row_norms(&normals, n, &mut norms);
         for i in 0..count {
-            let a = &normals[i * n..(i + 1) * n];
-            let want = a.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let want = row(i).iter().map(|v| v * v).sum::<f64>().sqrt();
             assert_eq!(norms[i].to_bits(), want.to_bits(), "norm {i}");
-        }
-        let rows: Vec<&[f64]> = normals.chunks_exact(n).collect();
-        let a = [rows[0], rows[2], rows[4], rows[6]];
-        for (s, r) in square_sums(a, n).iter().zip(a) {
-            assert_eq!(s.to_bits(), r.iter().map(|v| v * v).sum::<f64>().to_bits());
-        }
-        for (s, r) in dot_rows(a, rows[3]).iter().zip(a) {
-            let want = r.iter().zip(rows[3]).map(|(x, y)| x * y).sum::<f64>();
-            assert_eq!(s.to_bits(), want.to_bits());
         }
     }
 
@@ -1068,6 +1137,7 @@ mod tests {
         let (n, rows) = (6, 300);
         let mut next = uniform(0x2545_F491_4F6C_DD1D_u64);
         let normals: Vec<f64> = (0..rows * n).map(|_| next()).collect();
+        let blocked_normals = blocked(&normals, n);
         let values: Vec<f64> = (0..rows).map(|_| 0.1 * next()).collect();
         let lower: Vec<f64> = (0..rows).map(|_| -1.0 - next().abs()).collect();
         let upper: Vec<f64> = (0..rows).map(|_| 0.2 + next().abs()).collect();
@@ -1080,7 +1150,7 @@ mod tests {
         let data = QpData {
             hessian: &b,
             gradient: &g,
-            normals: &normals,
+            normals: &blocked_normals,
             values: &values,
             lower: &lower,
             upper: &upper,
@@ -1093,7 +1163,7 @@ mod tests {
         for _ in 0..2 {
             assert_eq!(w.solve(&data), QpOutcome::Optimal);
             let mut want = vec![f64::NAN; rows];
-            row_values(&normals, n, &values, &w.p, &mut want);
+            row_values(&blocked_normals, n, &values, &w.p, &mut want);
             let got = w.values_at_solution();
             assert_eq!(got.len(), rows);
             let (mut active, mut ruled_out) = (0, 0);
@@ -1149,6 +1219,7 @@ mod tests {
         let (n, rows) = (6, 400);
         let mut next = uniform(0x9E37_79B9_7F4A_7C15_u64);
         let normals: Vec<f64> = (0..rows * n).map(|_| next()).collect();
+        let blocked_normals = blocked(&normals, n);
         let mut values: Vec<f64> = (0..rows).map(|_| 0.1 * next()).collect();
         let lower: Vec<f64> = (0..rows).map(|_| -3.0 - next().abs()).collect();
         let upper: Vec<f64> = (0..rows).map(|_| 3.0 + next().abs()).collect();
@@ -1173,7 +1244,7 @@ mod tests {
         let data = QpData {
             hessian: &b,
             gradient: &g,
-            normals: &normals,
+            normals: &blocked_normals,
             values: &values,
             lower: &lower,
             upper: &upper,
@@ -1185,7 +1256,7 @@ mod tests {
         assert_eq!(w.solve(&data), QpOutcome::Optimal);
         assert_eq!(w.refreshes, 0, "a full pass was made");
         let mut want = vec![f64::NAN; rows];
-        row_values(&normals, n, &values, &w.p, &mut want);
+        row_values(&blocked_normals, n, &values, &w.p, &mut want);
         let got = w.values_at_solution();
         let mut active = 0;
         for i in 0..rows {
@@ -1297,7 +1368,7 @@ mod tests {
         let data = QpData {
             hessian: &[1.0],
             gradient: &[0.0],
-            normals: &[10.0, 1.0],
+            normals: &blocked(&[10.0, 1.0], 1),
             values: &[0.0, 0.0],
             lower: &[10.0, 2.0],
             upper: &[f64::INFINITY, f64::INFINITY],
@@ -1350,7 +1421,7 @@ mod tests {
         let data = QpData {
             hessian: &[1e6, 0.0, 0.0, 1e6],
             gradient: &[-1.0, -1.0],
-            normals: &[1.0, 1.0],
+            normals: &blocked(&[1.0, 1.0], 2),
             values: &[-1e-9],
             lower: &[f64::NEG_INFINITY],
             upper: &[0.0],

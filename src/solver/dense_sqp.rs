@@ -31,7 +31,9 @@
 
 use std::time::Instant;
 
-use super::dense_qp::{row_values, DenseQp, QpData, QpOutcome};
+use super::dense_qp::{
+    blocked_index, blocked_len, blocked_row, row_values, DenseQp, QpData, QpOutcome, BLOCK,
+};
 use super::evaluator::{all_finite, EvaluationBuffers, Evaluator};
 use super::{BackendResult, Nlp, ProblemData, SolveStatus, SolverSettings, WarmStart};
 
@@ -122,8 +124,11 @@ impl Stop {
 /// same-sized problems allocates nothing after the first.
 #[derive(Debug, Default, Clone)]
 pub(crate) struct Workspace {
-    /// Structure entry k → index row·n + col in the dense Jacobian.
+    /// Structure entry k → its position in the row-blocked normals
+    /// ([`blocked_index`]`(n, row, col)`).
     dense_index: Vec<usize>,
+    /// The n `dense_index` was built for.
+    index_n: usize,
     /// The structure `dense_index` was built for (shared with the problem: no copy).
     structure: std::sync::Arc<Vec<(usize, usize)>>,
     /// True if no two structure entries share a dense position: each Jacobian store then
@@ -131,10 +136,12 @@ pub(crate) struct Workspace {
     distinct_entries: bool,
     /// Scratch for the duplicate test.
     sorted_index: Vec<usize>,
-    /// Runs of consecutive structure entries that land on consecutive dense positions:
-    /// (first entry, its dense index, length). Only used when `distinct_entries`.
+    /// Runs of consecutive structure entries on consecutive columns of one row, so on
+    /// positions [`BLOCK`] apart in the row-blocked normals: (first entry, its position,
+    /// length). Only used when `distinct_entries`.
     runs: Vec<(usize, usize, usize)>,
-    /// QP rows: m constraint rows then n variable-bound rows.
+    /// QP rows: m constraint rows then n variable-bound rows, row-blocked
+    /// ([`blocked_index`]; the last block padded with zero rows).
     normals: Vec<f64>,
     values: Vec<f64>,
     lower: Vec<f64>,
@@ -194,29 +201,29 @@ impl Workspace {
         let rows = m + n;
         let same_structure = std::sync::Arc::ptr_eq(&self.structure, &p.structure)
             || self.structure[..] == p.structure[..];
-        if !same_structure
-            || self.dense_index.len() != p.structure.len()
-            || self.normals.len() != rows * n
-        {
+        if !same_structure || self.dense_index.len() != p.structure.len() || self.index_n != n {
             self.structure = p.structure.clone();
+            self.index_n = n;
             self.dense_index.clear();
             self.dense_index
-                .extend(p.structure.iter().map(|&(r, c)| r * n + c));
+                .extend(p.structure.iter().map(|&(r, c)| blocked_index(n, r, c)));
             self.sorted_index.clone_from(&self.dense_index);
             self.sorted_index.sort_unstable();
             self.distinct_entries = self.sorted_index.windows(2).all(|w| w[0] != w[1]);
             self.runs.clear();
-            for (k, &d) in self.dense_index.iter().enumerate() {
-                match self.runs.last_mut() {
-                    Some((_, start, len)) if *start + *len == d => *len += 1,
-                    _ => self.runs.push((k, d, 1)),
+            let mut last = None;
+            for (k, &(r, c)) in p.structure.iter().enumerate() {
+                match (self.runs.last_mut(), last) {
+                    (Some((_, _, len)), Some((lr, lc))) if lr == r && lc + 1 == c => *len += 1,
+                    _ => self.runs.push((k, self.dense_index[k], 1)),
                 }
+                last = Some((r, c));
             }
         }
         self.normals.clear();
-        self.normals.resize(rows * n, 0.0);
+        self.normals.resize(blocked_len(n, rows), 0.0);
         for j in 0..n {
-            self.normals[(m + j) * n + j] = 1.0;
+            self.normals[blocked_index(n, m + j, j)] = 1.0;
         }
         self.values.clear();
         self.values.resize(rows, 0.0);
@@ -331,19 +338,28 @@ impl Workspace {
         }
     }
 
-    /// Write the Jacobian values into the first m normal rows.
+    /// Write the Jacobian values into the first m normal rows (row-blocked, in one pass).
     fn store_jacobian(&mut self, n: usize, m: usize, values: &[f64]) {
         if self.distinct_entries {
             // The positions outside the structure are 0 since `prepare`; 0 + v as below,
-            // one contiguous run at a time.
+            // one run along a row at a time (its entries BLOCK apart).
             for &(k, d, len) in &self.runs {
-                for (o, &v) in self.normals[d..d + len].iter_mut().zip(&values[k..k + len]) {
+                let out = self.normals[d..].iter_mut().step_by(BLOCK);
+                for (o, &v) in out.zip(&values[k..k + len]) {
                     *o = 0.0 + v;
                 }
             }
             return;
         }
-        self.normals[..m * n].fill(0.0);
+        // Rows 0..m: the whole blocks, then their rows of the block they share with the bound
+        // rows.
+        let whole = m / BLOCK * BLOCK;
+        self.normals[..whole * n].fill(0.0);
+        for r in whole..m {
+            for j in 0..n {
+                self.normals[blocked_index(n, r, j)] = 0.0;
+            }
+        }
         for (&k, &v) in self.dense_index.iter().zip(values) {
             self.normals[k] += v;
         }
@@ -355,7 +371,7 @@ impl Workspace {
         for i in 0..m {
             let l = self.lambda[i];
             if l != 0.0 {
-                for (o, a) in out.iter_mut().zip(&self.normals[i * n..(i + 1) * n]) {
+                for (o, a) in out.iter_mut().zip(blocked_row(&self.normals, n, i)) {
                     *o += l * a;
                 }
             }
@@ -869,4 +885,112 @@ fn complementarity(ws: &Workspace, m: usize, weight: Option<f64>, ftol: f64) -> 
         }
     }
     worst
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fixed pseudo-random sequence in [−1, 1) (xorshift64 from `seed`), with a −0.0 now and
+    /// then.
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            if seed % 11 == 0 {
+                -0.0
+            } else {
+                (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            }
+        }
+    }
+
+    #[test]
+    fn the_jacobian_is_stored_row_blocked_with_the_bits_of_the_row_major_sums() {
+        // 13 constraint rows of 5 variables (18 QP rows: two whole blocks and one padded),
+        // each row missing an entry now and then, rows listed forwards and backwards; once
+        // with distinct entries, once with some entries twice (summed).
+        let (n, m) = (5, 13);
+        let mut next = uniform(0x2545_F491_4F6C_DD1D_u64);
+        let mut distinct = Vec::new();
+        for r in 0..m {
+            let cols: Vec<usize> = (0..n).filter(|&c| r % 3 != 0 || c != r % n).collect();
+            if r % 2 == 0 {
+                distinct.extend(cols.iter().map(|&c| (r, c)));
+            } else {
+                distinct.extend(cols.iter().rev().map(|&c| (r, c)));
+            }
+        }
+        let mut doubled = distinct.clone();
+        doubled.extend([(12, 4), (0, 1), (7, 0), (12, 4)]);
+        for structure in [distinct, doubled] {
+            let problem = ProblemData {
+                n,
+                m,
+                x_lower: vec![-1.0; n],
+                x_upper: vec![1.0; n],
+                c_lower: vec![-1.0; m],
+                c_upper: vec![1.0; m],
+                structure: std::sync::Arc::new(structure.clone()),
+                x0: vec![0.0; n],
+            };
+            let mut ws = Workspace::default();
+            ws.prepare(&problem);
+            // Two Jacobians in turn: the second store overwrites the first.
+            for _ in 0..2 {
+                let values: Vec<f64> = structure.iter().map(|_| next()).collect();
+                ws.store_jacobian(n, m, &values);
+                // The row-major Jacobian as the dense store used to build it.
+                let mut a = vec![0.0; m * n];
+                if ws.distinct_entries {
+                    for (&(r, c), &v) in structure.iter().zip(&values) {
+                        a[r * n + c] = 0.0 + v;
+                    }
+                } else {
+                    for (&(r, c), &v) in structure.iter().zip(&values) {
+                        a[r * n + c] += v;
+                    }
+                }
+                for i in 0..blocked_len(n, m + n) / n {
+                    for j in 0..n {
+                        let want = match i {
+                            i if i < m => a[i * n + j],
+                            i if i - m == j => 1.0,
+                            _ => 0.0,
+                        };
+                        let got = ws.normals[blocked_index(n, i, j)];
+                        assert_eq!(got.to_bits(), want.to_bits(), "({i}, {j})");
+                    }
+                }
+                // Linearised rows and ∇f + Jᵀλ, bit for bit against the row-major sums.
+                let p: Vec<f64> = (0..n).map(|_| next()).collect();
+                let c: Vec<f64> = (0..m).map(|_| next()).collect();
+                let mut lin = vec![f64::NAN; m];
+                row_values(&ws.normals, n, &c, &p, &mut lin);
+                for i in 0..m {
+                    let row = &a[i * n..(i + 1) * n];
+                    let want = c[i] + row.iter().zip(&p).map(|(x, y)| x * y).sum::<f64>();
+                    assert_eq!(lin[i].to_bits(), want.to_bits(), "row {i}");
+                }
+                ws.g = (0..n).map(|_| next()).collect();
+                for (i, l) in ws.lambda.iter_mut().enumerate() {
+                    *l = if i % 4 == 1 { 0.0 } else { next() };
+                }
+                let mut want = ws.g.clone();
+                for i in 0..m {
+                    let l = ws.lambda[i];
+                    if l != 0.0 {
+                        for j in 0..n {
+                            want[j] += l * a[i * n + j];
+                        }
+                    }
+                }
+                let mut got = vec![f64::NAN; n];
+                ws.lagrangian_gradient(n, m, &mut got);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want));
+            }
+        }
+    }
 }
