@@ -142,6 +142,9 @@ pub(crate) struct DenseQp {
     pending: Vec<usize>,
     /// Their values at p.
     pending_r: Vec<f64>,
+    /// The blocks holding rows to evaluate (ascending), and their rows' values a_i·p.
+    pending_blocks: Vec<usize>,
+    block_values: Vec<f64>,
     /// Slack of each row at the reference point, min(r − l, u − r) in row units (for an
     /// elastic row its distance from returning inside its bounds, negative once inside); −∞
     /// when it must be checked. Row i can be violated at p only if slack_i ≤ ‖a_i‖·‖p − p_ref‖.
@@ -158,6 +161,8 @@ pub(crate) struct DenseQp {
     rv: Vec<f64>,
     /// Rows active at the end of the previous solve, tried first (warm start).
     warm: Vec<usize>,
+    /// Their normals, gathered at the start of a solve (row-major, n each).
+    warm_normals: Vec<f64>,
     /// Least-squares workspace: the active normals (n × q, column-major), then reflected.
     ls_a: Vec<f64>,
     /// Least-squares right-hand side (n).
@@ -397,12 +402,14 @@ impl DenseQp {
     fn select(&mut self, data: &QpData<'_>, exact: bool) -> Option<Candidate> {
         let mut best: Option<(f64, Candidate)> = None;
         let warm = std::mem::take(&mut self.warm);
-        for &i in &warm {
+        let warm_normals = std::mem::take(&mut self.warm_normals);
+        for (&i, a) in warm.iter().zip(warm_normals.chunks_exact(self.n.max(1))) {
             if i < self.rows {
-                self.consider(data, i, &mut best);
+                self.consider(data, i, a, &mut best);
             }
         }
         self.warm = warm;
+        self.warm_normals = warm_normals;
         if best.is_some() {
             return best.map(|b| b.1);
         }
@@ -417,48 +424,101 @@ impl DenseQp {
         let reach = delta + margin;
         let rows = self.rows;
         // The rows in reach (with the working set, at −∞), listed without a branch: each index
-        // is written and kept when in reach.
+        // is written and kept when in reach; eight rows at a time, skipped together when none
+        // is in reach (most, in a screened pass). `pending` keeps its length (`rows`): the
+        // list is its first `checked` entries.
         let mut pending = std::mem::take(&mut self.pending);
-        pending.resize(rows, 0);
+        if pending.len() != rows {
+            pending.clear();
+            pending.resize(rows, 0);
+        }
         let mut checked = 0;
         let (slack, norms) = (&self.slack[..rows], &self.norms[..rows]);
-        for (i, (&d, &a)) in slack.iter().zip(norms).enumerate() {
-            pending[checked] = i;
+        let (mut slack8, mut norms8) = (slack.chunks_exact(8), norms.chunks_exact(8));
+        for (b, (d, a)) in (&mut slack8).zip(&mut norms8).enumerate() {
+            let mut hit = [false; 8];
+            let mut any = false;
+            for j in 0..8 {
+                hit[j] = d[j] <= a[j] * reach;
+                any |= hit[j];
+            }
+            if any {
+                for (j, h) in hit.into_iter().enumerate() {
+                    pending[checked] = 8 * b + j;
+                    checked += usize::from(h);
+                }
+            }
+        }
+        let whole = rows / 8 * 8;
+        for (k, (&d, &a)) in slack8
+            .remainder()
+            .iter()
+            .zip(norms8.remainder())
+            .enumerate()
+        {
+            pending[checked] = whole + k;
             checked += usize::from(d <= a * reach);
         }
-        pending.truncate(checked);
         if checked * 4 > rows {
             // Screening no longer pays: evaluate every row and re-anchor the slacks at p.
             self.pending = pending;
             return self.refresh(data).map(|b| b.1);
         }
-        let state = &self.state;
-        pending.retain(|&i| !matches!(state[i], RowState::Lower | RowState::Upper));
-        // Eight rows at a time: eight independent sums hide the add latency (same bits). The
-        // values are kept (in `r`) only by the exact pass, and only once it has found no
-        // violated row. A row `r` holds otherwise is its value at p_ref (inside its bounds
-        // when out of reach), or for a warm row its value at the p of the pass, which the
-        // exact pass evaluates again first.
+        // Off the working set.
+        let mut kept = 0;
+        for k in 0..checked {
+            let i = pending[k];
+            pending[kept] = i;
+            kept += usize::from(!matches!(self.state[i], RowState::Lower | RowState::Upper));
+        }
+        let list = &pending[..kept];
+        // A block at a time: each block holding a listed row is evaluated whole (its rows'
+        // entries share the cache lines a single row's would touch), two blocks together so
+        // that sixteen independent sums hide the add latency (same bits). The values are
+        // kept (in `r`) only by the exact pass, and only once it has found no violated row.
+        // A row `r` holds otherwise is its value at p_ref (inside its bounds when out of
+        // reach), or for a warm row its value at the p of the pass, which the exact pass
+        // evaluates again first.
         let n = self.n;
-        let mut values = std::mem::take(&mut self.pending_r);
-        values.clear();
-        let mut blocks = pending.chunks_exact(8);
-        for b in &mut blocks {
-            let p = &self.p[..n];
-            let sums = gathered_dots::<8>(data.normals, std::array::from_fn(|j| b[j]), p);
-            for (&i, s) in b.iter().zip(sums) {
-                let r = data.values[i] + s;
-                values.push(r);
-                self.weigh(data, i, r, &mut best);
+        let mut listed = std::mem::take(&mut self.pending_blocks);
+        listed.clear();
+        for &i in list {
+            if listed.last() != Some(&(i / BLOCK)) {
+                listed.push(i / BLOCK);
             }
         }
-        for &i in blocks.remainder() {
-            let r = data.values[i] + Self::dot_row(data, i, &self.p);
+        let mut dots = std::mem::take(&mut self.block_values);
+        dots.clear();
+        dots.resize(listed.len() * BLOCK, 0.0);
+        {
+            let p = &self.p[..n];
+            let mut pairs = listed.chunks_exact(2);
+            let mut out = dots.chunks_exact_mut(2 * BLOCK);
+            for (pair, o) in (&mut pairs).zip(&mut out) {
+                let s = block_dots::<2>(data.normals, [pair[0], pair[1]], p);
+                o.copy_from_slice(s.as_flattened());
+            }
+            if let [b] = *pairs.remainder() {
+                let s = block_dots::<1>(data.normals, [b], p);
+                let last = dots.len() - BLOCK;
+                dots[last..].copy_from_slice(&s[0]);
+            }
+        }
+        let mut values = std::mem::take(&mut self.pending_r);
+        values.clear();
+        let mut k = 0;
+        for &i in list {
+            while listed[k] != i / BLOCK {
+                k += 1;
+            }
+            let r = data.values[i] + dots[k * BLOCK + i % BLOCK];
             values.push(r);
             self.weigh(data, i, r, &mut best);
         }
+        self.pending_blocks = listed;
+        self.block_values = dots;
         if exact && best.is_none() {
-            for (&i, &r) in pending.iter().zip(&values) {
+            for (&i, &r) in list.iter().zip(&values) {
                 self.r[i] = r;
             }
             // The working set and the elastic rows are outside the screening: their values at
@@ -481,12 +541,19 @@ impl DenseQp {
     }
 
     /// Evaluate row i at p and keep it in `best` if it is the most violated so far.
-    fn consider(&mut self, data: &QpData<'_>, i: usize, best: &mut Option<(f64, Candidate)>) {
+    /// (`a`: its normal, gathered.)
+    fn consider(
+        &mut self,
+        data: &QpData<'_>,
+        i: usize,
+        a: &[f64],
+        best: &mut Option<(f64, Candidate)>,
+    ) {
         let state = self.state[i];
         if matches!(state, RowState::Lower | RowState::Upper) {
             return;
         }
-        let r = data.values[i] + Self::dot_row(data, i, &self.p);
+        let r = data.values[i] + dot(a, &self.p);
         self.r[i] = r;
         self.weigh(data, i, r, best);
     }
@@ -535,6 +602,16 @@ impl DenseQp {
         // No first refresh: the screening starts from p = 0, and a pass that would check more
         // than a quarter of the rows refreshes at p (after the warm rows have been tried).
         self.anchor_at_zero(data);
+        // The warm rows' normals, gathered once: every pass tries them first, and a row of the
+        // row-blocked normals spans n cache lines.
+        self.warm_normals.clear();
+        for &i in &self.warm {
+            if i < rows {
+                self.warm_normals.extend(blocked_row(data.normals, n, i));
+            } else {
+                self.warm_normals.extend(std::iter::repeat_n(0.0, n));
+            }
+        }
         let mut exact_pass = false;
         loop {
             let Some(cand) = self.select(data, exact_pass) else {
@@ -934,73 +1011,88 @@ pub(crate) fn dot_blocked_row(normals: &[f64], i: usize, v: &[f64]) -> f64 {
 }
 
 /// `out_i = values_i + a_i·p` for the first `out.len()` rows of the row-blocked normals (n
-/// columns), a block at a time. Each row is summed in column order from −0.0, exactly as
-/// `values_i + a_i.iter().zip(p).map(|(a, b)| a * b).sum()` (the same bits); the block's
-/// rows are independent sums, one SIMD lane each.
+/// columns), two blocks at a time. Each row is summed in column order from −0.0, exactly as
+/// `values_i + a_i.iter().zip(p).map(|(a, b)| a * b).sum()` (the same bits); the rows are
+/// independent sums, one SIMD lane each, sixteen at once to hide the add latency.
 pub(crate) fn row_values(normals: &[f64], n: usize, values: &[f64], p: &[f64], out: &mut [f64]) {
     let count = out.len().min(values.len());
     let p = &p[..n];
-    let blocks = normals[..blocked_len(n, count)].chunks_exact(BLOCK * n);
-    let outs = out[..count].chunks_mut(BLOCK);
-    for ((o, v), b) in outs.zip(values[..count].chunks(BLOCK)).zip(blocks) {
-        let s = block_dots(b, p);
-        for ((o, v), s) in o.iter_mut().zip(v).zip(s) {
+    let blocks = count.div_ceil(BLOCK);
+    let (out, values) = (&mut out[..count], &values[..count]);
+    let mut b = 0;
+    while b + 2 <= blocks {
+        let s = block_dots::<2>(normals, [b, b + 1], p);
+        let (lo, hi) = (b * BLOCK, (b * BLOCK + 2 * BLOCK).min(count));
+        let s = s.as_flattened();
+        for ((o, v), s) in out[lo..hi].iter_mut().zip(&values[lo..hi]).zip(s) {
+            *o = v + s;
+        }
+        b += 2;
+    }
+    if b < blocks {
+        let s = block_dots::<1>(normals, [b], p);
+        let lo = b * BLOCK;
+        for ((o, v), s) in out[lo..].iter_mut().zip(&values[lo..]).zip(&s[0]) {
             *o = v + s;
         }
     }
 }
 
-/// `out_i = ‖a_i‖` for the first `out.len()` rows of the row-blocked normals (n columns), a
-/// block at a time; each square sum in column order from −0.0 (the bits of
+/// `out_i = ‖a_i‖` for the first `out.len()` rows of the row-blocked normals (n columns), two
+/// blocks at a time; each square sum in column order from −0.0 (the bits of
 /// `a_i.iter().map(|v| v * v).sum::<f64>().sqrt()`).
 fn row_norms(normals: &[f64], n: usize, out: &mut [f64]) {
     let count = out.len();
-    let blocks = normals[..blocked_len(n, count)].chunks_exact(BLOCK * n);
-    for (o, b) in out.chunks_mut(BLOCK).zip(blocks) {
-        let s = block_square_sums(b);
-        for (o, s) in o.iter_mut().zip(s) {
+    let step = BLOCK * n;
+    let blocks = count.div_ceil(BLOCK);
+    let mut b = 0;
+    while b + 2 <= blocks {
+        let s = block_square_sums::<2>(&normals[b * step..(b + 2) * step], n);
+        let (lo, hi) = (b * BLOCK, (b * BLOCK + 2 * BLOCK).min(count));
+        for (o, s) in out[lo..hi].iter_mut().zip(s.as_flattened()) {
+            *o = s.sqrt();
+        }
+        b += 2;
+    }
+    if b < blocks {
+        let s = block_square_sums::<1>(&normals[b * step..(b + 1) * step], n);
+        for (o, s) in out[b * BLOCK..].iter_mut().zip(&s[0]) {
             *o = s.sqrt();
         }
     }
 }
 
-/// The [`BLOCK`] dot products of one block's rows (`BLOCK`·n entries, column by column) with
-/// p (n = `p.len()`), each summed in column order from −0.0, one lane per row.
+/// The [`BLOCK`] dot products of the rows of blocks `at` of the row-blocked normals (each
+/// block column by column) with p (n = `p.len()`), each summed in column order from −0.0,
+/// one lane per row; the K blocks' sums interleaved.
 #[inline(always)]
-fn block_dots(block: &[f64], p: &[f64]) -> [f64; BLOCK] {
-    let mut s = [-0.0_f64; BLOCK];
-    for (col, &pk) in block.chunks_exact(BLOCK).zip(p) {
-        for j in 0..BLOCK {
-            s[j] += col[j] * pk;
-        }
-    }
-    s
-}
-
-/// The [`BLOCK`] square sums of one block's rows, as [`block_dots`].
-#[inline(always)]
-fn block_square_sums(block: &[f64]) -> [f64; BLOCK] {
-    let mut s = [-0.0_f64; BLOCK];
-    for col in block.chunks_exact(BLOCK) {
-        for j in 0..BLOCK {
-            s[j] += col[j] * col[j];
-        }
-    }
-    s
-}
-
-/// The K dot products `a_{rows_j} · p` of rows anywhere in the row-blocked normals (n =
-/// `p.len()` columns), each summed in column order from −0.0 (the bits of
-/// [`dot_blocked_row`]), interleaved: K independent sums hide the latency of the additions.
-#[inline(always)]
-fn gathered_dots<const K: usize>(normals: &[f64], rows: [usize; K], p: &[f64]) -> [f64; K] {
+fn block_dots<const K: usize>(normals: &[f64], at: [usize; K], p: &[f64]) -> [[f64; BLOCK]; K] {
     let n = p.len();
-    let r: [&[f64]; K] = std::array::from_fn(|j| &normals[blocked_index(n, rows[j], 0)..]);
-    let mut s = [-0.0_f64; K];
-    for k in 0..n {
-        let pk = p[k];
-        for j in 0..K {
-            s[j] += r[j][k * BLOCK] * pk;
+    let b: [&[f64]; K] =
+        std::array::from_fn(|k| &normals[at[k] * BLOCK * n..(at[k] + 1) * BLOCK * n]);
+    let mut s = [[-0.0_f64; BLOCK]; K];
+    for (c, &pc) in p.iter().enumerate() {
+        for k in 0..K {
+            let col = &b[k][c * BLOCK..(c + 1) * BLOCK];
+            for j in 0..BLOCK {
+                s[k][j] += col[j] * pc;
+            }
+        }
+    }
+    s
+}
+
+/// The [`BLOCK`] square sums of each of K consecutive blocks' rows, as [`block_dots`].
+#[inline(always)]
+fn block_square_sums<const K: usize>(blocks: &[f64], n: usize) -> [[f64; BLOCK]; K] {
+    let b: [&[f64]; K] = std::array::from_fn(|k| &blocks[k * BLOCK * n..(k + 1) * BLOCK * n]);
+    let mut s = [[-0.0_f64; BLOCK]; K];
+    for c in 0..n {
+        for k in 0..K {
+            let col = &b[k][c * BLOCK..(c + 1) * BLOCK];
+            for j in 0..BLOCK {
+                s[k][j] += col[j] * col[j];
+            }
         }
     }
     s
@@ -1102,10 +1194,14 @@ mod tests {
         for p in [[0.3, -1e-9, 7.0, -0.0, 2.0], [-0.0; 5], [0.0; 5]] {
             let mut out = [f64::NAN; 11];
             row_values(&normals, n, &values, &p, &mut out);
-            // The first 9 rows only: the rest of `out` is left alone.
+            // The first 9 rows only (two blocks), the first 5 (one): the rest of `out` is left
+            // alone.
             let mut part = [f64::NAN; 10];
             row_values(&normals, n, &values[..9], &p, &mut part);
             assert!(part[9].is_nan());
+            let mut five = [f64::NAN; 6];
+            row_values(&normals, n, &values[..5], &p, &mut five);
+            assert!(five[5].is_nan());
             for i in 0..count {
                 let dot = row(i).iter().zip(&p).map(|(x, y)| x * y).sum::<f64>();
                 let want = values[i] + dot;
@@ -1113,19 +1209,36 @@ mod tests {
                 if i < 9 {
                     assert_eq!(part[i].to_bits(), want.to_bits(), "row {i}, p {p:?}");
                 }
+                if i < 5 {
+                    assert_eq!(five[i].to_bits(), want.to_bits(), "row {i}, p {p:?}");
+                }
                 assert_eq!(dot_blocked_row(&normals, i, &p).to_bits(), dot.to_bits());
             }
-            let rows = [10, 0, 3, 8, 9, 7, 1, 4];
-            for (s, i) in gathered_dots(&normals, rows, &p).iter().zip(rows) {
-                let want = row(i).iter().zip(&p).map(|(x, y)| x * y).sum::<f64>();
-                assert_eq!(s.to_bits(), want.to_bits(), "gathered row {i}");
+            // Blocks in any order, alone or interleaved.
+            let both = block_dots::<2>(&normals, [1, 0], &p);
+            let alone = [
+                block_dots::<1>(&normals, [1], &p)[0],
+                block_dots::<1>(&normals, [0], &p)[0],
+            ];
+            for (k, b) in [1, 0].into_iter().enumerate() {
+                for (j, i) in (b * BLOCK..(b * BLOCK + BLOCK).min(count)).enumerate() {
+                    let want = row(i).iter().zip(&p).map(|(x, y)| x * y).sum::<f64>();
+                    assert_eq!(both[k][j].to_bits(), want.to_bits(), "block row {i}");
+                    assert_eq!(alone[k][j].to_bits(), want.to_bits(), "block row {i}");
+                }
             }
         }
-        let mut norms = [f64::NAN; 11];
-        row_norms(&normals, n, &mut norms);
-        for i in 0..count {
-            let want = row(i).iter().map(|v| v * v).sum::<f64>().sqrt();
-            assert_eq!(norms[i].to_bits(), want.to_bits(), "norm {i}");
+        for rows in [11, 5] {
+            let mut norms = [f64::NAN; 11];
+            row_norms(&normals, n, &mut norms[..rows]);
+            for i in 0..count {
+                let want = row(i).iter().map(|v| v * v).sum::<f64>().sqrt();
+                if i < rows {
+                    assert_eq!(norms[i].to_bits(), want.to_bits(), "norm {i}");
+                } else {
+                    assert!(norms[i].is_nan());
+                }
+            }
         }
     }
 

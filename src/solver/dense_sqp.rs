@@ -140,6 +140,9 @@ pub(crate) struct Workspace {
     /// positions [`BLOCK`] apart in the row-blocked normals: (first entry, its position,
     /// length). Only used when `distinct_entries`.
     runs: Vec<(usize, usize, usize)>,
+    /// Blocks of eight full rows whose entries are listed row after row: (block, first
+    /// entry). Their runs are not in `runs`. Only used when `distinct_entries`.
+    tiles: Vec<(usize, usize)>,
     /// QP rows: m constraint rows then n variable-bound rows, row-blocked
     /// ([`blocked_index`]; the last block padded with zero rows).
     normals: Vec<f64>,
@@ -185,12 +188,40 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Σ μ_i · violation_i of `values` against the bounds.
+/// Σ μ_i · violation_i of `values` against the bounds, summed in row order from +0.0.
+///
+/// Eight rows at a time: their terms are formed together, and added (in order) only when one
+/// of them is not ±0. Skipping is exact: the sum starts at +0.0 and a sum of +0.0 and terms
+/// is never −0.0, so adding ±0 leaves it unchanged (a NaN term is not ±0, so it is added).
+/// Most rows are inside their bounds, so most blocks add nothing.
 fn weighted_violation(values: &[f64], lower: &[f64], upper: &[f64], weights: &[f64]) -> f64 {
+    #[inline(always)]
+    fn term(c: f64, l: f64, u: f64, w: f64) -> f64 {
+        w * (l - c).max(c - u).max(0.0)
+    }
+    let count = values.len();
+    let (lower, upper, weights) = (&lower[..count], &upper[..count], &weights[..count]);
     let mut sum = 0.0;
-    for i in 0..values.len() {
-        let v = (lower[i] - values[i]).max(values[i] - upper[i]).max(0.0);
-        sum += weights[i] * v;
+    let mut blocks = values
+        .chunks_exact(8)
+        .zip(lower.chunks_exact(8))
+        .zip(upper.chunks_exact(8).zip(weights.chunks_exact(8)));
+    for ((c, l), (u, w)) in &mut blocks {
+        let mut t = [0.0; 8];
+        let mut any = false;
+        for j in 0..8 {
+            t[j] = term(c[j], l[j], u[j], w[j]);
+            any |= t[j] != 0.0;
+        }
+        if any {
+            for x in t {
+                sum += x;
+            }
+        }
+    }
+    let whole = count / 8 * 8;
+    for i in whole..count {
+        sum += term(values[i], lower[i], upper[i], weights[i]);
     }
     sum
 }
@@ -207,7 +238,11 @@ impl Workspace {
             self.dense_index.clear();
             self.dense_index
                 .extend(p.structure.iter().map(|&(r, c)| blocked_index(n, r, c)));
-            self.sorted_index.clone_from(&self.dense_index);
+            // Row-major positions for the duplicate test: a structure listed row by row is
+            // sorted already, which the sort sees in one pass (the blocked positions are not).
+            self.sorted_index.clear();
+            self.sorted_index
+                .extend(p.structure.iter().map(|&(r, c)| r * n + c));
             self.sorted_index.sort_unstable();
             self.distinct_entries = self.sorted_index.windows(2).all(|w| w[0] != w[1]);
             self.runs.clear();
@@ -219,6 +254,31 @@ impl Workspace {
                 }
                 last = Some((r, c));
             }
+            // Whole blocks of eight full rows listed one after the other (entry k0 + l·n + j
+            // at row 8b + l, column j): stored as tiles, the rest run by run.
+            self.tiles.clear();
+            let runs = std::mem::take(&mut self.runs);
+            let mut rest = Vec::with_capacity(runs.len());
+            let mut i = 0;
+            while i < runs.len() {
+                let (k0, _, _) = runs[i];
+                let (r0, _) = p.structure[k0];
+                let tile = r0 % BLOCK == 0
+                    && r0 + BLOCK <= m
+                    && runs.len() - i >= BLOCK
+                    && (0..BLOCK).all(|l| {
+                        let (k, _, len) = runs[i + l];
+                        k == k0 + l * n && len == n && p.structure[k] == (r0 + l, 0)
+                    });
+                if tile {
+                    self.tiles.push((r0 / BLOCK, k0));
+                    i += BLOCK;
+                } else {
+                    rest.push(runs[i]);
+                    i += 1;
+                }
+            }
+            self.runs = rest;
         }
         self.normals.clear();
         self.normals.resize(blocked_len(n, rows), 0.0);
@@ -343,6 +403,17 @@ impl Workspace {
         if self.distinct_entries {
             // The positions outside the structure are 0 since `prepare`; 0 + v as below,
             // one run along a row at a time (its entries BLOCK apart).
+            let block = BLOCK * n;
+            for &(b, k0) in &self.tiles {
+                let tile = &values[k0..k0 + block];
+                let rows: [&[f64]; BLOCK] = std::array::from_fn(|l| &tile[l * n..(l + 1) * n]);
+                let out = &mut self.normals[b * block..(b + 1) * block];
+                for (j, col) in out.chunks_exact_mut(BLOCK).enumerate() {
+                    for l in 0..BLOCK {
+                        col[l] = 0.0 + rows[l][j];
+                    }
+                }
+            }
             for &(k, d, len) in &self.runs {
                 let out = self.normals[d..].iter_mut().step_by(BLOCK);
                 for (o, &v) in out.zip(&values[k..k + len]) {
@@ -908,9 +979,9 @@ mod tests {
 
     #[test]
     fn the_jacobian_is_stored_row_blocked_with_the_bits_of_the_row_major_sums() {
-        // 13 constraint rows of 5 variables (18 QP rows: two whole blocks and one padded),
-        // each row missing an entry now and then, rows listed forwards and backwards; once
-        // with distinct entries, once with some entries twice (summed).
+        // 13 constraint rows of 5 variables (18 QP rows: two whole blocks and one padded):
+        // every entry row by row (the first eight rows a tile); each row missing an entry now
+        // and then, rows listed forwards and backwards; that with some entries twice (summed).
         let (n, m) = (5, 13);
         let mut next = uniform(0x2545_F491_4F6C_DD1D_u64);
         let mut distinct = Vec::new();
@@ -924,7 +995,8 @@ mod tests {
         }
         let mut doubled = distinct.clone();
         doubled.extend([(12, 4), (0, 1), (7, 0), (12, 4)]);
-        for structure in [distinct, doubled] {
+        let full: Vec<_> = (0..m).flat_map(|r| (0..n).map(move |c| (r, c))).collect();
+        for (structure, tiles) in [(full, vec![(0, 0)]), (distinct, vec![]), (doubled, vec![])] {
             let problem = ProblemData {
                 n,
                 m,
@@ -937,6 +1009,7 @@ mod tests {
             };
             let mut ws = Workspace::default();
             ws.prepare(&problem);
+            assert_eq!(ws.tiles, tiles);
             // Two Jacobians in turn: the second store overwrites the first.
             for _ in 0..2 {
                 let values: Vec<f64> = structure.iter().map(|_| next()).collect();
