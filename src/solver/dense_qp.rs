@@ -61,14 +61,13 @@ pub(crate) enum QpOutcome {
     NotPositiveDefinite,
 }
 
-/// One QP's data. B is dense row-major; the row normals are row-blocked (see [`BLOCK`]).
+/// One QP's data. All matrices are dense row-major.
 pub(crate) struct QpData<'a> {
     /// B (n × n), symmetric positive definite.
     pub hessian: &'a [f64],
     /// g (n).
     pub gradient: &'a [f64],
-    /// Row normals a_i (rows × n), row-blocked: entry (i, j) at [`blocked_index`]`(n, i, j)`,
-    /// [`blocked_len`]`(n, rows)` entries with the last block's padding rows 0.
+    /// Row normals a_i (rows × n).
     pub normals: &'a [f64],
     /// Row values at p = 0 (rows).
     pub values: &'a [f64],
@@ -142,9 +141,6 @@ pub(crate) struct DenseQp {
     pending: Vec<usize>,
     /// Their values at p.
     pending_r: Vec<f64>,
-    /// The blocks holding rows to evaluate (ascending), and their rows' values a_i·p.
-    pending_blocks: Vec<usize>,
-    block_values: Vec<f64>,
     /// Slack of each row at the reference point, min(r − l, u − r) in row units (for an
     /// elastic row its distance from returning inside its bounds, negative once inside); −∞
     /// when it must be checked. Row i can be violated at p only if slack_i ≤ ‖a_i‖·‖p − p_ref‖.
@@ -161,14 +157,10 @@ pub(crate) struct DenseQp {
     rv: Vec<f64>,
     /// Rows active at the end of the previous solve, tried first (warm start).
     warm: Vec<usize>,
-    /// Their normals, gathered at the start of a solve (row-major, n each).
-    warm_normals: Vec<f64>,
     /// Least-squares workspace: the active normals (n × q, column-major), then reflected.
     ls_a: Vec<f64>,
     /// Least-squares right-hand side (n).
     ls_b: Vec<f64>,
-    /// The normal of the row being added, gathered (n).
-    row: Vec<f64>,
     /// Active-set changes in the last solve.
     pub iterations: usize,
     /// Full passes over the rows (refreshes) in the last solve.
@@ -289,7 +281,12 @@ impl DenseQp {
     }
 
     fn dot_row(data: &QpData<'_>, i: usize, v: &[f64]) -> f64 {
-        dot_blocked_row(data.normals, i, v)
+        let n = v.len();
+        data.normals[i * n..(i + 1) * n]
+            .iter()
+            .zip(v)
+            .map(|(a, b)| a * b)
+            .sum()
     }
 
     /// Screening anchored at p_ref = 0 at the start of a solve, where every row's value is its
@@ -402,14 +399,12 @@ impl DenseQp {
     fn select(&mut self, data: &QpData<'_>, exact: bool) -> Option<Candidate> {
         let mut best: Option<(f64, Candidate)> = None;
         let warm = std::mem::take(&mut self.warm);
-        let warm_normals = std::mem::take(&mut self.warm_normals);
-        for (&i, a) in warm.iter().zip(warm_normals.chunks_exact(self.n.max(1))) {
+        for &i in &warm {
             if i < self.rows {
-                self.consider(data, i, a, &mut best);
+                self.consider(data, i, &mut best);
             }
         }
         self.warm = warm;
-        self.warm_normals = warm_normals;
         if best.is_some() {
             return best.map(|b| b.1);
         }
@@ -425,8 +420,8 @@ impl DenseQp {
         let rows = self.rows;
         // The rows in reach (with the working set, at −∞), listed without a branch: each index
         // is written and kept when in reach; eight rows at a time, skipped together when none
-        // is in reach (most, in a screened pass). `pending` keeps its length (`rows`): the
-        // list is its first `checked` entries.
+        // is in reach (most, in a screened pass). `pending` keeps its length (`rows`, no
+        // clearing between passes): the list is its first `checked` entries.
         let mut pending = std::mem::take(&mut self.pending);
         if pending.len() != rows {
             pending.clear();
@@ -472,51 +467,30 @@ impl DenseQp {
             kept += usize::from(!matches!(self.state[i], RowState::Lower | RowState::Upper));
         }
         let list = &pending[..kept];
-        // A block at a time: each block holding a listed row is evaluated whole (its rows'
-        // entries share the cache lines a single row's would touch), two blocks together so
-        // that sixteen independent sums hide the add latency (same bits). The values are
-        // kept (in `r`) only by the exact pass, and only once it has found no violated row.
-        // A row `r` holds otherwise is its value at p_ref (inside its bounds when out of
-        // reach), or for a warm row its value at the p of the pass, which the exact pass
-        // evaluates again first.
+        // Eight rows at a time: eight independent sums hide the add latency (same bits). The
+        // values are kept (in `r`) only by the exact pass, and only once it has found no
+        // violated row. A row `r` holds otherwise is its value at p_ref (inside its bounds
+        // when out of reach), or for a warm row its value at the p of the pass, which the
+        // exact pass evaluates again first.
         let n = self.n;
-        let mut listed = std::mem::take(&mut self.pending_blocks);
-        listed.clear();
-        for &i in list {
-            if listed.last() != Some(&(i / BLOCK)) {
-                listed.push(i / BLOCK);
-            }
-        }
-        let mut dots = std::mem::take(&mut self.block_values);
-        dots.clear();
-        dots.resize(listed.len() * BLOCK, 0.0);
-        {
-            let p = &self.p[..n];
-            let mut pairs = listed.chunks_exact(2);
-            let mut out = dots.chunks_exact_mut(2 * BLOCK);
-            for (pair, o) in (&mut pairs).zip(&mut out) {
-                let s = block_dots::<2>(data.normals, [pair[0], pair[1]], p);
-                o.copy_from_slice(s.as_flattened());
-            }
-            if let [b] = *pairs.remainder() {
-                let s = block_dots::<1>(data.normals, [b], p);
-                let last = dots.len() - BLOCK;
-                dots[last..].copy_from_slice(&s[0]);
-            }
-        }
         let mut values = std::mem::take(&mut self.pending_r);
         values.clear();
-        let mut k = 0;
-        for &i in list {
-            while listed[k] != i / BLOCK {
-                k += 1;
+        let mut blocks = list.chunks_exact(8);
+        for b in &mut blocks {
+            let row = |i: usize| &data.normals[i * n..(i + 1) * n];
+            let p = &self.p[..n];
+            let sums = dot_rows(std::array::from_fn::<_, 8, _>(|j| row(b[j])), p);
+            for (&i, s) in b.iter().zip(sums) {
+                let r = data.values[i] + s;
+                values.push(r);
+                self.weigh(data, i, r, &mut best);
             }
-            let r = data.values[i] + dots[k * BLOCK + i % BLOCK];
+        }
+        for &i in blocks.remainder() {
+            let r = data.values[i] + Self::dot_row(data, i, &self.p);
             values.push(r);
             self.weigh(data, i, r, &mut best);
         }
-        self.pending_blocks = listed;
-        self.block_values = dots;
         if exact && best.is_none() {
             for (&i, &r) in list.iter().zip(&values) {
                 self.r[i] = r;
@@ -541,19 +515,12 @@ impl DenseQp {
     }
 
     /// Evaluate row i at p and keep it in `best` if it is the most violated so far.
-    /// (`a`: its normal, gathered.)
-    fn consider(
-        &mut self,
-        data: &QpData<'_>,
-        i: usize,
-        a: &[f64],
-        best: &mut Option<(f64, Candidate)>,
-    ) {
+    fn consider(&mut self, data: &QpData<'_>, i: usize, best: &mut Option<(f64, Candidate)>) {
         let state = self.state[i];
         if matches!(state, RowState::Lower | RowState::Upper) {
             return;
         }
-        let r = data.values[i] + dot(a, &self.p);
+        let r = data.values[i] + Self::dot_row(data, i, &self.p);
         self.r[i] = r;
         self.weigh(data, i, r, best);
     }
@@ -602,16 +569,6 @@ impl DenseQp {
         // No first refresh: the screening starts from p = 0, and a pass that would check more
         // than a quarter of the rows refreshes at p (after the warm rows have been tried).
         self.anchor_at_zero(data);
-        // The warm rows' normals, gathered once: every pass tries them first, and a row of the
-        // row-blocked normals spans n cache lines.
-        self.warm_normals.clear();
-        for &i in &self.warm {
-            if i < rows {
-                self.warm_normals.extend(blocked_row(data.normals, n, i));
-            } else {
-                self.warm_normals.extend(std::iter::repeat_n(0.0, n));
-            }
-        }
         let mut exact_pass = false;
         loop {
             let Some(cand) = self.select(data, exact_pass) else {
@@ -648,7 +605,7 @@ impl DenseQp {
         for i in 0..self.rows {
             if matches!(self.state[i], RowState::ElasticLow | RowState::ElasticHigh) {
                 let w = self.w[i];
-                for (z, a) in self.z.iter_mut().zip(blocked_row(data.normals, n, i)) {
+                for (z, a) in self.z.iter_mut().zip(&data.normals[i * n..(i + 1) * n]) {
                     *z -= w * a;
                 }
             }
@@ -727,7 +684,8 @@ impl DenseQp {
         }
         self.ls_a.clear();
         for &row in &self.active {
-            self.ls_a.extend(blocked_row(data.normals, n, row));
+            self.ls_a
+                .extend_from_slice(&data.normals[row * n..(row + 1) * n]);
         }
         self.ls_b.clear();
         self.ls_b.extend_from_slice(data.gradient);
@@ -782,17 +740,6 @@ impl DenseQp {
     /// Bring row `cand.row` to its target (or its multiplier to a bound), dropping active rows
     /// whose multipliers reach a bound on the way.
     fn add(&mut self, data: &QpData<'_>, cand: Candidate) -> Result<(), QpOutcome> {
-        // Row i's normal, contiguous (the same entries in the same order: the same sums).
-        let mut a = std::mem::take(&mut self.row);
-        a.clear();
-        a.extend(blocked_row(data.normals, self.n, cand.row));
-        let outcome = self.add_row(data, cand, &a);
-        self.row = a;
-        outcome
-    }
-
-    /// [`DenseQp::add`] with the row's normal `a` gathered.
-    fn add_row(&mut self, data: &QpData<'_>, cand: Candidate, a: &[f64]) -> Result<(), QpOutcome> {
         let n = self.n;
         let i = cand.row;
         let sigma = cand.sigma;
@@ -803,6 +750,7 @@ impl DenseQp {
                 return Err(QpOutcome::IterationLimit);
             }
             let q = self.active.len();
+            let a = &data.normals[i * n..(i + 1) * n];
             // d = Jᵀa.
             for k in 0..n {
                 let col = &self.jmat[k * n..(k + 1) * n];
@@ -831,7 +779,7 @@ impl DenseQp {
                 self.rv[ii] = s / self.rmat[ii * n + ii];
             }
             // Full step.
-            let r_now = data.values[i] + dot(a, &self.p);
+            let r_now = data.values[i] + Self::dot_row(data, i, &self.p);
             let gap = (sigma * (cand.target - r_now)).max(0.0);
             let t2 = if dependent { f64::INFINITY } else { gap / zz };
             // Dual limits of the active rows: dw_k = −σ·rv_k per unit step.
@@ -971,136 +919,82 @@ impl DenseQp {
     }
 }
 
-/// Rows per block of the row-blocked normals ([`QpData::normals`]): each block holds `BLOCK`
-/// consecutive rows column by column (column j's `BLOCK` entries contiguous), so a pass over
-/// the rows reads memory in order with one SIMD lane per row. The last block is padded with
-/// zero rows, which no pass selects or counts (every loop over rows stops at the row count).
-pub(crate) const BLOCK: usize = 8;
-
-/// Position of entry (row i, column j) in the row-blocked normals of n columns.
-#[inline(always)]
-pub(crate) fn blocked_index(n: usize, i: usize, j: usize) -> usize {
-    (i / BLOCK) * BLOCK * n + j * BLOCK + i % BLOCK
-}
-
-/// Entries of the row-blocked storage of `rows` rows of n columns (whole blocks).
-pub(crate) fn blocked_len(n: usize, rows: usize) -> usize {
-    rows.div_ceil(BLOCK) * BLOCK * n
-}
-
-/// Row i's n entries of the row-blocked normals, in column order.
-#[inline(always)]
-pub(crate) fn blocked_row(normals: &[f64], n: usize, i: usize) -> impl Iterator<Item = f64> + '_ {
-    normals[blocked_index(n, i, 0)..]
-        .iter()
-        .step_by(BLOCK)
-        .take(n)
-        .copied()
-}
-
-/// `a_i · v` for row i of the row-blocked normals (n = `v.len()`), summed in column order from
-/// −0.0: the bits of `a_i.iter().zip(v).map(|(a, b)| a * b).sum()` on the row.
-#[inline]
-pub(crate) fn dot_blocked_row(normals: &[f64], i: usize, v: &[f64]) -> f64 {
-    let a = &normals[blocked_index(v.len(), i, 0)..];
-    let mut s = -0.0_f64;
-    for (k, &vk) in v.iter().enumerate() {
-        s += a[k * BLOCK] * vk;
-    }
-    s
-}
-
-/// `out_i = values_i + a_i·p` for the first `out.len()` rows of the row-blocked normals (n
-/// columns), two blocks at a time. Each row is summed in column order from −0.0, exactly as
-/// `values_i + a_i.iter().zip(p).map(|(a, b)| a * b).sum()` (the same bits); the rows are
-/// independent sums, one SIMD lane each, sixteen at once to hide the add latency.
+/// `out_i = values_i + a_i·p` for the first `out.len()` rows of the row-major normals (n
+/// per row), eight rows at a time. Each row is summed in index order from −0.0, exactly as
+/// `values_i + a_i.iter().zip(p).map(|(a, b)| a * b).sum()` (the same bits); the eight
+/// independent sums hide the latency of the additions.
 pub(crate) fn row_values(normals: &[f64], n: usize, values: &[f64], p: &[f64], out: &mut [f64]) {
     let count = out.len().min(values.len());
     let p = &p[..n];
-    let blocks = count.div_ceil(BLOCK);
-    let (out, values) = (&mut out[..count], &values[..count]);
-    let mut b = 0;
-    while b + 2 <= blocks {
-        let s = block_dots::<2>(normals, [b, b + 1], p);
-        let (lo, hi) = (b * BLOCK, (b * BLOCK + 2 * BLOCK).min(count));
-        let s = s.as_flattened();
-        for ((o, v), s) in out[lo..hi].iter_mut().zip(&values[lo..hi]).zip(s) {
-            *o = v + s;
+    let mut blocks = normals[..count * n].chunks_exact(8 * n);
+    let mut outs = out[..count].chunks_exact_mut(8);
+    let mut vals = values[..count].chunks_exact(8);
+    for ((b, o), v) in (&mut blocks).zip(&mut outs).zip(&mut vals) {
+        let s = dot_rows(block_rows(b, n), p);
+        for j in 0..8 {
+            o[j] = v[j] + s[j];
         }
-        b += 2;
     }
-    if b < blocks {
-        let s = block_dots::<1>(normals, [b], p);
-        let lo = b * BLOCK;
-        for ((o, v), s) in out[lo..].iter_mut().zip(&values[lo..]).zip(&s[0]) {
-            *o = v + s;
-        }
+    let rest = blocks.remainder().chunks_exact(n);
+    for ((a, o), &v) in rest.zip(outs.into_remainder()).zip(vals.remainder()) {
+        *o = v + a.iter().zip(p).map(|(x, y)| x * y).sum::<f64>();
     }
 }
 
-/// `out_i = ‖a_i‖` for the first `out.len()` rows of the row-blocked normals (n columns), two
-/// blocks at a time; each square sum in column order from −0.0 (the bits of
+/// `out_i = ‖a_i‖` for the first `out.len()` rows of the row-major normals (n per row), eight
+/// rows at a time; each square sum in index order from −0.0 (the bits of
 /// `a_i.iter().map(|v| v * v).sum::<f64>().sqrt()`).
 fn row_norms(normals: &[f64], n: usize, out: &mut [f64]) {
     let count = out.len();
-    let step = BLOCK * n;
-    let blocks = count.div_ceil(BLOCK);
-    let mut b = 0;
-    while b + 2 <= blocks {
-        let s = block_square_sums::<2>(&normals[b * step..(b + 2) * step], n);
-        let (lo, hi) = (b * BLOCK, (b * BLOCK + 2 * BLOCK).min(count));
-        for (o, s) in out[lo..hi].iter_mut().zip(s.as_flattened()) {
-            *o = s.sqrt();
+    let mut blocks = normals[..count * n].chunks_exact(8 * n);
+    let mut outs = out.chunks_exact_mut(8);
+    for (b, o) in (&mut blocks).zip(&mut outs) {
+        let s = square_sums(block_rows(b, n), n);
+        for j in 0..8 {
+            o[j] = s[j].sqrt();
         }
-        b += 2;
     }
-    if b < blocks {
-        let s = block_square_sums::<1>(&normals[b * step..(b + 1) * step], n);
-        for (o, s) in out[b * BLOCK..].iter_mut().zip(&s[0]) {
-            *o = s.sqrt();
-        }
+    let rest = blocks.remainder().chunks_exact(n);
+    for (a, o) in rest.zip(outs.into_remainder()) {
+        *o = a.iter().map(|v| v * v).sum::<f64>().sqrt();
     }
 }
 
-/// The [`BLOCK`] dot products of the rows of blocks `at` of the row-blocked normals (each
-/// block column by column) with p (n = `p.len()`), each summed in column order from −0.0,
-/// one lane per row; the K blocks' sums interleaved.
+/// The K dot products `r_j · p` (each row of r at least n = `p.len()` long), each summed in
+/// index order from −0.0 (the bits of `iter().zip().map().sum()`), interleaved: K independent
+/// sums hide the latency of the additions.
 #[inline(always)]
-fn block_dots<const K: usize>(normals: &[f64], at: [usize; K], p: &[f64]) -> [[f64; BLOCK]; K] {
+fn dot_rows<const K: usize>(r: [&[f64]; K], p: &[f64]) -> [f64; K] {
     let n = p.len();
-    let b: [&[f64]; K] =
-        std::array::from_fn(|k| &normals[at[k] * BLOCK * n..(at[k] + 1) * BLOCK * n]);
-    let mut s = [[-0.0_f64; BLOCK]; K];
-    for (c, &pc) in p.iter().enumerate() {
-        for k in 0..K {
-            let col = &b[k][c * BLOCK..(c + 1) * BLOCK];
-            for j in 0..BLOCK {
-                s[k][j] += col[j] * pc;
-            }
+    let r: [&[f64]; K] = std::array::from_fn(|j| &r[j][..n]);
+    let mut s = [-0.0_f64; K];
+    for k in 0..n {
+        let pk = p[k];
+        for j in 0..K {
+            s[j] += r[j][k] * pk;
         }
     }
     s
 }
 
-/// The [`BLOCK`] square sums of each of K consecutive blocks' rows, as [`block_dots`].
+/// The K square sums `r_j · r_j` (first n entries of each row), as [`dot_rows`].
 #[inline(always)]
-fn block_square_sums<const K: usize>(blocks: &[f64], n: usize) -> [[f64; BLOCK]; K] {
-    let b: [&[f64]; K] = std::array::from_fn(|k| &blocks[k * BLOCK * n..(k + 1) * BLOCK * n]);
-    let mut s = [[-0.0_f64; BLOCK]; K];
-    for c in 0..n {
-        for k in 0..K {
-            let col = &b[k][c * BLOCK..(c + 1) * BLOCK];
-            for j in 0..BLOCK {
-                s[k][j] += col[j] * col[j];
-            }
+#[allow(clippy::needless_range_loop)] // k walks the K rows together: the sums interleave
+fn square_sums<const K: usize>(r: [&[f64]; K], n: usize) -> [f64; K] {
+    let r: [&[f64]; K] = std::array::from_fn(|j| &r[j][..n]);
+    let mut s = [-0.0_f64; K];
+    for k in 0..n {
+        for j in 0..K {
+            s[j] += r[j][k] * r[j][k];
         }
     }
     s
 }
 
-/// `a · b` summed in index order (the bits of `iter().zip().map().sum()`).
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+/// The rows of a block of eight consecutive rows (8·n entries, row-major).
+#[inline(always)]
+fn block_rows(block: &[f64], n: usize) -> [&[f64]; 8] {
+    std::array::from_fn(|j| &block[j * n..(j + 1) * n])
 }
 
 /// Columns (i, j) of a column-major n × n matrix ← (c·Cᵢ + s·Cⱼ, −s·Cᵢ + c·Cⱼ).
@@ -1129,18 +1023,6 @@ mod tests {
         }
     }
 
-    /// Row-major rows (n each) → the row-blocked layout of [`QpData::normals`], zero-padded.
-    fn blocked(row_major: &[f64], n: usize) -> Vec<f64> {
-        let rows = row_major.len() / n;
-        let mut out = vec![0.0; blocked_len(n, rows)];
-        for i in 0..rows {
-            for j in 0..n {
-                out[blocked_index(n, i, j)] = row_major[i * n + j];
-            }
-        }
-        out
-    }
-
     fn qp(
         b: &[f64],
         g: &[f64],
@@ -1151,11 +1033,10 @@ mod tests {
         weight: Option<f64>,
     ) -> (QpOutcome, DenseQp) {
         let soft = vec![true; c.len()];
-        let a = blocked(a, g.len());
         let data = QpData {
             hessian: b,
             gradient: g,
-            normals: &a,
+            normals: a,
             values: c,
             lower: l,
             upper: u,
@@ -1169,76 +1050,44 @@ mod tests {
     }
 
     #[test]
-    fn blocked_row_values_norms_and_dots_have_the_bits_of_the_row_major_sums() {
-        // 11 rows of 5 (one block of eight and a padded one), with signed zeros and mixed
-        // scales, stored row-blocked; each kernel against the plain row-major iterator sum.
+    fn row_values_have_the_bits_of_the_iterator_sum() {
+        // 11 rows of 5 (one block of eight and a remainder), with signed zeros and mixed
+        // scales.
         let (n, count) = (5, 11);
-        let row_major: Vec<f64> = (0..n * count)
+        let normals: Vec<f64> = (0..n * count)
             .map(|k| match k % 7 {
                 0 => -0.0,
                 1 => 0.0,
                 _ => ((k * 37 % 11) as f64 - 5.3) * 10f64.powi(k as i32 % 5 - 2),
             })
             .collect();
-        let normals = blocked(&row_major, n);
-        assert_eq!(normals.len(), 2 * BLOCK * n);
-        let row = |i: usize| &row_major[i * n..(i + 1) * n];
-        for i in 0..count {
-            let got: Vec<u64> = blocked_row(&normals, n, i).map(f64::to_bits).collect();
-            let want: Vec<u64> = row(i).iter().map(|v| v.to_bits()).collect();
-            assert_eq!(got, want, "row {i}");
-        }
         let values = [
             -0.0, 0.0, 1e-17, -3.0, 2.5e8, -1.0, 0.1, 4.0, -0.0, 7e-3, 1e12,
         ];
         for p in [[0.3, -1e-9, 7.0, -0.0, 2.0], [-0.0; 5], [0.0; 5]] {
             let mut out = [f64::NAN; 11];
             row_values(&normals, n, &values, &p, &mut out);
-            // The first 9 rows only (two blocks), the first 5 (one): the rest of `out` is left
-            // alone.
-            let mut part = [f64::NAN; 10];
-            row_values(&normals, n, &values[..9], &p, &mut part);
-            assert!(part[9].is_nan());
-            let mut five = [f64::NAN; 6];
-            row_values(&normals, n, &values[..5], &p, &mut five);
-            assert!(five[5].is_nan());
             for i in 0..count {
-                let dot = row(i).iter().zip(&p).map(|(x, y)| x * y).sum::<f64>();
-                let want = values[i] + dot;
+                let a = &normals[i * n..(i + 1) * n];
+                let want = values[i] + a.iter().zip(&p).map(|(x, y)| x * y).sum::<f64>();
                 assert_eq!(out[i].to_bits(), want.to_bits(), "row {i}, p {p:?}");
-                if i < 9 {
-                    assert_eq!(part[i].to_bits(), want.to_bits(), "row {i}, p {p:?}");
-                }
-                if i < 5 {
-                    assert_eq!(five[i].to_bits(), want.to_bits(), "row {i}, p {p:?}");
-                }
-                assert_eq!(dot_blocked_row(&normals, i, &p).to_bits(), dot.to_bits());
-            }
-            // Blocks in any order, alone or interleaved.
-            let both = block_dots::<2>(&normals, [1, 0], &p);
-            let alone = [
-                block_dots::<1>(&normals, [1], &p)[0],
-                block_dots::<1>(&normals, [0], &p)[0],
-            ];
-            for (k, b) in [1, 0].into_iter().enumerate() {
-                for (j, i) in (b * BLOCK..(b * BLOCK + BLOCK).min(count)).enumerate() {
-                    let want = row(i).iter().zip(&p).map(|(x, y)| x * y).sum::<f64>();
-                    assert_eq!(both[k][j].to_bits(), want.to_bits(), "block row {i}");
-                    assert_eq!(alone[k][j].to_bits(), want.to_bits(), "block row {i}");
-                }
             }
         }
-        for rows in [11, 5] {
-            let mut norms = [f64::NAN; 11];
-            row_norms(&normals, n, &mut norms[..rows]);
-            for i in 0..count {
-                let want = row(i).iter().map(|v| v * v).sum::<f64>().sqrt();
-                if i < rows {
-                    assert_eq!(norms[i].to_bits(), want.to_bits(), "norm {i}");
-                } else {
-                    assert!(norms[i].is_nan());
-                }
-            }
+        let mut norms = [f64::NAN; 11];
+        row_norms(&normals, n, &mut norms);
+        for i in 0..count {
+            let a = &normals[i * n..(i + 1) * n];
+            let want = a.iter().map(|v| v * v).sum::<f64>().sqrt();
+            assert_eq!(norms[i].to_bits(), want.to_bits(), "norm {i}");
+        }
+        let rows: Vec<&[f64]> = normals.chunks_exact(n).collect();
+        let a = [rows[0], rows[2], rows[4], rows[6]];
+        for (s, r) in square_sums(a, n).iter().zip(a) {
+            assert_eq!(s.to_bits(), r.iter().map(|v| v * v).sum::<f64>().to_bits());
+        }
+        for (s, r) in dot_rows(a, rows[3]).iter().zip(a) {
+            let want = r.iter().zip(rows[3]).map(|(x, y)| x * y).sum::<f64>();
+            assert_eq!(s.to_bits(), want.to_bits());
         }
     }
 
@@ -1250,7 +1099,6 @@ mod tests {
         let (n, rows) = (6, 300);
         let mut next = uniform(0x2545_F491_4F6C_DD1D_u64);
         let normals: Vec<f64> = (0..rows * n).map(|_| next()).collect();
-        let blocked_normals = blocked(&normals, n);
         let values: Vec<f64> = (0..rows).map(|_| 0.1 * next()).collect();
         let lower: Vec<f64> = (0..rows).map(|_| -1.0 - next().abs()).collect();
         let upper: Vec<f64> = (0..rows).map(|_| 0.2 + next().abs()).collect();
@@ -1263,7 +1111,7 @@ mod tests {
         let data = QpData {
             hessian: &b,
             gradient: &g,
-            normals: &blocked_normals,
+            normals: &normals,
             values: &values,
             lower: &lower,
             upper: &upper,
@@ -1276,7 +1124,7 @@ mod tests {
         for _ in 0..2 {
             assert_eq!(w.solve(&data), QpOutcome::Optimal);
             let mut want = vec![f64::NAN; rows];
-            row_values(&blocked_normals, n, &values, &w.p, &mut want);
+            row_values(&normals, n, &values, &w.p, &mut want);
             let got = w.values_at_solution();
             assert_eq!(got.len(), rows);
             let (mut active, mut ruled_out) = (0, 0);
@@ -1332,7 +1180,6 @@ mod tests {
         let (n, rows) = (6, 400);
         let mut next = uniform(0x9E37_79B9_7F4A_7C15_u64);
         let normals: Vec<f64> = (0..rows * n).map(|_| next()).collect();
-        let blocked_normals = blocked(&normals, n);
         let mut values: Vec<f64> = (0..rows).map(|_| 0.1 * next()).collect();
         let lower: Vec<f64> = (0..rows).map(|_| -3.0 - next().abs()).collect();
         let upper: Vec<f64> = (0..rows).map(|_| 3.0 + next().abs()).collect();
@@ -1357,7 +1204,7 @@ mod tests {
         let data = QpData {
             hessian: &b,
             gradient: &g,
-            normals: &blocked_normals,
+            normals: &normals,
             values: &values,
             lower: &lower,
             upper: &upper,
@@ -1369,7 +1216,7 @@ mod tests {
         assert_eq!(w.solve(&data), QpOutcome::Optimal);
         assert_eq!(w.refreshes, 0, "a full pass was made");
         let mut want = vec![f64::NAN; rows];
-        row_values(&blocked_normals, n, &values, &w.p, &mut want);
+        row_values(&normals, n, &values, &w.p, &mut want);
         let got = w.values_at_solution();
         let mut active = 0;
         for i in 0..rows {
@@ -1481,7 +1328,7 @@ mod tests {
         let data = QpData {
             hessian: &[1.0],
             gradient: &[0.0],
-            normals: &blocked(&[10.0, 1.0], 1),
+            normals: &[10.0, 1.0],
             values: &[0.0, 0.0],
             lower: &[10.0, 2.0],
             upper: &[f64::INFINITY, f64::INFINITY],
@@ -1534,7 +1381,7 @@ mod tests {
         let data = QpData {
             hessian: &[1e6, 0.0, 0.0, 1e6],
             gradient: &[-1.0, -1.0],
-            normals: &blocked(&[1.0, 1.0], 2),
+            normals: &[1.0, 1.0],
             values: &[-1e-9],
             lower: &[f64::NEG_INFINITY],
             upper: &[0.0],

@@ -31,9 +31,7 @@
 
 use std::time::Instant;
 
-use super::dense_qp::{
-    blocked_index, blocked_len, blocked_row, row_values, DenseQp, QpData, QpOutcome, BLOCK,
-};
+use super::dense_qp::{row_values, DenseQp, QpData, QpOutcome};
 use super::evaluator::{all_finite, EvaluationBuffers, Evaluator};
 use super::{BackendResult, Nlp, ProblemData, SolveStatus, SolverSettings, WarmStart};
 
@@ -124,11 +122,8 @@ impl Stop {
 /// same-sized problems allocates nothing after the first.
 #[derive(Debug, Default, Clone)]
 pub(crate) struct Workspace {
-    /// Structure entry k → its position in the row-blocked normals
-    /// ([`blocked_index`]`(n, row, col)`).
+    /// Structure entry k → index row·n + col in the dense Jacobian.
     dense_index: Vec<usize>,
-    /// The n `dense_index` was built for.
-    index_n: usize,
     /// The structure `dense_index` was built for (shared with the problem: no copy).
     structure: std::sync::Arc<Vec<(usize, usize)>>,
     /// True if no two structure entries share a dense position: each Jacobian store then
@@ -136,15 +131,10 @@ pub(crate) struct Workspace {
     distinct_entries: bool,
     /// Scratch for the duplicate test.
     sorted_index: Vec<usize>,
-    /// Runs of consecutive structure entries on consecutive columns of one row, so on
-    /// positions [`BLOCK`] apart in the row-blocked normals: (first entry, its position,
-    /// length). Only used when `distinct_entries`.
+    /// Runs of consecutive structure entries that land on consecutive dense positions:
+    /// (first entry, its dense index, length). Only used when `distinct_entries`.
     runs: Vec<(usize, usize, usize)>,
-    /// Blocks of eight full rows whose entries are listed row after row: (block, first
-    /// entry). Their runs are not in `runs`. Only used when `distinct_entries`.
-    tiles: Vec<(usize, usize)>,
-    /// QP rows: m constraint rows then n variable-bound rows, row-blocked
-    /// ([`blocked_index`]; the last block padded with zero rows).
+    /// QP rows: m constraint rows then n variable-bound rows.
     normals: Vec<f64>,
     values: Vec<f64>,
     lower: Vec<f64>,
@@ -190,10 +180,11 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// Σ μ_i · violation_i of `values` against the bounds, summed in row order from +0.0.
 ///
-/// Eight rows at a time: their terms are formed together, and added (in order) only when one
-/// of them is not ±0. Skipping is exact: the sum starts at +0.0 and a sum of +0.0 and terms
-/// is never −0.0, so adding ±0 leaves it unchanged (a NaN term is not ±0, so it is added).
-/// Most rows are inside their bounds, so most blocks add nothing.
+/// Eight rows at a time: their terms are formed together and added (in order) only when one of
+/// them is not ±0. Skipping is exact: the sum starts at +0.0, a sum that starts at +0.0 is
+/// never −0.0 (round to nearest gives −0.0 only for −0.0 + −0.0), and s + ±0 = s for any other
+/// s; a NaN term is not ±0, so it is added. Most rows are inside their bounds, so most chunks
+/// add nothing and the serial chain of additions shrinks to the violated rows.
 fn weighted_violation(values: &[f64], lower: &[f64], upper: &[f64], weights: &[f64]) -> f64 {
     #[inline(always)]
     fn term(c: f64, l: f64, u: f64, w: f64) -> f64 {
@@ -202,11 +193,11 @@ fn weighted_violation(values: &[f64], lower: &[f64], upper: &[f64], weights: &[f
     let count = values.len();
     let (lower, upper, weights) = (&lower[..count], &upper[..count], &weights[..count]);
     let mut sum = 0.0;
-    let mut blocks = values
+    let blocks = values
         .chunks_exact(8)
         .zip(lower.chunks_exact(8))
         .zip(upper.chunks_exact(8).zip(weights.chunks_exact(8)));
-    for ((c, l), (u, w)) in &mut blocks {
+    for ((c, l), (u, w)) in blocks {
         let mut t = [0.0; 8];
         let mut any = false;
         for j in 0..8 {
@@ -219,8 +210,7 @@ fn weighted_violation(values: &[f64], lower: &[f64], upper: &[f64], weights: &[f
             }
         }
     }
-    let whole = count / 8 * 8;
-    for i in whole..count {
+    for i in count / 8 * 8..count {
         sum += term(values[i], lower[i], upper[i], weights[i]);
     }
     sum
@@ -232,58 +222,29 @@ impl Workspace {
         let rows = m + n;
         let same_structure = std::sync::Arc::ptr_eq(&self.structure, &p.structure)
             || self.structure[..] == p.structure[..];
-        if !same_structure || self.dense_index.len() != p.structure.len() || self.index_n != n {
+        if !same_structure
+            || self.dense_index.len() != p.structure.len()
+            || self.normals.len() != rows * n
+        {
             self.structure = p.structure.clone();
-            self.index_n = n;
             self.dense_index.clear();
             self.dense_index
-                .extend(p.structure.iter().map(|&(r, c)| blocked_index(n, r, c)));
-            // Row-major positions for the duplicate test: a structure listed row by row is
-            // sorted already, which the sort sees in one pass (the blocked positions are not).
-            self.sorted_index.clear();
-            self.sorted_index
                 .extend(p.structure.iter().map(|&(r, c)| r * n + c));
+            self.sorted_index.clone_from(&self.dense_index);
             self.sorted_index.sort_unstable();
             self.distinct_entries = self.sorted_index.windows(2).all(|w| w[0] != w[1]);
             self.runs.clear();
-            let mut last = None;
-            for (k, &(r, c)) in p.structure.iter().enumerate() {
-                match (self.runs.last_mut(), last) {
-                    (Some((_, _, len)), Some((lr, lc))) if lr == r && lc + 1 == c => *len += 1,
-                    _ => self.runs.push((k, self.dense_index[k], 1)),
-                }
-                last = Some((r, c));
-            }
-            // Whole blocks of eight full rows listed one after the other (entry k0 + l·n + j
-            // at row 8b + l, column j): stored as tiles, the rest run by run.
-            self.tiles.clear();
-            let runs = std::mem::take(&mut self.runs);
-            let mut rest = Vec::with_capacity(runs.len());
-            let mut i = 0;
-            while i < runs.len() {
-                let (k0, _, _) = runs[i];
-                let (r0, _) = p.structure[k0];
-                let tile = r0 % BLOCK == 0
-                    && r0 + BLOCK <= m
-                    && runs.len() - i >= BLOCK
-                    && (0..BLOCK).all(|l| {
-                        let (k, _, len) = runs[i + l];
-                        k == k0 + l * n && len == n && p.structure[k] == (r0 + l, 0)
-                    });
-                if tile {
-                    self.tiles.push((r0 / BLOCK, k0));
-                    i += BLOCK;
-                } else {
-                    rest.push(runs[i]);
-                    i += 1;
+            for (k, &d) in self.dense_index.iter().enumerate() {
+                match self.runs.last_mut() {
+                    Some((_, start, len)) if *start + *len == d => *len += 1,
+                    _ => self.runs.push((k, d, 1)),
                 }
             }
-            self.runs = rest;
         }
         self.normals.clear();
-        self.normals.resize(blocked_len(n, rows), 0.0);
+        self.normals.resize(rows * n, 0.0);
         for j in 0..n {
-            self.normals[blocked_index(n, m + j, j)] = 1.0;
+            self.normals[(m + j) * n + j] = 1.0;
         }
         self.values.clear();
         self.values.resize(rows, 0.0);
@@ -398,39 +359,19 @@ impl Workspace {
         }
     }
 
-    /// Write the Jacobian values into the first m normal rows (row-blocked, in one pass).
+    /// Write the Jacobian values into the first m normal rows.
     fn store_jacobian(&mut self, n: usize, m: usize, values: &[f64]) {
         if self.distinct_entries {
             // The positions outside the structure are 0 since `prepare`; 0 + v as below,
-            // one run along a row at a time (its entries BLOCK apart).
-            let block = BLOCK * n;
-            for &(b, k0) in &self.tiles {
-                let tile = &values[k0..k0 + block];
-                let rows: [&[f64]; BLOCK] = std::array::from_fn(|l| &tile[l * n..(l + 1) * n]);
-                let out = &mut self.normals[b * block..(b + 1) * block];
-                for (j, col) in out.chunks_exact_mut(BLOCK).enumerate() {
-                    for l in 0..BLOCK {
-                        col[l] = 0.0 + rows[l][j];
-                    }
-                }
-            }
+            // one contiguous run at a time.
             for &(k, d, len) in &self.runs {
-                let out = self.normals[d..].iter_mut().step_by(BLOCK);
-                for (o, &v) in out.zip(&values[k..k + len]) {
+                for (o, &v) in self.normals[d..d + len].iter_mut().zip(&values[k..k + len]) {
                     *o = 0.0 + v;
                 }
             }
             return;
         }
-        // Rows 0..m: the whole blocks, then their rows of the block they share with the bound
-        // rows.
-        let whole = m / BLOCK * BLOCK;
-        self.normals[..whole * n].fill(0.0);
-        for r in whole..m {
-            for j in 0..n {
-                self.normals[blocked_index(n, r, j)] = 0.0;
-            }
-        }
+        self.normals[..m * n].fill(0.0);
         for (&k, &v) in self.dense_index.iter().zip(values) {
             self.normals[k] += v;
         }
@@ -442,7 +383,7 @@ impl Workspace {
         for i in 0..m {
             let l = self.lambda[i];
             if l != 0.0 {
-                for (o, a) in out.iter_mut().zip(blocked_row(&self.normals, n, i)) {
+                for (o, a) in out.iter_mut().zip(&self.normals[i * n..(i + 1) * n]) {
                     *o += l * a;
                 }
             }
@@ -962,108 +903,69 @@ fn complementarity(ws: &Workspace, m: usize, weight: Option<f64>, ftol: f64) -> 
 mod tests {
     use super::*;
 
-    /// A fixed pseudo-random sequence in [−1, 1) (xorshift64 from `seed`), with a −0.0 now and
-    /// then.
-    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
-        move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            if seed % 11 == 0 {
-                -0.0
-            } else {
-                (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-            }
-        }
-    }
-
     #[test]
-    fn the_jacobian_is_stored_row_blocked_with_the_bits_of_the_row_major_sums() {
-        // 13 constraint rows of 5 variables (18 QP rows: two whole blocks and one padded):
-        // every entry row by row (the first eight rows a tile); each row missing an entry now
-        // and then, rows listed forwards and backwards; that with some entries twice (summed).
-        let (n, m) = (5, 13);
-        let mut next = uniform(0x2545_F491_4F6C_DD1D_u64);
-        let mut distinct = Vec::new();
-        for r in 0..m {
-            let cols: Vec<usize> = (0..n).filter(|&c| r % 3 != 0 || c != r % n).collect();
-            if r % 2 == 0 {
-                distinct.extend(cols.iter().map(|&c| (r, c)));
-            } else {
-                distinct.extend(cols.iter().rev().map(|&c| (r, c)));
+    fn weighted_violation_has_the_bits_of_the_serial_sum() {
+        // 29 rows (three chunks of eight and a remainder of five): rows inside their bounds
+        // (terms +0), on a bound with −0.0 values, violated ones, a zero weight on a violated
+        // row, an infinite weight on a row inside (∞·0 = NaN), and a chunk with nothing to add.
+        let serial = |c: &[f64], l: &[f64], u: &[f64], w: &[f64]| {
+            let mut sum = 0.0;
+            for i in 0..c.len() {
+                let v = (l[i] - c[i]).max(c[i] - u[i]).max(0.0);
+                sum += w[i] * v;
             }
-        }
-        let mut doubled = distinct.clone();
-        doubled.extend([(12, 4), (0, 1), (7, 0), (12, 4)]);
-        let full: Vec<_> = (0..m).flat_map(|r| (0..n).map(move |c| (r, c))).collect();
-        for (structure, tiles) in [(full, vec![(0, 0)]), (distinct, vec![]), (doubled, vec![])] {
-            let problem = ProblemData {
-                n,
-                m,
-                x_lower: vec![-1.0; n],
-                x_upper: vec![1.0; n],
-                c_lower: vec![-1.0; m],
-                c_upper: vec![1.0; m],
-                structure: std::sync::Arc::new(structure.clone()),
-                x0: vec![0.0; n],
-            };
-            let mut ws = Workspace::default();
-            ws.prepare(&problem);
-            assert_eq!(ws.tiles, tiles);
-            // Two Jacobians in turn: the second store overwrites the first.
-            for _ in 0..2 {
-                let values: Vec<f64> = structure.iter().map(|_| next()).collect();
-                ws.store_jacobian(n, m, &values);
-                // The row-major Jacobian as the dense store used to build it.
-                let mut a = vec![0.0; m * n];
-                if ws.distinct_entries {
-                    for (&(r, c), &v) in structure.iter().zip(&values) {
-                        a[r * n + c] = 0.0 + v;
-                    }
+            sum
+        };
+        let count = 29;
+        let lower: Vec<f64> = (0..count)
+            .map(|i| {
+                if i % 5 == 0 {
+                    0.0
                 } else {
-                    for (&(r, c), &v) in structure.iter().zip(&values) {
-                        a[r * n + c] += v;
-                    }
+                    -1.0 - 0.1 * i as f64
                 }
-                for i in 0..blocked_len(n, m + n) / n {
-                    for j in 0..n {
-                        let want = match i {
-                            i if i < m => a[i * n + j],
-                            i if i - m == j => 1.0,
-                            _ => 0.0,
-                        };
-                        let got = ws.normals[blocked_index(n, i, j)];
-                        assert_eq!(got.to_bits(), want.to_bits(), "({i}, {j})");
-                    }
+            })
+            .collect();
+        let upper: Vec<f64> = (0..count)
+            .map(|i| {
+                if i % 7 == 3 {
+                    f64::INFINITY
+                } else {
+                    1.0 + 0.01 * i as f64
                 }
-                // Linearised rows and ∇f + Jᵀλ, bit for bit against the row-major sums.
-                let p: Vec<f64> = (0..n).map(|_| next()).collect();
-                let c: Vec<f64> = (0..m).map(|_| next()).collect();
-                let mut lin = vec![f64::NAN; m];
-                row_values(&ws.normals, n, &c, &p, &mut lin);
-                for i in 0..m {
-                    let row = &a[i * n..(i + 1) * n];
-                    let want = c[i] + row.iter().zip(&p).map(|(x, y)| x * y).sum::<f64>();
-                    assert_eq!(lin[i].to_bits(), want.to_bits(), "row {i}");
-                }
-                ws.g = (0..n).map(|_| next()).collect();
-                for (i, l) in ws.lambda.iter_mut().enumerate() {
-                    *l = if i % 4 == 1 { 0.0 } else { next() };
-                }
-                let mut want = ws.g.clone();
-                for i in 0..m {
-                    let l = ws.lambda[i];
-                    if l != 0.0 {
-                        for j in 0..n {
-                            want[j] += l * a[i * n + j];
-                        }
-                    }
-                }
-                let mut got = vec![f64::NAN; n];
-                ws.lagrangian_gradient(n, m, &mut got);
-                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&got), bits(&want));
+            })
+            .collect();
+        let base: Vec<f64> = (0..count)
+            .map(|i| match i {
+                0 | 10 => -0.0,
+                2 => 1.7e-3 + upper[2],
+                19 => lower[19] - 3.1e5,
+                22 => upper[22] + 1e-300,
+                27 => lower[27] - 0.25,
+                _ => 0.3 * ((i * 7 % 11) as f64 / 11.0 - 0.5),
+            })
+            .collect();
+        let weights: Vec<f64> = (0..count).map(|i| 1.1 * (i as f64 + 0.5)).collect();
+        let mut zero_weight = weights.clone();
+        zero_weight[19] = 0.0;
+        let mut infinite = weights.clone();
+        infinite[12] = f64::INFINITY;
+        for w in [&weights, &zero_weight, &infinite] {
+            for rows in [count, 16, 8, 5, 0] {
+                let (c, l, u, w) = (&base[..rows], &lower[..rows], &upper[..rows], &w[..rows]);
+                let want = serial(c, l, u, w);
+                let got = weighted_violation(c, l, u, w);
+                assert_eq!(
+                    got.to_bits(),
+                    want.to_bits(),
+                    "{rows} rows: {got} vs {want}"
+                );
             }
         }
+        assert!(weighted_violation(&base, &lower, &upper, &infinite).is_nan());
+        assert!(weighted_violation(&base, &lower, &upper, &weights) > 0.0);
+        // The second chunk (rows 8–15) adds nothing: a sum over it alone is +0.0.
+        let z = weighted_violation(&base[8..16], &lower[8..16], &upper[8..16], &weights[8..16]);
+        assert_eq!(z.to_bits(), 0.0_f64.to_bits());
     }
 }
