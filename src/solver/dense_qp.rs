@@ -419,23 +419,54 @@ impl DenseQp {
         let reach = delta + margin;
         let rows = self.rows;
         // The rows in reach (with the working set, at −∞), listed without a branch: each index
-        // is written and kept when in reach.
+        // is written and kept when in reach; eight rows at a time, skipped together when none
+        // is in reach (most, in a screened pass). `pending` keeps its length (`rows`, no
+        // clearing between passes): the list is its first `checked` entries.
         let mut pending = std::mem::take(&mut self.pending);
-        pending.resize(rows, 0);
+        if pending.len() != rows {
+            pending.clear();
+            pending.resize(rows, 0);
+        }
         let mut checked = 0;
         let (slack, norms) = (&self.slack[..rows], &self.norms[..rows]);
-        for (i, (&d, &a)) in slack.iter().zip(norms).enumerate() {
-            pending[checked] = i;
+        let (mut slack8, mut norms8) = (slack.chunks_exact(8), norms.chunks_exact(8));
+        for (b, (d, a)) in (&mut slack8).zip(&mut norms8).enumerate() {
+            let mut hit = [false; 8];
+            let mut any = false;
+            for j in 0..8 {
+                hit[j] = d[j] <= a[j] * reach;
+                any |= hit[j];
+            }
+            if any {
+                for (j, h) in hit.into_iter().enumerate() {
+                    pending[checked] = 8 * b + j;
+                    checked += usize::from(h);
+                }
+            }
+        }
+        let whole = rows / 8 * 8;
+        for (k, (&d, &a)) in slack8
+            .remainder()
+            .iter()
+            .zip(norms8.remainder())
+            .enumerate()
+        {
+            pending[checked] = whole + k;
             checked += usize::from(d <= a * reach);
         }
-        pending.truncate(checked);
         if checked * 4 > rows {
             // Screening no longer pays: evaluate every row and re-anchor the slacks at p.
             self.pending = pending;
             return self.refresh(data).map(|b| b.1);
         }
-        let state = &self.state;
-        pending.retain(|&i| !matches!(state[i], RowState::Lower | RowState::Upper));
+        // Off the working set.
+        let mut kept = 0;
+        for k in 0..checked {
+            let i = pending[k];
+            pending[kept] = i;
+            kept += usize::from(!matches!(self.state[i], RowState::Lower | RowState::Upper));
+        }
+        let list = &pending[..kept];
         // Eight rows at a time: eight independent sums hide the add latency (same bits). The
         // values are kept (in `r`) only by the exact pass, and only once it has found no
         // violated row. A row `r` holds otherwise is its value at p_ref (inside its bounds
@@ -444,7 +475,7 @@ impl DenseQp {
         let n = self.n;
         let mut values = std::mem::take(&mut self.pending_r);
         values.clear();
-        let mut blocks = pending.chunks_exact(8);
+        let mut blocks = list.chunks_exact(8);
         for b in &mut blocks {
             let row = |i: usize| &data.normals[i * n..(i + 1) * n];
             let p = &self.p[..n];
@@ -461,7 +492,7 @@ impl DenseQp {
             self.weigh(data, i, r, &mut best);
         }
         if exact && best.is_none() {
-            for (&i, &r) in pending.iter().zip(&values) {
+            for (&i, &r) in list.iter().zip(&values) {
                 self.r[i] = r;
             }
             // The working set and the elastic rows are outside the screening: their values at

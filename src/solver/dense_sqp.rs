@@ -178,12 +178,40 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Σ μ_i · violation_i of `values` against the bounds.
+/// Σ μ_i · violation_i of `values` against the bounds, summed in row order from +0.0.
+///
+/// Eight rows at a time: their terms are formed together and added (in order) only when one of
+/// them is not ±0. Skipping is exact: the sum starts at +0.0, a sum that starts at +0.0 is
+/// never −0.0 (round to nearest gives −0.0 only for −0.0 + −0.0), and s + ±0 = s for any other
+/// s; a NaN term is not ±0, so it is added. Most rows are inside their bounds, so most chunks
+/// add nothing and the serial chain of additions shrinks to the violated rows.
 fn weighted_violation(values: &[f64], lower: &[f64], upper: &[f64], weights: &[f64]) -> f64 {
+    #[inline(always)]
+    fn term(c: f64, l: f64, u: f64, w: f64) -> f64 {
+        w * (l - c).max(c - u).max(0.0)
+    }
+    let count = values.len();
+    let (lower, upper, weights) = (&lower[..count], &upper[..count], &weights[..count]);
     let mut sum = 0.0;
-    for i in 0..values.len() {
-        let v = (lower[i] - values[i]).max(values[i] - upper[i]).max(0.0);
-        sum += weights[i] * v;
+    let blocks = values
+        .chunks_exact(8)
+        .zip(lower.chunks_exact(8))
+        .zip(upper.chunks_exact(8).zip(weights.chunks_exact(8)));
+    for ((c, l), (u, w)) in blocks {
+        let mut t = [0.0; 8];
+        let mut any = false;
+        for j in 0..8 {
+            t[j] = term(c[j], l[j], u[j], w[j]);
+            any |= t[j] != 0.0;
+        }
+        if any {
+            for x in t {
+                sum += x;
+            }
+        }
+    }
+    for i in count / 8 * 8..count {
+        sum += term(values[i], lower[i], upper[i], weights[i]);
     }
     sum
 }
@@ -869,4 +897,75 @@ fn complementarity(ws: &Workspace, m: usize, weight: Option<f64>, ftol: f64) -> 
         }
     }
     worst
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weighted_violation_has_the_bits_of_the_serial_sum() {
+        // 29 rows (three chunks of eight and a remainder of five): rows inside their bounds
+        // (terms +0), on a bound with −0.0 values, violated ones, a zero weight on a violated
+        // row, an infinite weight on a row inside (∞·0 = NaN), and a chunk with nothing to add.
+        let serial = |c: &[f64], l: &[f64], u: &[f64], w: &[f64]| {
+            let mut sum = 0.0;
+            for i in 0..c.len() {
+                let v = (l[i] - c[i]).max(c[i] - u[i]).max(0.0);
+                sum += w[i] * v;
+            }
+            sum
+        };
+        let count = 29;
+        let lower: Vec<f64> = (0..count)
+            .map(|i| {
+                if i % 5 == 0 {
+                    0.0
+                } else {
+                    -1.0 - 0.1 * i as f64
+                }
+            })
+            .collect();
+        let upper: Vec<f64> = (0..count)
+            .map(|i| {
+                if i % 7 == 3 {
+                    f64::INFINITY
+                } else {
+                    1.0 + 0.01 * i as f64
+                }
+            })
+            .collect();
+        let base: Vec<f64> = (0..count)
+            .map(|i| match i {
+                0 | 10 => -0.0,
+                2 => 1.7e-3 + upper[2],
+                19 => lower[19] - 3.1e5,
+                22 => upper[22] + 1e-300,
+                27 => lower[27] - 0.25,
+                _ => 0.3 * ((i * 7 % 11) as f64 / 11.0 - 0.5),
+            })
+            .collect();
+        let weights: Vec<f64> = (0..count).map(|i| 1.1 * (i as f64 + 0.5)).collect();
+        let mut zero_weight = weights.clone();
+        zero_weight[19] = 0.0;
+        let mut infinite = weights.clone();
+        infinite[12] = f64::INFINITY;
+        for w in [&weights, &zero_weight, &infinite] {
+            for rows in [count, 16, 8, 5, 0] {
+                let (c, l, u, w) = (&base[..rows], &lower[..rows], &upper[..rows], &w[..rows]);
+                let want = serial(c, l, u, w);
+                let got = weighted_violation(c, l, u, w);
+                assert_eq!(
+                    got.to_bits(),
+                    want.to_bits(),
+                    "{rows} rows: {got} vs {want}"
+                );
+            }
+        }
+        assert!(weighted_violation(&base, &lower, &upper, &infinite).is_nan());
+        assert!(weighted_violation(&base, &lower, &upper, &weights) > 0.0);
+        // The second chunk (rows 8–15) adds nothing: a sum over it alone is +0.0.
+        let z = weighted_violation(&base[8..16], &lower[8..16], &upper[8..16], &weights[8..16]);
+        assert_eq!(z.to_bits(), 0.0_f64.to_bits());
+    }
 }
