@@ -1,9 +1,10 @@
 //! Backend [`Backend::Sqp`](super::Backend::Sqp): our own dense SQP, sized for the lifting
 //! problems (tens of variables, hundreds of constraint rows).
 //!
-//! - Damped BFGS (Powell): B starts at `sqp_initial_hessian_scale`·I; when sᵀy < 0.2·sᵀBs, y is
-//!   blended with Bs until the curvature is 0.2·sᵀBs. A failed update resets B (at most
-//!   [`MAX_HESSIAN_RESETS`] times).
+//! - Damped BFGS (Powell): B starts at `sqp_initial_hessian_scale`·I, or at a caller's
+//!   [`WarmStart::hessian`] (e.g. the final B of a solve of the same variables); when
+//!   sᵀy < 0.2·sᵀBs, y is blended with Bs until the curvature is 0.2·sᵀBs. A failed update
+//!   resets B to the scaled identity (at most [`MAX_HESSIAN_RESETS`] times).
 //! - Structured quasi-Newton (`sqp_gauss_newton`, default on) when the problem gives an
 //!   objective-Hessian approximation G ([`Nlp::objective_hessian_approximation`], the
 //!   effort's Gauss–Newton matrix): B = G(x) + A, A₀ = [`STRUCTURED_DIAGONAL`]·I. At each
@@ -168,6 +169,8 @@ pub(crate) struct Workspace {
     qp: DenseQp,
     /// The evaluation cache's buffers, kept between solves.
     evaluations: EvaluationBuffers,
+    /// True once the last solve formed B (`hessian` then holds its final B, n × n).
+    hessian_formed: bool,
 }
 
 fn norm_inf(v: &[f64]) -> f64 {
@@ -306,6 +309,31 @@ impl Workspace {
             max_iterations,
         };
         (qp, data, forces)
+    }
+
+    /// Forget the last solve's B ([`Self::final_hessian`] is `None` until a solve forms one).
+    pub(crate) fn forget_hessian(&mut self) {
+        self.hessian_formed = false;
+    }
+
+    /// The last solve's final B (dense n × n, row-major), if it formed one.
+    pub(crate) fn final_hessian(&self) -> Option<&[f64]> {
+        self.hessian_formed.then_some(&self.hessian[..])
+    }
+
+    /// B₀ from a warm start's matrix (`warm`, n × n): B = warm, and in structured mode
+    /// A = B − G(x₀). False (nothing set) unless it has n² finite entries.
+    fn warm_hessian(&mut self, n: usize, warm: Option<&[f64]>, structured: bool) -> bool {
+        let Some(b) = warm.filter(|b| b.len() == n * n && all_finite(b)) else {
+            return false;
+        };
+        self.hessian.copy_from_slice(b);
+        if structured {
+            for (a, (b, g)) in self.aug.iter_mut().zip(b.iter().zip(&self.gn)) {
+                *a = b - g;
+            }
+        }
+        true
     }
 
     fn reset_hessian(&mut self, n: usize, scale: f64) {
@@ -451,6 +479,7 @@ pub(crate) fn solve(
 ) -> Result<BackendResult, String> {
     let (n, m) = (problem.n, problem.m);
     let rows = m + n;
+    ws.hessian_formed = false;
     ws.prepare(problem);
     let budget = Budget {
         began: Instant::now(),
@@ -536,11 +565,16 @@ pub(crate) fn solve(
                 }
             }};
         }
-        if gn_on {
-            ws.reset_structured(n, STRUCTURED_DIAGONAL);
-        } else {
-            ws.reset_hessian(n, scale0);
+        // B₀: the warm start's matrix if given (e.g. a dense refinement's re-solve from the
+        // solve before), else the usual reset.
+        if !ws.warm_hessian(n, warm.hessian.as_deref(), gn_on) {
+            if gn_on {
+                ws.reset_structured(n, STRUCTURED_DIAGONAL);
+            } else {
+                ws.reset_hessian(n, scale0);
+            }
         }
+        ws.hessian_formed = true;
         let mut have_penalties = false;
         let mut elastic_phase = false;
         let mut retry_descent = false;

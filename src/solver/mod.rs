@@ -393,7 +393,8 @@ impl Solution {
 }
 
 /// A start point with optional multipliers from an earlier solve (same convention as
-/// [`Solution`]). The SQP backend uses only `x` (its BFGS matrix starts afresh); Ipopt uses the
+/// [`Solution`]). Our SQP takes the multipliers' active rows as its first QP's warm rows and,
+/// when `hessian` is given, starts its quasi-Newton matrix there (else afresh); Ipopt uses the
 /// multipliers, when both are given, for a warm-started interior point.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct WarmStart {
@@ -403,6 +404,14 @@ pub struct WarmStart {
     pub constraint_multipliers: Option<Vec<f64>>,
     /// Variable-bound multipliers ν (length n).
     pub bound_multipliers: Option<Vec<f64>>,
+    /// Our SQP's quasi-Newton matrix B to start from (dense n × n, row-major, symmetric
+    /// positive definite; units of the Lagrangian's Hessian), e.g. the final B of an earlier
+    /// solve of the same variables handed back by [`solve_warm_keeping_hessian`] (a dense
+    /// refinement's re-solve: the same variables and more rows). Used by [`Backend::Sqp`] only,
+    /// and only when it has n² finite entries; otherwise, and at every reset, B starts at
+    /// `sqp_initial_hessian_scale`·I. This changes the path of the solve, hence possibly its
+    /// end point within the tolerances.
+    pub hessian: Option<Vec<f64>>,
 }
 
 impl WarmStart {
@@ -412,6 +421,7 @@ impl WarmStart {
             x: solution.x.clone(),
             constraint_multipliers: solution.constraint_multipliers.clone(),
             bound_multipliers: solution.bound_multipliers.clone(),
+            hessian: None,
         }
     }
 }
@@ -435,6 +445,30 @@ pub fn solve_warm(nlp: &mut dyn Nlp, warm: &WarmStart, settings: &SolverSettings
     // Taken out for the solve (a solve nested in a callback finds an empty one) and put back.
     let mut workspace = THREAD_WORKSPACE.with(|w| w.take());
     let solution = solve_with(&mut workspace, nlp, warm, settings);
+    THREAD_WORKSPACE.with(|w| w.replace(workspace));
+    solution
+}
+
+/// [`solve_warm`], also handing back our SQP's final quasi-Newton matrix B in `hessian`
+/// (dense n × n, row-major; the matrix its next step would have used, after the update at the
+/// last accepted iterate), to start a later solve of the same variables from
+/// ([`WarmStart::hessian`]). `hessian` is left empty when [`Backend::Sqp`] did not run or ended
+/// before forming B (e.g. an undefined start point).
+pub fn solve_warm_keeping_hessian(
+    nlp: &mut dyn Nlp,
+    warm: &WarmStart,
+    settings: &SolverSettings,
+    hessian: &mut Vec<f64>,
+) -> Solution {
+    let mut workspace = THREAD_WORKSPACE.with(|w| w.take());
+    workspace.forget_hessian();
+    let solution = solve_with(&mut workspace, nlp, warm, settings);
+    hessian.clear();
+    if settings.backend == Backend::Sqp {
+        if let Some(b) = workspace.final_hessian() {
+            hessian.extend_from_slice(b);
+        }
+    }
     THREAD_WORKSPACE.with(|w| w.replace(workspace));
     solution
 }
