@@ -10,14 +10,20 @@
 //! consecutive accepted iterates have z within [`SETTLE_Z_RANGE`] of each other and the last
 //! one meets every row within [`SETTLE_VIOLATION`].
 //!
+//! A dense refinement's re-solve (from the point the solve before returned, with more rows)
+//! continues that solve: our SQP starts from its final quasi-Newton matrix, and the watch from
+//! its history of z (see [`settling`]).
+//!
 //! Such a solve is reported as converged at that iterate (its backend word says it was
 //! stopped), so that the dense refinement runs on it as on a converged solve; the verdict
 //! still comes from dynlift's own check of the point (every row on the grid and between the
 //! grid points), never from the watch.
 
 use super::stall::evaluate_keeping_rows;
+use std::cell::RefCell;
+
 use crate::solver::{
-    self, Nlp, Observed, Observer, Request, Solution, SolveStatus, SolverSettings,
+    self, Nlp, Observed, Observer, Request, Solution, SolveStatus, SolverSettings, WarmStart,
 };
 
 /// Accepted iterates over which z must stay within [`SETTLE_Z_RANGE`] (the window holds this
@@ -51,6 +57,12 @@ struct SettleWatch {
     /// The accepted iterate (1-based) the solve was stopped at.
     stopped_at: Option<usize>,
     stop_x: Vec<f64>,
+    /// A re-solve's start point, the previous solve's end whose z is already the last entry
+    /// of the carried `history`: not recorded again, and never stopped at.
+    skip: Option<Vec<f64>>,
+    /// Entries of `history` from the solve before, less one (its end point, this solve's
+    /// start): `history.len() - carried` counts this solve's accepted iterates.
+    carried: usize,
 }
 
 impl SettleWatch {
@@ -67,11 +79,16 @@ impl SettleWatch {
             history: Vec::new(),
             stopped_at: None,
             stop_x: Vec::new(),
+            skip: None,
+            carried: 0,
         }
     }
 
     /// Record the accepted iterate `x`; stop there if z has settled.
     fn observe(&mut self, nlp: &mut dyn Nlp, x: &[f64]) {
+        if self.skip.take().is_some_and(|start| start == x) {
+            return;
+        }
         if self.values_at.as_slice() != x {
             nlp.constraints(x, &mut self.values);
         }
@@ -99,7 +116,7 @@ impl SettleWatch {
                 (lo.min(h.1), hi.max(h.1))
             });
         if hi - lo < SETTLE_Z_RANGE {
-            self.stopped_at = Some(k);
+            self.stopped_at = Some(k - self.carried);
             self.stop_x = x.to_vec();
         }
     }
@@ -123,18 +140,53 @@ impl Observer for SettleWatch {
     }
 }
 
+/// What a minimum-z solve leaves for the next solve from its end point (see [`settling`]).
+#[derive(Default)]
+struct Carry {
+    /// The point the last solve returned.
+    x: Vec<f64>,
+    /// Our SQP's final quasi-Newton matrix there (n × n; empty if none).
+    hessian: Vec<f64>,
+    /// Its watch's (violation, z) at each accepted iterate, the last one at `x`.
+    history: Vec<(f64, f64)>,
+}
+
 /// A solve function (for [`crate::lifting::predict::solve_with_starts_with`]) for a
 /// minimum-z problem whose z is design variable `z_index`: each solve (the first and each
 /// dense refinement's re-solve) is watched and ended once z has settled (module doc); such a
 /// solve comes back as [`SolveStatus::Converged`] at that iterate, its backend word saying it
 /// was stopped.
+///
+/// A solve from exactly the point the previous one returned (the dense refinement's re-solve:
+/// the same variables, more rows) continues that solve: our SQP starts from its final
+/// quasi-Newton matrix instead of a fresh one ([`WarmStart::hessian`]), and the watch from its
+/// history of z (the start is not recorded twice, and never stopped at), so the window of
+/// [`SETTLE_ITERATIONS`] + 1 iterates may span the two solves; the last iterate must still meet
+/// every row of the re-solved problem. Measured 2026-12-16 (BENCHMARKS.md, "Each joint's own
+/// z, eleventh session"): the re-solves' iterations −12 % on the 19 study tasks and −34 % on
+/// random-000 … random-039, no own z moved by more than 0.00063.
 pub(super) fn settling(
     z_index: usize,
 ) -> impl Fn(&mut dyn Nlp, &[f64], &SolverSettings) -> Solution {
+    let carry = RefCell::new(Carry::default());
     move |nlp: &mut dyn Nlp, x0: &[f64], s: &SolverSettings| {
-        let watch = SettleWatch::new(&*nlp, z_index);
+        let mut carry = carry.borrow_mut();
+        let continuing = !carry.x.is_empty() && carry.x.as_slice() == x0;
+        let mut watch = SettleWatch::new(&*nlp, z_index);
+        if continuing && carry.history.last().map(|h| h.1) == Some(x0[z_index]) {
+            watch.history = std::mem::take(&mut carry.history);
+            watch.carried = watch.history.len() - 1;
+            watch.skip = Some(x0.to_vec());
+        }
+        let warm = WarmStart {
+            x: x0.to_vec(),
+            hessian: (continuing && !carry.hessian.is_empty()).then(|| carry.hessian.clone()),
+            ..WarmStart::default()
+        };
         let mut w = Observed::new(nlp, watch);
-        let mut sol = solver::solve(&mut w, x0, s);
+        let mut sol = solver::solve_warm_keeping_hessian(&mut w, &warm, s, &mut carry.hessian);
+        carry.x.clone_from(&sol.x);
+        carry.history = std::mem::take(&mut w.observer.history);
         if let Some(k) = w.observer.stopped_at {
             if sol.x == w.observer.stop_x {
                 sol.status = SolveStatus::Converged;
@@ -183,6 +235,36 @@ mod tests {
         assert_eq!(stops_at(&iterates[..7]), None);
         // Iterates 4..=8 within 1e-4, the last feasible: stopped there.
         assert_eq!(stops_at(&iterates), Some(8));
+    }
+
+    #[test]
+    fn a_re_solve_continues_the_watch_of_the_solve_before() {
+        // The solve before ended at z = -2.3501 after four iterates there; the re-solve starts
+        // at that point (infeasible on its new rows), its iterate 1.
+        let before = [
+            (0.0, -2.0),
+            (0.0, -2.3501),
+            (0.0, -2.3501),
+            (0.0, -2.3501),
+            (0.0, -2.3501),
+        ];
+        let mut nlp = Toy;
+        let mut w = SettleWatch::new(&nlp, 1);
+        w.history = before.to_vec();
+        w.carried = before.len() - 1;
+        w.skip = Some(vec![0.5, -2.3501]);
+        // The start is not recorded again, nor stopped at although z is settled.
+        w.observe(&mut nlp, &[0.5, -2.3501]);
+        assert_eq!((w.history.len(), w.stopped_at), (5, None));
+        // A feasible next iterate with z within the range of the three before the start and
+        // the start: stopped there, at this solve's iterate 2.
+        w.observe(&mut nlp, &[0.0, -2.35015]);
+        assert_eq!(w.stopped_at, Some(2));
+        // Without the history, the same iterate is only the watch's second: not settled.
+        let mut fresh = SettleWatch::new(&nlp, 1);
+        fresh.observe(&mut nlp, &[0.5, -2.3501]);
+        fresh.observe(&mut nlp, &[0.0, -2.35015]);
+        assert_eq!(fresh.stopped_at, None);
     }
 
     #[test]
