@@ -41,6 +41,58 @@ fn jacobians_match_finite_differences_for_both_formulations_and_goals() {
     }
 }
 
+/// In each joint's own required z only that joint's limit is enforced (`strength_mask`); the
+/// other joints' strengths are evaluated at the fixed `UNLIMITED_STRENGTH_Z`, so neither their
+/// rows nor their terms of the effort (the minimum-z objective's regulariser) change with the
+/// solve's z: before, their ranges shrank as z fell and held every non-limiting joint's own z
+/// at about −2.95 instead of the bound −3. The enforced joint's row still moves with z, and
+/// the derivatives still match finite differences in both formulations.
+#[test]
+fn an_unlimited_joints_strength_does_not_move_with_z_in_a_joints_own_problem() {
+    for formulation in [Parameterisation::Reduced, Parameterisation::Paper] {
+        let mut task = example();
+        task.optimisation.formulation = formulation;
+        let mut p = problem_for_task(&task, Goal::MinZ).unwrap();
+        let knee = 4;
+        p.strength_mask = [false; 6];
+        p.strength_mask[knee] = true;
+        let zi = p.z_index().unwrap();
+        let mut x = p.initial_guess(0.7);
+        for (i, v) in x.iter_mut().enumerate() {
+            *v += 0.03 * ((i as f64) * 1.7).sin();
+        }
+        let names = p.point_row_names();
+        let row = |name: &str| names.iter().position(|n| n == name).unwrap();
+        let (spine, knee_row) = (row("spine strength"), row("knee strength"));
+        let m = p.n_cons();
+        let mut at = |z: f64| {
+            let mut y = x.clone();
+            y[zi] = z;
+            let mut c = vec![0.0; m];
+            p.constraints(&y, &mut c);
+            (c, p.objective(&y))
+        };
+        let (c0, f0) = at(0.7);
+        let (c1, f1) = at(-2.9);
+        for k in 0..p.n_points() {
+            let o = k * names.len();
+            assert_eq!(c0[o + spine], c1[o + spine], "{formulation:?} point {k}");
+            assert_ne!(
+                c0[o + knee_row],
+                c1[o + knee_row],
+                "{formulation:?} point {k}"
+            );
+        }
+        // The objective z + 10⁻⁴·effort: only the knee's term of the effort moves with z, and
+        // it grows as the knee weakens, so by more than the change of z alone.
+        assert!(f1 - f0 > -3.6, "{formulation:?}: {f0} → {f1}");
+        let c = check_derivatives(&mut p, &x, 1e-6);
+        assert!(c.entries_outside_structure.is_empty(), "{c:?}");
+        assert!(c.max_gradient_rel_error < 1e-5, "{formulation:?}: {c:?}");
+        assert!(c.max_jacobian_rel_error < 1e-5, "{formulation:?}: {c:?}");
+    }
+}
+
 #[test]
 fn a_solver_that_claims_convergence_at_a_violating_point_is_not_believed() {
     let task = example();

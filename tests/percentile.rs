@@ -258,21 +258,19 @@ fn an_unused_cancel_handle_changes_nothing() {
 /// settled stop (src/percentile/per_joint.rs) moves none by more than 0.005. s08's knee is the
 /// case a stop on "z no longer falling" got wrong (it stopped while z rose, 0.008 too high).
 /// Every own z is at most z* (a relaxation), and the hip, the only joint limiting at z*,
-/// needs z* itself.
+/// needs z* itself. The knee limits neither lift at any z: its own z is z's lower bound −3,
+/// said so (`at_lower_bound`); it was −2.952 and −2.949 while the unlimited joints' strengths
+/// moved with z and their shrinking ranges held it up (`UNLIMITED_STRENGTH_Z`).
 #[test]
 fn each_joints_own_z_stays_where_the_converged_solves_put_it() {
     let converged: [(&str, [f64; 6]); 2] = [
         (
             "s05.toml",
-            [
-                -0.366192, -2.109642, -2.488367, 0.743270, -2.952138, -2.292937,
-            ],
+            [-0.366192, -2.109642, -2.488367, 0.743270, -3.0, -2.292937],
         ),
         (
             "s08.toml",
-            [
-                -0.179220, -2.151584, -2.554509, 1.092687, -2.949394, -1.805988,
-            ],
+            [-0.179220, -2.151584, -2.554509, 1.092687, -3.0, -1.805988],
         ),
     ];
     for (name, expected) in converged {
@@ -295,6 +293,7 @@ fn each_joints_own_z_stays_where_the_converged_solves_put_it() {
                 z <= z_star + 1e-3,
                 "{name} {joint}: {z:.5} above z* {z_star:.5}"
             );
+            assert_eq!(j.at_lower_bound, joint == "knee", "{name} {joint}: {z:.5}");
         }
         assert!(r.limiting.iter().all(|l| l.joint == "hip"), "{name}");
         let hip = r.per_joint[3].z.unwrap();

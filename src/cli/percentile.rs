@@ -129,6 +129,7 @@ pub fn describe(r: &PercentileResult) -> String {
             .per_joint
             .iter()
             .map(|j| match j.z {
+                Some(z) if j.at_lower_bound => format!("{} ≤ {z:.3} (not limiting)", j.joint),
                 Some(z) => format!("{} {z:.3}", j.joint),
                 None => format!("{} —", j.joint),
             })

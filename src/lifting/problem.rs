@@ -86,6 +86,15 @@ pub const MIN_VERTICAL_GRF_N: f64 = 1.0;
 /// Bounds of z when it is a design variable: above −3 every strength stays positive for CV up
 /// to 0.33; 5 is the search bound of the percentile search.
 pub const Z_BOUNDS: (f64, f64) = (-3.0, 5.0);
+/// The z at which the strength of a joint whose limit is not enforced (`strength_mask` false,
+/// as in each joint's own required z) is evaluated. Such a joint's strength still normalises
+/// its term of the effort, which the minimum-z objective carries as a regulariser
+/// ([`MIN_Z_EFFORT_WEIGHT`]); at the solve's own z, its range shrinks as z falls (to 1 % of the
+/// median's at z = −3 for CV 0.33) and the effort grows a hundredfold, so the regulariser held
+/// z up where nothing else did. Measured 2026-12-16 on the 19 study tasks: the knee's own z
+/// ended at −2.94…−2.96 on every task (where 10⁻⁴·∂effort/∂z = −1) and reached the bound −3
+/// with the weight at 10⁻⁶; at this fixed z the unlimited joints weigh the regulariser only.
+pub const UNLIMITED_STRENGTH_Z: f64 = 0.0;
 /// Weight of the effort in the minimum-z objective (keeps the problem well posed; too small to
 /// move z* measurably).
 pub const MIN_Z_EFFORT_WEIGHT: f64 = 1e-4;

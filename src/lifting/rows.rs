@@ -6,7 +6,7 @@
 use super::problem::{
     Family, Goal, LiftProblem, BOX_LEG_CIRCLES, COLLISION_ROWS, FLOOR_ROWS, FLOOR_ROW_NAMES,
     FOOT_CONTACT_ROWS, MIN_VERTICAL_GRF_N, MIN_Z_EFFORT_WEIGHT, MTP_NORMALISING_RANGE_NM,
-    STRENGTH_JOINTS,
+    STRENGTH_JOINTS, UNLIMITED_STRENGTH_Z,
 };
 use super::task::{box_rectangle, Parameterisation, POSTURE_JOINTS};
 use crate::dynamics::feet_fixed::{self, NFREE};
@@ -109,6 +109,12 @@ impl LiftProblem {
         qd_rad_s: T,
         z: T,
     ) -> TorqueLimits<T> {
+        // A joint whose limit is not enforced: at a fixed z (see UNLIMITED_STRENGTH_Z).
+        let z = if self.strength_mask[k] {
+            z
+        } else {
+            T::from(UNLIMITED_STRENGTH_Z)
+        };
         let (dof, joint) = STRENGTH_JOINTS[k];
         let anatomy = self.model.joint_anatomy(dof).expect("body joint");
         self.strength.limits(
@@ -131,6 +137,8 @@ impl LiftProblem {
         qd_rad_s: f64,
         z: f64,
     ) -> (f64, f64, [f64; 3], [f64; 3]) {
+        let limited = self.strength_mask[k];
+        let z = if limited { z } else { UNLIMITED_STRENGTH_Z };
         let (dof, joint) = STRENGTH_JOINTS[k];
         let anatomy = self.model.joint_anatomy(dof).expect("body joint");
         let lim = self.strength.limits_with_gradient(
@@ -140,9 +148,10 @@ impl LiftProblem {
             anatomy.flexion_velocity(qd_rad_s),
             z,
         );
-        // Flexion angle and velocity are the model's times ±1 (plus a constant).
+        // Flexion angle and velocity are the model's times ±1 (plus a constant); an unlimited
+        // joint's limits do not depend on the solve's z.
         let sign = anatomy.flexion_velocity(1.0);
-        let model = |d: [f64; 3]| [d[0] * sign, d[1] * sign, d[2]];
+        let model = |d: [f64; 3]| [d[0] * sign, d[1] * sign, if limited { d[2] } else { 0.0 }];
         (lim.lower, lim.upper, model(lim.d_lower), model(lim.d_upper))
     }
 

@@ -212,6 +212,10 @@ pub struct JointRequirement {
     pub joint: String,
     /// Required z, or `None` if the search did not find one.
     pub z: Option<f64>,
+    /// Whether `z` is the lower bound of z ([`crate::lifting::formulation::Z_BOUNDS`]): the lift is feasible
+    /// there with this joint's limit enforced, so the joint does not limit it at any z the
+    /// search covers (its requirement is "at most" that z).
+    pub at_lower_bound: bool,
 }
 
 /// Result of a percentile search.
@@ -712,9 +716,11 @@ impl Search<'_> {
                     &solve,
                 );
                 settings.cancel.check()?;
+                let z = p.is_feasible().then_some(p.z);
                 let requirement = JointRequirement {
                     joint: joint.name().to_string(),
-                    z: p.is_feasible().then_some(p.z),
+                    z,
+                    at_lower_bound: z.is_some_and(|z| z <= problem.z_bounds.0 + 1e-9),
                 };
                 Ok((requirement, p.starts_tried))
             })

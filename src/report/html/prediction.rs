@@ -40,7 +40,7 @@ pub struct Answer {
     /// Strength limits binding at z*.
     pub limiting: Vec<LimitSpan>,
     /// Each strength-limited joint's own required z (the others unlimited); empty if not run.
-    pub per_joint: Vec<(String, Option<f64>)>,
+    pub per_joint: Vec<(String, Option<f64>, bool)>,
     /// The z the motion shown (animation and figures) was computed at; for a search it may lie
     /// just above z* (at z* itself the feasible set is a point).
     pub motion_z: Option<f64>,
@@ -154,7 +154,18 @@ impl PredictionReport {
                 percentile: e.percentile,
                 capable_percent: e.capable_percent,
                 limiting: spans(&e.limiting),
-                per_joint: e.per_joint.iter().map(|j| (j.joint.clone(), j.z)).collect(),
+                per_joint: e
+                    .per_joint
+                    .iter()
+                    .map(|j| {
+                        let at_bound = j.details.get("at_lower_bound");
+                        (
+                            j.joint.clone(),
+                            j.z,
+                            at_bound.and_then(|v| v.as_bool()) == Some(true),
+                        )
+                    })
+                    .collect(),
                 motion_z: Some(p.z),
             },
             None => {
@@ -472,7 +483,7 @@ pub(super) fn per_joint_table(a: &Answer) -> String {
         .filter_map(|j| j.1)
         .fold(f64::NEG_INFINITY, f64::max);
     let mut s = String::from("<table id=\"per-joint\"><thead><tr><th>joint</th><th>own required z</th><th>percentile</th></tr></thead><tbody>");
-    for (j, z) in &a.per_joint {
+    for (j, z, at_bound) in &a.per_joint {
         write!(
             s,
             "<tr{} data-joint=\"{}\" data-z=\"{}\"><td>{}</td><td>{}</td><td>{}</td></tr>",
@@ -484,7 +495,11 @@ pub(super) fn per_joint_table(a: &Answer) -> String {
             escape(j),
             z.map_or("null".into(), |z| js(z, 4)),
             escape(j),
-            num(*z, 3),
+            if *at_bound {
+                format!("≤ {} (not limiting)", num(*z, 3))
+            } else {
+                num(*z, 3)
+            },
             num(z.map(crate::strength::percentile_from_z), 1)
         )
         .unwrap();

@@ -333,7 +333,8 @@
   function showJoints(e, r) {
     const pj = r.per_joint || [];
     table(e, "Each joint's own required z (the others unlimited)", ["joint", "required z", "percentile"],
-      pj.map((j) => [j.joint, j.z === null || j.z === undefined ? "–" : fmt(j.z, 3),
+      pj.map((j) => [j.joint, j.z === null || j.z === undefined ? "–" :
+        (j.at_lower_bound ? "≤ " + fmt(j.z, 3) + " (not limiting)" : fmt(j.z, 3)),
         j.z === null || j.z === undefined ? "–" : fmt(100 * normalCdf(j.z), 1) + " %"]));
   }
 
