@@ -682,19 +682,41 @@ pub fn named_start(problem: &LiftProblem, name: &str, z0: f64) -> Result<Vec<f64
 /// The predicted start and end postures (the six posture joints' angles, rad) of the named
 /// start `name` (`squat`, `stoop`, `mixed` or `free`; see [`named_start`]).
 fn predicted_postures(problem: &LiftProblem, name: &str) -> Result<([f64; 6], [f64; 6])> {
-    use crate::posture::predict::{predict_posture_with, PostureOptions, Strategy};
-    let weight = problem.box_mass_kg * crate::GRAVITY_M_S2;
-    let mut options = PostureOptions {
+    let end = predicted_end_posture(problem)?;
+    Ok((predicted_start_posture(problem, name)?, end))
+}
+
+/// The posture predictor's options for `problem`'s box.
+fn posture_options(problem: &LiftProblem) -> crate::posture::predict::PostureOptions {
+    crate::posture::predict::PostureOptions {
         box_depth_m: 2.0 * problem.box_radius_m,
-        ..PostureOptions::default()
-    };
+        ..Default::default()
+    }
+}
+
+/// The upright posture (the six posture joints' angles, rad) predicted at the end hand target
+/// with the box held: the end posture of every posture start of [`named_start`]. It does not
+/// depend on the start's name or on z, so a search may predict it once.
+pub fn predicted_end_posture(problem: &LiftProblem) -> Result<[f64; 6]> {
+    use crate::posture::predict::{predict_posture_with, Strategy};
+    let weight = problem.box_mass_kg * crate::GRAVITY_M_S2;
     let end = predict_posture_with(
         &problem.model,
         problem.hand_targets[1],
         Strategy::Upright,
         weight,
-        &options,
+        &posture_options(problem),
     )?;
+    Ok(end.q)
+}
+
+/// The start posture (the six posture joints' angles, rad) of the posture start `name`
+/// (`squat`, `stoop`, `mixed` or `free`; see [`named_start`]) predicted at the start hand
+/// target with the box held. It does not depend on z, so a search may predict it once.
+pub fn predicted_start_posture(problem: &LiftProblem, name: &str) -> Result<[f64; 6]> {
+    use crate::posture::predict::{predict_posture_with, Strategy};
+    let weight = problem.box_mass_kg * crate::GRAVITY_M_S2;
+    let mut options = posture_options(problem);
     let strategy = match name {
         "squat" => Strategy::Squat,
         "stoop" => Strategy::Stoop,
@@ -721,7 +743,7 @@ fn predicted_postures(problem: &LiftProblem, name: &str) -> Result<([f64; 6], [f
         weight,
         &options,
     )?;
-    Ok((start.q, end.q))
+    Ok(start.q)
 }
 
 /// The arm joints that the certified search's `tucked` start

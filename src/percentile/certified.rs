@@ -673,31 +673,17 @@ impl StartPostures {
     /// `mixed` or `free`) for `problem` (the task's minimum-z problem, the same each call), as
     /// [`crate::lifting::predict::named_start`] predicts them; `None` for another name.
     fn of(&self, problem: &crate::lifting::LiftProblem, name: &str) -> Option<StartAndEnd> {
-        use crate::lifting::predict::FREE_POSTURE_DEVIATION_WEIGHT;
-        use crate::posture::predict::{predict_posture_with, PostureOptions, Strategy};
-        let (key, strategy, free) = match name {
-            "squat" => ("squat", Strategy::Squat, false),
-            "stoop" => ("stoop", Strategy::Stoop, false),
-            "mixed" => ("mixed", Strategy::Mixed, false),
-            "free" => ("free", Strategy::Mixed, true),
+        use crate::lifting::predict::{predicted_end_posture, predicted_start_posture};
+        let key = match name {
+            "squat" => "squat",
+            "stoop" => "stoop",
+            "mixed" => "mixed",
+            "free" => "free",
             _ => return None,
         };
-        let weight = problem.box_mass_kg * crate::GRAVITY_M_S2;
-        let mut options = PostureOptions {
-            box_depth_m: 2.0 * problem.box_radius_m,
-            ..PostureOptions::default()
-        };
-        let end = self.end.get_or_init(|| {
-            predict_posture_with(
-                &problem.model,
-                problem.hand_targets[1],
-                Strategy::Upright,
-                weight,
-                &options,
-            )
-            .map(|p| p.q)
-            .map_err(|e| e.to_string())
-        });
+        let end = self
+            .end
+            .get_or_init(|| predicted_end_posture(problem).map_err(|e| e.to_string()));
         let end = match end {
             Ok(e) => *e,
             Err(why) => return Some(Err(why.clone())),
@@ -709,18 +695,7 @@ impl StartPostures {
             .find(|(k, _)| *k == key)
             .map(|(_, s)| s.clone());
         let start = known.unwrap_or_else(|| {
-            if free {
-                options.deviation_weights = [FREE_POSTURE_DEVIATION_WEIGHT; 6];
-            }
-            let s = predict_posture_with(
-                &problem.model,
-                problem.hand_targets[0],
-                strategy,
-                weight,
-                &options,
-            )
-            .map(|p| p.q)
-            .map_err(|e| e.to_string());
+            let s = predicted_start_posture(problem, key).map_err(|e| e.to_string());
             self.starts.borrow_mut().push((key, s.clone()));
             s
         });
