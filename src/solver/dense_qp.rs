@@ -18,6 +18,18 @@
 //! re-added from its multiplier γ downwards. The primal point never jumps, so the usual
 //! finite-termination argument of the dual method carries over.
 //!
+//! Elastic start: a solve starts with the previous optimal solve's elastic rows (on the same
+//! workspace, since the last [`DenseQp::set_warm_rows`], i.e. within one SQP solve) already
+//! elastic at their multipliers ±γ, from p = −B⁻¹(g − Σ_E w_i a_i), the minimiser with their
+//! penalties as fixed linear terms. That start is dual feasible (the working set is empty), so
+//! the method is the same from there; a carried row that is back inside its bounds is
+//! re-added from γ downwards like any other. The certified search's certification starts sit at
+//! infeasible points and their step QPs leave ≈ 30–150 of ≈ 1 900 rows elastic, nearly the same
+//! rows from one SQP iteration to the next; from an empty elastic set each of those rows joins
+//! with a full step and is dropped again when its multiplier reaches γ, many of them several
+//! times (BENCHMARKS.md, "The elastic step QPs, eleventh session"). Without elastic rows in the
+//! previous solve the start is the unconstrained minimiser −B⁻¹g, bit for bit as before.
+//!
 //! Multipliers w are "forces": at the optimum Bp + g = Σ_i w_i a_i, with w_i ≥ 0 at a lower
 //! bound, ≤ 0 at an upper bound, free for an equality, |w_i| ≤ γ for soft rows, w_i = ±γ where
 //! a soft row is left violated.
@@ -169,6 +181,9 @@ pub(crate) struct DenseQp {
     fingerprint: u64,
     /// Fingerprints at the last [`REMEMBERED_SETS`] joinings (a ring).
     seen: Vec<u64>,
+    /// Elastic rows (with their side) at the end of the previous optimal solve, the next
+    /// solve's elastic start; cleared by [`DenseQp::set_warm_rows`] (a new SQP solve).
+    carried: Vec<(usize, RowState)>,
 }
 
 /// A step: the row being added, the direction of its multiplier, its target bound.
@@ -182,7 +197,9 @@ struct Candidate {
 
 impl DenseQp {
     /// Rows to try first in the next solve (e.g. from a previous solution's multipliers).
+    /// Also forgets the previous solve's elastic rows: the next solve starts with none.
     pub fn set_warm_rows(&mut self, rows: impl IntoIterator<Item = usize>) {
+        self.carried.clear();
         self.warm.clear();
         self.warm.extend(rows);
     }
@@ -292,8 +309,9 @@ impl DenseQp {
     /// Screening anchored at p_ref = 0 at the start of a solve, where every row's value is its
     /// value c_i (a_i·0 is ±0, so c_i + a_i·0 is c_i up to the sign of a zero): the slacks
     /// cost no dot product, and where the solution p is short (the SQP's late iterations) the
-    /// screened passes, the exact one included, check few rows. The working and elastic sets are
-    /// empty here, so every row is weighed as inactive.
+    /// screened passes, the exact one included, check few rows. The working set is empty here;
+    /// the carried elastic rows (the elastic start) are weighed by their distance from
+    /// returning inside their bounds, every other row as inactive.
     fn anchor_at_zero(&mut self, data: &QpData<'_>) {
         let rows = self.rows;
         let (c, lower, upper) = (
@@ -304,6 +322,15 @@ impl DenseQp {
         let out = &mut self.slack[..rows];
         for i in 0..rows {
             out[i] = (c[i] - lower[i]).min(upper[i] - c[i]);
+        }
+        if self.elastic_rows > 0 {
+            for i in 0..rows {
+                match self.state[i] {
+                    RowState::ElasticLow => out[i] = lower[i] - c[i],
+                    RowState::ElasticHigh => out[i] = c[i] - upper[i],
+                    _ => {}
+                }
+            }
         }
         self.r[..rows].copy_from_slice(c);
         self.p_ref.fill(0.0);
@@ -557,11 +584,32 @@ impl DenseQp {
             return QpOutcome::NotPositiveDefinite;
         }
         row_norms(data.normals, n, &mut self.norms[..rows]);
-        // p = −J Jᵀ g.
+        // The carried elastic rows start at their multipliers ±γ (see the module docs); z is
+        // the gradient ĝ = g − Σ_E w_i a_i of the start, g itself when nothing is carried.
+        let carried = std::mem::take(&mut self.carried);
+        self.z.copy_from_slice(data.gradient);
+        if let Some(gamma) = data.weight {
+            for &(i, s) in &carried {
+                if i < rows && data.soft[i] {
+                    let w = if s == RowState::ElasticLow {
+                        gamma
+                    } else {
+                        -gamma
+                    };
+                    self.w[i] = w;
+                    self.set_state(i, s);
+                    for (z, a) in self.z.iter_mut().zip(&data.normals[i * n..(i + 1) * n]) {
+                        *z -= w * a;
+                    }
+                }
+            }
+        }
+        self.carried = carried;
+        // p = −J Jᵀ ĝ.
         self.p.fill(0.0);
         for k in 0..n {
             let col = &self.jmat[k * n..(k + 1) * n];
-            let s: f64 = col.iter().zip(data.gradient).map(|(a, b)| a * b).sum();
+            let s: f64 = col.iter().zip(&self.z).map(|(a, b)| a * b).sum();
             for (p, c) in self.p.iter_mut().zip(col) {
                 *p -= s * c;
             }
@@ -591,6 +639,13 @@ impl DenseQp {
             }
         }
         self.finish_warm();
+        // The elastic rows for the next solve's start.
+        self.carried.clear();
+        for i in 0..rows {
+            if matches!(self.state[i], RowState::ElasticLow | RowState::ElasticHigh) {
+                self.carried.push((i, self.state[i]));
+            }
+        }
         QpOutcome::Optimal
     }
 
@@ -1170,6 +1225,82 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_next_solve_starts_from_the_elastic_rows_and_reaches_the_same_solution_in_fewer_changes()
+    {
+        // 6 variables, 300 soft rows with narrow ranges scattered around p = 0, so that no p
+        // meets them all: the solution leaves many rows elastic. A second solve on the same
+        // workspace starts with those rows at ±γ (the SQP's next step QP, whose elastic set is
+        // nearly the previous one): fewer active-set changes, the same p (the objective is
+        // strictly convex). Then a moved QP (other values) from the carried set against a
+        // fresh workspace, where some carried rows are wrong and are re-added: the same p.
+        let (n, rows) = (6, 300);
+        let mut next = uniform(0x0DDB_1A5E_5BAD_5EED_u64);
+        let normals: Vec<f64> = (0..rows * n).map(|_| next()).collect();
+        let values: Vec<f64> = (0..rows).map(|_| next()).collect();
+        let lower: Vec<f64> = (0..rows).map(|_| 0.5 * next()).collect();
+        let upper: Vec<f64> = lower.iter().map(|l| l + 0.8).collect();
+        let mut b = vec![0.0; n * n];
+        for j in 0..n {
+            b[j * n + j] = 1.0 + j as f64 * 0.1;
+        }
+        let g: Vec<f64> = (0..n).map(|j| j as f64 - 2.5).collect();
+        let soft = vec![true; rows];
+        macro_rules! data {
+            ($values:expr) => {
+                QpData {
+                    hessian: &b,
+                    gradient: &g,
+                    normals: &normals,
+                    values: $values,
+                    lower: &lower,
+                    upper: &upper,
+                    soft: &soft,
+                    weight: Some(10.0),
+                    max_iterations: 3000,
+                }
+            };
+        }
+        let elastic = |w: &DenseQp| {
+            w.state
+                .iter()
+                .filter(|s| matches!(s, RowState::ElasticLow | RowState::ElasticHigh))
+                .count()
+        };
+        let same_p = |a: &DenseQp, b: &DenseQp| {
+            for (x, y) in a.p.iter().zip(&b.p) {
+                assert!((x - y).abs() <= 1e-9 * (1.0 + x.abs()), "p {x} vs {y}");
+            }
+        };
+        let mut cold = DenseQp::default();
+        assert_eq!(cold.solve(&data!(&values)), QpOutcome::Optimal);
+        let (cold_changes, cold_elastic) = (cold.iterations, elastic(&cold));
+        assert!(
+            cold_elastic >= 50,
+            "{cold_elastic} rows elastic: not elastic-heavy"
+        );
+        let mut warm = cold.clone();
+        assert_eq!(warm.solve(&data!(&values)), QpOutcome::Optimal);
+        assert_eq!(elastic(&warm), cold_elastic);
+        assert!(
+            warm.iterations * 2 < cold_changes,
+            "{} changes carried against {cold_changes} cold",
+            warm.iterations
+        );
+        same_p(&cold, &warm);
+        // Forgetting the carried rows (a new SQP solve) gives the cold path again.
+        let mut again = cold.clone();
+        again.set_warm_rows(std::iter::empty());
+        assert_eq!(again.solve(&data!(&values)), QpOutcome::Optimal);
+        assert_eq!(again.iterations, cold_changes);
+        // A moved QP from the carried set.
+        let moved: Vec<f64> = values.iter().map(|v| v + 0.2 * next()).collect();
+        let mut fresh = DenseQp::default();
+        assert_eq!(fresh.solve(&data!(&moved)), QpOutcome::Optimal);
+        assert_eq!(warm.solve(&data!(&moved)), QpOutcome::Optimal);
+        same_p(&fresh, &warm);
     }
 
     #[test]
