@@ -63,6 +63,10 @@ struct SettleWatch {
     /// Entries of `history` from the solve before, less one (its end point, this solve's
     /// start): `history.len() - carried` counts this solve's accepted iterates.
     carried: usize,
+    /// z's lower bound: an iterate there that meets every row ends the solve at once.
+    z_floor: f64,
+    /// Whether the solve was stopped at `z_floor` (else z settled).
+    at_floor: bool,
 }
 
 impl SettleWatch {
@@ -70,7 +74,12 @@ impl SettleWatch {
         let m = problem.n_cons();
         let (mut lower, mut upper) = (vec![0.0; m], vec![0.0; m]);
         problem.con_bounds(&mut lower, &mut upper);
+        let n = problem.n_vars();
+        let (mut x_lower, mut x_upper) = (vec![0.0; n], vec![0.0; n]);
+        problem.var_bounds(&mut x_lower, &mut x_upper);
         SettleWatch {
+            z_floor: x_lower[z_index],
+            at_floor: false,
             lower,
             upper,
             values: vec![0.0; m],
@@ -107,6 +116,14 @@ impl SettleWatch {
         let z = x[self.z_index];
         self.history.push((v, z));
         let k = self.history.len();
+        if v <= SETTLE_VIOLATION && z <= self.z_floor {
+            // No iterate can have a lower z: the joint does not limit the lift at any z the
+            // problem allows (the dense check still judges the point).
+            self.stopped_at = Some(k - self.carried);
+            self.stop_x = x.to_vec();
+            self.at_floor = true;
+            return;
+        }
         if v > SETTLE_VIOLATION || k <= SETTLE_ITERATIONS {
             return;
         }
@@ -190,11 +207,18 @@ pub(super) fn settling(
         if let Some(k) = w.observer.stopped_at {
             if sol.x == w.observer.stop_x {
                 sol.status = SolveStatus::Converged;
-                sol.backend_status = format!(
-                    "stopped by dynlift at iterate {k}: z settled (within {SETTLE_Z_RANGE} over {} iterates, every row within {SETTLE_VIOLATION}) ({})",
-                    SETTLE_ITERATIONS + 1,
-                    sol.backend_status
-                );
+                sol.backend_status = if w.observer.at_floor {
+                    format!(
+                        "stopped by dynlift at iterate {k}: z at its lower bound, every row within {SETTLE_VIOLATION} ({})",
+                        sol.backend_status
+                    )
+                } else {
+                    format!(
+                        "stopped by dynlift at iterate {k}: z settled (within {SETTLE_Z_RANGE} over {} iterates, every row within {SETTLE_VIOLATION}) ({})",
+                        SETTLE_ITERATIONS + 1,
+                        sol.backend_status
+                    )
+                };
             }
         }
         sol
@@ -235,6 +259,16 @@ mod tests {
         assert_eq!(stops_at(&iterates[..7]), None);
         // Iterates 4..=8 within 1e-4, the last feasible: stopped there.
         assert_eq!(stops_at(&iterates), Some(8));
+    }
+
+    /// z at its lower bound (the toy's −10) on a feasible iterate: no iterate can be lower,
+    /// so the solve ends there at once, without the window of settled iterates; at the bound
+    /// but violating a row, or just above it, it does not.
+    #[test]
+    fn a_feasible_iterate_at_z_s_lower_bound_ends_the_solve_at_once() {
+        assert_eq!(stops_at(&[(0.0, 0.7), (0.0, -5.0), (0.0, -10.0)]), Some(3));
+        assert_eq!(stops_at(&[(0.0, 0.7), (1e-3, -10.0), (1e-3, -10.0)]), None);
+        assert_eq!(stops_at(&[(0.0, 0.7), (0.0, -9.999), (0.0, -5.0)]), None);
     }
 
     #[test]
