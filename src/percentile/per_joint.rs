@@ -9,6 +9,8 @@
 //! Only z is reported, so the watch ends the solve there: once [`SETTLE_ITERATIONS`] + 1
 //! consecutive accepted iterates have z within [`SETTLE_Z_RANGE`] of each other and the last
 //! one meets every row within [`SETTLE_VIOLATION`].
+//! An iterate at z's lower bound that meets every row within [`SETTLE_VIOLATION`] ends the
+//! solve at once: no lower z exists (the joint does not limit the lift at any z allowed).
 //!
 //! A dense refinement's re-solve (from the point the solve before returned, with more rows)
 //! continues that solve: our SQP starts from its final quasi-Newton matrix, and the watch from
