@@ -639,11 +639,14 @@ impl DenseQp {
             }
         }
         self.finish_warm();
-        // The elastic rows for the next solve's start.
+        // The elastic rows for the next solve's start (none to look for without elastic rows,
+        // as in every hard QP).
         self.carried.clear();
-        for i in 0..rows {
-            if matches!(self.state[i], RowState::ElasticLow | RowState::ElasticHigh) {
-                self.carried.push((i, self.state[i]));
+        if self.elastic_rows > 0 {
+            for i in 0..rows {
+                if matches!(self.state[i], RowState::ElasticLow | RowState::ElasticHigh) {
+                    self.carried.push((i, self.state[i]));
+                }
             }
         }
         QpOutcome::Optimal
