@@ -442,11 +442,16 @@ pub fn solve(nlp: &mut dyn Nlp, x0: &[f64], settings: &SolverSettings) -> Soluti
 
 /// [`solve`] from a [`WarmStart`] (point and, for Ipopt and our SQP, multipliers).
 pub fn solve_warm(nlp: &mut dyn Nlp, warm: &WarmStart, settings: &SolverSettings) -> Solution {
-    // Taken out for the solve (a solve nested in a callback finds an empty one) and put back.
+    with_thread_workspace(|workspace| solve_with(workspace, nlp, warm, settings))
+}
+
+/// `f` with this thread's workspace, taken out for it (a solve nested in a callback finds an
+/// empty one) and put back.
+fn with_thread_workspace<T>(f: impl FnOnce(&mut dense_sqp::Workspace) -> T) -> T {
     let mut workspace = THREAD_WORKSPACE.with(|w| w.take());
-    let solution = solve_with(&mut workspace, nlp, warm, settings);
+    let out = f(&mut workspace);
     THREAD_WORKSPACE.with(|w| w.replace(workspace));
-    solution
+    out
 }
 
 /// [`solve_warm`], also handing back our SQP's final quasi-Newton matrix B in `hessian`
@@ -460,17 +465,16 @@ pub fn solve_warm_keeping_hessian(
     settings: &SolverSettings,
     hessian: &mut Vec<f64>,
 ) -> Solution {
-    let mut workspace = THREAD_WORKSPACE.with(|w| w.take());
-    workspace.forget_hessian();
-    let solution = solve_with(&mut workspace, nlp, warm, settings);
-    hessian.clear();
-    if settings.backend == Backend::Sqp {
+    with_thread_workspace(|workspace| {
+        // Forgotten first: only a run of our SQP in this solve forms it again.
+        workspace.forget_hessian();
+        let solution = solve_with(workspace, nlp, warm, settings);
+        hessian.clear();
         if let Some(b) = workspace.final_hessian() {
             hessian.extend_from_slice(b);
         }
-    }
-    THREAD_WORKSPACE.with(|w| w.replace(workspace));
-    solution
+        solution
+    })
 }
 
 thread_local! {
