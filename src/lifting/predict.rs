@@ -791,12 +791,24 @@ pub fn arm_edges(problem: &LiftProblem) -> Result<Vec<(usize, f64)>> {
 /// flexion edge ([`arm_edges`]) at start, middle and end (tracked postures take precedence),
 /// in either formulation ([`LiftProblem::initial_guess_from`]).
 pub fn tucked_start(problem: &LiftProblem, z0: f64) -> Result<Vec<f64>> {
-    let (mut s, mut e) = predicted_postures(problem, "free")?;
+    let (start, end) = predicted_postures(problem, "free")?;
+    tucked_from_postures(problem, start, end, z0)
+}
+
+/// [`tucked_start`] from the `free` start's predicted start and end postures (rad, as
+/// [`predicted_start_posture`] and [`predicted_end_posture`] give them), for a search that
+/// predicts them once.
+pub fn tucked_from_postures(
+    problem: &LiftProblem,
+    mut start: [f64; 6],
+    mut end: [f64; 6],
+    z0: f64,
+) -> Result<Vec<f64>> {
     for (j, q) in arm_edges(problem)? {
-        s[j] = q;
-        e[j] = q;
+        start[j] = q;
+        end[j] = q;
     }
-    Ok(problem.initial_guess_from(s, e, z0))
+    Ok(problem.initial_guess_from(start, end, z0))
 }
 
 fn effort_integral(problem: &LiftProblem, points: &[PointQuantities<f64>]) -> f64 {

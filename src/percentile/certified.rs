@@ -643,6 +643,7 @@ enum StartPoint {
 /// to find the lowest z on random-008, random-028, random-176 and s18.
 pub const TUCKED_START: &str = "tucked";
 
+use crate::lifting::predict::tucked_from_postures;
 pub use crate::lifting::predict::{arm_edges, tucked_start, TUCKED_JOINTS};
 
 /// The predicted postures the posture starts are built from (`squat`, `stoop`, `mixed`,
@@ -720,17 +721,13 @@ fn build_start(
         "ipopt-generic" => StartPoint::MinZ(problem.initial_guess(z_lo)),
         "effort" => StartPoint::Effort(neighbour_x.to_vec()),
         OTHER_FORMULATION_START => StartPoint::OtherFormulation,
-        // As [`tucked_start`]: `free`'s postures with the arms at their flexion edge.
+        // As [`tucked_start`], from the shared `free` postures.
         TUCKED_START => {
             let built = postures
                 .of(&problem, "free")
                 .expect("`free` is a posture start")
-                .and_then(|(mut s, mut e)| {
-                    for (j, q) in arm_edges(&problem).map_err(|e| e.to_string())? {
-                        s[j] = q;
-                        e[j] = q;
-                    }
-                    Ok(problem.initial_guess_from(s, e, z_lo))
+                .and_then(|(s, e)| {
+                    tucked_from_postures(&problem, s, e, z_lo).map_err(|e| e.to_string())
                 });
             match built {
                 Ok(x) => StartPoint::MinZ(x),
