@@ -212,9 +212,9 @@ pub struct JointRequirement {
     pub joint: String,
     /// Required z, or `None` if the search did not find one.
     pub z: Option<f64>,
-    /// Whether `z` is the lower bound of z ([`crate::lifting::formulation::Z_BOUNDS`]): the lift is feasible
-    /// there with this joint's limit enforced, so the joint does not limit it at any z the
-    /// search covers (its requirement is "at most" that z).
+    /// Whether `z` is the lower bound of z ([`crate::lifting::formulation::Z_BOUNDS`]): the
+    /// lift is feasible there with this joint's limit enforced, so the joint does not limit it
+    /// at any z the search covers (its requirement is "at most" that z).
     pub at_lower_bound: bool,
 }
 

@@ -118,25 +118,25 @@ impl SettleWatch {
         let z = x[self.z_index];
         self.history.push((v, z));
         let k = self.history.len();
-        if v <= SETTLE_VIOLATION && z <= self.z_floor {
-            // No iterate can have a lower z: the joint does not limit the lift at any z the
-            // problem allows (the dense check still judges the point).
-            self.stopped_at = Some(k - self.carried);
-            self.stop_x = x.to_vec();
-            self.at_floor = true;
+        if v > SETTLE_VIOLATION {
             return;
         }
-        if v > SETTLE_VIOLATION || k <= SETTLE_ITERATIONS {
-            return;
-        }
-        let (lo, hi) = self.history[k - 1 - SETTLE_ITERATIONS..]
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), h| {
-                (lo.min(h.1), hi.max(h.1))
-            });
-        if hi - lo < SETTLE_Z_RANGE {
+        // At the bound no iterate can have a lower z: the joint does not limit the lift at any
+        // z the problem allows (the dense check still judges the point).
+        let at_floor = z <= self.z_floor;
+        let settled = at_floor
+            || k > SETTLE_ITERATIONS && {
+                let (lo, hi) = self.history[k - 1 - SETTLE_ITERATIONS..]
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), h| {
+                        (lo.min(h.1), hi.max(h.1))
+                    });
+                hi - lo < SETTLE_Z_RANGE
+            };
+        if settled {
             self.stopped_at = Some(k - self.carried);
             self.stop_x = x.to_vec();
+            self.at_floor = at_floor;
         }
     }
 }
