@@ -334,7 +334,13 @@ fn an_uploaded_trial_with_its_force_plates_is_analysed_as_the_cli_analyses_it() 
     let profile = std::env::temp_dir().join(format!("dynlift-serve-cdp-trial-{}", addr.port()));
     let mut page = Cdp::launch(&profile, 600);
     page.open(&format!("http://{addr}/"), 1400, 1200);
-    page.wait_for("!!document.getElementById('trial-go')", 120.0, "the page");
+    // The page's script has run (its handlers are attached): the button exists as soon as
+    // the HTML is parsed, before the deferred script runs, and a click then did nothing.
+    page.wait_for(
+        "(document.documentElement || { dataset: {} }).dataset.ready === '1'",
+        120.0,
+        "the page's script",
+    );
     // The files chosen as a user chooses them (the file inputs' own files).
     for (id, files) in [("trial-file", vec![&take]), ("trial-plates", vec![&plate])] {
         let input = page.call(
@@ -352,6 +358,12 @@ fn an_uploaded_trial_with_its_force_plates_is_analysed_as_the_cli_analyses_it() 
          set('trial-mass', '80'); set('trial-stature', '1.8'); set('trial-box', '{w}'); \
          document.getElementById('trial-go').click(); return 1; }})()"
     ));
+    // The click started the analysis: the page says so at once (or says why it did not).
+    let started = page.eval("document.getElementById('trial-status').textContent");
+    assert!(
+        started.as_str().is_some_and(|s| !s.is_empty()),
+        "the click on Analyse started nothing: the status is {started}"
+    );
     // The result, or the page's status once it no longer says "analysing" (an early return
     // or an error): a failure then says what the page said at once, and a timeout means the
     // request itself never returned.

@@ -765,6 +765,10 @@
     $("dl-report").addEventListener("click", () => download("/api/report", "page-report.html"));
     $("dl-json").addEventListener("click", downloadJson);
     $("trial-go").addEventListener("click", analyseTrial);
+    // The button is disabled in the HTML until its handler is attached: a click before this
+    // script has run would otherwise do nothing at all. `data-ready` says the page is live.
+    $("trial-go").disabled = false;
+    document.documentElement.dataset.ready = "1";
     changed();
   }
 
