@@ -1497,6 +1497,62 @@ fn requests_beyond_the_slots_wait_in_a_bounded_queue_instead_of_503() {
 }
 
 #[test]
+fn a_request_dropped_while_it_waits_for_a_slot_leaves_the_queue() {
+    rt().block_on(async {
+        // One slot and room for one to wait. A holds the slot; B waits and its client goes
+        // away (its future is dropped mid-wait); C, asked while A still runs, must find the
+        // queue's one place free again and be answered, not refused with 503 for good.
+        let app = router(ServeConfig {
+            max_concurrent_solves: 1,
+            max_queued_solves: 1,
+            queue_wait_s: 600.0,
+            max_solve_time_s: SOLVE_CAP_S,
+            ..ServeConfig::default()
+        });
+        let base = capped(example_task());
+        let task = |k: usize| {
+            let mut t = base.clone();
+            t.lift.hand_end.y_m += 0.01 * k as f64;
+            t
+        };
+        let a = {
+            let (app, t) = (app.clone(), task(0));
+            tokio::spawn(async move {
+                post(
+                    &app,
+                    "/api/percentile",
+                    &json!({ "task": t, "per_joint": true }),
+                )
+                .await
+            })
+        };
+        tokio::time::sleep(std::time::Duration::from_millis(5)).await;
+        let b = {
+            let (app, t) = (app.clone(), task(1));
+            tokio::spawn(async move {
+                post(
+                    &app,
+                    "/api/percentile",
+                    &json!({ "task": t, "per_joint": false }),
+                )
+                .await
+            })
+        };
+        tokio::time::sleep(std::time::Duration::from_millis(10)).await;
+        b.abort();
+        assert!(b.await.is_err_and(|e| e.is_cancelled()));
+        let c = post(
+            &app,
+            "/api/percentile",
+            &json!({ "task": task(2), "per_joint": false }),
+        )
+        .await;
+        assert_eq!(c.status, StatusCode::OK, "{}", c.error());
+        assert_eq!(a.await.unwrap().status, StatusCode::OK);
+    });
+}
+
+#[test]
 fn identical_requests_in_flight_are_computed_once() {
     rt().block_on(async {
         let app = app();

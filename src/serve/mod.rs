@@ -390,9 +390,17 @@ async fn slot(
         }
         return Err(busy(state, long));
     }
+    // Leaves the queue however the wait ends, the request's future dropped mid-wait (its
+    // client went away) included: a count left behind would make the queue look full for good.
+    struct Leave<'a>(&'a std::sync::atomic::AtomicUsize);
+    impl Drop for Leave<'_> {
+        fn drop(&mut self) {
+            self.0.fetch_sub(1, Ordering::SeqCst);
+        }
+    }
+    let _leave = Leave(queued);
     let wait = Duration::from_secs_f64(state.config.queue_wait_s.clamp(0.0, 3600.0));
     let got = tokio::time::timeout(wait, slots.clone().acquire_owned()).await;
-    queued.fetch_sub(1, Ordering::SeqCst);
     match got {
         Ok(Ok(p)) => Ok(p),
         _ => Err(busy(state, long)),
