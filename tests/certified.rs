@@ -74,6 +74,34 @@ fn the_default_method_is_the_certified_search() {
     assert_eq!(Method::Certified.name(), "certified");
 }
 
+/// The effort solve of step 3 runs beside the first certification round, from the first
+/// z_hi; its motion is the answer's only if that round moved nothing. On s12 the first round
+/// moves z* from 0.783 to 0.767, on s04 nothing moves: either way the reported motion is the
+/// effort-optimal one just above the final z* (z* + 0.002, else z* + 0.01), feasible.
+#[test]
+fn the_reported_motion_is_solved_just_above_the_final_z_star_whether_or_not_a_round_moved_it() {
+    for (name, moved) in [("s12.toml", true), ("s04.toml", false)] {
+        let (r, _) = certified(&study(name));
+        let z = r.z.unwrap();
+        let first = match r.evidence[0].outcome {
+            StartOutcome::MinimumAbove { z } => z,
+            ref o => panic!("{name}: the direct search's evidence is {o:?}"),
+        };
+        assert_eq!(
+            first > z + 1e-3,
+            moved,
+            "{name}: first z_hi {first}, z* {z}"
+        );
+        let p = r.prediction.as_ref().expect("a motion at z*");
+        assert!(p.is_feasible(), "{name}");
+        let above = p.z - z;
+        assert!(
+            [0.002, 0.01].iter().any(|dz| (above - dz).abs() < 1e-9),
+            "{name}: the motion is at z* + {above}, not at z* + 0.002 or + 0.01"
+        );
+    }
+}
+
 #[test]
 fn the_issue_example_comes_out_near_minus_1_15_not_minus_0_42() {
     let t = issue_example();

@@ -347,7 +347,7 @@ impl Search<'_> {
             time_s: best.solve_time_s,
         });
         if status == SearchStatus::FeasibleAtLowerBound {
-            let at = self.best_effort_at(z_hi, &best, &[])?;
+            let at = self.best_effort_at(z_hi, &best, &[], None)?;
             return Ok(((status, Some(z_hi), at), cert, best.x[..n].to_vec()));
         }
         // 2. Certification, in rounds: every pending start at the same z_lo (in parallel);
@@ -389,21 +389,55 @@ impl Search<'_> {
         let other = other_task(self.problems.task(), &pending);
         // The posture starts' predicted postures, made in the first round and reused after.
         let postures = StartPostures::default();
+        // Step 3's first solve (the effort-optimal motion just above z_hi, from `best`), run
+        // beside the first round: it is what the search needs next whenever that round moves
+        // nothing (19 of 20 positions of a drag), and the round's starts leave a core idle
+        // while their longest one ends. Used only if z_hi and `best` are still the ones it was
+        // solved from; otherwise solved again at the new z_hi (its solves counted either way).
+        let mut ahead: Option<(Option<Prediction>, usize)> = None;
         while !pending.is_empty() {
             let z_lo = z_hi - BRACKET_TOLERANCE;
             if z_lo < self.settings.z_low {
                 break;
             }
             neighbour_x = best.x[..n].to_vec();
-            let results = run_round(
-                &self.problems,
-                &postures,
-                other.as_ref(),
-                self.settings,
-                &pending,
-                z_lo,
-                &neighbour_x,
-            )?;
+            let round = || {
+                run_round(
+                    &self.problems,
+                    &postures,
+                    other.as_ref(),
+                    self.settings,
+                    &pending,
+                    z_lo,
+                    &neighbour_x,
+                )
+            };
+            let results = if cert.moves == 0 && ahead.is_none() {
+                let warm = self.with_z(&best)?;
+                let (problems, settings) = (&self.problems, self.settings);
+                let mut effort = None;
+                // The round on this thread (its posture cache is not shared), the solve on
+                // the pool.
+                let results = rayon::in_place_scope(|scope| {
+                    let (effort, warm) = (&mut effort, &warm);
+                    scope.spawn(move |_| {
+                        *effort = Some(super::effort_above_in(
+                            problems,
+                            settings,
+                            z_hi,
+                            warm,
+                            &EFFORT_ABOVE_Z_STAR,
+                        ));
+                    });
+                    round()
+                });
+                let (effort, solves) = effort.expect("the scope ran its solve")?;
+                self.solves += solves;
+                ahead = Some((effort, solves));
+                results?
+            } else {
+                round()?
+            };
             pending.clear();
             let mut lowest: Option<Prediction> = None;
             let mut converged: Vec<String> = Vec::new();
@@ -493,8 +527,10 @@ impl Search<'_> {
                 tolerance: BRACKET_TOLERANCE,
             });
         }
-        // 3. The effort-optimal motion at z*.
-        let at = self.best_effort_at(z_hi, &best, &feasible_found)?;
+        // 3. The effort-optimal motion at z*: the first solve's result from beside the first
+        // round if nothing has moved since.
+        let first = ahead.filter(|_| cert.moves == 0).map(|(p, _)| p);
+        let at = self.best_effort_at(z_hi, &best, &feasible_found, first)?;
         let status = if z_hi <= self.settings.z_low + 1e-9 {
             SearchStatus::FeasibleAtLowerBound
         } else {
@@ -505,15 +541,20 @@ impl Search<'_> {
 
     /// The effort-optimal motion at z (or just above, see [`Search::effort_at`]) from the
     /// minimum-z point `best` and from every other feasible point `others`; the feasible one of
-    /// least effort at the lowest z tried.
+    /// least effort at the lowest z tried. `first`: the solve from `best` when it was already
+    /// run (beside the first certification round, from this `best` at this z).
     fn best_effort_at(
         &mut self,
         z: f64,
         best: &Prediction,
         others: &[Prediction],
+        first: Option<Option<Prediction>>,
     ) -> Result<Option<Prediction>> {
         use rayon::prelude::*;
-        let mut chosen = self.effort_above(z, &self.with_z(best)?, &EFFORT_ABOVE_Z_STAR)?;
+        let mut chosen = match first {
+            Some(p) => p,
+            None => self.effort_above(z, &self.with_z(best)?, &EFFORT_ABOVE_Z_STAR)?,
+        };
         if let Some(c) = chosen.clone().filter(|c| c.is_feasible()) {
             // Every other start, at the chosen motion's z (fixed, so the solves are
             // independent and run in parallel; the lowest feasible effort wins, ties to the

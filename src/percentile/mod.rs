@@ -587,26 +587,9 @@ impl Search<'_> {
         min_z_x: &[f64],
         steps: &[f64],
     ) -> Result<Option<Prediction>> {
-        let warm = &min_z_x[..min_z_x.len() - 1];
-        let mut last = None;
-        for &dz in steps {
-            let saved = self.settings.predict.solver.max_iterations;
-            let mut settings = self.settings.clone();
-            if dz == 0.0 {
-                settings.predict.solver.max_iterations = saved.min(EFFORT_AT_Z_STAR_ITERATIONS);
-            }
-            let mut problem = self.problems.problem(Goal::Effort { z: z + dz })?;
-            self.solves += 1;
-            self.check_cancel()?;
-            let solve = cancel::cancellable(&self.settings.cancel, &crate::solver::solve);
-            let p = solve_problem_with(&mut problem, warm, &settings.predict, &solve);
-            self.check_cancel()?;
-            if p.is_feasible() {
-                return Ok(Some(p));
-            }
-            last = Some(p);
-        }
-        Ok(last)
+        let (p, solves) = effort_above_in(&self.problems, self.settings, z, min_z_x, steps)?;
+        self.solves += solves;
+        Ok(p)
     }
 
     fn bisect(&mut self) -> Result<Outcome> {
@@ -797,3 +780,39 @@ pub mod capable;
 pub mod study;
 
 pub use capable::{percent_capable, CapableResult, PopulationShare, Workforce};
+
+/// [`Search::effort_above`] on `problems` with `settings`, without a search: the motion (the
+/// first feasible one, else the last tried) and the solves run. Free of the search's state, so
+/// the certified search can run it beside a certification round.
+fn effort_above_in(
+    problems: &TaskProblems,
+    settings: &SearchSettings,
+    z: f64,
+    min_z_x: &[f64],
+    steps: &[f64],
+) -> Result<(Option<Prediction>, usize)> {
+    let warm = &min_z_x[..min_z_x.len() - 1];
+    let mut last = None;
+    let mut solves = 0;
+    for &dz in steps {
+        let mut capped = settings.clone();
+        if dz == 0.0 {
+            capped.predict.solver.max_iterations = settings
+                .predict
+                .solver
+                .max_iterations
+                .min(EFFORT_AT_Z_STAR_ITERATIONS);
+        }
+        let mut problem = problems.problem(Goal::Effort { z: z + dz })?;
+        solves += 1;
+        settings.cancel.check()?;
+        let solve = cancel::cancellable(&settings.cancel, &crate::solver::solve);
+        let p = solve_problem_with(&mut problem, warm, &capped.predict, &solve);
+        settings.cancel.check()?;
+        if p.is_feasible() {
+            return Ok((Some(p), solves));
+        }
+        last = Some(p);
+    }
+    Ok((last, solves))
+}
