@@ -19,7 +19,9 @@
 //! stage answered), over the positions that got that far, and how many were cut short. With
 //! STOP_EVERY = n, every n-th position is a stop: the user holds the box there until the full
 //! update has come (the times after a stop are printed apart: what a fast drag leaves
-//! behind shows there). ADDR (`127.0.0.1:PORT`) measures a `dynlift serve` running elsewhere
+//! behind shows there). Beside the headline it prints the headline search's own `time_s` (from
+//! the answer) and, per position, the headline's time less it: what the server and the
+//! connection add to the search. ADDR (`127.0.0.1:PORT`) measures a `dynlift serve` running elsewhere
 //! (e.g. another build) instead of one started in-process (`-`).
 //!
 //! `page` replays what the page asks after each change of its inputs, one page, one change
@@ -255,6 +257,9 @@ fn page_task(end_y: f64) -> String {
 struct Stages {
     niosh: Option<f64>,
     headline: Option<f64>,
+    /// The headline search's own `time_s` in the answer, ms (the rest of `headline` is the
+    /// server's and the connection's).
+    headline_search: Option<f64>,
     motion: Option<f64>,
     capable: Option<f64>,
     joints: Option<f64>,
@@ -323,6 +328,7 @@ fn page_stages(
             };
             st.headline = Some(ms());
             let p: serde_json::Value = serde_json::from_str(body).expect("percentile JSON");
+            st.headline_search = p["time_s"].as_f64().map(|s| s * 1e3);
             let pred = &p["prediction"];
             if pred["x"].is_array() {
                 has_motion = true;
@@ -463,8 +469,12 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) 
             .map(|e| format!(" (first: {e})"))
             .unwrap_or_default()
     );
-    let stages: [(&str, &StageTime); 8] = [
+    let stages: [(&str, &StageTime); 10] = [
         ("headline (percentile)", &|r| r.0.headline),
+        ("its search (time_s)", &|r| r.0.headline_search),
+        ("headline − its search", &|r| {
+            Some(r.0.headline? - r.0.headline_search?)
+        }),
         ("full update", &|r| r.0.full(r.1)),
         ("niosh", &|r| r.0.niosh),
         ("motion", &|r| r.0.motion),
@@ -479,7 +489,7 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) 
             }
         }),
     ];
-    for (name, f) in &stages[..7] {
+    for (name, f) in &stages[..9] {
         let v = pick(f);
         println!(
             "{name:>22}: n = {:>3}, p50 {:>7.1} ms, p99 {:>7.1} ms, max {:>7.1} ms",
@@ -491,7 +501,7 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) 
     }
     if stop_every > 0 {
         println!("after a stop (every {stop_every}th position, held until its full update):");
-        for (name, f) in &stages[..2] {
+        for (name, f) in [&stages[0], &stages[3]] {
             let v = pick_where(f, Some(true));
             println!(
                 "{name:>22}: n = {:>3}, p50 {:>7.1} ms, p99 {:>7.1} ms, max {:>7.1} ms",
@@ -502,7 +512,7 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) 
             );
         }
     }
-    let cut = pick(stages[7].1);
+    let cut = pick(stages[9].1);
     println!(
         "cut short by the next move: {} (before the headline: {})",
         cut.len(),
