@@ -31,7 +31,9 @@
 //!    evidence that z ≤ z_lo is infeasible, and stays evidence at any lower z_lo: the feasible
 //!    set only shrinks as z falls (strength limits widen with z).
 //! 3. The effort-optimal motion at z*: solved from the minimum-z point just above z*
-//!    ([`EFFORT_ABOVE_Z_STAR`]: at z* itself the feasible set is a point), then, at
+//!    ([`EFFORT_ABOVE_Z_STAR`]: at z* itself the feasible set is a point; this first solve
+//!    runs beside the first certification round, from the first z_hi, and is solved again
+//!    only if a round moves z*), then, at
 //!    that motion's z, from every feasible motion any start found in any round (not only the
 //!    lowest of each round; capped at [`FEASIBLE_EFFORT_ITERATIONS`]), and from the initial motions of [`NAMED_EFFORT_STARTS`] (capped
 //!    likewise); with the Ipopt starts, also by Ipopt cold and from the chosen motion. The
