@@ -332,8 +332,18 @@ impl Search<'_> {
     pub(super) fn certified(&mut self) -> Result<(super::Outcome, Certificate, Vec<f64>)> {
         let mut cert = Certificate::default();
         let n = self.spline_len;
-        // 1. The direct search (it falls back to bisection when it finds nothing feasible).
-        let (status, z, prediction) = self.direct_min()?;
+        let all_starts = certification_starts(self.settings);
+        // 1. The direct search (it falls back to bisection when it finds nothing feasible),
+        // on this thread, while the pool predicts the posture starts' postures: they do not
+        // depend on z, and the direct search leaves the other core idle.
+        let min_z = self.problems.problem(Goal::MinZ)?;
+        let mut predicted = None;
+        let direct = rayon::in_place_scope(|scope| {
+            let (predicted, names) = (&mut predicted, &all_starts);
+            scope.spawn(move |_| *predicted = Some(StartPostures::predicted(&min_z, names)));
+            self.direct_min()
+        });
+        let (status, z, prediction) = direct?;
         let (Some(mut z_hi), Some(mut best)) = (z, prediction) else {
             return Ok(((status, z, None), cert, Vec::new()));
         };
@@ -355,7 +365,6 @@ impl Search<'_> {
         // 2. Certification, in rounds: every pending start at the same z_lo (in parallel);
         //    the lowest feasible motion found moves z* and starts the next round.
         let mut feasible_found: Vec<Prediction> = Vec::new();
-        let all_starts = certification_starts(self.settings);
         let mut pending: Vec<&str> = all_starts[1..].to_vec();
         // The direct search's last probe, a feasibility solve at z_hi − 0.005 from the motion
         // at z_hi that found nothing, is the first round's `neighbour` evidence (the feasible
@@ -389,8 +398,8 @@ impl Search<'_> {
         // The task in the other formulation, made once for every round's start; its problems
         // share the task's model and strength database.
         let other = other_task(self.problems.task(), &pending);
-        // The posture starts' predicted postures, made in the first round and reused after.
-        let postures = StartPostures::default();
+        // The posture starts' predicted postures, made beside the direct search.
+        let postures = predicted.expect("the scope ran its predictions");
         // Step 3's first solve (the effort-optimal motion just above z_hi, from `best`), run
         // beside the first round: it is what the search needs next whenever that round moves
         // nothing (19 of 20 positions of a drag), and the round's starts leave a core idle
@@ -713,6 +722,16 @@ type Posture = std::result::Result<[f64; 6], String>;
 type StartAndEnd = std::result::Result<([f64; 6], [f64; 6]), String>;
 
 impl StartPostures {
+    /// Every posture the starts `names` take (`tucked` takes `free`'s), predicted now for
+    /// `problem` (the task's minimum-z problem); a failed prediction is kept as its reason.
+    fn predicted(problem: &crate::lifting::LiftProblem, names: &[&str]) -> StartPostures {
+        let postures = StartPostures::default();
+        for &name in names {
+            let _ = postures.of(problem, if name == TUCKED_START { "free" } else { name });
+        }
+        postures
+    }
+
     /// The predicted start and end postures of posture start `name` (`squat`, `stoop`,
     /// `mixed` or `free`) for `problem` (the task's minimum-z problem, the same each call), as
     /// [`crate::lifting::predict::named_start`] predicts them; `None` for another name.
@@ -1151,6 +1170,46 @@ mod tests {
             // Five postures predicted in all: the upright end and the four strategies' starts.
             assert!(postures.end.get().is_some());
             assert_eq!(postures.starts.borrow().len(), 4, "{file}");
+        }
+    }
+
+    #[test]
+    fn postures_predicted_ahead_on_another_thread_are_those_a_round_would_predict() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/studies/xiang2019");
+        let names = [
+            "neighbour",
+            "squat",
+            "stoop",
+            "free",
+            "effort",
+            TUCKED_START,
+        ];
+        for file in ["s05.toml", "s18.toml"] {
+            let task = Task::from_file(&dir.join(file)).unwrap();
+            let problems = TaskProblems::new(&task).unwrap();
+            let problem = problems.problem(Goal::MinZ).unwrap();
+            // As the search does: predicted on another thread, beside the direct search.
+            let ahead = std::thread::scope(|s| {
+                s.spawn(move || StartPostures::predicted(&problem, &names))
+                    .join()
+                    .unwrap()
+            });
+            // The upright end and the three strategies' starts (`tucked` takes `free`'s).
+            assert!(ahead.end.get().is_some(), "{file}");
+            assert_eq!(ahead.starts.borrow().len(), 3, "{file}");
+            let lazy = StartPostures::default();
+            for name in names
+                .into_iter()
+                .filter(|n| !["neighbour", "effort"].contains(n))
+            {
+                let bits = |p: &StartPostures| {
+                    point(build_start(&problems, p, name, 0.3, &[]).unwrap())
+                        .map(|x| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+                };
+                assert_eq!(bits(&ahead), bits(&lazy), "{file}: {name}");
+            }
+            // Building the round's starts predicted nothing more.
+            assert_eq!(ahead.starts.borrow().len(), 3, "{file}");
         }
     }
 }
