@@ -119,24 +119,90 @@ impl Stop {
     }
 }
 
+/// How many Jacobian structures a [`Workspace`] keeps prepared. A thread's solves alternate
+/// among a few structures (the certified search's starts and posture predictions, a refined
+/// problem's extra rows): counted on the study (`percentile --no-per-joint`, one thread), one
+/// slot rebuilt the index 167 times in 523 solves, four slots 105 times, eight no fewer. Each
+/// slot holds an index of 8 bytes per structure entry (≈ 0.26 MB for the lifting problems'
+/// ≈ 32 000), its runs, and keeps the structure itself alive.
+pub(crate) const PREPARED_STRUCTURES: usize = 4;
+
+/// What [`Workspace::prepare`] builds from a Jacobian structure, kept while the structure is
+/// among the workspace's [`PREPARED_STRUCTURES`] most recently used.
+#[derive(Debug, Clone)]
+struct PreparedStructure {
+    /// The structure (shared with the problem: no copy).
+    structure: std::sync::Arc<Vec<(usize, usize)>>,
+    /// The number of variables n the dense index is for (row length of the dense Jacobian).
+    n: usize,
+    /// Which build this is ([`Workspace::structure_builds`] when it was built).
+    id: u64,
+    /// Structure entry k → index row·n + col in the dense Jacobian.
+    dense_index: Vec<usize>,
+    /// True if no two structure entries share a dense position: each Jacobian store then
+    /// writes its entries without clearing the rest (which stays 0).
+    distinct_entries: bool,
+    /// Runs of consecutive structure entries that land on consecutive dense positions:
+    /// (first entry, its dense index, length). Only used when `distinct_entries`.
+    runs: Vec<(usize, usize, usize)>,
+}
+
+impl PreparedStructure {
+    /// Build the index of `structure` (entries inside the m × n matrix, as
+    /// [`ProblemData`] checked) into `self`'s buffers, with `seen` as scratch.
+    fn build(
+        &mut self,
+        structure: &std::sync::Arc<Vec<(usize, usize)>>,
+        m: usize,
+        n: usize,
+        id: u64,
+        seen: &mut Vec<u64>,
+    ) {
+        self.structure = structure.clone();
+        self.n = n;
+        self.id = id;
+        self.dense_index.clear();
+        self.dense_index
+            .extend(structure.iter().map(|&(r, c)| r * n + c));
+        // Strictly increasing positions are distinct; otherwise one bit per position.
+        self.distinct_entries = self.dense_index.windows(2).all(|w| w[0] < w[1]) || {
+            seen.clear();
+            seen.resize((m * n).div_ceil(64), 0);
+            self.dense_index.iter().all(|&d| {
+                let (word, bit) = (d / 64, 1u64 << (d % 64));
+                let new = seen[word] & bit == 0;
+                seen[word] |= bit;
+                new
+            })
+        };
+        self.runs.clear();
+        for (k, &d) in self.dense_index.iter().enumerate() {
+            match self.runs.last_mut() {
+                Some((_, start, len)) if *start + *len == d => *len += 1,
+                _ => self.runs.push((k, d, 1)),
+            }
+        }
+    }
+}
+
 /// Everything one solve needs, kept between solves so that a search running many solves of
 /// same-sized problems allocates nothing after the first.
 #[derive(Debug, Default, Clone)]
 pub(crate) struct Workspace {
-    /// Structure entry k → index row·n + col in the dense Jacobian.
-    dense_index: Vec<usize>,
-    /// The structure `dense_index` was built for (shared with the problem: no copy).
-    structure: std::sync::Arc<Vec<(usize, usize)>>,
-    /// True if no two structure entries share a dense position: each Jacobian store then
-    /// writes its entries without clearing the rest (which stays 0).
-    distinct_entries: bool,
-    /// Scratch for the duplicate test.
-    sorted_index: Vec<usize>,
-    /// Runs of consecutive structure entries that land on consecutive dense positions:
-    /// (first entry, its dense index, length). Only used when `distinct_entries`.
-    runs: Vec<(usize, usize, usize)>,
+    /// The Jacobian structures prepared for, most recently used first (the current solve's at
+    /// 0); at most [`PREPARED_STRUCTURES`].
+    prepared: Vec<PreparedStructure>,
+    /// Index builds so far (each new [`PreparedStructure`] takes the next number as its id).
+    structure_builds: u64,
+    /// Scratch for the duplicate test: one bit per dense Jacobian position.
+    seen: Vec<u64>,
     /// QP rows: m constraint rows then n variable-bound rows.
     normals: Vec<f64>,
+    /// The prepared structure's id and the m that `normals` is laid out for: its first m rows
+    /// are 0 outside that structure's positions and its bound rows are the identity, so a
+    /// solve of the same structure and size needs no clearing (each Jacobian store writes
+    /// every structure position before anything reads `normals`).
+    normals_for: Option<(u64, usize)>,
     values: Vec<f64>,
     lower: Vec<f64>,
     upper: Vec<f64>,
@@ -223,31 +289,14 @@ impl Workspace {
     fn prepare(&mut self, p: &ProblemData) {
         let (n, m) = (p.n, p.m);
         let rows = m + n;
-        let same_structure = std::sync::Arc::ptr_eq(&self.structure, &p.structure)
-            || self.structure[..] == p.structure[..];
-        if !same_structure
-            || self.dense_index.len() != p.structure.len()
-            || self.normals.len() != rows * n
-        {
-            self.structure = p.structure.clone();
-            self.dense_index.clear();
-            self.dense_index
-                .extend(p.structure.iter().map(|&(r, c)| r * n + c));
-            self.sorted_index.clone_from(&self.dense_index);
-            self.sorted_index.sort_unstable();
-            self.distinct_entries = self.sorted_index.windows(2).all(|w| w[0] != w[1]);
-            self.runs.clear();
-            for (k, &d) in self.dense_index.iter().enumerate() {
-                match self.runs.last_mut() {
-                    Some((_, start, len)) if *start + *len == d => *len += 1,
-                    _ => self.runs.push((k, d, 1)),
-                }
+        let id = self.prepare_structure(p);
+        if self.normals_for != Some((id, m)) || self.normals.len() != rows * n {
+            self.normals.clear();
+            self.normals.resize(rows * n, 0.0);
+            for j in 0..n {
+                self.normals[(m + j) * n + j] = 1.0;
             }
-        }
-        self.normals.clear();
-        self.normals.resize(rows * n, 0.0);
-        for j in 0..n {
-            self.normals[(m + j) * n + j] = 1.0;
+            self.normals_for = Some((id, m));
         }
         self.values.clear();
         self.values.resize(rows, 0.0);
@@ -304,6 +353,56 @@ impl Workspace {
         self.forces.resize(rows, 0.0);
         self.elastic.clear();
         self.elastic.resize(m, false);
+    }
+
+    /// Make `p`'s structure the current prepared one (`prepared[0]`): found among the
+    /// prepared ones by pointer or, failing that, by content (then it takes `p`'s `Arc`, the
+    /// one later solves will bring), else built, in the least recently used slot's buffers
+    /// once all [`PREPARED_STRUCTURES`] are taken. Returns its id.
+    fn prepare_structure(&mut self, p: &ProblemData) -> u64 {
+        let n = p.n;
+        let found = self
+            .prepared
+            .iter()
+            .position(|e| e.n == n && std::sync::Arc::ptr_eq(&e.structure, &p.structure))
+            .or_else(|| {
+                self.prepared
+                    .iter()
+                    .position(|e| e.n == n && e.structure[..] == p.structure[..])
+            });
+        match found {
+            Some(k) => {
+                self.prepared[..=k].rotate_right(1);
+                let current = &mut self.prepared[0];
+                if !std::sync::Arc::ptr_eq(&current.structure, &p.structure) {
+                    current.structure = p.structure.clone();
+                }
+            }
+            None => {
+                self.structure_builds += 1;
+                let mut entry = if self.prepared.len() >= PREPARED_STRUCTURES {
+                    self.prepared.pop().expect("PREPARED_STRUCTURES > 0")
+                } else {
+                    PreparedStructure {
+                        structure: p.structure.clone(),
+                        n,
+                        id: 0,
+                        dense_index: Vec::new(),
+                        distinct_entries: false,
+                        runs: Vec::new(),
+                    }
+                };
+                entry.build(&p.structure, p.m, n, self.structure_builds, &mut self.seen);
+                self.prepared.insert(0, entry);
+            }
+        }
+        self.prepared[0].id
+    }
+
+    /// Index builds by [`Self::prepare`] so far (a structure found prepared is not built again).
+    #[cfg(test)]
+    pub(crate) fn structure_builds(&self) -> u64 {
+        self.structure_builds
     }
 
     /// The step QP (in the workspace) and its data borrowed from the workspace, with the
@@ -389,19 +488,24 @@ impl Workspace {
 
     /// Write the Jacobian values into the first m normal rows.
     fn store_jacobian(&mut self, n: usize, m: usize, values: &[f64]) {
-        if self.distinct_entries {
-            // The positions outside the structure are 0 since `prepare`; 0 + v as below,
-            // one contiguous run at a time.
-            for &(k, d, len) in &self.runs {
-                for (o, &v) in self.normals[d..d + len].iter_mut().zip(&values[k..k + len]) {
+        let Workspace {
+            prepared, normals, ..
+        } = self;
+        let current = &prepared[0];
+        if current.distinct_entries {
+            // The positions outside the structure are 0 since `prepare` (which cleared them
+            // or found them left so by a solve of this structure); 0 + v as below, one
+            // contiguous run at a time.
+            for &(k, d, len) in &current.runs {
+                for (o, &v) in normals[d..d + len].iter_mut().zip(&values[k..k + len]) {
                     *o = 0.0 + v;
                 }
             }
             return;
         }
-        self.normals[..m * n].fill(0.0);
-        for (&k, &v) in self.dense_index.iter().zip(values) {
-            self.normals[k] += v;
+        normals[..m * n].fill(0.0);
+        for (&k, &v) in current.dense_index.iter().zip(values) {
+            normals[k] += v;
         }
     }
 
@@ -936,6 +1040,161 @@ fn complementarity(ws: &Workspace, m: usize, weight: Option<f64>, ftol: f64) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solver::{Request, Solution, Solver};
+    use std::sync::Arc;
+
+    /// Three variables near a target, under rows Σ_k a_k·x_{c_k} + 0.1·x_{c_k}² ≤ 1 whose
+    /// entries (and so the Jacobian structure, shared like the lifting problems') depend on
+    /// the variant: in order, unsorted, with a duplicate pair (summed), more rows.
+    struct Shaped {
+        structure: Arc<Vec<(usize, usize)>>,
+        m: usize,
+    }
+    impl Shaped {
+        fn new(variant: usize) -> Self {
+            let structure = match variant {
+                0 => vec![(0, 0), (0, 1), (1, 1), (1, 2)],
+                1 => vec![(1, 2), (0, 0), (1, 0), (0, 2)],
+                2 => vec![(0, 0), (0, 1), (0, 0), (1, 2)],
+                3 => vec![(0, 1), (1, 0), (1, 1), (2, 2), (2, 0)],
+                _ => vec![(0, 2), (1, 1), (2, 0), (2, 1), (3, 0), (3, 2)],
+            };
+            let m = structure.iter().map(|&(r, _)| r + 1).max().unwrap_or(0);
+            Self {
+                structure: Arc::new(structure),
+                m,
+            }
+        }
+    }
+    impl Nlp for Shaped {
+        fn n_vars(&self) -> usize {
+            3
+        }
+        fn n_cons(&self) -> usize {
+            self.m
+        }
+        fn var_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+            l.fill(-2.0);
+            u.fill(2.0);
+        }
+        fn con_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+            l.fill(f64::NEG_INFINITY);
+            u.fill(1.0);
+        }
+        fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+            self.structure.to_vec()
+        }
+        fn shared_jacobian_structure(&self) -> Arc<Vec<(usize, usize)>> {
+            self.structure.clone()
+        }
+        fn evaluate_all(&mut self, x: &[f64], r: Request<'_>) {
+            let target = [1.5, 1.2, -0.7];
+            let a = |k: usize| 1.0 + 0.5 * k as f64;
+            if let Some(f) = r.objective {
+                *f = x.iter().zip(target).map(|(v, t)| (v - t) * (v - t)).sum();
+            }
+            if let Some(g) = r.gradient {
+                for j in 0..3 {
+                    g[j] = 2.0 * (x[j] - target[j]);
+                }
+            }
+            if let Some(c) = r.constraints {
+                c.fill(0.0);
+                for (k, &(row, col)) in self.structure.iter().enumerate() {
+                    c[row] += a(k) * x[col] + 0.1 * x[col] * x[col];
+                }
+            }
+            if let Some(j) = r.jacobian_values {
+                for (k, &(_, col)) in self.structure.iter().enumerate() {
+                    j[k] = a(k) + 0.2 * x[col];
+                }
+            }
+        }
+    }
+
+    /// Every output bit for bit (the time aside).
+    fn assert_same(got: &Solution, want: &Solution, what: &str) {
+        let bits = |v: &Option<Vec<f64>>| {
+            v.as_ref()
+                .map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+        };
+        assert_eq!(got.status, want.status, "{what}");
+        assert_eq!(got.backend_status, want.backend_status, "{what}");
+        assert_eq!(
+            bits(&Some(got.x.clone())),
+            bits(&Some(want.x.clone())),
+            "{what}"
+        );
+        assert_eq!(got.objective.to_bits(), want.objective.to_bits(), "{what}");
+        assert_eq!(
+            bits(&got.constraint_multipliers),
+            bits(&want.constraint_multipliers),
+            "{what}"
+        );
+        assert_eq!(
+            bits(&got.bound_multipliers),
+            bits(&want.bound_multipliers),
+            "{what}"
+        );
+        assert_eq!(
+            (got.iterations, got.evaluations),
+            (want.iterations, want.evaluations),
+            "{what}"
+        );
+        assert_eq!(
+            got.max_constraint_violation.to_bits(),
+            want.max_constraint_violation.to_bits(),
+            "{what}"
+        );
+    }
+
+    /// A workspace alternating structures builds each one's index once while they fit in its
+    /// [`PREPARED_STRUCTURES`] slots (a copy of one in a new `Arc` is found by content), and
+    /// rebuilds once they do not; every solve's answer is that of a fresh workspace, whether
+    /// the structure was found prepared (and `normals` not cleared) or built.
+    #[test]
+    fn alternating_structures_are_built_once_and_solve_as_in_a_fresh_workspace() {
+        let settings = SolverSettings::default();
+        let mut kept = Solver::new();
+        let solve = |kept: &mut Solver, p: &mut Shaped, x0: &[f64], what: &str| {
+            let got = kept.solve(p, x0, &settings);
+            let want = Solver::new().solve(p, x0, &settings);
+            assert!(got.status.is_converged(), "{what}: {:?}", got.status);
+            assert_same(&got, &want, what);
+        };
+        let mut a = Shaped::new(0);
+        let mut b = Shaped::new(2);
+        let x0s = [[0.0, 0.0, 0.0], [1.0, -1.0, 0.5], [-0.3, 0.8, 1.9]];
+        for (round, x0) in x0s.iter().enumerate() {
+            solve(&mut kept, &mut a, x0, &format!("a, round {round}"));
+            solve(&mut kept, &mut a, x0, &format!("a again, round {round}"));
+            solve(&mut kept, &mut b, x0, &format!("b, round {round}"));
+        }
+        // A copy of a's structure in its own Arc: found by content, not built.
+        let mut a_copy = Shaped {
+            structure: Arc::new(a.structure.to_vec()),
+            m: a.m,
+        };
+        solve(&mut kept, &mut a_copy, &x0s[1], "a's copy");
+        assert_eq!(kept.sqp.structure_builds(), 2);
+        // One more structure than the slots, round robin: each solve finds its structure
+        // evicted, so every solve builds.
+        let mut all: Vec<Shaped> = (0..=PREPARED_STRUCTURES).map(Shaped::new).collect();
+        let before = kept.sqp.structure_builds();
+        for round in 0..2 {
+            for (v, p) in all.iter_mut().enumerate() {
+                solve(
+                    &mut kept,
+                    p,
+                    &x0s[(v + round) % 3],
+                    &format!("variant {v}, round {round}"),
+                );
+            }
+        }
+        let built = kept.sqp.structure_builds() - before;
+        // a and b were prepared already: variants 0 and 2 are found once, in the first round.
+        assert_eq!(built as usize, 2 * (PREPARED_STRUCTURES + 1) - 2);
+    }
 
     #[test]
     fn weighted_violation_has_the_bits_of_the_serial_sum() {

@@ -636,13 +636,17 @@ impl ProblemData {
     }
 }
 
+/// How many shared Jacobian structures a thread remembers as checked ([`check_structure`]):
+/// as many as the SQP workspace keeps prepared, for the same alternation of structures.
+const CHECKED_STRUCTURES: usize = dense_sqp::PREPARED_STRUCTURES;
+
 thread_local! {
-    /// The last shared Jacobian structure this thread found inside its m × n matrix, with m
-    /// and n. While the `Weak` lives, the allocation is neither freed nor changed
-    /// (`Arc::get_mut` refuses, `Arc::make_mut` moves the data elsewhere), so a live one at the
-    /// same address is the same structure.
-    static CHECKED_STRUCTURE: std::cell::RefCell<CheckedStructure> =
-        const { std::cell::RefCell::new((std::sync::Weak::new(), 0, 0)) };
+    /// The shared Jacobian structures this thread last found inside their m × n matrix, with
+    /// m and n, most recently used first. While a `Weak` lives, the allocation is neither
+    /// freed nor changed (`Arc::get_mut` refuses, `Arc::make_mut` moves the data elsewhere),
+    /// so a live one at the same address is the same structure.
+    static CHECKED: std::cell::RefCell<[CheckedStructure; CHECKED_STRUCTURES]> =
+        const { std::cell::RefCell::new([const { (std::sync::Weak::new(), 0, 0) }; CHECKED_STRUCTURES]) };
 }
 
 /// A checked structure, its m and n.
@@ -650,13 +654,20 @@ type CheckedStructure = (std::sync::Weak<Vec<(usize, usize)>>, usize, usize);
 
 /// Every entry of `structure` inside the m × n matrix. A structure the problem keeps and
 /// shares ([`Nlp::shared_jacobian_structure`]: ≈ 30 000 entries on the lifting problems) is
-/// checked on its first solve on a thread, not on every solve.
+/// checked on its first solve on a thread, and again only once [`CHECKED_STRUCTURES`] others
+/// have been checked since its last solve there.
 fn check_structure(structure: &Arc<Vec<(usize, usize)>>, m: usize, n: usize) -> Result<(), String> {
-    let checked = CHECKED_STRUCTURE.with(|c| {
-        let (known, km, kn) = &*c.borrow();
-        (*km, *kn) == (m, n)
-            && known.strong_count() > 0
-            && std::ptr::eq(known.as_ptr(), Arc::as_ptr(structure))
+    let checked = CHECKED.with(|c| {
+        let mut c = c.borrow_mut();
+        let found = c.iter().position(|(known, km, kn)| {
+            (*km, *kn) == (m, n)
+                && known.strong_count() > 0
+                && std::ptr::eq(known.as_ptr(), Arc::as_ptr(structure))
+        });
+        if let Some(k) = found {
+            c[..=k].rotate_right(1);
+        }
+        found.is_some()
     });
     if checked {
         return Ok(());
@@ -668,7 +679,11 @@ fn check_structure(structure: &Arc<Vec<(usize, usize)>>, m: usize, n: usize) -> 
     }
     // Only a structure held elsewhere too (the problem's) can come back.
     if Arc::strong_count(structure) > 1 {
-        CHECKED_STRUCTURE.with(|c| *c.borrow_mut() = (Arc::downgrade(structure), m, n));
+        CHECKED.with(|c| {
+            let mut c = c.borrow_mut();
+            c.rotate_right(1);
+            c[0] = (Arc::downgrade(structure), m, n);
+        });
     }
     Ok(())
 }
