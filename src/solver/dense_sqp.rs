@@ -121,10 +121,11 @@ impl Stop {
 
 /// How many Jacobian structures a [`Workspace`] keeps prepared. A thread's solves alternate
 /// among a few structures (the certified search's starts and posture predictions, a refined
-/// problem's extra rows): counted on the study (`percentile --no-per-joint`, one thread), one
-/// slot rebuilt the index 167 times in 523 solves, four slots 105 times, eight no fewer. Each
-/// slot holds an index of 8 bytes per structure entry (≈ 0.26 MB for the lifting problems'
-/// ≈ 32 000), its runs, and keeps the structure itself alive.
+/// problem's extra rows): on the study (`percentile --no-per-joint`, `RAYON_NUM_THREADS=1`,
+/// i.e. the main thread and one worker) one slot built an index 167 times in 523 solves, four
+/// slots 130 times. A slot holds the structure's runs (24 bytes each; the lifting problems'
+/// Jacobians are dense and row-major, one run), the entry-by-entry index only for a structure
+/// with duplicate entries (8 bytes an entry), and keeps the structure itself alive.
 pub(crate) const PREPARED_STRUCTURES: usize = 4;
 
 /// What [`Workspace::prepare`] builds from a Jacobian structure, kept while the structure is
@@ -137,7 +138,8 @@ struct PreparedStructure {
     n: usize,
     /// Which build this is ([`Workspace::structure_builds`] when it was built).
     id: u64,
-    /// Structure entry k → index row·n + col in the dense Jacobian.
+    /// Structure entry k → index row·n + col in the dense Jacobian; built only when
+    /// `distinct_entries` is false (empty otherwise: the runs say it all).
     dense_index: Vec<usize>,
     /// True if no two structure entries share a dense position: each Jacobian store then
     /// writes its entries without clearing the rest (which stays 0).
@@ -161,26 +163,37 @@ impl PreparedStructure {
         self.structure = structure.clone();
         self.n = n;
         self.id = id;
+        // One pass: the runs, and whether the dense positions strictly increase (then they
+        // are distinct).
+        self.runs.clear();
         self.dense_index.clear();
-        self.dense_index
-            .extend(structure.iter().map(|&(r, c)| r * n + c));
-        // Strictly increasing positions are distinct; otherwise one bit per position.
-        self.distinct_entries = self.dense_index.windows(2).all(|w| w[0] < w[1]) || {
+        let mut increasing = true;
+        let mut previous = None;
+        for (k, &(r, c)) in structure.iter().enumerate() {
+            let d = r * n + c;
+            increasing &= previous.is_none_or(|p| d > p);
+            previous = Some(d);
+            match self.runs.last_mut() {
+                Some((_, start, len)) if *start + *len == d => *len += 1,
+                _ => self.runs.push((k, d, 1)),
+            }
+        }
+        // Otherwise one bit per dense position.
+        self.distinct_entries = increasing || {
             seen.clear();
             seen.resize((m * n).div_ceil(64), 0);
-            self.dense_index.iter().all(|&d| {
+            structure.iter().all(|&(r, c)| {
+                let d = r * n + c;
                 let (word, bit) = (d / 64, 1u64 << (d % 64));
                 let new = seen[word] & bit == 0;
                 seen[word] |= bit;
                 new
             })
         };
-        self.runs.clear();
-        for (k, &d) in self.dense_index.iter().enumerate() {
-            match self.runs.last_mut() {
-                Some((_, start, len)) if *start + *len == d => *len += 1,
-                _ => self.runs.push((k, d, 1)),
-            }
+        // Only the summing store (duplicate entries) reads the index entry by entry.
+        if !self.distinct_entries {
+            self.dense_index
+                .extend(structure.iter().map(|&(r, c)| r * n + c));
         }
     }
 }
@@ -1043,25 +1056,36 @@ mod tests {
     use crate::solver::{Request, Solution, Solver};
     use std::sync::Arc;
 
-    /// Three variables near a target, under rows Σ_k a_k·x_{c_k} + 0.1·x_{c_k}² ≤ 1 whose
-    /// entries (and so the Jacobian structure, shared like the lifting problems') depend on
-    /// the variant: in order, unsorted, with a duplicate pair (summed), more rows.
+    /// Three variables near a target, under rows Σ_k a_k·x_{c_k} + 0.1·x_{c_k}² ≤ 1 over the
+    /// base entries k = (row, c_k) of the variant: in order, unsorted, with a duplicate pair,
+    /// more rows. The Jacobian structure (shared like the lifting problems') lists `entries`,
+    /// each a base entry and the share of its derivative it carries: each base entry once by
+    /// default, or reordered, or split into duplicate pairs (halves, so the sums are exact).
     struct Shaped {
+        base: Vec<(usize, usize)>,
+        entries: Vec<(usize, f64)>,
         structure: Arc<Vec<(usize, usize)>>,
         m: usize,
     }
     impl Shaped {
         fn new(variant: usize) -> Self {
-            let structure = match variant {
+            let base = match variant {
                 0 => vec![(0, 0), (0, 1), (1, 1), (1, 2)],
                 1 => vec![(1, 2), (0, 0), (1, 0), (0, 2)],
                 2 => vec![(0, 0), (0, 1), (0, 0), (1, 2)],
                 3 => vec![(0, 1), (1, 0), (1, 1), (2, 2), (2, 0)],
                 _ => vec![(0, 2), (1, 1), (2, 0), (2, 1), (3, 0), (3, 2)],
             };
-            let m = structure.iter().map(|&(r, _)| r + 1).max().unwrap_or(0);
+            let entries = (0..base.len()).map(|k| (k, 1.0)).collect();
+            Self::with_entries(base, entries)
+        }
+        fn with_entries(base: Vec<(usize, usize)>, entries: Vec<(usize, f64)>) -> Self {
+            let structure = Arc::new(entries.iter().map(|&(k, _)| base[k]).collect());
+            let m = base.iter().map(|&(r, _)| r + 1).max().unwrap_or(0);
             Self {
-                structure: Arc::new(structure),
+                base,
+                entries,
+                structure,
                 m,
             }
         }
@@ -1100,13 +1124,13 @@ mod tests {
             }
             if let Some(c) = r.constraints {
                 c.fill(0.0);
-                for (k, &(row, col)) in self.structure.iter().enumerate() {
+                for (k, &(row, col)) in self.base.iter().enumerate() {
                     c[row] += a(k) * x[col] + 0.1 * x[col] * x[col];
                 }
             }
             if let Some(j) = r.jacobian_values {
-                for (k, &(_, col)) in self.structure.iter().enumerate() {
-                    j[k] = a(k) + 0.2 * x[col];
+                for (out, &(k, share)) in j.iter_mut().zip(&self.entries) {
+                    *out = share * (a(k) + 0.2 * x[self.base[k].1]);
                 }
             }
         }
@@ -1171,10 +1195,7 @@ mod tests {
             solve(&mut kept, &mut b, x0, &format!("b, round {round}"));
         }
         // A copy of a's structure in its own Arc: found by content, not built.
-        let mut a_copy = Shaped {
-            structure: Arc::new(a.structure.to_vec()),
-            m: a.m,
-        };
+        let mut a_copy = Shaped::new(0);
         solve(&mut kept, &mut a_copy, &x0s[1], "a's copy");
         assert_eq!(kept.sqp.structure_builds(), 2);
         // One more structure than the slots, round robin: each solve finds its structure
@@ -1260,5 +1281,36 @@ mod tests {
         // The second chunk (rows 8–15) adds nothing: a sum over it alone is +0.0.
         let z = weighted_violation(&base[8..16], &lower[8..16], &upper[8..16], &weights[8..16]);
         assert_eq!(z.to_bits(), 0.0_f64.to_bits());
+    }
+
+    /// The dense Jacobian a structure gives does not depend on its order or on duplicate
+    /// entries (summed): a reordered structure (positions not increasing: the bit test of
+    /// distinct positions) and one of duplicate pairs (the summing store) solve as the base
+    /// one, bit for bit, in fresh workspaces and in one that alternates them.
+    #[test]
+    fn reordered_and_duplicated_structures_solve_as_the_base_one() {
+        let settings = SolverSettings::default();
+        let base = Shaped::new(3).base;
+        let count = base.len();
+        let mut problems = [
+            Shaped::new(3),
+            Shaped::with_entries(base.clone(), (0..count).rev().map(|k| (k, 1.0)).collect()),
+            Shaped::with_entries(
+                base.clone(),
+                (0..count).flat_map(|k| [(k, 0.5), (k, 0.5)]).collect(),
+            ),
+        ];
+        let x0 = [0.4, -0.9, 1.1];
+        let want = Solver::new().solve(&mut problems[0], &x0, &settings);
+        assert!(want.status.is_converged(), "{:?}", want.status);
+        let mut kept = Solver::new();
+        for round in 0..2 {
+            for (v, p) in problems.iter_mut().enumerate() {
+                let what = format!("variant {v}, round {round}");
+                assert_same(&Solver::new().solve(p, &x0, &settings), &want, &what);
+                assert_same(&kept.solve(p, &x0, &settings), &want, &what);
+            }
+        }
+        assert_eq!(kept.sqp.structure_builds(), 3);
     }
 }
