@@ -168,16 +168,21 @@ impl PreparedStructure {
         self.runs.clear();
         self.dense_index.clear();
         let mut increasing = true;
-        let mut previous = None;
+        let mut current: Option<(usize, usize, usize)> = None;
         for (k, &(r, c)) in structure.iter().enumerate() {
             let d = r * n + c;
-            increasing &= previous.is_none_or(|p| d > p);
-            previous = Some(d);
-            match self.runs.last_mut() {
+            match &mut current {
+                // Inside a run the positions increase by 1.
                 Some((_, start, len)) if *start + *len == d => *len += 1,
-                _ => self.runs.push((k, d, 1)),
+                Some(run) => {
+                    increasing &= d >= run.1 + run.2;
+                    self.runs.push(*run);
+                    *run = (k, d, 1);
+                }
+                None => current = Some((k, d, 1)),
             }
         }
+        self.runs.extend(current);
         // Otherwise one bit per dense position.
         self.distinct_entries = increasing || {
             seen.clear();
