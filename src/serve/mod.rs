@@ -383,22 +383,24 @@ async fn slot(
     if let Ok(p) = slots.clone().try_acquire_owned() {
         return Ok(p);
     }
-    let queued = &state.queued[usize::from(long)];
-    if max == 0 || queued.fetch_add(1, Ordering::SeqCst) >= state.config.max_queued_solves {
-        if max != 0 {
-            queued.fetch_sub(1, Ordering::SeqCst);
-        }
+    if max == 0 {
         return Err(busy(state, long));
     }
-    // Leaves the queue however the wait ends, the request's future dropped mid-wait (its
-    // client went away) included: a count left behind would make the queue look full for good.
-    struct Leave<'a>(&'a std::sync::atomic::AtomicUsize);
-    impl Drop for Leave<'_> {
+    // A place in the queue, left however the request ends: refused at once, answered, timed
+    // out, or its future dropped mid-wait (its client went away). A count left behind would
+    // make the queue look full for good.
+    struct Place<'a>(&'a std::sync::atomic::AtomicUsize);
+    impl Drop for Place<'_> {
         fn drop(&mut self) {
             self.0.fetch_sub(1, Ordering::SeqCst);
         }
     }
-    let _leave = Leave(queued);
+    let queued = &state.queued[usize::from(long)];
+    let ahead = queued.fetch_add(1, Ordering::SeqCst);
+    let _place = Place(queued);
+    if ahead >= state.config.max_queued_solves {
+        return Err(busy(state, long));
+    }
     let wait = Duration::from_secs_f64(state.config.queue_wait_s.clamp(0.0, 3600.0));
     let got = tokio::time::timeout(wait, slots.clone().acquire_owned()).await;
     match got {
