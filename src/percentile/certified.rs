@@ -405,7 +405,8 @@ impl Search<'_> {
         // nothing (19 of 20 positions of a drag), and the round's starts leave a core idle
         // while their longest one ends. Used only if z_hi and `best` are still the ones it was
         // solved from; otherwise solved again at the new z_hi (its solves counted either way).
-        let mut ahead: Option<(Option<Prediction>, usize)> = None;
+        // Set in the first round.
+        let mut ahead: Option<Option<Prediction>> = None;
         while !pending.is_empty() {
             let z_lo = z_hi - BRACKET_TOLERANCE;
             if z_lo < self.settings.z_low {
@@ -423,7 +424,7 @@ impl Search<'_> {
                     &neighbour_x,
                 )
             };
-            let results = if cert.moves == 0 && ahead.is_none() {
+            let results = if ahead.is_none() {
                 let warm = self.with_z(&best)?;
                 let (problems, settings) = (&self.problems, self.settings);
                 let mut effort = None;
@@ -444,7 +445,7 @@ impl Search<'_> {
                 });
                 let (effort, solves) = effort.expect("the scope ran its solve")?;
                 self.solves += solves;
-                ahead = Some((effort, solves));
+                ahead = Some(effort);
                 results?
             } else {
                 round()?
@@ -540,7 +541,7 @@ impl Search<'_> {
         }
         // 3. The effort-optimal motion at z*: the first solve's result from beside the first
         // round if nothing has moved since.
-        let first = ahead.filter(|_| cert.moves == 0).map(|(p, _)| p);
+        let first = ahead.filter(|_| cert.moves == 0);
         let at = self.best_effort_at(z_hi, &best, &feasible_found, first)?;
         let status = if z_hi <= self.settings.z_low + 1e-9 {
             SearchStatus::FeasibleAtLowerBound

@@ -795,10 +795,9 @@ fn effort_above_in(
     let mut last = None;
     let mut solves = 0;
     for &dz in steps {
-        let mut capped = settings.clone();
+        let mut predict = settings.predict.clone();
         if dz == 0.0 {
-            capped.predict.solver.max_iterations = settings
-                .predict
+            predict.solver.max_iterations = predict
                 .solver
                 .max_iterations
                 .min(EFFORT_AT_Z_STAR_ITERATIONS);
@@ -807,7 +806,7 @@ fn effort_above_in(
         solves += 1;
         settings.cancel.check()?;
         let solve = cancel::cancellable(&settings.cancel, &crate::solver::solve);
-        let p = solve_problem_with(&mut problem, warm, &capped.predict, &solve);
+        let p = solve_problem_with(&mut problem, warm, &predict, &solve);
         settings.cancel.check()?;
         if p.is_feasible() {
             return Ok((Some(p), solves));
