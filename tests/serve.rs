@@ -85,6 +85,20 @@ async fn post(app: &Router, path: &str, body: &Value) -> Answer {
     call(app, Method::POST, path, serde_json::to_vec(body).unwrap()).await
 }
 
+/// [`post`] as a task of its own, so that a test holds several requests in flight at once
+/// (and can drop one, as a client going away does).
+fn spawn_post(app: &Router, path: &'static str, body: Value) -> tokio::task::JoinHandle<Answer> {
+    let app = app.clone();
+    tokio::spawn(async move { post(&app, path, &body).await })
+}
+
+/// `base` with the lift's end moved up by k cm: a distinct task for each k.
+fn end_raised(base: &Task, k: usize) -> Task {
+    let mut task = base.clone();
+    task.lift.hand_end.y_m += 0.01 * k as f64;
+    task
+}
+
 fn assert_security_headers(a: &Answer) {
     assert_eq!(
         a.headers
@@ -1198,10 +1212,7 @@ fn a_search_whose_request_is_dropped_is_cancelled_and_frees_its_slot() {
         let task = capped(example_task());
         let endless =
             json!({ "task": task, "method": "enumerate", "step": 0.0001, "per_joint": false });
-        let running = {
-            let app = app.clone();
-            tokio::spawn(async move { post(&app, "/api/percentile", &endless).await })
-        };
+        let running = spawn_post(&app, "/api/percentile", endless);
         // The enumeration takes the only slot (it asks for it at once; this waits for that).
         tokio::time::sleep(std::time::Duration::from_millis(300)).await;
         let quick = json!({ "task": task, "method": "direct", "per_joint": false });
@@ -1461,17 +1472,12 @@ fn requests_beyond_the_slots_wait_in_a_bounded_queue_instead_of_503() {
         let base = capped(example_task());
         let jobs: Vec<_> = (0..4)
             .map(|k| {
-                let app = app.clone();
-                let mut task = base.clone();
-                task.lift.hand_end.y_m += 0.01 * k as f64;
-                tokio::spawn(async move {
-                    post(
-                        &app,
-                        "/api/percentile",
-                        &json!({ "task": task, "per_joint": false }),
-                    )
-                    .await
-                })
+                let task = end_raised(&base, k);
+                spawn_post(
+                    &app,
+                    "/api/percentile",
+                    json!({ "task": task, "per_joint": false }),
+                )
             })
             .collect();
         for j in jobs {
@@ -1510,43 +1516,21 @@ fn a_request_dropped_while_it_waits_for_a_slot_leaves_the_queue() {
             ..ServeConfig::default()
         });
         let base = capped(example_task());
-        let task = |k: usize| {
-            let mut t = base.clone();
-            t.lift.hand_end.y_m += 0.01 * k as f64;
-            t
+        let search = |k: usize, per_joint: bool| {
+            let task = end_raised(&base, k);
+            spawn_post(
+                &app,
+                "/api/percentile",
+                json!({ "task": task, "per_joint": per_joint }),
+            )
         };
-        let a = {
-            let (app, t) = (app.clone(), task(0));
-            tokio::spawn(async move {
-                post(
-                    &app,
-                    "/api/percentile",
-                    &json!({ "task": t, "per_joint": true }),
-                )
-                .await
-            })
-        };
+        let a = search(0, true);
         tokio::time::sleep(std::time::Duration::from_millis(5)).await;
-        let b = {
-            let (app, t) = (app.clone(), task(1));
-            tokio::spawn(async move {
-                post(
-                    &app,
-                    "/api/percentile",
-                    &json!({ "task": t, "per_joint": false }),
-                )
-                .await
-            })
-        };
+        let b = search(1, false);
         tokio::time::sleep(std::time::Duration::from_millis(10)).await;
         b.abort();
         assert!(b.await.is_err_and(|e| e.is_cancelled()));
-        let c = post(
-            &app,
-            "/api/percentile",
-            &json!({ "task": task(2), "per_joint": false }),
-        )
-        .await;
+        let c = search(2, false).await.unwrap();
         assert_eq!(c.status, StatusCode::OK, "{}", c.error());
         assert_eq!(a.await.unwrap().status, StatusCode::OK);
     });
@@ -1558,10 +1542,7 @@ fn identical_requests_in_flight_are_computed_once() {
         let app = app();
         let body = json!({ "task": capped(example_task()), "per_joint": false, "step": 0.02 });
         let jobs: Vec<_> = (0..3)
-            .map(|_| {
-                let (app, body) = (app.clone(), body.clone());
-                tokio::spawn(async move { post(&app, "/api/percentile", &body).await })
-            })
+            .map(|_| spawn_post(&app, "/api/percentile", body.clone()))
             .collect();
         let mut answers = Vec::new();
         for j in jobs {
