@@ -257,6 +257,20 @@ pub fn certification_starts(settings: &SearchSettings) -> Vec<&'static str> {
     v
 }
 
+/// The order a round hands its starts to the thread pool: the longest first (0), so that the
+/// shorter ones fill the other thread while it runs. Measured (BENCHMARKS.md, "Per
+/// certification start", eleventh session): `tucked` takes 28 % of the starts' time on the
+/// study and 36 % on random-000…139, the most of any default start (its step QPs keep the
+/// most rows elastic); `other-formulation` solves the slower paper formulation first. The
+/// sort is stable: the rest keep the list's order.
+fn start_weight_rank(name: &str) -> u8 {
+    match name {
+        OTHER_FORMULATION_START => 0,
+        "tucked" => 1,
+        _ => 2,
+    }
+}
+
 /// Starts built from the best motion so far: run again whenever z* moves.
 fn follows_best(name: &str) -> bool {
     matches!(name, "neighbour" | "effort" | "ipopt-neighbour")
@@ -1050,6 +1064,9 @@ fn run_round(
         .enumerate()
         .filter(|(i, _)| same_as[*i].is_none())
         .collect();
+    // The longest starts first, so that on two threads the short ones fill the other thread
+    // instead of the longest one starting last (the outcome does not depend on the order).
+    jobs.sort_by_key(|(i, _)| start_weight_rank(names[*i]));
     // The `effort` start first (the cheapest: it starts at the best motion, z fixed): where it
     // stalls infeasible, the other SQP starts of the round stop when they reach its stall
     // point (measured on the study: most starts settle on the same point). The point is known
@@ -1132,6 +1149,22 @@ pub fn is_certified(method: Method) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_round_hands_out_its_longest_starts_first_and_the_rest_in_the_list_order() {
+        let mut names = CERTIFICATION_STARTS.to_vec();
+        names.extend(THOROUGH_POSTURE_STARTS);
+        names.push(OTHER_FORMULATION_START);
+        let mut sorted = names.clone();
+        sorted.sort_by_key(|n| start_weight_rank(n));
+        assert_eq!(sorted[0], OTHER_FORMULATION_START);
+        assert_eq!(sorted[1], "tucked");
+        let rest: Vec<_> = names
+            .iter()
+            .filter(|n| **n != OTHER_FORMULATION_START && **n != "tucked")
+            .collect();
+        assert_eq!(sorted[2..].iter().collect::<Vec<_>>(), rest);
+    }
 
     /// The x of a minimum-z start, or why it was not built.
     fn point(p: StartPoint) -> std::result::Result<Vec<f64>, String> {
