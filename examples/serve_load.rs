@@ -21,7 +21,10 @@
 //! update has come (the times after a stop are printed apart: what a fast drag leaves
 //! behind shows there). Beside the headline it prints the headline search's own `time_s` (from
 //! the answer) and, per position, the headline's time less it: what the server and the
-//! connection add to the search. ADDR (`127.0.0.1:PORT`) measures a `dynlift serve` running elsewhere
+//! connection add to the search. With `DRAG_HELD=1` the box is held down through the drag, as
+//! the page answers it then: each position asks only NIOSH and the headline with
+//! `"method": "direct"` (the page's provisional answer); a stop is the box let go, and asks
+//! the certified headline and the full update. ADDR (`127.0.0.1:PORT`) measures a `dynlift serve` running elsewhere
 //! (e.g. another build) instead of one started in-process (`-`).
 //!
 //! `page` replays what the page asks after each change of its inputs, one page, one change
@@ -292,6 +295,7 @@ fn page_stages(
     seq: usize,
     aborter: &Aborter,
     t0: Instant,
+    held: bool,
 ) -> (Stages, bool) {
     let ms = || t0.elapsed().as_secs_f64() * 1e3;
     let mut st = Stages::default();
@@ -314,10 +318,12 @@ fn page_stages(
         });
         let mut motion = None;
         let mut heaviest = None;
+        // A held box is answered by the direct search alone (the page's provisional answer).
+        let method = if held { r#","method":"direct""# } else { "" };
         let head = page_post(
             addr,
             "/api/percentile",
-            &format!(r#"{{"task":{task},"per_joint":false}}"#),
+            &format!(r#"{{"task":{task},"per_joint":false{method}}}"#),
             seq,
             aborter,
         );
@@ -329,6 +335,9 @@ fn page_stages(
             st.headline = Some(ms());
             let p: serde_json::Value = serde_json::from_str(body).expect("percentile JSON");
             st.headline_search = p["time_s"].as_f64().map(|s| s * 1e3);
+            if held {
+                break 'stages;
+            }
             let pred = &p["prediction"];
             if pred["x"].is_array() {
                 has_motion = true;
@@ -423,15 +432,16 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) 
         let aborter = std::sync::Arc::new(Aborter::default());
         let t0 = Instant::now();
         let (tx, rx) = std::sync::mpsc::channel();
+        let stop = stop_every > 0 && (k + 1) % stop_every == 0;
+        let held = std::env::var("DRAG_HELD").is_ok_and(|v| v == "1") && !stop;
         let worker = {
             let aborter = aborter.clone();
             std::thread::spawn(move || {
-                let r = page_stages(addr, &task, k + 1, &aborter, t0);
+                let r = page_stages(addr, &task, k + 1, &aborter, t0, held);
                 let _ = tx.send(());
                 r
             })
         };
-        let stop = stop_every > 0 && (k + 1) % stop_every == 0;
         let left = Duration::from_millis(dwell_ms).saturating_sub(moved.elapsed());
         if !stop && rx.recv_timeout(left).is_err() {
             aborter.abort();

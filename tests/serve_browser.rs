@@ -6,7 +6,9 @@
 //! gives for the same task, that the animation plays, that no console error was logged, and
 //! that a screenshot is not blank. A second test uploads a motion-capture trial with its
 //! force-plate file through the page's file inputs and checks that every repetition is
-//! listed with its plates' comparison, as `dynlift analyze --plates` gives it.
+//! listed with its plates' comparison, as `dynlift analyze --plates` gives it. A third holds
+//! a box mid-drag: the page shows the direct search's answer, marked provisional (the
+//! CLI's `--method direct` z), and letting go certifies it (the CLI's default z).
 //!
 //! Ignored by default (needs Chromium), as tests/html_browser.rs:
 //! `cargo test --release --test serve_browser -- --ignored`. The screenshots are written to
@@ -254,6 +256,116 @@ fn a_real_mouse_drag_moves_the_answer_to_the_clis_answer_for_the_inputs_on_scree
     let png = shots.join("dragged.png");
     std::fs::write(&png, page.screenshot()).unwrap();
     assert_screenshot_drawn(&png, &page.log(), (1400, 1200), 0.001);
+}
+
+#[test]
+#[ignore = "needs Chromium (/usr/bin/chromium); run with --ignored"]
+fn a_box_held_mid_drag_shows_the_direct_searchs_answer_marked_provisional_and_letting_go_certifies_it(
+) {
+    let (_runtime, addr) = start_server();
+    let profile = std::env::temp_dir().join(format!("dynlift-serve-cdp-{}", addr.port()));
+    let mut page = Cdp::launch(&profile, 600);
+    page.open(&format!("http://{addr}/"), 1400, 1200);
+    page.wait_for(
+        "!!(document.getElementById('answer') || { dataset: {} }).dataset.for",
+        240.0,
+        "the first answer",
+    );
+    // Press the end box, move it 0.1 m down, and hold it there (no release).
+    let (x, y, per_m) = box_dot(&mut page, "box-end");
+    page.mouse("mouseMoved", x, y, false);
+    page.mouse("mousePressed", x, y, true);
+    for k in 1..=6 {
+        page.mouse("mouseMoved", x, y + 0.1 * per_m * k as f64 / 6.0, true);
+    }
+    page.wait_for(
+        "document.getElementById('answer').dataset.provisional === '1'",
+        240.0,
+        "the provisional answer while the box is held",
+    );
+    let state: serde_json::Value =
+        serde_json::from_str(page.eval(PAGE_STATE).as_str().unwrap()).unwrap();
+    assert_answer_is_for_the_inputs(&state);
+    assert!(
+        state["status"].as_str().unwrap().contains("provisional"),
+        "{state}"
+    );
+    let mut task: Task = serde_json::from_str(state["answer"].as_str().unwrap()).unwrap();
+    assert!(
+        (task.lift.hand_end.y_m - 0.988).abs() < 0.008,
+        "the end box is at {:?}",
+        task.lift.hand_end
+    );
+    task.optimisation.max_time_s = task.optimisation.max_time_s.min(5.0);
+    let shots = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/serve_browser_held");
+    let direct = cli_json(
+        &task,
+        &shots,
+        &["percentile", "--method", "direct", "--no-per-joint"],
+    );
+    let shown_z = |page: &mut Cdp| {
+        page.eval("Number(document.getElementById('answer').dataset.z)")
+            .as_f64()
+            .unwrap()
+    };
+    let z = direct["z"].as_f64().expect("the held lift has a direct z");
+    assert!(
+        (shown_z(&mut page) - z).abs() < 1e-9,
+        "page {}, CLI direct {z}",
+        shown_z(&mut page)
+    );
+    let text = |page: &mut Cdp, id: &str| {
+        page.eval(&format!("document.getElementById('{id}').textContent"))
+            .as_str()
+            .unwrap()
+            .to_string()
+    };
+    assert!(
+        text(&mut page, "answer").starts_with("Provisional"),
+        "{}",
+        text(&mut page, "answer")
+    );
+    assert!(
+        text(&mut page, "bracket").starts_with("Not certified"),
+        "{}",
+        text(&mut page, "bracket")
+    );
+    // The certified-only outputs wait for the release.
+    assert_eq!(
+        page.eval("document.getElementById('joints').dataset.for || null"),
+        serde_json::Value::Null
+    );
+    // Letting go certifies the same inputs: the CLI's certified answer, no longer marked.
+    let (x1, y1) = (x, y + 0.1 * per_m);
+    page.mouse("mouseReleased", x1, y1, true);
+    page.wait_for(
+        "document.getElementById('answer').dataset.provisional === '0' && \
+         document.getElementById('status').className.includes('done')",
+        400.0,
+        "the certified answer after letting go",
+    );
+    let after: serde_json::Value =
+        serde_json::from_str(page.eval(PAGE_STATE).as_str().unwrap()).unwrap();
+    assert_eq!(
+        after["answer"], state["answer"],
+        "letting go changed the inputs"
+    );
+    for t in after["shown"].as_array().unwrap() {
+        assert_eq!(
+            t, &after["answer"],
+            "an output is for other inputs: {after}"
+        );
+    }
+    let certified = cli_percentile(&task, &shots);
+    let z = certified["z"].as_f64().expect("a certified z*");
+    assert!(
+        (shown_z(&mut page) - z).abs() < 1e-9,
+        "page {}, CLI {z}",
+        shown_z(&mut page)
+    );
+    assert!(!text(&mut page, "answer").starts_with("Provisional"));
+    let errors = page.console_errors();
+    assert!(errors.is_empty(), "console errors: {errors:#?}");
 }
 
 #[test]

@@ -34,6 +34,8 @@
     timer: null,
     controller: null,
     answers: null, // the answers of the inputs on screen, for the JSON download
+    dragging: false, // a box is being dragged: answers are the quick direct search's
+    provisionalSeq: -1, // the last inputs answered provisionally (certified on letting go)
   };
 
   function num(id) {
@@ -204,6 +206,7 @@
         try { g.setPointerCapture(ev.pointerId); } catch (e) { /* synthetic pointer */ }
       }
       g.classList.add("dragging");
+      state.dragging = true;
       ev.preventDefault();
     });
     g.addEventListener("pointermove", (ev) => {
@@ -212,8 +215,13 @@
       setHand(which, z + offset[0], y + offset[1]);
     });
     const end = () => {
+      if (!offset) return;
       offset = null;
       g.classList.remove("dragging");
+      state.dragging = false;
+      // While the box moved, the inputs were answered by the direct search alone; if the
+      // last ones were, the certified search follows now, for the same inputs.
+      if (state.provisionalSeq === state.seq) certify();
     };
     g.addEventListener("pointerup", end);
     g.addEventListener("pointercancel", end);
@@ -386,12 +394,14 @@
     s.textContent = text;
     s.className = "status " + (cls || "");
     $("answer-box").classList.toggle("computing", cls === "computing");
+    $("answer-box").classList.toggle("provisional", cls === "provisional");
   }
 
   function clearAnswers() {
     for (const id of OUTPUTS) {
       $(id).textContent = "";
       delete $(id).dataset.for;
+      delete $(id).dataset.provisional;
       delete $(id).dataset.seq;
       delete $(id).dataset.shares;
     }
@@ -419,15 +429,37 @@
     post("/api/niosh", { task: t.task }, ctx)
       .then((r) => { answers.niosh = r.json; show("niosh", ctx, (e) => showNiosh(e, r.json)); })
       .catch(() => {}); // NIOSH errors repeat the percentile's
-    try {
-      const p = await post("/api/percentile", { task: t.task, per_joint: false }, ctx);
-      // Times are the server's own (the search's wall time), or "cached".
-      const took = (r) => (r.cache === "hit" ? "cached" : `${fmt(r.json.time_s, 2)} s`);
-      times.push(`percentile search ${took(p)}`);
-      if (!show("answer", ctx, describePercentile(p.json))) return;
+    // Times are the server's own (the search's wall time), or "cached".
+    const took = (r) => (r.cache === "hit" ? "cached" : `${fmt(r.json.time_s, 2)} s`);
+    const showAnswer = (p, provisional) => {
+      const lead = provisional ? "Provisional, while the box moves: " : "";
+      if (!show("answer", ctx, lead + describePercentile(p.json))) return false;
       const a = $("answer");
       a.dataset.z = p.json.z === null || p.json.z === undefined ? "" : String(p.json.z);
       a.dataset.percentile = p.json.percentile === null || p.json.percentile === undefined ? "" : String(p.json.percentile);
+      a.dataset.provisional = provisional ? "1" : "0";
+      return true;
+    };
+    // While a box is dragged, only the direct search (the certified search's first step,
+    // about half its time): the certified search runs when the box is let go (certify()).
+    if (state.dragging) {
+      state.provisionalSeq = seq;
+      try {
+        const p = await post("/api/percentile", { task: t.task, per_joint: false, method: "direct" }, ctx);
+        if (!showAnswer(p, true)) return;
+        show("bracket", ctx, `Not certified: the direct search alone (${took(p)}), a local search; ` +
+          "the certified search runs when you let go of the box.");
+        show("limiting", ctx, (e) => showLimiting(e, p.json));
+        setStatus(`provisional answer (direct search ${took(p)}); let go of the box to certify it`, "provisional");
+      } catch (e) {
+        failed(e);
+      }
+      return;
+    }
+    try {
+      const p = await post("/api/percentile", { task: t.task, per_joint: false }, ctx);
+      times.push(`percentile search ${took(p)}`);
+      if (!showAnswer(p, false)) return;
       show("bracket", ctx, describeBracket(p.json));
       show("limiting", ctx, (e) => showLimiting(e, p.json));
       answers.percentile = p.json;
@@ -474,6 +506,18 @@
     setStatus("computing…", "computing");
     clearTimeout(state.timer);
     state.timer = setTimeout(() => compute(seq), DEBOUNCE_MS);
+  }
+
+  // The inputs on screen were answered provisionally during a drag: answer them again with
+  // the certified search (a new sequence number supersedes the provisional requests; the
+  // provisional answer stays on screen, marked, until the certified one replaces it).
+  function certify() {
+    state.seq += 1;
+    const seq = state.seq;
+    if (state.controller) state.controller.abort();
+    clearTimeout(state.timer);
+    setStatus("certifying…", "computing");
+    state.timer = setTimeout(() => compute(seq), 0);
   }
 
   // ---- the predicted lift: animation and plots --------------------------------------------
