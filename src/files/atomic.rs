@@ -63,6 +63,20 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
             "is a directory; give a file name",
         ));
     }
+    // The rename below replaces whatever has the name: a device (`/dev/null`, `/dev/full`),
+    // a pipe or a socket would be removed and a regular file left in its place (as root, even
+    // in /dev). Only a regular file (or a missing one) may be replaced.
+    if let Ok(meta) = std::fs::metadata(path) {
+        if !meta.is_file() {
+            return Err(Error::input(
+                path.display().to_string(),
+                "path",
+                "exists and is not a regular file (a device, pipe or socket): dynlift writes a \
+                 file by renaming a new one over the old, which would remove it; give the path \
+                 of a regular file",
+            ));
+        }
+    }
     let tmp = path.with_file_name(format!(
         ".{name}{TEMPORARY_MARKER}{}-{}",
         std::process::id(),
@@ -106,6 +120,8 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
 }
 
 /// Create a directory (and its parents); a path that exists as a file is a bad input.
+/// A symbolic link to a missing target, or a file where a parent directory must be, is a bad
+/// input too (not an operating system's "File exists" or "Not a directory").
 pub fn create_dir(dir: &Path) -> Result<()> {
     if dir.exists() && !dir.is_dir() {
         return Err(Error::input(
@@ -113,6 +129,31 @@ pub fn create_dir(dir: &Path) -> Result<()> {
             "output directory",
             "exists and is not a directory; give a directory (it is created if missing)",
         ));
+    }
+    if !dir.exists() {
+        if std::fs::symlink_metadata(dir).is_ok() {
+            return Err(Error::input(
+                dir.display().to_string(),
+                "output directory",
+                "is a symbolic link to a missing target; create the target or give another \
+                 directory",
+            ));
+        }
+        if let Some(file) = dir
+            .ancestors()
+            .skip(1)
+            .find(|a| !a.as_os_str().is_empty() && a.exists() && !a.is_dir())
+        {
+            return Err(Error::input(
+                dir.display().to_string(),
+                "output directory",
+                format!(
+                    "its parent {} exists and is not a directory; give a directory (it is \
+                     created if missing)",
+                    file.display()
+                ),
+            ));
+        }
     }
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))
 }
