@@ -4,6 +4,7 @@
 //! `results.json`) gives the study report.
 
 use super::common::{load_task, OptimisationOverrides};
+use super::output::NoFeasibleAnswer;
 use dynlift::api;
 use dynlift::files::result_dir::{is_study_dir, read_result_dir, read_study_dir};
 use dynlift::files::results::write_atomic;
@@ -66,11 +67,13 @@ fn report_task(args: &ReportArgs) -> anyhow::Result<(String, PathBuf)> {
     let task = load_task(&args.input, &args.overrides)?;
     let r = api::report_search(&task)?;
     let Some(p) = &r.prediction else {
-        anyhow::bail!(
-            "{}: the percentile search gave no motion to report ({})",
+        // No feasible motion is an answer, not a failure: exit code 3, as for `percentile`.
+        return Err(NoFeasibleAnswer(format!(
+            "{}: no report written: the percentile search gave no motion to report ({}) (exit code 3)",
             args.input.display(),
             super::percentile::describe(&r).trim_end()
-        );
+        ))
+        .into());
     };
     let result = match &args.results {
         // Kept on request: written, and the report made from the files.
