@@ -40,7 +40,7 @@ pub use model::{
     inverse_dynamics, model, InverseDynamicsRequest, InverseDynamicsResponse, ModelRequest,
     INVERSE_DYNAMICS_FORMAT,
 };
-pub use niosh::{niosh, NioshRequest, NioshResponse};
+pub use niosh::{check_niosh_hands, niosh, NioshRequest, NioshResponse};
 pub use posture::{posture, PostureRequest};
 pub use report::{
     motion_body, prediction_report, prediction_series, report_html, report_search, result_dir_body,

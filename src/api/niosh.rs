@@ -1,6 +1,6 @@
 //! The revised NIOSH lifting equation of a task's lift.
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::lifting::task::check_frequency;
 use crate::lifting::Task;
 use crate::niosh::task::{niosh_task, work_duration_from_hours};
@@ -42,9 +42,36 @@ pub struct NioshResponse {
     pub lifting_index: Option<f64>,
 }
 
+/// Check that a task's hands are where the NIOSH lifting equation can measure them: its
+/// horizontal distance H is the hands' distance in front of the ankles, so both hand
+/// positions need `z_m` ≥ 0. A task may hold its hands behind the ankle (`z_m` down to −1 m,
+/// docs/TASK_FORMAT.md); the equation is then not defined and the error names `source` (the
+/// task file), the field and why.
+pub fn check_niosh_hands(task: &Task, source: &str) -> Result<()> {
+    for (field, h) in [
+        ("lift.hand_start.z_m", &task.lift.hand_start),
+        ("lift.hand_end.z_m", &task.lift.hand_end),
+    ] {
+        if h.z_m < 0.0 {
+            return Err(Error::input(
+                source,
+                field,
+                format!(
+                    "{} m is behind the ankle; the NIOSH lifting equation measures its \
+                     horizontal distance H in front of the ankles and needs z_m ≥ 0 m (the \
+                     task itself is valid: `dynlift percentile` takes it)",
+                    crate::error::number(h.z_m)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The revised NIOSH lifting equation of a task (work organisation from the request, else the
 /// task's `[niosh]` table).
 pub fn niosh(request: &NioshRequest) -> Result<NioshResponse> {
+    check_niosh_hands(&request.task, &format!("task {}", request.task.name))?;
     let mut task = request.task.clone();
     if let Some(f) = request.frequency_lifts_per_min {
         task.niosh.frequency_lifts_per_min = check_frequency("--frequency", "frequency", f)?;

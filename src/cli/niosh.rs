@@ -28,6 +28,7 @@ pub struct NioshArgs {
 
 pub fn run(args: NioshArgs) -> anyhow::Result<()> {
     let task = Task::from_file(&args.task)?;
+    api::check_niosh_hands(&task, &args.task.display().to_string())?;
     let r = api::niosh(&api::NioshRequest {
         task,
         frequency_lifts_per_min: args.frequency,
