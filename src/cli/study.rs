@@ -167,19 +167,30 @@ fn table(rows: &[StudyRow]) -> String {
     )
     .unwrap();
     for r in rows {
+        // A task file that could not be read has no inputs: "—", not zeros.
+        let input = |v: f64, digits: usize| {
+            fmt_opt(
+                dynlift::files::results::study_row_has_inputs(r).then_some(v),
+                digits,
+            )
+        };
         writeln!(
             s,
-            "{:<8} {:>8.2} {:>6.2} {:>7.3} {:>7.3} {:>7.3} {:>7.3} {:>7} {:>7}  {:<24} {:>6} {:>8.0}",
+            "{:<8} {:>8} {:>6} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7}  {:<24} {:>6} {:>8.0}",
             r.task,
-            r.box_weight_n,
-            r.duration_s,
-            r.hands_m[0],
-            r.hands_m[1],
-            r.hands_m[2],
-            r.hands_m[3],
+            input(r.box_weight_n, 2),
+            input(r.duration_s, 2),
+            input(r.hands_m[0], 3),
+            input(r.hands_m[1], 3),
+            input(r.hands_m[2], 3),
+            input(r.hands_m[3], 3),
             fmt_opt(r.z, 3),
             fmt_opt(r.percentile, 1),
-            if r.status == RowStatus::Found { r.limiting.clone() } else { format!("{} ({})", r.limiting, r.status) },
+            if r.status == RowStatus::Found {
+                r.limiting.clone()
+            } else {
+                format!("{} ({})", r.limiting, r.status)
+            },
             r.solves,
             r.time_ms
         )

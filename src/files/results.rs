@@ -144,22 +144,34 @@ pub fn write_series(dir: &Path, series: &TimeSeries) -> Result<Vec<PathBuf>> {
     Ok(paths)
 }
 
+/// Whether a study row carries its task's inputs (box weight, duration, hand positions). The
+/// row of a task file that could not be read or parsed has no task: its input numbers are
+/// placeholders (0, [`StudyRow::error_row`]), which the table and `results.csv` show empty
+/// rather than as a 0 N box lifted in 0 s. A task's duration is never 0 (0.2–10 s), so a 0 s
+/// duration on an error row marks the placeholders.
+pub fn study_row_has_inputs(r: &StudyRow) -> bool {
+    !(r.status == crate::percentile::study::RowStatus::Error && r.duration_s == 0.0)
+}
+
 /// A study's `results.csv`: one row per task (name, box weight N, duration s, the hands'
 /// start and end z, y m, the status word, z*, percentile %, capable %, the limiting direction
-/// quoted, solves, wall time ms); an absent number is an empty cell.
+/// quoted, solves, wall time ms); an absent number is an empty cell (also the inputs of a
+/// task file that could not be read, [`study_row_has_inputs`]).
 pub fn format_study_csv(rows: &[StudyRow]) -> String {
     let mut s = String::from(
         "task,box_weight_n,duration_s,hand_start_z_m,hand_start_y_m,hand_end_z_m,hand_end_y_m,status,z,percentile,capable_percent,limiting,solves,time_ms\n",
     );
     for r in rows {
         let o = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
-        let [z0, y0, z1, y1] = r.hands_m;
+        // A task file that could not be read has no inputs: empty cells, not zeros.
+        let input = |v: f64| o(study_row_has_inputs(r).then_some(v));
+        let [z0, y0, z1, y1] = r.hands_m.map(input);
         writeln!(
             s,
             "{},{},{},{},{},{},{},{},{},{},{},\"{}\",{},{}",
             r.task,
-            r.box_weight_n,
-            r.duration_s,
+            input(r.box_weight_n),
+            input(r.duration_s),
             z0,
             y0,
             z1,
