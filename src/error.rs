@@ -125,18 +125,24 @@ pub fn check_range(
     unit: &str,
 ) -> Result<f64> {
     let shown = number(value);
+    // A unitless quantity (a z-score, a step) gets no stray spaces: "6 is outside … -3–5".
+    let unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    };
     if !value.is_finite() {
         return Err(Error::input(
             source_name,
             field,
-            format!("{shown} is not a finite number; allowed {min}–{max} {unit}"),
+            format!("{shown} is not a finite number; allowed {min}–{max}{unit}"),
         ));
     }
     if value < min || value > max {
         return Err(Error::input(
             source_name,
             field,
-            format!("{shown} {unit} is outside the allowed range {min}–{max} {unit}"),
+            format!("{shown}{unit} is outside the allowed range {min}–{max}{unit}"),
         ));
     }
     Ok(value)
@@ -180,4 +186,25 @@ pub fn check_file_name(source: &str, field: &str, name: &str) -> Result<()> {
         return bad("is longer than 200 bytes");
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_unitless_range_error_has_no_stray_spaces() {
+        let e = check_range("--z", "z", 6.0, -3.0, 5.0, "").unwrap_err();
+        assert_eq!(e.to_string(), "--z: z: 6 is outside the allowed range -3–5");
+        let e = check_range("--z", "z", f64::NAN, -3.0, 5.0, "").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "--z: z: NaN is not a finite number; allowed -3–5"
+        );
+        let e = check_range("f", "box.weight_n", -1.0, 0.0, 1000.0, "N").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "f: box.weight_n: -1 N is outside the allowed range 0–1000 N"
+        );
+    }
 }

@@ -254,10 +254,7 @@ pub fn run_max_weight(args: MaxWeightArgs) -> anyhow::Result<()> {
     let z = match (args.z, args.percentile, args.capable) {
         (Some(z), _, _) => check_z("--z", "z", z)?,
         (_, Some(p), _) => z_of_percentile("--percentile", "percentile", p)?,
-        (_, _, Some(c)) => {
-            dynlift::error::check_range("--capable", "capable", c, 0.0, 100.0, "%")?;
-            z_of_percentile("--capable", "capable", 100.0 - c)?
-        }
+        (_, _, Some(c)) => z_of_capable(c)?,
         _ => anyhow::bail!("give a strength level: --z, --percentile or --capable"),
     };
     let r = api::max_weight(&api::MaxWeightRequest {
@@ -287,6 +284,33 @@ pub fn run_max_weight(args: MaxWeightArgs) -> anyhow::Result<()> {
         .into());
     }
     Ok(())
+}
+
+/// The worker's z of `--capable C`: the (100 − C)th-percentile worker. The error names the
+/// share the user gave and its own allowed range (0.00003–99.865 %, the percentiles'
+/// 0.135–99.99997 % read from the other end), not the percentile it was turned into.
+fn z_of_capable(c: f64) -> dynlift::Result<f64> {
+    let (lo, hi) = dynlift::lifting::task::Z_RANGE;
+    let (c_lo, c_hi) = (
+        100.0 - dynlift::strength::percentile_from_z(hi),
+        100.0 - dynlift::strength::percentile_from_z(lo),
+    );
+    let allowed = format!("allowed {c_lo:.5}–{c_hi:.3} % (the worker's z {hi} to {lo})");
+    let shown = dynlift::error::number(c);
+    if !c.is_finite() || c <= 0.0 || c >= 100.0 {
+        return Err(dynlift::Error::input(
+            "--capable",
+            "capable",
+            format!("{shown} % is not strictly between 0 and 100 %; {allowed}"),
+        ));
+    }
+    z_of_percentile("--capable", "capable", 100.0 - c).map_err(|_| {
+        dynlift::Error::input(
+            "--capable",
+            "capable",
+            format!("{shown} % is outside the strength model's range; {allowed}"),
+        )
+    })
 }
 
 fn describe_max_weight(
