@@ -13,6 +13,12 @@ use std::path::Path;
 
 /// A strength database by a built-in name or a file path (a path that exists wins).
 pub fn load_database(spec: &str) -> Result<StrengthDb> {
+    load_database_from_flag(spec, "--db")
+}
+
+/// [`load_database`] for the flag `flag` (`--db`, `strength fit --base`), which the error
+/// names.
+fn load_database_from_flag(spec: &str, flag: &str) -> Result<StrengthDb> {
     let path = Path::new(spec);
     if path.exists() {
         return StrengthDb::from_file(path);
@@ -21,8 +27,8 @@ pub fn load_database(spec: &str) -> Result<StrengthDb> {
         return StrengthDb::builtin(spec);
     }
     Err(Error::input(
-        "--db",
-        "db",
+        flag,
+        flag.trim_start_matches('-'),
         format!(
             "{spec:?} is neither a file nor a built-in database ({})",
             strength::BUILTIN_NAMES.join(", ")
@@ -340,8 +346,27 @@ pub fn strength_fit(request: &StrengthFitRequest) -> Result<(StrengthFitResponse
             ))
         }
     };
-    let base = load_database(&request.base)?;
-    let samples = strength::read_fit_csv(&request.data_csv, data_name)?;
+    if let Some(cv) = request.cv {
+        // Checked here, before the fit, so that the error names the flag (0 and 1 excluded).
+        if !(cv.is_finite() && cv > 0.0 && cv < 1.0) {
+            return Err(Error::input(
+                "--cv",
+                "cv",
+                format!(
+                    "{} is outside the allowed range 0 < CV < 1 (the SD of the strength as a \
+                     fraction of its mean)",
+                    crate::error::number(cv)
+                ),
+            ));
+        }
+    }
+    let base = load_database_from_flag(&request.base, "--base")?;
+    // A spreadsheet's UTF-8 byte-order mark is not part of the first column's name.
+    let data_csv = request
+        .data_csv
+        .strip_prefix('\u{feff}')
+        .unwrap_or(&request.data_csv);
+    let samples = strength::read_fit_csv(data_csv, data_name)?;
     // A fit that fails on the data is a fault of the data: name the file.
     let fit = fit_logistic(&samples, data_name).map_err(|e| match e {
         Error::Numerical(m) => Error::input(

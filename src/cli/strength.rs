@@ -147,6 +147,8 @@ pub fn run(args: StrengthArgs) -> anyhow::Result<()> {
                 outln!("{}", serde_json::to_string(&r)?);
             } else {
                 let p = r.percentile;
+                // `number`: 1e308 as "1e308", not three hundred digits.
+                let z = dynlift::error::number(z);
                 outln!("z = {z}  →  percentile {p:.2} % ({p:.6})");
             }
             Ok(())
@@ -157,6 +159,7 @@ pub fn run(args: StrengthArgs) -> anyhow::Result<()> {
                 outln!("{}", serde_json::to_string(&r)?);
             } else {
                 let z = r.z;
+                let percentile = dynlift::error::number(percentile);
                 outln!("percentile {percentile} %  →  z = {z:.4} ({z:.9})");
             }
             Ok(())
@@ -183,7 +186,12 @@ fn parse_at(spec: &str) -> anyhow::Result<api::AtPoint> {
                 .filter(|x| x.is_finite())
                 .ok_or_else(|| bad(format!("{key}={value:?} is not a number")))
         };
+        // Each quantity once: `q=1,q=2` or `q=1,q_deg=90` is a typo, not "the last one wins".
+        let twice = |name: &str| bad(format!("{name} is given twice; give it once"));
         match key.trim() {
+            "joint" if joint.is_some() => return Err(twice("joint")),
+            "q" | "q_deg" if q.is_some() => return Err(twice("the angle (q= or q_deg=)")),
+            "v" | "v_deg_s" if v.is_some() => return Err(twice("the velocity (v= or v_deg_s=)")),
             "joint" => {
                 joint = Some(StrengthJoint::from_name(value).ok_or_else(|| {
                     bad(format!(
