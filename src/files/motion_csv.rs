@@ -125,6 +125,8 @@ fn check_coordinate(dof: Dof, v: f64) -> std::result::Result<f64, String> {
 /// Parse motion CSV text; `source_name` (the file) is named in every error.
 pub fn parse_motion_csv(text: &str, source_name: &str) -> Result<MotionSamples> {
     let err = |field: String, msg: String| Error::input(source_name, field, msg);
+    // A spreadsheet's UTF-8 byte-order mark is not part of the first column's name.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()
@@ -417,6 +419,14 @@ mod tests {
         assert_eq!(m.states, states);
         assert_eq!(m.velocities, DerivativeSource::Columns);
         assert_eq!(m.accelerations, DerivativeSource::Columns);
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_not_part_of_the_first_column() {
+        let (t, states) = samples();
+        let text = format_motion_csv(&t, &states);
+        let m = parse_motion_csv(&format!("\u{feff}{text}"), "mem").unwrap();
+        assert_eq!(m, parse_motion_csv(&text, "mem").unwrap());
     }
 
     #[test]

@@ -315,6 +315,23 @@ impl ResultDir {
 
 /// Read a prediction's result directory.
 pub fn read_result_dir(dir: &Path) -> Result<ResultDir> {
+    // Say what was given instead of the operating system's "Not a directory" on
+    // `FILE/summary.json`, or "No such file" on a study's `summary.json`.
+    let not_result_dir = |why: &str| {
+        Error::input(
+            dir.display().to_string(),
+            "result directory",
+            format!("{why}; give a result directory (from `percentile --out`, `predict --out` or a study's task directory, with {SUMMARY_FILE})"),
+        )
+    };
+    if dir.is_file() {
+        return Err(not_result_dir("is a file, not a directory"));
+    }
+    if is_study_dir(dir) && !dir.join(SUMMARY_FILE).exists() {
+        return Err(not_result_dir(
+            "is a study's output directory (it has results.json), not one task's result",
+        ));
+    }
     let summary = Summary::read(&dir.join(SUMMARY_FILE))?;
     let task = summary.task.clone();
     let mp = dir.join(MOTION_FILE);
