@@ -1,0 +1,337 @@
+//! Findings of the hostile- and untuned-input audit of the CLI (session 13, helper acli), each
+//! as the command that showed it: an output path that is a device, pipe or socket (the atomic
+//! rename replaced it), an output directory under a file or behind a dangling link, a report
+//! of a task with no feasible percentile (exit 1 instead of 3), `niosh` of a valid task whose
+//! hands are behind the ankle (an internal field, no file), invented zeros for unreadable
+//! study tasks, and messages that named the wrong flag or value.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dynlift"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dynlift-audit-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("run dynlift")
+}
+
+fn run_in(dir: &Path, args: &[&str]) -> Output {
+    bin()
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run dynlift")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// A light lift without postures: its percentile search takes a fraction of a second.
+fn light_task(name: &str, hand_start_z_m: f64, duration_s: f64) -> String {
+    format!(
+        "name = \"{name}\"\n[subject]\nstature_m = 1.75\nmass_kg = 75\n[box]\nweight_n = 100\n\
+         [lift]\nduration_s = {duration_s}\nhand_start = {{ z_m = {hand_start_z_m}, y_m = 0.30 }}\n\
+         hand_end = {{ z_m = 0.35, y_m = 0.90 }}\n"
+    )
+}
+
+fn write_task(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[cfg(unix)]
+#[test]
+fn an_output_file_that_is_a_socket_or_pipe_is_refused_and_kept() {
+    use std::os::unix::fs::FileTypeExt as _;
+    // `report --out /dev/null` (or /dev/full) as root renamed the report over the device; a
+    // socket stands in for it here.
+    let d = scratch("special");
+    let task = write_task(&d, "t", &light_task("t", 0.40, 1.0));
+    let sock = d.join("r.html");
+    let _listener = std::os::unix::net::UnixListener::bind(&sock).unwrap();
+    let o = run(&["report", s(&task), "--out", s(&sock)]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("r.html") && err.contains("not a regular file"),
+        "{err}"
+    );
+    assert!(
+        std::fs::symlink_metadata(&sock)
+            .unwrap()
+            .file_type()
+            .is_socket(),
+        "the socket was replaced"
+    );
+}
+
+#[test]
+fn an_output_directory_under_a_file_or_a_dangling_link_is_a_bad_input() {
+    let d = scratch("outdir");
+    let task = write_task(&d, "t", &light_task("t", 0.40, 1.0));
+    let file = d.join("afile");
+    std::fs::write(&file, "x").unwrap();
+    // Was exit 1, "Not a directory (os error 20)".
+    let o = run(&[
+        "percentile",
+        s(&task),
+        "--no-per-joint",
+        "--out",
+        s(&file.join("sub")),
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("its parent") && err.contains("afile") && err.contains("not a directory"),
+        "{err}"
+    );
+    // Was exit 1, "File exists (os error 17)".
+    #[cfg(unix)]
+    {
+        let link = d.join("link");
+        std::os::unix::fs::symlink(d.join("missing"), &link).unwrap();
+        let o = run(&["percentile", s(&task), "--no-per-joint", "--out", s(&link)]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("symbolic link to a missing target"), "{err}");
+    }
+}
+
+#[test]
+fn a_report_of_a_task_without_a_feasible_percentile_exits_3() {
+    // A 0.3 s lift of 100 N: no z up to 5 makes it feasible. Was exit 1 (an internal failure).
+    let d = scratch("report3");
+    let task = write_task(&d, "fast", &light_task("fast", 0.40, 0.3));
+    let o = run_in(&d, &["report", s(&task)]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("fast.toml") && err.contains("no report written"),
+        "{err}"
+    );
+    assert!(!d.join("fast-report.html").exists());
+}
+
+#[test]
+fn niosh_of_hands_behind_the_ankle_names_the_file_and_the_field() {
+    // A valid task (z_m down to −1 m); the equation was refused as
+    // "NIOSH lifting equation: origin.horizontal_cm: -20 cm is not allowed".
+    let d = scratch("niosh");
+    let task = write_task(&d, "behind", &light_task("behind", -0.2, 1.0));
+    let o = run(&["niosh", s(&task)]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("behind.toml")
+            && err.contains("lift.hand_start.z_m")
+            && err.contains("-0.2 m")
+            && err.contains("z_m ≥ 0"),
+        "{err}"
+    );
+    // The API names the task.
+    let t = dynlift::lifting::Task::from_file(&task).unwrap();
+    let e = dynlift::api::niosh(&dynlift::api::NioshRequest {
+        task: t,
+        frequency_lifts_per_min: None,
+        work_duration_h: None,
+        coupling: None,
+    })
+    .unwrap_err();
+    assert!(e.is_input(), "{e}");
+    assert!(
+        e.to_string()
+            .starts_with("task behind: lift.hand_start.z_m"),
+        "{e}"
+    );
+}
+
+#[test]
+fn study_rows_of_unreadable_task_files_invent_no_inputs() {
+    // The table showed "0.00 0.00 0.000 …" and results.csv "0,0,0,0,0,0" for a task file
+    // that could not be parsed: a 0 N box lifted in 0 s.
+    let d = scratch("studyrows");
+    let tasks = d.join("tasks");
+    std::fs::create_dir_all(&tasks).unwrap();
+    write_task(&tasks, "good", &light_task("good", 0.40, 1.0));
+    std::fs::write(tasks.join("broken.toml"), "not toml = = =").unwrap();
+    let out = d.join("out");
+    let o = run(&["study", s(&tasks), "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let table = stdout(&o);
+    let row = table
+        .lines()
+        .find(|l| l.starts_with("broken"))
+        .unwrap_or_else(|| panic!("{table}"));
+    assert!(!row.contains("0.00"), "{row}");
+    assert!(row.contains('—'), "{row}");
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let broken = csv.lines().find(|l| l.starts_with("broken,")).unwrap();
+    assert!(broken.starts_with("broken,,,,,,,error,"), "{broken}");
+    let good = csv.lines().find(|l| l.starts_with("good,")).unwrap();
+    assert!(
+        good.starts_with("good,100,1,0.4,0.3,0.35,0.9,found,"),
+        "{good}"
+    );
+}
+
+#[test]
+fn max_weight_capable_errors_name_the_share_given() {
+    // `--capable 0` said "capable: 100 % is not strictly between 0 and 100 %".
+    let d = scratch("capable");
+    let task = write_task(&d, "t", &light_task("t", 0.40, 1.0));
+    for (c, said) in [("0", "0 %"), ("100", "100 %"), ("99.9", "99.9 %")] {
+        let o = run(&["max-weight", s(&task), "--capable", c]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(&format!("--capable: capable: {said}"))
+                && err.contains("allowed 0.00003–99.865 %"),
+            "{c}: {err}"
+        );
+    }
+}
+
+#[test]
+fn unitless_ranges_read_without_stray_spaces() {
+    let d = scratch("unitless");
+    let task = write_task(&d, "t", &light_task("t", 0.40, 1.0));
+    let o = run(&["predict", s(&task), "--z", "6"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--z: z: 6 is outside the allowed range -3–5\n"),
+        "{err:?}"
+    );
+}
+
+#[test]
+fn strength_show_at_refuses_a_quantity_given_twice() {
+    // `q=0,…,q=1` and `q_deg=90,q=1` silently used the last angle.
+    for at in [
+        "joint=knee,q=0,v=0,q=1",
+        "joint=knee,q_deg=90,q=1",
+        "joint=knee,joint=hip,q=0",
+    ] {
+        let o = run(&["strength", "show", "--at", at]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{at}: {err}");
+        assert!(err.contains("given twice"), "{at}: {err}");
+    }
+}
+
+#[test]
+fn strength_conversions_print_extreme_numbers_compactly() {
+    let o = run(&["strength", "percentile", "1e308"]);
+    assert_eq!(o.status.code(), Some(0));
+    let out = stdout(&o);
+    assert!(out.starts_with("z = 1e308 "), "{out}");
+    assert!(out.len() < 100, "{out}");
+    let o = run(&["strength", "z", "1e-300"]);
+    let out = stdout(&o);
+    assert!(out.starts_with("percentile 1e-300 % "), "{out}");
+}
+
+fn fit_csv(bom: bool) -> String {
+    let mut t = String::from(if bom { "\u{feff}" } else { "" });
+    t.push_str("angle_deg,velocity_deg_s,torque_nm\n");
+    for a in (0..100).step_by(20) {
+        for v in (-200..=200).step_by(100) {
+            let torque = 150.0 + 50.0 * (a as f64 / 50.0).sin() - 0.2 * v as f64;
+            t.push_str(&format!("{a},{v},{torque}\n"));
+        }
+    }
+    t
+}
+
+#[test]
+fn strength_fit_names_the_flag_at_fault_and_reads_a_byte_order_mark() {
+    let d = scratch("fit");
+    let data = d.join("data.csv");
+    std::fs::write(&data, fit_csv(false)).unwrap();
+    let out = d.join("db.toml");
+    let fit = |extra: &[&str], data: &Path| {
+        let mut a = vec![
+            "strength",
+            "fit",
+            "--data",
+            s(data),
+            "--joint",
+            "knee",
+            "--direction",
+            "extension",
+            "--out",
+            s(&out),
+        ];
+        a.extend_from_slice(extra);
+        run(&a)
+    };
+    // --cv NaN failed on the written TOML ("cv = NaN … invalid float"), 0 and 9 on
+    // "default-male: surface[9] (knee extension).cv".
+    for cv in ["nan", "0", "9", "1"] {
+        let o = fit(&["--cv", cv], &data);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{cv}: {err}");
+        assert!(
+            err.contains("--cv: cv:") && err.contains("0 < CV < 1"),
+            "{cv}: {err}"
+        );
+    }
+    // --base was reported as "--db: db:".
+    let o = fit(&["--cv", "0.2", "--base", "nope"], &data);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--base: base: \"nope\""), "{err}");
+    // A spreadsheet's byte-order mark: the same database as without it.
+    let o = fit(&["--cv", "0.2"], &data);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let plain = std::fs::read_to_string(&out).unwrap();
+    let bom = d.join("bom.csv");
+    std::fs::write(&bom, fit_csv(true)).unwrap();
+    let o = fit(&["--cv", "0.2"], &bom);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let with_bom = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(
+        plain.replace("bom.csv", "data.csv"),
+        with_bom.replace("bom.csv", "data.csv")
+    );
+}
+
+#[test]
+fn export_of_a_file_or_a_study_directory_says_what_it_was_given() {
+    // Was "t.toml/summary.json: Not a directory (os error 20)".
+    let d = scratch("export");
+    let task = write_task(&d, "t", &light_task("t", 0.40, 1.0));
+    let o = run(&["export", "opensim", s(&task)]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("t.toml: result directory: is a file, not a directory"),
+        "{err}"
+    );
+    let study = d.join("study");
+    std::fs::create_dir_all(&study).unwrap();
+    std::fs::write(study.join("results.json"), "[]").unwrap();
+    let o = run(&["export", "opensim", s(&study)]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("is a study's output directory"), "{err}");
+}
