@@ -85,12 +85,13 @@ fn an_output_file_that_is_a_socket_or_pipe_is_refused_and_kept() {
 }
 
 #[test]
-fn an_output_directory_under_a_file_or_a_dangling_link_is_a_bad_input() {
+fn an_output_directory_under_a_file_or_a_dangling_link_is_named() {
     let d = scratch("outdir");
     let task = write_task(&d, "t", &light_task("t", 0.40, 1.0));
     let file = d.join("afile");
     std::fs::write(&file, "x").unwrap();
-    // Was exit 1, "Not a directory (os error 20)".
+    // Was "afile/sub: Not a directory (os error 20)". Still exit 1, an output failure, as
+    // tests/report.rs (unwritable_directory_is_an_io_error) expects.
     let o = run(&[
         "percentile",
         s(&task),
@@ -99,9 +100,9 @@ fn an_output_directory_under_a_file_or_a_dangling_link_is_a_bad_input() {
         s(&file.join("sub")),
     ]);
     let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(
-        err.contains("its parent") && err.contains("afile") && err.contains("not a directory"),
+        err.contains("its parent") && err.contains("afile is a file, not a directory"),
         "{err}"
     );
     // Was exit 1, "File exists (os error 17)".

@@ -120,8 +120,8 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
 }
 
 /// Create a directory (and its parents); a path that exists as a file is a bad input.
-/// A symbolic link to a missing target, or a file where a parent directory must be, is a bad
-/// input too (not an operating system's "File exists" or "Not a directory").
+/// A symbolic link to a missing target is a bad input too (not the operating system's "File
+/// exists"); a file where a parent directory must be is named (not only "Not a directory").
 pub fn create_dir(dir: &Path) -> Result<()> {
     if dir.exists() && !dir.is_dir() {
         return Err(Error::input(
@@ -130,32 +130,35 @@ pub fn create_dir(dir: &Path) -> Result<()> {
             "exists and is not a directory; give a directory (it is created if missing)",
         ));
     }
-    if !dir.exists() {
-        if std::fs::symlink_metadata(dir).is_ok() {
-            return Err(Error::input(
-                dir.display().to_string(),
-                "output directory",
-                "is a symbolic link to a missing target; create the target or give another \
-                 directory",
-            ));
-        }
-        if let Some(file) = dir
+    if !dir.exists() && std::fs::symlink_metadata(dir).is_ok() {
+        return Err(Error::input(
+            dir.display().to_string(),
+            "output directory",
+            "is a symbolic link to a missing target; create the target or give another \
+             directory",
+        ));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| {
+        // The operating system says only "Not a directory": name the file that is in the way.
+        // (An output failure, exit 1, as tests/report.rs expects of a parent that is a file.)
+        let in_the_way = dir
             .ancestors()
             .skip(1)
-            .find(|a| !a.as_os_str().is_empty() && a.exists() && !a.is_dir())
-        {
-            return Err(Error::input(
-                dir.display().to_string(),
-                "output directory",
-                format!(
-                    "its parent {} exists and is not a directory; give a directory (it is \
-                     created if missing)",
-                    file.display()
+            .find(|a| !a.as_os_str().is_empty() && a.exists() && !a.is_dir());
+        match in_the_way {
+            Some(file) => Error::io(
+                dir,
+                std::io::Error::new(
+                    e.kind(),
+                    format!(
+                        "cannot create this directory: its parent {} is a file, not a directory",
+                        file.display()
+                    ),
                 ),
-            ));
+            ),
+            None => Error::io(dir, e),
         }
-    }
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))
+    })
 }
 
 pub use crate::error::check_file_name;
