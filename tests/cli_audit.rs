@@ -336,3 +336,28 @@ fn export_of_a_file_or_a_study_directory_says_what_it_was_given() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("is a study's output directory"), "{err}");
 }
+
+#[test]
+fn feasible_at_a_raised_lower_bound_is_not_practically_everyone() {
+    // `--z-low 4.99` said "feasible already at the search's lower bound z = 4.99 (100.00th
+    // percentile): practically everyone can do it": z* ≤ 4.99 says only that at least the
+    // share above that percentile can.
+    let d = scratch("zlow");
+    let task = write_task(&d, "t", &light_task("t", 0.40, 1.0));
+    let o = run(&[
+        "percentile",
+        s(&task),
+        "--no-per-joint",
+        "--z-low",
+        "-1.5",
+        "--z-high",
+        "-1.4",
+    ]);
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!out.contains("practically everyone"), "{out}");
+    assert!(
+        out.contains("(6.68th percentile): at least 93.3 % of the population can do it"),
+        "{out}"
+    );
+}

@@ -100,10 +100,13 @@ pub fn describe(r: &PercentileResult) -> String {
             r.capable_percent.unwrap_or(f64::NAN)
         )
         .unwrap(),
+        // z* is at or below the bound, which need not be the model's −3 (`--z-low`): say
+        // what is known, "at least", rather than "practically everyone" of a bound at z = 5.
         (SearchStatus::FeasibleAtLowerBound, Some(z)) => writeln!(
             s,
-            "feasible already at the search's lower bound z = {z:.2} ({:.2}th percentile): practically everyone can do it",
-            r.percentile.unwrap_or(f64::NAN)
+            "feasible already at the search's lower bound z = {z:.2} ({:.2}th percentile): at least {:.1} % of the population can do it",
+            r.percentile.unwrap_or(f64::NAN),
+            100.0 - r.percentile.unwrap_or(f64::NAN)
         )
         .unwrap(),
         (SearchStatus::InfeasibleAtUpperBound { blocking, violation }, _) => writeln!(
