@@ -361,3 +361,24 @@ fn feasible_at_a_raised_lower_bound_is_not_practically_everyone() {
         "{out}"
     );
 }
+
+#[test]
+fn a_study_task_named_like_the_study_own_files_is_refused_before_solving() {
+    // A task named "results.json" was solved (its directory out/results.json made), then the
+    // study failed writing results.json: "path: is a directory; give a file name".
+    let d = scratch("reserved");
+    let tasks = d.join("tasks");
+    std::fs::create_dir_all(&tasks).unwrap();
+    write_task(&tasks, "good", &light_task("good", 0.40, 1.0));
+    write_task(&tasks, "clash", &light_task("Results.JSON", 0.40, 1.0));
+    let out = d.join("out");
+    let o = run(&["study", s(&tasks), "--out", s(&out)]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("clash.toml: name: \"Results.JSON\" is the name of a file the study writes"),
+        "{err}"
+    );
+    assert!(!out.join("good").exists(), "solved before refusing");
+    assert!(!out.join("Results.JSON").exists());
+}

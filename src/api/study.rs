@@ -206,6 +206,45 @@ fn save_task(
     Ok(frames)
 }
 
+/// The files a study writes into its output directory beside one directory per task, and the
+/// `report.html` that `dynlift report OUT` adds: a task of one of these names would have its
+/// result directory where the study's own file goes.
+pub const STUDY_OWN_FILES: [&str; 7] = [
+    STUDY_RESULTS_JSON,
+    STUDY_RESULTS_CSV,
+    "study_z.svg",
+    "study_z.png",
+    "study_sticks.svg",
+    "study_sticks.png",
+    "report.html",
+];
+
+/// Refuse, before any solve, a task whose name is one of [`STUDY_OWN_FILES`] (compared
+/// without case, for case-insensitive file systems): its results would be solved and then
+/// the study would fail writing its own file over the task's directory. The error names the
+/// task file and its `name`.
+fn check_names_clear_of_study_files(study: &[StudyTask]) -> Result<()> {
+    for t in study {
+        if let Some(own) = STUDY_OWN_FILES
+            .iter()
+            .find(|f| f.eq_ignore_ascii_case(&t.task.name))
+        {
+            return Err(Error::input(
+                t.file.display().to_string(),
+                "name",
+                format!(
+                    "{:?} is the name of a file the study writes itself ({own}); each task's \
+                     name becomes its result directory in the output directory: rename the \
+                     task (not one of {})",
+                    t.task.name,
+                    STUDY_OWN_FILES.join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Run a study of a directory of task files into an output directory, as `dynlift study`:
 /// every task file read and checked before any solve (a broken one is reported and skipped,
 /// or, with `fail_fast`, the error), the output directory locked against a second process,
@@ -221,6 +260,7 @@ pub fn study_dir(
     let method = request.method;
     let (mut study, mut broken) =
         read_study_tasks(&request.dir, method, request.database.as_deref())?;
+    check_names_clear_of_study_files(&study)?;
     if let Some(p) = &request.population {
         apply_population(&mut study, p, method)?;
     }
