@@ -186,6 +186,56 @@ fn the_heaviest_box_grows_with_strength_and_its_own_task_is_inside() {
     );
 }
 
+/// random-016 of tests/random_tasks.rs (a 1.50 m, 104.8 kg man, 136 N, 1.22 s): the minimum-z
+/// solve from its one start puts the task's own box at z = −1.396, the certified percentile
+/// search at z* = −1.605.
+const RANDOM_016: &str = r#"
+name = "random-016"
+[subject]
+stature_m = 1.501
+mass_kg = 104.8
+sex = "male"
+[box]
+weight_n = 136.0
+depth_m = 0.3
+height_m = 0.25
+[lift]
+duration_s = 1.22
+hand_start = { z_m = 0.331, y_m = 0.155 }
+hand_end = { z_m = 0.291, y_m = 0.845 }
+"#;
+
+#[test]
+fn above_the_tasks_own_percentile_the_heaviest_box_is_at_least_the_tasks_own() {
+    // Before: max-weight at z* + 0.1 gave 104.9 N for this 136 N task (9 of 58 random tasks
+    // had the task's own box above their answer); the secant's own-weight probe is now decided
+    // by the certified search `percentile` runs.
+    let task = Task::from_toml_str(RANDOM_016, "random-016").unwrap();
+    let settings = dynlift::percentile::SearchSettings::for_task(
+        &task,
+        dynlift::percentile::Method::Certified,
+    )
+    .unwrap();
+    let p = dynlift::percentile::find_percentile(&task, &settings).unwrap();
+    let z_star = p.z.expect("random-016 has a z*");
+    let r = search(&task, z_star + 0.1, MaxWeightMethod::Secant);
+    let w = r.max_weight_n.expect("a heaviest box");
+    assert!(
+        w >= task.box_.weight_n,
+        "at z = z* + 0.1 = {:.3} the heaviest box is {w:.1} N, below the task's own {} N",
+        z_star + 0.1,
+        task.box_.weight_n
+    );
+    let own = &r.probes[0];
+    assert_eq!(own.weight_n, task.box_.weight_n);
+    assert!(own.certified && own.feasible, "{own:?}");
+    assert!(
+        (own.z_star.unwrap() - z_star).abs() < 1e-9,
+        "{own:?} against z* {z_star}"
+    );
+    assert_evidence(&task, &r);
+}
+
 #[test]
 fn a_feasible_top_of_the_range_is_the_answer_without_an_infeasible_end() {
     let task = example_task();

@@ -134,6 +134,10 @@ pub struct WeightProbe {
     pub starts: usize,
     /// Wall time of the solves at this weight, s.
     pub solve_time_s: f64,
+    /// Whether z*(W) is the certified percentile search's (as `dynlift percentile` answers
+    /// for the task at this weight): done at the task's own weight when the minimum-z solve
+    /// put it above z, so that the answer never contradicts the task's own percentile.
+    pub certified: bool,
 }
 
 /// The bracket the search ends with: the heaviest weight found feasible and the lightest found
@@ -402,6 +406,44 @@ impl Probes<'_, '_> {
                 (p, problem) = (q, fresh);
             }
         }
+        let mut certified = false;
+        if w == self.task.box_.weight_n && above(&p) {
+            // The task's own weight: what `dynlift percentile` answers for this very task
+            // decides it (its certified search, from more starts than the minimum-z solve's
+            // one), so that max-weight never puts the task's own box above a z the
+            // percentile search found it feasible at (measured before: 9 of 58 random tasks
+            // at z = z* + 0.1, e.g. random-016: z* = −1.605 at 136 N, max-weight at −1.505
+            // gave 104.9 N).
+            let mut search = super::SearchSettings::for_task(&t, super::Method::Certified)?
+                .with_cancel(self.cancel.clone());
+            search.predict = self.options.clone();
+            let r = super::find_percentile(&t, &search)?;
+            self.cancel.check()?;
+            self.solves += r.solves;
+            starts += r.solves;
+            let n = problem.n_spline_dofs() * problem.n_free_per_dof();
+            // Its minimum-z motion at z*, else its effort-optimal motion (at its own z).
+            let point = match (&r.z, &r.prediction) {
+                (Some(z), _) if r.neighbour_x.len() == n => Some(
+                    r.neighbour_x
+                        .iter()
+                        .copied()
+                        .chain([*z])
+                        .collect::<Vec<f64>>(),
+                ),
+                (Some(_), Some(e)) if e.x.len() >= n => {
+                    Some(e.x[..n].iter().copied().chain([e.z]).collect())
+                }
+                _ => None,
+            };
+            if let Some(x) = point {
+                let q = checked_point(&problem, x, self.options);
+                if q.is_feasible() && (!p.is_feasible() || q.z < p.z) {
+                    p = q;
+                    certified = true;
+                }
+            }
+        }
         let z_star = p.is_feasible().then_some(p.z);
         let root = z_star.and_then(|_| fixed_motion_root(&problem, &p.x, self.z, self.top));
         let solve_time_s = t0.elapsed().as_secs_f64();
@@ -413,6 +455,7 @@ impl Probes<'_, '_> {
             iterations: p.iterations,
             starts,
             solve_time_s,
+            certified,
         });
         self.solved.push((w, p, root));
         Ok((feasible, z_star.map(|zs| zs - self.z)))
@@ -650,6 +693,7 @@ fn bisect(
             iterations: p.iterations,
             starts,
             solve_time_s: t0.elapsed().as_secs_f64(),
+            certified: false,
         });
         Ok(p)
     };
