@@ -1059,6 +1059,13 @@ fn bad_uploads_get_4xx_naming_what_is_wrong() {
                 "unknown option",
             ),
             (&format!("{q}&stature_m=%ZZ"), trc.clone(), 422, "%-escape"),
+            // A repeated option would silently replace the first value.
+            (
+                &format!("{q}&mass_kg=80"),
+                trc.clone(),
+                422,
+                "mass_kg: given more than once",
+            ),
             (q, vec![], 422, "empty"),
             (q, b"not a trc file at all\n1\t2\n".to_vec(), 422, ""),
             (

@@ -137,9 +137,22 @@ impl AnalyzeOptions {
         let mut cutoff_hz = 6.0;
         let mut max_gap_s = 0.1;
         let mut plates = Vec::new();
+        let mut seen: Vec<&str> = Vec::new();
         for part in query.unwrap_or("").split('&').filter(|p| !p.is_empty()) {
             let (k, v) = part.split_once('=').unwrap_or((part, ""));
             let v = decode(v)?;
+            // Only `plate` repeats; a second value of any other option would silently replace
+            // the first (as `--mass 80 --mass 81` is an error for the CLI, it is one here).
+            if k != "plate" {
+                if seen.contains(&k) {
+                    return Err(Error::input(
+                        QUERY,
+                        clean_name(k),
+                        "given more than once (only plate may repeat)",
+                    ));
+                }
+                seen.push(k);
+            }
             match k {
                 "format" => {
                     format = Some(MarkerFormat::parse(&v).ok_or_else(|| {
@@ -184,7 +197,7 @@ impl AnalyzeOptions {
                 _ => {
                     return Err(Error::input(
                         QUERY,
-                        k,
+                        clean_name(k),
                         "unknown option; allowed: format, name, mass_kg, stature_m, \
                          box_weight_n, strength, side, cutoff_hz, max_gap_s, plate",
                     ))
