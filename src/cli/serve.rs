@@ -67,17 +67,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         let listener = tokio::net::TcpListener::bind(addr)
             .await
             .map_err(|e| anyhow::anyhow!("--host/--port: cannot listen on {addr}: {e}"))?;
-        let local = listener.local_addr()?;
-        let host = if local.ip().is_unspecified() {
-            "127.0.0.1".to_string()
-        } else {
-            local.ip().to_string()
-        };
-        let url = if local.is_ipv6() {
-            format!("http://[{host}]:{}/", local.port())
-        } else {
-            format!("http://{host}:{}/", local.port())
-        };
+        let url = page_url(listener.local_addr()?);
         eprintln!("dynlift serve: open {url} (Ctrl-C stops)");
         if args.open {
             open_browser(&url);
@@ -85,6 +75,19 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
         serve(listener, config).await?;
         Ok(())
     })
+}
+
+/// The page's address on this machine for a server listening on `local`: an unspecified
+/// address (`0.0.0.0`, `::`) is reached through the loopback of its own family (`127.0.0.1`,
+/// `[::1]`), an IPv6 address is bracketed.
+fn page_url(local: SocketAddr) -> String {
+    let ip = match local.ip() {
+        IpAddr::V4(ip) if ip.is_unspecified() => IpAddr::V4(std::net::Ipv4Addr::LOCALHOST),
+        IpAddr::V6(ip) if ip.is_unspecified() => IpAddr::V6(std::net::Ipv6Addr::LOCALHOST),
+        ip => ip,
+    };
+    // `SocketAddr`'s own display brackets an IPv6 address.
+    format!("http://{}/", SocketAddr::new(ip, local.port()))
 }
 
 /// Start the desktop's browser on `url`; a failure is only reported.
@@ -96,5 +99,21 @@ fn open_browser(url: &str) {
     };
     if let Err(e) = std::process::Command::new(opener).arg(url).spawn() {
         eprintln!("--open: could not start {opener} ({e}); open {url} by hand");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_page_url_is_reachable_for_every_listen_address() {
+        let url = |a: &str| page_url(a.parse().unwrap());
+        assert_eq!(url("127.0.0.1:8080"), "http://127.0.0.1:8080/");
+        assert_eq!(url("0.0.0.0:8080"), "http://127.0.0.1:8080/");
+        assert_eq!(url("[::1]:8080"), "http://[::1]:8080/");
+        // Was `http://[127.0.0.1]:8080/`, not a URL a browser opens.
+        assert_eq!(url("[::]:8080"), "http://[::1]:8080/");
+        assert_eq!(url("[fe80::1]:9000"), "http://[fe80::1]:9000/");
     }
 }
