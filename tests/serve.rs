@@ -156,7 +156,193 @@ fn page_and_its_files_are_served_with_the_security_headers() {
         assert_security_headers(&missing);
         let wrong_method = call(&app, Method::GET, "/api/percentile", vec![]).await;
         assert_eq!(wrong_method.status, StatusCode::METHOD_NOT_ALLOWED);
+        // A 405 is an error like the others: JSON saying what to use (it had no body).
+        assert!(
+            wrong_method.error().contains("use POST"),
+            "{}",
+            wrong_method.error()
+        );
+        assert_eq!(wrong_method.headers[header::ALLOW], "POST");
+        assert_security_headers(&wrong_method);
+        let wrong_method = call(&app, Method::DELETE, "/", vec![]).await;
+        assert_eq!(wrong_method.status, StatusCode::METHOD_NOT_ALLOWED);
+        assert!(wrong_method.error().contains("use GET"));
     });
+}
+
+#[test]
+fn misspelt_request_options_are_refused_not_answered_with_their_default() {
+    let task = serde_json::to_value(example_task()).unwrap();
+    rt().block_on(async {
+        // No solve slot: a misspelt option that slipped through would get 503, not a search.
+        let app = router(ServeConfig {
+            max_concurrent_solves: 0,
+            max_concurrent_long_searches: 0,
+            ..ServeConfig::default()
+        });
+        for (path, body, field) in [
+            (
+                "/api/percentile",
+                json!({ "task": task, "perjoint": false }),
+                "perjoint",
+            ),
+            ("/api/capable", json!({ "task": task, "al": true }), "al"),
+            (
+                "/api/max-weight",
+                json!({ "task": task, "z": 0.0, "tolerance": 2.0 }),
+                "tolerance",
+            ),
+            (
+                "/api/predict",
+                json!({ "task": task, "z": 0.0, "Z": 1.0 }),
+                "Z",
+            ),
+            (
+                "/api/niosh",
+                json!({ "task": task, "frequency": 5.0 }),
+                "frequency",
+            ),
+            (
+                "/api/model",
+                json!({ "subject": task["subject"], "sourc": "me" }),
+                "sourc",
+            ),
+        ] {
+            let a = post(&app, path, &body).await;
+            assert_eq!(
+                a.status,
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "{path}: {}",
+                a.error()
+            );
+            assert!(
+                a.error().starts_with(&format!(
+                    "request body: unknown field `{field}`, expected one of"
+                )),
+                "{path}: {}",
+                a.error()
+            );
+        }
+        // The options it knows are listed.
+        let a = post(
+            &app,
+            "/api/percentile",
+            &json!({ "task": task, "perjoint": false }),
+        )
+        .await;
+        assert!(a.error().contains("`per_joint`"), "{}", a.error());
+    });
+}
+
+#[test]
+fn a_value_of_the_wrong_type_is_named_by_its_field() {
+    let task = serde_json::to_value(example_task()).unwrap();
+    rt().block_on(async {
+        let app = app();
+        let mut odd = task.clone();
+        odd["optimisation"]["grid_points"] = json!(31.5);
+        for (path, body, says) in [
+            (
+                "/api/niosh",
+                json!({ "task": odd }),
+                "request body: task.optimisation.grid_points: invalid type: floating point `31.5`",
+            ),
+            (
+                "/api/predict",
+                json!({ "task": task, "z": "1" }),
+                "request body: z: invalid type: string \"1\"",
+            ),
+            (
+                "/api/niosh",
+                json!({ "task": task, "coupling": "bad" }),
+                "request body: coupling: unknown variant `bad`",
+            ),
+        ] {
+            let a = post(&app, path, &body).await;
+            assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{path}");
+            assert!(a.error().starts_with(says), "{path}: {}", a.error());
+        }
+        // Trailing characters after the request are still refused.
+        let mut body = serde_json::to_vec(&json!({ "task": task })).unwrap();
+        body.extend_from_slice(b" x");
+        let a = call(&app, Method::POST, "/api/niosh", body).await;
+        assert_eq!(a.status, StatusCode::BAD_REQUEST, "{}", a.error());
+        assert!(a.error().contains("trailing characters"), "{}", a.error());
+    });
+}
+
+/// `serve` on a free loopback port with `config`, in a runtime of its own on a thread of its
+/// own: its address.
+fn serve_in_background(config: ServeConfig) -> std::net::SocketAddr {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let runtime = rt();
+        runtime.block_on(async move {
+            let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+            tx.send(listener.local_addr().unwrap()).unwrap();
+            dynlift::serve::serve(listener, config).await.unwrap();
+        });
+    });
+    rx.recv().unwrap()
+}
+
+/// Everything the server sends on `stream` until it closes the connection (a read timeout
+/// only guards against a server that never does).
+fn read_until_closed(stream: &mut std::net::TcpStream) -> String {
+    use std::io::Read;
+    stream
+        .set_read_timeout(Some(std::time::Duration::from_secs(120)))
+        .unwrap();
+    let mut got = Vec::new();
+    stream
+        .read_to_end(&mut got)
+        .expect("the server closes the connection");
+    String::from_utf8_lossy(&got).into_owned()
+}
+
+#[test]
+fn a_client_that_withholds_its_headers_or_body_is_cut_off() {
+    use std::io::Write;
+    let addr = serve_in_background(ServeConfig {
+        header_timeout_s: 0.2,
+        body_timeout_s: 0.2,
+        ..ServeConfig::default()
+    });
+    // Headers begun, never ended (slowloris): the connection is closed, unanswered.
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    s.write_all(b"POST /api/niosh HTTP/1.1\r\nHost: x\r\n")
+        .unwrap();
+    assert_eq!(read_until_closed(&mut s), "");
+    // A connection that sends nothing at all is closed too.
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    assert_eq!(read_until_closed(&mut s), "");
+    // Headers sent, the body promised but withheld: 408 with a message, then closed.
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    s.write_all(b"POST /api/niosh HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n{\"ta")
+        .unwrap();
+    let answer = read_until_closed(&mut s);
+    assert!(answer.starts_with("HTTP/1.1 408"), "{answer}");
+    assert!(
+        answer.contains("request body: not received in full within 0.2 s"),
+        "{answer}"
+    );
+    assert!(answer.contains("nosniff"), "{answer}");
+    // The same for an upload.
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    s.write_all(
+        b"POST /api/analyze?format=trc&mass_kg=75&box_weight_n=100 HTTP/1.1\r\nHost: x\r\n\
+          Content-Length: 100000\r\n\r\nPathFileType",
+    )
+    .unwrap();
+    let answer = read_until_closed(&mut s);
+    assert!(answer.starts_with("HTTP/1.1 408"), "{answer}");
+    // A whole request is answered as ever.
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    s.write_all(b"GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+        .unwrap();
+    let answer = read_until_closed(&mut s);
+    assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
+    assert!(answer.contains("<!doctype html>"));
 }
 
 #[test]

@@ -23,8 +23,8 @@ pub mod upload;
 use crate::percentile::Cancel;
 use axum::body::{Body, Bytes};
 use axum::extract::rejection::BytesRejection;
-use axum::extract::{DefaultBodyLimit, State};
-use axum::http::{header, HeaderMap, HeaderValue, StatusCode, Uri};
+use axum::extract::{DefaultBodyLimit, Request, State};
+use axum::http::{header, HeaderMap, HeaderValue, Method, StatusCode, Uri};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::Router;
@@ -68,6 +68,17 @@ pub struct ServeConfig {
     /// Bytes the cache may hold in all (keys and answers: a motion is ~140 KB, a report
     /// ~360 KB); the oldest answers go first.
     pub cache_bytes: usize,
+    /// The longest a request's body may take to arrive in full, s; a slower one (a client
+    /// that sends its headers, then dribbles or withholds its body) gets 408 and its
+    /// connection is closed, instead of holding it for good.
+    pub body_timeout_s: f64,
+    /// The longest a connection may take to send a request's headers, or stay idle between
+    /// requests, s (used by [`serve`]); then it is closed.
+    pub header_timeout_s: f64,
+    /// Connections open at once (used by [`serve`]); a further one waits in the listen
+    /// backlog until one closes, so that a flood of idle connections cannot use up the
+    /// process's file descriptors.
+    pub max_connections: usize,
 }
 
 impl Default for ServeConfig {
@@ -83,6 +94,9 @@ impl Default for ServeConfig {
             request_deadline_s: 120.0,
             cache_entries: 256,
             cache_bytes: 64 * 1024 * 1024,
+            body_timeout_s: 60.0,
+            header_timeout_s: 30.0,
+            max_connections: 512,
         }
     }
 }
@@ -244,6 +258,17 @@ pub fn router(config: ServeConfig) -> Router {
             "/api/analyze",
             post(analyze).layer(DefaultBodyLimit::max(upload_limit)),
         )
+        .method_not_allowed_fallback(|method: Method, uri: Uri| async move {
+            let allowed = if uri.path().starts_with("/api/") {
+                "POST"
+            } else {
+                "GET"
+            };
+            json_error(
+                StatusCode::METHOD_NOT_ALLOWED,
+                format!("method {method} is not allowed for {uri}; use {allowed}"),
+            )
+        })
         .fallback(|uri: axum::http::Uri| async move {
             json_error(
                 StatusCode::NOT_FOUND,
@@ -255,9 +280,46 @@ pub fn router(config: ServeConfig) -> Router {
         .with_state(state)
 }
 
-/// Serve `router(config)` on `listener` until the process ends.
+/// Serve `router(config)` on `listener` until the process ends (HTTP/1.1). A connection is
+/// closed when a request's headers take longer than [`ServeConfig::header_timeout_s`] to
+/// arrive, or it idles that long between requests; at most [`ServeConfig::max_connections`]
+/// are open at once. So a client that opens connections and sends nothing, or dribbles its
+/// headers (slowloris), holds none of them for good.
 pub async fn serve(listener: tokio::net::TcpListener, config: ServeConfig) -> std::io::Result<()> {
-    axum::serve(listener, router(config)).await
+    use hyper_util::rt::{TokioIo, TokioTimer};
+    use hyper_util::service::TowerToHyperService;
+    let header_timeout = Duration::from_secs_f64(config.header_timeout_s.clamp(0.001, 3600.0));
+    let connections = Arc::new(Semaphore::new(config.max_connections.max(1)));
+    let app = router(config);
+    loop {
+        let Ok(permit) = connections.clone().acquire_owned().await else {
+            return Ok(()); // never closed
+        };
+        let stream = match listener.accept().await {
+            Ok((stream, _)) => stream,
+            Err(e) => {
+                // As `axum::serve`: a connection that failed before it was accepted is
+                // skipped; anything else (e.g. no file descriptor left) is waited out.
+                use std::io::ErrorKind::{ConnectionAborted, ConnectionRefused, ConnectionReset};
+                if !matches!(
+                    e.kind(),
+                    ConnectionAborted | ConnectionRefused | ConnectionReset
+                ) {
+                    tokio::time::sleep(Duration::from_secs(1)).await;
+                }
+                continue;
+            }
+        };
+        let service = TowerToHyperService::new(app.clone());
+        tokio::spawn(async move {
+            let _permit = permit;
+            let mut http = hyper::server::conn::http1::Builder::new();
+            http.timer(TokioTimer::new())
+                .header_read_timeout(header_timeout);
+            // A connection's failure (its client went away, or timed out) is its own.
+            let _ = http.serve_connection(TokioIo::new(stream), service).await;
+        });
+    }
 }
 
 fn asset(content_type: &'static str, text: &'static str) -> Response {
@@ -409,6 +471,31 @@ async fn slot(
     }
 }
 
+/// The request's body, read in full within [`ServeConfig::body_timeout_s`] (408 after it: the
+/// client sent its headers, then dribbled or withheld the body), or the answer to a body that
+/// could not be read (413 names the limit, `limit` bytes).
+async fn read_body(state: &AppState, request: Request, limit: usize) -> Result<Bytes, Response> {
+    use axum::extract::FromRequest;
+    let secs = state.config.body_timeout_s.clamp(0.001, 3600.0);
+    match tokio::time::timeout(
+        Duration::from_secs_f64(secs),
+        Bytes::from_request(request, &()),
+    )
+    .await
+    {
+        Ok(body) => body_bytes(body, limit),
+        Err(_) => {
+            let mut res = json_error(
+                StatusCode::REQUEST_TIMEOUT,
+                format!("request body: not received in full within {secs} s"),
+            );
+            res.headers_mut()
+                .insert(header::CONNECTION, HeaderValue::from_static("close"));
+            Err(res)
+        }
+    }
+}
+
 /// The body, or the answer to a body that could not be read (413 names the limit).
 fn body_bytes(body: Result<Bytes, BytesRejection>, limit: usize) -> Result<Bytes, Response> {
     match body {
@@ -513,25 +600,66 @@ fn error_status(e: &crate::error::Error) -> StatusCode {
 
 /// A request's body parsed and checked (400 for malformed JSON, 422 for the wrong shape or
 /// out-of-range values).
-fn parse<E: Endpoint>(
-    state: &AppState,
-    body: Result<Bytes, BytesRejection>,
-) -> Result<E, Response> {
-    let bytes = body_bytes(body, state.config.max_body_bytes)?;
-    let mut request: E = match serde_json::from_slice(&bytes) {
+async fn parse<E: Endpoint>(state: &AppState, body: Request) -> Result<E, Response> {
+    let bytes = read_body(state, body, state.config.max_body_bytes).await?;
+    let mut json = serde_json::Deserializer::from_slice(&bytes);
+    let parsed = serde_path_to_error::deserialize(&mut json)
+        .map_err(|e| (e.inner().classify(), body_message(&e)))
+        .and_then(|r: E| {
+            // Nothing but whitespace may follow (as `serde_json::from_slice` checks).
+            json.end()
+                .map(|()| r)
+                .map_err(|e| (e.classify(), format!("request body: {e}")))
+        });
+    let mut request = match parsed {
         Ok(r) => r,
-        Err(e) => {
-            let status = match e.classify() {
+        Err((category, message)) => {
+            let status = match category {
                 serde_json::error::Category::Data => StatusCode::UNPROCESSABLE_ENTITY,
                 _ => StatusCode::BAD_REQUEST,
             };
-            return Err(json_error(status, format!("request body: {e}")));
+            return Err(json_error(status, message));
         }
     };
+    if let Some(message) = unknown_field(&bytes, &request) {
+        return Err(json_error(StatusCode::UNPROCESSABLE_ENTITY, message));
+    }
     if let Err(e) = request.prepare(&state.config) {
         return Err(json_error(error_status(&e), e.to_string()));
     }
     Ok(request)
+}
+
+/// The message of a body that does not parse: `request body: FIELD: what is wrong at line L
+/// column C`, the field being its path (`task.optimisation.grid_points`), as a task file's
+/// error names the field (none when the body is wrong as a whole).
+fn body_message(e: &serde_path_to_error::Error<serde_json::Error>) -> String {
+    let path = e.path().to_string();
+    if path == "." || path.is_empty() {
+        format!("request body: {}", e.inner())
+    } else {
+        format!("request body: {path}: {}", e.inner())
+    }
+}
+
+/// The message for the first top-level field of the body (a JSON object) that `request` has
+/// none of. The request types take their options with defaults and, unlike the task's
+/// tables, ignore unknown fields; a misspelt option (`"perjoint": false`) would be dropped and
+/// the request answered with the option's default: an answer for other inputs than those
+/// sent.
+fn unknown_field<E: serde::Serialize>(bytes: &[u8], request: &E) -> Option<String> {
+    let serde_json::Value::Object(sent) = serde_json::from_slice(bytes).ok()? else {
+        return None;
+    };
+    let serde_json::Value::Object(known) = serde_json::to_value(request).ok()? else {
+        return None;
+    };
+    let unknown = sent.keys().find(|k| !known.contains_key(k.as_str()))?;
+    let expected: Vec<String> = known.keys().map(|k| format!("`{k}`")).collect();
+    Some(format!(
+        "request body: unknown field `{unknown}`, expected one of {}",
+        expected.join(", ")
+    ))
 }
 
 /// The request's ticket, recorded; 409 if a newer request of its page has arrived.
@@ -557,10 +685,10 @@ fn cache_key<E: Endpoint>(request: &E) -> Result<String, Response> {
 async fn handle<E: Endpoint>(
     State(state): State<Arc<AppState>>,
     headers: HeaderMap,
-    body: Result<Bytes, BytesRejection>,
+    body: Request,
 ) -> Response {
     let answered = async {
-        let request: E = parse(&state, body)?;
+        let request: E = parse(&state, body).await?;
         let ticket = arrive(&state, &headers)?;
         let key = cache_key(&request)?;
         answer(&state, request, key, ticket).await
@@ -633,10 +761,10 @@ async fn answer<E: Endpoint>(
 async fn handle_capable(
     State(state): State<Arc<AppState>>,
     headers: HeaderMap,
-    body: Result<Bytes, BytesRejection>,
+    body: Request,
 ) -> Response {
     let answered = async {
-        let request: crate::api::CapableRequest = parse(&state, body)?;
+        let request: crate::api::CapableRequest = parse(&state, body).await?;
         let ticket = arrive(&state, &headers)?;
         let key = cache_key(&request)?;
         if request.workforce.is_some() {
@@ -770,12 +898,8 @@ fn capable_share(
 
 /// `/api/analyze?format=…&mass_kg=…&box_weight_n=…`: the uploaded trial (the body, in memory)
 /// analysed as `dynlift analyze --json` does.
-async fn analyze(
-    State(state): State<Arc<AppState>>,
-    uri: Uri,
-    body: Result<Bytes, BytesRejection>,
-) -> Response {
-    let bytes = match body_bytes(body, state.config.max_upload_bytes) {
+async fn analyze(State(state): State<Arc<AppState>>, uri: Uri, body: Request) -> Response {
+    let bytes = match read_body(&state, body, state.config.max_upload_bytes).await {
         Ok(b) => b,
         Err(res) => return res,
     };
