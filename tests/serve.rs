@@ -898,6 +898,23 @@ fn motion_endpoint_samples_the_prediction_as_the_library_does() {
         .await;
         assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY);
         assert!(a.error().contains("z"), "{}", a.error());
+        // Values far beyond the variables' bounds were sampled into a motion of NaN (200,
+        // every point null); they are refused, naming the first.
+        let mut far = x.clone();
+        far[3] = 1e308;
+        let a = post(
+            &app,
+            "/api/motion",
+            &json!({ "task": task, "z": z, "x": far }),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY);
+        assert!(
+            a.error()
+                .starts_with("request: x[3]: 1e308 is outside the allowed range"),
+            "{}",
+            a.error()
+        );
     });
 }
 

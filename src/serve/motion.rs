@@ -58,6 +58,30 @@ pub fn motion(request: &MotionRequest) -> Result<Value> {
             "not a finite number",
         ));
     }
+    // A prediction's variables lie within the problem's bounds (the solver keeps them there);
+    // values beyond them (e.g. 1e308) would be sampled into a motion of NaN, answered as
+    // nulls.
+    let (mut lower, mut upper) = (vec![0.0; n_vars], vec![0.0; n_vars]);
+    problem.var_bounds(&mut lower, &mut upper);
+    let outside = |v: f64, lo: f64, hi: f64| {
+        let slack = |b: f64| 1e-6 * (1.0 + if b.is_finite() { b.abs() } else { 0.0 });
+        v < lo - slack(lo) || v > hi + slack(hi)
+    };
+    for (i, &v) in request.x.iter().enumerate() {
+        if outside(v, lower[i], upper[i]) {
+            return Err(Error::input(
+                "request",
+                format!("x[{i}]"),
+                format!(
+                    "{} is outside the allowed range {}–{} (the bounds of this task's motion \
+                     variables: the `x` of its prediction)",
+                    crate::error::number(v),
+                    crate::error::number(lower[i]),
+                    crate::error::number(upper[i])
+                ),
+            ));
+        }
+    }
     let n = (problem.n_points() - 1) * 4 + 1;
     let static_db = StrengthDb::builtin("static-male").ok();
     let s = time_series(&problem, &request.x, n, static_db.as_ref())?;
