@@ -171,6 +171,75 @@ fn page_and_its_files_are_served_with_the_security_headers() {
 }
 
 #[test]
+fn another_sites_posts_and_a_rebound_host_are_refused() {
+    let task = serde_json::to_value(example_task()).unwrap();
+    let body = serde_json::to_vec(&json!({ "task": task })).unwrap();
+    let niosh = |host: Option<&str>, origin: Option<&str>| {
+        let mut req = Request::builder().method(Method::POST).uri("/api/niosh");
+        if let Some(h) = host {
+            req = req.header(header::HOST, h);
+        }
+        if let Some(o) = origin {
+            req = req.header(header::ORIGIN, o);
+        }
+        req.body(Body::from(body.clone())).unwrap()
+    };
+    rt().block_on(async {
+        let app = app();
+        // The app's own page, and clients that send no Origin (curl, scripts).
+        for (host, origin) in [
+            (Some("127.0.0.1:8080"), Some("http://127.0.0.1:8080")),
+            (Some("localhost:8080"), Some("http://localhost:8080")),
+            (Some("[::1]:8080"), Some("http://[::1]:8080")),
+            (Some("127.0.0.1:8080"), None),
+            (None, None),
+        ] {
+            let a = send(&app, niosh(host, origin)).await;
+            assert_eq!(a.status, StatusCode::OK, "{host:?} {origin:?}");
+        }
+        // A page elsewhere posting here (the API takes any Content-Type, so the browser asks
+        // nothing first), or a sandboxed one.
+        for origin in ["http://evil.example", "null", "http://127.0.0.1:9999"] {
+            let a = send(&app, niosh(Some("127.0.0.1:8080"), Some(origin))).await;
+            assert_eq!(a.status, StatusCode::FORBIDDEN, "{origin}");
+            assert!(
+                a.error().starts_with("cross-origin request refused"),
+                "{}",
+                a.error()
+            );
+            assert_security_headers(&a);
+        }
+        // A domain rebound to 127.0.0.1: its page is "same-origin" with itself, but its Host
+        // is not this machine's loopback.
+        let a = send(
+            &app,
+            niosh(Some("evil.example:8080"), Some("http://evil.example:8080")),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::FORBIDDEN);
+        assert!(a.error().contains("loopback"), "{}", a.error());
+        // Listening for other machines (`--host 0.0.0.0`), any Host may reach it, but another
+        // site's page still may not post.
+        let open = router(ServeConfig {
+            loopback_only: false,
+            ..ServeConfig::default()
+        });
+        let a = send(
+            &open,
+            niosh(Some("192.168.1.5:8080"), Some("http://192.168.1.5:8080")),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::OK);
+        let a = send(
+            &open,
+            niosh(Some("192.168.1.5:8080"), Some("http://evil.example")),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::FORBIDDEN);
+    });
+}
+
+#[test]
 fn misspelt_request_options_are_refused_not_answered_with_their_default() {
     let task = serde_json::to_value(example_task()).unwrap();
     rt().block_on(async {

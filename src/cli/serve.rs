@@ -56,6 +56,7 @@ pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     let config = ServeConfig {
         max_concurrent_solves: args.max_solves,
         max_concurrent_long_searches: args.max_long_searches,
+        loopback_only: args.host.is_loopback(),
         ..ServeConfig::default()
     };
     let runtime = tokio::runtime::Builder::new_multi_thread()

@@ -79,6 +79,11 @@ pub struct ServeConfig {
     /// backlog until one closes, so that a flood of idle connections cannot use up the
     /// process's file descriptors.
     pub max_connections: usize,
+    /// Whether the server listens on a loopback address only (the default, 127.0.0.1): then
+    /// a request whose `Host` is not a loopback name (`localhost`, `127.0.0.1`, `[::1]`, any
+    /// port) is refused with 403, so that a web page whose domain is made to resolve to
+    /// 127.0.0.1 (DNS rebinding) cannot use the app and read its answers as its own origin.
+    pub loopback_only: bool,
 }
 
 impl Default for ServeConfig {
@@ -97,6 +102,7 @@ impl Default for ServeConfig {
             body_timeout_s: 60.0,
             header_timeout_s: 30.0,
             max_connections: 512,
+            loopback_only: true,
         }
     }
 }
@@ -276,6 +282,10 @@ pub fn router(config: ServeConfig) -> Router {
             )
         })
         .layer(DefaultBodyLimit::max(limit))
+        .layer(axum::middleware::from_fn_with_state(
+            state.config.loopback_only,
+            same_origin,
+        ))
         .layer(axum::middleware::map_response(security_headers))
         .with_state(state)
 }
@@ -324,6 +334,83 @@ pub async fn serve(listener: tokio::net::TcpListener, config: ServeConfig) -> st
 
 fn asset(content_type: &'static str, text: &'static str) -> Response {
     ([(header::CONTENT_TYPE, content_type)], text).into_response()
+}
+
+/// The host of a `Host` header or an origin's authority, without its port, lower-case
+/// (`[::1]:8080` → `::1`).
+fn host_name(authority: &str) -> String {
+    let a = authority.trim();
+    let host = if let Some(rest) = a.strip_prefix('[') {
+        rest.split(']').next().unwrap_or(rest)
+    } else {
+        match a.rsplit_once(':') {
+            Some((h, port)) if port.bytes().all(|b| b.is_ascii_digit()) => h,
+            _ => a,
+        }
+    };
+    host.to_ascii_lowercase()
+}
+
+/// Whether `host` (as [`host_name`] gives it) names this machine's loopback.
+fn is_loopback_name(host: &str) -> bool {
+    host == "localhost"
+        || host
+            .parse::<std::net::IpAddr>()
+            .is_ok_and(|ip| ip.is_loopback())
+}
+
+/// Refuse (403) what only another site's page would send: a `POST` whose `Origin` is not this
+/// server's own (`Host`): the API takes any `Content-Type`, so a page elsewhere could make the
+/// browser post a search here without asking first, and, when `loopback_only`, any request
+/// whose `Host` is not a loopback name (a domain rebound to 127.0.0.1). Requests without the
+/// headers (curl, scripts) pass.
+async fn same_origin(
+    State(loopback_only): State<bool>,
+    request: Request,
+    next: axum::middleware::Next,
+) -> Response {
+    let text = |h: &HeaderMap, name: header::HeaderName| {
+        h.get(name)
+            .map(|v| v.to_str().unwrap_or("\u{fffd}").to_string())
+    };
+    let host = text(request.headers(), header::HOST);
+    let origin = text(request.headers(), header::ORIGIN);
+    let posted = request.method() != Method::GET && request.method() != Method::HEAD;
+    if loopback_only {
+        if let Some(h) = &host {
+            if !is_loopback_name(&host_name(h)) {
+                return json_error(
+                    StatusCode::FORBIDDEN,
+                    format!(
+                        "Host {h:?} is not this machine: the server listens on a loopback \
+                         address only; open it as http://127.0.0.1:PORT/ (or localhost)"
+                    ),
+                );
+            }
+        }
+    }
+    if posted {
+        if let Some(origin) = origin {
+            let authority = origin
+                .strip_prefix("http://")
+                .or_else(|| origin.strip_prefix("https://"));
+            let same = match (authority, &host) {
+                (Some(a), Some(h)) => a.eq_ignore_ascii_case(h.trim()),
+                _ => false,
+            };
+            if !same {
+                return json_error(
+                    StatusCode::FORBIDDEN,
+                    format!(
+                        "cross-origin request refused: Origin {origin:?} is not this server \
+                         (Host {:?}); only the app's own page may post to it",
+                        host.as_deref().unwrap_or("")
+                    ),
+                );
+            }
+        }
+    }
+    next.run(request).await
 }
 
 async fn security_headers(mut res: Response) -> Response {
@@ -923,5 +1010,30 @@ async fn analyze(State(state): State<Arc<AppState>>, uri: Uri, body: Request) ->
         Ok(Outcome::Done(Err(e))) => json_error(error_status(&e), e.to_string()),
         Ok(Outcome::Superseded) => json_error(StatusCode::INTERNAL_SERVER_ERROR, "superseded"),
         Err(res) => res,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn host_names_lose_their_port_and_loopback_ones_are_known() {
+        assert_eq!(host_name("127.0.0.1:8080"), "127.0.0.1");
+        assert_eq!(host_name("[::1]:8080"), "::1");
+        assert_eq!(host_name("LocalHost"), "localhost");
+        assert_eq!(host_name("evil.example:80"), "evil.example");
+        for h in ["localhost", "127.0.0.1", "127.1.2.3", "::1"] {
+            assert!(is_loopback_name(h), "{h}");
+        }
+        for h in [
+            "evil.example",
+            "localhost.evil.example",
+            "0.0.0.0",
+            "192.168.1.5",
+            "",
+        ] {
+            assert!(!is_loopback_name(h), "{h}");
+        }
     }
 }
