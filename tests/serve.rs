@@ -379,7 +379,7 @@ fn a_client_that_withholds_its_headers_or_body_is_cut_off() {
     });
     // Headers begun, never ended (slowloris): the connection is closed, unanswered.
     let mut s = std::net::TcpStream::connect(addr).unwrap();
-    s.write_all(b"POST /api/niosh HTTP/1.1\r\nHost: x\r\n")
+    s.write_all(b"POST /api/niosh HTTP/1.1\r\nHost: 127.0.0.1\r\n")
         .unwrap();
     assert_eq!(read_until_closed(&mut s), "");
     // A connection that sends nothing at all is closed too.
@@ -387,7 +387,7 @@ fn a_client_that_withholds_its_headers_or_body_is_cut_off() {
     assert_eq!(read_until_closed(&mut s), "");
     // Headers sent, the body promised but withheld: 408 with a message, then closed.
     let mut s = std::net::TcpStream::connect(addr).unwrap();
-    s.write_all(b"POST /api/niosh HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n{\"ta")
+    s.write_all(b"POST /api/niosh HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 100\r\n\r\n{\"ta")
         .unwrap();
     let answer = read_until_closed(&mut s);
     assert!(answer.starts_with("HTTP/1.1 408"), "{answer}");
@@ -399,7 +399,7 @@ fn a_client_that_withholds_its_headers_or_body_is_cut_off() {
     // The same for an upload.
     let mut s = std::net::TcpStream::connect(addr).unwrap();
     s.write_all(
-        b"POST /api/analyze?format=trc&mass_kg=75&box_weight_n=100 HTTP/1.1\r\nHost: x\r\n\
+        b"POST /api/analyze?format=trc&mass_kg=75&box_weight_n=100 HTTP/1.1\r\nHost: 127.0.0.1\r\n\
           Content-Length: 100000\r\n\r\nPathFileType",
     )
     .unwrap();
@@ -407,7 +407,7 @@ fn a_client_that_withholds_its_headers_or_body_is_cut_off() {
     assert!(answer.starts_with("HTTP/1.1 408"), "{answer}");
     // A whole request is answered as ever.
     let mut s = std::net::TcpStream::connect(addr).unwrap();
-    s.write_all(b"GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+    s.write_all(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")
         .unwrap();
     let answer = read_until_closed(&mut s);
     assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
