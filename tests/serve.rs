@@ -156,7 +156,262 @@ fn page_and_its_files_are_served_with_the_security_headers() {
         assert_security_headers(&missing);
         let wrong_method = call(&app, Method::GET, "/api/percentile", vec![]).await;
         assert_eq!(wrong_method.status, StatusCode::METHOD_NOT_ALLOWED);
+        // A 405 is an error like the others: JSON saying what to use (it had no body).
+        assert!(
+            wrong_method.error().contains("use POST"),
+            "{}",
+            wrong_method.error()
+        );
+        assert_eq!(wrong_method.headers[header::ALLOW], "POST");
+        assert_security_headers(&wrong_method);
+        let wrong_method = call(&app, Method::DELETE, "/", vec![]).await;
+        assert_eq!(wrong_method.status, StatusCode::METHOD_NOT_ALLOWED);
+        assert!(wrong_method.error().contains("use GET"));
     });
+}
+
+#[test]
+fn another_sites_posts_and_a_rebound_host_are_refused() {
+    let task = serde_json::to_value(example_task()).unwrap();
+    let body = serde_json::to_vec(&json!({ "task": task })).unwrap();
+    let niosh = |host: Option<&str>, origin: Option<&str>| {
+        let mut req = Request::builder().method(Method::POST).uri("/api/niosh");
+        if let Some(h) = host {
+            req = req.header(header::HOST, h);
+        }
+        if let Some(o) = origin {
+            req = req.header(header::ORIGIN, o);
+        }
+        req.body(Body::from(body.clone())).unwrap()
+    };
+    rt().block_on(async {
+        let app = app();
+        // The app's own page, and clients that send no Origin (curl, scripts).
+        for (host, origin) in [
+            (Some("127.0.0.1:8080"), Some("http://127.0.0.1:8080")),
+            (Some("localhost:8080"), Some("http://localhost:8080")),
+            (Some("[::1]:8080"), Some("http://[::1]:8080")),
+            (Some("127.0.0.1:8080"), None),
+            (None, None),
+        ] {
+            let a = send(&app, niosh(host, origin)).await;
+            assert_eq!(a.status, StatusCode::OK, "{host:?} {origin:?}");
+        }
+        // A page elsewhere posting here (the API takes any Content-Type, so the browser asks
+        // nothing first), or a sandboxed one.
+        for origin in ["http://evil.example", "null", "http://127.0.0.1:9999"] {
+            let a = send(&app, niosh(Some("127.0.0.1:8080"), Some(origin))).await;
+            assert_eq!(a.status, StatusCode::FORBIDDEN, "{origin}");
+            assert!(
+                a.error().starts_with("cross-origin request refused"),
+                "{}",
+                a.error()
+            );
+            assert_security_headers(&a);
+        }
+        // A domain rebound to 127.0.0.1: its page is "same-origin" with itself, but its Host
+        // is not this machine's loopback.
+        let a = send(
+            &app,
+            niosh(Some("evil.example:8080"), Some("http://evil.example:8080")),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::FORBIDDEN);
+        assert!(a.error().contains("loopback"), "{}", a.error());
+        // Listening for other machines (`--host 0.0.0.0`), any Host may reach it, but another
+        // site's page still may not post.
+        let open = router(ServeConfig {
+            loopback_only: false,
+            ..ServeConfig::default()
+        });
+        let a = send(
+            &open,
+            niosh(Some("192.168.1.5:8080"), Some("http://192.168.1.5:8080")),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::OK);
+        let a = send(
+            &open,
+            niosh(Some("192.168.1.5:8080"), Some("http://evil.example")),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::FORBIDDEN);
+    });
+}
+
+#[test]
+fn misspelt_request_options_are_refused_not_answered_with_their_default() {
+    let task = serde_json::to_value(example_task()).unwrap();
+    rt().block_on(async {
+        // No solve slot: a misspelt option that slipped through would get 503, not a search.
+        let app = router(ServeConfig {
+            max_concurrent_solves: 0,
+            max_concurrent_long_searches: 0,
+            ..ServeConfig::default()
+        });
+        for (path, body, field) in [
+            (
+                "/api/percentile",
+                json!({ "task": task, "perjoint": false }),
+                "perjoint",
+            ),
+            ("/api/capable", json!({ "task": task, "al": true }), "al"),
+            (
+                "/api/max-weight",
+                json!({ "task": task, "z": 0.0, "tolerance": 2.0 }),
+                "tolerance",
+            ),
+            (
+                "/api/predict",
+                json!({ "task": task, "z": 0.0, "Z": 1.0 }),
+                "Z",
+            ),
+            (
+                "/api/niosh",
+                json!({ "task": task, "frequency": 5.0 }),
+                "frequency",
+            ),
+            (
+                "/api/model",
+                json!({ "subject": task["subject"], "sourc": "me" }),
+                "sourc",
+            ),
+        ] {
+            let a = post(&app, path, &body).await;
+            assert_eq!(
+                a.status,
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "{path}: {}",
+                a.error()
+            );
+            assert!(
+                a.error().starts_with(&format!(
+                    "request body: unknown field `{field}`, expected one of"
+                )),
+                "{path}: {}",
+                a.error()
+            );
+        }
+        // The options it knows are listed.
+        let a = post(
+            &app,
+            "/api/percentile",
+            &json!({ "task": task, "perjoint": false }),
+        )
+        .await;
+        assert!(a.error().contains("`per_joint`"), "{}", a.error());
+    });
+}
+
+#[test]
+fn a_value_of_the_wrong_type_is_named_by_its_field() {
+    let task = serde_json::to_value(example_task()).unwrap();
+    rt().block_on(async {
+        let app = app();
+        let mut odd = task.clone();
+        odd["optimisation"]["grid_points"] = json!(31.5);
+        for (path, body, says) in [
+            (
+                "/api/niosh",
+                json!({ "task": odd }),
+                "request body: task.optimisation.grid_points: invalid type: floating point `31.5`",
+            ),
+            (
+                "/api/predict",
+                json!({ "task": task, "z": "1" }),
+                "request body: z: invalid type: string \"1\"",
+            ),
+            (
+                "/api/niosh",
+                json!({ "task": task, "coupling": "bad" }),
+                "request body: coupling: unknown variant `bad`",
+            ),
+        ] {
+            let a = post(&app, path, &body).await;
+            assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{path}");
+            assert!(a.error().starts_with(says), "{path}: {}", a.error());
+        }
+        // Trailing characters after the request are still refused.
+        let mut body = serde_json::to_vec(&json!({ "task": task })).unwrap();
+        body.extend_from_slice(b" x");
+        let a = call(&app, Method::POST, "/api/niosh", body).await;
+        assert_eq!(a.status, StatusCode::BAD_REQUEST, "{}", a.error());
+        assert!(a.error().contains("trailing characters"), "{}", a.error());
+    });
+}
+
+/// `serve` on a free loopback port with `config`, in a runtime of its own on a thread of its
+/// own: its address.
+fn serve_in_background(config: ServeConfig) -> std::net::SocketAddr {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let runtime = rt();
+        runtime.block_on(async move {
+            let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+            tx.send(listener.local_addr().unwrap()).unwrap();
+            dynlift::serve::serve(listener, config).await.unwrap();
+        });
+    });
+    rx.recv().unwrap()
+}
+
+/// Everything the server sends on `stream` until it closes the connection (a read timeout
+/// only guards against a server that never does).
+fn read_until_closed(stream: &mut std::net::TcpStream) -> String {
+    use std::io::Read;
+    stream
+        .set_read_timeout(Some(std::time::Duration::from_secs(120)))
+        .unwrap();
+    let mut got = Vec::new();
+    stream
+        .read_to_end(&mut got)
+        .expect("the server closes the connection");
+    String::from_utf8_lossy(&got).into_owned()
+}
+
+#[test]
+fn a_client_that_withholds_its_headers_or_body_is_cut_off() {
+    use std::io::Write;
+    let addr = serve_in_background(ServeConfig {
+        header_timeout_s: 0.2,
+        body_timeout_s: 0.2,
+        ..ServeConfig::default()
+    });
+    // Headers begun, never ended (slowloris): the connection is closed, unanswered.
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    s.write_all(b"POST /api/niosh HTTP/1.1\r\nHost: 127.0.0.1\r\n")
+        .unwrap();
+    assert_eq!(read_until_closed(&mut s), "");
+    // A connection that sends nothing at all is closed too.
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    assert_eq!(read_until_closed(&mut s), "");
+    // Headers sent, the body promised but withheld: 408 with a message, then closed.
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    s.write_all(b"POST /api/niosh HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 100\r\n\r\n{\"ta")
+        .unwrap();
+    let answer = read_until_closed(&mut s);
+    assert!(answer.starts_with("HTTP/1.1 408"), "{answer}");
+    assert!(
+        answer.contains("request body: not received in full within 0.2 s"),
+        "{answer}"
+    );
+    assert!(answer.contains("nosniff"), "{answer}");
+    // The same for an upload.
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    s.write_all(
+        b"POST /api/analyze?format=trc&mass_kg=75&box_weight_n=100 HTTP/1.1\r\nHost: 127.0.0.1\r\n\
+          Content-Length: 100000\r\n\r\nPathFileType",
+    )
+    .unwrap();
+    let answer = read_until_closed(&mut s);
+    assert!(answer.starts_with("HTTP/1.1 408"), "{answer}");
+    // A whole request is answered as ever.
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    s.write_all(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")
+        .unwrap();
+    let answer = read_until_closed(&mut s);
+    assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
+    assert!(answer.contains("<!doctype html>"));
 }
 
 #[test]
@@ -712,6 +967,23 @@ fn motion_endpoint_samples_the_prediction_as_the_library_does() {
         .await;
         assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY);
         assert!(a.error().contains("z"), "{}", a.error());
+        // Values far beyond the variables' bounds were sampled into a motion of NaN (200,
+        // every point null); they are refused, naming the first.
+        let mut far = x.clone();
+        far[3] = 1e308;
+        let a = post(
+            &app,
+            "/api/motion",
+            &json!({ "task": task, "z": z, "x": far }),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY);
+        assert!(
+            a.error()
+                .starts_with("request: x[3]: 1e308 is outside the allowed range"),
+            "{}",
+            a.error()
+        );
     });
 }
 
@@ -1059,6 +1331,13 @@ fn bad_uploads_get_4xx_naming_what_is_wrong() {
                 "unknown option",
             ),
             (&format!("{q}&stature_m=%ZZ"), trc.clone(), 422, "%-escape"),
+            // A repeated option would silently replace the first value.
+            (
+                &format!("{q}&mass_kg=80"),
+                trc.clone(),
+                422,
+                "mass_kg: given more than once",
+            ),
             (q, vec![], 422, "empty"),
             (q, b"not a trc file at all\n1\t2\n".to_vec(), 422, ""),
             (
