@@ -71,6 +71,10 @@ pub(crate) enum QpOutcome {
     IterationLimit,
     /// B is not numerically positive definite (its Cholesky factorisation failed).
     NotPositiveDefinite,
+    /// [`QpData::deadline`] passed before the optimum was found.
+    TimeLimit,
+    /// [`QpData::stop`] said to stop (the solve was cancelled from another thread).
+    Stopped,
 }
 
 /// One QP's data. All matrices are dense row-major.
@@ -93,7 +97,18 @@ pub(crate) struct QpData<'a> {
     pub weight: Option<f64>,
     /// Largest number of active-set changes.
     pub max_iterations: usize,
+    /// The solve's time budget ends here (`None`: no budget). Checked every
+    /// [`BUDGET_CHECK_CHANGES`] active-set changes, so that one QP of a very large problem
+    /// (thousands of rows, hundreds of variables: minutes) cannot outlast it.
+    pub deadline: Option<std::time::Instant>,
+    /// Asked at the same times: true ends the QP with [`QpOutcome::Stopped`] (a cancelled
+    /// solve); `None`: never.
+    pub stop: Option<&'a dyn Fn() -> bool>,
 }
+
+/// Active-set changes between two looks at [`QpData::deadline`] and [`QpData::stop`] (the
+/// first at the first change): a clock read costs ≈ 25 ns, a change at least n² operations.
+pub const BUDGET_CHECK_CHANGES: usize = 64;
 
 /// Relative size below which a new normal counts as dependent on the active ones.
 const DEPENDENCE: f64 = 1e-15;
@@ -807,6 +822,17 @@ impl DenseQp {
             if self.iterations > data.max_iterations {
                 return Err(QpOutcome::IterationLimit);
             }
+            if (self.iterations - 1) % BUDGET_CHECK_CHANGES == 0 {
+                if data.stop.is_some_and(|stop| stop()) {
+                    return Err(QpOutcome::Stopped);
+                }
+                if data
+                    .deadline
+                    .is_some_and(|d| std::time::Instant::now() >= d)
+                {
+                    return Err(QpOutcome::TimeLimit);
+                }
+            }
             let q = self.active.len();
             let a = &data.normals[i * n..(i + 1) * n];
             // d = Jᵀa.
@@ -1101,10 +1127,69 @@ mod tests {
             soft: &soft,
             weight,
             max_iterations: 100,
+            deadline: None,
+            stop: None,
         };
         let mut w = DenseQp::default();
         let out = w.solve(&data);
         (out, w)
+    }
+
+    #[test]
+    fn a_passed_deadline_or_a_stop_ends_the_qp_and_a_future_deadline_changes_nothing() {
+        // min ½|p|² + (1, 0)·p with p₀ ≥ 1: one change brings the row to its bound.
+        let (b, g, a, c, l, u) = (
+            [1.0, 0.0, 0.0, 1.0],
+            [1.0, 0.0],
+            [1.0, 0.0],
+            [0.0],
+            [1.0],
+            [f64::INFINITY],
+        );
+        let soft = [false];
+        let base = QpData {
+            hessian: &b,
+            gradient: &g,
+            normals: &a,
+            values: &c,
+            lower: &l,
+            upper: &u,
+            soft: &soft,
+            weight: None,
+            max_iterations: 100,
+            deadline: None,
+            stop: None,
+        };
+        let solve = |data: &QpData<'_>| {
+            let mut w = DenseQp::default();
+            let out = w.solve(data);
+            (out, w.p.clone())
+        };
+        let (plain, p) = solve(&base);
+        assert_eq!(plain, QpOutcome::Optimal);
+        assert_eq!(p, vec![1.0, 0.0]);
+        let now = std::time::Instant::now();
+        let past = now
+            .checked_sub(std::time::Duration::from_secs(1))
+            .unwrap_or(now);
+        let late = QpData {
+            deadline: Some(past),
+            ..base
+        };
+        assert_eq!(solve(&late).0, QpOutcome::TimeLimit);
+        let stop = || true;
+        let stopped = QpData {
+            stop: Some(&stop),
+            ..base
+        };
+        assert_eq!(solve(&stopped).0, QpOutcome::Stopped);
+        let go_on = || false;
+        let future = QpData {
+            deadline: Some(now + std::time::Duration::from_secs(3600)),
+            stop: Some(&go_on),
+            ..base
+        };
+        assert_eq!(solve(&future), (QpOutcome::Optimal, p));
     }
 
     #[test]
@@ -1176,6 +1261,8 @@ mod tests {
             soft: &soft,
             weight: None,
             max_iterations: 1000,
+            deadline: None,
+            stop: None,
         };
         let mut w = DenseQp::default();
         let mut first: Option<Vec<f64>> = None;
@@ -1263,6 +1350,8 @@ mod tests {
                     soft: &soft,
                     weight: Some(10.0),
                     max_iterations: 3000,
+                    deadline: None,
+                    stop: None,
                 }
             };
         }
@@ -1345,6 +1434,8 @@ mod tests {
             soft: &soft,
             weight: None,
             max_iterations: 1000,
+            deadline: None,
+            stop: None,
         };
         let mut w = DenseQp::default();
         assert_eq!(w.solve(&data), QpOutcome::Optimal);
@@ -1469,6 +1560,8 @@ mod tests {
             soft: &soft,
             weight: Some(0.02),
             max_iterations: 100,
+            deadline: None,
+            stop: None,
         };
         let mut w = DenseQp::default();
         w.set_warm_rows([0]);
@@ -1522,6 +1615,8 @@ mod tests {
             soft: &[true],
             weight: None,
             max_iterations: 100,
+            deadline: None,
+            stop: None,
         };
         let mut w = DenseQp::default();
         assert_eq!(w.solve(&data), QpOutcome::Optimal);

@@ -452,6 +452,8 @@ impl Workspace {
             soft,
             weight,
             max_iterations,
+            deadline: None,
+            stop: None,
         };
         (qp, data, forces)
     }
@@ -608,6 +610,16 @@ struct Budget {
 }
 
 impl Budget {
+    /// When the time budget ends (`None`: no budget).
+    fn deadline(&self) -> Option<Instant> {
+        (self.max_time_s.is_finite() && self.max_time_s >= 0.0)
+            .then(|| {
+                self.began
+                    .checked_add(std::time::Duration::from_secs_f64(self.max_time_s.min(1e9)))
+            })
+            .flatten()
+    }
+
     fn stop(&self, evaluations: usize) -> Option<Stop> {
         if self.max_time_s.is_finite() && self.began.elapsed().as_secs_f64() >= self.max_time_s {
             Some(Stop::TimeLimit)
@@ -744,12 +756,20 @@ pub(crate) fn solve(
             // 1. Step QP at x.
             ws.values[..m].copy_from_slice(&ws.c);
             ws.values[m..].copy_from_slice(&ws.x);
-            let (qp, data, _) = ws.qp_parts(gamma, QP_CHANGES_PER_ROW * (rows + n));
+            let (qp, mut data, _) = ws.qp_parts(gamma, QP_CHANGES_PER_ROW * (rows + n));
+            // The QP looks at the clock and the cancel flag too: one step QP of a very large
+            // problem can take minutes, longer than any time limit.
+            let stop = || eval.nlp.stop_requested();
+            data.deadline = budget.deadline();
+            data.stop = Some(&stop);
             let outcome = qp.solve(&data);
             match outcome {
                 QpOutcome::Optimal => {}
                 QpOutcome::Infeasible => break 'run Stop::LinearInfeasible,
                 QpOutcome::IterationLimit => break 'run Stop::QpFailure,
+                QpOutcome::TimeLimit => break 'run Stop::TimeLimit,
+                // As the check at the top of the iteration ends a stopped solve.
+                QpOutcome::Stopped => break 'run Stop::LineSearchFailure,
                 QpOutcome::NotPositiveDefinite => {
                     if !reset!("QP: B not positive definite") {
                         break 'run Stop::NumericalFailure;
