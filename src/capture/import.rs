@@ -207,7 +207,7 @@ pub fn read_trial_bytes(
 ) -> Result<(MarkerTrial, MarkerFormat, LengthUnit, Vec<String>)> {
     let source = source.to_string();
     let text = || {
-        std::str::from_utf8(bytes).map_err(|_| {
+        utf8_text(bytes).ok_or_else(|| {
             Error::input(
                 &source,
                 "format",
@@ -235,6 +235,15 @@ pub fn read_trial_bytes(
     .into_metres();
     check_plausible_positions(&trial)?;
     Ok((trial, format, unit, warnings))
+}
+
+/// A text file's contents without the UTF-8 byte-order mark that Windows tools (Excel, Notepad,
+/// some exporters) put in front; `None` if the bytes are not UTF-8. The readers look for their
+/// first line's keyword ("Format Version", "PathFileType") at the very start, so a mark left
+/// there made a valid export "not a Motive CSV file".
+pub(crate) fn utf8_text(bytes: &[u8]) -> Option<&str> {
+    let text = std::str::from_utf8(bytes).ok()?;
+    Some(text.strip_prefix('\u{feff}').unwrap_or(text))
 }
 
 /// Farthest a marker may be from the lab origin, m: anything beyond is a corrupt number (and

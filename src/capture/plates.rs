@@ -85,7 +85,7 @@ pub fn read_plates_bytes(
     if is_c3d {
         return plates_from_c3d(bytes, &source);
     }
-    let text = std::str::from_utf8(bytes).map_err(|_| {
+    let text = super::import::utf8_text(bytes).ok_or_else(|| {
         Error::input(
             &source,
             "format",
