@@ -97,3 +97,125 @@ fn byte_order_marks_crlf_and_trailing_commas_read_as_plain_text() {
     // (NaN CoPs: compare the printed values.)
     assert_eq!(format!("{a:?}"), format!("{b:?}"));
 }
+
+fn c3d_fixture(name: &str) -> (Vec<u8>, String) {
+    (
+        std::fs::read(fixture(&format!("acap/{name}"))).unwrap(),
+        name.to_string(),
+    )
+}
+
+/// A Kistler plate as Vicon exports it (FORCE_PLATFORM type 3: eight channels, the sensor
+/// offsets a, b, az0 in ORIGIN) reads with Kistler's own force and CoP formulas. It was skipped
+/// ("only types 2 and 4 are read") and `analyze --plates` refused the file.
+#[test]
+fn kistler_type_3_plates_read_with_kistlers_formulas() {
+    let path = fixture("acap/kistler_type3.c3d");
+    let (plates, warnings) = read_plates(&path).unwrap();
+    assert!(warnings.is_empty(), "{warnings:?}");
+    assert_eq!(plates.len(), 1);
+    let p = &plates[0];
+    assert_eq!(p.rate_hz, 1000.0);
+    assert_eq!(p.force_n.len(), 500);
+    let (a, b, az0) = (0.210, 0.160, -0.045);
+    for j in [0usize, 77, 499] {
+        let jf = j as f64;
+        let fz = [200.0 + jf / 10.0, 150.0, 180.0, 170.0 + jf / 20.0];
+        let f = [6.0 + 4.0, -12.0 - 8.0, fz.iter().sum::<f64>()];
+        for k in 0..3 {
+            assert!(
+                (p.force_n[j][k] - f[k]).abs() < 1e-3,
+                "{:?} vs {f:?}",
+                p.force_n[j]
+            );
+        }
+        let mx = b * (fz[0] + fz[1] - fz[2] - fz[3]);
+        let my = a * (-fz[0] + fz[1] + fz[2] - fz[3]);
+        let ax = (f[0] * az0 - my) / f[2];
+        let ay = (f[1] * az0 + mx) / f[2];
+        // The plate: 600 × 400 mm centred at (0.3, 0.2, 0), axes along the lab's.
+        let want = [0.3 + ax, 0.2 + ay, 0.0];
+        for k in 0..3 {
+            assert!(
+                (p.cop_m[j][k] - want[k]).abs() < 1e-6,
+                "sample {j}: {:?} vs {want:?}",
+                p.cop_m[j]
+            );
+        }
+    }
+}
+
+/// ANALOG:RATE that is no whole multiple of POINT:RATE (1010 Hz on 100 Hz frames, 10 samples
+/// laid out per frame): the samples are timed as laid out (1000 Hz), with a warning naming both
+/// rates. The declared rate timed them, drifting the plates 1 % against the markers.
+#[test]
+fn analog_rate_that_is_not_a_multiple_of_the_frame_rate_is_said_and_timed_as_laid_out() {
+    let (plates, warnings) = read_plates(&fixture("acap/analog_rate_not_multiple.c3d")).unwrap();
+    assert_eq!(plates[0].rate_hz, 1000.0);
+    assert_eq!(plates[0].force_n.len(), 500);
+    assert!((plates[0].times_s[499] - 0.499).abs() < 1e-9);
+    assert!(
+        (plates[0].force_n[499][2] - (700.0 + 49.9)).abs() < 1e-3,
+        "{:?}",
+        plates[0].force_n[499]
+    );
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("ANALOG:RATE 1010 Hz") && w.contains("1000 Hz")),
+        "{warnings:?}"
+    );
+}
+
+/// A C3D with no points and no channels that claims 2^31 − 1 frames is an input error naming
+/// the fields; it made the reader allocate 50 GB for the frame times and abort.
+#[test]
+fn a_c3d_without_data_claiming_billions_of_frames_is_an_error_not_an_abort() {
+    let (bytes, name) = c3d_fixture("no_data_huge_frames.c3d");
+    let e = dynlift::capture::c3d::read_c3d_contents(&bytes, &name)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no_data_huge_frames.c3d")
+            && e.contains("POINT:USED / ANALOG:USED")
+            && e.contains("2147483647 frames"),
+        "{e}"
+    );
+}
+
+/// Labels in Windows-1252 bytes (Vicon on a European Windows) read as the names the lab typed,
+/// so a marker map can name them; they read as "Sujet\u{fffd}:M1".
+#[test]
+fn latin1_c3d_labels_read_as_typed() {
+    let (bytes, name) = c3d_fixture("latin1_labels.c3d");
+    let c = dynlift::capture::c3d::read_c3d_contents(&bytes, &name).unwrap();
+    let names: Vec<&String> = c.trial.markers.keys().collect();
+    assert_eq!(names, ["Sujeté:M1", "Sujeté:M2", "Sujeté:M3"]);
+}
+
+/// A corrupt parameter section is named without its raw bytes: the error once printed control
+/// bytes of the parameter's "name" to the terminal.
+#[test]
+fn a_corrupt_c3d_parameter_is_named_in_printable_text() {
+    let mut bytes = vec![0u8; 4096];
+    bytes[0] = 2;
+    bytes[1] = 0x50;
+    // Parameter section: processor Intel, one parameter whose name holds control bytes and
+    // whose data type is invalid.
+    bytes[512..516].copy_from_slice(&[1, 0x50, 1, 84]);
+    let name = [0x1bu8, b'[', b'2', b'J', 0x07, b'X'];
+    bytes[516] = name.len() as u8;
+    bytes[517] = 1;
+    bytes[518..524].copy_from_slice(&name);
+    bytes[524..526].copy_from_slice(&10u16.to_le_bytes());
+    bytes[526] = 7; // data type 7: not one of -1, 1, 2, 4
+    let e = dynlift::capture::c3d::read_c3d_contents(&bytes, "corrupt.c3d")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("corrupt.c3d") && e.contains("data type 7"),
+        "{e}"
+    );
+    assert!(e.chars().all(|c| !c.is_control()), "{e:?}");
+    assert!(e.contains("?[2J?X"), "{e}");
+}

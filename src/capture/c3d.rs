@@ -7,15 +7,20 @@
 //! - where the header and the parameter section disagree (number of points, frames, scale,
 //!   rate, data start), the **parameter section wins** and a warning names both values;
 //! - a file with fewer frames than it promises is an error naming the file and both counts;
-//! - analog channels (ANALOG group: scale, offset, general scale, unsigned format),
-//!   `FORCE_PLATFORM` types 2 (six calibrated channels Fx Fy Fz Mx My Mz) and 4 (six raw
-//!   channels and a 6×6 calibration matrix), and events of the EVENT group.
+//! - analog channels (ANALOG group: scale, offset, general scale, unsigned format; sampled
+//!   ANALOG:RATE / POINT:RATE times per frame, a ratio C3D requires to be whole — where it is
+//!   not, the samples are taken as evenly spaced within the frame, with a warning),
+//!   `FORCE_PLATFORM` types 2 (six calibrated channels Fx Fy Fz Mx My Mz), 3 (Kistler: eight
+//!   channels Fx12 Fx34 Fy14 Fy23 Fz1…Fz4, the sensor offsets a, b, az0 in ORIGIN) and 4 (six
+//!   raw channels and a 6×6 calibration matrix), and events of the EVENT group.
 //!
 //! A point sample is missing when its residual word is negative (the C3D rule) or its
 //! coordinates are exactly (0, 0, 0) (what several exporters write for gaps). Units come from
 //! POINT:UNITS, labels from POINT:LABELS (and LABELS2, …; trimmed; a "Subject:" prefix is kept
-//! and matched by [`super::names`]). Every offset is checked before it is read, so a corrupt
-//! file is an input error, never a panic.
+//! and matched by [`super::names`]; bytes that are not UTF-8 are read as Windows-1252/Latin-1,
+//! what Vicon and Qualisys on European Windows write). Every offset is checked before it is
+//! read, so a corrupt file is an input error, never a panic (nor an allocation the file's size
+//! does not back).
 
 use super::{LengthUnit, MarkerTrial};
 use crate::{Error, Result};
@@ -71,12 +76,15 @@ pub struct C3dEvent {
 /// One force platform of a C3D file, with its signals in lab axes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct C3dForcePlatform {
-    /// FORCE_PLATFORM:TYPE (2 or 4).
+    /// FORCE_PLATFORM:TYPE (2, 3 or 4).
     pub plate_type: i16,
     /// Corners in lab coordinates, metres (FORCE_PLATFORM:CORNERS, converted from POINT:UNITS).
     pub corners_m: [[f64; 3]; 4],
     /// FORCE_PLATFORM:ORIGIN: the transducer origin relative to the plate's surface centre, in
-    /// the plate's axes, metres.
+    /// the plate's axes, metres. For a type-3 (Kistler) plate, whose ORIGIN holds the sensor
+    /// offsets (a, b, az0) instead, (0, 0, −az0): the centre of the sensor plane, about which
+    /// [`Self::moment_n_m`] is taken, so that the CoP is Kistler's
+    /// a_x = (F_x·az0 − M_y)/F_z, a_y = (F_y·az0 + M_x)/F_z.
     pub origin_m: [f64; 3],
     /// Force the subject applies to the plate, plate axes, N, one per analog sample.
     pub force_n: Vec<[f64; 3]>,
@@ -108,7 +116,7 @@ pub struct C3dContents {
     pub integer_storage: bool,
     /// Analog data, if the file has channels.
     pub analog: Option<C3dAnalog>,
-    /// Force platforms of types 2 and 4 (other types are skipped with a warning).
+    /// Force platforms of types 2, 3 and 4 (other types are skipped with a warning).
     pub force_platforms: Vec<C3dForcePlatform>,
     /// Events of the EVENT group.
     pub events: Vec<C3dEvent>,
@@ -187,8 +195,12 @@ impl Params {
             return None;
         }
         let clean = |b: &[u8]| {
-            String::from_utf8_lossy(b)
-                .trim_matches(|c: char| c == '\0' || c.is_whitespace())
+            let text = match std::str::from_utf8(b) {
+                Ok(t) => t.to_string(),
+                // Windows-1252 / Latin-1 (a label "Sujet\xe9:RSHO"): each byte its code point.
+                Err(_) => b.iter().map(|&c| char::from(c)).collect(),
+            };
+            text.trim_matches(|c: char| c == '\0' || c.is_whitespace())
                 .to_string()
         };
         Some(match p.dims.len() {
@@ -243,9 +255,14 @@ fn parse_params(bytes: &[u8], start: usize, source: &str) -> Result<Params> {
         let Some(name_bytes) = bytes.get(i + 2..name_end) else {
             break;
         };
-        let name = String::from_utf8_lossy(name_bytes)
+        // Names are ASCII; anything else (a corrupt section) is shown as '?' so that an error
+        // naming it does not print control bytes to the terminal.
+        let name: String = String::from_utf8_lossy(name_bytes)
             .trim()
-            .to_ascii_uppercase();
+            .to_ascii_uppercase()
+            .chars()
+            .map(|c| if c.is_ascii_graphic() { c } else { '?' })
+            .collect();
         let Some(off) = bytes.get(name_end..name_end + 2) else {
             break;
         };
@@ -414,7 +431,7 @@ pub fn read_c3d_contents(bytes: &[u8], source: &str) -> Result<C3dContents> {
     let analog_used = params.count("ANALOG", "USED").unwrap_or(0);
     let analog_rate = params.float("ANALOG", "RATE").unwrap_or(0.0);
     let ratio = if analog_used > 0 && rate_hz > 0.0 && analog_rate > 0.0 {
-        (analog_rate / rate_hz).round().max(1.0) as usize
+        (analog_rate / rate_hz).round().clamp(1.0, 1e9) as usize
     } else {
         h_analog_per_frame
             .checked_div(analog_used)
@@ -437,9 +454,37 @@ pub fn read_c3d_contents(bytes: &[u8], source: &str) -> Result<C3dContents> {
             (analog_used * ratio).to_string(),
         );
     }
+    // The channels are laid out `ratio` samples per frame, so that is their rate, whatever
+    // ANALOG:RATE says (C3D requires a whole multiple; timing the plates by a rate that is not
+    // one drifts them against the markers, 1 % per second at 1010 Hz on 100 Hz frames).
+    let analog_rate = if analog_used > 0 && ratio > 0 && rate_hz > 0.0 {
+        let laid_out = ratio as f64 * rate_hz;
+        if (analog_rate - laid_out).abs() > 1e-6 * laid_out {
+            warnings.push(format!(
+                "{source}: ANALOG:RATE {analog_rate} Hz is not a whole multiple of POINT:RATE \
+                 {rate_hz} Hz; the channels hold {ratio} samples per frame and are read at \
+                 {laid_out} Hz"
+            ));
+        }
+        laid_out
+    } else {
+        analog_rate
+    };
     let word = if float_storage { 4 } else { 2 };
     let frame_words = 4 * points + analog_used * ratio;
     let frame_bytes = frame_words * word;
+    if frame_bytes == 0 && frames > 0 {
+        // Nothing to read per frame, so the byte count cannot bound the frame count (a file
+        // claiming 2^31 frames once made the frame times alone a 16 GB allocation).
+        return Err(Error::input(
+            source,
+            "POINT:USED / ANALOG:USED",
+            format!(
+                "the file has no points and no analog channels (both 0) but claims {frames} \
+                 frames; expected at least one point or channel"
+            ),
+        ));
+    }
     let offset = 512 * (data_start - 1);
     let available = bytes.len().saturating_sub(offset);
     if frame_bytes > 0 && available / frame_bytes < frames {
@@ -607,13 +652,15 @@ pub fn read_c3d_contents(bytes: &[u8], source: &str) -> Result<C3dContents> {
             .unwrap_or_default();
         for k in 0..n_plates {
             let ty = types.get(k).copied().unwrap_or(0) as i16;
-            if ty != 2 && ty != 4 {
+            if ![2, 3, 4].contains(&ty) {
                 warnings.push(format!(
-                    "{source}: force platform {} has type {ty}; only types 2 and 4 are read",
+                    "{source}: force platform {} has type {ty}; only types 2, 3 and 4 are read",
                     k + 1
                 ));
                 continue;
             }
+            // Type 3 (Kistler): eight channels, and ORIGIN holds the sensor offsets a, b, az0.
+            let n_ch = if ty == 3 { 8 } else { 6 };
             let field = format!("FORCE_PLATFORM plate {}", k + 1);
             let c: Vec<f64> = (0..12)
                 .map(|j| corners.get(12 * k + j).copied().unwrap_or(f64::NAN))
@@ -623,10 +670,24 @@ pub fn read_c3d_contents(bytes: &[u8], source: &str) -> Result<C3dContents> {
             }
             let corners_m: [[f64; 3]; 4] =
                 std::array::from_fn(|j| std::array::from_fn(|a| c[3 * j + a] * unit_scale));
-            let origin_m: [f64; 3] = std::array::from_fn(|a| {
+            let origin_file: [f64; 3] = std::array::from_fn(|a| {
                 origins.get(3 * k + a).copied().unwrap_or(0.0) * unit_scale
             });
-            let ch: Vec<usize> = (0..6)
+            let origin_m = if ty == 3 {
+                [0.0, 0.0, -origin_file[2]]
+            } else {
+                origin_file
+            };
+            if chan_rows < n_ch {
+                return Err(Error::input(
+                    source,
+                    &field,
+                    format!(
+                        "CHANNEL has {chan_rows} rows; a type-{ty} plate needs {n_ch} channels"
+                    ),
+                ));
+            }
+            let ch: Vec<usize> = (0..n_ch)
                 .map(|j| chan_vals.get(chan_rows * k + j).copied().unwrap_or(0))
                 .map(|v| usize::try_from(v).unwrap_or(0))
                 .collect();
@@ -642,6 +703,19 @@ pub fn read_c3d_contents(bytes: &[u8], source: &str) -> Result<C3dContents> {
             let mut force_n = Vec::with_capacity(n);
             let mut moment_n_m = Vec::with_capacity(n);
             for s in 0..n {
+                if ty == 3 {
+                    let r: [f64; 8] = std::array::from_fn(|j| channels[ch[j] - 1][s]);
+                    let (a, b) = (origin_file[0], origin_file[1]);
+                    let [fx12, fx34, fy14, fy23, fz1, fz2, fz3, fz4] = r;
+                    force_n.push([fx12 + fx34, fy14 + fy23, fz1 + fz2 + fz3 + fz4]);
+                    // About the sensor plane's centre, in N·m (a and b are in metres already).
+                    moment_n_m.push([
+                        b * (fz1 + fz2 - fz3 - fz4),
+                        a * (-fz1 + fz2 + fz3 - fz4),
+                        b * (-fx12 + fx34) + a * (fy14 - fy23),
+                    ]);
+                    continue;
+                }
                 let raw: [f64; 6] = std::array::from_fn(|j| channels[ch[j] - 1][s]);
                 let v: [f64; 6] = if ty == 4 {
                     if cal.len() < 36 * (k + 1) {

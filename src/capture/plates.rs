@@ -8,10 +8,11 @@
 //!   My,Mz,Cx,Cy,Cz` and the samples (several device samples per mocap frame). Forces in N,
 //!   CoP (Cx, Cy, Cz) in lab metres. A duplicated row (same MocapFrame and DeviceFrame) is
 //!   dropped; a missing mocap frame leaves its samples missing (NaN), counted in a warning.
-//! - **C3D `FORCE_PLATFORM`** types 2 and 4 ([`super::c3d`]): force and moment in plate axes,
-//!   turned into lab axes with the corners (plate x = corner 1 − corner 2, y = corner 1 −
-//!   corner 4, the C3D numbering) and the CoP on the plate's surface from the moments about the
-//!   surface centre (transducer origin + ORIGIN).
+//! - **C3D `FORCE_PLATFORM`** types 2, 3 (Kistler) and 4 ([`super::c3d`]): force and moment in
+//!   plate axes, turned into lab axes with the corners (plate x = corner 1 − corner 2, y =
+//!   corner 1 − corner 4, the C3D numbering) and the CoP on the plate's surface from the moments
+//!   about the surface centre (transducer origin + ORIGIN; for type 3 the sensor plane's centre,
+//!   which gives Kistler's CoP formulas).
 //! - **Plain CSV**: a header naming `time` and `fx, fy, fz` and optionally `cop_x, cop_y,
 //!   cop_z` (case-insensitive; a `_s`, `_n`, `_m` unit suffix is allowed), lab axes, N and m.
 //!
@@ -382,7 +383,7 @@ pub fn plates_from_c3d(bytes: &[u8], source: &str) -> Result<(Vec<ForcePlateSeri
         return Err(Error::input(
             source,
             "FORCE_PLATFORM",
-            "the file has no force platform of type 2 or 4 with analog data",
+            "the file has no force platform of type 2, 3 or 4 with analog data",
         ));
     }
     let t0 = c.trial.times_s.first().copied().unwrap_or(0.0);
