@@ -219,3 +219,49 @@ fn a_corrupt_c3d_parameter_is_named_in_printable_text() {
     assert!(e.chars().all(|c| !c.is_control()), "{e:?}");
     assert!(e.contains("?[2J?X"), "{e}");
 }
+
+/// A Motive export naming two marker blocks alike (a relabelling slip) is an error naming the
+/// marker and both columns, as TRC and C3D readers refuse a repeated name; it read the first
+/// block silently (the second marker's data lost without a word). A rigid-body marker and a
+/// marker of one name stay allowed (the marker wins, as documented).
+#[test]
+fn a_motive_name_repeated_under_one_type_is_an_error() {
+    let text = std::fs::read_to_string(fixture("lift_motive.csv")).unwrap();
+    let dup = text.replace("Skeleton:RWRI", "Skeleton:RKNE");
+    let e = read_trial_bytes(dup.as_bytes(), "dup.csv", MarkerFormat::MotiveCsv, None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("dup.csv")
+            && e.contains("marker Skeleton:RKNE")
+            && e.contains("two Marker position blocks"),
+        "{e}"
+    );
+    // The same name as a rigid-body marker and as a marker reads (the marker's columns).
+    let (plain, ..) = read_trial(&fixture("lift_motive.csv"), None, None).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let row = |lines: &[String], label: &str| lines.iter().position(|l| l.starts_with(label));
+    for (label, extra) in [
+        (
+            ",Type,",
+            ",Rigid Body Marker,Rigid Body Marker,Rigid Body Marker",
+        ),
+        (",Name,", ",Skeleton:RKNE,Skeleton:RKNE,Skeleton:RKNE"),
+        (",ID,", ",1:1,1:1,1:1"),
+        (",,Rotation", ",Position,Position,Position"),
+        ("Frame,", ",X,Y,Z"),
+    ] {
+        let i = row(&lines, label).unwrap();
+        lines[i] += extra;
+    }
+    let data_start = row(&lines, "Frame,").unwrap() + 1;
+    for l in &mut lines[data_start..] {
+        if !l.is_empty() {
+            *l += ",9,9,9";
+        }
+    }
+    let both = lines.join("\n");
+    let (t, ..) =
+        read_trial_bytes(both.as_bytes(), "both.csv", MarkerFormat::MotiveCsv, None).unwrap();
+    same_trial(&plain, &t, "a rigid-body marker named as a marker");
+}

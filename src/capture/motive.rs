@@ -20,7 +20,8 @@
 //! (quaternion X Y Z W or Euler X Y Z), which are skipped. A file with fewer frame rows than
 //! its "Total Exported Frames" is an error naming both counts. Only "Position" columns are read (rotations, marker quality and errors are skipped);
 //! a name that appears under several types (e.g. a rigid-body marker and a marker) is read from
-//! its first "Marker" columns. Empty cells are missing samples.
+//! its first "Marker" columns; a name repeated under one type is an error. Empty cells are
+//! missing samples.
 
 use super::{LengthUnit, MarkerTrial};
 use crate::{Error, Result};
@@ -227,16 +228,31 @@ pub fn read_motive_csv(text: &str, source: &str) -> Result<(MarkerTrial, Option<
                     continue;
                 }
                 columns.insert(name.clone(), [None; 3]);
-                chosen_type.insert(name.clone(), ty);
+                chosen_type.insert(name.clone(), ty.clone());
             }
             Some(_) => {}
             None => {
-                chosen_type.insert(name.clone(), ty);
+                chosen_type.insert(name.clone(), ty.clone());
             }
         }
-        let slot = columns.entry(name).or_insert([None; 3]);
-        if slot[axis].is_none() {
-            slot[axis] = Some(j);
+        let slot = columns.entry(name.clone()).or_insert([None; 3]);
+        match slot[axis] {
+            None => slot[axis] = Some(j),
+            // Two blocks of one type under one name: which is the marker cannot be told (the
+            // TRC and C3D readers refuse a repeated name too; this one read the first block).
+            Some(first) => {
+                return Err(Error::input(
+                    source,
+                    format!("marker {name}"),
+                    format!(
+                        "the name appears in two {ty} position blocks ({} columns {} and {}); \
+                         rename one in Motive or export one of them",
+                        ["X", "Y", "Z"][axis],
+                        first + 1,
+                        j + 1
+                    ),
+                ))
+            }
         }
     }
     let columns: Vec<(String, [usize; 3])> = columns
