@@ -265,3 +265,59 @@ fn a_motive_name_repeated_under_one_type_is_an_error() {
         read_trial_bytes(both.as_bytes(), "both.csv", MarkerFormat::MotiveCsv, None).unwrap();
     same_trial(&plain, &t, "a rigid-body marker named as a marker");
 }
+
+/// Two Motive exports a lab makes by mistake are named by their cause: the header switched off
+/// (the first line is data) and a semicolon-separated re-save. Both said only "the first line
+/// does not start with \"Format Version\"".
+#[test]
+fn motive_exports_without_header_or_with_semicolons_name_the_cause() {
+    let text = std::fs::read_to_string(fixture("lift_motive.csv")).unwrap();
+    let data_start = text.find("\n0,").unwrap() + 1;
+    let headerless = &text[data_start..];
+    let e = read_trial_bytes(
+        headerless.as_bytes(),
+        "noheader.csv",
+        MarkerFormat::MotiveCsv,
+        None,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("noheader.csv") && e.contains("\"Header information\" option off"),
+        "{e}"
+    );
+    let semi = text.replace(',', ";");
+    let e = read_trial_bytes(semi.as_bytes(), "semi.csv", MarkerFormat::MotiveCsv, None)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("semi.csv") && e.contains("semicolons"), "{e}");
+}
+
+/// A C3D parameter whose dimensions multiply past the machine's integers (64 dimensions of 2:
+/// 2^64 elements) is "runs past the file": the product wrapped to 0 and the parameter read as
+/// one element of two bytes (an overflow panic with overflow checks on).
+#[test]
+fn c3d_parameter_dimensions_that_overflow_are_an_input_error() {
+    let mut bytes = vec![0u8; 4096];
+    bytes[0] = 2;
+    bytes[1] = 0x50;
+    bytes[512..516].copy_from_slice(&[1, 0x50, 1, 84]);
+    let mut p = vec![5u8, 0xff];
+    p.extend_from_slice(b"POINT");
+    p.extend_from_slice(&3u16.to_le_bytes());
+    p.push(0);
+    p.extend_from_slice(&[4, 1]);
+    p.extend_from_slice(b"USED");
+    p.extend_from_slice(&0u16.to_le_bytes());
+    p.extend_from_slice(&[2, 64]);
+    p.extend_from_slice(&[2; 64]);
+    p.extend_from_slice(&[1, 0]);
+    bytes[516..516 + p.len()].copy_from_slice(&p);
+    let e = dynlift::capture::c3d::read_c3d_contents(&bytes, "dims.c3d")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("dims.c3d") && e.contains("USED's data run past the file"),
+        "{e}"
+    );
+}

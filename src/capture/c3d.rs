@@ -292,7 +292,14 @@ fn parse_params(bytes: &[u8], start: usize, source: &str) -> Result<Params> {
                     "parameter {name} has data type {ty}; expected -1, 1, 2 or 4"
                 )));
             }
-            let count: usize = dims.iter().product::<usize>().max(1) * elem;
+            // Up to 255 dimensions of up to 255 each: the product can overflow (a corrupt
+            // section), which is the same "runs past the file" as any other oversize.
+            let count = dims
+                .iter()
+                .try_fold(1usize, |acc, &d| acc.checked_mul(d))
+                .and_then(|n| n.max(1).checked_mul(elem))
+                .filter(|n| body + 2 + nd + n <= bytes.len())
+                .ok_or_else(|| bad(format!("parameter {name}'s data run past the file")))?;
             let count = if nd == 0 { elem } else { count };
             let data = bytes
                 .get(body + 2 + nd..body + 2 + nd + count)

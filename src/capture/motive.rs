@@ -150,9 +150,19 @@ pub fn read_motive_csv(text: &str, source: &str) -> Result<(MarkerTrial, Option<
         .first()
         .is_some_and(|s| s.eq_ignore_ascii_case("format version"))
     {
-        return Err(not_motive(
-            "the first line does not start with \"Format Version\"",
-        ));
+        let first = meta.first().map(String::as_str).unwrap_or("");
+        // Two exports a lab makes by mistake get their cause named.
+        let why = if first.parse::<f64>().is_ok() {
+            "the first line is data, not the \"Format Version\" header: the export was made \
+             with Motive's \"Header information\" option off, and the marker names are in the \
+             header; export again with it on"
+        } else if first.to_ascii_lowercase().starts_with("format version;") {
+            "the file is separated by semicolons, not commas (a spreadsheet re-saved it with a \
+             European locale); export it from Motive again, or save it as comma-separated"
+        } else {
+            "the first line does not start with \"Format Version\""
+        };
+        return Err(not_motive(why));
     }
     let meta_value = |key: &str| -> Option<&str> {
         meta.iter()
