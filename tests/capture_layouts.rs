@@ -321,3 +321,49 @@ fn c3d_parameter_dimensions_that_overflow_are_an_input_error() {
         "{e}"
     );
 }
+
+fn temp(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("dynlift-layouts-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// A plate file whose samples fall on no frame of the trial (another take's file, times on
+/// another clock, or nothing but non-finite samples) is an input error naming the file and
+/// both time spans, exit code 2. `analyze` printed "plates (0 frames): vertical GRF RMS error
+/// NaN N …" and exited 0.
+#[test]
+fn a_plate_that_covers_no_frame_of_the_trial_is_an_error() {
+    let late = temp(
+        "late.csv",
+        "time_s,fx_n,fy_n,fz_n\n100,0,0,800\n100.001,0,0,801\n100.002,0,0,802\n",
+    );
+    let nan = temp(
+        "nan.csv",
+        "time_s,fx_n,fy_n,fz_n\n0,0,0,NaN\n0.001,0,0,NaN\n0.002,0,0,NaN\n",
+    );
+    for (plate, want) in [
+        (&late, "over 100.000–100.002 s"),
+        (&nan, "0 finite samples"),
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_dynlift"))
+            .args(["analyze"])
+            .arg(fixture("lift.trc"))
+            .args(["--mass", "80", "--stature", "1.8", "--box-weight", "0"])
+            .args(["--window", "0.5..2.0", "--plates"])
+            .arg(plate)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(&*plate.display().to_string())
+                && err.contains("no sample falls on a frame of the trial")
+                && err.contains(want)
+                && err.contains("the trial's frames span 0.000–2.600 s"),
+            "{err}"
+        );
+    }
+}

@@ -495,6 +495,7 @@ pub fn plates_in_frame(
                 *sig = filt.filter(sig);
             }
         }
+        let mut covered = 0usize;
         for (i, &t) in frame_times_s.iter().enumerate() {
             let near_missing = {
                 let k = p.times_s.partition_point(|&x| x < t);
@@ -509,12 +510,32 @@ pub fn plates_in_frame(
                 force[i] = [f64::NAN; 2];
                 continue;
             }
+            covered += 1;
             force[i][0] += hi;
             force[i][1] += vi;
             if ci.is_finite() && vi > 0.0 {
                 cop_num[i] += ci * vi;
                 cop_den[i] += vi;
             }
+        }
+        if covered == 0 && n > 0 {
+            // Compared over no frame at all, the plate gave "0 frames … NaN N" and exit 0.
+            let span = |t: &[f64]| match (t.first(), t.last()) {
+                (Some(a), Some(b)) => format!("{a:.3}–{b:.3} s"),
+                _ => "none".to_string(),
+            };
+            return Err(Error::input(
+                &p.source,
+                format!("{} samples", p.name),
+                format!(
+                    "no sample falls on a frame of the trial: the plate has {} finite samples \
+                     over {}, the trial's frames span {}; a plate file of another take, or \
+                     its times on another clock",
+                    finite.len(),
+                    span(&p.times_s),
+                    span(frame_times_s)
+                ),
+            ));
         }
     }
     let cop_z_m = (0..n)
