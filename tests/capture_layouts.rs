@@ -367,3 +367,20 @@ fn a_plate_that_covers_no_frame_of_the_trial_is_an_error() {
         );
     }
 }
+
+/// The mid event of a lift spanning an odd number of frame intervals lies halfway between two
+/// frames; it goes to the earlier one whatever the clock's offset. The tie was decided by
+/// round-off: a Motive export of the same take with its times 100 s later (a working range)
+/// got the mid posture a frame later and z* −0.172 instead of −0.202.
+#[test]
+fn the_mid_frame_does_not_depend_on_the_clocks_offset() {
+    use dynlift::capture::LiftEvents;
+    for offset in [0.0, 100.0, 1234.567, 36_000.0] {
+        let times: Vec<f64> = (0..600).map(|i| offset + i as f64 / 100.0).collect();
+        let e = LiftEvents::from_frames(&times, 270, None, 401);
+        assert_eq!(e.mid, 335, "times from {offset} s");
+        let times: Vec<f64> = (0..600).map(|i| offset + i as f64 / 120.0).collect();
+        assert_eq!(LiftEvents::from_frames(&times, 10, None, 20).mid, 15);
+        assert_eq!(LiftEvents::from_frames(&times, 10, None, 21).mid, 15);
+    }
+}

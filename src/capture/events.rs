@@ -56,9 +56,11 @@ pub struct LiftEvents {
 }
 
 impl LiftEvents {
-    /// Events at given frame indices (mid defaults to the frame nearest the middle time).
+    /// Events at given frame indices (mid defaults to the frame nearest the middle time; when
+    /// the middle time lies halfway between two frames — an odd number of frame intervals — the
+    /// earlier one).
     pub fn from_frames(times_s: &[f64], start: usize, mid: Option<usize>, end: usize) -> Self {
-        let mid = mid.unwrap_or_else(|| nearest(times_s, 0.5 * (times_s[start] + times_s[end])));
+        let mid = mid.unwrap_or_else(|| halfway_frame(times_s, start, end));
         Self {
             start,
             mid,
@@ -70,10 +72,15 @@ impl LiftEvents {
     }
 }
 
-fn nearest(times: &[f64], t: f64) -> usize {
-    let mut best = 0;
-    for (i, &ti) in times.iter().enumerate() {
-        if (ti - t).abs() < (times[best] - t).abs() {
+/// The frame of `start..=end` nearest the halfway time; a tie goes to the earlier frame. Without
+/// the tolerance the tie was decided by round-off of the clock: the same lift exported with its
+/// times 100 s later got the mid posture one frame later (and another z*).
+fn halfway_frame(times: &[f64], start: usize, end: usize) -> usize {
+    let t = 0.5 * (times[start] + times[end]);
+    let tol = 1e-9 * (times[end] - times[start]).abs().max(1e-9);
+    let mut best = start;
+    for i in start..=end {
+        if (times[i] - t).abs() < (times[best] - t).abs() - tol {
             best = i;
         }
     }
