@@ -20,7 +20,8 @@
 //! (quaternion X Y Z W or Euler X Y Z), which are skipped. A file with fewer frame rows than
 //! its "Total Exported Frames" is an error naming both counts. Only "Position" columns are read (rotations, marker quality and errors are skipped);
 //! a name that appears under several types (e.g. a rigid-body marker and a marker) is read from
-//! its first "Marker" columns. Empty cells are missing samples.
+//! its first "Marker" columns; a name repeated under one type is an error. Empty cells are
+//! missing samples.
 
 use super::{LengthUnit, MarkerTrial};
 use crate::{Error, Result};
@@ -149,9 +150,19 @@ pub fn read_motive_csv(text: &str, source: &str) -> Result<(MarkerTrial, Option<
         .first()
         .is_some_and(|s| s.eq_ignore_ascii_case("format version"))
     {
-        return Err(not_motive(
-            "the first line does not start with \"Format Version\"",
-        ));
+        let first = meta.first().map(String::as_str).unwrap_or("");
+        // Two exports a lab makes by mistake get their cause named.
+        let why = if first.parse::<f64>().is_ok() {
+            "the first line is data, not the \"Format Version\" header: the export was made \
+             with Motive's \"Header information\" option off, and the marker names are in the \
+             header; export again with it on"
+        } else if first.to_ascii_lowercase().starts_with("format version;") {
+            "the file is separated by semicolons, not commas (a spreadsheet re-saved it with a \
+             European locale); export it from Motive again, or save it as comma-separated"
+        } else {
+            "the first line does not start with \"Format Version\""
+        };
+        return Err(not_motive(why));
     }
     let meta_value = |key: &str| -> Option<&str> {
         meta.iter()
@@ -227,16 +238,31 @@ pub fn read_motive_csv(text: &str, source: &str) -> Result<(MarkerTrial, Option<
                     continue;
                 }
                 columns.insert(name.clone(), [None; 3]);
-                chosen_type.insert(name.clone(), ty);
+                chosen_type.insert(name.clone(), ty.clone());
             }
             Some(_) => {}
             None => {
-                chosen_type.insert(name.clone(), ty);
+                chosen_type.insert(name.clone(), ty.clone());
             }
         }
-        let slot = columns.entry(name).or_insert([None; 3]);
-        if slot[axis].is_none() {
-            slot[axis] = Some(j);
+        let slot = columns.entry(name.clone()).or_insert([None; 3]);
+        match slot[axis] {
+            None => slot[axis] = Some(j),
+            // Two blocks of one type under one name: which is the marker cannot be told (the
+            // TRC and C3D readers refuse a repeated name too; this one read the first block).
+            Some(first) => {
+                return Err(Error::input(
+                    source,
+                    format!("marker {name}"),
+                    format!(
+                        "the name appears in two {ty} position blocks ({} columns {} and {}); \
+                         rename one in Motive or export one of them",
+                        ["X", "Y", "Z"][axis],
+                        first + 1,
+                        j + 1
+                    ),
+                ))
+            }
         }
     }
     let columns: Vec<(String, [usize; 3])> = columns

@@ -8,10 +8,11 @@
 //!   My,Mz,Cx,Cy,Cz` and the samples (several device samples per mocap frame). Forces in N,
 //!   CoP (Cx, Cy, Cz) in lab metres. A duplicated row (same MocapFrame and DeviceFrame) is
 //!   dropped; a missing mocap frame leaves its samples missing (NaN), counted in a warning.
-//! - **C3D `FORCE_PLATFORM`** types 2 and 4 ([`super::c3d`]): force and moment in plate axes,
-//!   turned into lab axes with the corners (plate x = corner 1 − corner 2, y = corner 1 −
-//!   corner 4, the C3D numbering) and the CoP on the plate's surface from the moments about the
-//!   surface centre (transducer origin + ORIGIN).
+//! - **C3D `FORCE_PLATFORM`** types 2, 3 (Kistler) and 4 ([`super::c3d`]): force and moment in
+//!   plate axes, turned into lab axes with the corners (plate x = corner 1 − corner 2, y =
+//!   corner 1 − corner 4, the C3D numbering) and the CoP on the plate's surface from the moments
+//!   about the surface centre (transducer origin + ORIGIN; for type 3 the sensor plane's centre,
+//!   which gives Kistler's CoP formulas).
 //! - **Plain CSV**: a header naming `time` and `fx, fy, fz` and optionally `cop_x, cop_y,
 //!   cop_z` (case-insensitive; a `_s`, `_n`, `_m` unit suffix is allowed), lab axes, N and m.
 //!
@@ -85,7 +86,7 @@ pub fn read_plates_bytes(
     if is_c3d {
         return plates_from_c3d(bytes, &source);
     }
-    let text = std::str::from_utf8(bytes).map_err(|_| {
+    let text = super::import::utf8_text(bytes).ok_or_else(|| {
         Error::input(
             &source,
             "format",
@@ -382,7 +383,7 @@ pub fn plates_from_c3d(bytes: &[u8], source: &str) -> Result<(Vec<ForcePlateSeri
         return Err(Error::input(
             source,
             "FORCE_PLATFORM",
-            "the file has no force platform of type 2 or 4 with analog data",
+            "the file has no force platform of type 2, 3 or 4 with analog data",
         ));
     }
     let t0 = c.trial.times_s.first().copied().unwrap_or(0.0);
@@ -494,6 +495,7 @@ pub fn plates_in_frame(
                 *sig = filt.filter(sig);
             }
         }
+        let mut covered = 0usize;
         for (i, &t) in frame_times_s.iter().enumerate() {
             let near_missing = {
                 let k = p.times_s.partition_point(|&x| x < t);
@@ -508,12 +510,32 @@ pub fn plates_in_frame(
                 force[i] = [f64::NAN; 2];
                 continue;
             }
+            covered += 1;
             force[i][0] += hi;
             force[i][1] += vi;
             if ci.is_finite() && vi > 0.0 {
                 cop_num[i] += ci * vi;
                 cop_den[i] += vi;
             }
+        }
+        if covered == 0 && n > 0 {
+            // Compared over no frame at all, the plate gave "0 frames … NaN N" and exit 0.
+            let span = |t: &[f64]| match (t.first(), t.last()) {
+                (Some(a), Some(b)) => format!("{a:.3}–{b:.3} s"),
+                _ => "none".to_string(),
+            };
+            return Err(Error::input(
+                &p.source,
+                format!("{} samples", p.name),
+                format!(
+                    "no sample falls on a frame of the trial: the plate has {} finite samples \
+                     over {}, the trial's frames span {}; a plate file of another take, or \
+                     its times on another clock",
+                    finite.len(),
+                    span(&p.times_s),
+                    span(frame_times_s)
+                ),
+            ));
         }
     }
     let cop_z_m = (0..n)
