@@ -822,7 +822,7 @@ impl DenseQp {
             if self.iterations > data.max_iterations {
                 return Err(QpOutcome::IterationLimit);
             }
-            if (self.iterations - 1) % BUDGET_CHECK_CHANGES == 0 {
+            if (self.iterations - 1).is_multiple_of(BUDGET_CHECK_CHANGES) {
                 if data.stop.is_some_and(|stop| stop()) {
                     return Err(QpOutcome::Stopped);
                 }
