@@ -44,6 +44,21 @@ fn start_server() -> (tokio::runtime::Runtime, SocketAddr) {
     (runtime, addr)
 }
 
+/// A fresh server and the page open on it in Chromium (1400 × 1200), once its first answer
+/// (for the default inputs) is shown. The runtime must be kept alive while the page is used.
+fn page_with_its_first_answer() -> (tokio::runtime::Runtime, Cdp) {
+    let (runtime, addr) = start_server();
+    let profile = std::env::temp_dir().join(format!("dynlift-serve-cdp-{}", addr.port()));
+    let mut page = Cdp::launch(&profile, 600);
+    page.open(&format!("http://{addr}/"), 1400, 1200);
+    page.wait_for(
+        "!!(document.getElementById('answer') || { dataset: {} }).dataset.for",
+        240.0,
+        "the first answer",
+    );
+    (runtime, page)
+}
+
 /// `dynlift percentile` on `task` written as a task file: its `--json` answer.
 fn cli_percentile(task: &Task, dir: &Path) -> serde_json::Value {
     cli_json(task, dir, &["percentile"])
@@ -124,15 +139,7 @@ fn assert_answer_is_for_the_inputs(state: &serde_json::Value) {
 #[test]
 #[ignore = "needs Chromium (/usr/bin/chromium); run with --ignored"]
 fn a_real_mouse_drag_moves_the_answer_to_the_clis_answer_for_the_inputs_on_screen() {
-    let (_runtime, addr) = start_server();
-    let profile = std::env::temp_dir().join(format!("dynlift-serve-cdp-{}", addr.port()));
-    let mut page = Cdp::launch(&profile, 600);
-    page.open(&format!("http://{addr}/"), 1400, 1200);
-    page.wait_for(
-        "!!(document.getElementById('answer') || { dataset: {} }).dataset.for",
-        240.0,
-        "the first answer",
-    );
+    let (_runtime, mut page) = page_with_its_first_answer();
     let before: f64 = page
         .eval("Number(document.getElementById('answer').dataset.z)")
         .as_f64()
@@ -262,15 +269,7 @@ fn a_real_mouse_drag_moves_the_answer_to_the_clis_answer_for_the_inputs_on_scree
 #[ignore = "needs Chromium (/usr/bin/chromium); run with --ignored"]
 fn a_box_held_mid_drag_shows_the_direct_searchs_answer_marked_provisional_and_letting_go_certifies_it(
 ) {
-    let (_runtime, addr) = start_server();
-    let profile = std::env::temp_dir().join(format!("dynlift-serve-cdp-{}", addr.port()));
-    let mut page = Cdp::launch(&profile, 600);
-    page.open(&format!("http://{addr}/"), 1400, 1200);
-    page.wait_for(
-        "!!(document.getElementById('answer') || { dataset: {} }).dataset.for",
-        240.0,
-        "the first answer",
-    );
+    let (_runtime, mut page) = page_with_its_first_answer();
     // Press the end box, move it 0.1 m down, and hold it there (no release).
     let (x, y, per_m) = box_dot(&mut page, "box-end");
     page.mouse("mouseMoved", x, y, false);
