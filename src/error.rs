@@ -93,22 +93,36 @@ pub fn read_text(path: &std::path::Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(|e| Error::read(path, e))
 }
 
-/// Read an input text file of at most `max_bytes`; a larger file is refused before it is
-/// read (`what` says what the file is, e.g. "motion CSV").
+/// Read an input text file of at most `max_bytes`; a larger one is refused (`what` says what
+/// the file is, e.g. "motion CSV"). A regular file is measured before it is read; anything
+/// else (a device such as /dev/zero, a pipe) is read only up to one byte past the limit, so
+/// no input can make the reader take memory without end.
 pub fn read_text_limited(path: &std::path::Path, max_bytes: u64, what: &str) -> Result<String> {
-    let meta = std::fs::metadata(path).map_err(|e| Error::read(path, e))?;
-    if meta.is_file() && meta.len() > max_bytes {
-        return Err(Error::input(
+    use std::io::Read;
+    let too_large = |size: String| {
+        Error::input(
             path.display().to_string(),
             "size",
             format!(
-                "{} bytes is larger than the {what} limit of {} MB",
-                meta.len(),
-                max_bytes / 1_000_000
+                "{size} is larger than the {what} limit of {} MB",
+                max_bytes as f64 / 1e6
             ),
-        ));
+        )
+    };
+    let meta = std::fs::metadata(path).map_err(|e| Error::read(path, e))?;
+    if meta.is_file() && meta.len() > max_bytes {
+        return Err(too_large(format!("{} bytes", meta.len())));
     }
-    read_text(path)
+    let file = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
+    let mut bytes = Vec::new();
+    file.take(max_bytes.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::read(path, e))?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(too_large(format!("more than {max_bytes} bytes")));
+    }
+    String::from_utf8(bytes)
+        .map_err(|_| Error::read(path, std::io::Error::from(std::io::ErrorKind::InvalidData)))
 }
 
 /// Result with the library's [`Error`].

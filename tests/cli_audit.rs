@@ -3,7 +3,8 @@
 //! rename replaced it), an output directory under a file or behind a dangling link, a report
 //! of a task with no feasible percentile (exit 1 instead of 3), `niosh` of a valid task whose
 //! hands are behind the ankle (an internal field, no file), invented zeros for unreadable
-//! study tasks, and messages that named the wrong flag or value.
+//! study tasks, messages that named the wrong flag or value, and a task or database file that
+//! never ends (`/dev/zero`) or is too large.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -381,4 +382,46 @@ fn a_study_task_named_like_the_study_own_files_is_refused_before_solving() {
     );
     assert!(!out.join("good").exists(), "solved before refusing");
     assert!(!out.join("Results.JSON").exists());
+}
+
+#[test]
+fn a_task_or_database_that_never_ends_or_is_too_large_is_refused_at_its_size_limit() {
+    // `percentile /dev/zero` read until memory ran out; a 5 MB file was read whole.
+    if Path::new("/dev/zero").exists() {
+        let o = run(&["percentile", "/dev/zero"]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("/dev/zero: size: more than 4000000 bytes is larger than the task file limit of 4 MB"),
+            "{}",
+            stderr(&o)
+        );
+    }
+    let d = scratch("size");
+    let big = d.join("big.toml");
+    std::fs::write(&big, "#".repeat(4_000_001)).unwrap();
+    let o = run(&["percentile", big.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("size: 4000001 bytes is larger than the task file limit of 4 MB"),
+        "{}",
+        stderr(&o)
+    );
+    // A task whose database is a device.
+    if Path::new("/dev/zero").exists() {
+        let task = d.join("task.toml");
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml"),
+        )
+        .unwrap();
+        let text = text.replace("database = \"default-male\"", "database = \"/dev/zero\"");
+        assert!(text.contains("/dev/zero"), "the example names its database");
+        std::fs::write(&task, text).unwrap();
+        let o = run(&["percentile", task.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("strength database limit of 16 MB"),
+            "{}",
+            stderr(&o)
+        );
+    }
 }

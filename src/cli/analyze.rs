@@ -123,7 +123,7 @@ pub fn import_options(
         })?);
     }
     if let Some(path) = &a.markers {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
+        let text = dynlift::error::read_text_limited(path, 4_000_000, "marker map")?;
         options.marker_map = Some(MarkerMap::from_toml(
             &text,
             &path.display().to_string(),

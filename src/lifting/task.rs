@@ -385,10 +385,15 @@ pub struct Task {
     pub base_dir: Option<PathBuf>,
 }
 
+/// Largest task file read, bytes: a task with every field and its postures is a few kB, so
+/// 4 MB only refuses what is not a task (e.g. `/dev/zero`, which was read until memory ran
+/// out).
+pub const MAX_TASK_FILE_BYTES: u64 = 4_000_000;
+
 impl Task {
-    /// Read and check a task file.
+    /// Read and check a task file (at most [`MAX_TASK_FILE_BYTES`]).
     pub fn from_file(path: &Path) -> Result<Task> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
+        let text = crate::error::read_text_limited(path, MAX_TASK_FILE_BYTES, "task file")?;
         let source = path.display().to_string();
         let mut task = Task::from_toml_str(&text, &source)?;
         if task.name.is_empty() {

@@ -232,6 +232,10 @@ pub struct StrengthDb {
     entries: [[DirectionStrength; 2]; 6],
 }
 
+/// Largest strength database file read, bytes: the bundled ones are under 20 kB; 16 MB only
+/// refuses what is not a database (e.g. a device read without end).
+pub const MAX_DATABASE_FILE_BYTES: u64 = 16_000_000;
+
 impl StrengthDb {
     /// A database shipped with dynlift (see [`BUILTIN_NAMES`]); embedded, works from any cwd.
     pub fn builtin(name: &str) -> Result<StrengthDb> {
@@ -248,9 +252,10 @@ impl StrengthDb {
         StrengthDb::from_toml_str(text, &format!("builtin:{name}"))
     }
 
-    /// Load a database file.
+    /// Load a database file (at most [`MAX_DATABASE_FILE_BYTES`]).
     pub fn from_file(path: &std::path::Path) -> Result<StrengthDb> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::read(path, e))?;
+        let text =
+            crate::error::read_text_limited(path, MAX_DATABASE_FILE_BYTES, "strength database")?;
         StrengthDb::from_toml_str(&text, &path.display().to_string())
     }
 
