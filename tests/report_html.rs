@@ -360,3 +360,53 @@ fn task_report_shows_percent_capable_by_population() {
         assert!((0.0..=100.0).contains(&shown));
     }
 }
+
+#[test]
+fn the_report_of_a_failed_prediction_says_no_feasible_lift_was_found_and_gives_no_required_strength(
+) {
+    // A 0.3 s lift at z = −2: no feasible motion (the solver's last one is written). Its
+    // report read "Required strength z = …: … % of the population is strong enough" and
+    // "Binding strength limits at z*", as if it were an answer.
+    let d = tmp().join("failed-prediction");
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let task = d.join("fast.toml");
+    std::fs::write(
+        &task,
+        "name = \"fast\"\n[subject]\nstature_m = 1.75\nmass_kg = 75\n[box]\nweight_n = 100\n\
+         [lift]\nduration_s = 0.3\nhand_start = { z_m = 0.4, y_m = 0.1 }\n\
+         hand_end = { z_m = 0.35, y_m = 1.0 }\n",
+    )
+    .unwrap();
+    let res = d.join("res");
+    let (code, _, err) = dynlift(&[
+        "predict",
+        task.to_str().unwrap(),
+        "--z",
+        "-2",
+        "--out",
+        res.to_str().unwrap(),
+    ]);
+    assert_ne!(code, 0, "the prediction was expected to fail: {err}");
+    let summary =
+        std::fs::read_to_string(res.join("summary.json")).expect("the failed motion is written");
+    assert!(!summary.contains("\"kind\": \"feasible\""), "{summary}");
+    let (code, out, err) = dynlift(&["report", res.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let html = std::fs::read_to_string(out.trim()).unwrap();
+    assert_eq!(
+        attr(&html, "answer", "data-status"),
+        "prediction_infeasible"
+    );
+    assert!(
+        html.contains("No feasible lift was found at z = -2.000"),
+        "{html}"
+    );
+    assert!(html.contains("It is not an answer."));
+    assert!(
+        !html.contains("Required strength"),
+        "a failed prediction gives no required strength"
+    );
+    assert!(!html.contains("Binding strength limits at z*"));
+    assert!(html.contains("class=\"answer bad\""));
+}

@@ -29,7 +29,8 @@ pub struct LimitSpan {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Answer {
     /// The search's status word ("found", "feasible_at_lower_bound",
-    /// "infeasible_at_upper_bound", "failed"; "prediction" for a single prediction).
+    /// "infeasible_at_upper_bound", "failed"; "prediction" for a single prediction, and
+    /// "prediction_infeasible" for one that fails dynlift's own check).
     pub status: String,
     /// Required strength z-score z* (for a single prediction: its z).
     pub z: Option<f64>,
@@ -170,8 +171,15 @@ impl PredictionReport {
             },
             None => {
                 let z = Some(p.z);
+                // A prediction dynlift's own check did not pass is the solver's last motion,
+                // not a lift possible at z: said so, never as an answer.
+                let status = if p.status.kind == "feasible" {
+                    "prediction"
+                } else {
+                    "prediction_infeasible"
+                };
                 Answer {
-                    status: "prediction".into(),
+                    status: status.into(),
                     z,
                     percentile: z.map(crate::strength::percentile_from_z),
                     capable_percent: z.map(|z| 100.0 - crate::strength::percentile_from_z(z)),
@@ -295,6 +303,14 @@ pub(super) fn answer_sentence(a: &Answer) -> (String, bool) {
                 a,
             ),
             false,
+        ),
+        ("prediction_infeasible", Some(z)) => (
+            format!(
+                "No feasible lift was found at z = {} ({}th strength percentile): the motion shown is the solver's last one, which fails dynlift's own check (its violations are under \"Solver status and timings\"). It is not an answer.",
+                num(Some(z), 3),
+                num(a.percentile, 1)
+            ),
+            true,
         ),
         (s, _) => (format!("The search did not find an answer ({}).", escape(s)), true),
     }
@@ -602,16 +618,39 @@ pub fn prediction_html(r: &PredictionReport) -> Result<String> {
         escape(&r.task.population_used().label)
     )
     .unwrap();
-    write!(
-        b,
-        "<p>Required strength <span class=\"big\">z = {}</span> ({}th percentile): <span class=\"big\">{} %</span> of the population is strong enough.</p>",
-        num(a.z, 3),
-        num(a.percentile, 1),
-        num(a.capable_percent, 1)
-    )
-    .unwrap();
+    // A single prediction was asked at a given z: that z is assumed, not required.
+    let prediction = a.status.starts_with("prediction");
+    if a.status == "prediction_infeasible" {
+        write!(
+            b,
+            "<p>Strength assumed: <span class=\"big\">z = {}</span> ({}th percentile). <b>No feasible motion was found at it</b>: no required strength follows from this prediction (<code>dynlift percentile</code> searches for it).</p>",
+            num(a.z, 3),
+            num(a.percentile, 1)
+        )
+        .unwrap();
+    } else if prediction {
+        write!(
+            b,
+            "<p>Strength assumed: <span class=\"big\">z = {}</span> ({}th percentile): <span class=\"big\">{} %</span> of the population is at least this strong.</p>",
+            num(a.z, 3),
+            num(a.percentile, 1),
+            num(a.capable_percent, 1)
+        )
+        .unwrap();
+    } else {
+        write!(
+            b,
+            "<p>Required strength <span class=\"big\">z = {}</span> ({}th percentile): <span class=\"big\">{} %</span> of the population is strong enough.</p>",
+            num(a.z, 3),
+            num(a.percentile, 1),
+            num(a.capable_percent, 1)
+        )
+        .unwrap();
+    }
     if a.limiting.is_empty() {
         b.push_str("<p>No strength limit binds.</p>");
+    } else if prediction {
+        b.push_str("<p>Strength limits binding in the motion shown:</p><ul>");
     } else {
         b.push_str("<p>Binding strength limits at z*:</p><ul>");
         for l in &a.limiting {
