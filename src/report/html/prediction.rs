@@ -620,33 +620,31 @@ pub fn prediction_html(r: &PredictionReport) -> Result<String> {
     .unwrap();
     // A single prediction was asked at a given z: that z is assumed, not required.
     let prediction = a.status.starts_with("prediction");
-    if a.status == "prediction_infeasible" {
-        write!(
-            b,
-            "<p>Strength assumed: <span class=\"big\">z = {}</span> ({}th percentile). <b>No feasible motion was found at it</b>: no required strength follows from this prediction (<code>dynlift percentile</code> searches for it).</p>",
-            num(a.z, 3),
-            num(a.percentile, 1)
-        )
-        .unwrap();
-    } else if prediction {
-        write!(
-            b,
-            "<p>Strength assumed: <span class=\"big\">z = {}</span> ({}th percentile): <span class=\"big\">{} %</span> of the population is at least this strong.</p>",
-            num(a.z, 3),
-            num(a.percentile, 1),
-            num(a.capable_percent, 1)
-        )
-        .unwrap();
+    let label = if prediction {
+        "Strength assumed:"
     } else {
-        write!(
-            b,
-            "<p>Required strength <span class=\"big\">z = {}</span> ({}th percentile): <span class=\"big\">{} %</span> of the population is strong enough.</p>",
-            num(a.z, 3),
-            num(a.percentile, 1),
-            num(a.capable_percent, 1)
+        "Required strength"
+    };
+    let rest = if a.status == "prediction_infeasible" {
+        ". <b>No feasible motion was found at it</b>: no required strength follows from this prediction (<code>dynlift percentile</code> searches for it).".to_string()
+    } else {
+        format!(
+            ": <span class=\"big\">{} %</span> of the population is {}.",
+            num(a.capable_percent, 1),
+            if prediction {
+                "at least this strong"
+            } else {
+                "strong enough"
+            }
         )
-        .unwrap();
-    }
+    };
+    write!(
+        b,
+        "<p>{label} <span class=\"big\">z = {}</span> ({}th percentile){rest}</p>",
+        num(a.z, 3),
+        num(a.percentile, 1)
+    )
+    .unwrap();
     if a.limiting.is_empty() {
         b.push_str("<p>No strength limit binds.</p>");
     } else if prediction {
