@@ -604,24 +604,26 @@ impl Workspace {
 
 /// Clock and evaluation budget.
 struct Budget {
-    began: Instant,
-    max_time_s: f64,
+    /// When the time budget ends (`None`: no budget, or one too long to reach): the one clock
+    /// both the SQP loop and its step QPs look at.
+    deadline: Option<Instant>,
     max_evaluations: usize,
 }
 
 impl Budget {
-    /// When the time budget ends (`None`: no budget).
-    fn deadline(&self) -> Option<Instant> {
-        (self.max_time_s.is_finite() && self.max_time_s >= 0.0)
-            .then(|| {
-                self.began
-                    .checked_add(std::time::Duration::from_secs_f64(self.max_time_s.min(1e9)))
-            })
-            .flatten()
+    /// A budget of `max_time_s` (≥ 0 or infinite, as the settings are checked) from now.
+    fn new(max_time_s: f64, max_evaluations: usize) -> Budget {
+        let deadline = std::time::Duration::try_from_secs_f64(max_time_s)
+            .ok()
+            .and_then(|d| Instant::now().checked_add(d));
+        Budget {
+            deadline,
+            max_evaluations,
+        }
     }
 
     fn stop(&self, evaluations: usize) -> Option<Stop> {
-        if self.max_time_s.is_finite() && self.began.elapsed().as_secs_f64() >= self.max_time_s {
+        if self.deadline.is_some_and(|d| Instant::now() >= d) {
             Some(Stop::TimeLimit)
         } else if evaluations >= self.max_evaluations {
             Some(Stop::EvaluationLimit)
@@ -643,11 +645,10 @@ pub(crate) fn solve(
     let rows = m + n;
     ws.hessian_formed = false;
     ws.prepare(problem);
-    let budget = Budget {
-        began: Instant::now(),
-        max_time_s: settings.max_time_s,
-        max_evaluations: settings.max_iterations.saturating_mul(50).max(2000),
-    };
+    let budget = Budget::new(
+        settings.max_time_s,
+        settings.max_iterations.saturating_mul(50).max(2000),
+    );
     let ftol = settings.constraint_tolerance;
     let tol = settings.tolerance;
     let scale0 = settings.sqp_initial_hessian_scale;
@@ -760,7 +761,7 @@ pub(crate) fn solve(
             // The QP looks at the clock and the cancel flag too: one step QP of a very large
             // problem can take minutes, longer than any time limit.
             let stop = || eval.nlp.stop_requested();
-            data.deadline = budget.deadline();
+            data.deadline = budget.deadline;
             data.stop = Some(&stop);
             let outcome = qp.solve(&data);
             match outcome {
