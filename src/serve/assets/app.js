@@ -497,27 +497,28 @@
   // Every change: a new sequence number, redraw at once, hide the answers of the old inputs,
   // compute after a short pause (only the latest inputs of a drag are sent).
   function changed() {
-    state.seq += 1;
-    const seq = state.seq;
-    if (state.controller) state.controller.abort();
     drawBody();
     drawBoxes();
     clearAnswers();
-    setStatus("computing…", "computing");
-    clearTimeout(state.timer);
-    state.timer = setTimeout(() => compute(seq), DEBOUNCE_MS);
+    schedule(DEBOUNCE_MS, "computing…");
   }
 
   // The inputs on screen were answered provisionally during a drag: answer them again with
   // the certified search (a new sequence number supersedes the provisional requests; the
   // provisional answer stays on screen, marked, until the certified one replaces it).
   function certify() {
+    schedule(0, "certifying…");
+  }
+
+  // A new sequence number (older requests are aborted and their answers no longer shown), and
+  // compute() for it after `delayMs`, saying `status` meanwhile.
+  function schedule(delayMs, status) {
     state.seq += 1;
     const seq = state.seq;
     if (state.controller) state.controller.abort();
+    setStatus(status, "computing");
     clearTimeout(state.timer);
-    setStatus("certifying…", "computing");
-    state.timer = setTimeout(() => compute(seq), 0);
+    state.timer = setTimeout(() => compute(seq), delayMs);
   }
 
   // ---- the predicted lift: animation and plots --------------------------------------------
