@@ -97,6 +97,10 @@ impl Landmark {
     }
 }
 
+/// Largest marker-map TOML file read (`analyze --markers`), bytes: a map is a few lines per
+/// landmark, so 4 MB only refuses what is not one (e.g. a device read without end).
+pub const MAX_MARKER_MAP_BYTES: u64 = 4_000_000;
+
 /// Candidate marker names per landmark.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MarkerMap {

@@ -123,7 +123,11 @@ pub fn import_options(
         })?);
     }
     if let Some(path) = &a.markers {
-        let text = dynlift::error::read_text_limited(path, 4_000_000, "marker map")?;
+        let text = dynlift::error::read_text_limited(
+            path,
+            dynlift::capture::names::MAX_MARKER_MAP_BYTES,
+            "marker map",
+        )?;
         options.marker_map = Some(MarkerMap::from_toml(
             &text,
             &path.display().to_string(),
