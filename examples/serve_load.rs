@@ -424,6 +424,8 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) 
     let load_before = load_average();
     let mut rows: Vec<(Stages, bool)> = Vec::new();
     let mut stops: Vec<bool> = Vec::new();
+    // DRAG_HELD=1: the box is held down between stops (see the module doc).
+    let hold = std::env::var("DRAG_HELD").is_ok_and(|v| v == "1");
     let started = Instant::now();
     for k in 0..positions {
         let moved = Instant::now();
@@ -433,7 +435,7 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) 
         let t0 = Instant::now();
         let (tx, rx) = std::sync::mpsc::channel();
         let stop = stop_every > 0 && (k + 1) % stop_every == 0;
-        let held = std::env::var("DRAG_HELD").is_ok_and(|v| v == "1") && !stop;
+        let held = hold && !stop;
         let worker = {
             let aborter = aborter.clone();
             std::thread::spawn(move || {
