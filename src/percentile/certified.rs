@@ -31,12 +31,13 @@
 //!    evidence that z ≤ z_lo is infeasible, and stays evidence at any lower z_lo: the feasible
 //!    set only shrinks as z falls (strength limits widen with z).
 //! 3. The effort-optimal motion at z*: solved from the minimum-z point just above z*
-//!    ([`EFFORT_ABOVE_Z_STAR`]: at z* itself the feasible set is a point; this first solve
-//!    runs beside the first certification round, from the first z_hi, and is solved again
-//!    only if a round moves z*), then, at
-//!    that motion's z, from every feasible motion any start found in any round (not only the
-//!    lowest of each round; capped at [`FEASIBLE_EFFORT_ITERATIONS`]), and from the initial motions of [`NAMED_EFFORT_STARTS`] (capped
-//!    likewise); with the Ipopt starts, also by Ipopt cold and from the chosen motion. The
+//!    ([`EFFORT_ABOVE_Z_STAR`]: at z* itself the feasible set is a point), then, at that
+//!    motion's z, from every feasible motion any start found in any round (not only the
+//!    lowest of each round; capped at [`FEASIBLE_EFFORT_ITERATIONS`]), and from the initial
+//!    motions of [`NAMED_EFFORT_STARTS`] (capped likewise). The first solve and the named
+//!    starts' solves run beside the first certification round, from the first z_hi, and are
+//!    solved again only if a round moves z* (then the solves made beside the round are
+//!    counted but unused); with the Ipopt starts, also by Ipopt cold and from the chosen motion. The
 //!    reported motion is the lowest-effort feasible one of these solves: it guarantees the
 //!    lowest effort among the minimum-z point's, every feasible motion's and the generic
 //!    start's effort solves at its z — not among the other named starts' (`squat`, `stoop`,
@@ -415,12 +416,12 @@ impl Search<'_> {
         // The posture starts' predicted postures, made beside the direct search.
         let postures = predicted.expect("the scope ran its predictions");
         // Step 3's first solve (the effort-optimal motion just above z_hi, from `best`), run
-        // beside the first round: it is what the search needs next whenever that round moves
-        // nothing (19 of 20 positions of a drag), and the round's starts leave a core idle
-        // while their longest one ends. Used only if z_hi and `best` are still the ones it was
-        // solved from; otherwise solved again at the new z_hi (its solves counted either way).
-        // Set in the first round.
-        let mut ahead: Option<Option<Prediction>> = None;
+        // beside the first round, then the named starts' effort solves at that motion's z: it
+        // is what the search needs next whenever that round moves nothing (19 of 20 positions
+        // of a drag), and the round's starts leave a core idle while their longest one ends.
+        // Used only if z_hi and `best` are still the ones it was solved from; otherwise solved
+        // again at the new z_hi (its solves counted either way). Set in the first round.
+        let mut ahead: Option<(Option<Prediction>, Vec<NamedEffort>)> = None;
         while !pending.is_empty() {
             let z_lo = z_hi - BRACKET_TOLERANCE;
             if z_lo < self.settings.z_low {
@@ -447,19 +448,31 @@ impl Search<'_> {
                 let results = rayon::in_place_scope(|scope| {
                     let (effort, warm) = (&mut effort, &warm);
                     scope.spawn(move |_| {
-                        *effort = Some(super::effort_above_in(
-                            problems,
-                            settings,
-                            z_hi,
-                            warm,
-                            &EFFORT_ABOVE_Z_STAR,
-                        ));
+                        *effort = Some(
+                            super::effort_above_in(
+                                problems,
+                                settings,
+                                z_hi,
+                                warm,
+                                &EFFORT_ABOVE_Z_STAR,
+                            )
+                            .and_then(|(p, solves)| {
+                                // Then, from the same motion's z, the named starts' effort
+                                // solves of step 3 (they depend on nothing else when the
+                                // round moves nothing).
+                                let named = match p.as_ref().filter(|p| p.is_feasible()) {
+                                    Some(c) => named_effort_solves(problems, settings, c.z)?,
+                                    None => Vec::new(),
+                                };
+                                Ok((p, solves, named))
+                            }),
+                        );
                     });
                     round()
                 });
-                let (effort, solves) = effort.expect("the scope ran its solve")?;
-                self.solves += solves;
-                ahead = Some(effort);
+                let (effort, solves, named) = effort.expect("the scope ran its solve")?;
+                self.solves += solves + named.len();
+                ahead = Some((effort, named));
                 results?
             } else {
                 round()?
@@ -568,28 +581,32 @@ impl Search<'_> {
     /// The effort-optimal motion at z (or just above, see [`Search::effort_at`]) from the
     /// minimum-z point `best` and from every other feasible point `others`; the feasible one of
     /// least effort at the lowest z tried. `first`: the solve from `best` when it was already
-    /// run (beside the first certification round, from this `best` at this z).
+    /// run (beside the first certification round, from this `best` at this z), with the named
+    /// starts' effort solves run after it there ([`named_effort_solves`]).
     fn best_effort_at(
         &mut self,
         z: f64,
         best: &Prediction,
         others: &[Prediction],
-        first: Option<Option<Prediction>>,
+        first: Option<(Option<Prediction>, Vec<NamedEffort>)>,
     ) -> Result<Option<Prediction>> {
         use rayon::prelude::*;
-        let mut chosen = match first {
-            Some(p) => p,
-            None => self.effort_above(z, &self.with_z(best)?, &EFFORT_ABOVE_Z_STAR)?,
+        let (mut chosen, solved_ahead) = match first {
+            Some((p, named)) => (p, named),
+            None => (
+                self.effort_above(z, &self.with_z(best)?, &EFFORT_ABOVE_Z_STAR)?,
+                Vec::new(),
+            ),
         };
         if let Some(c) = chosen.clone().filter(|c| c.is_feasible()) {
             // Every other start, at the chosen motion's z (fixed, so the solves are
             // independent and run in parallel; the lowest feasible effort wins, ties to the
             // earlier start): each feasible motion found, capped at
             // FEASIBLE_EFFORT_ITERATIONS, then each named start's initial motion, capped as
-            // the solve at z* is.
+            // the solve at z* is (solved already beside the first round when it ran from the
+            // same motion at the same z).
             let n = self.spline_len;
-            let problem = self.problems.problem(Goal::Effort { z: c.z })?;
-            let mut warm: Vec<(Vec<f64>, usize)> = others
+            let mut warm: Vec<(Vec<f64>, usize, Option<Prediction>)> = others
                 .iter()
                 .map(|o| {
                     (
@@ -599,34 +616,29 @@ impl Search<'_> {
                             .solver
                             .max_iterations
                             .min(FEASIBLE_EFFORT_ITERATIONS),
+                        None,
                     )
                 })
                 .collect();
-            for &name in NAMED_EFFORT_STARTS {
-                let Ok(x0) = named_start(&problem, name, c.z) else {
+            let ahead: Vec<NamedEffort> = solved_ahead.into_iter().filter(|a| a.z == c.z).collect();
+            for start in named_effort_starts(&self.problems, self.settings, c.z)? {
+                if warm.iter().any(|(x, _, _)| *x == start.x0) {
                     continue;
-                };
-                if !warm.iter().any(|(x, _)| *x == x0) {
-                    let cap = self
-                        .settings
-                        .predict
-                        .solver
-                        .max_iterations
-                        .min(EFFORT_AT_Z_STAR_ITERATIONS);
-                    warm.push((x0, cap));
                 }
+                let done = ahead
+                    .iter()
+                    .find(|a| a.x0 == start.x0)
+                    .map(|a| a.prediction.clone());
+                warm.push((start.x0, start.cap, done));
             }
-            self.solves += warm.len();
+            self.solves += warm.iter().filter(|w| w.2.is_none()).count();
             self.check_cancel()?;
             let (problems, settings) = (&self.problems, self.settings);
             let results: Vec<Prediction> = warm
                 .into_par_iter()
-                .map(|(x0, cap)| -> Result<Prediction> {
-                    let mut problem = problems.problem(Goal::Effort { z: c.z })?;
-                    let mut options = settings.predict.clone();
-                    options.solver.max_iterations = cap;
-                    let solve = super::cancel::cancellable(&settings.cancel, &crate::solver::solve);
-                    Ok(solve_problem_with(&mut problem, &x0, &options, &solve))
+                .map(|(x0, cap, done)| match done {
+                    Some(p) => Ok(p),
+                    None => effort_solve(problems, settings, c.z, &x0, cap),
                 })
                 .collect::<Result<_>>()?;
             self.check_cancel()?;
@@ -1030,6 +1042,84 @@ fn run_built(
         (ev, p.is_feasible().then_some(p), solves, minimum),
         stall_point,
     ))
+}
+
+/// A named start's effort solve at z* (step 3 of the module doc): the z and initial motion it
+/// was solved from, and its result.
+pub(super) struct NamedEffort {
+    /// The z the effort problem was solved at (the chosen motion's).
+    z: f64,
+    /// The start's initial motion (spline variables).
+    x0: Vec<f64>,
+    /// The solve's result.
+    prediction: Prediction,
+}
+
+/// The initial motions of [`NAMED_EFFORT_STARTS`] for the effort problem at `z`, each once,
+/// with their iteration cap ([`EFFORT_AT_Z_STAR_ITERATIONS`] at most).
+fn named_effort_starts(
+    problems: &TaskProblems,
+    settings: &SearchSettings,
+    z: f64,
+) -> Result<Vec<NamedUnsolved>> {
+    let problem = problems.problem(Goal::Effort { z })?;
+    let cap = settings
+        .predict
+        .solver
+        .max_iterations
+        .min(EFFORT_AT_Z_STAR_ITERATIONS);
+    let mut out: Vec<NamedUnsolved> = Vec::new();
+    for &name in NAMED_EFFORT_STARTS {
+        let Ok(x0) = named_start(&problem, name, z) else {
+            continue;
+        };
+        if !out.iter().any(|s| s.x0 == x0) {
+            out.push(NamedUnsolved { x0, cap });
+        }
+    }
+    Ok(out)
+}
+
+/// A named start's initial motion (spline variables) and iteration cap, before its solve.
+struct NamedUnsolved {
+    x0: Vec<f64>,
+    cap: usize,
+}
+
+/// The named starts' effort solves at `z`, one after another on this thread (run beside the
+/// first certification round, after its step-3 solve; see [`Search::best_effort_at`]).
+fn named_effort_solves(
+    problems: &TaskProblems,
+    settings: &SearchSettings,
+    z: f64,
+) -> Result<Vec<NamedEffort>> {
+    named_effort_starts(problems, settings, z)?
+        .into_iter()
+        .map(|s| {
+            let prediction = effort_solve(problems, settings, z, &s.x0, s.cap)?;
+            Ok(NamedEffort {
+                z,
+                x0: s.x0,
+                prediction,
+            })
+        })
+        .collect()
+}
+
+/// One effort solve at `z` from `x0`, capped at `cap` iterations, cancellable.
+fn effort_solve(
+    problems: &TaskProblems,
+    settings: &SearchSettings,
+    z: f64,
+    x0: &[f64],
+    cap: usize,
+) -> Result<Prediction> {
+    let mut problem = problems.problem(Goal::Effort { z })?;
+    let mut options = settings.predict.clone();
+    options.solver.max_iterations = cap;
+    settings.cancel.check()?;
+    let solve = super::cancel::cancellable(&settings.cancel, &crate::solver::solve);
+    Ok(solve_problem_with(&mut problem, x0, &options, &solve))
 }
 
 /// One round: every start in `names` at bound `z_lo`, solved in parallel. Named starts whose
