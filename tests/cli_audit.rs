@@ -425,3 +425,42 @@ fn a_task_or_database_that_never_ends_or_is_too_large_is_refused_at_its_size_lim
         );
     }
 }
+
+// Findings of session 14's audits (helper harden), each as the input that showed it.
+
+/// The example task with its `database = "default-male"` line replaced by `database`.
+fn example_with_database(dir: &Path, database: &str) -> PathBuf {
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml"))
+            .unwrap();
+    let text = text.replace(
+        "database = \"default-male\"",
+        &format!("database = {database:?}"),
+    );
+    assert!(text.contains(database), "the example names its database");
+    write_task(dir, "task", &text)
+}
+
+#[test]
+fn a_strength_database_that_is_a_directory_names_the_field_and_what_is_expected() {
+    // `strength.database = "dbdir"` said only "/…/dbdir: Is a directory (os error 21)".
+    let d = scratch("dbdir");
+    std::fs::create_dir_all(d.join("dbdir")).unwrap();
+    let task = example_with_database(&d, "dbdir");
+    let o = run(&["percentile", s(&task)]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("task example-s05: strength.database: ")
+            && err.contains("dbdir is a directory; expected a strength database TOML file"),
+        "{err}"
+    );
+    // The same directory given to a flag.
+    let o = run(&["strength", "show", "--db", s(&d.join("dbdir"))]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("dbdir: strength database: is a directory; expected a strength database TOML file"),
+        "{err}"
+    );
+}

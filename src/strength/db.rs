@@ -252,8 +252,16 @@ impl StrengthDb {
         StrengthDb::from_toml_str(text, &format!("builtin:{name}"))
     }
 
-    /// Load a database file (at most [`MAX_DATABASE_FILE_BYTES`]).
+    /// Load a database file (at most [`MAX_DATABASE_FILE_BYTES`]). A directory is refused
+    /// by name (not the operating system's bare "Is a directory").
     pub fn from_file(path: &std::path::Path) -> Result<StrengthDb> {
+        if path.is_dir() {
+            return Err(Error::input(
+                path.display().to_string(),
+                "strength database",
+                "is a directory; expected a strength database TOML file",
+            ));
+        }
         let text =
             crate::error::read_text_limited(path, MAX_DATABASE_FILE_BYTES, "strength database")?;
         StrengthDb::from_toml_str(&text, &path.display().to_string())

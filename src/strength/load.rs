@@ -27,5 +27,17 @@ pub fn load_database(name: &str, base_dir: Option<&Path>, source: &str) -> Resul
             ),
         ));
     }
+    if path.is_dir() {
+        return Err(Error::input(
+            source,
+            "strength.database",
+            format!(
+                "{} is a directory; expected a strength database TOML file (e.g. one written by \
+                 `dynlift strength fit`) or a built-in name ({})",
+                path.display(),
+                BUILTIN_NAMES.join(", ")
+            ),
+        ));
+    }
     StrengthDb::from_file(&path)
 }
