@@ -464,3 +464,21 @@ fn a_strength_database_that_is_a_directory_names_the_field_and_what_is_expected(
         "{err}"
     );
 }
+
+#[test]
+fn an_empty_workforce_says_it_is_empty_and_gives_the_format() {
+    // `capable --workforce ""` said "the fractions sum to -0; they must sum to 1".
+    let d = scratch("workforce");
+    let task = write_task(&d, "t", &light_task("t", 0.40, 1.0));
+    for w in ["", " ", ",", " , "] {
+        let o = run(&["capable", s(&task), "--workforce", w]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{w:?}: {err}");
+        assert!(
+            err.contains(&format!("--workforce: workforce: {w:?} is empty; give POPULATION=FRACTION pairs"))
+                && err.contains("e.g. female=0.4,male=0.6")
+                && !err.contains("-0"),
+            "{w:?}: {err}"
+        );
+    }
+}

@@ -1851,3 +1851,29 @@ fn identical_requests_in_flight_are_computed_once() {
         assert!(answers.iter().all(|a| a.body == answers[0].body));
     });
 }
+
+// Findings of session 14's input audit (helper harden).
+
+#[test]
+fn an_empty_workforce_gets_422_saying_it_is_empty() {
+    // `"workforce": ""` was answered "the fractions sum to -0" (after queueing for a slot).
+    let task = serde_json::to_value(example_task()).unwrap();
+    rt().block_on(async {
+        // No solve slot: refused before any search.
+        let app = router(ServeConfig {
+            max_concurrent_solves: 0,
+            max_concurrent_long_searches: 0,
+            ..ServeConfig::default()
+        });
+        for w in ["", " , "] {
+            let a = post(&app, "/api/capable", &json!({ "task": task, "workforce": w })).await;
+            assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.error());
+            assert!(
+                a.error()
+                    .starts_with(&format!("request: workforce: {w:?} is empty; give POPULATION=FRACTION")),
+                "{}",
+                a.error()
+            );
+        }
+    });
+}

@@ -61,6 +61,25 @@ pub fn z_of_percentile(source: &str, field: &str, percentile: f64) -> Result<f64
     Ok(z)
 }
 
+/// Refuse a workforce mix (`capable --workforce`, a capable request's `workforce`) that names
+/// no population at all: an empty or blank string, or only commas. The mix itself (its
+/// populations and fractions summing to 1) is parsed by
+/// [`crate::percentile::capable::Workforce::parse`], which reported an empty one as "the
+/// fractions sum to -0".
+pub fn check_workforce_not_empty(source: &str, text: &str) -> Result<()> {
+    if text.split(',').all(|part| part.trim().is_empty()) {
+        return Err(Error::input(
+            source,
+            "workforce",
+            format!(
+                "{text:?} is empty; give POPULATION=FRACTION pairs separated by commas, the \
+                 fractions (0–1) summing to 1 (e.g. female=0.4,male=0.6)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Check a NIOSH lifting frequency against [`FREQUENCY_RANGE_PER_MIN`].
 pub fn check_frequency(source: &str, field: &str, f: f64) -> Result<f64> {
     let (lo, hi) = FREQUENCY_RANGE_PER_MIN;

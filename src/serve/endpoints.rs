@@ -188,6 +188,9 @@ impl Endpoint for api::CapableRequest {
     const PATH: &'static str = "/api/capable";
     const HEAVY: bool = true;
     fn prepare(&mut self, config: &ServeConfig) -> Result<()> {
+        if let Some(w) = &self.workforce {
+            crate::lifting::task::check_workforce_not_empty("request", w)?;
+        }
         prepare_task(&mut self.task, config)
     }
     fn run(&self) -> Result<Reply> {
