@@ -482,3 +482,19 @@ fn an_empty_workforce_says_it_is_empty_and_gives_the_format() {
         );
     }
 }
+
+#[test]
+fn analyze_allows_the_box_weights_every_other_command_allows() {
+    // `analyze --box-weight 1500` was accepted (0–2000 N) where a task, `posture predict`
+    // and `inverse-dynamics` allow 0–1000 N (`lifting::task::MAX_BOX_WEIGHT_N`).
+    let trc = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/markers/lift.trc");
+    let o = run(&["analyze", s(&trc), "--mass", "80", "--box-weight", "1500"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("command line: --box-weight: 1500 N is outside the allowed range 0–1000 N"),
+        "{err}"
+    );
+    let help = stdout(&run(&["analyze", "--help"]));
+    assert!(help.contains("Box weight, N (0–1000)"), "{help}");
+}

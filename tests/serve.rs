@@ -1877,3 +1877,24 @@ fn an_empty_workforce_gets_422_saying_it_is_empty() {
         }
     });
 }
+
+#[test]
+fn an_uploaded_trial_allows_the_box_weights_a_task_allows() {
+    // `box_weight_n=1500` was accepted (0–2000 N) where a task allows 0–1000 N.
+    rt().block_on(async {
+        let app = app();
+        let a = upload(
+            &app,
+            "format=trc&mass_kg=75&box_weight_n=1500",
+            fixture("lift.trc"),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.error());
+        assert!(
+            a.error()
+                .contains("box_weight_n: 1500 N is outside the allowed range 0–1000 N"),
+            "{}",
+            a.error()
+        );
+    });
+}

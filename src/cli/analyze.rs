@@ -276,7 +276,7 @@ pub struct AnalyzeArgs {
     /// Stature, m (default: estimated from the markers' leg length).
     #[arg(long, allow_negative_numbers = true)]
     stature: Option<f64>,
-    /// Box weight, N (0–2000); on the hands between lift-off and placement.
+    /// Box weight, N (0–1000); on the hands between lift-off and placement.
     #[arg(long, allow_negative_numbers = true)]
     box_weight: f64,
     /// Force-plate file(s): Motive force-plate CSV, C3D with FORCE_PLATFORM, or plain CSV
@@ -308,7 +308,7 @@ pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
         "--box-weight",
         a.box_weight,
         0.0,
-        2000.0,
+        dynlift::lifting::task::MAX_BOX_WEIGHT_N,
         "N",
     )?;
     let events = event_request(&a.trial, true, no_frames)?;

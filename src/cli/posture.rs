@@ -291,7 +291,7 @@ fn run_from_markers(a: FromMarkersArgs) -> anyhow::Result<()> {
             "--box-weight",
             a.box_.box_weight,
             0.0,
-            1000.0,
+            dynlift::lifting::task::MAX_BOX_WEIGHT_N,
             "N",
         )?;
         let stem = path

@@ -31,7 +31,7 @@ pub struct AnalyzeOptions {
     pub mass_kg: f64,
     /// Stature, m (1.2–2.3); `None`: estimated from the markers' leg length.
     pub stature_m: Option<f64>,
-    /// Box weight, N (0–2000).
+    /// Box weight, N (0–1000, [`crate::lifting::task::MAX_BOX_WEIGHT_N`]).
     pub box_weight_n: f64,
     /// A built-in strength database.
     pub strength: String,
@@ -219,7 +219,7 @@ impl AnalyzeOptions {
             "box_weight_n",
             box_weight_n.ok_or_else(|| missing("box_weight_n"))?,
             0.0,
-            2000.0,
+            crate::lifting::task::MAX_BOX_WEIGHT_N,
             "N",
         )?;
         if let Some(s) = stature_m {
