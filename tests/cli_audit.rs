@@ -498,3 +498,33 @@ fn analyze_allows_the_box_weights_every_other_command_allows() {
     let help = stdout(&run(&["analyze", "--help"]));
     assert!(help.contains("Box weight, N (0–1000)"), "{help}");
 }
+
+#[test]
+fn measured_segment_masses_heavier_than_the_body_are_refused() {
+    // Each mass lay in 0.05–150 kg, so `spine_mass_kg = 70, thigh_mass_kg = 30` passed for a
+    // 75 kg body (a model of 100+ kg) and was solved.
+    let d = scratch("segmass");
+    let task = light_task("t", 0.40, 1.0).replace(
+        "mass_kg = 75\n",
+        "mass_kg = 75\n[subject.segments]\nspine_mass_kg = 70\nthigh_mass_kg = 30\n",
+    );
+    let task = write_task(&d, "t", &task);
+    let o = run(&["predict", s(&task), "--z", "0"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("t.toml: [subject]: segments: the measured segment masses sum to 100 kg")
+            && err.contains("spine_mass_kg = 70")
+            && err.contains("thigh_mass_kg = 30")
+            && err.contains("more than the body mass mass_kg = 75 kg"),
+        "{err}"
+    );
+    // As much as the body weighs is accepted.
+    let ok = light_task("t", 0.40, 1.0).replace(
+        "mass_kg = 75\n",
+        "mass_kg = 75\n[subject.segments]\nspine_mass_kg = 45\nthigh_mass_kg = 30\n",
+    );
+    let ok = write_task(&d, "ok", &ok);
+    let o = run(&["niosh", s(&ok)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}

@@ -308,6 +308,22 @@ fn check_task(task: &Task) -> Result<(), TestCaseError> {
     {
         prop_assert!(v.is_finite() && v > 0.0, "segment value {v}");
     }
+    let measured_kg: f64 = [
+        seg.spine_mass_kg,
+        seg.upper_arm_mass_kg,
+        seg.forearm_mass_kg,
+        seg.thigh_mass_kg,
+        seg.shank_mass_kg,
+        seg.foot_mass_kg,
+    ]
+    .into_iter()
+    .flatten()
+    .sum();
+    prop_assert!(
+        measured_kg <= s.mass_kg,
+        "segment masses summing to {measured_kg} kg accepted for a {} kg body",
+        s.mass_kg
+    );
     finite("box weight", task.box_.weight_n)?;
     prop_assert!(task.box_.weight_n >= 0.0);
     finite("box depth", task.box_.depth_m)?;

@@ -98,7 +98,8 @@ impl SubjectSpec {
         }
     }
 
-    /// Check every value against its allowed range; `source_name` names the file or flag.
+    /// Check every value against its allowed range, and the measured segment masses together
+    /// against the body mass; `source_name` names the file or flag.
     pub fn validate(&self, source_name: &str) -> Result<()> {
         let (lo, hi) = STATURE_RANGE_M;
         check_range(source_name, "stature_m", self.stature_m, lo, hi, "m")?;
@@ -119,6 +120,31 @@ impl SubjectSpec {
                     check_range(source_name, &format!("segments.{name}"), v, lo, hi, unit)?;
                 }
             }
+        }
+        // The measured masses are parts of the body (arms and legs both sides together): they
+        // cannot weigh more than the whole of it.
+        let measured: Vec<(&String, f64)> = fields
+            .iter()
+            .filter(|(k, _)| k.ends_with("_kg"))
+            .filter_map(|(k, v)| v.as_float().map(|m| (k, m)))
+            .collect();
+        let sum_kg: f64 = measured.iter().map(|(_, m)| m).sum();
+        if sum_kg > self.mass_kg {
+            let names: Vec<String> = measured
+                .iter()
+                .map(|(k, m)| format!("{k} = {}", crate::error::number(*m)))
+                .collect();
+            return Err(crate::Error::input(
+                source_name,
+                "segments",
+                format!(
+                    "the measured segment masses sum to {} kg ({}), more than the body mass \
+                     mass_kg = {} kg; together they must not exceed it",
+                    crate::error::number(sum_kg),
+                    names.join(", "),
+                    crate::error::number(self.mass_kg)
+                ),
+            ));
         }
         Ok(())
     }
