@@ -1898,3 +1898,59 @@ fn an_uploaded_trial_allows_the_box_weights_a_task_allows() {
         );
     });
 }
+
+#[test]
+fn a_number_beyond_f64_gets_422_naming_the_field() {
+    // `"stature_m": 1e400` got 400 ("number out of range"), as if the body were not JSON; a
+    // top-level `"x": 1e400` passed the unknown-field check and was answered.
+    let task = serde_json::to_value(example_task()).unwrap();
+    rt().block_on(async {
+        let app = app();
+        let text = serde_json::to_string(&json!({ "task": task, "z": 0.0 })).unwrap();
+        let weight = format!("\"weight_n\":{}", task["box"]["weight_n"]);
+        assert!(text.contains(&weight), "{text}");
+        for (path, body, field) in [
+            (
+                "/api/model",
+                r#"{"subject":{"stature_m":1e400,"mass_kg":80}}"#.to_string(),
+                "subject.stature_m",
+            ),
+            (
+                "/api/model",
+                r#"{"subject":{"stature_m":1.8,"mass_kg":-2E+999}}"#.to_string(),
+                "subject.mass_kg",
+            ),
+            (
+                "/api/predict",
+                text.replace(&weight, "\"weight_n\":1e400"),
+                "task.box.weight_n",
+            ),
+        ] {
+            let a = call(&app, Method::POST, path, body.into_bytes()).await;
+            assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.error());
+            assert!(
+                a.error()
+                    .starts_with(&format!("request body: {field}: number out of range at line 1"))
+                    && a.error().contains("beyond what a 64-bit float holds"),
+                "{}",
+                a.error()
+            );
+        }
+        let a = call(
+            &app,
+            Method::POST,
+            "/api/model",
+            br#"{"subject":{"stature_m":1.8,"mass_kg":80},"x":1e400}"#.to_vec(),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.error());
+        assert!(
+            a.error().starts_with("request body: unknown field `x`"),
+            "{}",
+            a.error()
+        );
+        // Malformed JSON is still 400.
+        let a = call(&app, Method::POST, "/api/model", b"{\"subject\":".to_vec()).await;
+        assert_eq!(a.status, StatusCode::BAD_REQUEST, "{}", a.error());
+    });
+}

@@ -691,7 +691,19 @@ async fn parse<E: Endpoint>(state: &AppState, body: Request) -> Result<E, Respon
     let bytes = read_body(state, body, state.config.max_body_bytes).await?;
     let mut json = serde_json::Deserializer::from_slice(&bytes);
     let parsed = serde_path_to_error::deserialize(&mut json)
-        .map_err(|e| (e.inner().classify(), body_message(&e)))
+        .map_err(|e| {
+            if number_out_of_range(e.inner()) {
+                // Valid JSON whose value no f64 holds: a value out of range, as 2000 N is.
+                let message = format!(
+                    "{}: the number's magnitude is beyond what a 64-bit float holds (about \
+                     1.8e308), far outside the field's allowed range (docs/TASK_FORMAT.md)",
+                    body_message(&e)
+                );
+                (serde_json::error::Category::Data, message)
+            } else {
+                (e.inner().classify(), body_message(&e))
+            }
+        })
         .and_then(|r: E| {
             // Nothing but whitespace may follow (as `serde_json::from_slice` checks).
             json.end()
@@ -717,6 +729,14 @@ async fn parse<E: Endpoint>(state: &AppState, body: Request) -> Result<E, Respon
     Ok(request)
 }
 
+/// Whether `e` is serde_json's refusal of a number too large for an f64 (`1e400`). JSON's
+/// grammar allows the number, so it is classified as syntax; serde_json offers no error code
+/// for it, only the message, which `a_number_beyond_f64_gets_422_naming_the_field` (tests/serve.rs)
+/// pins.
+fn number_out_of_range(e: &serde_json::Error) -> bool {
+    e.to_string().starts_with("number out of range")
+}
+
 /// The message of a body that does not parse: `request body: FIELD: what is wrong at line L
 /// column C`, the field being its path (`task.optimisation.grid_points`), as a task file's
 /// error names the field (none when the body is wrong as a whole).
@@ -735,9 +755,10 @@ fn body_message(e: &serde_path_to_error::Error<serde_json::Error>) -> String {
 /// the request answered with the option's default: an answer for other inputs than those
 /// sent.
 fn unknown_field<E: serde::Serialize>(bytes: &[u8], request: &E) -> Option<String> {
-    let serde_json::Value::Object(sent) = serde_json::from_slice(bytes).ok()? else {
-        return None;
-    };
+    // The sent values are skipped, not parsed: a value no `Value` holds (`"x": 1e400`) must not
+    // make the check pass.
+    let sent: std::collections::BTreeMap<String, serde::de::IgnoredAny> =
+        serde_json::from_slice(bytes).ok()?;
     let serde_json::Value::Object(known) = serde_json::to_value(request).ok()? else {
         return None;
     };
