@@ -384,3 +384,105 @@ fn the_mid_frame_does_not_depend_on_the_clocks_offset() {
         assert_eq!(LiftEvents::from_frames(&times, 10, None, 21).mid, 15);
     }
 }
+
+/// `text` encoded as Windows-1252 (every character of it must have a Windows-1252 byte).
+fn windows_1252(text: &str) -> Vec<u8> {
+    text.chars()
+        .map(|c| match c {
+            '–' => 0x96,
+            c if (c as u32) < 0x100 && !(0x80..0xA0).contains(&(c as u32)) => c as u8,
+            c => panic!("{c:?} has no Windows-1252 byte here"),
+        })
+        .collect()
+}
+
+/// Motive and Cortex on a Western-European Windows write their text exports in Windows-1252
+/// (Latin-1): a TRC and a Motive CSV with names such as "Sujeté:M1" were refused as "not text
+/// (UTF-8)". They read as the names the lab typed, with a warning saying how they were read, and
+/// as the same file in UTF-8 reads. Fixtures: latin1.trc (Latin-1), latin1_motive.csv
+/// (Windows-1252: its take name holds "–", byte 0x96).
+#[test]
+fn latin1_and_windows_1252_text_exports_read_as_typed() {
+    for (file, format, names) in [
+        (
+            "latin1.trc",
+            MarkerFormat::Trc,
+            ["Müller:µ3", "Sujeté:M1", "Sujeté:M2"],
+        ),
+        (
+            "latin1_motive.csv",
+            MarkerFormat::MotiveCsv,
+            ["Sujeté:M1", "Sujeté:M2", "Sujeté:M3"],
+        ),
+    ] {
+        let path = fixture(file);
+        let bytes = std::fs::read(&path).unwrap();
+        assert!(std::str::from_utf8(&bytes).is_err(), "{file} is not UTF-8");
+        let (trial, got_format, _, warnings) =
+            read_trial(&path, None, None).unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!(got_format, format);
+        assert_eq!(trial.markers.keys().collect::<Vec<_>>(), names, "{file}");
+        assert_eq!(trial.times_s.len(), 3, "{file}");
+        assert!(
+            warnings
+                .iter()
+                .any(|w| w.contains(file) && w.contains("read as Windows-1252/Latin-1")),
+            "{file}: {warnings:?}"
+        );
+        // The same text in UTF-8 reads the same, without the warning.
+        let text: String = bytes
+            .iter()
+            .map(|&b| if b == 0x96 { '–' } else { char::from(b) })
+            .collect();
+        assert_eq!(windows_1252(&text), bytes, "{file}: the test's decoding");
+        let (utf8, _, _, utf8_warnings) =
+            read_trial_bytes(text.as_bytes(), file, format, None).unwrap();
+        same_trial(&trial, &utf8, file);
+        assert!(
+            !utf8_warnings.iter().any(|w| w.contains("Windows-1252")),
+            "{utf8_warnings:?}"
+        );
+    }
+}
+
+/// A binary file given as a text format is still refused as not text (the Windows-1252 fallback
+/// reads only bytes that are text), and so is a plate file.
+#[test]
+fn a_binary_file_given_as_text_is_still_refused() {
+    let c3d = std::fs::read(fixture("lift.c3d")).unwrap();
+    for format in [MarkerFormat::Trc, MarkerFormat::MotiveCsv] {
+        let e = read_trial_bytes(&c3d, "lift.bin", format, None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("lift.bin: format: not a") && e.contains("it is not text"),
+            "{e}"
+        );
+    }
+    let e = read_plates_bytes(&c3d, "plate.csv")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("plate.csv: format: a plate file must be C3D or CSV text"),
+        "{e}"
+    );
+}
+
+/// A plain plate CSV in Windows-1252 (a header with "µ" or "–") is read, with the warning.
+#[test]
+fn a_windows_1252_plate_csv_is_read() {
+    let mut text = String::from("time,fx,fy,fz,cop_x,cop_y,cop_z\r\n");
+    for i in 0..20 {
+        text.push_str(&format!("{},0,0,800,0.1,0.2,0\r\n", i as f64 / 100.0));
+    }
+    let utf8 = read_plates_bytes(text.as_bytes(), "plate.csv").unwrap();
+    let latin = format!("# Kraftmessplatte µ – Müller\r\n{text}");
+    let (plates, warnings) =
+        read_plates_bytes(&windows_1252(&latin), "plate.csv").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(plates.len(), 1);
+    assert_eq!(plates[0].force_n, utf8.0[0].force_n);
+    assert!(
+        warnings.iter().any(|w| w.contains("Windows-1252")),
+        "{warnings:?}"
+    );
+}

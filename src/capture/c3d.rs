@@ -197,8 +197,8 @@ impl Params {
         let clean = |b: &[u8]| {
             let text = match std::str::from_utf8(b) {
                 Ok(t) => t.to_string(),
-                // Windows-1252 / Latin-1 (a label "Sujet\xe9:RSHO"): each byte its code point.
-                Err(_) => b.iter().map(|&c| char::from(c)).collect(),
+                // Windows-1252 / Latin-1 (a label "Sujet\xe9:RSHO"), as the text exports.
+                Err(_) => super::text::decode_windows_1252(b),
             };
             text.trim_matches(|c: char| c == '\0' || c.is_whitespace())
                 .to_string()

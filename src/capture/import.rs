@@ -10,6 +10,7 @@ use super::gaps::{fill_gaps, GapFill};
 use super::names::{Landmark, MarkerMap, Side};
 use super::sagittal::{detect_sagittal_frame, SagittalFrame, SignedAxis};
 use super::segments::{estimate_segment_lengths, MarkerSegmentLengths};
+use super::text::{export_text, windows_1252_warning, TextEncoding};
 use super::units::{resolve_units, LengthUnit};
 use super::{c3d, motive, trc, MarkerTrial};
 use crate::{Error, Result};
@@ -206,24 +207,28 @@ pub fn read_trial_bytes(
     units: Option<LengthUnit>,
 ) -> Result<(MarkerTrial, MarkerFormat, LengthUnit, Vec<String>)> {
     let source = source.to_string();
-    let text = || {
-        utf8_text(bytes).ok_or_else(|| {
+    let mut reader_warnings = Vec::new();
+    let mut text = || {
+        let (text, encoding) = export_text(bytes).ok_or_else(|| {
             Error::input(
                 &source,
                 "format",
-                format!("not a {format:?} file: it is not text (UTF-8)"),
+                format!("not a {format:?} file: it is not text (UTF-8, or Windows-1252/Latin-1)"),
             )
-        })
+        })?;
+        if encoding == TextEncoding::Windows1252 {
+            reader_warnings.push(windows_1252_warning(&source));
+        }
+        Ok::<_, Error>(text)
     };
-    let mut reader_warnings = Vec::new();
     let (trial, declared) = match format {
         MarkerFormat::C3d => {
             let c = c3d::read_c3d_contents(bytes, &source)?;
             reader_warnings = c.warnings;
             (c.trial, c.declared_units)
         }
-        MarkerFormat::Trc => trc::read_trc(text()?, &source)?,
-        MarkerFormat::MotiveCsv => motive::read_motive_csv(text()?, &source)?,
+        MarkerFormat::Trc => trc::read_trc(&text()?, &source)?,
+        MarkerFormat::MotiveCsv => motive::read_motive_csv(&text()?, &source)?,
     };
     trial.validate()?;
     let (unit, mut warnings) = resolve_units(&trial, declared, units)?;
@@ -235,15 +240,6 @@ pub fn read_trial_bytes(
     .into_metres();
     check_plausible_positions(&trial)?;
     Ok((trial, format, unit, warnings))
-}
-
-/// A text file's contents without the UTF-8 byte-order mark that Windows tools (Excel, Notepad,
-/// some exporters) put in front; `None` if the bytes are not UTF-8. The readers look for their
-/// first line's keyword ("Format Version", "PathFileType") at the very start, so a mark left
-/// there made a valid export "not a Motive CSV file".
-pub(crate) fn utf8_text(bytes: &[u8]) -> Option<&str> {
-    let text = std::str::from_utf8(bytes).ok()?;
-    Some(text.strip_prefix('\u{feff}').unwrap_or(text))
 }
 
 /// Farthest a marker may be from the lab origin, m: anything beyond is a corrupt number (and

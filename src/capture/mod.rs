@@ -22,6 +22,7 @@ pub mod plates;
 pub mod sagittal;
 pub mod segments;
 pub mod standing;
+pub mod text;
 pub mod trc;
 pub mod units;
 

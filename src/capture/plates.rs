@@ -86,21 +86,26 @@ pub fn read_plates_bytes(
     if is_c3d {
         return plates_from_c3d(bytes, &source);
     }
-    let text = super::import::utf8_text(bytes).ok_or_else(|| {
+    let (text, encoding) = super::text::export_text(bytes).ok_or_else(|| {
         Error::input(
             &source,
             "format",
-            "a plate file must be C3D or CSV text (UTF-8)",
+            "a plate file must be C3D or CSV text (UTF-8, or Windows-1252/Latin-1)",
         )
     })?;
+    let mut warnings = Vec::new();
+    if encoding == super::text::TextEncoding::Windows1252 {
+        warnings.push(super::text::windows_1252_warning(&source));
+    }
     if text
         .lines()
         .any(|l| l.to_ascii_lowercase().starts_with("mocapframe"))
     {
-        let (p, w) = read_motive_plate_csv(text, &source)?;
-        Ok((vec![p], w))
+        let (p, w) = read_motive_plate_csv(&text, &source)?;
+        warnings.extend(w);
+        Ok((vec![p], warnings))
     } else {
-        Ok((vec![read_plain_plate_csv(text, &source)?], Vec::new()))
+        Ok((vec![read_plain_plate_csv(&text, &source)?], warnings))
     }
 }
 
