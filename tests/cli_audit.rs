@@ -460,7 +460,9 @@ fn a_strength_database_that_is_a_directory_names_the_field_and_what_is_expected(
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
-        err.contains("dbdir: strength database: is a directory; expected a strength database TOML file"),
+        err.contains(
+            "dbdir: strength database: is a directory; expected a strength database TOML file"
+        ),
         "{err}"
     );
 }
@@ -475,8 +477,9 @@ fn an_empty_workforce_says_it_is_empty_and_gives_the_format() {
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{w:?}: {err}");
         assert!(
-            err.contains(&format!("--workforce: workforce: {w:?} is empty; give POPULATION=FRACTION pairs"))
-                && err.contains("e.g. female=0.4,male=0.6")
+            err.contains(&format!(
+                "--workforce: workforce: {w:?} is empty; give POPULATION=FRACTION pairs"
+            )) && err.contains("e.g. female=0.4,male=0.6")
                 && !err.contains("-0"),
             "{w:?}: {err}"
         );

@@ -1866,11 +1866,17 @@ fn an_empty_workforce_gets_422_saying_it_is_empty() {
             ..ServeConfig::default()
         });
         for w in ["", " , "] {
-            let a = post(&app, "/api/capable", &json!({ "task": task, "workforce": w })).await;
+            let a = post(
+                &app,
+                "/api/capable",
+                &json!({ "task": task, "workforce": w }),
+            )
+            .await;
             assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.error());
             assert!(
-                a.error()
-                    .starts_with(&format!("request: workforce: {w:?} is empty; give POPULATION=FRACTION")),
+                a.error().starts_with(&format!(
+                    "request: workforce: {w:?} is empty; give POPULATION=FRACTION"
+                )),
                 "{}",
                 a.error()
             );
@@ -1929,9 +1935,9 @@ fn a_number_beyond_f64_gets_422_naming_the_field() {
             let a = call(&app, Method::POST, path, body.into_bytes()).await;
             assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.error());
             assert!(
-                a.error()
-                    .starts_with(&format!("request body: {field}: number out of range at line 1"))
-                    && a.error().contains("beyond what a 64-bit float holds"),
+                a.error().starts_with(&format!(
+                    "request body: {field}: number out of range at line 1"
+                )) && a.error().contains("beyond what a 64-bit float holds"),
                 "{}",
                 a.error()
             );
