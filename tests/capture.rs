@@ -303,11 +303,14 @@ fn analyze_reproduces_synthetic_plates_with_exact_kinematics() {
         );
         let p = a.plates.unwrap();
         assert!(p.frames > 100);
-        assert!(p.rms_vertical_n < 1e-6, "{}", p.rms_vertical_n);
-        assert!(p.rms_horizontal_n < 1e-6, "{}", p.rms_horizontal_n);
-        assert!(p.rms_cop_zmp_m < 1e-9, "{}", p.rms_cop_zmp_m);
-        assert_eq!(p.lag_s, 0.0);
-        assert!(p.correlation_vertical > 0.999999);
+        let rms_v = p.rms_vertical_n.unwrap();
+        let rms_h = p.rms_horizontal_n.unwrap();
+        let rms_cop = p.rms_cop_zmp_m.unwrap();
+        assert!(rms_v < 1e-6, "{rms_v}");
+        assert!(rms_h < 1e-6, "{rms_h}");
+        assert!(rms_cop < 1e-9, "{rms_cop}");
+        assert_eq!(p.lag_s, Some(0.0));
+        assert!(p.correlation_vertical.value().unwrap() > 0.999999);
         assert!(a.z.is_finite());
         assert!(a.limiting_interval_s[0] <= a.limiting_interval_s[1]);
     }
@@ -356,8 +359,9 @@ fn vertical_grf_within_ten_percent_on_noisy_markers() {
             Some(&planar),
         );
         let p = a.plates.unwrap();
-        worst = worst.max(p.rms_vertical_pct_of_measured);
-        assert!(p.lag_s.abs() <= 0.05, "lag {}", p.lag_s);
+        worst = worst.max(p.rms_vertical_pct_of_measured.unwrap());
+        let lag = p.lag_s.unwrap();
+        assert!(lag.abs() <= 0.05, "lag {lag}");
     }
     println!("vertical GRF RMS error, worst lift: {worst:.2} % of the measured RMS");
     assert!(worst < 10.0, "{worst} %");

@@ -531,3 +531,117 @@ fn measured_segment_masses_heavier_than_the_body_are_refused() {
     let o = run(&["niosh", s(&ok)]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
+
+/// A plain plate CSV over the fixture trial's 2.6 s at 1 kHz with every sample `fz` N.
+fn constant_plate(dir: &Path, name: &str, fz: f64) -> PathBuf {
+    let mut text = String::from("time,fx,fy,fz,cop_x,cop_y,cop_z\n");
+    for i in 0..2700 {
+        text.push_str(&format!("{},0,0,{fz},0.1,0.1,0\n", i as f64 / 1000.0));
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// The fixture lift.trc with every frame its first: markers that never move.
+fn flat_trial(dir: &Path) -> PathBuf {
+    let trc = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/markers/lift.trc"),
+    )
+    .unwrap();
+    let lines: Vec<&str> = trc.lines().collect();
+    let first: Vec<&str> = lines[6].split('\t').collect();
+    let mut out: Vec<String> = lines[..6].iter().map(|l| l.to_string()).collect();
+    for i in 0..131 {
+        let mut row: Vec<String> = first.iter().map(|c| c.to_string()).collect();
+        row[0] = (i + 1).to_string();
+        row[1] = format!("{:.5}", i as f64 * 0.02);
+        out.push(row.join("\t"));
+    }
+    let p = dir.join("flat.trc");
+    std::fs::write(&p, out.join("\n") + "\n").unwrap();
+    p
+}
+
+#[test]
+fn analyze_says_why_a_plate_number_is_undefined_and_writes_no_nan() {
+    // A constant plate force printed "r = NaN" (twice) and "lag +0.000 s"; a plate never
+    // loaded during the lift printed NaN for every number.
+    let d = scratch("nan");
+    let trc = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/markers/lift.trc");
+    let flat = flat_trial(&d);
+    let constant = constant_plate(&d, "constant.csv", 1000.0);
+    let unloaded = constant_plate(&d, "unloaded.csv", 0.0);
+    let window = ["--window", "0.5..2.0"];
+    for (trial, extra, plate, says) in [
+        (
+            &trc,
+            &[][..],
+            &constant,
+            &[
+                "r undefined: the measured force is constant; horizontal",
+                "lag undefined (no shift has a correlation)",
+            ][..],
+        ),
+        (
+            &trc,
+            &[][..],
+            &unloaded,
+            &["plates (0 frames): no frame of the lift has a loaded plate (vertical force > 0)"][..],
+        ),
+        (
+            &flat,
+            &window[..],
+            &constant,
+            &["r undefined: the measured and the model's force are constant"][..],
+        ),
+    ] {
+        let mut args = vec![
+            "analyze",
+            s(trial),
+            "--mass",
+            "80",
+            "--box-weight",
+            "100",
+            "--plates",
+            s(plate),
+        ];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        let out = stdout(&o);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        for said in says {
+            assert!(out.contains(said), "{said}: {out}");
+        }
+        assert!(!out.contains("NaN") && !out.contains("inf"), "{out}");
+        args.push("--json");
+        let o = run(&args);
+        let text = stdout(&o);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let p = &v["repetitions"][0]["analysis"]["plates"];
+        assert!(p["correlation_vertical"].is_null(), "{p}");
+        assert!(p["correlation_horizontal"].is_null(), "{p}");
+        assert!(p["lag_s"].is_null(), "{p}");
+    }
+    // A plate that varies keeps its numbers.
+    let mut text = String::from("time,fx,fy,fz,cop_x,cop_y,cop_z\n");
+    for i in 0..2700 {
+        let t = i as f64 / 1000.0;
+        text.push_str(&format!("{t},0,0,{},0.1,0.1,0\n", 800.0 + 100.0 * t));
+    }
+    let ramp = d.join("ramp.csv");
+    std::fs::write(&ramp, text).unwrap();
+    let o = run(&[
+        "analyze",
+        s(&trc),
+        "--mass",
+        "80",
+        "--box-weight",
+        "100",
+        "--plates",
+        s(&ramp),
+    ]);
+    let out = stdout(&o);
+    assert!(out.contains("), r = ") && out.contains("; lag "), "{out}");
+}

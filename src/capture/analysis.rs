@@ -123,29 +123,93 @@ pub struct JointRequirement {
     pub direction: String,
 }
 
-/// Measured vs model ground reaction over the lift.
+/// Why a Pearson correlation has no value: it divides by each signal's spread, which a
+/// constant signal (a flat marker trial's model force, a plate read as a constant) lacks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CorrelationUndefined {
+    /// Fewer than two frames compared.
+    TooFewFrames,
+    /// The measured force is the same at every frame compared.
+    MeasuredConstant,
+    /// The model's force is the same at every frame compared.
+    ModelConstant,
+    /// Both are.
+    BothConstant,
+}
+
+impl std::fmt::Display for CorrelationUndefined {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            CorrelationUndefined::TooFewFrames => "fewer than two frames to compare",
+            CorrelationUndefined::MeasuredConstant => "the measured force is constant",
+            CorrelationUndefined::ModelConstant => "the model's force is constant",
+            CorrelationUndefined::BothConstant => "the measured and the model's force are constant",
+        })
+    }
+}
+
+/// A Pearson correlation coefficient (−1…1), or why there is none. In JSON a number, or
+/// `null` when undefined (never NaN, which is not JSON).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Correlation {
+    /// The coefficient.
+    Defined(f64),
+    /// No coefficient, and why.
+    Undefined(CorrelationUndefined),
+}
+
+impl Correlation {
+    /// The coefficient, if defined.
+    pub fn value(&self) -> Option<f64> {
+        match self {
+            Correlation::Defined(r) => Some(*r),
+            Correlation::Undefined(_) => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Correlation {
+    /// `r = 0.987`, or `r undefined: the measured force is constant`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Correlation::Defined(r) => write!(f, "r = {r:.3}"),
+            Correlation::Undefined(why) => write!(f, "r undefined: {why}"),
+        }
+    }
+}
+
+impl Serialize for Correlation {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        self.value().serialize(s)
+    }
+}
+
+/// Measured vs model ground reaction over the lift. A quantity that the frames compared do not
+/// define is `None` (`null` in JSON), never NaN: every RMS when no frame of the lift has a
+/// loaded plate, the CoP's when no loaded frame has a CoP, a correlation of a constant force
+/// (see [`Correlation`]), the lag when no shift has a correlation.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PlateComparison {
     /// Frames compared (loaded plate, inside the lift).
     pub frames: usize,
     /// RMS of measured − model vertical GRF, N.
-    pub rms_vertical_n: f64,
+    pub rms_vertical_n: Option<f64>,
     /// The same, % body weight.
-    pub rms_vertical_pct_bw: f64,
+    pub rms_vertical_pct_bw: Option<f64>,
     /// The same, % of the measured vertical GRF's own RMS.
-    pub rms_vertical_pct_of_measured: f64,
+    pub rms_vertical_pct_of_measured: Option<f64>,
     /// RMS of measured − model horizontal GRF, N.
-    pub rms_horizontal_n: f64,
+    pub rms_horizontal_n: Option<f64>,
     /// The same, % body weight.
-    pub rms_horizontal_pct_bw: f64,
+    pub rms_horizontal_pct_bw: Option<f64>,
     /// Pearson correlation of measured and model vertical GRF.
-    pub correlation_vertical: f64,
+    pub correlation_vertical: Correlation,
     /// Pearson correlation of measured and model horizontal GRF.
-    pub correlation_horizontal: f64,
+    pub correlation_horizontal: Correlation,
     /// RMS of CoP − ZMP (forward), m.
-    pub rms_cop_zmp_m: f64,
+    pub rms_cop_zmp_m: Option<f64>,
     /// Lag maximising the vertical cross-correlation, s (positive: the plate lags).
-    pub lag_s: f64,
+    pub lag_s: Option<f64>,
     /// Measured vertical and horizontal GRF per frame of the lift, N (NaN where unloaded).
     pub measured_grf_n: Vec<[f64; 2]>,
     /// Measured CoP per frame of the lift, forward, m (NaN where unloaded).
@@ -227,35 +291,41 @@ pub fn required_z(
     (out, outside)
 }
 
-fn rms(v: impl Iterator<Item = f64>) -> f64 {
+/// Root mean square; `None` of no values.
+fn rms(v: impl Iterator<Item = f64>) -> Option<f64> {
     let (mut s, mut n) = (0.0, 0usize);
     for x in v {
         s += x * x;
         n += 1;
     }
-    if n == 0 {
-        f64::NAN
-    } else {
-        (s / n as f64).sqrt()
-    }
+    (n > 0).then(|| (s / n as f64).sqrt())
 }
 
-fn correlation(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len() as f64;
-    if a.len() < 2 {
-        return f64::NAN;
+/// Pearson correlation of `measured` and `model` (equal lengths).
+fn correlation(measured: &[f64], model: &[f64]) -> Correlation {
+    let n = measured.len() as f64;
+    if measured.len() < 2 {
+        return Correlation::Undefined(CorrelationUndefined::TooFewFrames);
     }
-    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (ma, mb) = (
+        measured.iter().sum::<f64>() / n,
+        model.iter().sum::<f64>() / n,
+    );
     let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
-    for (x, y) in a.iter().zip(b) {
+    for (x, y) in measured.iter().zip(model) {
         sab += (x - ma) * (y - mb);
         saa += (x - ma) * (x - ma);
         sbb += (y - mb) * (y - mb);
     }
-    if saa == 0.0 || sbb == 0.0 {
-        return f64::NAN;
+    // Constant: a spread below round-off of the signal's size (a flat marker trial's model
+    // force varies by ~1e-13 N after filtering and differentiation).
+    let constant = |sxx: f64, mean: f64| (sxx / n).sqrt() <= 1e-9 * mean.abs().max(1.0);
+    match (constant(saa, ma), constant(sbb, mb)) {
+        (true, true) => Correlation::Undefined(CorrelationUndefined::BothConstant),
+        (true, false) => Correlation::Undefined(CorrelationUndefined::MeasuredConstant),
+        (false, true) => Correlation::Undefined(CorrelationUndefined::ModelConstant),
+        (false, false) => Correlation::Defined(sab / (saa * sbb).sqrt()),
     }
-    sab / (saa * sbb).sqrt()
 }
 
 /// Analyse one lift: `motion` over the whole trial, the lift's frames `start..=end`, the load.
@@ -384,7 +454,8 @@ fn compare_plates(
     } else {
         0
     };
-    let mut best = (0isize, f64::NEG_INFINITY);
+    // The best shift and its correlation; none if no shift has a correlation.
+    let mut best: Option<(isize, f64)> = None;
     let first = frames.first().copied().unwrap_or(0) as isize;
     for shift in -max_shift..=max_shift {
         let (mut a, mut b) = (Vec::new(), Vec::new());
@@ -399,23 +470,28 @@ fn compare_plates(
                 b.push(g[1]);
             }
         }
-        let c = correlation(&a, &b);
-        if c > best.1 {
-            best = (shift, c);
+        if let Some(c) = correlation(&a, &b).value() {
+            if best.is_none_or(|(_, b)| c > b) {
+                best = Some((shift, c));
+            }
         }
     }
-    let mrms = rms(mv.iter().copied());
+    // The measured vertical force is > 0 at every frame compared, so its RMS is too.
+    let mrms = rms(mv.iter().copied()).filter(|&m| m > 0.0);
+    let lag_s = best
+        .map(|(shift, _)| shift as f64 * dt)
+        .filter(|l| l.is_finite());
     PlateComparison {
         frames: ok.len(),
         rms_vertical_n: rms_v,
-        rms_vertical_pct_bw: 100.0 * rms_v / bw,
-        rms_vertical_pct_of_measured: 100.0 * rms_v / mrms,
+        rms_vertical_pct_bw: rms_v.map(|r| 100.0 * r / bw),
+        rms_vertical_pct_of_measured: rms_v.zip(mrms).map(|(r, m)| 100.0 * r / m),
         rms_horizontal_n: rms_h,
-        rms_horizontal_pct_bw: 100.0 * rms_h / bw,
+        rms_horizontal_pct_bw: rms_h.map(|r| 100.0 * r / bw),
         correlation_vertical: correlation(&mv, &gv),
         correlation_horizontal: correlation(&mh, &gh),
         rms_cop_zmp_m: rms_cop,
-        lag_s: best.0 as f64 * dt,
+        lag_s,
         measured_grf_n: measured,
         measured_cop_z_m: cop,
     }

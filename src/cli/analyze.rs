@@ -434,20 +434,7 @@ pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
             )?;
         }
         if let Some(p) = &an.plates {
-            writeln!(
-                o,
-                "  plates ({} frames): vertical GRF RMS error {:.1} N ({:.1} % BW, {:.1} % of measured), r = {:.3}; horizontal {:.1} N ({:.1} % BW), r = {:.3}; CoP−ZMP RMS {:.3} m; lag {:+.3} s",
-                p.frames,
-                p.rms_vertical_n,
-                p.rms_vertical_pct_bw,
-                p.rms_vertical_pct_of_measured,
-                p.correlation_vertical,
-                p.rms_horizontal_n,
-                p.rms_horizontal_pct_bw,
-                p.correlation_horizontal,
-                p.rms_cop_zmp_m,
-                p.lag_s
-            )?;
+            writeln!(o, "  {}", plate_line(p))?;
         }
         if an.frames_out_of_strength_range > 0 {
             writeln!(
@@ -465,4 +452,35 @@ pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
     }
     out!("{o}");
     Ok(())
+}
+
+/// The plates' line of the text output: what each number is, or why there is none (a
+/// correlation of a constant force, no loaded frame), never "NaN".
+fn plate_line(p: &dynlift::capture::analysis::PlateComparison) -> String {
+    let Some((rms_v, rms_h)) = p.rms_vertical_n.zip(p.rms_horizontal_n) else {
+        return format!(
+            "plates ({} frames): no frame of the lift has a loaded plate (vertical force > 0): \
+             nothing to compare",
+            p.frames
+        );
+    };
+    let pct = |x: Option<f64>| x.map_or_else(|| "–".to_string(), |x| format!("{x:.1}"));
+    let cop = p.rms_cop_zmp_m.map_or_else(
+        || "CoP−ZMP: no CoP at the loaded frames".to_string(),
+        |c| format!("CoP−ZMP RMS {c:.3} m"),
+    );
+    let lag = p.lag_s.map_or_else(
+        || "lag undefined (no shift has a correlation)".to_string(),
+        |l| format!("lag {l:+.3} s"),
+    );
+    format!(
+        "plates ({} frames): vertical GRF RMS error {rms_v:.1} N ({} % BW, {} % of measured), {}; \
+         horizontal {rms_h:.1} N ({} % BW), {}; {cop}; {lag}",
+        p.frames,
+        pct(p.rms_vertical_pct_bw),
+        pct(p.rms_vertical_pct_of_measured),
+        p.correlation_vertical,
+        pct(p.rms_horizontal_pct_bw),
+        p.correlation_horizontal,
+    )
 }
