@@ -210,8 +210,8 @@ impl AnalyzeOptions {
             QUERY,
             "mass_kg",
             mass_kg.ok_or_else(|| missing("mass_kg"))?,
-            30.0,
-            250.0,
+            crate::model::MASS_RANGE_KG.0,
+            crate::model::MASS_RANGE_KG.1,
             "kg",
         )?;
         let box_weight_n = check_range(
@@ -223,7 +223,8 @@ impl AnalyzeOptions {
             "N",
         )?;
         if let Some(s) = stature_m {
-            check_range(QUERY, "stature_m", s, 1.2, 2.3, "m")?;
+            let (lo, hi) = crate::model::STATURE_RANGE_M;
+            check_range(QUERY, "stature_m", s, lo, hi, "m")?;
         }
         check_range(QUERY, "cutoff_hz", cutoff_hz, 0.0, 1000.0, "Hz")?;
         check_range(QUERY, "max_gap_s", max_gap_s, 0.0, 2.0, "s")?;
