@@ -425,3 +425,223 @@ fn a_task_or_database_that_never_ends_or_is_too_large_is_refused_at_its_size_lim
         );
     }
 }
+
+// Findings of session 14's audits (helper harden), each as the input that showed it.
+
+/// The example task with its `database = "default-male"` line replaced by `database`.
+fn example_with_database(dir: &Path, database: &str) -> PathBuf {
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml"))
+            .unwrap();
+    let text = text.replace(
+        "database = \"default-male\"",
+        &format!("database = {database:?}"),
+    );
+    assert!(text.contains(database), "the example names its database");
+    write_task(dir, "task", &text)
+}
+
+#[test]
+fn a_strength_database_that_is_a_directory_names_the_field_and_what_is_expected() {
+    // `strength.database = "dbdir"` said only "/…/dbdir: Is a directory (os error 21)".
+    let d = scratch("dbdir");
+    std::fs::create_dir_all(d.join("dbdir")).unwrap();
+    let task = example_with_database(&d, "dbdir");
+    let o = run(&["percentile", s(&task)]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("task example-s05: strength.database: ")
+            && err.contains("dbdir is a directory; expected a strength database TOML file"),
+        "{err}"
+    );
+    // The same directory given to a flag.
+    let o = run(&["strength", "show", "--db", s(&d.join("dbdir"))]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(
+            "dbdir: strength database: is a directory; expected a strength database TOML file"
+        ),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_empty_workforce_says_it_is_empty_and_gives_the_format() {
+    // `capable --workforce ""` said "the fractions sum to -0; they must sum to 1".
+    let d = scratch("workforce");
+    let task = write_task(&d, "t", &light_task("t", 0.40, 1.0));
+    for w in ["", " ", ",", " , "] {
+        let o = run(&["capable", s(&task), "--workforce", w]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{w:?}: {err}");
+        assert!(
+            err.contains(&format!(
+                "--workforce: workforce: {w:?} is empty; give POPULATION=FRACTION pairs"
+            )) && err.contains("e.g. female=0.4,male=0.6")
+                && !err.contains("-0"),
+            "{w:?}: {err}"
+        );
+    }
+}
+
+#[test]
+fn analyze_allows_the_box_weights_every_other_command_allows() {
+    // `analyze --box-weight 1500` was accepted (0–2000 N) where a task, `posture predict`
+    // and `inverse-dynamics` allow 0–1000 N (`lifting::task::MAX_BOX_WEIGHT_N`).
+    let trc = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/markers/lift.trc");
+    let o = run(&["analyze", s(&trc), "--mass", "80", "--box-weight", "1500"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("command line: --box-weight: 1500 N is outside the allowed range 0–1000 N"),
+        "{err}"
+    );
+    let help = stdout(&run(&["analyze", "--help"]));
+    assert!(help.contains("Box weight, N (0–1000)"), "{help}");
+}
+
+#[test]
+fn measured_segment_masses_heavier_than_the_body_are_refused() {
+    // Each mass lay in 0.05–150 kg, so `spine_mass_kg = 70, thigh_mass_kg = 30` passed for a
+    // 75 kg body (a model of 100+ kg) and was solved.
+    let d = scratch("segmass");
+    let task = light_task("t", 0.40, 1.0).replace(
+        "mass_kg = 75\n",
+        "mass_kg = 75\n[subject.segments]\nspine_mass_kg = 70\nthigh_mass_kg = 30\n",
+    );
+    let task = write_task(&d, "t", &task);
+    let o = run(&["predict", s(&task), "--z", "0"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("t.toml: [subject]: segments: the measured segment masses sum to 100 kg")
+            && err.contains("spine_mass_kg = 70")
+            && err.contains("thigh_mass_kg = 30")
+            && err.contains("more than the body mass mass_kg = 75 kg"),
+        "{err}"
+    );
+    // As much as the body weighs is accepted.
+    let ok = light_task("t", 0.40, 1.0).replace(
+        "mass_kg = 75\n",
+        "mass_kg = 75\n[subject.segments]\nspine_mass_kg = 45\nthigh_mass_kg = 30\n",
+    );
+    let ok = write_task(&d, "ok", &ok);
+    let o = run(&["niosh", s(&ok)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+/// A plain plate CSV over the fixture trial's 2.6 s at 1 kHz with every sample `fz` N.
+fn constant_plate(dir: &Path, name: &str, fz: f64) -> PathBuf {
+    let mut text = String::from("time,fx,fy,fz,cop_x,cop_y,cop_z\n");
+    for i in 0..2700 {
+        text.push_str(&format!("{},0,0,{fz},0.1,0.1,0\n", i as f64 / 1000.0));
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// The fixture lift.trc with every frame its first: markers that never move.
+fn flat_trial(dir: &Path) -> PathBuf {
+    let trc = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/markers/lift.trc"),
+    )
+    .unwrap();
+    let lines: Vec<&str> = trc.lines().collect();
+    let first: Vec<&str> = lines[6].split('\t').collect();
+    let mut out: Vec<String> = lines[..6].iter().map(|l| l.to_string()).collect();
+    for i in 0..131 {
+        let mut row: Vec<String> = first.iter().map(|c| c.to_string()).collect();
+        row[0] = (i + 1).to_string();
+        row[1] = format!("{:.5}", i as f64 * 0.02);
+        out.push(row.join("\t"));
+    }
+    let p = dir.join("flat.trc");
+    std::fs::write(&p, out.join("\n") + "\n").unwrap();
+    p
+}
+
+#[test]
+fn analyze_says_why_a_plate_number_is_undefined_and_writes_no_nan() {
+    // A constant plate force printed "r = NaN" (twice) and "lag +0.000 s"; a plate never
+    // loaded during the lift printed NaN for every number.
+    let d = scratch("nan");
+    let trc = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/markers/lift.trc");
+    let flat = flat_trial(&d);
+    let constant = constant_plate(&d, "constant.csv", 1000.0);
+    let unloaded = constant_plate(&d, "unloaded.csv", 0.0);
+    let window = ["--window", "0.5..2.0"];
+    for (trial, extra, plate, says) in [
+        (
+            &trc,
+            &[][..],
+            &constant,
+            &[
+                "r undefined: the measured force is constant; horizontal",
+                "lag undefined (no shift has a correlation)",
+            ][..],
+        ),
+        (
+            &trc,
+            &[][..],
+            &unloaded,
+            &["plates (0 frames): no frame of the lift has a loaded plate (vertical force > 0)"][..],
+        ),
+        (
+            &flat,
+            &window[..],
+            &constant,
+            &["r undefined: the measured and the model's force are constant"][..],
+        ),
+    ] {
+        let mut args = vec![
+            "analyze",
+            s(trial),
+            "--mass",
+            "80",
+            "--box-weight",
+            "100",
+            "--plates",
+            s(plate),
+        ];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        let out = stdout(&o);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        for said in says {
+            assert!(out.contains(said), "{said}: {out}");
+        }
+        assert!(!out.contains("NaN") && !out.contains("inf"), "{out}");
+        args.push("--json");
+        let o = run(&args);
+        let text = stdout(&o);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let p = &v["repetitions"][0]["analysis"]["plates"];
+        assert!(p["correlation_vertical"].is_null(), "{p}");
+        assert!(p["correlation_horizontal"].is_null(), "{p}");
+        assert!(p["lag_s"].is_null(), "{p}");
+    }
+    // A plate that varies keeps its numbers.
+    let mut text = String::from("time,fx,fy,fz,cop_x,cop_y,cop_z\n");
+    for i in 0..2700 {
+        let t = i as f64 / 1000.0;
+        text.push_str(&format!("{t},0,0,{},0.1,0.1,0\n", 800.0 + 100.0 * t));
+    }
+    let ramp = d.join("ramp.csv");
+    std::fs::write(&ramp, text).unwrap();
+    let o = run(&[
+        "analyze",
+        s(&trc),
+        "--mass",
+        "80",
+        "--box-weight",
+        "100",
+        "--plates",
+        s(&ramp),
+    ]);
+    let out = stdout(&o);
+    assert!(out.contains("), r = ") && out.contains("; lag "), "{out}");
+}

@@ -1851,3 +1851,112 @@ fn identical_requests_in_flight_are_computed_once() {
         assert!(answers.iter().all(|a| a.body == answers[0].body));
     });
 }
+
+// Findings of session 14's input audit (helper harden).
+
+#[test]
+fn an_empty_workforce_gets_422_saying_it_is_empty() {
+    // `"workforce": ""` was answered "the fractions sum to -0" (after queueing for a slot).
+    let task = serde_json::to_value(example_task()).unwrap();
+    rt().block_on(async {
+        // No solve slot: refused before any search.
+        let app = router(ServeConfig {
+            max_concurrent_solves: 0,
+            max_concurrent_long_searches: 0,
+            ..ServeConfig::default()
+        });
+        for w in ["", " , "] {
+            let a = post(
+                &app,
+                "/api/capable",
+                &json!({ "task": task, "workforce": w }),
+            )
+            .await;
+            assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.error());
+            assert!(
+                a.error().starts_with(&format!(
+                    "request: workforce: {w:?} is empty; give POPULATION=FRACTION"
+                )),
+                "{}",
+                a.error()
+            );
+        }
+    });
+}
+
+#[test]
+fn an_uploaded_trial_allows_the_box_weights_a_task_allows() {
+    // `box_weight_n=1500` was accepted (0–2000 N) where a task allows 0–1000 N.
+    rt().block_on(async {
+        let app = app();
+        let a = upload(
+            &app,
+            "format=trc&mass_kg=75&box_weight_n=1500",
+            fixture("lift.trc"),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.error());
+        assert!(
+            a.error()
+                .contains("box_weight_n: 1500 N is outside the allowed range 0–1000 N"),
+            "{}",
+            a.error()
+        );
+    });
+}
+
+#[test]
+fn a_number_beyond_f64_gets_422_naming_the_field() {
+    // `"stature_m": 1e400` got 400 ("number out of range"), as if the body were not JSON; a
+    // top-level `"x": 1e400` passed the unknown-field check and was answered.
+    let task = serde_json::to_value(example_task()).unwrap();
+    rt().block_on(async {
+        let app = app();
+        let text = serde_json::to_string(&json!({ "task": task, "z": 0.0 })).unwrap();
+        let weight = format!("\"weight_n\":{}", task["box"]["weight_n"]);
+        assert!(text.contains(&weight), "{text}");
+        for (path, body, field) in [
+            (
+                "/api/model",
+                r#"{"subject":{"stature_m":1e400,"mass_kg":80}}"#.to_string(),
+                "subject.stature_m",
+            ),
+            (
+                "/api/model",
+                r#"{"subject":{"stature_m":1.8,"mass_kg":-2E+999}}"#.to_string(),
+                "subject.mass_kg",
+            ),
+            (
+                "/api/predict",
+                text.replace(&weight, "\"weight_n\":1e400"),
+                "task.box.weight_n",
+            ),
+        ] {
+            let a = call(&app, Method::POST, path, body.into_bytes()).await;
+            assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.error());
+            assert!(
+                a.error().starts_with(&format!(
+                    "request body: {field}: number out of range at line 1"
+                )) && a.error().contains("beyond what a 64-bit float holds"),
+                "{}",
+                a.error()
+            );
+        }
+        let a = call(
+            &app,
+            Method::POST,
+            "/api/model",
+            br#"{"subject":{"stature_m":1.8,"mass_kg":80},"x":1e400}"#.to_vec(),
+        )
+        .await;
+        assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{}", a.error());
+        assert!(
+            a.error().starts_with("request body: unknown field `x`"),
+            "{}",
+            a.error()
+        );
+        // Malformed JSON is still 400.
+        let a = call(&app, Method::POST, "/api/model", b"{\"subject\":".to_vec()).await;
+        assert_eq!(a.status, StatusCode::BAD_REQUEST, "{}", a.error());
+    });
+}

@@ -31,7 +31,7 @@ pub struct AnalyzeOptions {
     pub mass_kg: f64,
     /// Stature, m (1.2–2.3); `None`: estimated from the markers' leg length.
     pub stature_m: Option<f64>,
-    /// Box weight, N (0–2000).
+    /// Box weight, N (0–1000, [`crate::lifting::task::MAX_BOX_WEIGHT_N`]).
     pub box_weight_n: f64,
     /// A built-in strength database.
     pub strength: String,
@@ -210,8 +210,8 @@ impl AnalyzeOptions {
             QUERY,
             "mass_kg",
             mass_kg.ok_or_else(|| missing("mass_kg"))?,
-            30.0,
-            250.0,
+            crate::model::MASS_RANGE_KG.0,
+            crate::model::MASS_RANGE_KG.1,
             "kg",
         )?;
         let box_weight_n = check_range(
@@ -219,11 +219,12 @@ impl AnalyzeOptions {
             "box_weight_n",
             box_weight_n.ok_or_else(|| missing("box_weight_n"))?,
             0.0,
-            2000.0,
+            crate::lifting::task::MAX_BOX_WEIGHT_N,
             "N",
         )?;
         if let Some(s) = stature_m {
-            check_range(QUERY, "stature_m", s, 1.2, 2.3, "m")?;
+            let (lo, hi) = crate::model::STATURE_RANGE_M;
+            check_range(QUERY, "stature_m", s, lo, hi, "m")?;
         }
         check_range(QUERY, "cutoff_hz", cutoff_hz, 0.0, 1000.0, "Hz")?;
         check_range(QUERY, "max_gap_s", max_gap_s, 0.0, 2.0, "s")?;
