@@ -436,6 +436,15 @@ fn a_workforce_share_is_the_mix_of_its_populations() {
         let e = Workforce::parse(bad, AgeGroup::Young, "--workforce").unwrap_err();
         assert!(e.is_input() && e.to_string().contains("--workforce"), "{e}");
     }
+    // An empty mix is said to be empty by the parser itself (any caller), not "sum to -0".
+    for empty in ["", " ", ",", " , "] {
+        let e = Workforce::parse(empty, AgeGroup::Young, "--workforce").unwrap_err();
+        let text = e.to_string();
+        assert!(
+            e.is_input() && text.contains("is empty") && !text.contains("-0"),
+            "{text}"
+        );
+    }
 }
 
 #[test]

@@ -6,7 +6,8 @@
 //! gives for the same task, that the animation plays, that no console error was logged, and
 //! that a screenshot is not blank. A second test uploads a motion-capture trial with its
 //! force-plate file through the page's file inputs and checks that every repetition is
-//! listed with its plates' comparison, as `dynlift analyze --plates` gives it. A third holds
+//! listed with its plates' comparison, as `dynlift analyze --plates` gives it, and that a
+//! constant plate force's undefined correlations and lag are said so, not "NaN" or "+– s". A third holds
 //! a box mid-drag: the page shows the direct search's answer, marked provisional (the
 //! CLI's `--method direct` z), and letting go certifies it (the CLI's default z).
 //!
@@ -533,6 +534,66 @@ fn an_uploaded_trial_with_its_force_plates_is_analysed_as_the_cli_analyses_it() 
             .contains("2 lift(s) found"),
         "{shown}"
     );
+    // The same take against a plate whose force never changes: the correlations and the lag
+    // are undefined (null in the JSON, as `analyze` says in words), and the table says so
+    // instead of "+– s" or "NaN".
+    let constant = dir.join("constant_plate.csv");
+    let mut text = String::from("time,fx,fy,fz,cop_x,cop_y,cop_z\n");
+    for i in 0..6000 {
+        // The lab is y-up: fy is the vertical force.
+        text.push_str(&format!("{},0,1000,0,0.1,0,0.1\n", i as f64 / 100.0));
+    }
+    std::fs::write(&constant, text).unwrap();
+    let input = page.call(
+        "Runtime.evaluate",
+        serde_json::json!({ "expression": "document.getElementById('trial-plates')" }),
+    );
+    page.call(
+        "DOM.setFileInputFiles",
+        serde_json::json!({ "files": [constant.display().to_string()],
+            "objectId": input["result"]["objectId"] }),
+    );
+    page.eval(
+        "(() => { document.getElementById('trial-result').dataset.plates = ''; \
+         document.getElementById('trial-go').click(); return 1; })()",
+    );
+    let ended = page.wait_for(
+        "(() => { const p = document.getElementById('trial-result').dataset.plates; \
+         const s = document.getElementById('trial-status').textContent; \
+         return p || (s && !s.startsWith('analysing') ? 'status: ' + s : ''); })()",
+        300.0,
+        "the trial's analysis against a constant plate",
+    );
+    assert!(
+        !ended.as_str().is_some_and(|s| s.starts_with("status: ")),
+        "the analysis against a constant plate ended without a result: {ended}"
+    );
+    let rows = page.eval(
+        "Array.from(document.querySelectorAll('#trial-plates-table tbody tr')) \
+           .map((tr) => Array.from(tr.children).map((td) => td.textContent))",
+    );
+    let rows = rows.as_array().expect("the plates table's rows");
+    assert!(!rows.is_empty(), "no plate rows against the constant plate");
+    for row in rows {
+        let cells: Vec<&str> = row
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c.as_str().unwrap())
+            .collect();
+        assert_ne!(cells[1], "0", "the constant plate is loaded: {cells:?}");
+        assert_eq!(cells[3], "–", "r of a constant force: {cells:?}");
+        assert_eq!(
+            cells[7], "undefined",
+            "the lag of a constant plate: {cells:?}"
+        );
+        assert!(
+            cells
+                .iter()
+                .all(|c| !c.contains("NaN") && !c.contains("+–")),
+            "{cells:?}"
+        );
+    }
     let errors = page.console_errors();
     assert!(errors.is_empty(), "console errors: {errors:#?}");
 }

@@ -59,6 +59,8 @@ impl Workforce {
     /// Parse `female=0.4,male=0.6` (populations as [`Population::parse`], `default_age` for a
     /// bare sex; fractions 0–1 summing to 1 within 0.001). Errors name `source`.
     pub fn parse(text: &str, default_age: AgeGroup, source: &str) -> Result<Workforce> {
+        // An empty mix is said so (every caller, not only those that check it first).
+        crate::lifting::task::check_workforce_not_empty(source, text)?;
         let mut parts: Vec<(Population, f64)> = Vec::new();
         for item in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
             let Some((name, value)) = item.split_once('=') else {

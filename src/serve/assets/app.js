@@ -754,6 +754,11 @@
     }
   }
 
+  // The plate comparison's lag (s, signed); null where no shift has a correlation (the CLI
+  // says "lag undefined").
+  const lagText = (lag) => (lag === null || lag === undefined || !Number.isFinite(Number(lag))
+    ? "undefined" : `${lag >= 0 ? "+" : ""}${Number(lag).toFixed(3)} s`);
+
   function showTrial(out, j) {
     out.dataset.reps = String(j.repetitions.length);
     table(out, "Each repetition: the measured lift's required strength", ["rep", "from, s", "to, s", "required z", "percentile", "limiting joint", "interval, s"],
@@ -771,7 +776,7 @@
           return [String(r.rep), String(p.frames),
             `${fmt(p.rms_vertical_n, 1)} N (${fmt(p.rms_vertical_pct_bw, 1)} % BW, ${fmt(p.rms_vertical_pct_of_measured, 1)} % of measured)`,
             fmt(p.correlation_vertical, 3), `${fmt(p.rms_horizontal_n, 1)} N (${fmt(p.rms_horizontal_pct_bw, 1)} % BW)`,
-            fmt(p.correlation_horizontal, 3), `${fmt(p.rms_cop_zmp_m, 3)} m`, `${p.lag_s >= 0 ? "+" : ""}${fmt(p.lag_s, 3)} s`];
+            fmt(p.correlation_horizontal, 3), `${fmt(p.rms_cop_zmp_m, 3)} m`, lagText(p.lag_s)];
         }));
       t.id = "trial-plates-table";
       const plots = html("div", null, out);
