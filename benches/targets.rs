@@ -9,8 +9,11 @@
 //! (default 3) repetitions. Two clocks are reported: the library's own `time_s` /
 //! `solve_time_s` from `--json` (wall time inside the search or the solve, without process
 //! start), and the process's CPU time (user + system, from `getrusage(RUSAGE_CHILDREN)`;
-//! includes start-up, reading the task and the strength database). The percentile commands are
-//! single-threaded; `dynlift study` uses every core, so its row gives wall time.
+//! includes start-up, reading the task and the strength database). The percentile and predict
+//! rows run on one core (`RAYON_NUM_THREADS=1`: the certified search's starts would otherwise
+//! run on every core, and the targets are per core), except the row marked "all cores", which
+//! is the wall time `dynlift serve` and the CLI answer in; `max-weight` and `dynlift study` use
+//! every core, so their rows give wall time.
 //!
 //! The evaluation and inverse-dynamics targets are criterion benches of their own
 //! (`cargo bench --bench lifting`, `--bench dynamics`); this file covers the commands.
@@ -66,10 +69,14 @@ struct Run {
     json: Option<serde_json::Value>,
 }
 
-fn run(bin: &Path, args: &[&str]) -> Run {
+fn run(bin: &Path, args: &[&str], one_core: bool) -> Run {
     let cpu0 = children_cpu();
     let t0 = Instant::now();
-    let out = Command::new(bin)
+    let mut command = Command::new(bin);
+    if one_core {
+        command.env("RAYON_NUM_THREADS", "1");
+    }
+    let out = command
         .args(args)
         .output()
         .unwrap_or_else(|e| panic!("cannot run {}: {e}", bin.display()));
@@ -114,11 +121,14 @@ struct Row {
     results: Vec<(f64, f64, f64, f64)>,
 }
 
-/// Runs `args(task)` on every task for every binary, alternating binaries per task.
+/// Runs `args(task)` on every task for every binary, alternating binaries per task; on one
+/// core (`RAYON_NUM_THREADS=1`) when `one_core`.
+#[allow(clippy::too_many_arguments)]
 fn per_task(
     bins: &[PathBuf],
     tasks: &[PathBuf],
     reps: usize,
+    one_core: bool,
     args: impl Fn(&str) -> Vec<String>,
     time_field: &str,
     solves_field: Option<&str>,
@@ -132,7 +142,7 @@ fn per_task(
         let mut best = vec![(f64::INFINITY, f64::INFINITY, 0.0); bins.len()];
         for _ in 0..reps {
             for (b, bin) in bins.iter().enumerate() {
-                let r = run(bin, &a);
+                let r = run(bin, &a, one_core);
                 let json = r.json.expect("--json output");
                 let t = field(&json, time_field);
                 let s = solves_field.map_or(0.0, |f| field(&json, f));
@@ -194,24 +204,39 @@ fn main() {
     };
     eprintln!("certified percentile, study tasks …");
     rows.push(Row {
-        name: "certified percentile (default), per study task, with the per-joint z",
+        name: "certified percentile (default), per study task, with the per-joint z, one core",
         target: "≤ 10 ms",
         results: per_task(
             &bins,
             &tasks,
             reps,
+            true,
             |t| s(&["percentile", "--json"], t),
             "time_s",
             Some("solves"),
         ),
     });
     rows.push(Row {
-        name: "certified percentile, per study task, `--no-per-joint`",
+        name: "certified percentile, per study task, `--no-per-joint`, one core",
         target: "≤ 10 ms",
         results: per_task(
             &bins,
             &tasks,
             reps,
+            true,
+            |t| s(&["percentile", "--json", "--no-per-joint"], t),
+            "time_s",
+            Some("solves"),
+        ),
+    });
+    rows.push(Row {
+        name: "the same on all cores (wall: what the CLI and `dynlift serve` answer in)",
+        target: "—",
+        results: per_task(
+            &bins,
+            &tasks,
+            reps,
+            false,
             |t| s(&["percentile", "--json", "--no-per-joint"], t),
             "time_s",
             Some("solves"),
@@ -226,6 +251,7 @@ fn main() {
             &bins,
             &tasks,
             reps,
+            true,
             |t| {
                 s(
                     &[
@@ -250,6 +276,7 @@ fn main() {
             &bins,
             &tasks,
             reps,
+            true,
             |t| s(&["predict", "--json", "--z", "2"], t),
             "solve_time_s",
             Some("iterations"),
@@ -263,6 +290,7 @@ fn main() {
             &bins,
             &example,
             reps.min(2),
+            false,
             |t| s(&["max-weight", "--json", "--z", "0"], t),
             "time_s",
             Some("solves"),
@@ -275,7 +303,7 @@ fn main() {
         .iter()
         .map(|b| {
             (0..5)
-                .map(|_| run(b, &["strength", "percentile", "0.5"]).cpu)
+                .map(|_| run(b, &["strength", "percentile", "0.5"], true).cpu)
                 .fold(f64::INFINITY, f64::min)
         })
         .collect();
@@ -295,7 +323,9 @@ fn main() {
                 "squat",
                 "--json",
             ];
-            (0..5).map(|_| run(b, &a).cpu).fold(f64::INFINITY, f64::min)
+            (0..5)
+                .map(|_| run(b, &a, true).cpu)
+                .fold(f64::INFINITY, f64::min)
         })
         .collect();
 
@@ -307,7 +337,7 @@ fn main() {
     for rep in 0..reps {
         for (b, bin) in bins.iter().enumerate() {
             let out = tmp.join(format!("{b}-{rep}"));
-            let r = run(bin, &["study", "--out", out.to_str().unwrap()]);
+            let r = run(bin, &["study", "--out", out.to_str().unwrap()], false);
             study_wall[b] = study_wall[b].min(r.wall);
             study_cpu[b] = study_cpu[b].min(r.cpu);
         }
