@@ -35,8 +35,9 @@
 //!    motion's z, from every feasible motion any start found in any round (not only the
 //!    lowest of each round; capped at [`FEASIBLE_EFFORT_ITERATIONS`]), and from the initial
 //!    motions of [`NAMED_EFFORT_STARTS`] (capped likewise). The first solve and the named
-//!    starts' solves run beside the first certification round, from the first z_hi, and are
-//!    solved again only if a round moves z* (then the solves made beside the round are
+//!    starts' solves (at z* + the first step of [`EFFORT_ABOVE_Z_STAR`]) run beside the
+//!    first certification round, from the first z_hi, and are solved again only if a round
+//!    moves z* or the motion's z is another (then the solves made beside the round are
 //!    counted but unused); with the Ipopt starts, also by Ipopt cold and from the chosen motion. The
 //!    reported motion is the lowest-effort feasible one of these solves: it guarantees the
 //!    lowest effort among the minimum-z point's, every feasible motion's and the generic
@@ -415,12 +416,14 @@ impl Search<'_> {
         let other = other_task(self.problems.task(), &pending);
         // The posture starts' predicted postures, made beside the direct search.
         let postures = predicted.expect("the scope ran its predictions");
-        // Step 3's first solve (the effort-optimal motion just above z_hi, from `best`), run
-        // beside the first round, then the named starts' effort solves at that motion's z: it
-        // is what the search needs next whenever that round moves nothing (19 of 20 positions
-        // of a drag), and the round's starts leave a core idle while their longest one ends.
-        // Used only if z_hi and `best` are still the ones it was solved from; otherwise solved
-        // again at the new z_hi (its solves counted either way). Set in the first round.
+        // Step 3's first solve (the effort-optimal motion just above z_hi, from `best`) and
+        // the named starts' effort solves (at z_hi + EFFORT_ABOVE_Z_STAR[0], where that first
+        // solve usually ends), run beside the first round: they are what the search needs
+        // next whenever that round moves nothing (19 of 20 positions of a drag), and the
+        // round's starts leave a core idle while its `effort` start runs alone and while its
+        // longest one ends. Used only if z_hi and `best` are still the ones they were solved
+        // from (the named solves only at the z of the motion chosen); otherwise solved again
+        // (their solves counted either way). Set in the first round.
         let mut ahead: Option<(Option<Prediction>, Vec<NamedEffort>)> = None;
         while !pending.is_empty() {
             let z_lo = z_hi - BRACKET_TOLERANCE;
@@ -445,32 +448,34 @@ impl Search<'_> {
                 let mut effort = None;
                 // The round on this thread (its posture cache is not shared), the solve on
                 // the pool.
+                let mut named = None;
                 let results = rayon::in_place_scope(|scope| {
                     let (effort, warm) = (&mut effort, &warm);
                     scope.spawn(move |_| {
-                        *effort = Some(
-                            super::effort_above_in(
-                                problems,
-                                settings,
-                                z_hi,
-                                warm,
-                                &EFFORT_ABOVE_Z_STAR,
-                            )
-                            .and_then(|(p, solves)| {
-                                // Then, from the same motion's z, the named starts' effort
-                                // solves of step 3 (they depend on nothing else when the
-                                // round moves nothing).
-                                let named = match p.as_ref().filter(|p| p.is_feasible()) {
-                                    Some(c) => named_effort_solves(problems, settings, c.z)?,
-                                    None => Vec::new(),
-                                };
-                                Ok((p, solves, named))
-                            }),
-                        );
+                        *effort = Some(super::effort_above_in(
+                            problems,
+                            settings,
+                            z_hi,
+                            warm,
+                            &EFFORT_ABOVE_Z_STAR,
+                        ));
+                    });
+                    // The named starts' effort solves of step 3 at the z that solve is first
+                    // tried at (where it is feasible, as on most tasks, its motion's z): they
+                    // need nothing else, and they fill the core the round leaves idle while
+                    // its `effort` start runs alone. Unused where the motion's z is another.
+                    let named = &mut named;
+                    scope.spawn(move |_| {
+                        *named = Some(named_effort_solves(
+                            problems,
+                            settings,
+                            z_hi + EFFORT_ABOVE_Z_STAR[0],
+                        ));
                     });
                     round()
                 });
-                let (effort, solves, named) = effort.expect("the scope ran its solve")?;
+                let (effort, solves) = effort.expect("the scope ran its solve")?;
+                let named = named.expect("the scope ran its solves")?;
                 self.solves += solves + named.len();
                 ahead = Some((effort, named));
                 results?
