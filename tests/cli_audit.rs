@@ -465,6 +465,8 @@ fn a_strength_database_that_is_a_directory_names_the_field_and_what_is_expected(
         ),
         "{err}"
     );
+    // ... naming the flag it was given to.
+    assert!(err.contains("--db: db: "), "{err}");
 }
 
 #[test]

@@ -21,7 +21,14 @@ pub fn load_database(spec: &str) -> Result<StrengthDb> {
 fn load_database_from_flag(spec: &str, flag: &str) -> Result<StrengthDb> {
     let path = Path::new(spec);
     if path.exists() {
-        return StrengthDb::from_file(path);
+        // A bad file is named with the flag it was given to (the file's own error inside).
+        return StrengthDb::from_file(path).map_err(|e| {
+            if e.is_input() {
+                Error::input(flag, flag.trim_start_matches('-'), e.to_string())
+            } else {
+                e
+            }
+        });
     }
     if strength::BUILTIN_NAMES.contains(&spec) {
         return StrengthDb::builtin(spec);
