@@ -38,8 +38,8 @@
 //!    starts' solves (at z* + the first step of [`EFFORT_ABOVE_Z_STAR`]) run beside the
 //!    first certification round, from the first z_hi, and are solved again only if a round
 //!    moves z* or the motion's z is another (then the solves made beside the round are
-//!    counted but unused); with the Ipopt starts, also by Ipopt cold and from the chosen motion. The
-//!    reported motion is the lowest-effort feasible one of these solves: it guarantees the
+//!    counted but unused); with the Ipopt starts, also by Ipopt cold and from the chosen
+//!    motion. The reported motion is the lowest-effort feasible one of these solves: it guarantees the
 //!    lowest effort among the minimum-z point's, every feasible motion's and the generic
 //!    start's effort solves at its z — not among the other named starts' (`squat`, `stoop`,
 //!    `mixed`, `free`), whose effort solves are not run (their cost, see
@@ -587,7 +587,8 @@ impl Search<'_> {
     /// minimum-z point `best` and from every other feasible point `others`; the feasible one of
     /// least effort at the lowest z tried. `first`: the solve from `best` when it was already
     /// run (beside the first certification round, from this `best` at this z), with the named
-    /// starts' effort solves run after it there ([`named_effort_solves`]).
+    /// starts' effort solves made beside it ([`named_effort_solves`]; used where their z is
+    /// the chosen motion's, else solved again here).
     fn best_effort_at(
         &mut self,
         z: f64,
