@@ -362,6 +362,48 @@ fn task_report_shows_percent_capable_by_population() {
 }
 
 #[test]
+fn a_predictions_report_lists_the_limits_binding_in_its_motion() {
+    // The heading "Strength limits binding in the motion shown" was written with an empty,
+    // unclosed list: the limits themselves were listed only for a search's report.
+    let d = tmp().join("prediction-limits");
+    let _ = std::fs::remove_dir_all(&d);
+    let task = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml");
+    let res = d.join("res");
+    let (code, _, err) = dynlift(&[
+        "predict",
+        task.to_str().unwrap(),
+        "--z",
+        "0.8",
+        "--out",
+        res.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(res.join("summary.json")).unwrap()).unwrap();
+    let limits = summary["prediction"]["active_limits"]
+        .as_array()
+        .expect("prediction.active_limits");
+    assert!(
+        !limits.is_empty(),
+        "the example at z = 0.8 has binding limits"
+    );
+    let (code, out, err) = dynlift(&["report", res.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let html = std::fs::read_to_string(out.trim()).unwrap();
+    let at = html
+        .find("Strength limits binding in the motion shown:</p><ul>")
+        .expect("the prediction's limits heading");
+    let list = &html[at..html[at..]
+        .find("</ul>")
+        .map(|e| at + e)
+        .expect("the list is closed")];
+    assert_eq!(list.matches("<li>").count(), limits.len(), "{list}");
+    for l in limits {
+        assert!(list.contains(l["direction"].as_str().unwrap()), "{list}");
+    }
+}
+
+#[test]
 fn the_report_of_a_failed_prediction_says_no_feasible_lift_was_found_and_gives_no_required_strength(
 ) {
     // A 0.3 s lift at z = −2: no feasible motion (the solver's last one is written). Its

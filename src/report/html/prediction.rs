@@ -647,10 +647,12 @@ pub fn prediction_html(r: &PredictionReport) -> Result<String> {
     .unwrap();
     if a.limiting.is_empty() {
         b.push_str("<p>No strength limit binds.</p>");
-    } else if prediction {
-        b.push_str("<p>Strength limits binding in the motion shown:</p><ul>");
     } else {
-        b.push_str("<p>Binding strength limits at z*:</p><ul>");
+        b.push_str(if prediction {
+            "<p>Strength limits binding in the motion shown:</p><ul>"
+        } else {
+            "<p>Binding strength limits at z*:</p><ul>"
+        });
         for l in &a.limiting {
             write!(
                 b,
