@@ -626,16 +626,24 @@ impl Search<'_> {
                     )
                 })
                 .collect();
-            let ahead: Vec<NamedEffort> = solved_ahead.into_iter().filter(|a| a.z == c.z).collect();
-            for start in named_effort_starts(&self.problems, self.settings, c.z)? {
-                if warm.iter().any(|(x, _, _)| *x == start.x0) {
-                    continue;
+            // The named starts as solved beside the first round where that was at this z (all
+            // of them, one call), else to be solved here.
+            let named: Vec<(Vec<f64>, usize, Option<Prediction>)> =
+                if solved_ahead.first().is_some_and(|a| a.z == c.z) {
+                    solved_ahead
+                        .into_iter()
+                        .map(|a| (a.x0, a.cap, Some(a.prediction)))
+                        .collect()
+                } else {
+                    named_effort_starts(&self.problems, self.settings, c.z)?
+                        .into_iter()
+                        .map(|s| (s.x0, s.cap, None))
+                        .collect()
+                };
+            for start in named {
+                if !warm.iter().any(|(x, _, _)| *x == start.0) {
+                    warm.push(start);
                 }
-                let done = ahead
-                    .iter()
-                    .find(|a| a.x0 == start.x0)
-                    .map(|a| a.prediction.clone());
-                warm.push((start.x0, start.cap, done));
             }
             self.solves += warm.iter().filter(|w| w.2.is_none()).count();
             self.check_cancel()?;
@@ -1051,12 +1059,14 @@ fn run_built(
 }
 
 /// A named start's effort solve at z* (step 3 of the module doc): the z and initial motion it
-/// was solved from, and its result.
+/// was solved from, its cap, and its result.
 pub(super) struct NamedEffort {
     /// The z the effort problem was solved at (the chosen motion's).
     z: f64,
     /// The start's initial motion (spline variables).
     x0: Vec<f64>,
+    /// Its iteration cap.
+    cap: usize,
     /// The solve's result.
     prediction: Prediction,
 }
@@ -1106,6 +1116,7 @@ fn named_effort_solves(
             Ok(NamedEffort {
                 z,
                 x0: s.x0,
+                cap: s.cap,
                 prediction,
             })
         })
