@@ -3,7 +3,7 @@
 use super::common::{describe_prediction, load_task, JsonAndOverrides};
 use super::output::NoFeasibleAnswer;
 use dynlift::api;
-use dynlift::lifting::task::{check_workforce_not_empty, check_z, z_of_percentile};
+use dynlift::lifting::task::{check_z, z_of_percentile};
 use dynlift::percentile::{Method, PercentileResult, SearchStatus};
 use dynlift::strength::Population;
 use dynlift::GRAVITY_M_S2;
@@ -367,9 +367,6 @@ pub struct CapableArgs {
 }
 
 pub fn run_capable(args: CapableArgs) -> anyhow::Result<()> {
-    if let Some(w) = &args.workforce {
-        check_workforce_not_empty("--workforce", w)?;
-    }
     let task = load_task(&args.task, &args.common.overrides)?;
     let r = api::capable(&api::CapableRequest {
         task,

@@ -65,8 +65,8 @@ pub fn z_of_percentile(source: &str, field: &str, percentile: f64) -> Result<f64
 /// no population at all: an empty or blank string, or only commas. The mix itself (its
 /// populations and fractions summing to 1) is parsed by
 /// [`crate::percentile::capable::Workforce::parse`], which calls this first (an empty mix
-/// used to be reported as "the fractions sum to -0"); the CLI and `dynlift serve` call it
-/// before any other work too (serve before a request waits for a solve slot).
+/// used to be reported as "the fractions sum to -0"); `dynlift serve` calls it before any
+/// other work too, so that such a request does not wait for a solve slot.
 pub fn check_workforce_not_empty(source: &str, text: &str) -> Result<()> {
     if text.split(',').all(|part| part.trim().is_empty()) {
         return Err(Error::input(
