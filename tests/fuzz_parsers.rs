@@ -288,7 +288,15 @@ fn check_task(task: &Task) -> Result<(), TestCaseError> {
     finite("stature", s.stature_m)?;
     finite("mass", s.mass_kg)?;
     let seg = &s.segments;
-    for v in [
+    let masses = [
+        seg.spine_mass_kg,
+        seg.upper_arm_mass_kg,
+        seg.forearm_mass_kg,
+        seg.thigh_mass_kg,
+        seg.shank_mass_kg,
+        seg.foot_mass_kg,
+    ];
+    let lengths = [
         seg.spine_length_m,
         seg.upper_arm_length_m,
         seg.forearm_length_m,
@@ -296,29 +304,11 @@ fn check_task(task: &Task) -> Result<(), TestCaseError> {
         seg.shank_length_m,
         seg.foot_length_m,
         seg.ankle_height_m,
-        seg.spine_mass_kg,
-        seg.upper_arm_mass_kg,
-        seg.forearm_mass_kg,
-        seg.thigh_mass_kg,
-        seg.shank_mass_kg,
-        seg.foot_mass_kg,
-    ]
-    .into_iter()
-    .flatten()
-    {
+    ];
+    for v in lengths.into_iter().chain(masses).flatten() {
         prop_assert!(v.is_finite() && v > 0.0, "segment value {v}");
     }
-    let measured_kg: f64 = [
-        seg.spine_mass_kg,
-        seg.upper_arm_mass_kg,
-        seg.forearm_mass_kg,
-        seg.thigh_mass_kg,
-        seg.shank_mass_kg,
-        seg.foot_mass_kg,
-    ]
-    .into_iter()
-    .flatten()
-    .sum();
+    let measured_kg: f64 = masses.into_iter().flatten().sum();
     prop_assert!(
         measured_kg <= s.mass_kg,
         "segment masses summing to {measured_kg} kg accepted for a {} kg body",
