@@ -123,7 +123,6 @@ struct Row {
 
 /// Runs `args(task)` on every task for every binary, alternating binaries per task; on one
 /// core (`RAYON_NUM_THREADS=1`) when `one_core`.
-#[allow(clippy::too_many_arguments)]
 fn per_task(
     bins: &[PathBuf],
     tasks: &[PathBuf],
