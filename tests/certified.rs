@@ -666,3 +666,65 @@ fn the_tucked_start_holds_the_arms_at_their_strength_ranges_flexion_edge_in_both
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The JSON of a result without its wall times (the only thing a search started from a given
+/// direct minimum may change).
+fn without_times(r: &PercentileResult) -> serde_json::Value {
+    fn strip(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Object(m) => {
+                m.retain(|k, _| k != "time_s" && k != "solve_time_s");
+                m.values_mut().for_each(strip);
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
+            _ => {}
+        }
+    }
+    let mut v = serde_json::to_value(r).unwrap();
+    strip(&mut v);
+    v
+}
+
+/// A certified search started from a direct search's minimum of the same inputs (what
+/// `dynlift serve` does when a box held in a drag is let go) gives the answer of one run from
+/// scratch, evidence and solve count included: on s03 (nothing moves), s12 (the first round
+/// moves z*) and the issue example (z* moves from −0.42 to −1.15). A minimum found for
+/// another task is not taken.
+#[test]
+fn a_certified_search_from_a_direct_searchs_minimum_gives_the_answer_it_gives_alone() {
+    for task in [study("s03.toml"), study("s12.toml"), issue_example()] {
+        let (alone, settings) = certified(&task);
+        let mut direct_settings = settings.clone();
+        direct_settings.method = Method::Direct;
+        let direct = find_percentile(&task, &direct_settings).unwrap();
+        let minimum = direct
+            .direct_minimum
+            .clone()
+            .expect("a direct search keeps its minimum");
+        assert!(minimum.is_for(&task, &settings), "{}", task.name);
+        assert_eq!(
+            minimum.z(),
+            alone.evidence.first().map(|e| e.z_bound),
+            "{}",
+            task.name
+        );
+        let from = find_percentile(&task, &settings.clone().with_direct_minimum(minimum)).unwrap();
+        assert_eq!(without_times(&from), without_times(&alone), "{}", task.name);
+        assert!(
+            from.direct_minimum.is_none(),
+            "only a direct search keeps one"
+        );
+    }
+    // Another task's minimum is ignored: the search runs its own direct search.
+    let (s03, s04) = (study("s03.toml"), study("s04.toml"));
+    let (alone, settings) = certified(&s04);
+    let mut direct_settings = SearchSettings::for_task(&s03, Method::Direct).unwrap();
+    direct_settings.per_joint = false;
+    let other = find_percentile(&s03, &direct_settings)
+        .unwrap()
+        .direct_minimum
+        .unwrap();
+    assert!(!other.is_for(&s04, &settings));
+    let from = find_percentile(&s04, &settings.with_direct_minimum(other)).unwrap();
+    assert_eq!(without_times(&from), without_times(&alone));
+}

@@ -153,7 +153,7 @@ pub struct ActiveLimit {
 }
 
 /// Options of one prediction.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct PredictOptions {
     /// Solver settings (iteration and time caps come from the task unless overridden).
     pub solver: SolverSettings,

@@ -3,6 +3,9 @@
 //!
 //! 1. The direct search (minimum z from the generic start, probing below its minimum) gives a
 //!    first z_hi with a motion our own check calls feasible. If it finds none, bisection decides.
+//!    Where the settings carry that minimum, found before for the same inputs
+//!    ([`super::SearchSettings::with_direct_minimum`], e.g. from a [`Method::Direct`] search),
+//!    it is taken as it is.
 //! 2. Certification: with z_lo = z_hi − [`BRACKET_TOLERANCE`], every start of a named, diverse
 //!    set solves the minimum-z problem with z restricted to [z_low, z_lo]:
 //!    - `generic`, `squat`, `stoop`, `free`: the initial motions of [`named_start`] (predicted
@@ -352,13 +355,23 @@ impl Search<'_> {
         // 1. The direct search (it falls back to bisection when it finds nothing feasible),
         // on this thread, while the pool predicts the posture starts' postures: they do not
         // depend on z, and the direct search leaves the other core idle.
+        // Where the settings carry the direct search's minimum for these inputs (a direct
+        // search's, made before), it is taken instead: the same outcome, its time saved.
         let min_z = self.problems.problem(Goal::MinZ)?;
         let mut predicted = None;
-        let direct = rayon::in_place_scope(|scope| {
-            let (predicted, names) = (&mut predicted, &all_starts);
-            scope.spawn(move |_| *predicted = Some(StartPostures::predicted(&min_z, names)));
-            self.direct_min()
-        });
+        let given = (self.settings.direct_minimum.clone())
+            .filter(|d| d.is_for(self.problems.task(), self.settings));
+        let direct = match given {
+            Some(given) => {
+                predicted = Some(StartPostures::predicted(&min_z, &all_starts));
+                Ok(self.given_direct_min(&given))
+            }
+            None => rayon::in_place_scope(|scope| {
+                let (predicted, names) = (&mut predicted, &all_starts);
+                scope.spawn(move |_| *predicted = Some(StartPostures::predicted(&min_z, names)));
+                self.direct_min()
+            }),
+        };
         let (status, z, prediction) = direct?;
         let (Some(mut z_hi), Some(mut best)) = (z, prediction) else {
             return Ok(((status, z, None), cert, Vec::new()));

@@ -21,6 +21,7 @@ use crate::lifting::predict::{
 use crate::lifting::Task;
 use crate::strength::{percentile_from_z, StrengthJoint};
 use serde::Serialize;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Rounds of the direct search's probe below its minimum (see `Search::direct`).
@@ -112,6 +113,12 @@ pub struct SearchSettings {
     /// [`certified::CERTIFY_MAX_ITERATIONS`]; a start at this cap that is still progressing is
     /// continued up to the task's own cap in all).
     pub certify_max_iterations: usize,
+    /// The direct search's minimum already found for this task under these settings (a
+    /// [`Method::Direct`] search's [`PercentileResult::direct_minimum`]): the certified search
+    /// starts from it instead of running its first step again, with the same answer. Ignored
+    /// where [`DirectMinimum::is_for`] says it was found for another task or other settings,
+    /// and by the other methods. Default none.
+    pub direct_minimum: Option<Arc<DirectMinimum>>,
 }
 
 impl SearchSettings {
@@ -131,7 +138,15 @@ impl SearchSettings {
             other_formulation_start: false,
             thorough_posture_starts: false,
             certify_max_iterations: certified::CERTIFY_MAX_ITERATIONS,
+            direct_minimum: None,
         })
+    }
+
+    /// These settings, the certified search starting from `direct`, the direct search's
+    /// minimum found before (see [`SearchSettings::direct_minimum`]).
+    pub fn with_direct_minimum(mut self, direct: Arc<DirectMinimum>) -> Self {
+        self.direct_minimum = Some(direct);
+        self
     }
 
     /// These settings with the z range `[z_low, z_high]`, checked.
@@ -253,6 +268,51 @@ pub struct PercentileResult {
     /// `neighbour` and `effort` starts from (see [`certified::rerun_start`]); not serialised.
     #[serde(skip)]
     pub neighbour_x: Vec<f64>,
+    /// A [`Method::Direct`] search's minimum, before its effort solve at z*: what a certified
+    /// search of the same task and settings starts from
+    /// ([`SearchSettings::with_direct_minimum`]) instead of searching again; none for the
+    /// other methods. Not serialised.
+    #[serde(skip)]
+    pub direct_minimum: Option<Arc<DirectMinimum>>,
+}
+
+/// The direct search's minimum of a task: the first step of the certified search, and all of
+/// [`Method::Direct`] but its effort solve at z*. Kept so that a certified search of the same
+/// inputs starts from it instead of searching again, with the same answer: `dynlift serve`
+/// answers a box held in a drag with the direct search, and certifies the same inputs when
+/// the box is let go.
+#[derive(Clone, Debug)]
+pub struct DirectMinimum {
+    /// The task it was found for.
+    task: Task,
+    /// The solve options it was found with.
+    predict: PredictOptions,
+    /// The z range searched (bisection's range where the direct formulation found nothing).
+    z_range: (f64, f64),
+    /// Bisection's tolerance (the fallback's).
+    tolerance: f64,
+    /// Its outcome: status, z and the minimum-z motion.
+    outcome: Outcome,
+    /// Its last probe below the minimum that found nothing (see `Search::failed_probe`).
+    failed_probe: Option<(f64, Prediction, Option<usize>)>,
+    /// The optimisations it ran.
+    solves: usize,
+}
+
+impl DirectMinimum {
+    /// Whether it was found for `task` under `settings`: the same task, solve options, z range
+    /// and bisection tolerance (everything the direct search depends on).
+    pub fn is_for(&self, task: &Task, settings: &SearchSettings) -> bool {
+        self.task == *task
+            && self.predict == settings.predict
+            && self.z_range == (settings.z_low, settings.z_high)
+            && self.tolerance == settings.tolerance
+    }
+
+    /// The z it found (`None` where it found no feasible motion).
+    pub fn z(&self) -> Option<f64> {
+        self.outcome.1
+    }
 }
 
 /// Find the strength percentile of a task.
@@ -263,6 +323,7 @@ pub fn find_percentile(task: &Task, settings: &SearchSettings) -> Result<Percent
     let mut search = Search::new(task, settings)?;
     let mut certificate = None;
     let mut neighbour_x = Vec::new();
+    let mut direct_minimum = None;
     let (status, z, prediction) = match settings.method {
         Method::Certified => {
             let (outcome, cert, x) = search.certified()?;
@@ -270,7 +331,11 @@ pub fn find_percentile(task: &Task, settings: &SearchSettings) -> Result<Percent
             neighbour_x = x;
             outcome
         }
-        Method::Direct => search.direct()?,
+        Method::Direct => {
+            let (outcome, minimum) = search.direct()?;
+            direct_minimum = Some(Arc::new(minimum));
+            outcome
+        }
         Method::Bisect => search.bisect()?,
         Method::Enumerate => search.enumerate()?,
     };
@@ -312,6 +377,7 @@ pub fn find_percentile(task: &Task, settings: &SearchSettings) -> Result<Percent
         evidence,
         certainty,
         neighbour_x,
+        direct_minimum,
     })
 }
 
@@ -506,18 +572,44 @@ impl Search<'_> {
         Ok(None)
     }
 
-    /// Minimise z, then the effort-optimal motion at z*.
-    fn direct(&mut self) -> Result<Outcome> {
-        let (status, z, min) = self.direct_min()?;
-        match (&status, z, min) {
+    /// Minimise z, then the effort-optimal motion at z*; with the minimum, kept for a certified
+    /// search of the same inputs.
+    fn direct(&mut self) -> Result<(Outcome, DirectMinimum)> {
+        let minimum = self.direct_minimum()?;
+        let (status, z, min) = minimum.outcome.clone();
+        let outcome = match (&status, z, min) {
             (SearchStatus::Found | SearchStatus::FeasibleAtLowerBound, Some(z), Some(min))
                 if min.x.len() > self.spline_len =>
             {
                 let at = self.effort_at(z, &min.x)?;
-                Ok((status, Some(z), at))
+                (status, Some(z), at)
             }
-            (_, _, min) => Ok((status, z, min)),
-        }
+            (_, _, min) => (status, z, min),
+        };
+        Ok((outcome, minimum))
+    }
+
+    /// [`Search::direct_min`] as a [`DirectMinimum`] (the solves it ran, its failed probe).
+    fn direct_minimum(&mut self) -> Result<DirectMinimum> {
+        let solves = self.solves;
+        let outcome = self.direct_min()?;
+        Ok(DirectMinimum {
+            task: self.problems.task().clone(),
+            predict: self.settings.predict.clone(),
+            z_range: (self.settings.z_low, self.settings.z_high),
+            tolerance: self.settings.tolerance,
+            outcome,
+            failed_probe: self.failed_probe.clone(),
+            solves: self.solves - solves,
+        })
+    }
+
+    /// The certified search's first step taken from `given`, the direct search's minimum found
+    /// before for these inputs: its outcome, its solves counted again, its failed probe kept.
+    fn given_direct_min(&mut self, given: &DirectMinimum) -> Outcome {
+        self.solves += given.solves;
+        self.failed_probe = given.failed_probe.clone();
+        given.outcome.clone()
     }
 
     /// Minimise z: the minimum-z point (z last in its x), or bisection's outcome (an
@@ -814,4 +906,50 @@ fn effort_above_in(
         last = Some(p);
     }
     Ok((last, solves))
+}
+
+#[cfg(test)]
+mod direct_minimum_tests {
+    use super::*;
+
+    fn s03() -> Task {
+        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("data/studies/xiang2019/s03.toml");
+        Task::from_file(&file).unwrap()
+    }
+
+    /// The certified search takes a given minimum as it is (here one whose solve count was
+    /// changed, so that using it shows), and only where it was found for the same inputs.
+    #[test]
+    fn the_certified_search_takes_a_given_minimum_only_for_the_same_inputs() {
+        let task = s03();
+        let settings = SearchSettings::for_task(&task, Method::Certified).unwrap();
+        let alone = find_percentile(&task, &settings).unwrap();
+        let mut direct = settings.clone();
+        direct.method = Method::Direct;
+        let mut minimum = (*find_percentile(&task, &direct)
+            .unwrap()
+            .direct_minimum
+            .unwrap())
+        .clone();
+        minimum.solves += 1000;
+        let minimum = Arc::new(minimum);
+        let from = find_percentile(
+            &task,
+            &settings.clone().with_direct_minimum(minimum.clone()),
+        );
+        assert_eq!(from.unwrap().solves, alone.solves + 1000, "taken");
+        // Another z range, other solve options, another task: not taken.
+        let lower = settings.clone().with_z_range(-2.5, 5.0).unwrap();
+        let mut fewer = settings.clone();
+        fewer.predict.solver.max_iterations -= 1;
+        let mut heavier = task.clone();
+        heavier.box_.weight_n += 1.0;
+        assert!(minimum.is_for(&task, &settings));
+        assert!(!minimum.is_for(&task, &lower));
+        assert!(!minimum.is_for(&task, &fewer));
+        assert!(!minimum.is_for(&heavier, &settings));
+        let r = find_percentile(&task, &lower.with_direct_minimum(minimum)).unwrap();
+        assert!(r.solves < 1000, "not taken for another z range");
+    }
 }
