@@ -502,6 +502,45 @@ fn the_per_joint_request_after_the_headline_answers_what_one_search_answers() {
     });
 }
 
+/// While a box is held in a drag the page asks the direct search; let go, the certified search
+/// of the same inputs, which the server starts from that direct search's minimum. The answer is
+/// the one a fresh server gives, field for field but the wall times, solve count included; and
+/// the direct answer is the library's.
+#[test]
+fn the_certified_search_after_the_direct_one_answers_what_it_answers_alone() {
+    let task = capped(example_task());
+    let alone = |body: Value| {
+        rt().block_on(async {
+            let a = post(&app(), "/api/percentile", &body).await;
+            assert_eq!(a.status, StatusCode::OK);
+            a.json()
+        })
+    };
+    let certified = json!({ "task": task, "per_joint": false });
+    let direct = json!({ "task": task, "per_joint": false, "method": "direct" });
+    let (mut want, mut want_direct) = (alone(certified.clone()), alone(direct.clone()));
+    rt().block_on(async {
+        let app = app();
+        let d = post(&app, "/api/percentile", &direct).await;
+        assert_eq!(d.status, StatusCode::OK);
+        let c = post(&app, "/api/percentile", &certified).await;
+        assert_eq!(c.status, StatusCode::OK);
+        assert_eq!(c.headers["x-dynlift-cache"], "miss", "computed, not cached");
+        let (mut got, mut got_direct) = (c.json(), d.json());
+        for v in [&mut got, &mut want, &mut got_direct, &mut want_direct] {
+            v["time_s"] = json!(null);
+            for e in v["evidence"].as_array_mut().unwrap() {
+                e["time_s"] = json!(null);
+            }
+            v["prediction"]["solve_time_s"] = json!(null);
+        }
+        assert_eq!(got["method"], "certified");
+        assert!(!got["evidence"].as_array().unwrap().is_empty());
+        assert_eq!(got, want);
+        assert_eq!(got_direct, want_direct);
+    });
+}
+
 #[test]
 fn capable_endpoint_answers_what_the_library_answers() {
     let task = example_task();

@@ -40,13 +40,39 @@ pub trait Endpoint: DeserializeOwned + Serialize + Send + 'static {
 
 /// The server's finished percentile searches without each joint's own z, by their request
 /// (as JSON): `/api/percentile` with `per_joint: true` adds the six per-joint solves to the
-/// page's headline search instead of running it again.
-pub struct Searches(super::cache::Cache<Search>);
+/// page's headline search instead of running it again. Beside them, the direct searches'
+/// minima, by the request of the certified search they are the first step of: the page asks
+/// the direct search while a box is held in a drag and the certified search for the same
+/// inputs when it is let go, which then starts from that minimum
+/// ([`crate::percentile::SearchSettings::with_direct_minimum`]: the same answer, the direct
+/// search's time saved).
+pub struct Searches {
+    done: super::cache::Cache<Search>,
+    minima: super::cache::Cache<Minimum>,
+}
 
 impl Searches {
-    /// At most `capacity` searches and `max_bytes` (their JSON's length) in all.
+    /// At most `capacity` searches and `max_bytes` (their JSON's length) in all, and as many
+    /// direct minima.
     pub(crate) fn new(capacity: usize, max_bytes: usize) -> Searches {
-        Searches(super::cache::Cache::new(capacity, max_bytes))
+        Searches {
+            done: super::cache::Cache::new(capacity, max_bytes),
+            minima: super::cache::Cache::new(capacity, max_bytes),
+        }
+    }
+}
+
+/// A direct search's minimum kept in [`Searches`] and what it weighs (its search's JSON length,
+/// bytes: the minimum-z motion and the probe's are of its motion's size).
+#[derive(Clone)]
+struct Minimum {
+    minimum: std::sync::Arc<crate::percentile::DirectMinimum>,
+    bytes: usize,
+}
+
+impl super::cache::Weigh for Minimum {
+    fn bytes(&self) -> usize {
+        self.bytes
     }
 }
 
@@ -157,15 +183,34 @@ impl Endpoint for api::PercentileRequest {
     fn run_with(&self, searches: &Searches, cancel: &Cancel) -> Result<Reply> {
         let mut headline = self.clone();
         headline.per_joint = false;
-        let key = serde_json::to_string(&headline)
-            .map_err(|e| Error::Numerical(format!("serialising the request: {e}")))?;
-        let found = match searches.0.get(&key) {
+        let to_key = |r: &api::PercentileRequest| {
+            serde_json::to_string(r)
+                .map_err(|e| Error::Numerical(format!("serialising the request: {e}")))
+        };
+        let key = to_key(&headline)?;
+        // The certified search of these inputs, whose first step a direct search is.
+        let certified_key = to_key(&api::PercentileRequest {
+            method: crate::percentile::Method::Certified,
+            ..headline.clone()
+        })?;
+        let found = match searches.done.get(&key) {
             Some(s) => s.result,
             None => {
-                let r = api::percentile_cancellable(&headline, cancel)?;
+                let mut settings = headline.settings()?.with_cancel(cancel.clone());
+                if headline.method == crate::percentile::Method::Certified {
+                    if let Some(m) = searches.minima.get(&certified_key) {
+                        settings = settings.with_direct_minimum(m.minimum);
+                    }
+                }
+                let mut r = crate::percentile::find_percentile(&headline.task, &settings)?;
                 let bytes = serde_json::to_vec(&r).map_or(usize::MAX, |v| v.len());
+                if let Some(minimum) = r.direct_minimum.take() {
+                    searches
+                        .minima
+                        .insert(certified_key, Minimum { minimum, bytes });
+                }
                 let result = std::sync::Arc::new(r);
-                searches.0.insert(
+                searches.done.insert(
                     key,
                     Search {
                         result: result.clone(),
