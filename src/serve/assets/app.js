@@ -36,6 +36,7 @@
     answers: null, // the answers of the inputs on screen, for the JSON download
     dragging: false, // a box is being dragged: answers are the quick direct search's
     provisionalSeq: -1, // the last inputs answered provisionally (certified on letting go)
+    provisionalPending: Promise.resolve(), // settles when their direct search has answered
   };
 
   function num(id) {
@@ -220,8 +221,16 @@
       g.classList.remove("dragging");
       state.dragging = false;
       // While the box moved, the inputs were answered by the direct search alone; if the
-      // last ones were, the certified search follows now, for the same inputs.
-      if (state.provisionalSeq === state.seq) certify();
+      // last ones were, the certified search follows, for the same inputs. It waits for that
+      // direct search to end rather than aborting it: the server's certified search then
+      // starts from its minimum instead of searching again (docs/API.md).
+      if (state.provisionalSeq === state.seq) {
+        const seq = state.seq;
+        setStatus("certifying…", "computing");
+        state.provisionalPending.then(() => {
+          if (state.seq === seq && !state.dragging) certify();
+        });
+      }
     };
     g.addEventListener("pointerup", end);
     g.addEventListener("pointercancel", end);
@@ -444,13 +453,19 @@
     // about half its time): the certified search runs when the box is let go (certify()).
     if (state.dragging) {
       state.provisionalSeq = seq;
+      const asked = post("/api/percentile", { task: t.task, per_joint: false, method: "direct" }, ctx);
+      state.provisionalPending = asked.then(() => {}, () => {});
       try {
-        const p = await post("/api/percentile", { task: t.task, per_joint: false, method: "direct" }, ctx);
+        const p = await asked;
         if (!showAnswer(p, true)) return;
         show("bracket", ctx, `Not certified: the direct search alone (${took(p)}), a local search; ` +
           "the certified search runs when you let go of the box.");
         show("limiting", ctx, (e) => showLimiting(e, p.json));
-        setStatus(`provisional answer (direct search ${took(p)}); let go of the box to certify it`, "provisional");
+        if (state.dragging) {
+          setStatus(`provisional answer (direct search ${took(p)}); let go of the box to certify it`, "provisional");
+        } else {
+          setStatus(`provisional answer (direct search ${took(p)}); certifying…`, "provisional");
+        }
       } catch (e) {
         failed(e);
       }
