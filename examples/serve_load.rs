@@ -23,8 +23,10 @@
 //! the answer) and, per position, the headline's time less it: what the server and the
 //! connection add to the search. With `DRAG_HELD=1` the box is held down through the drag, as
 //! the page answers it then: each position asks only NIOSH and the headline with
-//! `"method": "direct"` (the page's provisional answer); a stop is the box let go, and asks
-//! the certified headline and the full update. ADDR (`127.0.0.1:PORT`) measures a `dynlift serve` running elsewhere
+//! `"method": "direct"` (the page's provisional answer); a stop is the box held there until
+//! its provisional answer has come, then let go: the times after a stop count from letting go,
+//! to the certified headline (which the server starts from that direct search's minimum) and
+//! to the full update. ADDR (`127.0.0.1:PORT`) measures a `dynlift serve` running elsewhere
 //! (e.g. another build) instead of one started in-process (`-`).
 //!
 //! `page` replays what the page asks after each change of its inputs, one page, one change
@@ -432,14 +434,19 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) 
         let task = page_task(1.088 - 0.005 * k as f64);
         std::thread::sleep(Duration::from_millis(PAUSE_MS));
         let aborter = std::sync::Arc::new(Aborter::default());
-        let t0 = Instant::now();
-        let (tx, rx) = std::sync::mpsc::channel();
         let stop = stop_every > 0 && (k + 1) % stop_every == 0;
         let held = hold && !stop;
+        if hold && stop {
+            // The box rests here, held, until its provisional answer has come; then it is let
+            // go (the page waits for that direct search, then asks the certified one).
+            let _ = page_stages(addr, &task, 2 * k + 1, &aborter, Instant::now(), true);
+        }
+        let t0 = Instant::now();
+        let (tx, rx) = std::sync::mpsc::channel();
         let worker = {
             let aborter = aborter.clone();
             std::thread::spawn(move || {
-                let r = page_stages(addr, &task, k + 1, &aborter, t0, held);
+                let r = page_stages(addr, &task, 2 * k + 2, &aborter, t0, held);
                 let _ = tx.send(());
                 r
             })
