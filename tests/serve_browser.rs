@@ -9,7 +9,9 @@
 //! listed with its plates' comparison, as `dynlift analyze --plates` gives it, and that a
 //! constant plate force's undefined correlations and lag are said so, not "NaN" or "+– s". A third holds
 //! a box mid-drag: the page shows the direct search's answer, marked provisional (the
-//! CLI's `--method direct` z), and letting go certifies it (the CLI's default z).
+//! CLI's `--method direct` z), and letting go certifies it (the CLI's default z). A fourth lets
+//! go while the held box's direct search is still in flight (its answer held back in the
+//! page): the page waits for it instead of aborting it, then asks the certified search.
 //!
 //! Ignored by default (needs Chromium), as tests/html_browser.rs:
 //! `cargo test --release --test serve_browser -- --ignored`. The screenshots are written to
@@ -364,6 +366,118 @@ fn a_box_held_mid_drag_shows_the_direct_searchs_answer_marked_provisional_and_le
         shown_z(&mut page)
     );
     assert!(!text(&mut page, "answer").starts_with("Provisional"));
+    let errors = page.console_errors();
+    assert!(errors.is_empty(), "console errors: {errors:#?}");
+}
+
+/// A `fetch` wrapper for the page that logs each `/api/percentile` request (its method, when
+/// it was answered, whether it was aborted) and holds every direct search's answer back until
+/// `window.__open()`: the test can then let go of the box while that request is surely still
+/// in flight.
+const GATED_FETCH: &str = r#"(() => {
+  const real = window.fetch.bind(window);
+  let open;
+  window.__gate = new Promise((r) => { open = r; });
+  window.__open = () => open();
+  window.__log = [];
+  window.fetch = async (path, init) => {
+    if (path !== "/api/percentile") return real(path, init);
+    const body = JSON.parse(init.body);
+    const e = { method: body.method || "certified", perJoint: body.per_joint, started: performance.now(),
+                answered: false, ended: null, aborted: false };
+    window.__log.push(e);
+    const signal = init.signal;
+    try {
+      const r = await real(path, init);
+      e.answered = true;
+      if (e.method === "direct") {
+        await Promise.race([window.__gate, new Promise((_, reject) => {
+          const no = () => reject(new DOMException("aborted", "AbortError"));
+          if (signal.aborted) no(); else signal.addEventListener("abort", no);
+        })]);
+      }
+      e.ended = performance.now();
+      return r;
+    } catch (err) {
+      e.aborted = err.name === "AbortError";
+      e.ended = performance.now();
+      throw err;
+    }
+  };
+  return true;
+})()"#;
+
+/// The page's last direct `/api/percentile` request and the first certified headline asked
+/// after it, as logged by [`GATED_FETCH`] (JSON text).
+const LOGGED: &str = r#"JSON.stringify((() => {
+  const log = window.__log;
+  const i = log.map((e) => e.method).lastIndexOf("direct");
+  return { direct: i < 0 ? null : log[i],
+           certified: log.slice(i + 1).find((e) => e.method === "certified" && e.perJoint === false) || null };
+})())"#;
+
+#[test]
+#[ignore = "needs Chromium (/usr/bin/chromium); run with --ignored"]
+fn letting_go_while_the_direct_search_runs_waits_for_it_and_then_certifies() {
+    let (_runtime, mut page) = page_with_its_first_answer();
+    assert_eq!(page.eval(GATED_FETCH), serde_json::Value::Bool(true));
+    // Press the end box, move it 0.1 m down and hold it until its direct search has answered
+    // on the server (the answer is held back in the page).
+    let (x, y, per_m) = box_dot(&mut page, "box-end");
+    page.mouse("mouseMoved", x, y, false);
+    page.mouse("mousePressed", x, y, true);
+    for k in 1..=6 {
+        page.mouse("mouseMoved", x, y + 0.1 * per_m * k as f64 / 6.0, true);
+    }
+    page.wait_for(
+        "window.__log.some((e) => e.method === 'direct' && e.answered && e.ended === null)",
+        240.0,
+        "the held box's direct search answered on the server, held back in the page",
+    );
+    // Let go while the page still waits for it: the page must not abort it, nor ask the
+    // certified search before it has its answer.
+    page.mouse("mouseReleased", x, y + 0.1 * per_m, true);
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let waiting: serde_json::Value =
+        serde_json::from_str(page.eval(LOGGED).as_str().unwrap()).unwrap();
+    assert_eq!(waiting["direct"]["aborted"], false, "{waiting}");
+    assert_eq!(waiting["certified"], serde_json::Value::Null, "{waiting}");
+    page.eval("window.__open()");
+    page.wait_for(
+        "document.getElementById('answer').dataset.provisional === '0' && \
+         document.getElementById('status').className.includes('done')",
+        400.0,
+        "the certified answer after letting go",
+    );
+    let logged: serde_json::Value =
+        serde_json::from_str(page.eval(LOGGED).as_str().unwrap()).unwrap();
+    let (direct, certified) = (&logged["direct"], &logged["certified"]);
+    assert_eq!(direct["aborted"], false, "{logged}");
+    assert!(
+        certified["started"].as_f64().unwrap() >= direct["ended"].as_f64().unwrap(),
+        "the certified search was asked before the direct one answered: {logged}"
+    );
+    // The answer is the CLI's certified one for the inputs on screen.
+    let state: serde_json::Value =
+        serde_json::from_str(page.eval(PAGE_STATE).as_str().unwrap()).unwrap();
+    assert_answer_is_for_the_inputs(&state);
+    for t in state["shown"].as_array().unwrap() {
+        assert_eq!(
+            t, &state["answer"],
+            "an output is for other inputs: {state}"
+        );
+    }
+    let mut task: Task = serde_json::from_str(state["answer"].as_str().unwrap()).unwrap();
+    task.optimisation.max_time_s = task.optimisation.max_time_s.min(5.0);
+    let shots = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/serve_browser_released");
+    let z = cli_percentile(&task, &shots)["z"]
+        .as_f64()
+        .expect("a certified z*");
+    let shown = page
+        .eval("Number(document.getElementById('answer').dataset.z)")
+        .as_f64()
+        .unwrap();
+    assert!((shown - z).abs() < 1e-9, "page {shown}, CLI {z}");
     let errors = page.console_errors();
     assert!(errors.is_empty(), "console errors: {errors:#?}");
 }
