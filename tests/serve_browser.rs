@@ -11,7 +11,9 @@
 //! a box mid-drag: the page shows the direct search's answer, marked provisional (the
 //! CLI's `--method direct` z), and letting go certifies it (the CLI's default z). A fourth lets
 //! go while the held box's direct search is still in flight (its answer held back in the
-//! page): the page waits for it instead of aborting it, then asks the certified search.
+//! page): the page waits for it instead of aborting it, then asks the certified search. A
+//! fifth types a value: the page shows the direct search's answer at once, marked
+//! provisional, and asks the certified search after its pause once the direct one answered.
 //!
 //! Ignored by default (needs Chromium), as tests/html_browser.rs:
 //! `cargo test --release --test serve_browser -- --ignored`. The screenshots are written to
@@ -47,17 +49,18 @@ fn start_server() -> (tokio::runtime::Runtime, SocketAddr) {
     (runtime, addr)
 }
 
-/// A fresh server and the page open on it in Chromium (1400 × 1200), once its first answer
-/// (for the default inputs) is shown. The runtime must be kept alive while the page is used.
+/// A fresh server and the page open on it in Chromium (1400 × 1200), once its first certified
+/// answer (for the default inputs) is shown. The runtime must be kept alive while the page is used.
 fn page_with_its_first_answer() -> (tokio::runtime::Runtime, Cdp) {
     let (runtime, addr) = start_server();
     let profile = std::env::temp_dir().join(format!("dynlift-serve-cdp-{}", addr.port()));
     let mut page = Cdp::launch(&profile, 600);
     page.open(&format!("http://{addr}/"), 1400, 1200);
     page.wait_for(
-        "!!(document.getElementById('answer') || { dataset: {} }).dataset.for",
+        "(() => { const a = document.getElementById('answer'); \
+         return !!a && !!a.dataset.for && a.dataset.provisional === '0'; })()",
         240.0,
-        "the first answer",
+        "the first certified answer",
     );
     (runtime, page)
 }
@@ -478,6 +481,79 @@ fn letting_go_while_the_direct_search_runs_waits_for_it_and_then_certifies() {
         .as_f64()
         .unwrap();
     assert!((shown - z).abs() < 1e-9, "page {shown}, CLI {z}");
+    let errors = page.console_errors();
+    assert!(errors.is_empty(), "console errors: {errors:#?}");
+}
+
+#[test]
+#[ignore = "needs Chromium (/usr/bin/chromium); run with --ignored"]
+fn a_typed_change_is_answered_by_the_direct_search_at_once_then_certified() {
+    let (_runtime, mut page) = page_with_its_first_answer();
+    assert_eq!(page.eval(GATED_FETCH), serde_json::Value::Bool(true));
+    // Every answer the page shows, in order: whether provisional, and its z.
+    page.eval(
+        "window.__shown = []; new MutationObserver(() => { \
+         const a = document.getElementById('answer'); \
+         if (a.dataset.for) window.__shown.push([a.dataset.provisional, Number(a.dataset.z)]); \
+         }).observe(document.getElementById('answer'), { attributes: true }); true",
+    );
+    page.type_into("weight", "150");
+    page.wait_for(
+        "window.__log.some((e) => e.method === 'direct' && e.answered && e.ended === null)",
+        120.0,
+        "the typed change's direct search answered on the server, held back in the page",
+    );
+    // Well past the page's 50 ms pause: the certified search still waits for the direct one.
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let waiting: serde_json::Value =
+        serde_json::from_str(page.eval(LOGGED).as_str().unwrap()).unwrap();
+    assert_eq!(waiting["direct"]["aborted"], false, "{waiting}");
+    assert_eq!(waiting["certified"], serde_json::Value::Null, "{waiting}");
+    page.eval("window.__open()");
+    page.wait_for(
+        "document.getElementById('answer').dataset.provisional === '0' && \
+         document.getElementById('status').className.includes('done')",
+        400.0,
+        "the certified answer after the typed change",
+    );
+    let logged: serde_json::Value =
+        serde_json::from_str(page.eval(LOGGED).as_str().unwrap()).unwrap();
+    assert!(
+        logged["certified"]["started"].as_f64().unwrap()
+            >= logged["direct"]["ended"].as_f64().unwrap(),
+        "{logged}"
+    );
+    let state: serde_json::Value =
+        serde_json::from_str(page.eval(PAGE_STATE).as_str().unwrap()).unwrap();
+    assert_answer_is_for_the_inputs(&state);
+    for t in state["shown"].as_array().unwrap() {
+        assert_eq!(
+            t, &state["answer"],
+            "an output is for other inputs: {state}"
+        );
+    }
+    let mut task: Task = serde_json::from_str(state["answer"].as_str().unwrap()).unwrap();
+    assert_eq!(task.box_.weight_n, 150.0);
+    task.optimisation.max_time_s = task.optimisation.max_time_s.min(5.0);
+    let shots = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/serve_browser_typed");
+    let direct = cli_json(
+        &task,
+        &shots,
+        &["percentile", "--method", "direct", "--no-per-joint"],
+    );
+    let certified = cli_percentile(&task, &shots);
+    let (zd, zc) = (
+        direct["z"].as_f64().unwrap(),
+        certified["z"].as_f64().unwrap(),
+    );
+    // First the direct search's answer, marked provisional; last the certified one.
+    let shown: Vec<(String, f64)> = serde_json::from_value(page.eval("window.__shown")).unwrap();
+    let first = shown.first().expect("an answer was shown");
+    assert_eq!(first.0, "1", "{shown:?}");
+    assert!((first.1 - zd).abs() < 1e-9, "{shown:?}, CLI direct {zd}");
+    let last = shown.last().unwrap();
+    assert_eq!(last.0, "0", "{shown:?}");
+    assert!((last.1 - zc).abs() < 1e-9, "{shown:?}, CLI certified {zc}");
     let errors = page.console_errors();
     assert!(errors.is_empty(), "console errors: {errors:#?}");
 }

@@ -418,7 +418,7 @@
     clearMotion();
   }
 
-  async function compute(seq) {
+  async function compute(seq, early) {
     const t = screenTask();
     if (state.controller) state.controller.abort();
     state.controller = new AbortController();
@@ -441,7 +441,8 @@
     // Times are the server's own (the search's wall time), or "cached".
     const took = (r) => (r.cache === "hit" ? "cached" : `${fmt(r.json.time_s, 2)} s`);
     const showAnswer = (p, provisional) => {
-      const lead = provisional ? "Provisional, while the box moves: " : "";
+      const lead = !provisional ? "" : early ? "Provisional, until the certified search answers: " :
+        "Provisional, while the box moves: ";
       if (!show("answer", ctx, lead + describePercentile(p.json))) return false;
       const a = $("answer");
       a.dataset.z = p.json.z === null || p.json.z === undefined ? "" : String(p.json.z);
@@ -451,15 +452,24 @@
     };
     // While a box is dragged, only the direct search (the certified search's first step,
     // about half its time): the certified search runs when the box is let go (certify()).
-    if (state.dragging) {
+    // After a typed change (`early`), the direct search at once, and the certified search
+    // after the pause, once the direct search has answered: the server starts it from that
+    // search's minimum, so the pause is not lost.
+    if (state.dragging || early) {
       state.provisionalSeq = seq;
       const asked = post("/api/percentile", { task: t.task, per_joint: false, method: "direct" }, ctx);
-      state.provisionalPending = asked.then(() => {}, () => {});
+      const pending = asked.then(() => {}, () => {});
+      state.provisionalPending = pending;
+      if (early) {
+        setTimeout(() => pending.then(() => {
+          if (state.seq === seq && !state.dragging) certify();
+        }), DEBOUNCE_MS);
+      }
       try {
         const p = await asked;
         if (!showAnswer(p, true)) return;
         show("bracket", ctx, `Not certified: the direct search alone (${took(p)}), a local search; ` +
-          "the certified search runs when you let go of the box.");
+          (early ? "the certified search follows." : "the certified search runs when you let go of the box."));
         show("limiting", ctx, (e) => showLimiting(e, p.json));
         if (state.dragging) {
           setStatus(`provisional answer (direct search ${took(p)}); let go of the box to certify it`, "provisional");
@@ -509,13 +519,15 @@
     }
   }
 
-  // Every change: a new sequence number, redraw at once, hide the answers of the old inputs,
-  // compute after a short pause (only the latest inputs of a drag are sent).
+  // Every change: a new sequence number, redraw at once, hide the answers of the old inputs.
+  // A drag's positions are computed after a short pause (only the latest are sent); any other
+  // change asks the direct search at once and certifies after the pause (compute()).
   function changed() {
     drawBody();
     drawBoxes();
     clearAnswers();
-    schedule(DEBOUNCE_MS, "computing…");
+    if (state.dragging) schedule(DEBOUNCE_MS, "computing…");
+    else schedule(0, "computing…", true);
   }
 
   // The inputs on screen were answered provisionally during a drag: answer them again with
@@ -526,14 +538,15 @@
   }
 
   // A new sequence number (older requests are aborted and their answers no longer shown), and
-  // compute() for it after `delayMs`, saying `status` meanwhile.
-  function schedule(delayMs, status) {
+  // compute() for it after `delayMs` (`early`: the direct search first, see compute()), saying
+  // `status` meanwhile.
+  function schedule(delayMs, status, early = false) {
     state.seq += 1;
     const seq = state.seq;
     if (state.controller) state.controller.abort();
     setStatus(status, "computing");
     clearTimeout(state.timer);
-    state.timer = setTimeout(() => compute(seq), delayMs);
+    state.timer = setTimeout(() => compute(seq, early), delayMs);
   }
 
   // ---- the predicted lift: animation and plots --------------------------------------------
