@@ -26,7 +26,11 @@
 //! `"method": "direct"` (the page's provisional answer); a stop is the box held there until
 //! its provisional answer has come, then let go: the times after a stop count from letting go,
 //! to the certified headline (which the server starts from that direct search's minimum) and
-//! to the full update. ADDR (`127.0.0.1:PORT`) measures a `dynlift serve` running elsewhere
+//! to the full update. With `DRAG_TYPED=1` each position is typed, as the page answers a typed
+//! change: NIOSH and the direct search asked at once, the page's 50 ms pause, then, once the
+//! direct search has answered, the certified headline (which the server starts from that
+//! search's minimum) and the full update; the times from the change, the pause included, are
+//! printed too. ADDR (`127.0.0.1:PORT`) measures a `dynlift serve` running elsewhere
 //! (e.g. another build) instead of one started in-process (`-`).
 //!
 //! `page` replays what the page asks after each change of its inputs, one page, one change
@@ -426,13 +430,29 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) 
     let load_before = load_average();
     let mut rows: Vec<(Stages, bool)> = Vec::new();
     let mut stops: Vec<bool> = Vec::new();
-    // DRAG_HELD=1: the box is held down between stops (see the module doc).
+    // DRAG_HELD=1: the box is held down between stops; DRAG_TYPED=1: each position is typed
+    // (see the module doc).
     let hold = std::env::var("DRAG_HELD").is_ok_and(|v| v == "1");
+    let typed = std::env::var("DRAG_TYPED").is_ok_and(|v| v == "1");
+    // Typed: the provisional answer's time from the change, and the certified headline's.
+    let mut from_change: Vec<(Option<f64>, Option<f64>)> = Vec::new();
     let started = Instant::now();
     for k in 0..positions {
         let moved = Instant::now();
         let task = page_task(1.088 - 0.005 * k as f64);
+        // Typed: the direct search at once, beside the pause; the certified search after the
+        // pause, once it has answered (as the page asks).
+        let provisional = typed.then(|| {
+            let task = task.clone();
+            std::thread::spawn(move || {
+                let aborter = Aborter::default();
+                page_stages(addr, &task, 2 * k + 1, &aborter, moved, true)
+                    .0
+                    .headline
+            })
+        });
         std::thread::sleep(Duration::from_millis(PAUSE_MS));
+        let provisional = provisional.map(|h| h.join().expect("the direct search"));
         let aborter = std::sync::Arc::new(Aborter::default());
         let stop = stop_every > 0 && (k + 1) % stop_every == 0;
         let held = hold && !stop;
@@ -456,6 +476,10 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) 
             aborter.abort();
         }
         let row = worker.join().expect("position");
+        if typed {
+            let waited = t0.duration_since(moved).as_secs_f64() * 1e3;
+            from_change.push((provisional.flatten(), row.0.headline.map(|h| h + waited)));
+        }
         stops.push(stop);
         // The next move comes DWELL_MS after this one, or at once if the update took longer.
         std::thread::sleep(Duration::from_millis(dwell_ms).saturating_sub(moved.elapsed()));
@@ -477,6 +501,23 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) 
     println!(
         "one user dragging: {positions} positions 5 mm apart (each new: no cache), a move every {dwell_ms} ms, the page's {PAUSE_MS} ms pause not counted; loopback {addr}; wall {wall:.1} s; load average (1 min) {load_before} before, {load_after} after"
     );
+    if typed {
+        println!("each position typed: the direct search asked at once, the certified headline after the {PAUSE_MS} ms pause once it answered; from the change (the pause included):");
+        for (name, i) in [("provisional answer", 0), ("certified headline", 1)] {
+            let mut v: Vec<f64> = from_change
+                .iter()
+                .filter_map(|r| if i == 0 { r.0 } else { r.1 })
+                .collect();
+            v.sort_by(f64::total_cmp);
+            println!(
+                "{name:>22}: n = {:>3}, p50 {:>7.1} ms, p99 {:>7.1} ms, max {:>7.1} ms",
+                v.len(),
+                quantile(&v, 0.5),
+                quantile(&v, 0.99),
+                v.last().copied().unwrap_or(f64::NAN)
+            );
+        }
+    }
     let full_n = rows.iter().filter(|r| r.0.full(r.1).is_some()).count();
     let errors: Vec<&String> = rows.iter().filter_map(|r| r.0.error.as_ref()).collect();
     println!(
