@@ -13,7 +13,8 @@
 //! go while the held box's direct search is still in flight (its answer held back in the
 //! page): the page waits for it instead of aborting it, then asks the certified search. A
 //! fifth types a value: the page shows the direct search's answer at once, marked
-//! provisional, and asks the certified search after its pause once the direct one answered.
+//! provisional, and asks the certified search after its pause once the direct one answered;
+//! a sixth does the same for a quick drag let go within the pause.
 //!
 //! Ignored by default (needs Chromium), as tests/html_browser.rs:
 //! `cargo test --release --test serve_browser -- --ignored`. The screenshots are written to
@@ -485,9 +486,16 @@ fn letting_go_while_the_direct_search_runs_waits_for_it_and_then_certifies() {
     assert!(errors.is_empty(), "console errors: {errors:#?}");
 }
 
-#[test]
-#[ignore = "needs Chromium (/usr/bin/chromium); run with --ignored"]
-fn a_typed_change_is_answered_by_the_direct_search_at_once_then_certified() {
+/// After `change` (made on the page with its first answer), the page shows the direct search's
+/// answer first, marked provisional (the CLI's `--method direct` z), asks the certified search
+/// only once that direct search has answered (its answer is held back by [`GATED_FETCH`] for
+/// well past the 50 ms pause), and ends at the CLI's certified z for the inputs on screen,
+/// which `check` is given. `name` names the screenshots directory.
+fn assert_direct_then_certified(
+    change: impl FnOnce(&mut Cdp),
+    check: impl FnOnce(&Task),
+    name: &str,
+) {
     let (_runtime, mut page) = page_with_its_first_answer();
     assert_eq!(page.eval(GATED_FETCH), serde_json::Value::Bool(true));
     // Every answer the page shows, in order: whether provisional, and its z.
@@ -497,11 +505,11 @@ fn a_typed_change_is_answered_by_the_direct_search_at_once_then_certified() {
          if (a.dataset.for) window.__shown.push([a.dataset.provisional, Number(a.dataset.z)]); \
          }).observe(document.getElementById('answer'), { attributes: true }); true",
     );
-    page.type_into("weight", "150");
+    change(&mut page);
     page.wait_for(
         "window.__log.some((e) => e.method === 'direct' && e.answered && e.ended === null)",
         120.0,
-        "the typed change's direct search answered on the server, held back in the page",
+        "the change's direct search answered on the server, held back in the page",
     );
     // Well past the page's 50 ms pause: the certified search still waits for the direct one.
     std::thread::sleep(std::time::Duration::from_millis(300));
@@ -514,7 +522,7 @@ fn a_typed_change_is_answered_by_the_direct_search_at_once_then_certified() {
         "document.getElementById('answer').dataset.provisional === '0' && \
          document.getElementById('status').className.includes('done')",
         400.0,
-        "the certified answer after the typed change",
+        "the certified answer after the change",
     );
     let logged: serde_json::Value =
         serde_json::from_str(page.eval(LOGGED).as_str().unwrap()).unwrap();
@@ -533,9 +541,9 @@ fn a_typed_change_is_answered_by_the_direct_search_at_once_then_certified() {
         );
     }
     let mut task: Task = serde_json::from_str(state["answer"].as_str().unwrap()).unwrap();
-    assert_eq!(task.box_.weight_n, 150.0);
+    check(&task);
     task.optimisation.max_time_s = task.optimisation.max_time_s.min(5.0);
-    let shots = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/serve_browser_typed");
+    let shots = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("target/serve_browser_{name}"));
     let direct = cli_json(
         &task,
         &shots,
@@ -556,6 +564,34 @@ fn a_typed_change_is_answered_by_the_direct_search_at_once_then_certified() {
     assert!((last.1 - zc).abs() < 1e-9, "{shown:?}, CLI certified {zc}");
     let errors = page.console_errors();
     assert!(errors.is_empty(), "console errors: {errors:#?}");
+}
+
+#[test]
+#[ignore = "needs Chromium (/usr/bin/chromium); run with --ignored"]
+fn a_typed_change_is_answered_by_the_direct_search_at_once_then_certified() {
+    assert_direct_then_certified(
+        |page| page.type_into("weight", "150"),
+        |task| assert_eq!(task.box_.weight_n, 150.0),
+        "typed",
+    );
+}
+
+/// A quick drag, let go within the page's pause after its last move, is answered as a typed
+/// change.
+#[test]
+#[ignore = "needs Chromium (/usr/bin/chromium); run with --ignored"]
+fn a_quick_drag_let_go_within_the_pause_is_answered_as_a_typed_change() {
+    assert_direct_then_certified(
+        |page| {
+            let (x, y, per_m) = box_dot(page, "box-end");
+            page.drag(x, y, 0.0, 0.1 * per_m, 4);
+        },
+        |task| {
+            let e = &task.lift.hand_end;
+            assert!((e.y_m - 0.988).abs() < 0.008, "the end box is at {e:?}");
+        },
+        "quick",
+    );
 }
 
 #[test]

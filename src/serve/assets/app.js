@@ -32,6 +32,7 @@
     client: "p" + Math.random().toString(36).slice(2, 12) + Date.now().toString(36),
     seq: 0,
     timer: null,
+    waitingSeq: -1, // the sequence number whose compute() waits for its pause, if any
     controller: null,
     answers: null, // the answers of the inputs on screen, for the JSON download
     dragging: false, // a box is being dragged: answers are the quick direct search's
@@ -230,6 +231,10 @@
         state.provisionalPending.then(() => {
           if (state.seq === seq && !state.dragging) certify();
         });
+      } else if (state.waitingSeq === state.seq) {
+        // Let go within the pause after the last move: answered as a typed change (the
+        // direct search at once, certified after the pause).
+        schedule(0, "computing…", true);
       }
     };
     g.addEventListener("pointerup", end);
@@ -419,6 +424,7 @@
   }
 
   async function compute(seq, early) {
+    if (state.waitingSeq === seq) state.waitingSeq = -1;
     const t = screenTask();
     if (state.controller) state.controller.abort();
     state.controller = new AbortController();
@@ -546,6 +552,7 @@
     if (state.controller) state.controller.abort();
     setStatus(status, "computing");
     clearTimeout(state.timer);
+    state.waitingSeq = seq;
     state.timer = setTimeout(() => compute(seq, early), delayMs);
   }
 
