@@ -9,7 +9,10 @@
 //!
 //! `drag` is what one user sees while dragging the box: one page moves the lift's end in
 //! 5 mm steps (as the page rounds a drag), each position new (nothing from the cache). After
-//! each move it waits the page's 50 ms pause, then asks what the page asks, in its order:
+//! each move it waits the page's 50 ms pause, then asks what the page asked before the
+//! fifteenth session (a typed change, or a quick drag let go within the pause; the page now
+//! asks the direct search first, `DRAG_TYPED=1` below), so the headline is the certified
+//! search alone, in the page's order:
 //! NIOSH beside the percentile (`per_joint: false`, the headline), then the motion beside the
 //! capable shares, then each joint's own z, then the heaviest box at the 50th percentile, each
 //! request with the page's `x-dynlift-client` and `x-dynlift-seq`. DWELL_MS after a move the
