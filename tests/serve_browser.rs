@@ -423,67 +423,30 @@ const LOGGED: &str = r#"JSON.stringify((() => {
 #[test]
 #[ignore = "needs Chromium (/usr/bin/chromium); run with --ignored"]
 fn letting_go_while_the_direct_search_runs_waits_for_it_and_then_certifies() {
-    let (_runtime, mut page) = page_with_its_first_answer();
-    assert_eq!(page.eval(GATED_FETCH), serde_json::Value::Bool(true));
-    // Press the end box, move it 0.1 m down and hold it until its direct search has answered
-    // on the server (the answer is held back in the page).
-    let (x, y, per_m) = box_dot(&mut page, "box-end");
-    page.mouse("mouseMoved", x, y, false);
-    page.mouse("mousePressed", x, y, true);
-    for k in 1..=6 {
-        page.mouse("mouseMoved", x, y + 0.1 * per_m * k as f64 / 6.0, true);
-    }
-    page.wait_for(
-        "window.__log.some((e) => e.method === 'direct' && e.answered && e.ended === null)",
-        240.0,
-        "the held box's direct search answered on the server, held back in the page",
+    assert_direct_then_certified(
+        |page| {
+            // Press the end box, move it 0.1 m down and hold it until its direct search has
+            // answered on the server (the answer is held back in the page); then let go while
+            // the page still waits for it.
+            let (x, y, per_m) = box_dot(page, "box-end");
+            page.mouse("mouseMoved", x, y, false);
+            page.mouse("mousePressed", x, y, true);
+            for k in 1..=6 {
+                page.mouse("mouseMoved", x, y + 0.1 * per_m * k as f64 / 6.0, true);
+            }
+            page.wait_for(
+                "window.__log.some((e) => e.method === 'direct' && e.answered && e.ended === null)",
+                240.0,
+                "the held box's direct search answered on the server, held back in the page",
+            );
+            page.mouse("mouseReleased", x, y + 0.1 * per_m, true);
+        },
+        |task| {
+            let e = &task.lift.hand_end;
+            assert!((e.y_m - 0.988).abs() < 0.008, "the end box is at {e:?}");
+        },
+        "released",
     );
-    // Let go while the page still waits for it: the page must not abort it, nor ask the
-    // certified search before it has its answer.
-    page.mouse("mouseReleased", x, y + 0.1 * per_m, true);
-    std::thread::sleep(std::time::Duration::from_millis(300));
-    let waiting: serde_json::Value =
-        serde_json::from_str(page.eval(LOGGED).as_str().unwrap()).unwrap();
-    assert_eq!(waiting["direct"]["aborted"], false, "{waiting}");
-    assert_eq!(waiting["certified"], serde_json::Value::Null, "{waiting}");
-    page.eval("window.__open()");
-    page.wait_for(
-        "document.getElementById('answer').dataset.provisional === '0' && \
-         document.getElementById('status').className.includes('done')",
-        400.0,
-        "the certified answer after letting go",
-    );
-    let logged: serde_json::Value =
-        serde_json::from_str(page.eval(LOGGED).as_str().unwrap()).unwrap();
-    let (direct, certified) = (&logged["direct"], &logged["certified"]);
-    assert_eq!(direct["aborted"], false, "{logged}");
-    assert!(
-        certified["started"].as_f64().unwrap() >= direct["ended"].as_f64().unwrap(),
-        "the certified search was asked before the direct one answered: {logged}"
-    );
-    // The answer is the CLI's certified one for the inputs on screen.
-    let state: serde_json::Value =
-        serde_json::from_str(page.eval(PAGE_STATE).as_str().unwrap()).unwrap();
-    assert_answer_is_for_the_inputs(&state);
-    for t in state["shown"].as_array().unwrap() {
-        assert_eq!(
-            t, &state["answer"],
-            "an output is for other inputs: {state}"
-        );
-    }
-    let mut task: Task = serde_json::from_str(state["answer"].as_str().unwrap()).unwrap();
-    task.optimisation.max_time_s = task.optimisation.max_time_s.min(5.0);
-    let shots = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/serve_browser_released");
-    let z = cli_percentile(&task, &shots)["z"]
-        .as_f64()
-        .expect("a certified z*");
-    let shown = page
-        .eval("Number(document.getElementById('answer').dataset.z)")
-        .as_f64()
-        .unwrap();
-    assert!((shown - z).abs() < 1e-9, "page {shown}, CLI {z}");
-    let errors = page.console_errors();
-    assert!(errors.is_empty(), "console errors: {errors:#?}");
 }
 
 /// After `change` (made on the page with its first answer), the page shows the direct search's
