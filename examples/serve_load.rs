@@ -105,6 +105,18 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     sorted[i.min(sorted.len() - 1)]
 }
 
+/// One line of the drag's table: `name`, and the count, p50, p99 and maximum of the sorted
+/// times `v` (ms).
+fn print_row(name: &str, v: &[f64]) {
+    println!(
+        "{name:>22}: n = {:>3}, p50 {:>7.1} ms, p99 {:>7.1} ms, max {:>7.1} ms",
+        v.len(),
+        quantile(v, 0.5),
+        quantile(v, 0.99),
+        v.last().copied().unwrap_or(f64::NAN)
+    );
+}
+
 fn peak_rss_mb() -> Option<f64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
@@ -512,13 +524,7 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) 
                 .filter_map(|r| if i == 0 { r.0 } else { r.1 })
                 .collect();
             v.sort_by(f64::total_cmp);
-            println!(
-                "{name:>22}: n = {:>3}, p50 {:>7.1} ms, p99 {:>7.1} ms, max {:>7.1} ms",
-                v.len(),
-                quantile(&v, 0.5),
-                quantile(&v, 0.99),
-                v.last().copied().unwrap_or(f64::NAN)
-            );
+            print_row(name, &v);
         }
     }
     let full_n = rows.iter().filter(|r| r.0.full(r.1).is_some()).count();
@@ -554,25 +560,13 @@ fn drag(addr: SocketAddr, positions: usize, dwell_ms: usize, stop_every: usize) 
     ];
     for (name, f) in &stages[..9] {
         let v = pick(f);
-        println!(
-            "{name:>22}: n = {:>3}, p50 {:>7.1} ms, p99 {:>7.1} ms, max {:>7.1} ms",
-            v.len(),
-            quantile(&v, 0.5),
-            quantile(&v, 0.99),
-            v.last().copied().unwrap_or(f64::NAN)
-        );
+        print_row(name, &v);
     }
     if stop_every > 0 {
         println!("after a stop (every {stop_every}th position, held until its full update):");
         for (name, f) in [&stages[0], &stages[3]] {
             let v = pick_where(f, Some(true));
-            println!(
-                "{name:>22}: n = {:>3}, p50 {:>7.1} ms, p99 {:>7.1} ms, max {:>7.1} ms",
-                v.len(),
-                quantile(&v, 0.5),
-                quantile(&v, 0.99),
-                v.last().copied().unwrap_or(f64::NAN)
-            );
+            print_row(name, &v);
         }
     }
     let cut = pick(stages[9].1);
