@@ -117,6 +117,18 @@ fn box_dot(page: &mut Cdp, id: &str) -> (f64, f64, f64) {
     (n(0), n(1), n(2))
 }
 
+/// Press the end box with the mouse and move it 0.1 m down in six steps, holding it there (no
+/// release); the screen point to let go at.
+fn hold_end_box_lowered(page: &mut Cdp) -> (f64, f64) {
+    let (x, y, per_m) = box_dot(page, "box-end");
+    page.mouse("mouseMoved", x, y, false);
+    page.mouse("mousePressed", x, y, true);
+    for k in 1..=6 {
+        page.mouse("mouseMoved", x, y + 0.1 * per_m * k as f64 / 6.0, true);
+    }
+    (x, y + 0.1 * per_m)
+}
+
 /// Fail unless a shown answer is for the inputs on screen: the hands and the typed values of
 /// the task it is tagged with are those in the inputs.
 fn assert_answer_is_for_the_inputs(state: &serde_json::Value) {
@@ -278,12 +290,7 @@ fn a_box_held_mid_drag_shows_the_direct_searchs_answer_marked_provisional_and_le
 ) {
     let (_runtime, mut page) = page_with_its_first_answer();
     // Press the end box, move it 0.1 m down, and hold it there (no release).
-    let (x, y, per_m) = box_dot(&mut page, "box-end");
-    page.mouse("mouseMoved", x, y, false);
-    page.mouse("mousePressed", x, y, true);
-    for k in 1..=6 {
-        page.mouse("mouseMoved", x, y + 0.1 * per_m * k as f64 / 6.0, true);
-    }
+    let (x1, y1) = hold_end_box_lowered(&mut page);
     page.wait_for(
         "document.getElementById('answer').dataset.provisional === '1'",
         240.0,
@@ -342,7 +349,6 @@ fn a_box_held_mid_drag_shows_the_direct_searchs_answer_marked_provisional_and_le
         serde_json::Value::Null
     );
     // Letting go certifies the same inputs: the CLI's certified answer, no longer marked.
-    let (x1, y1) = (x, y + 0.1 * per_m);
     page.mouse("mouseReleased", x1, y1, true);
     page.wait_for(
         "document.getElementById('answer').dataset.provisional === '0' && \
@@ -428,18 +434,13 @@ fn letting_go_while_the_direct_search_runs_waits_for_it_and_then_certifies() {
             // Press the end box, move it 0.1 m down and hold it until its direct search has
             // answered on the server (the answer is held back in the page); then let go while
             // the page still waits for it.
-            let (x, y, per_m) = box_dot(page, "box-end");
-            page.mouse("mouseMoved", x, y, false);
-            page.mouse("mousePressed", x, y, true);
-            for k in 1..=6 {
-                page.mouse("mouseMoved", x, y + 0.1 * per_m * k as f64 / 6.0, true);
-            }
+            let (x1, y1) = hold_end_box_lowered(page);
             page.wait_for(
                 "window.__log.some((e) => e.method === 'direct' && e.answered && e.ended === null)",
                 240.0,
                 "the held box's direct search answered on the server, held back in the page",
             );
-            page.mouse("mouseReleased", x, y + 0.1 * per_m, true);
+            page.mouse("mouseReleased", x1, y1, true);
         },
         |task| {
             let e = &task.lift.hand_end;
