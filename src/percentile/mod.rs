@@ -278,9 +278,9 @@ pub struct PercentileResult {
 
 /// The direct search's minimum of a task: the first step of the certified search, and all of
 /// [`Method::Direct`] but its effort solve at z*. Kept so that a certified search of the same
-/// inputs starts from it instead of searching again, with the same answer: `dynlift serve`
-/// answers a box held in a drag with the direct search, and certifies the same inputs when
-/// the box is let go.
+/// inputs starts from it instead of searching again, with the same answer: `dynlift serve`'s
+/// page answers each change with the direct search first (a typed change at once, a box held
+/// in a drag per position) and then certifies the same inputs.
 #[derive(Clone, Debug)]
 pub struct DirectMinimum {
     /// The task it was found for.

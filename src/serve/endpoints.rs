@@ -42,8 +42,8 @@ pub trait Endpoint: DeserializeOwned + Serialize + Send + 'static {
 /// (as JSON): `/api/percentile` with `per_joint: true` adds the six per-joint solves to the
 /// page's headline search instead of running it again. Beside them, the direct searches'
 /// minima, by the request of the certified search they are the first step of: the page asks
-/// the direct search while a box is held in a drag and the certified search for the same
-/// inputs when it is let go, which then starts from that minimum
+/// the direct search first (at once after a typed change, per position while a box is held)
+/// and then the certified search for the same inputs, which starts from that minimum
 /// ([`crate::percentile::SearchSettings::with_direct_minimum`]: the same answer, the direct
 /// search's time saved).
 pub struct Searches {
