@@ -228,7 +228,7 @@ pub fn capable(request: &CapableRequest) -> Result<CapableResult> {
     capable_cancellable(request, &crate::percentile::Cancel::new())
 }
 
-/// [`capable`], stopped with `Err(Error::Cancelled)` once `cancel` (or a clone) is cancelled
+/// [`capable()`], stopped with `Err(Error::Cancelled)` once `cancel` (or a clone) is cancelled
 /// from another thread; never a partial result.
 pub fn capable_cancellable(
     request: &CapableRequest,
@@ -278,7 +278,7 @@ fn default_tolerance_n() -> f64 {
 }
 
 /// The heaviest feasible box weight, by the request's search (default: a root-find on the
-/// required z-score as a function of the weight; see [`crate::percentile::max_weight`]).
+/// required z-score as a function of the weight; see [`crate::percentile::max_weight()`]).
 pub fn max_weight(request: &MaxWeightRequest) -> Result<MaxWeightResult> {
     max_weight_cancellable(request, &crate::percentile::Cancel::new())
 }

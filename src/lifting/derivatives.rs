@@ -19,7 +19,7 @@
 //!   chained by hand (quotient rule) to the 3·nd + 1 directions;
 //! - z is not a dual direction of the dynamics (nothing there depends on it);
 //! - the Jacobian layout (columns of each point, the basis-row-to-free-number map, the offset
-//!   of every row's entries) is built once per problem ([`JacobianLayout`]), and the
+//!   of every row's entries) is built once per problem (`JacobianLayout`), and the
 //!   evaluation writes into buffers kept from call to call: no allocation per point or call.
 //!
 //! [`super::reference`] keeps the first implementation (every output through duals over

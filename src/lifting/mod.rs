@@ -4,7 +4,7 @@
 //! The formulation is split by concern: [`problem`] (fixed data, variables, bounds, starts),
 //! [`rows`] (per-point quantities and constraint rows), [`derivatives`] (exact Jacobian) and
 //! [`nlp`] (the solver interface); [`formulation`] re-exports them under the old path.
-//! [`reference`] keeps the first, all-dual derivative path the fast one is tested against.
+//! [`reference`](mod@reference) keeps the first, all-dual derivative path the fast one is tested against.
 
 pub mod crossover;
 pub mod derivatives;

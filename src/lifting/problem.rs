@@ -417,7 +417,7 @@ impl LiftProblem {
         })
     }
 
-    /// Tracked posture rows: (grid point, posture-joint index in [`POSTURE_JOINTS`] order,
+    /// Tracked posture rows: (grid point, posture-joint index in [`POSTURE_JOINTS`](crate::lifting::task::POSTURE_JOINTS) order,
     /// target angle in rad).
     pub fn posture_rows(&self) -> &[(usize, usize, f64)] {
         &self.posture_rows

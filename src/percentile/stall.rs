@@ -14,14 +14,14 @@
 //! ([`JoinTarget`], "joined"). Every later evaluation then reports "undefined here" (NaN, as
 //! the [`Nlp`] contract allows), so the backend's line search ends the solve at the last
 //! accepted iterate, which dynlift's own check then judges; the watch also says so
-//! ([`Observer::stop_requested`](crate::solver::Observer::stop_requested)), and our SQP ends
+//! ([`crate::solver::Observer::stop_requested`]), and our SQP ends
 //! the solve there at once, without the step QP and the 26 undefined trials (same point,
 //! status `line_search_failure`; measured in BENCHMARKS.md, "Iterations and solves, tenth
 //! session"). A stalled solve is never called feasible: the verdict still comes from the
 //! check.
 //!
 //! The watch also keeps the lowest-z accepted iterate that meets every row of the problem
-//! within [`FEASIBILITY_TOLERANCE`] ([`Watch::feasible_iterate`]): a minimum-z solve can pass
+//! within [`FEASIBILITY_TOLERANCE`] ([`StallWatch::feasible_iterate`]): a minimum-z solve can pass
 //! a feasible point and leave it again while it lowers z, and a capped or stopped solve would
 //! otherwise lose it. The caller judges that point with dynlift's own check (the dense check
 //! included) before using it.

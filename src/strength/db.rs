@@ -252,7 +252,7 @@ impl StrengthDb {
         StrengthDb::from_toml_str(text, &format!("builtin:{name}"))
     }
 
-    /// Load a database file (at most [`MAX_DATABASE_FILE_BYTES`]). A directory is refused
+    /// Load a database file (at most `MAX_DATABASE_FILE_BYTES`, 16 MB). A directory is refused
     /// by name (not the operating system's bare "Is a directory").
     pub fn from_file(path: &std::path::Path) -> Result<StrengthDb> {
         if path.is_dir() {
