@@ -434,7 +434,7 @@
     }
     const ctx = { seq, key: keyOf(t), task: JSON.stringify(t.task), signal: state.controller.signal };
     $("task-json").textContent = JSON.stringify(t.task, null, 2);
-    setStatus("computing…", "computing");
+    // The status is schedule()'s ("computing…", or "certifying…" after a provisional answer).
     const answers = { task: t.task };
     const times = [];
     const failed = (e) => {
