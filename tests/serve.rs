@@ -458,6 +458,16 @@ fn percentile_endpoint_answers_what_the_library_answers_and_caches_it() {
     });
 }
 
+/// A percentile answer's wall times set to null (the search's, each evidence entry's and the
+/// motion's solve), so that two answers of the same search compare equal.
+fn null_wall_times(v: &mut Value) {
+    v["time_s"] = json!(null);
+    for e in v["evidence"].as_array_mut().unwrap() {
+        e["time_s"] = json!(null);
+    }
+    v["prediction"]["solve_time_s"] = json!(null);
+}
+
 /// The page asks for the headline (`per_joint: false`), then for each joint's own z: the second
 /// answer builds on the first search (kept by the server) and equals, field for field but the
 /// time, the library's one search with each joint's own z, solve count included.
@@ -492,11 +502,7 @@ fn the_per_joint_request_after_the_headline_answers_what_one_search_answers() {
         let mut got = joints.json();
         // Each evidence entry and the whole search carry their own wall times.
         for v in [&mut got, &mut want] {
-            v["time_s"] = json!(null);
-            for e in v["evidence"].as_array_mut().unwrap() {
-                e["time_s"] = json!(null);
-            }
-            v["prediction"]["solve_time_s"] = json!(null);
+            null_wall_times(v);
         }
         assert_eq!(got, want);
     });
@@ -528,11 +534,7 @@ fn the_certified_search_after_the_direct_one_answers_what_it_answers_alone() {
         assert_eq!(c.headers["x-dynlift-cache"], "miss", "computed, not cached");
         let (mut got, mut got_direct) = (c.json(), d.json());
         for v in [&mut got, &mut want, &mut got_direct, &mut want_direct] {
-            v["time_s"] = json!(null);
-            for e in v["evidence"].as_array_mut().unwrap() {
-                e["time_s"] = json!(null);
-            }
-            v["prediction"]["solve_time_s"] = json!(null);
+            null_wall_times(v);
         }
         assert_eq!(got["method"], "certified");
         assert!(!got["evidence"].as_array().unwrap().is_empty());
