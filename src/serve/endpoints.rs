@@ -188,14 +188,14 @@ impl Endpoint for api::PercentileRequest {
                 .map_err(|e| Error::Numerical(format!("serialising the request: {e}")))
         };
         let key = to_key(&headline)?;
-        // The certified search of these inputs, whose first step a direct search is.
-        let certified_key = to_key(&api::PercentileRequest {
-            method: crate::percentile::Method::Certified,
-            ..headline.clone()
-        })?;
         let found = match searches.done.get(&key) {
             Some(s) => s.result,
             None => {
+                // The certified search of these inputs, whose first step a direct search is.
+                let certified_key = to_key(&api::PercentileRequest {
+                    method: crate::percentile::Method::Certified,
+                    ..headline.clone()
+                })?;
                 let mut settings = headline.settings()?.with_cancel(cancel.clone());
                 if headline.method == crate::percentile::Method::Certified {
                     if let Some(m) = searches.minima.get(&certified_key) {
