@@ -226,11 +226,8 @@
       // direct search to end rather than aborting it: the server's certified search then
       // starts from its minimum instead of searching again (docs/API.md).
       if (state.provisionalSeq === state.seq) {
-        const seq = state.seq;
         setStatus("certifying…", "computing");
-        state.provisionalPending.then(() => {
-          if (state.seq === seq && !state.dragging) certify();
-        });
+        certifyAfter(state.provisionalPending, state.seq);
       } else if (state.waitingSeq === state.seq) {
         // Let go within the pause after the last move: answered as a typed change (the
         // direct search at once, certified after the pause).
@@ -466,11 +463,7 @@
       const asked = post("/api/percentile", { task: t.task, per_joint: false, method: "direct" }, ctx);
       const pending = asked.then(() => {}, () => {});
       state.provisionalPending = pending;
-      if (early) {
-        setTimeout(() => pending.then(() => {
-          if (state.seq === seq && !state.dragging) certify();
-        }), DEBOUNCE_MS);
-      }
+      if (early) setTimeout(() => certifyAfter(pending, seq), DEBOUNCE_MS);
       try {
         const p = await asked;
         if (!showAnswer(p, true)) return;
@@ -541,6 +534,14 @@
   // provisional answer stays on screen, marked, until the certified one replaces it).
   function certify() {
     schedule(0, "certifying…");
+  }
+
+  // certify() once `pending` (the direct search of the inputs of sequence number `seq`) has
+  // settled, unless the inputs changed meanwhile or a drag began.
+  function certifyAfter(pending, seq) {
+    pending.then(() => {
+      if (state.seq === seq && !state.dragging) certify();
+    });
   }
 
   // A new sequence number (older requests are aborted and their answers no longer shown), and
