@@ -129,6 +129,24 @@ fn hold_end_box_lowered(page: &mut Cdp) -> (f64, f64) {
     (x, y + 0.1 * per_m)
 }
 
+/// Wait for the page's trial analysis (`what`, for the messages) to show its plates' result:
+/// the result, or the page's status once it no longer says "analysing" (an early return or an
+/// error), which then fails the test with what the page said; a timeout means the request
+/// itself never returned.
+fn wait_for_trial_result(page: &mut Cdp, what: &str) {
+    let ended = page.wait_for(
+        "(() => { const p = document.getElementById('trial-result').dataset.plates; \
+         const s = document.getElementById('trial-status').textContent; \
+         return p || (s && !s.startsWith('analysing') ? 'status: ' + s : ''); })()",
+        300.0,
+        &format!("{what} (the page still says \"analysing\": /api/analyze did not answer)"),
+    );
+    assert!(
+        !ended.as_str().is_some_and(|s| s.starts_with("status: ")),
+        "{what} ended without a result: {ended}"
+    );
+}
+
 /// Fail unless a shown answer is for the inputs on screen: the hands and the typed values of
 /// the task it is tagged with are those in the inputs.
 fn assert_answer_is_for_the_inputs(state: &serde_json::Value) {
@@ -666,20 +684,7 @@ fn an_uploaded_trial_with_its_force_plates_is_analysed_as_the_cli_analyses_it() 
         started.as_str().is_some_and(|s| !s.is_empty()),
         "the click on Analyse started nothing: the status is {started}"
     );
-    // The result, or the page's status once it no longer says "analysing" (an early return
-    // or an error): a failure then says what the page said at once, and a timeout means the
-    // request itself never returned.
-    let ended = page.wait_for(
-        "(() => { const p = document.getElementById('trial-result').dataset.plates; \
-         const s = document.getElementById('trial-status').textContent; \
-         return p || (s && !s.startsWith('analysing') ? 'status: ' + s : ''); })()",
-        300.0,
-        "the trial's analysis (the page still says \"analysing\": /api/analyze did not answer)",
-    );
-    assert!(
-        !ended.as_str().is_some_and(|s| s.starts_with("status: ")),
-        "the page's analysis ended without a result: {ended}"
-    );
+    wait_for_trial_result(&mut page, "the trial's analysis");
     let shown = page.eval(
         "(() => { const r = document.getElementById('trial-result'); \
          const rows = (id) => Array.from(document.querySelectorAll(`#${id} tbody tr`)) \
@@ -747,17 +752,7 @@ fn an_uploaded_trial_with_its_force_plates_is_analysed_as_the_cli_analyses_it() 
         "(() => { document.getElementById('trial-result').dataset.plates = ''; \
          document.getElementById('trial-go').click(); return 1; })()",
     );
-    let ended = page.wait_for(
-        "(() => { const p = document.getElementById('trial-result').dataset.plates; \
-         const s = document.getElementById('trial-status').textContent; \
-         return p || (s && !s.startsWith('analysing') ? 'status: ' + s : ''); })()",
-        300.0,
-        "the trial's analysis against a constant plate",
-    );
-    assert!(
-        !ended.as_str().is_some_and(|s| s.starts_with("status: ")),
-        "the analysis against a constant plate ended without a result: {ended}"
-    );
+    wait_for_trial_result(&mut page, "the trial's analysis against a constant plate");
     let rows = page.eval(
         "Array.from(document.querySelectorAll('#trial-plates-table tbody tr')) \
            .map((tr) => Array.from(tr.children).map((td) => td.textContent))",
