@@ -369,15 +369,15 @@ fn a_heavier_box_or_a_faster_lift_never_needs_a_lower_z_on_study_tasks() {
     assert!(drops.is_empty(), "lower z* for a harder lift: {drops:#?}");
 }
 
-/// Issue #14 "share work between starts": on s01 the posture starts settle on the point where
+/// Issue #14 "share work between starts": on s03 the posture starts settle on the point where
 /// the `effort` start (run first) stalled, and stop there as joined; that is infeasible
 /// evidence, and each joined start re-run on its own (nothing to join) ends infeasible too.
 #[test]
 fn starts_that_reach_the_effort_starts_stall_point_stop_there_as_evidence() {
     use dynlift::percentile::StartOutcome;
-    let t = study("s01.toml");
+    let t = study("s03.toml");
     let (r, settings) = certified(&t);
-    let b = r.bracket.expect("s01 is certified");
+    let b = r.bracket.expect("s03 is certified");
     let effort = r
         .evidence
         .iter()
@@ -396,7 +396,9 @@ fn starts_that_reach_the_effort_starts_stall_point_stop_there_as_evidence() {
         .iter()
         .filter(|e| matches!(&e.outcome, StartOutcome::Joined { start, .. } if start == "effort"))
         .collect();
-    // Measured 2026-12-15: squat, stoop, mixed and free all joined (1–3 iterates early).
+    // Measured 2026-12-17 (elastic weight 10³): squat, stoop, free and tucked joined. (On
+    // s01, where the test ran with 10⁴, squat, stoop, free and tucked joined; with 10³ only
+    // stoop does, the others stalling nearby on their own.)
     assert!(joined.len() >= 2, "{:#?}", r.evidence);
     for e in &joined {
         assert!(e.is_infeasible(), "{e:?}");

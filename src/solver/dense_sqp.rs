@@ -16,9 +16,10 @@
 //! - Step QP: [`DenseQp`], Goldfarb–Idnani on the Cholesky factor of B, warm-started with the
 //!   previous step's active rows, with row screening. The variable bounds are hard rows; in
 //!   elastic mode (default) every constraint row is ℓ1-elastic with weight γ, so the QP is
-//!   always feasible. γ starts at 10⁴·max(1, ‖∇f(x₀)‖∞) and rises ×10 (at most
-//!   [`MAX_ELASTIC_INCREASES`] times) whenever x is stationary for f + γ·violation with rows still
-//!   violated; after the last rise that ends the solve as locally infeasible.
+//!   always feasible. γ starts at `sqp_elastic_weight`·max(1, ‖∇f(x₀)‖∞) (10³ by default) and
+//!   rises ×10 (at most [`MAX_ELASTIC_INCREASES`] times) whenever x is stationary for
+//!   f + γ·violation with rows still violated; after the last rise that ends the solve as
+//!   locally infeasible.
 //! - ℓ1 merit f + Σ μ_i·violation_i with μ_i ≥ 1.1·|λ_i| (Powell's smoothing, μ_i = γ on the rows
 //!   the elastic QP leaves violated), Armijo backtracking (factor ½, at most 25 halvings); a
 //!   point where f or c is not finite halves the step.
@@ -56,8 +57,6 @@ const QP_CHANGES_PER_ROW: usize = 3;
 pub(crate) const MAX_HESSIAN_RESETS: usize = 3;
 /// Elastic-weight rises before an infeasible stationary point ends the solve.
 pub(crate) const MAX_ELASTIC_INCREASES: usize = 6;
-/// Initial elastic weight relative to max(1, ‖∇f(x₀)‖∞).
-const ELASTIC_WEIGHT: f64 = 1e4;
 /// Structured mode: A starts (and restarts) at this times the identity in B = G + A. On the
 /// study's effort solves at z = 2.5, 0.1 reached the plain-BFGS optima on all 19 tasks in
 /// 35 % fewer iterations; 0.01–0.03 took fewer still but ended in a worse local optimum on
@@ -657,6 +656,12 @@ pub(crate) fn solve(
             "sqp_initial_hessian_scale must be finite and > 0, got {scale0}"
         ));
     }
+    let gamma0 = settings.sqp_elastic_weight;
+    if !(gamma0.is_finite() && gamma0 > 0.0) {
+        return Err(format!(
+            "sqp_elastic_weight must be finite and > 0, got {gamma0}"
+        ));
+    }
     let nnz = problem.structure.len();
     // Structured quasi-Newton B = G + A while the problem gives G (see the module docs).
     let mut gn_on = false;
@@ -706,7 +711,7 @@ pub(crate) fn solve(
         }
         let mut gamma = settings
             .sqp_elastic_mode
-            .then(|| ELASTIC_WEIGHT * norm_inf(&ws.g).max(1.0));
+            .then(|| gamma0 * norm_inf(&ws.g).max(1.0));
         // A structured reset (A = σ·I) does not count against the BFGS resets; after
         // MAX_HESSIAN_RESETS of them the solve goes on with plain BFGS.
         macro_rules! reset {

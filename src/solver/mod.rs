@@ -300,6 +300,13 @@ pub struct SolverSettings {
     /// example task at z = −0.5…2; 0.01–0.1 were faster still but fell into a worse local
     /// optimum at one z).
     pub sqp_initial_hessian_scale: f64,
+    /// SQP only (ours and sqp-craft's), in elastic mode: the ℓ1 weight γ of the step QPs'
+    /// elastic rows starts at this times max(1, ‖∇f(x₀)‖∞) and rises ×10 at an infeasible
+    /// stationary point. Default 10³. The certification starts' step QPs, at infeasible z, are
+    /// LP-like (γ dominates B) and their active-set walk shortens with γ: measured 2026-12-17
+    /// on the study and the 200 random tasks (BENCHMARKS.md, "The elastic weight, sixteenth
+    /// session"), 10³ instead of 10⁴ took 11 % less CPU in all and moved 3 of 219 z*.
+    pub sqp_elastic_weight: f64,
     /// SQP only: when the problem offers an objective-Hessian approximation G
     /// ([`Nlp::objective_hessian_approximation`], e.g. the Gauss–Newton matrix of a
     /// sum-of-squares objective), use the structured quasi-Newton matrix B = G(x) + A, with A
@@ -322,6 +329,7 @@ impl Default for SolverSettings {
             verbose: false,
             sqp_elastic_mode: true,
             sqp_initial_hessian_scale: 0.3,
+            sqp_elastic_weight: 1e3,
             sqp_gauss_newton: true,
             ipopt_options: Vec::new(),
         }

@@ -146,6 +146,7 @@ pub(crate) fn solve(
         stationarity_tolerance: settings.tolerance,
         complementarity_tolerance: settings.tolerance,
         elastic_mode: settings.sqp_elastic_mode,
+        elastic_weight: settings.sqp_elastic_weight,
         qp_max_iterations: 5000,
         initial_hessian_scale: settings.sqp_initial_hessian_scale,
         ..SqpOptions::default()
