@@ -730,3 +730,59 @@ fn a_certified_search_from_a_direct_searchs_minimum_gives_the_answer_it_gives_al
     let from = find_percentile(&s04, &settings.with_direct_minimum(other)).unwrap();
     assert_eq!(without_times(&from), without_times(&alone));
 }
+
+/// Issue #14: a certification start first travels on a coarse grid
+/// (`certified::COARSE_ITERATIONS` iterations over every third grid point). That problem is a
+/// relaxation of the task's own: the same variables, and each of its rows is the task's row of
+/// the same point, with the same bounds (the per-point rows of grid points 0, 3, …, 30, then
+/// the hand and posture rows). Checked on s05 (postures at the start and end) at its initial
+/// guess.
+#[test]
+fn the_coarse_grid_of_the_certification_starts_is_a_subset_of_the_task_grid() {
+    use dynlift::percentile::certified::coarse_grid_points;
+    use dynlift::solver::Nlp;
+    assert_eq!(coarse_grid_points(31), Some(11));
+    assert_eq!(coarse_grid_points(21), Some(11));
+    assert_eq!(coarse_grid_points(25), Some(9));
+    assert_eq!(coarse_grid_points(9), Some(5));
+    for none in [5, 7, 11] {
+        assert_eq!(coarse_grid_points(none), None, "{none} points");
+    }
+    let fine_task = study("s05.toml");
+    let mut coarse_task = fine_task.clone();
+    coarse_task.optimisation.grid_points = 11;
+    let mut fine = problem_for_task(&fine_task, Goal::MinZ).unwrap();
+    let mut coarse = problem_for_task(&coarse_task, Goal::MinZ).unwrap();
+    assert_eq!(fine.n_vars(), coarse.n_vars());
+    let (mf, mc) = (fine.n_cons(), coarse.n_cons());
+    // 31 r + tail rows against 11 r + the same tail.
+    assert_eq!((mf - mc) % 20, 0);
+    let r = (mf - mc) / 20;
+    let tail = mf - 31 * r;
+    assert_eq!(mc, 11 * r + tail);
+    let x = fine.initial_guess(0.5);
+    let (mut cf, mut cc) = (vec![0.0; mf], vec![0.0; mc]);
+    fine.constraints(&x, &mut cf);
+    coarse.constraints(&x, &mut cc);
+    let (mut lf, mut uf) = (vec![0.0; mf], vec![0.0; mf]);
+    let (mut lc, mut uc) = (vec![0.0; mc], vec![0.0; mc]);
+    fine.con_bounds(&mut lf, &mut uf);
+    coarse.con_bounds(&mut lc, &mut uc);
+    let of_fine = |i: usize| {
+        if i < 11 * r {
+            (i / r) * 3 * r + i % r
+        } else {
+            31 * r + (i - 11 * r)
+        }
+    };
+    for i in 0..mc {
+        let k = of_fine(i);
+        assert!(
+            (cc[i] - cf[k]).abs() <= 1e-9 * (1.0 + cf[k].abs()),
+            "coarse row {i} = {} against the task's row {k} = {}",
+            cc[i],
+            cf[k]
+        );
+        assert_eq!((lc[i], uc[i]), (lf[k], uf[k]), "bounds of coarse row {i}");
+    }
+}

@@ -25,6 +25,11 @@
 //!    ([`super::stall::JoinTarget`]): it ends as [`StartOutcome::Joined`], evidence as a
 //!    stalled start is (measured on the study: most starts settle on that same point).
 //!
+//!    Each SQP minimum-z start (not `effort`, not the Ipopt starts) first takes
+//!    [`COARSE_ITERATIONS`] iterations on the same problem over a coarser grid
+//!    ([`coarse_grid_points`]: a subset of the task's rows, so a relaxation), and its watched
+//!    solve on the task's grid starts where they end; the evidence counts them and says so.
+//!
 //!    A start that reaches [`CERTIFY_MAX_ITERATIONS`] without the stall watch stopping it is
 //!    still progressing: it is continued from its end point, up to the task's own cap in all.
 //!
@@ -103,6 +108,16 @@ pub const MIN_EVIDENCE: usize = 3;
 /// Most times z* may move down during certification (each move re-runs the starts that depend
 /// on the best motion).
 pub const MAX_MOVES: usize = 4;
+/// Iterations each SQP minimum-z certification start first takes on the coarse grid
+/// ([`coarse_grid_points`]) from its initial motion; its watched solve on the task's own grid
+/// then starts where they end. The coarse problem has the same variables and a subset of the
+/// rows (those of every third grid point: 11 of the default 31), so an iteration costs about
+/// half, and at an infeasible z its elastic step QPs have a third of the rows to walk.
+/// Measured 2026-12-17 on the study and the 200 random tasks (BENCHMARKS.md, "A coarse grid
+/// first, sixteenth session"): 2, 3 and 4 iterations took 9–10 % less CPU on the study and
+/// random-000…039; 3 on all 219 tasks 12 % less wall time and 11 % fewer iterations on the
+/// task's grid, and 7 z* moved, 4 up (at most +0.0042) and 3 down (at most −0.022).
+pub const COARSE_ITERATIONS: usize = 3;
 
 /// The bracket of a certified z*.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -957,6 +972,18 @@ fn run_built(
         StartPoint::MinZ(x) => {
             let mut problem = problems.problem(Goal::MinZ)?;
             problem.z_bounds = (settings.z_low, z_lo);
+            let x = match coarse_travel(problems, settings, &options, z_lo, &x, ipopt)? {
+                Some((moved, iterations, points)) => {
+                    before = Some((
+                        iterations,
+                        format!(
+                            "from its initial motion moved by {iterations} iterations on every third grid point ({points} points)"
+                        ),
+                    ));
+                    moved
+                }
+                None => x,
+            };
             (problem, x)
         }
         // The other method's way: the effort-optimal problem at z_lo, as bisection solves it.
@@ -1069,6 +1096,50 @@ fn run_built(
         (ev, p.is_feasible().then_some(p), solves, minimum),
         stall_point,
     ))
+}
+
+/// Points of the coarse grid a certification start first travels on ([`COARSE_ITERATIONS`])
+/// for a task of `grid_points` (odd) points: every third point where that keeps the first, the
+/// middle and the last (the posture rows' points), else every other one; at least 5, or `None`
+/// (no coarse travel).
+pub fn coarse_grid_points(grid_points: usize) -> Option<usize> {
+    let intervals = grid_points.checked_sub(1)?;
+    [3, 2]
+        .into_iter()
+        .find(|&d| intervals % (2 * d) == 0 && intervals / d + 1 >= 5)
+        .map(|d| intervals / d + 1)
+}
+
+/// [`COARSE_ITERATIONS`] of our SQP on the minimum-z problem over the coarse grid at bound
+/// `z_lo`, from `x0`: the moved motion (z last), the iterations taken and the coarse grid's
+/// points. `None` where there is no coarse grid, the start is another backend's (Ipopt starts,
+/// a task solved by sqp-craft or Ipopt) or the travel took no iteration or ended undefined:
+/// the start is then solved from `x0` itself.
+fn coarse_travel(
+    problems: &TaskProblems,
+    settings: &SearchSettings,
+    options: &crate::lifting::predict::PredictOptions,
+    z_lo: f64,
+    x0: &[f64],
+    ipopt: bool,
+) -> Result<Option<(Vec<f64>, usize, usize)>> {
+    let task = problems.task();
+    let points = coarse_grid_points(task.optimisation.grid_points);
+    let Some(points) = points.filter(|_| !ipopt && options.solver.backend == Backend::Sqp) else {
+        return Ok(None);
+    };
+    let mut coarse = task.clone();
+    coarse.optimisation.grid_points = points;
+    let mut problem = problems.problem_with(&coarse, Goal::MinZ)?;
+    problem.z_bounds = (settings.z_low, z_lo);
+    let mut solver = options.solver.clone();
+    solver.max_iterations = COARSE_ITERATIONS;
+    let solve = super::cancel::cancellable(&settings.cancel, &crate::solver::solve);
+    let sol = solve(&mut problem, x0, &solver);
+    settings.cancel.check()?;
+    let moved =
+        sol.iterations > 0 && sol.x.len() == x0.len() && sol.x.iter().all(|v| v.is_finite());
+    Ok(moved.then_some((sol.x, sol.iterations, points)))
 }
 
 /// A named start's effort solve at z* (step 3 of the module doc): the z and initial motion it
