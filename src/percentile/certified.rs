@@ -113,8 +113,8 @@ pub const MAX_MOVES: usize = 4;
 /// then starts where they end. The coarse problem has the same variables and a subset of the
 /// rows (those of every third grid point: 11 of the default 31), so an iteration costs about
 /// half, and at an infeasible z its elastic step QPs have a third of the rows to walk.
-/// Measured 2026-12-17 on the study and the 200 random tasks (BENCHMARKS.md, "A coarse grid
-/// first, sixteenth session"): 2, 3 and 4 iterations took 9–10 % less CPU on the study and
+/// Measured 2026-12-17 on the study and the 200 random tasks (BENCHMARKS.md, "The elastic weight
+/// and a coarse grid first, sixteenth session"): 2, 3 and 4 iterations took 9–10 % less CPU on the study and
 /// random-000…039; 3 on all 219 tasks 12 % less wall time and 11 % fewer iterations on the
 /// task's grid, and 7 z* moved, 4 up (at most +0.0042) and 3 down (at most −0.022).
 pub const COARSE_ITERATIONS: usize = 3;
@@ -972,12 +972,13 @@ fn run_built(
         StartPoint::MinZ(x) => {
             let mut problem = problems.problem(Goal::MinZ)?;
             problem.z_bounds = (settings.z_low, z_lo);
-            let x = match coarse_travel(problems, settings, &options, z_lo, &x, ipopt)? {
+            let x = match coarse_travel(problems, settings, &options, z_lo, &x)? {
                 Some((moved, iterations, points)) => {
+                    let of = problems.task().optimisation.grid_points;
                     before = Some((
                         iterations,
                         format!(
-                            "from its initial motion moved by {iterations} iterations on every third grid point ({points} points)"
+                            "from its initial motion moved by {iterations} iterations on a coarser grid ({points} of the {of} grid points)"
                         ),
                     ));
                     moved
@@ -1112,20 +1113,19 @@ pub fn coarse_grid_points(grid_points: usize) -> Option<usize> {
 
 /// [`COARSE_ITERATIONS`] of our SQP on the minimum-z problem over the coarse grid at bound
 /// `z_lo`, from `x0`: the moved motion (z last), the iterations taken and the coarse grid's
-/// points. `None` where there is no coarse grid, the start is another backend's (Ipopt starts,
-/// a task solved by sqp-craft or Ipopt) or the travel took no iteration or ended undefined:
-/// the start is then solved from `x0` itself.
+/// points. `None` where there is no coarse grid, the start's backend (`options.solver.backend`)
+/// is another than our SQP (the Ipopt starts, a task solved by sqp-craft or Ipopt) or the
+/// travel took no iteration or ended undefined: the start is then solved from `x0` itself.
 fn coarse_travel(
     problems: &TaskProblems,
     settings: &SearchSettings,
     options: &crate::lifting::predict::PredictOptions,
     z_lo: f64,
     x0: &[f64],
-    ipopt: bool,
 ) -> Result<Option<(Vec<f64>, usize, usize)>> {
     let task = problems.task();
     let points = coarse_grid_points(task.optimisation.grid_points);
-    let Some(points) = points.filter(|_| !ipopt && options.solver.backend == Backend::Sqp) else {
+    let Some(points) = points.filter(|_| options.solver.backend == Backend::Sqp) else {
         return Ok(None);
     };
     let mut coarse = task.clone();

@@ -304,8 +304,8 @@ pub struct SolverSettings {
     /// elastic rows starts at this times max(1, ‖∇f(x₀)‖∞) and rises ×10 at an infeasible
     /// stationary point. Default 10³. The certification starts' step QPs, at infeasible z, are
     /// LP-like (γ dominates B) and their active-set walk shortens with γ: measured 2026-12-17
-    /// on the study and the 200 random tasks (BENCHMARKS.md, "The elastic weight, sixteenth
-    /// session"), 10³ instead of 10⁴ took 11 % less CPU in all and moved 3 of 219 z*.
+    /// on the study and the 200 random tasks (BENCHMARKS.md, "The elastic weight
+    /// and a coarse grid first, sixteenth session"), 10³ instead of 10⁴ took 11 % less CPU in all and moved 3 of 219 z*.
     pub sqp_elastic_weight: f64,
     /// SQP only: when the problem offers an objective-Hessian approximation G
     /// ([`Nlp::objective_hessian_approximation`], e.g. the Gauss–Newton matrix of a
