@@ -483,21 +483,27 @@ mod ipopt_only {
     }
 }
 
-/// Counts evaluations; after `limit` derivative evaluations answers "undefined here".
+/// Counts evaluations (requests asking for something) and accepted iterates
+/// ([`Request::at_accepted_iterate`]: derivatives asked outside a trial, or our SQP's notice
+/// after a trial that asked for them); after `limit` accepted iterates answers "undefined here".
 struct Counting {
     values: usize,
     derivatives: usize,
+    accepted: usize,
     limit: usize,
 }
 
 impl Observer for Counting {
     fn evaluate(&mut self, nlp: &mut dyn Nlp, x: &[f64], request: Request<'_>) {
+        if self.accepted >= self.limit {
+            return request.undefined();
+        }
+        if request.at_accepted_iterate() {
+            self.accepted += 1;
+        }
         if request.wants_derivatives() {
-            if self.derivatives >= self.limit {
-                return request.undefined();
-            }
             self.derivatives += 1;
-        } else {
+        } else if !request.asks_nothing() {
             self.values += 1;
         }
         request.answer(nlp, x);
@@ -513,6 +519,7 @@ fn an_observed_problem_sees_every_evaluation_and_can_stop_the_solve() {
         let counting = Counting {
             values: 0,
             derivatives: 0,
+            accepted: 0,
             limit: usize::MAX,
         };
         let mut watched = Observed::new(&mut p, counting);
@@ -524,11 +531,12 @@ fn an_observed_problem_sees_every_evaluation_and_can_stop_the_solve() {
         // The backend's evaluations, plus our own check of the returned point (values only).
         let seen = watched.observer.values + watched.observer.derivatives;
         assert_eq!(seen, s.evaluations + 1, "{backend}");
-        assert!(watched.observer.derivatives >= s.iterations, "{backend}");
+        assert!(watched.observer.accepted >= s.iterations, "{backend}");
         // Undefined after three accepted points: the solve ends there, never as converged.
         let stopping = Counting {
             values: 0,
             derivatives: 0,
+            accepted: 0,
             limit: 3,
         };
         let mut stopped = Observed::new(&mut p, stopping);

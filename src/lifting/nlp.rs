@@ -63,6 +63,9 @@ impl Nlp for LiftProblem {
     }
 
     fn evaluate_all(&mut self, x: &[f64], request: Request<'_>) {
+        if request.asks_nothing() {
+            return;
+        }
         // Trial points of a line search need values only: the f64 path is ~15x cheaper than
         // the dual-number evaluation. A cached full evaluation at x answers either way.
         let cached = self.cache.as_ref().is_some_and(|c| c.x == x);
@@ -81,6 +84,7 @@ impl Nlp for LiftProblem {
             gradient,
             constraints,
             jacobian_values,
+            ..
         } = request;
         // The Jacobian goes straight into the caller's buffer (no copy through the cache).
         let jacobian_finite = match jacobian_values {

@@ -202,7 +202,8 @@ impl StallWatch {
 
 /// Answer `request` at `x` from `nlp`, keeping a copy of its constraint values in `values`
 /// (when it asks for all of them) and the point they belong to in `values_at`: a watch's
-/// evaluation. Returns whether derivatives were asked for (an accepted iterate to observe).
+/// evaluation. Returns whether the backend is at an accepted iterate there
+/// ([`Request::at_accepted_iterate`]: an iterate to observe).
 pub(super) fn evaluate_keeping_rows(
     nlp: &mut dyn Nlp,
     x: &[f64],
@@ -210,21 +211,19 @@ pub(super) fn evaluate_keeping_rows(
     values: &mut [f64],
     values_at: &mut Vec<f64>,
 ) -> bool {
-    let derivatives = request.wants_derivatives();
+    let accepted = request.at_accepted_iterate();
     let mut constraints = request.constraints;
-    nlp.evaluate_all(
-        x,
-        Request {
-            constraints: constraints.as_deref_mut(),
-            ..request
-        },
-    );
+    Request {
+        constraints: constraints.as_deref_mut(),
+        ..request
+    }
+    .answer(nlp, x);
     if let Some(c) = constraints.filter(|c| c.len() == values.len()) {
         values.copy_from_slice(c);
         values_at.clear();
         values_at.extend_from_slice(x);
     }
-    derivatives
+    accepted
 }
 
 impl Observer for StallWatch {

@@ -22,7 +22,10 @@
 //!   locally infeasible.
 //! - ℓ1 merit f + Σ μ_i·violation_i with μ_i ≥ 1.1·|λ_i| (Powell's smoothing, μ_i = γ on the rows
 //!   the elastic QP leaves violated), Armijo backtracking (factor ½, at most 25 halvings); a
-//!   point where f or c is not finite halves the step.
+//!   point where f or c is not finite halves the step. Where the last line search accepted its
+//!   first trial, the next first trial asks for the derivatives with its values in one call
+//!   (`sqp_trial_derivatives`, [`Request::trial`](super::Request::trial)); accepted, the
+//!   point needs no second evaluation (the iterates are the same bit for bit).
 //! - Convergence (at x_k, with the step QP's multipliers): largest bound violation ≤
 //!   `constraint_tolerance`, ‖∇f + Jᵀλ + ν‖∞ ≤ `tolerance`, complementarity
 //!   max |λ_i|·|c_i − bound| ≤ `tolerance`.
@@ -747,6 +750,9 @@ pub(crate) fn solve(
         let mut elastic_phase = false;
         let mut retry_descent = false;
         let mut noise_steps = 0;
+        // Whether the last line search accepted its first trial (see the line search); the
+        // first one asks for derivatives with its values too.
+        let mut first_trial_accepted = settings.sqp_trial_derivatives;
         loop {
             if let Some(s) = budget.stop(eval.evaluations) {
                 break 'run s;
@@ -926,7 +932,7 @@ pub(crate) fn solve(
             let mut alpha = 1.0_f64;
             let backtracks = if noise.is_some() { 0 } else { MAX_BACKTRACKS };
             let mut accepted = false;
-            for _ in 0..=backtracks {
+            for trial in 0..=backtracks {
                 if let Some(s) = budget.stop(eval.evaluations) {
                     break 'run s;
                 }
@@ -934,7 +940,15 @@ pub(crate) fn solve(
                     let t = ws.x[j] + alpha * ws.qp.p[j];
                     ws.trial[j] = t.clamp(problem.x_lower[j], problem.x_upper[j]);
                 }
-                let Some((f, c)) = eval.values(&ws.trial) else {
+                // The first trial with its derivatives in the same call where the last
+                // iteration's first trial was accepted (see `Evaluator::values_with_derivatives`:
+                // the same iterates, one evaluation less per such iteration).
+                let values = if trial == 0 && first_trial_accepted {
+                    eval.values_with_derivatives(&ws.trial)
+                } else {
+                    eval.values(&ws.trial)
+                };
+                let Some((f, c)) = values else {
                     alpha *= 0.5;
                     continue;
                 };
@@ -975,6 +989,7 @@ pub(crate) fn solve(
                 ws.c.copy_from_slice(&ws.linear);
                 std::mem::swap(&mut ws.x, &mut ws.trial);
                 accepted = true;
+                first_trial_accepted = settings.sqp_trial_derivatives && trial == 0;
                 break;
             }
             if !accepted {

@@ -21,6 +21,9 @@ pub(crate) struct Evaluator<'a> {
     values_valid: bool,
     objective: f64,
     derivatives_valid: bool,
+    /// The cached derivatives came with a trial's values ([`Evaluator::values_with_derivatives`])
+    /// and the problem has not been told that the point was accepted.
+    derivatives_untold: bool,
     /// [`Nlp::checks_own_derivatives`]: no NaN pre-fill and no Jacobian scan.
     checks_own_derivatives: bool,
     buffers: EvaluationBuffers,
@@ -58,6 +61,7 @@ impl<'a> Evaluator<'a> {
             values_valid: false,
             objective: f64::NAN,
             derivatives_valid: false,
+            derivatives_untold: false,
             buffers,
             evaluations: 0,
         }
@@ -88,10 +92,59 @@ impl<'a> Evaluator<'a> {
         ok.then_some((self.objective, &b.constraints[..]))
     }
 
+    /// [`Evaluator::values`] at a line search's trial point, asking for ∇f and J in the same
+    /// call ([`Request::trial`]): on the lifting problems one such call costs what the
+    /// derivatives alone cost (their values are a by-product, bit for bit the values-only
+    /// ones), so an accepted trial then needs no second evaluation. [`Evaluator::derivatives`]
+    /// at that point answers from the cache and tells the problem it was accepted
+    /// ([`Request::accepted`]), so a watch sees the same accepted iterates as without it.
+    pub fn values_with_derivatives(&mut self, x: &[f64]) -> Option<(f64, &[f64])> {
+        let b = &mut self.buffers;
+        let cached = (self.values_valid && b.values_at == x)
+            || (self.derivatives_valid && b.derivatives_at == x);
+        if !cached {
+            self.objective = f64::NAN;
+            b.constraints.fill(f64::NAN);
+            if !self.checks_own_derivatives {
+                b.gradient.fill(f64::NAN);
+                b.jacobian.fill(f64::NAN);
+            }
+            self.evaluations += 1;
+            self.nlp.evaluate_all(
+                x,
+                Request {
+                    trial: true,
+                    ..Request::default()
+                        .objective(&mut self.objective)
+                        .constraints(&mut b.constraints)
+                        .gradient(&mut b.gradient)
+                        .jacobian_values(&mut b.jacobian)
+                },
+            );
+            b.values_at.copy_from_slice(x);
+            b.derivatives_at.copy_from_slice(x);
+            self.values_valid = true;
+            self.derivatives_valid = true;
+            self.derivatives_untold = true;
+        }
+        self.values(x)
+    }
+
     /// ∇f(x) and the Jacobian values; `None` if any is not finite.
     pub fn derivatives(&mut self, x: &[f64]) -> Option<(&[f64], &[f64])> {
         let b = &mut self.buffers;
+        if self.derivatives_untold && self.derivatives_valid && b.derivatives_at == x {
+            self.derivatives_untold = false;
+            self.nlp.evaluate_all(
+                x,
+                Request {
+                    accepted: true,
+                    ..Request::default()
+                },
+            );
+        }
         if !(self.derivatives_valid && b.derivatives_at == x) {
+            self.derivatives_untold = false;
             if !self.checks_own_derivatives {
                 // Entries the problem failed to write read as undefined.
                 b.gradient.fill(f64::NAN);

@@ -131,8 +131,10 @@ pub trait Nlp {
     /// Several quantities at the same `x` in one call; each `Some` output must be written.
     /// Backends always call this (never the single methods), asking for exactly what they
     /// need: values (f and c together) at trial points, derivatives (∇f and J together) at
-    /// accepted points. The default calls the single methods; override it to share work
-    /// (e.g. compute the dynamics once per x).
+    /// accepted points. Our SQP may also ask for all four at a line search's first trial
+    /// ([`Request::trial`]) and then sends an [`Request::accepted`] notice (asking for
+    /// nothing: answer it with nothing) when it accepts that point. The default calls the
+    /// single methods; override it to share work (e.g. compute the dynamics once per x).
     fn evaluate_all(&mut self, x: &[f64], request: Request<'_>) {
         if let Some(f) = request.objective {
             *f = self.objective(x);
@@ -160,18 +162,42 @@ pub struct Request<'o> {
     pub constraints: Option<&'o mut [f64]>,
     /// The Jacobian values (structure order).
     pub jacobian_values: Option<&'o mut [f64]>,
+    /// The derivatives are asked at a line search's trial point together with its values,
+    /// before the backend knows whether it accepts the point (our SQP at a first trial, where
+    /// one call costs what the derivatives alone cost): not an accepted iterate until an
+    /// [`accepted`](Self::accepted) notice for the same point follows.
+    pub trial: bool,
+    /// A notice, asking for nothing: the backend has accepted `x`, whose derivatives it asked
+    /// for with a [`trial`](Self::trial) request.
+    pub accepted: bool,
 }
 
 impl Request<'_> {
-    /// True if the gradient or the Jacobian is asked for (the backends ask at accepted
-    /// iterates only).
+    /// True if the gradient or the Jacobian is asked for.
     pub fn wants_derivatives(&self) -> bool {
         self.gradient.is_some() || self.jacobian_values.is_some()
     }
 
-    /// Answer from `nlp` at `x`.
+    /// True where the backend is at an accepted iterate: derivatives asked outside a
+    /// [`trial`](Self::trial), or an [`accepted`](Self::accepted) notice. What a watch of a
+    /// solve's progress observes.
+    pub fn at_accepted_iterate(&self) -> bool {
+        (self.wants_derivatives() && !self.trial) || self.accepted
+    }
+
+    /// True if no output is asked for (an [`accepted`](Self::accepted) notice).
+    pub fn asks_nothing(&self) -> bool {
+        self.objective.is_none()
+            && self.constraints.is_none()
+            && self.gradient.is_none()
+            && self.jacobian_values.is_none()
+    }
+
+    /// Answer from `nlp` at `x` (a request that asks for nothing is not passed on).
     pub fn answer(self, nlp: &mut dyn Nlp, x: &[f64]) {
-        nlp.evaluate_all(x, self);
+        if !self.asks_nothing() {
+            nlp.evaluate_all(x, self);
+        }
     }
 
     /// Answer "undefined here": NaN in every requested output (a backend's line search then
@@ -313,6 +339,12 @@ pub struct SolverSettings {
     /// a damped-BFGS estimate of the rest (the constraints' curvature), instead of plain
     /// BFGS. Problems without one are solved as before. Default true.
     pub sqp_gauss_newton: bool,
+    /// Our SQP only: where the last line search accepted its first trial, ask for the next
+    /// first trial's derivatives with its values in one evaluation ([`Request::trial`]), which
+    /// on the lifting problems costs what the derivatives alone cost; accepted, the point needs
+    /// no second evaluation. The iterates are the same bit for bit either way; only the
+    /// evaluation count and the time change. Default true.
+    pub sqp_trial_derivatives: bool,
     /// Ipopt only: extra options passed verbatim after ours (e.g. `("mu_strategy",
     /// Str("adaptive"))`). An option Ipopt rejects makes the solve `Failed`. Default none.
     pub ipopt_options: Vec<(String, OptionValue)>,
@@ -331,6 +363,7 @@ impl Default for SolverSettings {
             sqp_initial_hessian_scale: 0.3,
             sqp_elastic_weight: 1e3,
             sqp_gauss_newton: true,
+            sqp_trial_derivatives: true,
             ipopt_options: Vec::new(),
         }
     }

@@ -138,7 +138,7 @@ mod tests {
                 self.calls_after_stop += 1;
                 return request.undefined();
             }
-            let derivatives = request.wants_derivatives();
+            let derivatives = request.at_accepted_iterate();
             request.answer(nlp, x);
             if derivatives {
                 self.derivative_points += 1;
