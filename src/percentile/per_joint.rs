@@ -40,8 +40,8 @@ pub const SETTLE_Z_RANGE: f64 = 2e-4;
 /// [`FEASIBILITY_TOLERANCE`](crate::lifting::predict::FEASIBILITY_TOLERANCE).
 pub const SETTLE_VIOLATION: f64 = 1e-6;
 
-/// Watches a minimum-z solve through its [`Nlp`] calls (the backend asks for derivatives only
-/// at accepted iterates, so those are its iterates) and stops it once z has settled (see the
+/// Watches a minimum-z solve through its [`Nlp`] calls (the backend marks its accepted iterates,
+/// [`Request::at_accepted_iterate`]) and stops it once z has settled (see the
 /// module doc): every later evaluation away from the stop point reports "undefined here" (NaN,
 /// as the [`Nlp`] contract allows), so the backend's line search ends the solve at that
 /// iterate; an evaluation at the stop point itself (the backend's own final check) is answered.

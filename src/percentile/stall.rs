@@ -1,8 +1,10 @@
 //! Stopping a solve that has stalled on an infeasible point (issue #14 "stop infeasible trials
 //! early on a certificate, not an iteration cap"), and keeping the feasible points it passed.
 //!
-//! The backend asks for derivatives only at accepted iterates, so a wrapper around the
-//! problem sees each iterate's constraint violation, z and step: the progress of the
+//! The backend tells the problem its accepted iterates (derivatives asked outside a line-search
+//! trial, or our SQP's notice after a trial that asked for them:
+//! [`Request::at_accepted_iterate`](crate::solver::Request::at_accepted_iterate)), so a wrapper
+//! around the problem sees each iterate's constraint violation, z and step: the progress of the
 //! feasibility search. A solve has stalled when it is settling on an infeasible point: for
 //! [`STALL_ITERATIONS`] accepted iterates no iterate's violation fell below [`STALL_RATIO`] of
 //! the least one before them, z did not fall by [`STALL_Z_STEP`], and no step moved a design
@@ -75,8 +77,8 @@ pub struct JoinTarget {
     pub x: Vec<f64>,
 }
 
-/// Watches a certification start's solve through the [`Nlp`] calls: the backend asks for
-/// derivatives only at accepted iterates, so the constraint violation, z and step there are
+/// Watches a certification start's solve through the [`Nlp`] calls: the backend marks its
+/// accepted iterates ([`Request::at_accepted_iterate`]), so the constraint violation, z and step there are
 /// the start's progress (see the module doc for when it has stalled). Every evaluation after
 /// the stall reports "undefined here" (NaN, as the [`Nlp`] contract allows), so the backend's
 /// line search ends the solve at the last accepted iterate, which dynlift's own check then
