@@ -239,6 +239,29 @@ pub const MAX_DATABASE_FILE_BYTES: u64 = 16_000_000;
 impl StrengthDb {
     /// A database shipped with dynlift (see [`BUILTIN_NAMES`]); embedded, works from any cwd.
     pub fn builtin(name: &str) -> Result<StrengthDb> {
+        // Each built-in database is parsed and validated once per process and cloned after:
+        // a study builds problems for every task and its files, a server for every request
+        // (about 0.2 ms a parse against microseconds a clone).
+        static PARSED: std::sync::Mutex<Vec<(&'static str, StrengthDb)>> =
+            std::sync::Mutex::new(Vec::new());
+        let parsed = |p: &[(&'static str, StrengthDb)]| {
+            p.iter().find(|(n, _)| *n == name).map(|(_, db)| db.clone())
+        };
+        if let Some(db) = parsed(&PARSED.lock().unwrap_or_else(|e| e.into_inner())) {
+            return Ok(db);
+        }
+        let db = Self::parse_builtin(name)?;
+        let mut cache = PARSED.lock().unwrap_or_else(|e| e.into_inner());
+        if parsed(&cache).is_none() {
+            if let Some(&key) = BUILTIN_NAMES.iter().find(|n| **n == name) {
+                cache.push((key, db.clone()));
+            }
+        }
+        Ok(db)
+    }
+
+    /// Parse built-in database `name` from its embedded text.
+    fn parse_builtin(name: &str) -> Result<StrengthDb> {
         let text = builtin_text(name).ok_or_else(|| {
             Error::input(
                 "strength database",
@@ -976,6 +999,35 @@ mod tests {
     use super::*;
     use crate::dynamics::dual::Fwd;
     use crate::strength::Surface;
+
+    /// Built-in databases come from a per-process cache after their first parse: every one,
+    /// asked for again from several threads, equals a fresh parse of its text; an unknown name
+    /// is still an error, every time.
+    #[test]
+    fn built_in_databases_served_again_equal_a_fresh_parse() {
+        std::thread::scope(|scope| {
+            for _ in 0..3 {
+                scope.spawn(|| {
+                    for name in BUILTIN_NAMES {
+                        let fresh = StrengthDb::parse_builtin(name).expect("parses");
+                        assert_eq!(
+                            StrengthDb::builtin(name).expect("built in"),
+                            fresh,
+                            "{name}"
+                        );
+                        assert_eq!(
+                            StrengthDb::builtin(name).expect("built in"),
+                            fresh,
+                            "{name}"
+                        );
+                    }
+                });
+            }
+        });
+        for _ in 0..2 {
+            assert!(StrengthDb::builtin("no-such-database").is_err());
+        }
+    }
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
