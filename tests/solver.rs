@@ -395,6 +395,29 @@ fn panics_and_bad_problems_become_failed_never_a_panic() {
         let s = solve(&mut Hs071, &[1.0, 2.0], &settings(b));
         assert!(matches!(s.status, SolveStatus::Failed(_)), "{b:?}");
     }
+    // An SQP setting out of its range, for both SQP backends (which both read it).
+    for b in [Backend::Sqp, Backend::SqpCraft] {
+        for (name, bad) in [
+            ("sqp_elastic_weight", 0.0),
+            ("sqp_elastic_weight", f64::NAN),
+            ("sqp_initial_hessian_scale", -1.0),
+            ("sqp_initial_hessian_scale", f64::INFINITY),
+        ] {
+            let mut st = settings(b);
+            match name {
+                "sqp_elastic_weight" => st.sqp_elastic_weight = bad,
+                _ => st.sqp_initial_hessian_scale = bad,
+            }
+            let s = solve(&mut Hs071, &Hs071::START, &st);
+            match &s.status {
+                SolveStatus::Failed(why) => assert!(
+                    why.contains(name) && why.contains("finite and > 0"),
+                    "{b:?} {name} = {bad}: {why}"
+                ),
+                other => panic!("{b:?} {name} = {bad}: {other:?}"),
+            }
+        }
+    }
     // A backend not compiled in.
     if !Backend::Ipopt.is_available() {
         let s = solve(&mut Hs071, &Hs071::START, &settings(Backend::Ipopt));

@@ -653,18 +653,9 @@ pub(crate) fn solve(
     );
     let ftol = settings.constraint_tolerance;
     let tol = settings.tolerance;
+    // Both checked finite and > 0 in `ProblemData::new`.
     let scale0 = settings.sqp_initial_hessian_scale;
-    if !(scale0.is_finite() && scale0 > 0.0) {
-        return Err(format!(
-            "sqp_initial_hessian_scale must be finite and > 0, got {scale0}"
-        ));
-    }
     let gamma0 = settings.sqp_elastic_weight;
-    if !(gamma0.is_finite() && gamma0 > 0.0) {
-        return Err(format!(
-            "sqp_elastic_weight must be finite and > 0, got {gamma0}"
-        ));
-    }
     let nnz = problem.structure.len();
     // Structured quasi-Newton B = G + A while the problem gives G (see the module docs).
     let mut gn_on = false;

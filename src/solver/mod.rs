@@ -637,10 +637,22 @@ impl ProblemData {
         if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
             return Err(format!("start point entry {i} is {}", x0[i]));
         }
+        // The SQP backends' own settings (ours and sqp-craft's read both), checked alike.
+        let sqp = matches!(settings.backend, Backend::Sqp | Backend::SqpCraft);
+        let sqp_settings = [
+            (
+                "sqp_initial_hessian_scale",
+                settings.sqp_initial_hessian_scale,
+            ),
+            ("sqp_elastic_weight", settings.sqp_elastic_weight),
+        ];
         for (name, v) in [
             ("tolerance", settings.tolerance),
             ("constraint_tolerance", settings.constraint_tolerance),
-        ] {
+        ]
+        .into_iter()
+        .chain(sqp_settings.into_iter().filter(|_| sqp))
+        {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("{name} must be finite and > 0, got {v}"));
             }
