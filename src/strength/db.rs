@@ -242,22 +242,16 @@ impl StrengthDb {
         // Each built-in database is parsed and validated once per process and cloned after:
         // a study builds problems for every task and its files, a server for every request
         // (about 0.2 ms a parse against microseconds a clone).
-        static PARSED: std::sync::Mutex<Vec<(&'static str, StrengthDb)>> =
-            std::sync::Mutex::new(Vec::new());
-        let parsed = |p: &[(&'static str, StrengthDb)]| {
-            p.iter().find(|(n, _)| *n == name).map(|(_, db)| db.clone())
+        static PARSED: [std::sync::OnceLock<StrengthDb>; BUILTIN_NAMES.len()] =
+            [const { std::sync::OnceLock::new() }; BUILTIN_NAMES.len()];
+        let Some(slot) = BUILTIN_NAMES.iter().position(|n| *n == name) else {
+            return Self::parse_builtin(name); // the unknown name's error
         };
-        if let Some(db) = parsed(&PARSED.lock().unwrap_or_else(|e| e.into_inner())) {
-            return Ok(db);
+        if let Some(db) = PARSED[slot].get() {
+            return Ok(db.clone());
         }
         let db = Self::parse_builtin(name)?;
-        let mut cache = PARSED.lock().unwrap_or_else(|e| e.into_inner());
-        if parsed(&cache).is_none() {
-            if let Some(&key) = BUILTIN_NAMES.iter().find(|n| **n == name) {
-                cache.push((key, db.clone()));
-            }
-        }
-        Ok(db)
+        Ok(PARSED[slot].get_or_init(|| db).clone())
     }
 
     /// Parse built-in database `name` from its embedded text.
@@ -999,6 +993,8 @@ mod tests {
     use super::*;
     use crate::dynamics::dual::Fwd;
     use crate::strength::Surface;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     /// Built-in databases come from a per-process cache after their first parse: every one,
     /// asked for again from several threads, equals a fresh parse of its text; an unknown name
@@ -1028,8 +1024,6 @@ mod tests {
             assert!(StrengthDb::builtin("no-such-database").is_err());
         }
     }
-    use rand::{Rng, SeedableRng};
-    use rand_chacha::ChaCha8Rng;
 
     type D3 = Fwd<3>;
 
