@@ -49,13 +49,14 @@ fn assert_same_solve(a: &Solution, b: &Solution, what: &str) {
     );
 }
 
-/// Records the points a watch takes for accepted iterates, and whether an empty request (the
-/// `accepted` notice) ever reached the problem.
+/// Records the points a watch takes for accepted iterates, the trials that asked for
+/// derivatives and the `accepted` notices (requests asking for nothing); passes every request
+/// on with `Request::answer`, as the watches do.
 #[derive(Default)]
 struct Iterates {
     accepted: Vec<Vec<u64>>,
     trials_with_derivatives: usize,
-    empty_requests_passed_on: usize,
+    notices: usize,
 }
 
 impl Observer for Iterates {
@@ -68,44 +69,22 @@ impl Observer for Iterates {
             self.trials_with_derivatives += 1;
         }
         if request.asks_nothing() {
-            // `Request::answer` does not pass it on; count if it did.
-            let mut probe = Counting {
-                inner: nlp,
-                calls: 0,
-            };
-            request.answer(&mut probe, x);
-            self.empty_requests_passed_on += probe.calls;
-        } else {
-            request.answer(nlp, x);
+            self.notices += 1;
         }
+        request.answer(nlp, x);
     }
 }
 
-/// Counts the evaluations that reach `inner`.
-struct Counting<'a> {
-    inner: &'a mut dyn Nlp,
-    calls: usize,
-}
+/// Below [`Iterates`]: counts the requests asking for nothing that reach the problem.
+#[derive(Default)]
+struct EmptyRequests(usize);
 
-impl Nlp for Counting<'_> {
-    fn n_vars(&self) -> usize {
-        self.inner.n_vars()
-    }
-    fn n_cons(&self) -> usize {
-        self.inner.n_cons()
-    }
-    fn var_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        self.inner.var_bounds(l, u)
-    }
-    fn con_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        self.inner.con_bounds(l, u)
-    }
-    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
-        self.inner.jacobian_structure()
-    }
-    fn evaluate_all(&mut self, x: &[f64], request: Request<'_>) {
-        self.calls += 1;
-        self.inner.evaluate_all(x, request)
+impl Observer for EmptyRequests {
+    fn evaluate(&mut self, nlp: &mut dyn Nlp, x: &[f64], request: Request<'_>) {
+        if request.asks_nothing() {
+            self.0 += 1;
+        }
+        request.answer(nlp, x);
     }
 }
 
@@ -121,12 +100,14 @@ fn effort_and_minimum_z_solves_take_the_same_iterates_in_fewer_evaluations() {
         let run = |on: bool| {
             let mut problem = problem_for_task(&task, goal).expect("problem");
             let x0 = problem.initial_guess(z0);
-            let mut watched = Observed::new(&mut problem, Iterates::default());
+            let mut below = Observed::new(&mut problem, EmptyRequests::default());
+            let mut watched = Observed::new(&mut below, Iterates::default());
             let sol = solver::solve(&mut watched, &x0, &settings(on));
-            (sol, watched.observer)
+            let seen = watched.observer;
+            (sol, seen, below.observer.0)
         };
-        let (off, off_seen) = run(false);
-        let (on, on_seen) = run(true);
+        let (off, off_seen, off_empty) = run(false);
+        let (on, on_seen, on_empty) = run(true);
         assert!(off.status.is_converged(), "{what}: {:?}", off.status);
         assert_same_solve(&on, &off, &what);
         // The watch sees the same accepted iterates, in the same order.
@@ -138,7 +119,11 @@ fn effort_and_minimum_z_solves_take_the_same_iterates_in_fewer_evaluations() {
         assert!(on_seen.accepted == off_seen.accepted, "{what}");
         assert_eq!(off_seen.trials_with_derivatives, 0, "{what}");
         assert!(on_seen.trials_with_derivatives > 0, "{what}");
-        assert_eq!(on_seen.empty_requests_passed_on, 0, "{what}");
+        // Every speculative trial that was accepted is announced, and the notice stops at the
+        // watch: it never reaches the problem.
+        assert_eq!(off_seen.notices, 0, "{what}");
+        assert!(on_seen.notices > 0, "{what}");
+        assert_eq!((off_empty, on_empty), (0, 0), "{what}");
         // Most first trials are accepted there: one call instead of two each.
         assert!(
             on.evaluations < off.evaluations,
