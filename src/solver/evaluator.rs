@@ -133,6 +133,9 @@ impl<'a> Evaluator<'a> {
     /// ∇f(x) and the Jacobian values; `None` if any is not finite.
     pub fn derivatives(&mut self, x: &[f64]) -> Option<(&[f64], &[f64])> {
         let b = &mut self.buffers;
+        // Told whatever the cached derivatives hold (a NaN too): without the trial request the
+        // problem would have seen this derivative request, and a watch would have taken the
+        // point for an accepted iterate.
         if self.derivatives_untold && self.derivatives_valid && b.derivatives_at == x {
             self.derivatives_untold = false;
             self.nlp.evaluate_all(
