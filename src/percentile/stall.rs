@@ -134,12 +134,8 @@ impl StallWatch {
         if self.values_at.as_slice() != x {
             nlp.constraints(x, &mut self.values);
         }
-        let v = self
-            .values
-            .iter()
-            .zip(self.lower.iter().zip(&self.upper))
-            .map(|(c, (l, u))| (l - c).max(c - u).max(0.0))
-            .fold(0.0, f64::max);
+        // The largest violation (a NaN row counts 0).
+        let v = crate::solver::largest_excess(&self.values, &self.lower, &self.upper).0;
         let z = self.z_index.map_or(0.0, |i| x[i]);
         let step = if self.last.len() == x.len() {
             x.iter()

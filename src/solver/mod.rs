@@ -755,14 +755,50 @@ fn check_bounds(lower: &[f64], upper: &[f64], what: &str) -> Result<(), String> 
 
 /// Largest violation of `lower ≤ v ≤ upper` (0 when all hold; NaN if a value is not finite).
 pub(crate) fn bound_violation(v: &[f64], lower: &[f64], upper: &[f64]) -> f64 {
-    let mut worst = 0.0_f64;
-    for ((&x, &l), &u) in v.iter().zip(lower).zip(upper) {
-        if !x.is_finite() {
-            return f64::NAN;
-        }
-        worst = worst.max(l - x).max(x - u);
+    match largest_excess(v, lower, upper) {
+        (worst, true) => worst,
+        (_, false) => f64::NAN,
     }
-    worst
+}
+
+/// The largest of +0.0 and every `lower_i − v_i` and `v_i − upper_i` that is not NaN (a NaN
+/// value adds nothing), and whether every value is finite.
+///
+/// Eight lanes, each keeping the largest term it has seen (a term replaces it only when
+/// strictly larger), then the lanes in order: a maximum does not depend on the order, so the
+/// result has the bits of one running maximum from +0.0 (`worst = worst.max(l − x).max(x − u)`;
+/// a zero result is +0.0, as no lane takes a −0.0). The running maximum was a chain of two
+/// dependent `max` per row, the SQP's largest own cost after the step QP on the lifting
+/// problems (≈ 2.6 % of the certified search, BENCHMARKS.md "Eighteenth session").
+pub(crate) fn largest_excess(v: &[f64], lower: &[f64], upper: &[f64]) -> (f64, bool) {
+    #[inline(always)]
+    fn keep(worst: f64, d: f64) -> f64 {
+        if d > worst {
+            d
+        } else {
+            worst
+        }
+    }
+    let count = v.len().min(lower.len()).min(upper.len());
+    let (v, lower, upper) = (&v[..count], &lower[..count], &upper[..count]);
+    let mut lanes = [0.0_f64; 8];
+    let mut finite = true;
+    let blocks = v
+        .chunks_exact(8)
+        .zip(lower.chunks_exact(8))
+        .zip(upper.chunks_exact(8));
+    for ((x, l), u) in blocks {
+        for j in 0..8 {
+            finite &= x[j].is_finite();
+            lanes[j] = keep(keep(lanes[j], l[j] - x[j]), x[j] - u[j]);
+        }
+    }
+    let mut worst = 0.0_f64;
+    for i in count / 8 * 8..count {
+        finite &= v[i].is_finite();
+        worst = keep(keep(worst, lower[i] - v[i]), v[i] - upper[i]);
+    }
+    (lanes.into_iter().fold(worst, keep), finite)
 }
 
 /// Evaluate f and c at the backend's point ourselves and assemble the [`Solution`].
@@ -825,5 +861,103 @@ pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         s.clone()
     } else {
         "unknown panic payload".to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{bound_violation, largest_excess};
+
+    /// The one running maximum [`bound_violation`] replaced.
+    fn sequential(v: &[f64], lower: &[f64], upper: &[f64]) -> f64 {
+        let mut worst = 0.0_f64;
+        for ((&x, &l), &u) in v.iter().zip(lower).zip(upper) {
+            if !x.is_finite() {
+                return f64::NAN;
+            }
+            worst = worst.max(l - x).max(x - u);
+        }
+        worst
+    }
+
+    /// The stall watch's violation measure [`largest_excess`] replaced (its NaN rows count 0).
+    fn stall_measure(v: &[f64], lower: &[f64], upper: &[f64]) -> f64 {
+        v.iter()
+            .zip(lower.iter().zip(upper))
+            .map(|(c, (l, u))| (l - c).max(c - u).max(0.0))
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn the_lanes_give_the_running_maximum_bit_for_bit() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        // Values on and off their bounds, signed zeros, infinite bounds, equal bounds.
+        let pick = |r: u64| -> f64 {
+            match r % 9 {
+                0 => 0.0,
+                1 => -0.0,
+                2 => f64::INFINITY,
+                3 => f64::NEG_INFINITY,
+                4 => 1.0,
+                _ => (r >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0,
+            }
+        };
+        for len in [0, 1, 7, 8, 9, 16, 23, 100, 1_701] {
+            for _ in 0..50 {
+                let (mut v, mut lower, mut upper) = (vec![], vec![], vec![]);
+                for _ in 0..len {
+                    let (a, b) = (pick(next()), pick(next()));
+                    let (l, u) = match (a.min(b), a.max(b)) {
+                        (l, _) if l == f64::INFINITY => (0.0, l),
+                        (_, u) if u == f64::NEG_INFINITY => (u, 0.0),
+                        lu => lu,
+                    };
+                    let x = match next() % 5 {
+                        0 => l,
+                        1 => u,
+                        _ => pick(next()) * 0.5,
+                    };
+                    let x = if x.is_finite() { x } else { -0.0 };
+                    v.push(x);
+                    lower.push(l);
+                    upper.push(u);
+                }
+                let (want, got) = (
+                    sequential(&v, &lower, &upper),
+                    bound_violation(&v, &lower, &upper),
+                );
+                assert_eq!(want.to_bits(), got.to_bits(), "{v:?} {lower:?} {upper:?}");
+                // The stall watch's measure: NaN values add nothing.
+                let mut w = v.clone();
+                let plain = stall_measure(&w, &lower, &upper);
+                assert_eq!(
+                    plain.to_bits(),
+                    largest_excess(&w, &lower, &upper).0.to_bits()
+                );
+                if len > 0 {
+                    w[(next() % len as u64) as usize] = f64::NAN;
+                    let with_nan = stall_measure(&w, &lower, &upper);
+                    assert_eq!(
+                        with_nan.to_bits(),
+                        largest_excess(&w, &lower, &upper).0.to_bits()
+                    );
+                }
+                if len > 0 {
+                    let k = (next() % len as u64) as usize;
+                    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                        let mut w = v.clone();
+                        w[k] = bad;
+                        assert!(bound_violation(&w, &lower, &upper).is_nan());
+                        assert!(sequential(&w, &lower, &upper).is_nan());
+                    }
+                }
+            }
+        }
     }
 }
