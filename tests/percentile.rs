@@ -174,6 +174,70 @@ fn a_lift_impossible_at_every_z_says_what_blocks_it() {
     assert!(r.z.is_none() && r.percentile.is_none());
 }
 
+/// Every method answers inside the z range it is given: with z_high below z* the lift is
+/// infeasible up to the bound (the direct and certified searches once reported their z* from
+/// above z_high), with z_high above z* the same z* comes back.
+#[test]
+fn every_method_keeps_its_answer_inside_the_z_range() {
+    let t = task("s05.toml");
+    let z_star = search(&t, Method::Certified, None).z.unwrap();
+    for method in [
+        Method::Certified,
+        Method::Direct,
+        Method::Bisect,
+        Method::Enumerate,
+    ] {
+        let mut s = SearchSettings::for_task(&t, method).unwrap();
+        s.z_high = z_star - 0.3;
+        // Enumeration steps 0.01 from z_low: a short range.
+        s.z_low = if method == Method::Enumerate {
+            s.z_high - 0.05
+        } else {
+            s.z_low
+        };
+        let r = find_percentile(&t, &s).unwrap();
+        assert!(
+            matches!(r.status, SearchStatus::InfeasibleAtUpperBound { .. }),
+            "{method:?} with z_high {:.3} below z* {z_star:.3}: {:?} z = {:?}",
+            s.z_high,
+            r.status,
+            r.z
+        );
+        assert!(r.z.is_none() && r.prediction.is_none());
+    }
+    for method in [Method::Certified, Method::Direct] {
+        let mut s = SearchSettings::for_task(&t, method).unwrap();
+        s.z_high = z_star + 0.3;
+        let r = find_percentile(&t, &s).unwrap();
+        assert_eq!(r.status, SearchStatus::Found, "{method:?}");
+        let z = r.z.unwrap();
+        assert!(
+            z <= s.z_high && (z - z_star).abs() < 0.05,
+            "{method:?}: {z} against {z_star}"
+        );
+    }
+}
+
+/// A search whose solves at the upper bound all stop at the iteration cap has not shown that
+/// the lift is impossible: it says it failed and why, not "infeasible at the bound".
+#[test]
+fn a_search_capped_at_the_bound_says_it_failed_not_that_the_lift_is_impossible() {
+    let mut t = task("s05.toml");
+    t.optimisation.max_iterations = 10;
+    for method in [Method::Certified, Method::Bisect] {
+        let r = search(&t, method, None);
+        match &r.status {
+            SearchStatus::Failed { reason } => assert!(
+                reason.contains("iteration or time cap")
+                    && reason.contains("optimisation.max_iterations = 10"),
+                "{method:?}: {reason}"
+            ),
+            other => panic!("{method:?}: expected Failed, got {other:?} z = {:?}", r.z),
+        }
+        assert!(r.z.is_none());
+    }
+}
+
 /// A search whose handle is cancelled before it starts returns `Error::Cancelled` at once.
 #[test]
 fn a_cancelled_search_returns_cancelled() {

@@ -16,7 +16,7 @@ use crate::error::{Error, Result};
 use crate::lifting::formulation::{Family, Goal, Z_BOUNDS};
 use crate::lifting::predict::{
     checked_point, solve_problem_with, solve_with_starts_with, ActiveLimit, PredictOptions,
-    Prediction, TaskProblems,
+    Prediction, PredictionStatus, TaskProblems,
 };
 use crate::lifting::Task;
 use crate::strength::{percentile_from_z, StrengthJoint};
@@ -212,7 +212,9 @@ pub enum SearchStatus {
         /// Its violation, in the row's unit.
         violation: f64,
     },
-    /// The search could not decide (every solve failed numerically).
+    /// The search could not decide: every solve failed numerically, or every solve at the
+    /// upper bound stopped at its iteration or time cap without converging (then nothing shows
+    /// the lift impossible; `reason` says which cap to raise).
     Failed {
         /// Why.
         reason: String,
@@ -496,34 +498,69 @@ impl Search<'_> {
     /// feasibility phase (the minimum-z problem with z fixed, whose objective is almost only
     /// the constraint violation) followed by the effort solve from its point. A thin feasible
     /// set just above z* is found by the feasibility phase where effort solves can miss it.
-    fn feasible_at(&mut self, z: f64, warm: Option<&[f64]>) -> Result<Prediction> {
+    ///
+    /// With the motion, whether nothing was decided at z: no motion is feasible and every
+    /// solve that found none stopped at its iteration or time cap (none converged to an
+    /// infeasible point), so "infeasible at z" would be the cap's verdict, not the solver's.
+    fn feasible_at(&mut self, z: f64, warm: Option<&[f64]>) -> Result<(Prediction, bool)> {
+        let capped = |p: &Prediction| p.status == PredictionStatus::Capped;
         // Single starts for the effort solves; the multi-start goes into the feasibility phase.
         let p = self.solve_at(z, None, false)?;
         if p.is_feasible() {
-            return Ok(p);
+            return Ok((p, false));
         }
+        let mut undecided = capped(&p);
         if let Some(w) = warm {
             let q = self.solve_at(z, Some(w), false)?;
             if q.is_feasible() {
-                return Ok(q);
+                return Ok((q, false));
             }
+            undecided &= capped(&q);
         }
-        let Some(spline_x) = self.feasible_point_at(z, None)? else {
-            return Ok(p);
+        let (found, phase_capped) = self.feasible_point_at(z, None)?;
+        let Some(spline_x) = found else {
+            return Ok((p, undecided && phase_capped));
         };
         let q = self.solve_at(z, Some(&spline_x), false)?;
         if q.is_feasible() {
-            return Ok(q);
+            return Ok((q, false));
         }
         // The feasibility point itself, as a motion at z (checked by us).
         let problem = self.problems.problem(Goal::Effort { z })?;
-        Ok(checked_point(&problem, spline_x, &self.settings.predict))
+        let f = checked_point(&problem, spline_x, &self.settings.predict);
+        Ok((f, false))
+    }
+
+    /// The outcome "not decided at the upper bound": nothing feasible at z_high, but every
+    /// solve there stopped at its cap ([`Search::feasible_at`]), so the search says it failed
+    /// rather than that no percentile makes the lift possible.
+    fn capped_at_bound(&self, z: f64) -> Outcome {
+        let solver = &self.settings.predict.solver;
+        let time = if solver.max_time_s.is_finite() {
+            format!(", max_time_s = {}", solver.max_time_s)
+        } else {
+            String::new()
+        };
+        (
+            SearchStatus::Failed {
+                reason: format!(
+                    "no motion was found feasible at the search's upper bound z = {z:.3}, but every solve there stopped at its iteration or time cap (optimisation.max_iterations = {}{time}) without converging, so this does not show the lift is impossible: raise the cap",
+                    solver.max_iterations
+                ),
+            },
+            None,
+            None,
+        )
     }
 
     /// The feasibility phase: the minimum-z problem with z fixed at `z` (objective almost only
     /// the violation), with the multi-start; the spline variables of a point our check calls
-    /// feasible, if found.
-    fn feasible_point_at(&mut self, z: f64, warm: Option<&[f64]>) -> Result<Option<Vec<f64>>> {
+    /// feasible, if found, and whether its solve stopped at its iteration or time cap.
+    fn feasible_point_at(
+        &mut self,
+        z: f64,
+        warm: Option<&[f64]>,
+    ) -> Result<(Option<Vec<f64>>, bool)> {
         let mut phase1 = self.problems.problem(Goal::MinZ)?;
         phase1.z_bounds = (z, z);
         // From a warm point (the direct search's probe) one start; cold, the multi-start.
@@ -553,23 +590,24 @@ impl Search<'_> {
         self.solves += f.starts_tried;
         self.check_cancel()?;
         if f.is_feasible() {
-            return Ok(Some(f.x[..f.x.len() - 1].to_vec()));
+            return Ok((Some(f.x[..f.x.len() - 1].to_vec()), false));
         }
         // A watched probe that passed a feasible iterate (z is fixed here) and left it: that
         // point, if our check agrees.
         if let Some((_, x)) = log.feasible_iterate.take() {
             let q = checked_point(&phase1, x, &self.settings.predict);
             if q.is_feasible() {
-                return Ok(Some(q.x[..q.x.len() - 1].to_vec()));
+                return Ok((Some(q.x[..q.x.len() - 1].to_vec()), false));
             }
         }
+        let capped = f.status == PredictionStatus::Capped;
         if from_warm {
             if log.stalled.get().is_some() {
                 f.solver_status = stall::stopped_status(&f.solver_status);
             }
             self.failed_probe = Some((z, f, log.stalled.get()));
         }
-        Ok(None)
+        Ok((None, capped))
     }
 
     /// Minimise z, then the effort-optimal motion at z*; with the minimum, kept for a certified
@@ -612,10 +650,14 @@ impl Search<'_> {
         given.outcome.clone()
     }
 
-    /// Minimise z: the minimum-z point (z last in its x), or bisection's outcome (an
-    /// effort-optimal motion) when the direct formulation found no feasible point.
+    /// Minimise z within [z_low, z_high]: the minimum-z point (z last in its x), or
+    /// bisection's outcome (an effort-optimal motion) when the direct formulation found no
+    /// feasible point.
     fn direct_min(&mut self) -> Result<Outcome> {
         let mut problem = self.problems.problem(Goal::MinZ)?;
+        // z within the search's range: above z_high nothing counts (the default range is the
+        // problem's own, Z_BOUNDS).
+        problem.z_bounds = (self.settings.z_low, self.settings.z_high);
         // One deterministic start on the feasible side (z0 = 2). A second start at z0 = 0 was
         // measured on the 19 study tasks: it lowered z* on one task by 0.0015 and cost 10 ms
         // per task; the probe below the minimum catches larger gaps.
@@ -635,7 +677,8 @@ impl Search<'_> {
             if probe < self.settings.z_low {
                 break;
             }
-            let Some(x) = self.feasible_point_at(probe, Some(&min.x[..min.x.len() - 1]))? else {
+            let (Some(x), _) = self.feasible_point_at(probe, Some(&min.x[..min.x.len() - 1]))?
+            else {
                 break;
             };
             let mut x = x;
@@ -686,18 +729,21 @@ impl Search<'_> {
 
     fn bisect(&mut self) -> Result<Outcome> {
         let (lo, hi) = (self.settings.z_low, self.settings.z_high);
-        let top = self.feasible_at(hi, None)?;
+        let (top, undecided) = self.feasible_at(hi, None)?;
+        if undecided {
+            return Ok(self.capped_at_bound(hi));
+        }
         if !top.is_feasible() {
             return Ok(blocked(&top));
         }
-        let bottom = self.feasible_at(lo, Some(&top.x))?;
+        let (bottom, _) = self.feasible_at(lo, Some(&top.x))?;
         if bottom.is_feasible() {
             return Ok((SearchStatus::FeasibleAtLowerBound, Some(lo), Some(bottom)));
         }
         let (mut lo, mut hi, mut best) = (lo, hi, top);
         while hi - lo > self.settings.tolerance {
             let mid = 0.5 * (lo + hi);
-            let p = self.feasible_at(mid, Some(&best.x))?;
+            let (p, _) = self.feasible_at(mid, Some(&best.x))?;
             if p.is_feasible() {
                 hi = mid;
                 best = p;
@@ -723,9 +769,11 @@ impl Search<'_> {
         // least-violation point found just below), which finds a small feasible set just above
         // z* that a cold start can miss.
         let mut previous: Option<Prediction> = None;
+        let mut undecided = false;
         for i in 0..=n {
             let z = (lo + step * i as f64).min(hi);
-            let p = self.feasible_at(z, previous.as_ref().map(|p| p.x.as_slice()))?;
+            let (p, capped) = self.feasible_at(z, previous.as_ref().map(|p| p.x.as_slice()))?;
+            undecided = capped;
             if p.is_feasible() {
                 let status = if i == 0 {
                     SearchStatus::FeasibleAtLowerBound
@@ -737,6 +785,9 @@ impl Search<'_> {
             previous = Some(p);
         }
         // The last step was z_high itself: what blocks the lift there.
+        if undecided {
+            return Ok(self.capped_at_bound(hi));
+        }
         Ok(previous.as_ref().map_or_else(
             || {
                 (
