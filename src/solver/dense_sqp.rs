@@ -531,17 +531,16 @@ impl Workspace {
         }
     }
 
-    /// ∇f + Jᵀλ (λ = our constraint multipliers) into `out`.
+    /// ∇f + Jᵀλ (λ = our constraint multipliers) into `out`. The rows with λ ≠ 0 (few: the
+    /// active ones) in row order, found eight at a time ([`nonzero_rows`]).
     fn lagrangian_gradient(&self, n: usize, m: usize, out: &mut [f64]) {
         out.copy_from_slice(&self.g);
-        for i in 0..m {
+        nonzero_rows(&self.lambda[..m], |i| {
             let l = self.lambda[i];
-            if l != 0.0 {
-                for (o, a) in out.iter_mut().zip(&self.normals[i * n..(i + 1) * n]) {
-                    *o += l * a;
-                }
+            for (o, a) in out.iter_mut().zip(&self.normals[i * n..(i + 1) * n]) {
+                *o += l * a;
             }
-        }
+        });
     }
 
     /// Our multipliers from QP forces `w` (λ = −w: Bp + g = Σ w_i a_i ⇔ ∇f + Jᵀλ + ν = −Bp)
@@ -1058,10 +1057,10 @@ fn nan_or_above(v: f64, t: f64) -> bool {
 fn complementarity(ws: &Workspace, m: usize, weight: Option<f64>, ftol: f64) -> f64 {
     let mut worst = 0.0_f64;
     let rows = ws.lambda.len();
-    for i in 0..rows {
+    let row = |i: usize| {
         // A row without a multiplier adds nothing unless it is an elastic row (most rows).
         if ws.lambda[i] == 0.0 && (weight.is_none() || i >= m) {
-            continue;
+            return;
         }
         let v = if i < m { ws.c[i] } else { ws.x[i - m] };
         let (mut l, mut u) = (ws.lower[i], ws.upper[i]);
@@ -1083,8 +1082,40 @@ fn complementarity(ws: &Workspace, m: usize, weight: Option<f64>, ftol: f64) -> 
         } else if w != 0.0 {
             worst = f64::INFINITY;
         }
+    };
+    // Without the elastic weight only rows with a multiplier count: those, in row order,
+    // found eight at a time.
+    match weight {
+        None => nonzero_rows(&ws.lambda[..rows], row),
+        Some(_) => (0..rows).for_each(row),
     }
     worst
+}
+
+/// `f(i)` for every i with `v[i] ≠ 0` (NaN included), in ascending order; a block of eight
+/// that is all ±0 is passed over with one test (most multipliers are 0: the inactive rows).
+#[inline(always)]
+fn nonzero_rows(v: &[f64], mut f: impl FnMut(usize)) {
+    let mut blocks = v.chunks_exact(8);
+    for (b, block) in (&mut blocks).enumerate() {
+        let mut any = false;
+        for &x in block {
+            any |= x != 0.0;
+        }
+        if any {
+            for (j, &x) in block.iter().enumerate() {
+                if x != 0.0 {
+                    f(8 * b + j);
+                }
+            }
+        }
+    }
+    let whole = v.len() / 8 * 8;
+    for (j, &x) in blocks.remainder().iter().enumerate() {
+        if x != 0.0 {
+            f(whole + j);
+        }
+    }
 }
 
 #[cfg(test)]
