@@ -132,6 +132,80 @@ fn fit_writes_a_loadable_database_and_rejects_short_data() {
     assert_eq!(code, 2, "{err}");
 }
 
+/// `strength fit` refuses data it would misread or lose: an `--out` that is the data file
+/// (the data stay as they were), angles in degrees in a column named `angle_rad`, velocities
+/// in °/s in `velocity_rad_s`, and rows whose torques are all 0. Each is exit code 2 naming
+/// the file, the line and column or the flag, and the allowed range.
+#[test]
+fn fit_refuses_to_overwrite_its_data_and_data_in_the_wrong_unit() {
+    let fit = |data: &std::path::Path, out: &std::path::Path| {
+        dynlift(&[
+            "strength",
+            "fit",
+            "--data",
+            data.to_str().unwrap(),
+            "--joint",
+            "hip",
+            "--direction",
+            "extension",
+            "--cv",
+            "0.2",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let rows = |angle: f64, velocity: f64, torque: f64| -> String {
+        let mut csv = String::from("angle_rad,velocity_rad_s,torque_nm\n");
+        for i in 0..5 {
+            for k in 0..4 {
+                let (q, v) = (angle * (0.2 + 0.2 * i as f64), velocity * (k as f64 - 1.5));
+                csv.push_str(&format!("{q},{v},{}\n", torque * (1.0 + 0.1 * i as f64)));
+            }
+        }
+        csv
+    };
+    let out = tmp("fitted.toml");
+    let data = tmp("own.csv");
+    let good = rows(1.0, 1.0, 200.0);
+    std::fs::write(&data, &good).unwrap();
+    let (code, _, err) = fit(&data, &data);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--out") && err.contains("--data"), "{err}");
+    assert_eq!(std::fs::read_to_string(&data).unwrap(), good);
+    let (code, _, err) = fit(&data, &out);
+    assert_eq!(code, 0, "{err}");
+
+    for (name, csv, column, range) in [
+        (
+            "deg.csv",
+            rows(60.0, 1.0, 200.0),
+            "column angle_rad",
+            "±2π rad",
+        ),
+        (
+            "degs.csv",
+            rows(1.0, 120.0, 200.0),
+            "column velocity_rad_s",
+            "±50 rad/s",
+        ),
+        (
+            "zero.csv",
+            rows(1.0, 1.0, 0.0),
+            "column torque_nm",
+            "at least one row",
+        ),
+    ] {
+        let data = tmp(name);
+        std::fs::write(&data, csv).unwrap();
+        let (code, _, err) = fit(&data, &out);
+        assert_eq!(code, 2, "{name}: {err}");
+        assert!(
+            err.contains(name) && err.contains(column) && err.contains(range),
+            "{name}: {err}"
+        );
+    }
+}
+
 #[test]
 fn plot_writes_svg_and_png() {
     if dynlift::report::strength_plot::find_system_font().is_none() {

@@ -336,8 +336,31 @@ fn plot(a: PlotArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Whether `a` and `b` name the same existing file (after links and `..`).
+fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
+}
+
 fn fit(a: FitArgs) -> anyhow::Result<()> {
     let data_name = a.data.display().to_string();
+    // The database written must not replace the data it was fitted to, or the base it extends.
+    let base = std::path::Path::new(&a.base);
+    for (flag, input) in [("--data", a.data.as_path()), ("--base", base)] {
+        if same_file(&a.out, input) {
+            return Err(dynlift::Error::input(
+                "--out",
+                "out",
+                format!(
+                    "{} is the {flag} file: writing the fitted database there would replace it; give another --out",
+                    a.out.display()
+                ),
+            )
+            .into());
+        }
+    }
     let (r, out_db) = api::strength_fit(&api::StrengthFitRequest {
         data_csv: dynlift::error::read_text_limited(&a.data, MAX_FIT_CSV_BYTES, "fit CSV")?,
         data_source: data_name.clone(),

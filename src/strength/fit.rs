@@ -48,9 +48,16 @@ pub struct LogisticFit {
     pub cv: Option<f64>,
 }
 
+/// Largest |velocity| a `strength fit` row may have, rad/s (≈ 2 900 °/s; isokinetic
+/// dynamometers test up to about 500 °/s): a larger value in a `velocity_rad_s` column is most
+/// likely in °/s.
+pub const MAX_FIT_VELOCITY_RAD_S: f64 = 50.0;
+
 /// Read dynamometer rows from CSV text with a header naming the columns: `angle_rad` or
 /// `angle_deg`; `velocity_rad_s` or `velocity_deg_s`; `torque_nm`; optional `sd_nm`. Lines
-/// starting with `#` are comments. `source_name` names the file in errors.
+/// starting with `#` are comments. `source_name` names the file in errors. Angles are within
+/// ±2π rad ([`crate::files::motion_csv::MAX_ANGLE_RAD`], as a motion's) and velocities within
+/// ±[`MAX_FIT_VELOCITY_RAD_S`]; at least one torque is above 0.
 pub fn read_fit_csv(text: &str, source_name: &str) -> Result<Vec<FitSample>> {
     let mut lines = text
         .lines()
@@ -137,12 +144,51 @@ pub fn read_fit_csv(text: &str, source_name: &str) -> Result<Vec<FitSample>> {
             }
             None => None,
         };
+        // In the column's unit (rad or °, rad/s or °/s), with the likely mistake named where
+        // the column says radians.
+        let out_of_range = |col: (usize, f64), rad: [&str; 2], deg: [&str; 2]| {
+            let given = cells.get(col.0).copied().unwrap_or_default();
+            let ([unit, range], hint) = if col.1 == 1.0 {
+                let name = names[col.0].replace("rad", "deg");
+                (
+                    rad,
+                    format!(" (was it given in degrees? then name the column {name})"),
+                )
+            } else {
+                (deg, String::new())
+            };
+            Error::input(
+                source_name,
+                format!("line {}, column {}", line_index + 1, names[col.0]),
+                format!("{given} {unit} is outside the allowed range {range}{hint}"),
+            )
+        };
+        let angle_rad = get(angle)?;
+        let max_angle = crate::files::motion_csv::MAX_ANGLE_RAD;
+        if angle_rad.abs() > max_angle {
+            return Err(out_of_range(angle, ["rad", "±2π rad"], ["°", "±360°"]));
+        }
+        let velocity_rad_s = get(velocity)?;
+        if velocity_rad_s.abs() > MAX_FIT_VELOCITY_RAD_S {
+            return Err(out_of_range(
+                velocity,
+                ["rad/s", "±50 rad/s"],
+                ["°/s", "±2 865 °/s"],
+            ));
+        }
         rows.push(FitSample {
-            angle_rad: get(angle)?,
-            velocity_rad_s: get(velocity)?,
+            angle_rad,
+            velocity_rad_s,
             torque_nm,
             sd_nm,
         });
+    }
+    if !rows.is_empty() && rows.iter().all(|r| r.torque_nm == 0.0) {
+        return Err(Error::input(
+            source_name,
+            "column torque_nm",
+            "every torque is 0 N·m: there is no strength to fit (at least one row must be above 0)",
+        ));
     }
     Ok(rows)
 }
