@@ -206,6 +206,33 @@ fn fit_refuses_to_overwrite_its_data_and_data_in_the_wrong_unit() {
     }
 }
 
+/// `strength show --at` refuses an angle or velocity no joint has (most likely degrees given
+/// for radians), naming the field and the range; without `v=` the velocity is 0.
+#[test]
+fn show_at_refuses_states_outside_the_ranges() {
+    for (at, field, range) in [
+        ("joint=hip,q=90,v=1", "flexion_angle_rad", "±2π rad"),
+        (
+            "joint=hip,q=0.5,v=1e308",
+            "flexion_velocity_rad_s",
+            "±50 rad/s",
+        ),
+        (
+            "joint=knee,q_deg=30,v_deg_s=-9000",
+            "flexion_velocity_rad_s",
+            "±50 rad/s",
+        ),
+    ] {
+        let (code, _, err) = dynlift(&["strength", "show", "--at", at]);
+        assert_eq!(code, 2, "{at}: {err}");
+        assert!(err.contains(field) && err.contains(range), "{at}: {err}");
+    }
+    let (code, out, err) = dynlift(&["strength", "show", "--json", "--at", "joint=hip,q=0.5"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["at"][0]["flexion_velocity_rad_s"], 0.0);
+}
+
 #[test]
 fn plot_writes_svg_and_png() {
     if dynlift::report::strength_plot::find_system_font().is_none() {

@@ -210,6 +210,34 @@ pub fn strength_show(request: &StrengthShowRequest) -> Result<StrengthShowRespon
         .iter()
         .map(|p| {
             let joint = joint_named("--at", &p.joint)?;
+            // The ranges of dynamometer data (`strength fit`): beyond them a number is a
+            // unit mistake (degrees for radians), not a joint state.
+            let max_v = crate::strength::MAX_FIT_VELOCITY_RAD_S;
+            for (field, v, limit, range) in [
+                (
+                    "flexion_angle_rad",
+                    p.flexion_angle_rad,
+                    crate::files::motion_csv::MAX_ANGLE_RAD,
+                    "±2π rad".to_string(),
+                ),
+                (
+                    "flexion_velocity_rad_s",
+                    p.flexion_velocity_rad_s,
+                    max_v,
+                    format!("±{max_v} rad/s"),
+                ),
+            ] {
+                if !(v.abs() <= limit) {
+                    return Err(crate::Error::input(
+                        "--at",
+                        field,
+                        format!(
+                            "{} is outside the allowed range {range}",
+                            crate::error::number(v)
+                        ),
+                    ));
+                }
+            }
             let lim = db.limits(
                 joint,
                 &body,

@@ -68,7 +68,8 @@ struct ShowArgs {
     #[arg(long)]
     percentile: Option<f64>,
     /// Evaluate the limits at `joint=NAME,q=ANGLE_RAD,v=VELOCITY_RAD_S` (anatomical flexion
-    /// angle and velocity; `q_deg=`, `v_deg_s=` in degrees); repeatable.
+    /// angle and velocity; `q_deg=`, `v_deg_s=` in degrees; without `v=` the velocity is 0,
+    /// isometric; |q| ≤ 2π rad, |v| ≤ 50 rad/s); repeatable.
     #[arg(long, allow_hyphen_values = true)]
     at: Vec<String>,
     /// Print JSON.
