@@ -1,6 +1,6 @@
 //! The motion CSV format: one row per time sample, a header naming the columns (any order).
 //!
-//! - `time_s`: time, s, strictly increasing.
+//! - `time_s`: time, s, strictly increasing, in steps of at least [`MIN_TIME_STEP_S`].
 //! - the 10 coordinates by DOF name: `z`, `y` (m), `beta`, `spine`, `shoulder`, `elbow`, `hip`,
 //!   `knee`, `ankle`, `mtp` (rad, model sign; see docs/MODEL.md).
 //! - optional velocities `<dof>_vel` (m/s or rad/s) and accelerations `<dof>_acc` (m/s² or
@@ -105,6 +105,10 @@ fn required_columns() -> String {
 pub const MAX_TRANSLATION_M: f64 = 10.0;
 /// Largest |joint angle| accepted, rad (2π).
 pub const MAX_ANGLE_RAD: f64 = std::f64::consts::TAU;
+/// Smallest time step between samples accepted, s (1 µs: motion capture samples at up to a
+/// few kHz; a smaller step is a unit mistake, and differentiating over it gives velocities
+/// and torques of 10^300).
+pub const MIN_TIME_STEP_S: f64 = 1e-6;
 
 /// Check one coordinate sample against [`MAX_TRANSLATION_M`] / [`MAX_ANGLE_RAD`].
 fn check_coordinate(dof: Dof, v: f64) -> std::result::Result<f64, String> {
@@ -242,6 +246,19 @@ pub fn parse_motion_csv(text: &str, source_name: &str) -> Result<MotionSamples> 
                 return Err(err(
                     format!("line {line}, column {TIME_COLUMN}"),
                     format!("time {t} s is not after the previous sample's {prev} s; time must increase strictly"),
+                ));
+            }
+            if t - prev < MIN_TIME_STEP_S {
+                use crate::error::number;
+                return Err(err(
+                    format!("line {line}, column {TIME_COLUMN}"),
+                    format!(
+                        "time {} s is {} s after the previous sample's {} s; the allowed time step is at least {} s (are the times in seconds?)",
+                        number(t),
+                        number(t - prev),
+                        number(prev),
+                        number(MIN_TIME_STEP_S)
+                    ),
                 ));
             }
         }
@@ -419,6 +436,24 @@ mod tests {
         assert_eq!(m.states, states);
         assert_eq!(m.velocities, DerivativeSource::Columns);
         assert_eq!(m.accelerations, DerivativeSource::Columns);
+    }
+
+    /// Times 1e-150 s apart (a unit mistake) once gave torques of 10^300 with exit code 0.
+    #[test]
+    fn time_steps_below_a_microsecond_are_refused_naming_line_and_range() {
+        let (t, states) = samples();
+        for scale in [1e-7, 1e-150] {
+            let t: Vec<f64> = t.iter().map(|v| v * scale / 0.025).collect();
+            let e = parse_motion_csv(&format_motion_csv(&t, &states), "fast.csv")
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("fast.csv") && e.contains("column time_s") && e.contains("1e-6 s"),
+                "{e}"
+            );
+        }
+        let t: Vec<f64> = t.iter().map(|v| v * 2e-6 / 0.025).collect();
+        assert!(parse_motion_csv(&format_motion_csv(&t, &states), "mem").is_ok());
     }
 
     #[test]
