@@ -1,8 +1,10 @@
 //! The one way dynlift writes a file, and the one way it makes a path from user text.
 //!
-//! [`write_atomic`] writes a temporary file beside the target (`.NAME.tmp-PID-N`), flushes it
-//! to the disk, and renames it into place: a reader, a killed run or a full disk never sees a
-//! half-written file under its final name, and on any error the temporary is removed.
+//! [`write_atomic`] writes a temporary file beside the target (`.dynlift.tmp-PID-N`, at most
+//! 44 bytes whatever the target's name, so a target name the file system allows always leaves
+//! room for it), flushes it to the disk, and renames it into place: a reader, a killed run or a
+//! full disk never sees a half-written file under its final name, and on any error the
+//! temporary is removed.
 //!
 //! [`OutputDir`] is a directory chosen by the user; the names joined to it (task names,
 //! database names) must be plain file names, so nothing is ever written outside it.
@@ -29,9 +31,21 @@ pub fn set_fsync(on: bool) {
 /// Counter that keeps the temporaries of concurrent writers in one process apart.
 static TEMPORARY_COUNTER: AtomicU64 = AtomicU64::new(0);
 
-/// The marker in every temporary file name (`.NAME.tmp-PID-N`), so a later run can remove
+/// The marker in every temporary file name (`.dynlift.tmp-PID-N`), so a later run can remove
 /// what a killed run left behind.
 pub const TEMPORARY_MARKER: &str = ".tmp-";
+
+/// The temporary beside `path`: `.dynlift.tmp-PID-N` in the same directory (so the rename
+/// stays on one file system), of bounded length: the target's own name is not in it, since a
+/// target name near the file system's limit (255 bytes on most) would make a temporary
+/// `.NAME.tmp-…` too long to create.
+fn temporary_beside(path: &Path) -> PathBuf {
+    path.with_file_name(format!(
+        ".dynlift{TEMPORARY_MARKER}{}-{}",
+        std::process::id(),
+        TEMPORARY_COUNTER.fetch_add(1, Ordering::Relaxed)
+    ))
+}
 
 /// A write failure injected for tests: when the environment variable
 /// `DYNLIFT_FAIL_WRITES_MATCHING` is set, every file whose name contains its value fails with
@@ -52,10 +66,13 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
     if let Some(d) = dir {
         create_dir(d)?;
     }
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .ok_or_else(|| Error::input(path.display().to_string(), "path", "not a file name"))?;
+    if path.file_name().is_none() {
+        return Err(Error::input(
+            path.display().to_string(),
+            "path",
+            "not a file name",
+        ));
+    }
     if path.is_dir() {
         return Err(Error::input(
             path.display().to_string(),
@@ -77,11 +94,7 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
             ));
         }
     }
-    let tmp = path.with_file_name(format!(
-        ".{name}{TEMPORARY_MARKER}{}-{}",
-        std::process::id(),
-        TEMPORARY_COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
+    let tmp = temporary_beside(path);
     let sync = FSYNC_EACH_FILE.load(Ordering::Relaxed);
     let written = (|| -> std::io::Result<()> {
         let mut f = std::fs::OpenOptions::new()
@@ -101,6 +114,19 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
     })();
     if let Err(e) = written {
         let _ = std::fs::remove_file(&tmp);
+        // The temporary's name is short, so a name too long is the target's own: a bad input.
+        if e.kind() == std::io::ErrorKind::InvalidFilename {
+            return Err(Error::input(
+                path.display().to_string(),
+                "file name",
+                format!(
+                    "the file system refuses the name ({e}): it is {} bytes, and most file \
+                     systems allow at most 255 bytes per name (4096 per path); give a shorter \
+                     name",
+                    path.file_name().map_or(0, |n| n.len())
+                ),
+            ));
+        }
         return Err(Error::io(path, e));
     }
     // Make the rename itself durable (best effort: not every file system allows it).
@@ -210,5 +236,57 @@ pub fn remove_stale_temporaries<'a>(dirs: impl IntoIterator<Item = &'a Path>) {
                 let _ = std::fs::remove_file(e.path());
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("dynlift-atomic-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn entries(d: &Path) -> Vec<String> {
+        std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect()
+    }
+
+    /// A name of 250 bytes is legal on the file systems dynlift runs on (255 bytes), and its
+    /// temporary must fit too: `.NAME.tmp-PID-N` did not ("File name too long").
+    #[test]
+    fn a_long_legal_name_is_written_through_a_short_temporary() {
+        let d = scratch("long");
+        let target = d.join(format!("{}.html", "b".repeat(245)));
+        assert_eq!(target.file_name().unwrap().len(), 250);
+        write_atomic(&target, b"report").unwrap();
+        assert_eq!(std::fs::read(&target).unwrap(), b"report");
+        assert_eq!(entries(&d).len(), 1, "{:?}", entries(&d));
+        let tmp = temporary_beside(&target);
+        let tmp_name = tmp.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(tmp_name.len() <= 44, "{tmp_name}");
+        assert_eq!(tmp.parent(), target.parent());
+        assert!(tmp_name.starts_with('.') && tmp_name.contains(TEMPORARY_MARKER));
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    /// A name longer than the file system allows is a bad input naming the target, never the
+    /// temporary, and leaves nothing behind.
+    #[test]
+    fn a_name_too_long_is_an_input_error_naming_the_target() {
+        let d = scratch("too-long");
+        let name = format!("{}.html", "c".repeat(295));
+        let e = write_atomic(&d.join(&name), b"report").unwrap_err();
+        assert!(e.is_input(), "{e}");
+        let msg = e.to_string();
+        assert!(msg.contains(&name) && msg.contains("300 bytes"), "{msg}");
+        assert!(!msg.contains(TEMPORARY_MARKER), "{msg}");
+        assert!(entries(&d).is_empty(), "{:?}", entries(&d));
+        let _ = std::fs::remove_dir_all(&d);
     }
 }
