@@ -486,3 +486,73 @@ fn a_windows_1252_plate_csv_is_read() {
         "{warnings:?}"
     );
 }
+
+/// `text` with the frame rate of its header (TRC `DataRate`/`CameraRate`, Motive's frame
+/// rates) replaced by `rate`, the times left as they are.
+fn with_header_rate(text: &str, format: MarkerFormat, rate: &str) -> String {
+    match format {
+        MarkerFormat::Trc => {
+            let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+            let f: Vec<&str> = lines[2].split('\t').collect();
+            let mut f: Vec<String> = f.iter().map(|s| s.to_string()).collect();
+            f[0] = rate.to_string();
+            f[1] = rate.to_string();
+            lines[2] = f.join("\t");
+            lines.join("\n") + "\n"
+        }
+        _ => text
+            .replace("Capture Frame Rate,50.000000", &format!("Capture Frame Rate,{rate}"))
+            .replace("Export Frame Rate,50.000000", &format!("Export Frame Rate,{rate}")),
+    }
+}
+
+/// The header's frame rate is checked against the file's own Time column: a TRC whose DataRate
+/// says 1e9 Hz (or 100 Hz) over times 0.02 s apart, a Motive export whose frame rates say
+/// 1e12 Hz, are refused naming the file, the header field and both rates (they were read at
+/// the header's rate: "131 frames at 1000000000 Hz", another stature, another z, and a 0.16 s
+/// gap filled under --max-gap 0.1 as if it were 0.08 s). A header within 1 % of the times is
+/// read (0.5 % off: a rate rounded in the header).
+#[test]
+fn a_header_rate_that_contradicts_the_time_column_is_refused() {
+    for (file, format, field) in [
+        ("lift.trc", MarkerFormat::Trc, "header DataRate"),
+        ("lift_motive.csv", MarkerFormat::MotiveCsv, "Export Frame Rate"),
+    ] {
+        let text = std::fs::read_to_string(fixture(file)).unwrap();
+        for rate in ["1e9", "1e12", "100", "25", "49"] {
+            let bad = with_header_rate(&text, format, rate);
+            assert_ne!(bad, text, "{file}: the rate was not replaced");
+            let e = read_trial_bytes(bad.as_bytes(), file, format, None).unwrap_err();
+            let msg = e.to_string();
+            assert!(e.is_input(), "{file} {rate}: {msg}");
+            assert!(
+                msg.starts_with(&format!("{file}: {field}: ")) && msg.contains("0.02 s"),
+                "{file} {rate}: {msg}"
+            );
+            assert!(msg.contains("50.000 Hz"), "{file} {rate}: {msg}");
+        }
+        let near = with_header_rate(&text, format, "50.25");
+        let (t, ..) = read_trial_bytes(near.as_bytes(), file, format, None).unwrap();
+        assert_eq!(t.rate_hz, 50.25, "{file}");
+    }
+}
+
+/// Real exports round their times: a 240 Hz TRC with the 5 decimals Cortex writes (steps of
+/// 0.00416 and 0.00417 s) reads at its header's rate; so does one whose times start late.
+#[test]
+fn rounded_times_of_a_fast_trial_agree_with_its_header_rate() {
+    let text = std::fs::read_to_string(fixture("lift.trc")).unwrap();
+    let fast: String = with_header_rate(&text, MarkerFormat::Trc, "240.00")
+        .lines()
+        .map(|l| {
+            let mut f: Vec<String> = l.split('\t').map(str::to_string).collect();
+            if let Ok(frame) = f[0].parse::<u32>() {
+                f[1] = format!("{:.5}", 12.3 + (frame - 1) as f64 / 240.0);
+            }
+            f.join("\t") + "\n"
+        })
+        .collect();
+    let (t, ..) = read_trial_bytes(fast.as_bytes(), "fast.trc", MarkerFormat::Trc, None).unwrap();
+    assert_eq!(t.rate_hz, 240.0);
+    assert_eq!(t.times_s[0], 12.3);
+}

@@ -51,6 +51,13 @@ use std::collections::BTreeMap;
 /// Largest first-frame number accepted (far beyond any capture; keeps frame arithmetic exact).
 pub const MAX_FRAME_NUMBER: u64 = 1_000_000_000_000_000;
 
+/// Largest relative difference accepted between a text export's header frame rate and the
+/// rate of its own Time column ([`MarkerTrial::check_rate_against_times`]): 1 %. The times'
+/// decimals round the step far less (a 240 Hz TRC's times with 5 decimals step by 0.00417 ±
+/// 0.00001 s, 0.24 %); a wrong header is off by far more (a file resampled with its header
+/// kept, a rate typed by hand).
+pub const RATE_TOLERANCE: f64 = 0.01;
+
 /// A marker trial as read from a file: a uniform frame rate, one time per frame and, per marker
 /// name, one 3-D position per frame (NaN where the marker was not seen).
 #[derive(Clone, Debug, PartialEq)]
@@ -100,6 +107,39 @@ impl MarkerTrial {
             self.units = LengthUnit::Metres;
         }
         self
+    }
+
+    /// Check a frame rate read from a header (`field` names it, e.g. "header DataRate")
+    /// against the trial's own times: the rate of the median time step must agree with it
+    /// within [`RATE_TOLERANCE`]. The rate sets the gap lengths filled and the filter, the
+    /// times set the events and the derivatives, so a header that disagrees with its Time
+    /// column is refused, naming both rates. Trials with fewer than two frames, or with times
+    /// that are not finite and increasing (which [`Self::validate`] refuses), are not checked.
+    pub fn check_rate_against_times(&self, field: &str) -> crate::Result<()> {
+        let mut steps: Vec<f64> = self.times_s.windows(2).map(|w| w[1] - w[0]).collect();
+        if steps.is_empty() || steps.iter().any(|d| !(d.is_finite() && *d > 0.0)) {
+            return Ok(());
+        }
+        steps.sort_by(f64::total_cmp);
+        let median_s = steps[steps.len() / 2];
+        let from_times_hz = 1.0 / median_s;
+        if (self.rate_hz - from_times_hz).abs() <= RATE_TOLERANCE * from_times_hz {
+            return Ok(());
+        }
+        Err(crate::Error::input(
+            &self.source,
+            field,
+            format!(
+                "{} Hz disagrees with the file's Time column, whose median step is {} s \
+                 ({:.3} Hz), by more than {} %; fix the header's rate or the times (the rate \
+                 sets the gaps filled and the filter, the times the events)",
+                crate::error::number(self.rate_hz),
+                // Six significant digits: 0.02 s, not the subtraction's 0.020000000000000018.
+                crate::error::number(format!("{median_s:.5e}").parse().unwrap_or(median_s)),
+                from_times_hz,
+                100.0 * RATE_TOLERANCE
+            ),
+        ))
     }
 
     /// Check that the trial has frames, a positive rate and finite, increasing times.

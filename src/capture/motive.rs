@@ -21,7 +21,10 @@
 //! its "Total Exported Frames" is an error naming both counts. Only "Position" columns are read (rotations, marker quality and errors are skipped);
 //! a name that appears under several types (e.g. a rigid-body marker and a marker) is read from
 //! its first "Marker" columns; a name repeated under one type is an error. Empty cells are
-//! missing samples.
+//! missing samples. The metadata's "Export Frame Rate" (else "Capture Frame Rate") must agree
+//! with the Time column's median step within 1 %
+//! ([`super::MarkerTrial::check_rate_against_times`]); without either, the rate is the Time
+//! column's.
 
 use super::{LengthUnit, MarkerTrial};
 use crate::{Error, Result};
@@ -181,8 +184,9 @@ pub fn read_motive_csv(text: &str, source: &str) -> Result<(MarkerTrial, Option<
         None => None,
     };
     let meta_rate = meta_value("Export Frame Rate")
-        .or_else(|| meta_value("Capture Frame Rate"))
-        .and_then(|v| v.parse::<f64>().ok());
+        .map(|v| ("Export Frame Rate", v))
+        .or_else(|| meta_value("Capture Frame Rate").map(|v| ("Capture Frame Rate", v)))
+        .and_then(|(field, v)| Some((field, v.parse::<f64>().ok()?)));
 
     // Header rows up to the "Frame" row.
     let header_end = lines
@@ -334,20 +338,21 @@ pub fn read_motive_csv(text: &str, source: &str) -> Result<(MarkerTrial, Option<
         }
     }
     let rate_hz = match meta_rate {
-        Some(r) => r,
+        Some((_, r)) => r,
         None if times.len() >= 2 => (times.len() - 1) as f64 / (times[times.len() - 1] - times[0]),
         None => return Err(not_motive("no frame rate in the metadata line")),
     };
     let markers = columns.into_iter().map(|(n, _)| n).zip(tracks).collect();
-    Ok((
-        MarkerTrial {
-            rate_hz,
-            times_s: times,
-            first_frame: first_frame.unwrap_or(0),
-            markers,
-            units: declared_units.unwrap_or(LengthUnit::Metres),
-            source: source.to_string(),
-        },
-        declared_units,
-    ))
+    let trial = MarkerTrial {
+        rate_hz,
+        times_s: times,
+        first_frame: first_frame.unwrap_or(0),
+        markers,
+        units: declared_units.unwrap_or(LengthUnit::Metres),
+        source: source.to_string(),
+    };
+    if let Some((field, _)) = meta_rate {
+        trial.check_rate_against_times(field)?;
+    }
+    Ok((trial, declared_units))
 }

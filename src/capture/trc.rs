@@ -10,7 +10,9 @@
 //! ```
 //!
 //! Missing samples are empty fields (or "NaN"); a data line cut short leaves its last markers
-//! missing. Fields are split at tabs when the line has any, else at runs of spaces.
+//! missing. Fields are split at tabs when the line has any, else at runs of spaces. The header's
+//! `DataRate` (else `CameraRate`) must agree with the Time column's median step within 1 %
+//! ([`super::MarkerTrial::check_rate_against_times`]).
 
 use super::{LengthUnit, MarkerTrial};
 use crate::{Error, Result};
@@ -46,10 +48,11 @@ pub fn read_trc(text: &str, source: &str) -> Result<(MarkerTrial, Option<LengthU
         .zip(values.iter())
         .map(|(k, v)| (k.to_ascii_lowercase(), v.to_string()))
         .collect();
-    let rate_hz: f64 = header
+    let (rate_field, rate_hz): (&str, f64) = header
         .get("datarate")
-        .or_else(|| header.get("camerarate"))
-        .and_then(|v| v.parse().ok())
+        .map(|v| ("header DataRate", v))
+        .or_else(|| header.get("camerarate").map(|v| ("header CameraRate", v)))
+        .and_then(|(field, v)| Some((field, v.parse().ok()?)))
         .ok_or_else(|| not_trc("no numeric DataRate in the header"))?;
     let declared_units = match header.get("units") {
         Some(u) => Some(LengthUnit::parse(u).ok_or_else(|| {
@@ -178,5 +181,6 @@ pub fn read_trc(text: &str, source: &str) -> Result<(MarkerTrial, Option<LengthU
         units: declared_units.unwrap_or(LengthUnit::Metres),
         source: source.to_string(),
     };
+    trial.check_rate_against_times(rate_field)?;
     Ok((trial, declared_units))
 }
