@@ -501,8 +501,14 @@ fn with_header_rate(text: &str, format: MarkerFormat, rate: &str) -> String {
             lines.join("\n") + "\n"
         }
         _ => text
-            .replace("Capture Frame Rate,50.000000", &format!("Capture Frame Rate,{rate}"))
-            .replace("Export Frame Rate,50.000000", &format!("Export Frame Rate,{rate}")),
+            .replace(
+                "Capture Frame Rate,50.000000",
+                &format!("Capture Frame Rate,{rate}"),
+            )
+            .replace(
+                "Export Frame Rate,50.000000",
+                &format!("Export Frame Rate,{rate}"),
+            ),
     }
 }
 
@@ -516,7 +522,11 @@ fn with_header_rate(text: &str, format: MarkerFormat, rate: &str) -> String {
 fn a_header_rate_that_contradicts_the_time_column_is_refused() {
     for (file, format, field) in [
         ("lift.trc", MarkerFormat::Trc, "header DataRate"),
-        ("lift_motive.csv", MarkerFormat::MotiveCsv, "Export Frame Rate"),
+        (
+            "lift_motive.csv",
+            MarkerFormat::MotiveCsv,
+            "Export Frame Rate",
+        ),
     ] {
         let text = std::fs::read_to_string(fixture(file)).unwrap();
         for rate in ["1e9", "1e12", "100", "25", "49"] {

@@ -179,7 +179,7 @@ fn from_markers_frames_and_formats() {
             "from-markers",
             &fixture(f),
             "--frames",
-            "start=30,mid=60,end=100",
+            "start=30,mid=66,end=100",
         ]);
         assert_eq!(code, 0, "{f}: {err}");
         assert!(out.contains("start") && out.contains("end"), "{out}");
@@ -238,4 +238,58 @@ fn from_markers_bad_input_exits_2() {
     // A missing input file is bad input (#13): exit 2.
     let (code, _, _) = dynlift(&["posture", "from-markers", "/nonexistent/lift.trc"]);
     assert_eq!(code, 2);
+}
+
+/// A task tracks its mid posture at half the lift's duration, so `--frames mid=K` must be a
+/// frame at that time: within 2 % of the duration (or one frame) of halfway. Frame 20 of a
+/// 1–131 lift (0.38 s of 0–2.6 s) was written as `postures.mid` and tracked at 1.3 s; mid equal
+/// to start or end was accepted although the message says start < mid < end.
+#[test]
+fn from_markers_mid_frame_must_be_strictly_inside_and_at_halfway() {
+    let task_out = tmp("mid_frame_task.toml");
+    let run = |frames: &str| {
+        let _ = std::fs::remove_file(&task_out);
+        dynlift(&[
+            "posture",
+            "from-markers",
+            &fixture("lift.trc"),
+            "--frames",
+            frames,
+            "--task-out",
+            s(&task_out),
+            "--stature",
+            "1.8",
+            "--mass",
+            "80",
+            "--no-check",
+        ])
+    };
+    for frames in ["start=1,end=131,mid=1", "start=1,end=131,mid=131"] {
+        let (code, _, err) = run(frames);
+        assert_eq!(code, 2, "{frames}: {err}");
+        assert!(err.contains("need start < mid < end"), "{frames}: {err}");
+        assert!(!task_out.exists(), "{frames}: a task was written");
+    }
+    // Halfway of frames 1–131 (0–2.6 s) is frame 66 (1.3 s); 2 % of 2.6 s is 0.052 s, 2 frames.
+    let (code, _, err) = run("start=1,end=131,mid=20");
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("lift.trc: mid frame: frame 20 is at 0.380 s")
+            && err.contains("postures.mid")
+            && err.contains("1.300 s, frame 66"),
+        "{err}"
+    );
+    assert!(!task_out.exists(), "a task was written");
+    let (code, _, err) = run("start=1,end=131,mid=69");
+    assert_eq!(code, 2, "{err}");
+    for frames in [
+        "start=1,end=131,mid=66",
+        "start=1,end=131,mid=68",
+        "start=1,end=131,mid=64",
+    ] {
+        let (code, _, err) = run(frames);
+        assert_eq!(code, 0, "{frames}: {err}");
+        assert!(task_out.exists(), "{frames}");
+    }
+    let _ = std::fs::remove_file(&task_out);
 }

@@ -65,7 +65,9 @@ pub enum EventRequest {
     Frames {
         /// Start frame number.
         start: i64,
-        /// Mid frame number, if given.
+        /// Mid frame number, if given: strictly between start and end, and at most
+        /// [`MID_FRAME_TOLERANCE_FRACTION`] of the lift's duration or one frame interval
+        /// (the larger) from its halfway time, since a task tracks its mid posture at T/2.
         mid: Option<i64>,
         /// End frame number.
         end: i64,
@@ -78,6 +80,13 @@ pub enum EventRequest {
         end_s: f64,
     },
 }
+
+/// How far a mid frame given by hand ([`EventRequest::Frames`]) may lie from the lift's halfway
+/// time, as a fraction of the lift's duration (or one frame interval, if that is larger): 2 %.
+/// A task tracks its mid posture (`postures.mid`) at t = T/2 (SPEC, constraint 8;
+/// docs/METHOD.md) and has no field for another time, so a posture taken elsewhere would be
+/// tracked where the subject was not in it.
+pub const MID_FRAME_TOLERANCE_FRACTION: f64 = 0.02;
 
 /// Options of [`import_trial`]; `ImportOptions::new(constants)` gives the documented defaults.
 #[derive(Clone, Debug, PartialEq)]
@@ -543,7 +552,7 @@ fn import_read_trial(
             };
             let (s, e) = (index("start", start)?, index("end", end)?);
             let m = mid.map(|m| index("mid", m)).transpose()?;
-            if s >= e || m.is_some_and(|m| m < s || m > e) {
+            if s >= e || m.is_some_and(|m| m <= s || m >= e) {
                 return Err(Error::input(
                     &trial.source,
                     "event frames",
@@ -553,7 +562,30 @@ fn import_read_trial(
                     ),
                 ));
             }
-            (vec![LiftEvents::from_frames(&trial.times_s, s, m, e)], None)
+            let events = LiftEvents::from_frames(&trial.times_s, s, m, e);
+            if let Some(mid) = mid {
+                let t = &trial.times_s;
+                let half_s = 0.5 * (t[s] + t[e]);
+                let tolerance_s =
+                    (MID_FRAME_TOLERANCE_FRACTION * (t[e] - t[s])).max(1.0 / trial.rate_hz);
+                if (events.mid_s - half_s).abs() > tolerance_s * (1.0 + 1e-9) {
+                    let halfway = LiftEvents::from_frames(t, s, None, e);
+                    return Err(Error::input(
+                        &trial.source,
+                        "mid frame",
+                        format!(
+                            "frame {mid} is at {:.3} s, but a task tracks its mid posture \
+                             (postures.mid) at half the lift's duration: {half_s:.3} s, frame {} \
+                             for start {start} and end {end}; give that frame (or one within \
+                             {tolerance_s:.3} s of it: 2 % of the duration, at least one frame), \
+                             or leave mid out",
+                            events.mid_s,
+                            trial.frame_number(halfway.mid)
+                        ),
+                    ));
+                }
+            }
+            (vec![events], None)
         }
     };
     let events = if lifts.is_empty() {

@@ -48,7 +48,8 @@ pub struct TrialArgs {
     /// BOX:FARDL or a rigid body "Box").
     #[arg(long, value_delimiter = ',')]
     pub box_markers: Option<Vec<String>>,
-    /// Event frames as the file numbers them: `start=N,end=M[,mid=K]`.
+    /// Event frames as the file numbers them: `start=N,end=M[,mid=K]` (mid strictly between,
+    /// within 2 % of the duration or one frame of halfway; default halfway).
     #[arg(long, conflicts_with_all = ["events", "window"])]
     pub frames: Option<String>,
     /// Find every lift (`auto`): from the box markers, else from the hands.
