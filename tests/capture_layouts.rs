@@ -566,3 +566,45 @@ fn rounded_times_of_a_fast_trial_agree_with_its_header_rate() {
     assert_eq!(t.rate_hz, 240.0);
     assert_eq!(t.times_s[0], 12.3);
 }
+
+/// Plate forces and CoPs are range-checked on import as marker positions are: one Fz of
+/// 1e300 N (or "inf") in a plain or Motive plate CSV is an input error naming the file, the
+/// column, the line and the allowed range. (It was read, and `analyze --plates` printed "RMS
+/// error inf N (inf % BW, NaN % of measured), r = 0.000" with exit 0.)
+#[test]
+fn absurd_plate_values_are_refused_naming_file_column_and_line() {
+    let plain = "time_s,fx_n,fy_n,fz_n,cop_x,cop_y,cop_z\n\
+        0,0,0,800,0.3,0.1,0\n0.001,0,0,801,0.3,0.1,0\n0.002,0,0,802,0.3,0.1,0\n";
+    read_plates_bytes(plain.as_bytes(), "plate.csv").unwrap();
+    for (from, to, field, shown) in [
+        ("0,0,801,", "0,0,1e300,", "line 3, fz", "1e300 N"),
+        ("0,0,801,", "0,0,inf,", "line 3, fz", "inf N"),
+        ("0,0,801,", "-2e5,0,801,", "line 3, fx", "-200000 N"),
+        ("801,0.3,", "801,5e6,", "line 3, cop_x", "5000000 m"),
+    ] {
+        let bad = plain.replacen(from, to, 1);
+        assert_ne!(bad, plain);
+        let e = read_plates_bytes(bad.as_bytes(), "plate.csv").unwrap_err();
+        let msg = e.to_string();
+        assert!(e.is_input(), "{msg}");
+        assert!(
+            msg.starts_with(&format!(
+                "plate.csv: {field}: {shown} is outside the allowed range ±"
+            )),
+            "{msg}"
+        );
+    }
+    let motive = "Device Name,AMTI 1\n\n\
+        MocapFrame,MocapTime,DeviceFrame,Fx,Fy,Fz,Mx,My,Mz,Cx,Cy,Cz\n\
+        0,0.000000,0,0,800,0,0,0,0,0.01,0,0.02\n0,0.000000,1,0,801,0,0,0,0,0.01,0,0.02\n\
+        1,0.010000,2,0,802,0,0,0,0,0.01,0,0.02\n1,0.010000,3,0,803,0,0,0,0,0.01,0,0.02\n";
+    read_plates_bytes(motive.as_bytes(), "take_plate.csv").unwrap();
+    let bad = motive.replacen("0,802,", "0,1e300,", 1);
+    let e = read_plates_bytes(bad.as_bytes(), "take_plate.csv").unwrap_err();
+    assert!(
+        e.to_string().starts_with(
+            "take_plate.csv: line 6, Fy: 1e300 N is outside the allowed range ±100000 N"
+        ),
+        "{e}"
+    );
+}

@@ -135,6 +135,9 @@ pub enum CorrelationUndefined {
     ModelConstant,
     /// Both are.
     BothConstant,
+    /// The sums overflow (a force far beyond any plate's range, which the plate readers
+    /// refuse): no finite coefficient.
+    NotFinite,
 }
 
 impl std::fmt::Display for CorrelationUndefined {
@@ -144,6 +147,9 @@ impl std::fmt::Display for CorrelationUndefined {
             CorrelationUndefined::MeasuredConstant => "the measured force is constant",
             CorrelationUndefined::ModelConstant => "the model's force is constant",
             CorrelationUndefined::BothConstant => "the measured and the model's force are constant",
+            CorrelationUndefined::NotFinite => {
+                "the forces are too large for a finite value (not a plate's range)"
+            }
         })
     }
 }
@@ -292,13 +298,17 @@ pub fn required_z(
 }
 
 /// Root mean square; `None` of no values.
+/// Root mean square; `None` for no value, or when it is not finite (values so large that the
+/// squares overflow): never inf or NaN as if it were a number.
 fn rms(v: impl Iterator<Item = f64>) -> Option<f64> {
     let (mut s, mut n) = (0.0, 0usize);
     for x in v {
         s += x * x;
         n += 1;
     }
-    (n > 0).then(|| (s / n as f64).sqrt())
+    (n > 0)
+        .then(|| (s / n as f64).sqrt())
+        .filter(|r| r.is_finite())
 }
 
 /// Pearson correlation of `measured` and `model` (equal lengths).
@@ -316,6 +326,10 @@ fn correlation(measured: &[f64], model: &[f64]) -> Correlation {
         sab += (x - ma) * (y - mb);
         saa += (x - ma) * (x - ma);
         sbb += (y - mb) * (y - mb);
+    }
+    if ![ma, mb, sab, saa, sbb].iter().all(|v| v.is_finite()) {
+        // 1e300 N: saa = inf made sab / inf "r = 0.000".
+        return Correlation::Undefined(CorrelationUndefined::NotFinite);
     }
     // Constant: a spread below round-off of the signal's size (a flat marker trial's model
     // force varies by ~1e-13 N after filtering and differentiation).
@@ -481,11 +495,12 @@ fn compare_plates(
     let lag_s = best
         .map(|(shift, _)| shift as f64 * dt)
         .filter(|l| l.is_finite());
+    let finite = |x: f64| x.is_finite().then_some(x);
     PlateComparison {
         frames: ok.len(),
         rms_vertical_n: rms_v,
         rms_vertical_pct_bw: rms_v.map(|r| 100.0 * r / bw),
-        rms_vertical_pct_of_measured: rms_v.zip(mrms).map(|(r, m)| 100.0 * r / m),
+        rms_vertical_pct_of_measured: rms_v.zip(mrms).and_then(|(r, m)| finite(100.0 * r / m)),
         rms_horizontal_n: rms_h,
         rms_horizontal_pct_bw: rms_h.map(|r| 100.0 * r / bw),
         correlation_vertical: correlation(&mv, &gv),
@@ -501,4 +516,29 @@ fn compare_plates(
 pub fn foot_support(model: &Model, q: &[f64; NDOF]) -> [f64; 2] {
     let p = body_points(model, q);
     [p.heel[0], p.toe[0]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Statistics of forces so large that their squares overflow are "undefined", never inf,
+    /// NaN or a made-up 0 (one Fz of 1e300 N gave "RMS error inf N (inf % BW, NaN % of
+    /// measured), r = 0.000").
+    #[test]
+    fn statistics_that_overflow_are_undefined_not_inf_or_zero() {
+        assert_eq!(rms([3.0, 4.0].into_iter()), Some((12.5f64).sqrt()));
+        assert_eq!(rms(std::iter::empty()), None);
+        assert_eq!(rms([900.0, 1e300].into_iter()), None);
+        let measured = [900.0, 1e300, 901.0];
+        let model = [899.0, 900.0, 902.0];
+        assert_eq!(
+            correlation(&measured, &model),
+            Correlation::Undefined(CorrelationUndefined::NotFinite)
+        );
+        assert!(matches!(
+            correlation(&[900.0, 910.0, 905.0], &model),
+            Correlation::Defined(r) if r.is_finite()
+        ));
+    }
 }

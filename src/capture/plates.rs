@@ -16,6 +16,12 @@
 //! - **Plain CSV**: a header naming `time` and `fx, fy, fz` and optionally `cop_x, cop_y,
 //!   cop_z` (case-insensitive; a `_s`, `_n`, `_m` unit suffix is allowed), lab axes, N and m.
 //!
+//! Every force, moment and CoP read is range-checked like the markers
+//! ([`MAX_PLATE_FORCE_N`], [`MAX_PLATE_MOMENT_N_M`], CoP within
+//! [`super::import::MAX_MARKER_DISTANCE_M`] of the lab origin): a value beyond is an input
+//! error naming the file, the column and the row (line, or the C3D plate and analog sample).
+//! An empty cell (or NaN) is a missing sample.
+//!
 //! Sign: plates measure the force the subject applies; dynlift compares the reaction on the
 //! body. Whichever sign a file uses, a plate whose mean vertical force points down is turned
 //! round (with a warning), since a person standing is pushed up.
@@ -24,6 +30,47 @@ use super::sagittal::SagittalFrame;
 use super::ZeroLagButterworth;
 use crate::{Error, Result};
 use std::path::Path;
+
+/// Largest force component a plate may report, N: 100 kN, several times the range of any lab
+/// force plate (10–40 kN). Anything beyond is a corrupt number or wrong units, and would
+/// overflow the comparison's RMS and correlation (one Fz of 1e300 N gave "RMS error inf N").
+pub const MAX_PLATE_FORCE_N: f64 = 1e5;
+
+/// Largest moment component a C3D plate may report, N·m (100 kN at 1 m).
+pub const MAX_PLATE_MOMENT_N_M: f64 = 1e5;
+
+/// `value` as read from `column` at `row` of a plate file, if it is missing (NaN) or within
+/// ±`limit`; else an input error naming them and the allowed range. `what` says what it is
+/// ("force", "moment", "centre of pressure").
+fn plausible(
+    source: &str,
+    row: &str,
+    column: &str,
+    value: f64,
+    (limit, unit, what): (f64, &str, &str),
+) -> Result<f64> {
+    if value.abs() > limit {
+        return Err(Error::input(
+            source,
+            format!("{row}, {column}"),
+            format!(
+                "{} {unit} is outside the allowed range ±{} {unit}; not a plausible plate \
+                 {what} (a corrupt number, or wrong units)",
+                crate::error::number(value),
+                crate::error::number(limit)
+            ),
+        ));
+    }
+    Ok(value)
+}
+
+const FORCE: (f64, &str, &str) = (MAX_PLATE_FORCE_N, "N", "force");
+const MOMENT: (f64, &str, &str) = (MAX_PLATE_MOMENT_N_M, "N·m", "moment");
+const COP: (f64, &str, &str) = (
+    super::import::MAX_MARKER_DISTANCE_M,
+    "m",
+    "centre of pressure (lab coordinates)",
+);
 
 /// One force plate's signals in lab axes.
 #[derive(Clone, Debug, PartialEq)]
@@ -176,8 +223,20 @@ pub fn read_motive_plate_csv(text: &str, source: &str) -> Result<(ForcePlateSeri
                 "MocapFrame and DeviceFrame must be frame numbers",
             ));
         }
-        let force = [at(cf[0], "Fx")?, at(cf[1], "Fy")?, at(cf[2], "Fz")?];
-        let cop = [at(cc[0], "Cx")?, at(cc[1], "Cy")?, at(cc[2], "Cz")?];
+        let row = format!("line {}", k + 1);
+        let checked = |c: usize, what: &str, range| -> Result<f64> {
+            plausible(source, &row, what, at(c, what)?, range)
+        };
+        let force = [
+            checked(cf[0], "Fx", FORCE)?,
+            checked(cf[1], "Fy", FORCE)?,
+            checked(cf[2], "Fz", FORCE)?,
+        ];
+        let cop = [
+            checked(cc[0], "Cx", COP)?,
+            checked(cc[1], "Cy", COP)?,
+            checked(cc[2], "Cz", COP)?,
+        ];
         let key = (mf as i64, df as i64);
         if rows.contains_key(&key) {
             duplicates += 1;
@@ -333,11 +392,19 @@ pub fn read_plain_plate_csv(text: &str, source: &str) -> Result<ForcePlateSeries
             })
         };
         times.push(num(ct, "time")?);
-        force.push([num(cf[0], "fx")?, num(cf[1], "fy")?, num(cf[2], "fz")?]);
+        let row = format!("line {}", k + 1);
+        let checked = |c: usize, what: &str, range| -> Result<f64> {
+            plausible(source, &row, what, num(c, what)?, range)
+        };
+        force.push([
+            checked(cf[0], "fx", FORCE)?,
+            checked(cf[1], "fy", FORCE)?,
+            checked(cf[2], "fz", FORCE)?,
+        ]);
         let mut c = [f64::NAN; 3];
         for a in 0..3 {
             if let Some(col) = cc[a] {
-                c[a] = num(col, "cop")?;
+                c[a] = checked(col, ["cop_x", "cop_y", "cop_z"][a], COP)?;
             }
         }
         cop.push(c);
@@ -402,6 +469,7 @@ pub fn plates_from_c3d(bytes: &[u8], source: &str) -> Result<(Vec<ForcePlateSeri
         let to_lab = |v: [f64; 3]| -> [f64; 3] {
             std::array::from_fn(|a| v[0] * x[a] + v[1] * y[a] + v[2] * z[a])
         };
+        check_c3d_plate(source, k, p, rate, t0)?;
         let (mut force, mut cop) = (Vec::new(), Vec::new());
         for (f, m) in p.force_n.iter().zip(&p.moment_n_m) {
             // Moment about the surface centre: M_c = M_o + r × F, r = origin − centre = ORIGIN.
@@ -427,6 +495,37 @@ pub fn plates_from_c3d(bytes: &[u8], source: &str) -> Result<(Vec<ForcePlateSeri
         });
     }
     Ok((out, c.warnings))
+}
+
+/// Range-check a C3D plate's force and moment (plate axes) at every analog sample, as the CSV
+/// readers check theirs; the row is the plate's number and the sample (and its time, from
+/// `t0_s` at `rate_hz`).
+fn check_c3d_plate(
+    source: &str,
+    k: usize,
+    p: &super::c3d::C3dForcePlatform,
+    rate_hz: f64,
+    t0_s: f64,
+) -> Result<()> {
+    for (i, (f, m)) in p.force_n.iter().zip(&p.moment_n_m).enumerate() {
+        let row = || {
+            format!(
+                "FORCE_PLATFORM plate {}, analog sample {} (t = {:.4} s)",
+                k + 1,
+                i + 1,
+                t0_s + i as f64 / rate_hz
+            )
+        };
+        for (a, axis) in ["x", "y", "z"].iter().enumerate() {
+            if f[a].abs() > MAX_PLATE_FORCE_N {
+                plausible(source, &row(), &format!("F{axis}"), f[a], FORCE)?;
+            }
+            if m[a].abs() > MAX_PLATE_MOMENT_N_M {
+                plausible(source, &row(), &format!("M{axis}"), m[a], MOMENT)?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Linear interpolation of a sampled signal at `t` (NaN outside, or next to a missing sample).
@@ -591,5 +690,47 @@ fn bridge(x: &mut [f64]) {
             x[j] = x[a] * (1.0 - w) + x[b] * w;
         }
         i = b;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A C3D plate's force or moment beyond its range is an input error naming the plate, the
+    /// channel and the sample; a missing (NaN) sample is left to the comparison.
+    #[test]
+    fn c3d_plate_values_are_range_checked() {
+        let plate = |force: [f64; 3], moment: [f64; 3]| super::super::c3d::C3dForcePlatform {
+            plate_type: 2,
+            corners_m: [[0.0; 3]; 4],
+            origin_m: [0.0; 3],
+            force_n: vec![[0.0, 0.0, 800.0], force],
+            moment_n_m: vec![[0.0; 3], moment],
+        };
+        let ok = plate([f64::NAN, 0.0, 9e4], [0.0, -9e4, 0.0]);
+        check_c3d_plate("t.c3d", 0, &ok, 1000.0, 0.0).unwrap();
+        let e = check_c3d_plate("t.c3d", 1, &plate([0.0, 0.0, 1e300], [0.0; 3]), 1000.0, 0.5)
+            .unwrap_err();
+        assert!(e.is_input(), "{e}");
+        assert_eq!(
+            e.to_string(),
+            "t.c3d: FORCE_PLATFORM plate 2, analog sample 2 (t = 0.5010 s), Fz: 1e300 N is \
+             outside the allowed range ±100000 N; not a plausible plate force (a corrupt \
+             number, or wrong units)"
+        );
+        let e = check_c3d_plate(
+            "t.c3d",
+            0,
+            &plate([0.0; 3], [f64::INFINITY, 0.0, 0.0]),
+            1e3,
+            0.0,
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("sample 2 (t = 0.0010 s), Mx: inf N·m"),
+            "{e}"
+        );
     }
 }

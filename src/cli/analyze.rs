@@ -458,13 +458,21 @@ pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
 /// The plates' line of the text output: what each number is, or why there is none (a
 /// correlation of a constant force, no loaded frame), never "NaN".
 fn plate_line(p: &dynlift::capture::analysis::PlateComparison) -> String {
-    let Some((rms_v, rms_h)) = p.rms_vertical_n.zip(p.rms_horizontal_n) else {
+    if p.frames == 0 {
         return format!(
             "plates ({} frames): no frame of the lift has a loaded plate (vertical force > 0): \
              nothing to compare",
             p.frames
         );
+    }
+    // An RMS the library could not compute (not finite) is said, not printed as "inf".
+    let newtons = |x: Option<f64>| {
+        x.map_or_else(
+            || "undefined (not finite)".to_string(),
+            |x| format!("{x:.1} N"),
+        )
     };
+    let (rms_v, rms_h) = (newtons(p.rms_vertical_n), newtons(p.rms_horizontal_n));
     let pct = |x: Option<f64>| x.map_or_else(|| "–".to_string(), |x| format!("{x:.1}"));
     let cop = p.rms_cop_zmp_m.map_or_else(
         || "CoP−ZMP: no CoP at the loaded frames".to_string(),
@@ -475,8 +483,8 @@ fn plate_line(p: &dynlift::capture::analysis::PlateComparison) -> String {
         |l| format!("lag {l:+.3} s"),
     );
     format!(
-        "plates ({} frames): vertical GRF RMS error {rms_v:.1} N ({} % BW, {} % of measured), {}; \
-         horizontal {rms_h:.1} N ({} % BW), {}; {cop}; {lag}",
+        "plates ({} frames): vertical GRF RMS error {rms_v} ({} % BW, {} % of measured), {}; \
+         horizontal {rms_h} ({} % BW), {}; {cop}; {lag}",
         p.frames,
         pct(p.rms_vertical_pct_bw),
         pct(p.rms_vertical_pct_of_measured),
