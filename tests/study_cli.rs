@@ -173,6 +173,95 @@ fn a_bad_task_file_is_reported_with_exit_2() {
     assert!(err.contains("s99.toml"), "{err}");
 }
 
+/// `study --db FILE` reads FILE relative to the working directory, as `percentile --db` does
+/// (it was looked up beside each task file: "nor a file (tasks/mydb.toml)"), and a `--db` that
+/// is neither a file nor a built-in name exits 2 before any work, with nothing written (it
+/// exited 1 after writing the results files, every task an error row).
+#[test]
+fn study_db_is_relative_to_the_working_directory_and_checked_first() {
+    let d = scratch("db");
+    let tasks = d.join("tasks");
+    std::fs::create_dir_all(&tasks).unwrap();
+    copy_tasks(&tasks, &["s14"]);
+    let db = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/strength/static-male.toml");
+    std::fs::copy(&db, d.join("mydb.toml")).unwrap();
+    let run = |out: &str, db: &str| {
+        bin()
+            .current_dir(&d)
+            .args(["study", "tasks", "--out", out, "--db", db])
+            .output()
+            .unwrap()
+    };
+    let o = run("out1", "mydb.toml");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let results = std::fs::read_to_string(d.join("out1/results.json")).unwrap();
+    let rows: serde_json::Value = serde_json::from_str(&results).unwrap();
+    assert!(
+        rows[0]["error"].is_null() && rows[0]["z"].is_f64(),
+        "{results}"
+    );
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let absolute = std::fs::canonicalize(d.join("mydb.toml")).unwrap();
+    assert!(
+        stdout.contains(&format!("database {}", absolute.display())),
+        "{stdout}"
+    );
+    for bad in ["nosuch", "tasks"] {
+        let o = run("out2", bad);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {err}");
+        assert!(err.contains("--db"), "{bad}: {err}");
+        assert!(
+            !d.join("out2").exists(),
+            "{bad}: the study wrote its output"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A task file whose own `strength.database` does not exist is a broken task file (exit 2,
+/// named, the other tasks solved), as `dynlift percentile` treats it; it was an error row
+/// found while solving, and the study exited 1 as for a full disk.
+#[test]
+fn a_task_whose_database_is_missing_is_a_bad_task_file() {
+    let d = scratch("task-db");
+    let tasks = d.join("tasks");
+    std::fs::create_dir_all(&tasks).unwrap();
+    copy_tasks(&tasks, &["s14"]);
+    let text = std::fs::read_to_string(study_dir().join("s03.toml")).unwrap();
+    let t: toml::Table = toml::from_str(&text).unwrap();
+    assert!(t.contains_key("strength"), "s03.toml has no [strength]");
+    let bad: String = text
+        .lines()
+        .map(|l| {
+            if l.trim_start().starts_with("database") {
+                "database = \"nosuch.toml\"".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(bad.contains("nosuch.toml"));
+    std::fs::write(tasks.join("s03.toml"), bad).unwrap();
+    let o = bin()
+        .arg("study")
+        .arg(&tasks)
+        .arg("--out")
+        .arg(d.join("out"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("s03.toml") && err.contains("nosuch.toml"),
+        "{err}"
+    );
+    assert!(d.join("out/s14/summary.json").exists(), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
 /// Run the bundled study into `out` until it finishes; it must succeed.
 fn run_study_to_the_end(out: &Path) -> std::process::Output {
     let o = bin()

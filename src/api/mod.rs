@@ -47,9 +47,10 @@ pub use report::{
     result_dir_in_memory, study_report_html, task_report, write_prediction_dir, ReportRequest,
 };
 pub use strength::{
-    body_for, joint_named, load_database, strength_fit, strength_percentile, strength_show,
-    strength_z, AtPoint, IsometricPeak, LimitsAt, StrengthFitRequest, StrengthFitResponse,
-    StrengthShowRequest, StrengthShowResponse, ZPercentile,
+    body_for, joint_named, load_database, resolve_database_for_tasks, strength_fit,
+    strength_percentile, strength_show, strength_z, AtPoint, IsometricPeak, LimitsAt,
+    StrengthFitRequest, StrengthFitResponse, StrengthShowRequest, StrengthShowResponse,
+    ZPercentile,
 };
 pub use study::{
     study, study_dir, StudyDirRequest, StudyDirResponse, StudyEvent, StudyFailure, StudyRequest,

@@ -43,6 +43,23 @@ fn load_database_from_flag(spec: &str, flag: &str) -> Result<StrengthDb> {
     ))
 }
 
+/// A strength database given for tasks by their caller instead of each task's own (`--db` of
+/// `percentile`, `predict`, `study`, …; a study request's `database`), as the name the tasks
+/// then carry: a file that exists relative to the **working directory** wins and becomes its
+/// absolute path, so every task finds the same file wherever its own file lies (a task's own
+/// `strength.database` is relative to the task file); else a built-in name. The file is read
+/// and checked here, so a bad database is refused before any work; errors name `flag` (e.g.
+/// `--db: db: …`).
+pub fn resolve_database_for_tasks(spec: &str, flag: &str) -> Result<String> {
+    load_database_from_flag(spec, flag)?;
+    let path = Path::new(spec);
+    if !path.exists() {
+        return Ok(spec.to_string());
+    }
+    let absolute = std::fs::canonicalize(path).map_err(|e| Error::read(path, e))?;
+    Ok(absolute.display().to_string())
+}
+
 /// The joint of a name, or an error listing the names (`flag` names the source).
 pub fn joint_named(flag: &str, name: &str) -> Result<StrengthJoint> {
     StrengthJoint::from_name(name).ok_or_else(|| {

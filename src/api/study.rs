@@ -16,7 +16,7 @@ use crate::lifting::Task;
 use crate::model::{Model, NDOF};
 use crate::percentile::study::{
     cache_key, read_study_tasks, reuse_cached, run_study, run_study_until, worker_threads,
-    CachedFile, CachedRow, OutputLock, RowStatus, StudyRow, StudyTask, CACHE_FILE,
+    BrokenTask, CachedFile, CachedRow, OutputLock, RowStatus, StudyRow, StudyTask, CACHE_FILE,
 };
 use crate::percentile::{Method, PercentileResult, SearchSettings};
 use crate::report::figures::STICK_FRAMES;
@@ -74,7 +74,9 @@ pub struct StudyDirRequest {
     /// Recompute results that are present and up to date.
     #[serde(default)]
     pub force: bool,
-    /// Strength database for every task (built-in name or file), replacing each task's own.
+    /// Strength database for every task (built-in name, or a file relative to the working
+    /// directory: [`super::resolve_database_for_tasks`]), replacing each task's own; checked
+    /// before any work.
     #[serde(default)]
     pub database: Option<String>,
     /// Strength population for every task (`female`, `male`: each subject's own age group,
@@ -176,6 +178,30 @@ fn apply_population(study: &mut [StudyTask], population: &str, method: Method) -
     Ok(())
 }
 
+/// Move into `broken` every task whose strength database cannot be loaded (a name neither
+/// built in nor a file relative to its task file, or a bad database file): a broken task file,
+/// reported as the bad input it is before any solve (`dynlift percentile` refuses it with exit
+/// code 2), not an error row after the other tasks were solved (exit code 1).
+fn set_aside_tasks_without_database(study: &mut Vec<StudyTask>, broken: &mut Vec<BrokenTask>) {
+    let mut kept = Vec::with_capacity(study.len());
+    for t in study.drain(..) {
+        let source = t.file.display().to_string();
+        match crate::strength::load_database(
+            &t.task.strength.database,
+            t.task.base_dir.as_deref(),
+            &source,
+        ) {
+            Err(error) if error.is_input() => broken.push(BrokenTask {
+                file: t.file,
+                name: t.task.name,
+                error,
+            }),
+            _ => kept.push(t),
+        }
+    }
+    *study = kept;
+}
+
 /// Write a finished task's result files (when its search gave a motion) and then its cache
 /// entry (unless the row is an error), so a killed run keeps every finished task. Returns the
 /// study figure's snapshots of the motion written (the ones [`motion_frames`] would read back
@@ -258,12 +284,17 @@ pub fn study_dir(
     progress: &(dyn Fn(StudyEvent<'_>) + Sync),
 ) -> Result<StudyDirResponse> {
     let method = request.method;
-    let (mut study, mut broken) =
-        read_study_tasks(&request.dir, method, request.database.as_deref())?;
+    let database = request
+        .database
+        .as_deref()
+        .map(|db| super::resolve_database_for_tasks(db, "database"))
+        .transpose()?;
+    let (mut study, mut broken) = read_study_tasks(&request.dir, method, database.as_deref())?;
     check_names_clear_of_study_files(&study)?;
     if let Some(p) = &request.population {
         apply_population(&mut study, p, method)?;
     }
+    set_aside_tasks_without_database(&mut study, &mut broken);
     if request.fail_fast && !broken.is_empty() {
         return Err(broken.swap_remove(0).error);
     }

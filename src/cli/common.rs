@@ -1,11 +1,10 @@
 //! Pieces shared by the task-based commands: loading a task with command-line overrides and
 //! printing a prediction (its result files are written by `dynlift::api::write_prediction_dir`).
 
-use anyhow::Context;
 use dynlift::lifting::task::{check_z, z_of_percentile};
 use dynlift::lifting::{Parameterisation, Prediction, Task};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// `--json` and the optimisation overrides, as the task commands take them.
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -92,15 +91,7 @@ pub fn load_task(path: &Path, o: &OptimisationOverrides) -> anyhow::Result<Task>
     }
     if let Some(db) = &o.db {
         // A database named on the command line is relative to the working directory.
-        let p = PathBuf::from(db);
-        task.strength.database = if p.exists() {
-            std::fs::canonicalize(&p)
-                .with_context(|| format!("{}", p.display()))?
-                .display()
-                .to_string()
-        } else {
-            db.clone()
-        };
+        task.strength.database = dynlift::api::resolve_database_for_tasks(db, "--db")?;
     }
     let source = format!("{} (with command-line overrides)", path.display());
     task.validate(&source)?;

@@ -41,7 +41,8 @@ pub struct StudyArgs {
     /// Print the results as JSON instead of a table.
     #[arg(long)]
     json: bool,
-    /// Strength database for every task (built-in name or file), replacing each task's own.
+    /// Strength database for every task (built-in name, or a file relative to the working
+    /// directory), replacing each task's own.
     #[arg(long)]
     db: Option<String>,
     /// Strength population for every task, replacing each task's database: female, male (each
@@ -69,7 +70,12 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         jobs: args.jobs,
         fail_fast: args.fail_fast,
         force: args.force,
-        database: args.db.clone(),
+        // Relative to the working directory (as `percentile --db`), checked before any work.
+        database: args
+            .db
+            .as_deref()
+            .map(|db| dynlift::api::resolve_database_for_tasks(db, "--db"))
+            .transpose()?,
         population: args.population.clone(),
     };
     // The study's files are recomputable and each cache entry lists its files' sizes, so they
