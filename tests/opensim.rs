@@ -205,3 +205,64 @@ fn malformed_storage_is_an_input_error() {
     let e = read_result_dir(Path::new("/nonexistent-dynlift-dir")).unwrap_err();
     assert!(e.to_string().contains("summary.json"), "{e}");
 }
+
+/// A result directory whose files are not of one prediction is refused naming both files:
+/// `torques.csv` cut to 4 rows beside a 121-row `motion.csv` (as a crash or a careless copy
+/// leaves it) gave a 4-row `_moments.sto` beside a 121-row `.mot`, and a report, with exit 0.
+/// So is a row whose time differs, and a result file without its time column.
+#[test]
+fn a_result_directory_whose_files_disagree_is_refused_naming_both() {
+    let dir = std::env::temp_dir().join(format!("dynlift-opensim-mixed-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for f in ["summary.json", "motion.csv", "torques.csv", "ground.csv"] {
+        std::fs::copy(exported().join(f), dir.join(f)).unwrap();
+    }
+    read_result_dir(&dir).unwrap();
+    let d = dir.to_str().unwrap();
+    let torques = std::fs::read_to_string(exported().join("torques.csv")).unwrap();
+    let ground = std::fs::read_to_string(exported().join("ground.csv")).unwrap();
+    let short: String = torques.lines().take(5).map(|l| format!("{l}\n")).collect();
+    let mut lines: Vec<String> = ground.lines().map(str::to_string).collect();
+    let third: Vec<&str> = lines[3].splitn(2, ',').collect();
+    lines[3] = format!("{},{}", third[0].parse::<f64>().unwrap() + 0.001, third[1]);
+    let shifted = lines.join("\n") + "\n";
+    let no_time = torques.replacen("time_s,", "t,", 1);
+    for (file, text, says) in [
+        ("torques.csv", &short, "torques.csv: rows: 4 rows"),
+        ("ground.csv", &shifted, "ground.csv: line 4, time_s: "),
+        (
+            "torques.csv",
+            &no_time,
+            "torques.csv: header: no time_s column",
+        ),
+    ] {
+        std::fs::write(dir.join(file), text).unwrap();
+        let e = read_result_dir(&dir).unwrap_err();
+        assert!(e.is_input(), "{e}");
+        let msg = e.to_string();
+        assert!(msg.contains(says), "{file}: {msg}");
+        if says.contains("rows") || says.contains("line") {
+            assert!(msg.contains("motion.csv"), "{file}: {msg}");
+        }
+        for command in [
+            vec!["export", "opensim", d, "--out", d],
+            vec!["report", d, "--out"],
+        ] {
+            let mut args = command.clone();
+            let report = dir.join("report.html");
+            if args[0] == "report" {
+                args.push(report.to_str().unwrap());
+            }
+            let (code, _, err) = dynlift(&args);
+            assert_eq!(code, 2, "{args:?}: {err}");
+            assert!(err.contains(says), "{args:?}: {err}");
+            let mot = std::fs::read_dir(&dir)
+                .unwrap()
+                .any(|e| e.unwrap().path().extension().is_some_and(|x| x == "mot"));
+            assert!(!report.exists() && !mot, "{args:?}: wrote an output");
+        }
+        std::fs::copy(exported().join(file), dir.join(file)).unwrap();
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,9 +1,8 @@
 //! `dynlift export opensim RESULT_DIR`: the predicted lift as OpenSim files (`.mot` of the
 //! coordinates in degrees, `.sto` of joint moments and of the ground reaction).
 
-use anyhow::Context;
 use dynlift::files::opensim::{grf_storage, motion_storage, torque_storage};
-use dynlift::files::result_dir::read_result_dir;
+use dynlift::files::result_dir::{read_result_dir, GROUND_FILE, TORQUES_FILE};
 use dynlift::files::results::columns;
 use dynlift::files::results::write_atomic;
 use dynlift::model::{Dof, Model, NDOF};
@@ -46,12 +45,20 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
     let q: Vec<[f64; NDOF]> = r.motion.states.iter().map(|s| s.q).collect();
     let mot = motion_storage(&model, name, t, &q);
 
-    let col = |table: &dynlift::files::result_dir::CsvTable, c: &str| {
-        table
-            .column(c)
-            .with_context(|| format!("{}: column {c} is missing", result_dir.display()))
+    // A column missing from a result file is a bad input naming the file (exit 2).
+    let col = |table: &dynlift::files::result_dir::CsvTable, file: &str, c: &str| {
+        table.column(c).ok_or_else(|| {
+            dynlift::Error::input(
+                result_dir.join(file).display().to_string(),
+                "header",
+                format!(
+                    "no {c} column; the header has: {}",
+                    table.columns.join(", ")
+                ),
+            )
+        })
     };
-    let tt = col(&r.torques, columns::TIME)?;
+    let tt = col(&r.torques, TORQUES_FILE, columns::TIME)?;
     let mut tau = vec![[0.0; NDOF]; tt.len()];
     for (d, c) in [
         (Dof::Z, columns::RESIDUAL_Z.to_string()),
@@ -61,15 +68,15 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
     .into_iter()
     .chain(Dof::BODY.map(|d| (d, columns::torque(d))))
     {
-        for (i, v) in col(&r.torques, &c)?.into_iter().enumerate() {
+        for (i, v) in col(&r.torques, TORQUES_FILE, &c)?.into_iter().enumerate() {
             tau[i][d.index()] = v;
         }
     }
     let moments = torque_storage(&model, &format!("{name} joint moments"), &tt, &tau);
-    let gt = col(&r.ground, columns::TIME)?;
-    let gh = col(&r.ground, columns::GRF_HORIZONTAL)?;
-    let gv = col(&r.ground, columns::GRF_VERTICAL)?;
-    let zmp = col(&r.ground, columns::ZMP)?;
+    let gt = col(&r.ground, GROUND_FILE, columns::TIME)?;
+    let gh = col(&r.ground, GROUND_FILE, columns::GRF_HORIZONTAL)?;
+    let gv = col(&r.ground, GROUND_FILE, columns::GRF_VERTICAL)?;
+    let zmp = col(&r.ground, GROUND_FILE, columns::ZMP)?;
     let grf: Vec<[f64; 2]> = gh.iter().zip(&gv).map(|(h, v)| [*h, *v]).collect();
     let ground = grf_storage(&format!("{name} ground reaction"), &gt, &grf, &zmp);
 

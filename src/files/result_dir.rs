@@ -313,7 +313,66 @@ impl ResultDir {
     }
 }
 
-/// Read a prediction's result directory.
+/// Check that a result directory's `table` (`torques.csv`, `ground.csv`, at `table_path`) has
+/// the samples of its motion (`motion.csv`, at `motion_path`): as many rows and the same times
+/// (within 1e-9 s; the files are written from one series). Files of different predictions (a
+/// copy mixed up, a file a crash cut short) are an input error naming both files, so an export
+/// or a report never pairs a motion with another one's torques.
+fn check_same_samples(
+    motion_path: &Path,
+    motion_times_s: &[f64],
+    table_path: &Path,
+    table: &CsvTable,
+) -> Result<()> {
+    let name = table_path.display().to_string();
+    let time_column = crate::files::results::columns::TIME;
+    let times = table.column(time_column).ok_or_else(|| {
+        Error::input(
+            &name,
+            "header",
+            format!(
+                "no {time_column} column; the header has: {}",
+                table.columns.join(", ")
+            ),
+        )
+    })?;
+    let span = |t: &[f64]| match (t.first(), t.last()) {
+        (Some(a), Some(b)) => format!("{a}–{b} s"),
+        _ => "no samples".to_string(),
+    };
+    if times.len() != motion_times_s.len() {
+        return Err(Error::input(
+            &name,
+            "rows",
+            format!(
+                "{} rows ({}) but {} has {} ({}): the files are not of one prediction (a copy \
+                 mixed up, or a file cut short); write the result directory again",
+                times.len(),
+                span(&times),
+                motion_path.display(),
+                motion_times_s.len(),
+                span(motion_times_s)
+            ),
+        ));
+    }
+    if let Some(i) = (0..times.len()).find(|&i| (times[i] - motion_times_s[i]).abs() > 1e-9) {
+        return Err(Error::input(
+            &name,
+            format!("line {}, {time_column}", i + 2),
+            format!(
+                "{} s but {} has {} s at that row: the files are not of one prediction; write \
+                 the result directory again",
+                times[i],
+                motion_path.display(),
+                motion_times_s[i]
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Read a prediction's result directory (its `torques.csv` and `ground.csv` checked to hold
+/// the samples of its `motion.csv`).
 pub fn read_result_dir(dir: &Path) -> Result<ResultDir> {
     // Say what was given instead of the operating system's "Not a directory" on
     // `FILE/summary.json`, or "No such file" on a study's `summary.json`.
@@ -341,6 +400,9 @@ pub fn read_result_dir(dir: &Path) -> Result<ResultDir> {
         CsvTable::parse(&read(&p)?, &p.display().to_string())
     };
     let (torques, ground) = (table(TORQUES_FILE)?, table(GROUND_FILE)?);
+    for (file, t) in [(TORQUES_FILE, &torques), (GROUND_FILE, &ground)] {
+        check_same_samples(&mp, &motion.time_s, &dir.join(file), t)?;
+    }
     let figures = PREDICTION_FIGURES
         .iter()
         .filter_map(|s| {
