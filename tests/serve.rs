@@ -2001,3 +2001,137 @@ fn a_number_beyond_f64_gets_422_naming_the_field() {
         assert_eq!(a.status, StatusCode::BAD_REQUEST, "{}", a.error());
     });
 }
+
+/// Every 422 about a request's own options names the request's JSON field (docs/API.md), never
+/// the CLI flag that fills it: `/api/niosh` said "--frequency: frequency: 61 lifts/min …",
+/// `/api/max-weight` "--max-n", `/api/capable` "--workforce", `/api/percentile` "--z-low". And
+/// each is refused before any solve (no slot: a request that passed would get 503). The CLI
+/// keeps naming its flags.
+#[test]
+fn every_option_error_names_the_request_field_not_a_cli_flag() {
+    let task = serde_json::to_value(example_task()).unwrap();
+    let with = |extra: Value| {
+        let mut body = json!({ "task": task });
+        for (k, v) in extra.as_object().unwrap() {
+            body[k] = v.clone();
+        }
+        body
+    };
+    let cases = [
+        ("/api/percentile", json!({ "step": 0.0 }), "request: step: "),
+        (
+            "/api/percentile",
+            json!({ "z_low": 9.0 }),
+            "request: z_low: ",
+        ),
+        (
+            "/api/percentile",
+            json!({ "z_high": -9.0 }),
+            "request: z_high: ",
+        ),
+        (
+            "/api/percentile",
+            json!({ "z_low": 1.0, "z_high": 0.5 }),
+            "request: z_low, z_high: 1 is not below 0.5",
+        ),
+        (
+            "/api/capable",
+            json!({ "workforce": "female=0.5,male=0.6" }),
+            "request: workforce: the fractions sum to 1.1",
+        ),
+        (
+            "/api/capable",
+            json!({ "workforce": "female=x,male=1" }),
+            "request: workforce: ",
+        ),
+        (
+            "/api/capable",
+            json!({ "workforce": "female=2" }),
+            "request: workforce fraction of female: ",
+        ),
+        (
+            "/api/capable",
+            json!({ "workforce": "martian=1" }),
+            "request: workforce (population): ",
+        ),
+        (
+            "/api/capable",
+            json!({ "workforce": "" }),
+            "request: workforce: ",
+        ),
+        ("/api/max-weight", json!({ "z": 9.0 }), "request: z: "),
+        (
+            "/api/max-weight",
+            json!({ "z": 0.0, "max_n": 0.0 }),
+            "request: max_n: 0 N is outside the allowed range 1–1000 N",
+        ),
+        (
+            "/api/max-weight",
+            json!({ "z": 0.0, "tolerance_n": 0.0 }),
+            "request: tolerance_n: ",
+        ),
+        ("/api/predict", json!({ "z": 9.0 }), "request: z: "),
+        (
+            "/api/niosh",
+            json!({ "frequency_lifts_per_min": 61.0 }),
+            "request: frequency_lifts_per_min: 61 lifts/min is outside the allowed range 0–60",
+        ),
+        (
+            "/api/niosh",
+            json!({ "work_duration_h": 0.0 }),
+            "request: work_duration_h: 0 h is outside (0, 8] h",
+        ),
+        ("/api/motion", json!({ "z": 9.0, "x": [] }), "request: z: "),
+    ];
+    rt().block_on(async {
+        let app = router(ServeConfig {
+            max_concurrent_solves: 0,
+            max_concurrent_long_searches: 0,
+            ..ServeConfig::default()
+        });
+        for (path, extra, says) in cases {
+            let body = with(extra.clone());
+            let a = post(&app, path, &body).await;
+            assert_eq!(a.status, StatusCode::UNPROCESSABLE_ENTITY, "{path} {extra}");
+            let e = a.error();
+            assert!(
+                e.starts_with(says),
+                "{path} {extra}: {e:?} does not start {says:?}"
+            );
+            assert!(!e.contains("--"), "{path} {extra}: {e:?} names a CLI flag");
+        }
+    });
+    // The CLI names its flags for the same values.
+    let t = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/task.toml");
+    let t = t.to_str().unwrap();
+    for (args, says) in [
+        (
+            vec!["niosh", t, "--frequency", "61"],
+            "--frequency: frequency: ",
+        ),
+        (
+            vec!["niosh", t, "--duration-h", "0"],
+            "--duration-h: work_duration: ",
+        ),
+        (
+            vec!["max-weight", t, "--z", "0", "--max-n", "0"],
+            "--max-n: max_n: ",
+        ),
+        (
+            vec!["capable", t, "--workforce", "female=0.5,male=0.6"],
+            "--workforce: workforce: ",
+        ),
+        (
+            vec!["percentile", t, "--z-low", "1", "--z-high", "0.5"],
+            "--z-low, --z-high: ",
+        ),
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_dynlift"))
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+}

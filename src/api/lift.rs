@@ -10,6 +10,8 @@ use crate::percentile::{
     PercentileResult, SearchSettings, Workforce,
 };
 use crate::strength::{Population, PopulationUsed};
+
+use super::OptionNames;
 use serde::{Deserialize, Serialize};
 
 /// The motion of a task at a given strength.
@@ -19,6 +21,14 @@ pub struct PredictRequest {
     pub task: Task,
     /// The worker's strength z-score (−3 to 5).
     pub z: f64,
+}
+
+impl PredictRequest {
+    /// Check the request's own option (`z`), errors named by `names`.
+    pub fn check_options(&self, names: OptionNames) -> Result<()> {
+        let (source, field) = names.of("--z", "z", "z");
+        check_z(source, field, self.z).map(|_| ())
+    }
 }
 
 /// An answer with the strength population it was computed against: the `--json` of
@@ -92,7 +102,8 @@ pub fn predict_cancellable(
     request: &PredictRequest,
     cancel: &crate::percentile::Cancel,
 ) -> Result<PredictResponse> {
-    let z = check_z("request", "z", request.z)?;
+    request.check_options(OptionNames::Flags)?;
+    let z = request.z;
     let options = PredictOptions::from_task(&request.task)?;
     let prediction = crate::lifting::predict(&request.task, z, &options, None)?;
     let required_z = if prediction.is_feasible() {
@@ -166,14 +177,28 @@ impl PercentileRequest {
 
     /// The search settings, checked (flag names in errors).
     pub fn settings(&self) -> Result<SearchSettings> {
+        self.settings_named(OptionNames::Flags)
+    }
+
+    /// Check the request's own options (`step`, `z_low`, `z_high`), errors named by `names`.
+    pub fn check_options(&self, names: OptionNames) -> Result<()> {
+        self.settings_named(names).map(|_| ())
+    }
+
+    /// [`Self::settings`] with the options named in errors by `names`.
+    fn settings_named(&self, names: OptionNames) -> Result<SearchSettings> {
         let mut s = SearchSettings::for_task(&self.task, self.method)?;
-        s.step = check_range("--step", "step", self.step, 1e-4, 1.0, "")?;
-        s.z_low = check_z("--z-low", "z_low", self.z_low)?;
-        s.z_high = check_z("--z-high", "z_high", self.z_high)?;
+        let (source, field) = names.of("--step", "step", "step");
+        s.step = check_range(source, field, self.step, 1e-4, 1.0, "")?;
+        let (source, field) = names.of("--z-low", "z_low", "z_low");
+        s.z_low = check_z(source, field, self.z_low)?;
+        let (source, field) = names.of("--z-high", "z_high", "z_high");
+        s.z_high = check_z(source, field, self.z_high)?;
         if s.z_low >= s.z_high {
+            let (source, field) = names.of("--z-low, --z-high", "z_low", "z_low, z_high");
             return Err(Error::input(
-                "--z-low, --z-high",
-                "z_low",
+                source,
+                field,
                 format!("{} is not below {}", s.z_low, s.z_high),
             ));
         }
@@ -221,6 +246,38 @@ pub struct CapableRequest {
     pub per_joint: bool,
 }
 
+impl CapableRequest {
+    /// Check the request's own options (`workforce`), errors named by `names`.
+    pub fn check_options(&self, names: OptionNames) -> Result<()> {
+        self.workforce_named(names).map(|_| ())
+    }
+
+    /// The workforce mix, parsed against the subject's age group; errors named by `names`.
+    fn workforce_named(&self, names: OptionNames) -> Result<Option<Workforce>> {
+        let Some(w) = self.workforce.as_deref() else {
+            return Ok(None);
+        };
+        let own = self.task.subject_population("task [subject]")?;
+        let (source, _) = names.of("--workforce", "workforce", "workforce");
+        Workforce::parse(w, own.age, source)
+            .map(Some)
+            .map_err(|e| match (names, e) {
+                // A part of the mix (a population's name) is named as part of `workforce`.
+                (
+                    OptionNames::RequestFields,
+                    Error::Input {
+                        source_name,
+                        field,
+                        message,
+                    },
+                ) if !field.starts_with("workforce") => {
+                    Error::input(source_name, format!("workforce ({field})"), message)
+                }
+                (_, e) => e,
+            })
+    }
+}
+
 /// The share of each population strong enough for a task (`dynlift capable --json`): the
 /// certified search against each population's database, side by side, with each joint's own
 /// share and the workforce's combined share.
@@ -238,12 +295,7 @@ pub fn capable_cancellable(
     let mut settings =
         SearchSettings::for_task(task, Method::Certified)?.with_cancel(cancel.clone());
     settings.per_joint = request.per_joint;
-    let own = task.subject_population("task [subject]")?;
-    let workforce = request
-        .workforce
-        .as_deref()
-        .map(|w| Workforce::parse(w, own.age, "--workforce"))
-        .transpose()?;
+    let workforce = request.workforce_named(OptionNames::Flags)?;
     let populations = if request.all {
         Population::ALL.to_vec()
     } else {
@@ -277,6 +329,25 @@ fn default_tolerance_n() -> f64 {
     0.5
 }
 
+impl MaxWeightRequest {
+    /// Check the request's own options (`z`, `max_n`, `tolerance_n`), errors named by `names`.
+    pub fn check_options(&self, names: OptionNames) -> Result<()> {
+        self.options_named(names).map(|_| ())
+    }
+
+    /// z, the top of the weight range (N) and the tolerance (N), checked; errors named by
+    /// `names`.
+    fn options_named(&self, names: OptionNames) -> Result<(f64, f64, f64)> {
+        let (source, field) = names.of("--z", "z", "z");
+        let z = check_z(source, field, self.z)?;
+        let (source, field) = names.of("--max-n", "max_n", "max_n");
+        let max_n = check_range(source, field, self.max_n, 1.0, MAX_BOX_WEIGHT_N, "N")?;
+        let (source, field) = names.of("--tolerance-n", "tolerance_n", "tolerance_n");
+        let tol = check_range(source, field, self.tolerance_n, 0.01, 100.0, "N")?;
+        Ok((z, max_n, tol))
+    }
+}
+
 /// The heaviest feasible box weight, by the request's search (default: a root-find on the
 /// required z-score as a function of the weight; see [`crate::percentile::max_weight()`]).
 pub fn max_weight(request: &MaxWeightRequest) -> Result<MaxWeightResult> {
@@ -290,23 +361,7 @@ pub fn max_weight_cancellable(
     request: &MaxWeightRequest,
     cancel: &crate::percentile::Cancel,
 ) -> Result<MaxWeightResult> {
-    let z = check_z("--z", "z", request.z)?;
-    let max_n = check_range(
-        "--max-n",
-        "max_n",
-        request.max_n,
-        1.0,
-        MAX_BOX_WEIGHT_N,
-        "N",
-    )?;
-    let tol = check_range(
-        "--tolerance-n",
-        "tolerance_n",
-        request.tolerance_n,
-        0.01,
-        100.0,
-        "N",
-    )?;
+    let (z, max_n, tol) = request.options_named(OptionNames::Flags)?;
     let settings = crate::percentile::MaxWeightSettings::for_task(&request.task, z)?
         .with_weights(max_n, tol)?
         .with_method(request.method)

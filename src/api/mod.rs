@@ -57,6 +57,30 @@ pub use study::{
     StudyResponse,
 };
 
+/// How an error names a request's own options (a task's fields are named as in a task file
+/// either way): by the CLI flags that fill them (`--frequency: frequency: …`), as the `api`
+/// functions do for the command line, or by the request's JSON fields (`request:
+/// frequency_lifts_per_min: …`), as `dynlift serve` answers (docs/API.md). Each request type
+/// with options has `check_options`, which checks them named either way.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OptionNames {
+    /// The CLI's flags (what the `api` functions' own checks say).
+    Flags,
+    /// The request's JSON fields, with the source `request`.
+    RequestFields,
+}
+
+impl OptionNames {
+    /// `(source, field)` of an error about an option: the CLI's `flag` and the short `name`
+    /// its messages give the field, or `request` and the request's JSON `field`.
+    pub fn of<'a>(self, flag: &'a str, name: &'a str, field: &'a str) -> (&'a str, &'a str) {
+        match self {
+            OptionNames::Flags => (flag, name),
+            OptionNames::RequestFields => ("request", field),
+        }
+    }
+}
+
 /// The files a command wrote (`report`, `export opensim`, `strength plot`).
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct FilesWritten {

@@ -1,5 +1,6 @@
 //! The revised NIOSH lifting equation of a task's lift.
 
+use super::OptionNames;
 use crate::error::{Error, Result};
 use crate::lifting::task::check_frequency;
 use crate::lifting::Task;
@@ -68,20 +69,37 @@ pub fn check_niosh_hands(task: &Task, source: &str) -> Result<()> {
     Ok(())
 }
 
+impl NioshRequest {
+    /// Check the request's own options (`frequency_lifts_per_min`, `work_duration_h`), errors
+    /// named by `names`.
+    pub fn check_options(&self, names: OptionNames) -> Result<()> {
+        self.task_with_options(names).map(|_| ())
+    }
+
+    /// The task with the request's work organisation in its `[niosh]` table; errors named by
+    /// `names`.
+    fn task_with_options(&self, names: OptionNames) -> Result<Task> {
+        let mut task = self.task.clone();
+        if let Some(f) = self.frequency_lifts_per_min {
+            let (source, field) = names.of("--frequency", "frequency", "frequency_lifts_per_min");
+            task.niosh.frequency_lifts_per_min = check_frequency(source, field, f)?;
+        }
+        if let Some(h) = self.work_duration_h {
+            let (source, field) = names.of("--duration-h", "work_duration", "work_duration_h");
+            task.niosh.work_duration = work_duration_from_hours(h, source, field)?;
+        }
+        if let Some(c) = self.coupling {
+            task.niosh.coupling = c;
+        }
+        Ok(task)
+    }
+}
+
 /// The revised NIOSH lifting equation of a task (work organisation from the request, else the
 /// task's `[niosh]` table).
 pub fn niosh(request: &NioshRequest) -> Result<NioshResponse> {
     check_niosh_hands(&request.task, &format!("task {}", request.task.name))?;
-    let mut task = request.task.clone();
-    if let Some(f) = request.frequency_lifts_per_min {
-        task.niosh.frequency_lifts_per_min = check_frequency("--frequency", "frequency", f)?;
-    }
-    if let Some(h) = request.work_duration_h {
-        task.niosh.work_duration = work_duration_from_hours(h)?;
-    }
-    if let Some(c) = request.coupling {
-        task.niosh.coupling = c;
-    }
+    let task = request.task_with_options(OptionNames::Flags)?;
     let input = niosh_task(&task);
     let r = crate::niosh::niosh_origin_destination(&input)?;
     let g = r.governing_result();

@@ -57,13 +57,18 @@ pub fn task_niosh(task: &Task) -> Result<TaskNiosh> {
 }
 
 /// The NIOSH work-duration category of `hours` of continuous lifting: ≤ 1 h short, ≤ 2 h
-/// moderate, ≤ 8 h long (the equation covers no longer shifts).
-pub fn work_duration_from_hours(hours: f64) -> Result<crate::niosh::WorkDuration> {
+/// moderate, ≤ 8 h long (the equation covers no longer shifts). `source` and `field` name the
+/// value in errors (e.g. `--duration-h`, `work_duration`).
+pub fn work_duration_from_hours(
+    hours: f64,
+    source: &str,
+    field: &str,
+) -> Result<crate::niosh::WorkDuration> {
     use crate::niosh::WorkDuration;
     if !(hours.is_finite() && hours > 0.0 && hours <= 8.0) {
         return Err(crate::Error::input(
-            "--duration-h",
-            "work_duration",
+            source,
+            field,
             format!("{hours} h is outside (0, 8] h, the work durations the NIOSH equation covers"),
         ));
     }

@@ -1,8 +1,11 @@
 //! What each endpoint does with its request: the checks the server adds to the library's
-//! (built-in databases only, capped solve time) and the `api::…` call.
+//! (built-in databases only, capped solve time), the request's own options checked with their
+//! JSON field names (the `api` functions name the CLI's flags; [`api::OptionNames`]), and the
+//! `api::…` call.
 
 use super::ServeConfig;
 use crate::api;
+use crate::api::OptionNames;
 use crate::error::{Error, Result};
 use crate::lifting::Task;
 use crate::percentile::Cancel;
@@ -166,7 +169,7 @@ impl Endpoint for api::PercentileRequest {
     const HEAVY: bool = true;
     fn prepare(&mut self, config: &ServeConfig) -> Result<()> {
         prepare_task(&mut self.task, config)?;
-        self.settings().map(|_| ())
+        self.check_options(OptionNames::RequestFields)
     }
     fn run(&self) -> Result<Reply> {
         self.run_cancellable(&Cancel::new())
@@ -233,10 +236,8 @@ impl Endpoint for api::CapableRequest {
     const PATH: &'static str = "/api/capable";
     const HEAVY: bool = true;
     fn prepare(&mut self, config: &ServeConfig) -> Result<()> {
-        if let Some(w) = &self.workforce {
-            crate::lifting::task::check_workforce_not_empty("request", w)?;
-        }
-        prepare_task(&mut self.task, config)
+        prepare_task(&mut self.task, config)?;
+        self.check_options(OptionNames::RequestFields)
     }
     fn run(&self) -> Result<Reply> {
         json(&api::capable(self)?)
@@ -251,7 +252,8 @@ impl Endpoint for api::MaxWeightRequest {
     const HEAVY: bool = true;
     const LONG: bool = true;
     fn prepare(&mut self, config: &ServeConfig) -> Result<()> {
-        prepare_task(&mut self.task, config)
+        prepare_task(&mut self.task, config)?;
+        self.check_options(OptionNames::RequestFields)
     }
     fn run(&self) -> Result<Reply> {
         self.run_cancellable(&Cancel::new())
@@ -268,7 +270,8 @@ impl Endpoint for api::PredictRequest {
     const PATH: &'static str = "/api/predict";
     const HEAVY: bool = true;
     fn prepare(&mut self, config: &ServeConfig) -> Result<()> {
-        prepare_task(&mut self.task, config)
+        prepare_task(&mut self.task, config)?;
+        self.check_options(OptionNames::RequestFields)
     }
     fn run(&self) -> Result<Reply> {
         json(&api::predict(self)?)
@@ -282,7 +285,8 @@ impl Endpoint for api::NioshRequest {
     const PATH: &'static str = "/api/niosh";
     const HEAVY: bool = false;
     fn prepare(&mut self, config: &ServeConfig) -> Result<()> {
-        prepare_task(&mut self.task, config)
+        prepare_task(&mut self.task, config)?;
+        self.check_options(OptionNames::RequestFields)
     }
     fn run(&self) -> Result<Reply> {
         json(&api::niosh(self)?)
