@@ -486,3 +486,125 @@ fn a_windows_1252_plate_csv_is_read() {
         "{warnings:?}"
     );
 }
+
+/// `text` with the frame rate of its header (TRC `DataRate`/`CameraRate`, Motive's frame
+/// rates) replaced by `rate`, the times left as they are.
+fn with_header_rate(text: &str, format: MarkerFormat, rate: &str) -> String {
+    match format {
+        MarkerFormat::Trc => {
+            let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+            let f: Vec<&str> = lines[2].split('\t').collect();
+            let mut f: Vec<String> = f.iter().map(|s| s.to_string()).collect();
+            f[0] = rate.to_string();
+            f[1] = rate.to_string();
+            lines[2] = f.join("\t");
+            lines.join("\n") + "\n"
+        }
+        _ => text
+            .replace(
+                "Capture Frame Rate,50.000000",
+                &format!("Capture Frame Rate,{rate}"),
+            )
+            .replace(
+                "Export Frame Rate,50.000000",
+                &format!("Export Frame Rate,{rate}"),
+            ),
+    }
+}
+
+/// The header's frame rate is checked against the file's own Time column: a TRC whose DataRate
+/// says 1e9 Hz (or 100 Hz) over times 0.02 s apart, a Motive export whose frame rates say
+/// 1e12 Hz, are refused naming the file, the header field and both rates (they were read at
+/// the header's rate: "131 frames at 1000000000 Hz", another stature, another z, and a 0.16 s
+/// gap filled under --max-gap 0.1 as if it were 0.08 s). A header within 1 % of the times is
+/// read (0.5 % off: a rate rounded in the header).
+#[test]
+fn a_header_rate_that_contradicts_the_time_column_is_refused() {
+    for (file, format, field) in [
+        ("lift.trc", MarkerFormat::Trc, "header DataRate"),
+        (
+            "lift_motive.csv",
+            MarkerFormat::MotiveCsv,
+            "Export Frame Rate",
+        ),
+    ] {
+        let text = std::fs::read_to_string(fixture(file)).unwrap();
+        for rate in ["1e9", "1e12", "100", "25", "49"] {
+            let bad = with_header_rate(&text, format, rate);
+            assert_ne!(bad, text, "{file}: the rate was not replaced");
+            let e = read_trial_bytes(bad.as_bytes(), file, format, None).unwrap_err();
+            let msg = e.to_string();
+            assert!(e.is_input(), "{file} {rate}: {msg}");
+            assert!(
+                msg.starts_with(&format!("{file}: {field}: ")) && msg.contains("0.02 s"),
+                "{file} {rate}: {msg}"
+            );
+            assert!(msg.contains("50.000 Hz"), "{file} {rate}: {msg}");
+        }
+        let near = with_header_rate(&text, format, "50.25");
+        let (t, ..) = read_trial_bytes(near.as_bytes(), file, format, None).unwrap();
+        assert_eq!(t.rate_hz, 50.25, "{file}");
+    }
+}
+
+/// Real exports round their times: a 240 Hz TRC with the 5 decimals Cortex writes (steps of
+/// 0.00416 and 0.00417 s) reads at its header's rate; so does one whose times start late.
+#[test]
+fn rounded_times_of_a_fast_trial_agree_with_its_header_rate() {
+    let text = std::fs::read_to_string(fixture("lift.trc")).unwrap();
+    let fast: String = with_header_rate(&text, MarkerFormat::Trc, "240.00")
+        .lines()
+        .map(|l| {
+            let mut f: Vec<String> = l.split('\t').map(str::to_string).collect();
+            if let Ok(frame) = f[0].parse::<u32>() {
+                f[1] = format!("{:.5}", 12.3 + (frame - 1) as f64 / 240.0);
+            }
+            f.join("\t") + "\n"
+        })
+        .collect();
+    let (t, ..) = read_trial_bytes(fast.as_bytes(), "fast.trc", MarkerFormat::Trc, None).unwrap();
+    assert_eq!(t.rate_hz, 240.0);
+    assert_eq!(t.times_s[0], 12.3);
+}
+
+/// Plate forces and CoPs are range-checked on import as marker positions are: one Fz of
+/// 1e300 N (or "inf") in a plain or Motive plate CSV is an input error naming the file, the
+/// column, the line and the allowed range. (It was read, and `analyze --plates` printed "RMS
+/// error inf N (inf % BW, NaN % of measured), r = 0.000" with exit 0.)
+#[test]
+fn absurd_plate_values_are_refused_naming_file_column_and_line() {
+    let plain = "time_s,fx_n,fy_n,fz_n,cop_x,cop_y,cop_z\n\
+        0,0,0,800,0.3,0.1,0\n0.001,0,0,801,0.3,0.1,0\n0.002,0,0,802,0.3,0.1,0\n";
+    read_plates_bytes(plain.as_bytes(), "plate.csv").unwrap();
+    for (from, to, field, shown) in [
+        ("0,0,801,", "0,0,1e300,", "line 3, fz", "1e300 N"),
+        ("0,0,801,", "0,0,inf,", "line 3, fz", "inf N"),
+        ("0,0,801,", "-2e5,0,801,", "line 3, fx", "-200000 N"),
+        ("801,0.3,", "801,5e6,", "line 3, cop_x", "5000000 m"),
+    ] {
+        let bad = plain.replacen(from, to, 1);
+        assert_ne!(bad, plain);
+        let e = read_plates_bytes(bad.as_bytes(), "plate.csv").unwrap_err();
+        let msg = e.to_string();
+        assert!(e.is_input(), "{msg}");
+        assert!(
+            msg.starts_with(&format!(
+                "plate.csv: {field}: {shown} is outside the allowed range ±"
+            )),
+            "{msg}"
+        );
+    }
+    let motive = "Device Name,AMTI 1\n\n\
+        MocapFrame,MocapTime,DeviceFrame,Fx,Fy,Fz,Mx,My,Mz,Cx,Cy,Cz\n\
+        0,0.000000,0,0,800,0,0,0,0,0.01,0,0.02\n0,0.000000,1,0,801,0,0,0,0,0.01,0,0.02\n\
+        1,0.010000,2,0,802,0,0,0,0,0.01,0,0.02\n1,0.010000,3,0,803,0,0,0,0,0.01,0,0.02\n";
+    read_plates_bytes(motive.as_bytes(), "take_plate.csv").unwrap();
+    let bad = motive.replacen("0,802,", "0,1e300,", 1);
+    let e = read_plates_bytes(bad.as_bytes(), "take_plate.csv").unwrap_err();
+    assert!(
+        e.to_string().starts_with(
+            "take_plate.csv: line 6, Fy: 1e300 N is outside the allowed range ±100000 N"
+        ),
+        "{e}"
+    );
+}
