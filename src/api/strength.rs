@@ -234,7 +234,7 @@ pub fn strength_show(request: &StrengthShowRequest) -> Result<StrengthShowRespon
                 (
                     "flexion_angle_rad",
                     p.flexion_angle_rad,
-                    crate::files::motion_csv::MAX_ANGLE_RAD,
+                    crate::strength::MAX_FIT_ANGLE_RAD,
                     "±2π rad".to_string(),
                 ),
                 (
@@ -244,7 +244,7 @@ pub fn strength_show(request: &StrengthShowRequest) -> Result<StrengthShowRespon
                     format!("±{max_v} rad/s"),
                 ),
             ] {
-                if !(v.abs() <= limit) {
+                if v.is_nan() || v.abs() > limit {
                     return Err(crate::Error::input(
                         "--at",
                         field,

@@ -48,6 +48,10 @@ pub struct LogisticFit {
     pub cv: Option<f64>,
 }
 
+/// Largest |angle| a `strength fit` row may have, rad (one full turn, as a motion's
+/// `files::motion_csv::MAX_ANGLE_RAD`): a larger value in an `angle_rad` column is most
+/// likely in degrees.
+pub const MAX_FIT_ANGLE_RAD: f64 = std::f64::consts::TAU;
 /// Largest |velocity| a `strength fit` row may have, rad/s (≈ 2 900 °/s; isokinetic
 /// dynamometers test up to about 500 °/s): a larger value in a `velocity_rad_s` column is most
 /// likely in °/s.
@@ -56,8 +60,8 @@ pub const MAX_FIT_VELOCITY_RAD_S: f64 = 50.0;
 /// Read dynamometer rows from CSV text with a header naming the columns: `angle_rad` or
 /// `angle_deg`; `velocity_rad_s` or `velocity_deg_s`; `torque_nm`; optional `sd_nm`. Lines
 /// starting with `#` are comments. `source_name` names the file in errors. Angles are within
-/// ±2π rad ([`crate::files::motion_csv::MAX_ANGLE_RAD`], as a motion's) and velocities within
-/// ±[`MAX_FIT_VELOCITY_RAD_S`]; at least one torque is above 0.
+/// ±[`MAX_FIT_ANGLE_RAD`] and velocities within ±[`MAX_FIT_VELOCITY_RAD_S`]; at least one
+/// torque is above 0.
 pub fn read_fit_csv(text: &str, source_name: &str) -> Result<Vec<FitSample>> {
     let mut lines = text
         .lines()
@@ -164,8 +168,7 @@ pub fn read_fit_csv(text: &str, source_name: &str) -> Result<Vec<FitSample>> {
             )
         };
         let angle_rad = get(angle)?;
-        let max_angle = crate::files::motion_csv::MAX_ANGLE_RAD;
-        if angle_rad.abs() > max_angle {
+        if angle_rad.abs() > MAX_FIT_ANGLE_RAD {
             return Err(out_of_range(angle, ["rad", "±2π rad"], ["°", "±360°"]));
         }
         let velocity_rad_s = get(velocity)?;

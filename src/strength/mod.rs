@@ -24,8 +24,8 @@ mod surface;
 
 pub use db::{BodyScaling, DirectionStrength, StrengthDb, VelocityConvention, BUILTIN_NAMES};
 pub use fit::{
-    fit_logistic, fit_logistic_with, read_fit_csv, FitSample, LogisticFit, MAX_FIT_VELOCITY_RAD_S,
-    MIN_FIT_ROWS,
+    fit_logistic, fit_logistic_with, read_fit_csv, FitSample, LogisticFit, MAX_FIT_ANGLE_RAD,
+    MAX_FIT_VELOCITY_RAD_S, MIN_FIT_ROWS,
 };
 pub use load::load_database;
 pub use normal::{percentile_from_z, z_from_percentile};
