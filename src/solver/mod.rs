@@ -769,7 +769,8 @@ pub(crate) fn bound_violation(v: &[f64], lower: &[f64], upper: &[f64]) -> f64 {
 /// result has the bits of one running maximum from +0.0 (`worst = worst.max(l − x).max(x − u)`;
 /// a zero result is +0.0, as no lane takes a −0.0). The running maximum was a chain of two
 /// dependent `max` per row, the SQP's largest own cost after the step QP on the lifting
-/// problems (≈ 2.6 % of the certified search, BENCHMARKS.md "Eighteenth session").
+/// problems (≈ 2.6 % of the certified search; BENCHMARKS.md, "The SQP's own row passes,
+/// eighteenth session").
 pub(crate) fn largest_excess(v: &[f64], lower: &[f64], upper: &[f64]) -> (f64, bool) {
     #[inline(always)]
     fn keep(worst: f64, d: f64) -> f64 {
