@@ -129,24 +129,12 @@ fn a_second_process_cannot_write_the_same_output() {
     std::fs::create_dir_all(&out).unwrap();
     // A live owner: this test process.
     std::fs::write(out.join(".dynlift.lock"), std::process::id().to_string()).unwrap();
-    let o = bin()
-        .arg("study")
-        .arg(&tasks)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = study(&tasks, &out);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("another dynlift process"));
     // A stale lock (no such process) is taken over.
     std::fs::write(out.join(".dynlift.lock"), "4000000000").unwrap();
-    let o = bin()
-        .arg("study")
-        .arg(&tasks)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = study(&tasks, &out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
@@ -161,13 +149,7 @@ fn a_bad_task_file_is_reported_with_exit_2() {
         "[subject]\nstature_m = 9.0\nmass_kg = 80.0\n",
     )
     .unwrap();
-    let o = bin()
-        .arg("study")
-        .arg(&tasks)
-        .arg("--out")
-        .arg(d.join("out"))
-        .output()
-        .unwrap();
+    let o = study(&tasks, d.join("out"));
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("s99.toml"), "{err}");
@@ -245,13 +227,7 @@ fn a_task_whose_database_is_missing_is_a_bad_task_file() {
         .join("\n");
     assert!(bad.contains("nosuch.toml"));
     std::fs::write(tasks.join("s03.toml"), bad).unwrap();
-    let o = bin()
-        .arg("study")
-        .arg(&tasks)
-        .arg("--out")
-        .arg(d.join("out"))
-        .output()
-        .unwrap();
+    let o = study(&tasks, d.join("out"));
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
@@ -262,15 +238,23 @@ fn a_task_whose_database_is_missing_is_a_bad_task_file() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// Run the bundled study into `out` until it finishes; it must succeed.
-fn run_study_to_the_end(out: &Path) -> std::process::Output {
-    let o = bin()
+/// `dynlift study TASKS --out OUT`, its output.
+fn study(
+    tasks: impl AsRef<std::ffi::OsStr>,
+    out: impl AsRef<std::ffi::OsStr>,
+) -> std::process::Output {
+    bin()
         .arg("study")
-        .arg(study_dir())
+        .arg(tasks)
         .arg("--out")
         .arg(out)
         .output()
-        .unwrap();
+        .unwrap()
+}
+
+/// Run the bundled study into `out` until it finishes; it must succeed.
+fn run_study_to_the_end(out: &Path) -> std::process::Output {
+    let o = study(study_dir(), out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     o
 }
