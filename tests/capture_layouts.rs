@@ -608,3 +608,34 @@ fn absurd_plate_values_are_refused_naming_file_column_and_line() {
         "{e}"
     );
 }
+
+/// A TRC coordinate "inf" is refused naming the line and marker; it was read as a missing
+/// sample, which only an empty field or NaN is.
+#[test]
+fn an_infinite_trc_coordinate_is_an_error_not_a_missing_sample() {
+    let text = std::fs::read_to_string(fixture("lift.trc")).unwrap();
+    let with = |value: &str| -> String {
+        let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+        let k = lines
+            .iter()
+            .position(|l| l.starts_with("3\t"))
+            .expect("frame 3");
+        let mut f: Vec<&str> = lines[k].split('\t').collect();
+        f[3] = value; // RANK's Y
+        lines[k] = f.join("\t");
+        lines.join("\n") + "\n"
+    };
+    for bad in ["inf", "-inf", "Infinity"] {
+        let e = read_trial_bytes(with(bad).as_bytes(), "lift.trc", MarkerFormat::Trc, None)
+            .err()
+            .unwrap_or_else(|| panic!("{bad} was read"))
+            .to_string();
+        assert!(
+            e.contains("lift.trc") && e.contains("RANK") && e.contains("not a finite"),
+            "{bad}: {e}"
+        );
+    }
+    let (trial, ..) =
+        read_trial_bytes(with("NaN").as_bytes(), "lift.trc", MarkerFormat::Trc, None).unwrap();
+    assert!(trial.markers["RANK"][2][1].is_nan());
+}

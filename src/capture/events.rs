@@ -99,7 +99,10 @@ fn path_velocity(
         return Err(Error::input(
             source,
             "events",
-            format!("{n} frames are too few to find a lift (need at least 5)"),
+            format!(
+                "{n} frame{} too few to find a lift (need at least 5)",
+                if n == 1 { " is" } else { "s are" }
+            ),
         ));
     }
     let vel: Vec<[f64; 2]> = (0..n)

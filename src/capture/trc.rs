@@ -9,8 +9,9 @@
 //! 1  0.000  …
 //! ```
 //!
-//! Missing samples are empty fields (or "NaN"); a data line cut short leaves its last markers
-//! missing. Fields are split at tabs when the line has any, else at runs of spaces. The header's
+//! Missing samples are empty fields (or "NaN"; an infinite coordinate is an error); a data line
+//! cut short leaves its last markers missing. Fields are split at tabs when the line has any,
+//! else at runs of spaces. The header's
 //! `DataRate` (else `CameraRate`) must agree with the Time column's median step within 1 %
 //! ([`super::MarkerTrial::check_rate_against_times`]).
 
@@ -146,6 +147,15 @@ pub fn read_trc(text: &str, source: &str) -> Result<(MarkerTrial, Option<LengthU
                                 format!("\"{s}\" is not a number"),
                             )
                         })?;
+                        // A missing sample is an empty field or NaN; an infinite coordinate
+                        // is no position and no convention for one.
+                        if v.is_infinite() {
+                            return Err(Error::input(
+                                source,
+                                at(&format!("marker {} {}", names[m], ["X", "Y", "Z"][k])),
+                                format!("\"{s}\" is not a finite coordinate (a missing sample is an empty field or NaN)"),
+                            ));
+                        }
                         *c = v;
                     }
                 }
