@@ -639,3 +639,32 @@ fn an_infinite_trc_coordinate_is_an_error_not_a_missing_sample() {
         read_trial_bytes(with("NaN").as_bytes(), "lift.trc", MarkerFormat::Trc, None).unwrap();
     assert!(trial.markers["RANK"][2][1].is_nan());
 }
+
+/// A plain plate CSV column the reader does not read is an error naming it: `cop_x_mm` (or
+/// moments) was passed over, and the analysis ran without the centre of pressure. A frame
+/// column and a spreadsheet's trailing comma are still read as before.
+#[test]
+fn a_plain_plate_column_that_is_not_read_is_an_error_naming_it() {
+    for (header, column) in [
+        (
+            "time_s,fx_n,fy_n,fz_n,cop_x_mm,cop_y_mm,cop_z_mm",
+            "cop_x_mm",
+        ),
+        ("time_s,fx_n,fy_n,fz_n,mx,my,mz", "mx"),
+    ] {
+        let text = format!("{header}\n0,0,0,800,1,2,3\n0.001,0,0,801,1,2,3\n");
+        let e = read_plates_bytes(text.as_bytes(), "plain.csv")
+            .err()
+            .unwrap_or_else(|| panic!("{header} was read"))
+            .to_string();
+        assert!(
+            e.contains("plain.csv") && e.contains(column) && e.contains("cop_x"),
+            "{header}: {e}"
+        );
+    }
+    let plain = "time_s,fx_n,fy_n,fz_n\n0,0,0,800\n0.001,0,0,801\n";
+    let (a, _) = read_plates_bytes(plain.as_bytes(), "plain.csv").unwrap();
+    let framed = "frame,time_s,fx_n,fy_n,fz_n,\n1,0,0,0,800,\n2,0.001,0,0,801,\n";
+    let (b, _) = read_plates_bytes(framed.as_bytes(), "plain.csv").unwrap();
+    assert_eq!(format!("{a:?}"), format!("{b:?}"));
+}

@@ -14,7 +14,8 @@
 //!   about the surface centre (transducer origin + ORIGIN; for type 3 the sensor plane's centre,
 //!   which gives Kistler's CoP formulas).
 //! - **Plain CSV**: a header naming `time` and `fx, fy, fz` and optionally `cop_x, cop_y,
-//!   cop_z` (case-insensitive; a `_s`, `_n`, `_m` unit suffix is allowed), lab axes, N and m.
+//!   cop_z` (case-insensitive; a `_s`, `_n`, `_m` unit suffix is allowed), lab axes, N and m;
+//!   a `frame` or `sample` column is passed over, any other column is an error naming it.
 //!
 //! Every force, moment and CoP read is range-checked like the markers
 //! ([`MAX_PLATE_FORCE_N`], [`MAX_PLATE_MOMENT_N_M`], CoP within
@@ -370,11 +371,28 @@ pub fn read_plain_plate_csv(text: &str, source: &str) -> Result<ForcePlateSeries
     };
     let ct = need(&["time", "t"])?;
     let cf = [need(&["fx"])?, need(&["fy"])?, need(&["fz"])?];
-    let cc = [
-        find(&["cop_x", "copx", "cx"]),
-        find(&["cop_y", "copy", "cy"]),
-        find(&["cop_z", "copz", "cz"]),
+    let cop_names: [&[&str]; 3] = [
+        &["cop_x", "copx", "cx"],
+        &["cop_y", "copy", "cy"],
+        &["cop_z", "copz", "cz"],
     ];
+    let cc = cop_names.map(find);
+    // A column read as nothing would drop what it holds without a word (a `cop_x_mm` column
+    // left the CoP out): only a frame or sample number and empty names (a spreadsheet's
+    // trailing comma) are passed over.
+    let known = |c: &str| {
+        ["time", "t", "fx", "fy", "fz", "frame", "sample", ""].contains(&c)
+            || cop_names.iter().any(|n| n.contains(&c))
+    };
+    if let Some(c) = cols.iter().find(|c| !known(c)) {
+        return Err(Error::input(
+            source,
+            format!("header, column {c}"),
+            "not a column of a plain plate CSV, which has time, fx, fy, fz and optionally \
+             cop_x, cop_y, cop_z (and frame), in s, N and m (a unit suffix _s, _n or _m is \
+             allowed); moments are not read: give the centre of pressure",
+        ));
+    }
     let (mut times, mut force, mut cop) = (Vec::new(), Vec::new(), Vec::new());
     for (k, l) in lines {
         let f = split(l);
