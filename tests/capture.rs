@@ -1241,6 +1241,22 @@ fn static_trial_gives_the_subjects_segment_lengths_and_offsets() {
         e.contains("not-standing.trc") && e.contains("moves by"),
         "{e}"
     );
+    // Nor is a glimpse of standing: 0.2 s passes the stillness check without showing it.
+    let short = generate_standing(&truth, RATE, 0.2);
+    let m = markers(&truth, &short, &lab, EXACT, false, 5);
+    let path = write(&m, Layout::Trc, "short-standing");
+    let im = import_trial(
+        &path,
+        &ImportOptions::new(MarkerModelConstants::from_model(&truth)),
+    )
+    .unwrap();
+    let e = calibrate_standing(&im, &truth, false)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("short-standing.trc") && e.contains("static trial") && e.contains("0.5 s"),
+        "{e}"
+    );
 }
 
 /// `--static FILE` on the command line: `posture from-markers` writes the static trial's

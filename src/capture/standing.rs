@@ -18,7 +18,8 @@
 //!   markers 1–3 cm off the joint centres, subtracting them made the angles of a lift worse).
 //!
 //! The trial must be still: a landmark whose 95th-percentile distance from its median
-//! position exceeds [`MAX_STANDING_SPREAD_M`] is an input error naming it.
+//! position exceeds [`MAX_STANDING_SPREAD_M`] is an input error naming it; and it must last at
+//! least [`MIN_STANDING_DURATION_S`].
 
 use super::import::ImportedTrial;
 use super::segments::MarkerSegmentLengths;
@@ -27,6 +28,10 @@ use crate::error::{Error, Result};
 use crate::model::{Dof, Model, SubjectSpec, NDOF};
 use serde::Serialize;
 
+/// Shortest static trial, s (first to last frame): a shorter one cannot show that the subject
+/// stood still (one frame passes the stillness check trivially). Static trials are typically
+/// 1–5 s.
+pub const MIN_STANDING_DURATION_S: f64 = 0.5;
 /// Largest 95th-percentile distance of a landmark from its median position over a standing
 /// trial, m: beyond it the subject was not standing still.
 pub const MAX_STANDING_SPREAD_M: f64 = 0.05;
@@ -81,6 +86,23 @@ pub fn calibrate_standing(
             &standing.source,
             "static trial",
             "has no frames",
+        ));
+    }
+    // Stillness and medians need the subject standing for a while (one frame passes the
+    // stillness check trivially).
+    let span = match (standing.times_s.first(), standing.times_s.last()) {
+        (Some(a), Some(b)) => b - a,
+        _ => 0.0,
+    };
+    if span.is_nan() || span < MIN_STANDING_DURATION_S {
+        return Err(Error::input(
+            &standing.source,
+            "static trial",
+            format!(
+                "{n} frame{} over {span:.3} s; at least {MIN_STANDING_DURATION_S} s of standing \
+                 still is needed to judge the stillness and take the medians",
+                if n == 1 { "" } else { "s" }
+            ),
         ));
     }
     // Stillness, on the planar landmarks.
