@@ -405,6 +405,22 @@ fn a_client_that_withholds_its_headers_or_body_is_cut_off() {
     .unwrap();
     let answer = read_until_closed(&mut s);
     assert!(answer.starts_with("HTTP/1.1 408"), "{answer}");
+    // A body declared beyond the limit is refused at once with 413 (it waited for the body,
+    // then 408), for a request and for an upload.
+    for head in [
+        "POST /api/niosh HTTP/1.1",
+        "POST /api/analyze?format=trc&mass_kg=75&box_weight_n=100 HTTP/1.1",
+    ] {
+        let mut s = std::net::TcpStream::connect(addr).unwrap();
+        s.write_all(
+            format!("{head}\r\nHost: 127.0.0.1\r\nContent-Length: 1000000000000\r\n\r\n{{")
+                .as_bytes(),
+        )
+        .unwrap();
+        let answer = read_until_closed(&mut s);
+        assert!(answer.starts_with("HTTP/1.1 413"), "{head}: {answer}");
+        assert!(answer.contains("larger than the limit of"), "{answer}");
+    }
     // A whole request is answered as ever.
     let mut s = std::net::TcpStream::connect(addr).unwrap();
     s.write_all(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")

@@ -560,9 +560,26 @@ async fn slot(
 
 /// The request's body, read in full within [`ServeConfig::body_timeout_s`] (408 after it: the
 /// client sent its headers, then dribbled or withheld the body), or the answer to a body that
-/// could not be read (413 names the limit, `limit` bytes).
+/// could not be read (413 names the limit, `limit` bytes; at once where the Content-Length
+/// header already says more).
 async fn read_body(state: &AppState, request: Request, limit: usize) -> Result<Bytes, Response> {
     use axum::extract::FromRequest;
+    // A body declared larger than the limit is refused at once, unread (it was awaited until
+    // the body timeout and then answered 408); the connection closes, as the body is left.
+    let declared = request
+        .headers()
+        .get(header::CONTENT_LENGTH)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.trim().parse::<u64>().ok());
+    if declared.is_some_and(|n| n > limit as u64) {
+        let mut res = json_error(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            format!("request body: larger than the limit of {limit} bytes"),
+        );
+        res.headers_mut()
+            .insert(header::CONNECTION, HeaderValue::from_static("close"));
+        return Err(res);
+    }
     let secs = state.config.body_timeout_s.clamp(0.001, 3600.0);
     match tokio::time::timeout(
         Duration::from_secs_f64(secs),
