@@ -1225,34 +1225,27 @@ fn static_trial_gives_the_subjects_segment_lengths_and_offsets() {
     );
     assert!(worst(&raw) > 0.14);
     assert!(worst(&calibrated) < 1e-3, "{}", worst(&calibrated));
+    // The error of `trial` (written as NAME.trc) used as the static trial.
+    let refused = |trial: &Generated, name: &str| {
+        let m = markers(&truth, trial, &lab, EXACT, false, 5);
+        let path = write(&m, Layout::Trc, name);
+        let im = import_trial(
+            &path,
+            &ImportOptions::new(MarkerModelConstants::from_model(&truth)),
+        )
+        .unwrap();
+        calibrate_standing(&im, &truth, false)
+            .unwrap_err()
+            .to_string()
+    };
     // A trial that moves is not a static trial.
-    let g = generate(&truth, RATE, 1, BOX_KG, 5);
-    let m = markers(&truth, &g, &lab, EXACT, false, 5);
-    let path = write(&m, Layout::Trc, "not-standing");
-    let im = import_trial(
-        &path,
-        &ImportOptions::new(MarkerModelConstants::from_model(&truth)),
-    )
-    .unwrap();
-    let e = calibrate_standing(&im, &truth, false)
-        .unwrap_err()
-        .to_string();
+    let e = refused(&generate(&truth, RATE, 1, BOX_KG, 5), "not-standing");
     assert!(
         e.contains("not-standing.trc") && e.contains("moves by"),
         "{e}"
     );
     // Nor is a glimpse of standing: 0.2 s passes the stillness check without showing it.
-    let short = generate_standing(&truth, RATE, 0.2);
-    let m = markers(&truth, &short, &lab, EXACT, false, 5);
-    let path = write(&m, Layout::Trc, "short-standing");
-    let im = import_trial(
-        &path,
-        &ImportOptions::new(MarkerModelConstants::from_model(&truth)),
-    )
-    .unwrap();
-    let e = calibrate_standing(&im, &truth, false)
-        .unwrap_err()
-        .to_string();
+    let e = refused(&generate_standing(&truth, RATE, 0.2), "short-standing");
     assert!(
         e.contains("short-standing.trc") && e.contains("static trial") && e.contains("0.5 s"),
         "{e}"
