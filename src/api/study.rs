@@ -183,20 +183,27 @@ fn apply_population(study: &mut [StudyTask], population: &str, method: Method) -
 /// reported as the bad input it is before any solve (`dynlift percentile` refuses it with exit
 /// code 2), not an error row after the other tasks were solved (exit code 1).
 fn set_aside_tasks_without_database(study: &mut Vec<StudyTask>, broken: &mut Vec<BrokenTask>) {
+    // Each distinct database (name and the directory it is relative to) is loaded once: the
+    // tasks of a study usually share one.
+    let mut loadable: Vec<(String, Option<std::path::PathBuf>)> = Vec::new();
     let mut kept = Vec::with_capacity(study.len());
     for t in study.drain(..) {
+        let key = (t.task.strength.database.clone(), t.task.base_dir.clone());
+        if loadable.contains(&key) {
+            kept.push(t);
+            continue;
+        }
         let source = t.file.display().to_string();
-        match crate::strength::load_database(
-            &t.task.strength.database,
-            t.task.base_dir.as_deref(),
-            &source,
-        ) {
+        match crate::strength::load_database(&key.0, key.1.as_deref(), &source) {
             Err(error) if error.is_input() => broken.push(BrokenTask {
                 file: t.file,
                 name: t.task.name,
                 error,
             }),
-            _ => kept.push(t),
+            _ => {
+                loadable.push(key);
+                kept.push(t);
+            }
         }
     }
     *study = kept;
