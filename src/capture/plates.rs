@@ -422,7 +422,7 @@ pub fn read_plain_plate_csv(text: &str, source: &str) -> Result<ForcePlateSeries
         let mut c = [f64::NAN; 3];
         for a in 0..3 {
             if let Some(col) = cc[a] {
-                c[a] = checked(col, ["cop_x", "cop_y", "cop_z"][a], COP)?;
+                c[a] = checked(col, cop_names[a][0], COP)?;
             }
         }
         cop.push(c);

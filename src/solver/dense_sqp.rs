@@ -1086,7 +1086,7 @@ fn complementarity(ws: &Workspace, m: usize, weight: Option<f64>, ftol: f64) -> 
     // Without the elastic weight only rows with a multiplier count: those, in row order,
     // found eight at a time.
     match weight {
-        None => nonzero_rows(&ws.lambda[..rows], row),
+        None => nonzero_rows(&ws.lambda, row),
         Some(_) => (0..rows).for_each(row),
     }
     worst
