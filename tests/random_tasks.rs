@@ -19,6 +19,10 @@
 //! a range at a time with `DYNLIFT_RANDOM_TASKS=A..B`, before changing the search). With
 //! `--features ipopt`, an ignored test runs Ipopt from six starts on every 7th task. Run with
 //! `--nocapture` to see the agreement rate and the worst case (BENCHMARKS.md records them).
+//! Every change of the search has been measured on the default seed's tasks; to check it on
+//! tasks nobody tuned it for, draw others with `DYNLIFT_RANDOM_SEED=N` (the agreement is then
+//! asserted against what the same run finds; the stored reference holds the default seed's
+//! tasks and is not compared).
 
 use dynlift::lifting::formulation::problem_for_task;
 use dynlift::lifting::predict::time_series;
@@ -70,6 +74,20 @@ fn searched_tasks() -> Vec<(usize, Task)> {
 }
 /// Seed of the generator (fixed: the same tasks on every run).
 const SEED: u64 = 12;
+
+/// The generator's seed for this run: [`SEED`], or `DYNLIFT_RANDOM_SEED=N` for tasks no change
+/// was tuned on (every session's measurements use the default seed's tasks). With another seed
+/// the agreement is still asserted, against what the same run finds, but not against the
+/// stored reference, which holds the default seed's tasks.
+fn seed() -> u64 {
+    match std::env::var("DYNLIFT_RANDOM_SEED") {
+        Err(_) => SEED,
+        Ok(v) => v
+            .trim()
+            .parse()
+            .unwrap_or_else(|_| panic!("DYNLIFT_RANDOM_SEED={v:?}: expected an unsigned integer")),
+    }
+}
 /// Floor tolerance of the dense check, m (grid rows hold within 1e-5).
 const FLOOR_DENSE_TOLERANCE_M: f64 = 1e-3;
 /// Share of tasks on which the certified z* must be within [`AGREEMENT`] of the lowest feasible
@@ -92,10 +110,15 @@ fn kind(i: usize) -> (bool, bool, bool, Parameterisation) {
     (heavy, long, postures, formulation)
 }
 
-/// `n` valid random tasks from the seeded generator (a draw the task check rejects, e.g. a
+/// `n` valid random tasks from the generator, seeded by [`seed`] (a draw the task check rejects, e.g. a
 /// target beyond reach, is drawn again).
 fn random_tasks(n: usize) -> Vec<Task> {
-    let mut rng = ChaCha8Rng::seed_from_u64(SEED);
+    random_tasks_from(seed(), n)
+}
+
+/// `n` valid random tasks drawn from `seed`.
+fn random_tasks_from(seed: u64, n: usize) -> Vec<Task> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut out = Vec::with_capacity(n);
     while out.len() < n {
         let i = out.len();
@@ -440,9 +463,17 @@ fn check_agreement(every_bisect: usize, every_effort: usize) {
         "agreement: {agree}/{decided} tasks within {AGREEMENT} of the lowest feasible z found; worst gap {:.3} ({}); certified below direct by > 0.05 on {lower_than_direct}",
         worst.0, worst.1
     );
-    // Against the stored reference (the lowest z known from earlier runs), from the same run.
-    let reference = reference::Reference::load_or_update(&results, true);
-    let rises = reference.check(&results);
+    // Against the stored reference (the lowest z known from earlier runs), from the same run;
+    // it holds the default seed's tasks only.
+    let rises = if seed() == SEED {
+        reference::Reference::load_or_update(&results, true).check(&results)
+    } else {
+        eprintln!(
+            "seed {} (not the default {SEED}): no comparison with the stored reference",
+            seed()
+        );
+        Vec::new()
+    };
     assert!(
         agree as f64 >= AGREEMENT_RATE * decided as f64 && decided >= n / 2,
         "the default z* is within {AGREEMENT} of the lowest feasible z on only {agree} of {decided} tasks (worst {:.3}, {})",
@@ -998,8 +1029,9 @@ fn ipopt_from_several_starts_finds_no_z_below_the_default_on_every_7th_random_ta
         "Ipopt from several starts: {agree}/{decided} tasks with the default within {AGREEMENT} of the lowest feasible z found; worst gap {:.3} ({})",
         worst.0, worst.1
     );
-    let reference = reference::Reference::load_or_update(&results, false);
-    reference.check(&results);
+    if seed() == SEED {
+        reference::Reference::load_or_update(&results, false).check(&results);
+    }
     assert!(
         agree as f64 >= AGREEMENT_RATE * decided as f64 && decided >= tasks.len() / 2,
         "Ipopt found a z more than {AGREEMENT} below the default on {} of {decided} tasks (worst {:.3}, {})",
@@ -1094,7 +1126,7 @@ fn the_reference_check_catches_a_rise_and_tolerates_round_off() {
 /// count in tests/certified.rs.)
 #[test]
 fn the_certified_z_star_of_random_139_stays_at_or_below_its_stored_value() {
-    let task = random_tasks(140).pop().unwrap();
+    let task = random_tasks_from(SEED, 140).pop().unwrap();
     assert_eq!(task.name, "random-139");
     let stored = reference::Reference::load()
         .expect("the stored reference")
