@@ -65,7 +65,9 @@ pub(super) fn cartesian<'a, DB: DrawingBackend>(
         .map_err(msg)
 }
 
-/// A chart with time (s) on x over `t` and `y_desc` on y over `y`, with a light grid.
+/// A chart with time (s) on x over `t` and `y_desc` on y over `y`, with a light grid: two
+/// light lines between labelled ones (plotters' default of ten drew a grey texture, and made
+/// nearly half of a torques figure's 200 kB of SVG: 126 kB with two).
 pub(super) fn time_chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     caption: &str,
@@ -85,6 +87,7 @@ pub(super) fn time_chart<'a, DB: DrawingBackend>(
     chart
         .configure_mesh()
         .light_line_style(RGBColor(g, g, g))
+        .max_light_lines(2)
         .x_desc("time (s)")
         .y_desc(y_desc)
         .label_style((F, style.tick_font))
