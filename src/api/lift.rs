@@ -204,7 +204,6 @@ impl PercentileRequest {
         }
         s.per_joint = self.per_joint;
         s.other_formulation_start = self.thorough;
-        s.thorough_posture_starts = self.thorough;
         s.ipopt_starts = self.thorough;
         Ok(s)
     }

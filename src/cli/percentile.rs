@@ -58,9 +58,8 @@ pub struct PercentileArgs {
     /// Skip each joint's own required z (six extra solves).
     #[arg(long)]
     no_per_joint: bool,
-    /// Certified search: also start from the mixed predicted posture and the other
-    /// formulation and, in a build with Ipopt, from Ipopt (several times slower; the evidence
-    /// names each start).
+    /// Certified search: also start from the other formulation and, in a build with Ipopt,
+    /// from Ipopt (several times slower; the evidence names each start).
     #[arg(long)]
     thorough: bool,
     /// Write the motion at z* (CSV, summary.json, figures) here.

@@ -8,8 +8,8 @@
 //!    it is taken as it is.
 //! 2. Certification: with z_lo = z_hi − [`BRACKET_TOLERANCE`], every start of a named, diverse
 //!    set solves the minimum-z problem with z restricted to [z_low, z_lo]:
-//!    - `generic`, `squat`, `stoop`, `free`: the initial motions of [`named_start`] (predicted
-//!      postures; `mixed` too with [`SearchSettings::thorough_posture_starts`]);
+//!    - `generic`, `squat`, `stoop`, `mixed`, `free`: the initial motions of [`named_start`]
+//!      (predicted postures);
 //!    - `tucked`: the `free` start's postures with the arms at their strength ranges' flexion
 //!      edge ([`tucked_start`]);
 //!    - `neighbour`: the best motion found so far (at z_hi, the neighbouring z);
@@ -218,24 +218,21 @@ impl StartEvidence {
 
 /// The names of all certification starts, in the order tried.
 ///
-/// `mixed` is not among them by default ([`THOROUGH_POSTURE_STARTS`]): measured 2026-12-16 on
-/// the 200 random tasks and the study (BENCHMARKS.md, "Arms at the range edge"), it was the
-/// only start to find the lowest z on one task of 219 (random-047, 0.0021 below the next
-/// start's), while `free` (the mixed reference with small deviation weights) found the same
-/// z on 20 of its 21 moves; its cost pays for [`TUCKED_START`].
-pub const CERTIFICATION_STARTS: [&str; 7] = [
+/// `mixed` left this list on 2026-12-16 (on the study and the 200 random tasks it tuned on it
+/// alone found the lowest z on one task of 219, by 0.0021) and came back on 2026-12-17: on 400
+/// random tasks drawn from two other seeds (tests/random_tasks.rs, `DYNLIFT_RANDOM_SEED`), it
+/// alone found z* on four, 0.025–0.075 below the other starts' (BENCHMARKS.md, "Tasks nobody
+/// tuned for, nineteenth session"), for about 13 % more solving.
+pub const CERTIFICATION_STARTS: [&str; 8] = [
     "generic",
     "squat",
     "stoop",
+    "mixed",
     "free",
     "neighbour",
     "effort",
     TUCKED_START,
 ];
-
-/// Posture starts the certified search adds when asked for
-/// ([`SearchSettings::thorough_posture_starts`]; `dynlift percentile --thorough`).
-pub const THOROUGH_POSTURE_STARTS: [&str; 1] = ["mixed"];
 
 /// The start drawn from the other formulation (issue #12), when asked for
 /// ([`SearchSettings::other_formulation_start`]): the other parameterisation (`paper` for a
@@ -265,9 +262,6 @@ pub fn uses_ipopt_starts(settings: &SearchSettings) -> bool {
 /// [`CERTIFICATION_STARTS`], then [`IPOPT_STARTS`] where [`uses_ipopt_starts`].
 pub fn certification_starts(settings: &SearchSettings) -> Vec<&'static str> {
     let mut v = CERTIFICATION_STARTS.to_vec();
-    if settings.thorough_posture_starts {
-        v.extend(THOROUGH_POSTURE_STARTS);
-    }
     if settings.other_formulation_start {
         v.push(OTHER_FORMULATION_START);
     }
@@ -1344,7 +1338,6 @@ mod tests {
     #[test]
     fn a_round_hands_out_its_longest_starts_first_and_the_rest_in_the_list_order() {
         let mut names = CERTIFICATION_STARTS.to_vec();
-        names.extend(THOROUGH_POSTURE_STARTS);
         names.push(OTHER_FORMULATION_START);
         let mut sorted = names.clone();
         sorted.sort_by_key(|n| start_weight_rank(n));

@@ -104,11 +104,6 @@ pub struct SearchSettings {
     /// ([`certified::OTHER_FORMULATION_START`]). Default off (one more solve of the slower
     /// paper formulation per round); `dynlift percentile --thorough` turns it on.
     pub other_formulation_start: bool,
-    /// The certified search also runs the posture starts of
-    /// [`certified::THOROUGH_POSTURE_STARTS`] (`mixed`). Default off (measured: it decided no
-    /// z* beyond 0.003 on 219 tasks; see [`certified::CERTIFICATION_STARTS`]);
-    /// `dynlift percentile --thorough` turns it on.
-    pub thorough_posture_starts: bool,
     /// Iteration cap of each certification solve before it is judged or continued (default
     /// [`certified::CERTIFY_MAX_ITERATIONS`]; a start at this cap that is still progressing is
     /// continued up to the task's own cap in all).
@@ -136,7 +131,6 @@ impl SearchSettings {
             cancel: Cancel::new(),
             ipopt_starts: false,
             other_formulation_start: false,
-            thorough_posture_starts: false,
             certify_max_iterations: certified::CERTIFY_MAX_ITERATIONS,
             direct_minimum: None,
         })
