@@ -959,7 +959,7 @@ impl DenseQp {
             if b == 0.0 {
                 continue;
             }
-            let h = a.hypot(b);
+            let h = givens_norm(a, b);
             let (c, s) = (a / h, b / h);
             self.d[j - 1] = h;
             self.d[j] = 0.0;
@@ -990,7 +990,7 @@ impl DenseQp {
             if b == 0.0 {
                 continue;
             }
-            let h = a.hypot(b);
+            let h = givens_norm(a, b);
             let (c, s) = (a / h, b / h);
             for col in j..q {
                 let (x, y) = (self.rmat[col * n + j], self.rmat[col * n + j + 1]);
@@ -1081,6 +1081,19 @@ fn block_rows(block: &[f64], n: usize) -> [&[f64]; 8] {
     std::array::from_fn(|j| &block[j * n..(j + 1) * n])
 }
 
+/// √(a² + b²), the length a Givens rotation of (a, b) leaves: the plain formula (≈ 2 % of a
+/// certified search's CPU less than `f64::hypot`, measured on the study; z* moved by at most
+/// 0.0071 on 619 tasks, BENCHMARKS.md), and `hypot` where the squares would overflow or
+/// underflow (outside ≈ 1e-150…1e150), which the plain formula gets wrong.
+fn givens_norm(a: f64, b: f64) -> f64 {
+    let h = (a * a + b * b).sqrt();
+    if (1e-150..=1e150).contains(&h) {
+        h
+    } else {
+        a.hypot(b)
+    }
+}
+
 /// Columns (i, j) of a column-major n × n matrix ← (c·Cᵢ + s·Cⱼ, −s·Cᵢ + c·Cⱼ).
 fn rotate_columns(m: &mut [f64], n: usize, i: usize, j: usize, c: f64, s: f64) {
     let (lo, hi) = m.split_at_mut(j * n);
@@ -1095,6 +1108,24 @@ fn rotate_columns(m: &mut [f64], n: usize, i: usize, j: usize, c: f64, s: f64) {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_givens_norm_is_hypot_within_an_ulp_and_exact_at_the_extremes() {
+        for (a, b) in [(3.0, 4.0), (1e-3, -2.5), (-7.25, 1e-9), (0.5, 0.5)] {
+            let (h, r) = (super::givens_norm(a, b), f64::hypot(a, b));
+            assert!((h - r).abs() <= 2.0 * f64::EPSILON * r, "{a} {b}: {h} {r}");
+        }
+        // Squares that underflow or overflow: hypot's answer, not 0 or infinity.
+        for (a, b) in [
+            (3e-170, 4e-170),
+            (1e-200, 0.0),
+            (3e200, -4e200),
+            (-1e300, 1e300),
+        ] {
+            assert_eq!(super::givens_norm(a, b), f64::hypot(a, b), "{a} {b}");
+        }
+        assert_eq!(super::givens_norm(0.0, 0.0), 0.0);
+    }
+
     use super::*;
 
     /// A fixed pseudo-random sequence in [−1, 1) (xorshift64 from `seed`), for the many-row tests.
