@@ -14,9 +14,9 @@
 //! fails, and every task whose z* moved is printed. `DYNLIFT_UPDATE_RANDOM_REFERENCE=1`
 //! regenerates it.
 //!
-//! `cargo test --release --test random_tasks -- --ignored` runs bisection on all 200 (≈ 55 min
-//! under load on 2 cores: too long for the 20-minute CI, so .ci/run does not; run it by hand,
-//! a range at a time with `DYNLIFT_RANDOM_TASKS=A..B`, before changing the search). With
+//! `cargo test --release --test random_tasks the_default_z_star_agrees_with_bisection --
+//! --ignored` runs bisection on all 200 (≈ 4 min on 2 cores on 2026-12-17, .ci/run runs it;
+//! ≈ 55 min under load when the search was slower; `DYNLIFT_RANDOM_TASKS=A..B` runs a range). With
 //! `--features ipopt`, an ignored test runs Ipopt from six starts on every 7th task. Run with
 //! `--nocapture` to see the agreement rate and the worst case (BENCHMARKS.md records them).
 //! Every change of the search has been measured on the default seed's tasks; to check it on
@@ -362,7 +362,10 @@ const EFFORT_TOLERANCE: f64 = 1e-3;
 /// Measured 2026-12-15 on every 20th random task (9 decided): on 5 the reported motion is the
 /// lowest (within 1e-6); a named start is lower on random-000 (2e-6), random-100 (5.7e-5),
 /// random-180 (9.5e-5) and random-120 (4e-4: 1.52985 against the reported 1.53046): within the
-/// tolerance, but strictly the claim does not hold.
+/// tolerance, but strictly the claim does not hold. On tasks of other seeds it fails:
+/// measured 2026-12-17 (`DYNLIFT_RANDOM_SEED`, BENCHMARKS.md "Tasks nobody tuned for"), 3 of 8
+/// checked tasks of seed 7 and 2 of 8 of seed 99 have a named start's optimum 1.2e-3–7.5e-3
+/// lower (seed 2026: 0 of 10).
 fn check_effort(results: &[Agreement]) {
     let mut checked = 0;
     let mut lower = Vec::new();
@@ -772,7 +775,7 @@ fn the_default_z_star_is_within_0_02_of_the_lowest_found_on_200_random_tasks() {
 }
 
 #[test]
-#[ignore = "bisection on all 200 random tasks: ~55 min under load on 2 cores; run by hand, a range at a time (DYNLIFT_RANDOM_TASKS=A..B)"]
+#[ignore = "bisection on all 200 random tasks: ~4 min on 2 cores (2026-12-17; ~55 min under load before); run by hand"]
 fn the_default_z_star_agrees_with_bisection_on_all_200_random_tasks() {
     check_agreement(1, 20);
 }
