@@ -431,8 +431,8 @@ pub struct StudyDir {
     pub rows: Vec<StudyRow>,
     /// Study figures present (`study_z`, `study_sticks`): stem and SVG text.
     pub figures: Vec<(String, String)>,
-    /// Each row's task directory, read back (`None` when it has no prediction, e.g. a failed
-    /// search, or cannot be read).
+    /// Each row's task directory, read back (`None` when the row has no prediction, e.g. a
+    /// failed search, and its directory holds no result files).
     pub tasks: Vec<Option<ResultDir>>,
 }
 
@@ -441,7 +441,94 @@ pub fn is_study_dir(dir: &Path) -> bool {
     dir.join(STUDY_RESULTS_JSON).is_file()
 }
 
-/// Read a study's output directory.
+/// The files of a prediction's result directory that a study writes for a task with a motion
+/// (`summary.json`, the three CSV files, the figures' SVG), and that a study removes when the
+/// task has no motion any more.
+pub fn result_file_names() -> Vec<String> {
+    [SUMMARY_FILE, MOTION_FILE, TORQUES_FILE, GROUND_FILE]
+        .iter()
+        .map(|f| f.to_string())
+        .chain(PREDICTION_FIGURES.iter().map(|s| format!("{s}.svg")))
+        .collect()
+}
+
+/// Remove the result files ([`result_file_names`]) present in `dir`: a study's task whose
+/// search now gives no motion must not keep an earlier run's motion beside its new row (a
+/// report or the study figure would show it as this row's).
+pub fn remove_result_files(dir: &Path) -> Result<()> {
+    for name in result_file_names() {
+        let p = dir.join(name);
+        match std::fs::remove_file(&p) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(Error::io(&p, e)),
+        }
+    }
+    Ok(())
+}
+
+/// The task directory of a study's row (`results.json` at `results`), read back and checked
+/// to be that row's: `None` when the row has no answer and the directory holds no result
+/// files (a failed search writes none). A directory that disagrees with its row is an input
+/// error naming the file at fault, never a row silently shown without its motion or with
+/// another one's: result files missing or unreadable, a `summary.json` of another task, or
+/// one whose z* is not the row's (left by an earlier run).
+fn read_study_task(results: &Path, dir: &Path, row: &StudyRow) -> Result<Option<ResultDir>> {
+    let source = results.display().to_string();
+    check_file_name(&source, "task", &row.task)?;
+    let tdir = dir.join(&row.task);
+    let again = "run `dynlift study` again into this directory to recompute it";
+    let summary = tdir.join(SUMMARY_FILE);
+    let any_file = result_file_names().iter().any(|f| tdir.join(f).exists());
+    if !any_file {
+        if row.status.has_answer() {
+            return Err(Error::input(
+                summary.display().to_string(),
+                "file",
+                format!(
+                    "missing, but {source} gives task {} an answer ({}, z* = {}): its result \
+                     files are gone; {again}",
+                    row.task,
+                    row.status,
+                    row.z.map_or("none".to_string(), |z| format!("{z:.3}"))
+                ),
+            ));
+        }
+        return Ok(None);
+    }
+    let r = read_result_dir(&tdir)?;
+    let name = summary.display().to_string();
+    if r.task.name != row.task {
+        return Err(Error::input(
+            &name,
+            "task.name",
+            format!(
+                "{:?} is another task's result: {source} has it as task {:?}; {again}",
+                r.task.name, row.task
+            ),
+        ));
+    }
+    let z = r.summary.extra.as_ref().and_then(|e| e.z);
+    if z != row.z {
+        let show = |z: Option<f64>| z.map_or("none".to_string(), |z| format!("{z}"));
+        return Err(Error::input(
+            &name,
+            "extra.z",
+            format!(
+                "z* = {} but {source} has z* = {} ({}) for task {}: the files are not of this \
+                 row (left by an earlier run?); {again}",
+                show(z),
+                show(row.z),
+                row.status,
+                row.task
+            ),
+        ));
+    }
+    Ok(Some(r))
+}
+
+/// Read a study's output directory: its rows and figures, and each row's task directory
+/// (checked to be that row's, see [`StudyDir::tasks`]).
 pub fn read_study_dir(dir: &Path) -> Result<StudyDir> {
     let rp = dir.join(STUDY_RESULTS_JSON);
     let rows: Vec<StudyRow> = serde_json::from_str(&read(&rp)?)
@@ -456,8 +543,8 @@ pub fn read_study_dir(dir: &Path) -> Result<StudyDir> {
         .collect();
     let tasks = rows
         .iter()
-        .map(|r| read_result_dir(&dir.join(&r.task)).ok())
-        .collect();
+        .map(|r| read_study_task(&rp, dir, r))
+        .collect::<Result<_>>()?;
     Ok(StudyDir {
         dir: dir.to_path_buf(),
         rows,

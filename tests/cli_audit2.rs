@@ -1,0 +1,126 @@
+//! Findings of the second black-box audit of the release binary (session 19, helper audit19),
+//! each as the command that showed it: a study report that silently dropped (or showed another
+//! run's) task directories, and the others listed on each test.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dynlift"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dynlift-audit2-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("run dynlift")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// A light lift without postures: its percentile search takes a fraction of a second.
+fn light_task(name: &str, weight_n: f64, duration_s: f64) -> String {
+    format!(
+        "name = \"{name}\"\n[subject]\nstature_m = 1.75\nmass_kg = 75\n[box]\nweight_n = {weight_n}\n\
+         [lift]\nduration_s = {duration_s}\nhand_start = {{ z_m = 0.40, y_m = 0.30 }}\n\
+         hand_end = {{ z_m = 0.35, y_m = 0.90 }}\n"
+    )
+}
+
+/// A study of two light tasks `a` and `b` in `dir/tasks`, written into `dir/out`.
+fn two_task_study(dir: &Path) -> (PathBuf, PathBuf) {
+    let tasks = dir.join("tasks");
+    std::fs::create_dir_all(&tasks).unwrap();
+    for n in ["a", "b"] {
+        std::fs::write(tasks.join(format!("{n}.toml")), light_task(n, 100.0, 1.0)).unwrap();
+    }
+    let out = dir.join("out");
+    let o = run(&["study", s(&tasks), "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    (tasks, out)
+}
+
+/// `dynlift report STUDY_DIR` read each task directory with `.ok()`: one whose summary.json was
+/// another task's was shown as this row's, one with a file missing or unreadable was shown as
+/// "no prediction was written", exit 0. Now each is an input error naming the file.
+#[test]
+fn a_study_report_names_the_task_file_that_disagrees_with_its_row() {
+    let dir = scratch("study-report");
+    let (_, out) = two_task_study(&dir);
+    let report = |out: &Path| run(&["report", s(out)]);
+    let o = report(&out);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+
+    // Another task's summary.json.
+    let case = dir.join("other-summary");
+    copy_dir(&out, &case);
+    std::fs::copy(case.join("b/summary.json"), case.join("a/summary.json")).unwrap();
+    // This task's summary.json from another run: another z* than its row's.
+    let case = dir.join("other-run");
+    copy_dir(&out, &case);
+    let path = case.join("a/summary.json");
+    let mut summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let z = summary["extra"]["z"].as_f64().unwrap();
+    summary["extra"]["z"] = serde_json::json!(z + 0.1);
+    std::fs::write(&path, serde_json::to_string_pretty(&summary).unwrap()).unwrap();
+    let o = report(&case);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("a/summary.json") && err.contains("extra.z"),
+        "{err}"
+    );
+
+    // A file missing, a file unreadable, the whole directory gone.
+    for (name, spoil) in [
+        (
+            "missing",
+            &(|d: &Path| std::fs::remove_file(d.join("a/torques.csv")).unwrap()) as &dyn Fn(&Path),
+        ),
+        ("garbled", &|d: &Path| {
+            std::fs::write(d.join("a/motion.csv"), "garbage\n").unwrap()
+        }),
+        ("gone", &|d: &Path| {
+            std::fs::remove_dir_all(d.join("a")).unwrap()
+        }),
+    ] {
+        let case = dir.join(name);
+        copy_dir(&out, &case);
+        std::fs::remove_file(case.join("report.html")).unwrap();
+        spoil(&case);
+        let o = report(&case);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        let file = match name {
+            "missing" => "a/torques.csv",
+            "garbled" => "a/motion.csv",
+            _ => "a/summary.json",
+        };
+        assert!(err.contains(file), "{name}: {err}");
+        assert!(!case.join("report.html").exists(), "{name}");
+    }
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let p = e.path();
+        if p.is_dir() {
+            copy_dir(&p, &to.join(e.file_name()));
+        } else {
+            std::fs::copy(&p, to.join(e.file_name())).unwrap();
+        }
+    }
+}
