@@ -124,3 +124,61 @@ fn copy_dir(from: &Path, to: &Path) {
         }
     }
 }
+
+/// A study task whose search gave a motion and then, its file changed, gives none (here a box
+/// too heavy to lift) kept the earlier run's summary.json, CSV files and figures: the study's
+/// stick figure drew the old motion under "a: no result", `dynlift report OUT` showed its
+/// figures beside the row "infeasible_at_upper_bound", exit 0. Now the run removes them (and a
+/// directory left so by an older dynlift is recomputed, not reused, so that its run removes
+/// them).
+#[test]
+fn a_study_task_that_no_longer_has_a_motion_keeps_no_files_of_the_one_it_had() {
+    let dir = scratch("stale-files");
+    let (tasks, out) = two_task_study(&dir);
+    assert!(out.join("a/summary.json").exists());
+    let sticks_before = std::fs::read_to_string(out.join("study_sticks.svg")).unwrap();
+    // An older dynlift's leftover: keep a copy of the result files to put back afterwards.
+    let keep = dir.join("keep");
+    copy_dir(&out.join("a"), &keep);
+    std::fs::write(tasks.join("a.toml"), light_task("a", 1000.0, 0.2)).unwrap();
+    let o = run(&["study", s(&tasks), "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let left: Vec<String> = std::fs::read_dir(out.join("a"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(left, ["result.json"], "only the cache entry is left");
+    let sticks = std::fs::read_to_string(out.join("study_sticks.svg")).unwrap();
+    let strokes = |svg: &str| svg.matches("<polyline").count();
+    assert!(
+        strokes(&sticks) < strokes(&sticks_before),
+        "a's motion is not drawn"
+    );
+    let o = run(&["report", s(&out)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // The result files of a's first run put back beside its new cache entry: the report
+    // names them, and the next run recomputes the task and removes them.
+    for e in std::fs::read_dir(&keep).unwrap() {
+        let e = e.unwrap();
+        if e.file_name() != "result.json" {
+            std::fs::copy(e.path(), out.join("a").join(e.file_name())).unwrap();
+        }
+    }
+    let o = run(&["report", s(&out)]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("a/summary.json") && err.contains("extra.z"),
+        "{err}"
+    );
+    let o = run(&["study", s(&tasks), "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("(1 reused"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert!(!out.join("a/summary.json").exists());
+    let o = run(&["report", s(&out)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}

@@ -9,7 +9,9 @@ use crate::dynamics::body_series::body_series;
 use crate::error::{Error, Result};
 use crate::files::atomic::{remove_stale_temporaries, write_atomic, write_json};
 use crate::files::motion_csv::read_motion_csv;
-use crate::files::result_dir::{MOTION_FILE, STUDY_RESULTS_CSV, STUDY_RESULTS_JSON};
+use crate::files::result_dir::{
+    remove_result_files, result_file_names, MOTION_FILE, STUDY_RESULTS_CSV, STUDY_RESULTS_JSON,
+};
 use crate::files::results::format_study_csv;
 use crate::files::OutputDir;
 use crate::lifting::Task;
@@ -209,8 +211,9 @@ fn set_aside_tasks_without_database(study: &mut Vec<StudyTask>, broken: &mut Vec
     *study = kept;
 }
 
-/// Write a finished task's result files (when its search gave a motion) and then its cache
-/// entry (unless the row is an error), so a killed run keeps every finished task. Returns the
+/// Write a finished task's result files (when its search gave a motion; otherwise an earlier
+/// run's are removed, so that no report or study figure shows them as this row's) and then its
+/// cache entry (unless the row is an error), so a killed run keeps every finished task. Returns the
 /// study figure's snapshots of the motion written (the ones [`motion_frames`] would read back
 /// from its `motion.csv`), or `None` without a motion.
 fn save_task(
@@ -227,6 +230,8 @@ fn save_task(
         // motion.csv holds series.t and series.q in shortest round-trip decimals, so these are
         // the values read back from it, to the bit.
         frames = Some(study_frames(&study.task, &series.t, &series.q)?);
+    } else {
+        remove_result_files(task_dir)?;
     }
     if row.status != RowStatus::Error {
         let cached = CachedRow {
@@ -237,6 +242,19 @@ fn save_task(
         write_json(&task_dir.join(CACHE_FILE), &cached)?;
     }
     Ok(frames)
+}
+
+/// Whether `task_dir`'s cache entry lists no result files (its search gave no motion) while
+/// some are there: an earlier run's, left by a dynlift that did not remove them. Such a task is
+/// not reused, so that its run removes them.
+fn stale_result_files(task_dir: &Path) -> bool {
+    let Ok(text) = std::fs::read_to_string(task_dir.join(CACHE_FILE)) else {
+        return false;
+    };
+    serde_json::from_str::<CachedRow>(&text).is_ok_and(|c| c.files.is_empty())
+        && result_file_names()
+            .iter()
+            .any(|f| task_dir.join(f).exists())
 }
 
 /// The files a study writes into its output directory beside one directory per task, and the
@@ -321,7 +339,7 @@ pub fn study_dir(
         study
             .iter()
             .zip(&task_dirs)
-            .map(|(t, d)| reuse_cached(d, &t.key))
+            .map(|(t, d)| reuse_cached(d, &t.key).filter(|_| !stale_result_files(d)))
             .collect()
     };
     let todo: Vec<usize> = (0..study.len()).filter(|i| rows[*i].is_none()).collect();
