@@ -231,6 +231,55 @@ fn truncated_files_name_both_counts() {
     }
 }
 
+/// More frame lines than the header's count (TRC `NumFrames`, Motive `Total Exported Frames`)
+/// were read silently; now an error naming the file, the header field and both counts, as a
+/// malformed `NumFrames` is (found by the audit of session 19).
+#[test]
+fn more_frames_than_the_header_says_name_the_field_and_both_counts() {
+    let model = model();
+    let g = generate(&model, RATE, 1, BOX_KG, 4);
+    let trial = markers(&model, &g, &Lab::z_up(0.0), EXACT, false, 4);
+    let n = trial.frame_count();
+    let short = n - 10;
+    let trc = write_trc(&trial);
+    let mut lines: Vec<String> = trc.lines().map(str::to_string).collect();
+    let mut values: Vec<String> = lines[2].split('\t').map(str::to_string).collect();
+    assert_eq!(
+        values[2],
+        n.to_string(),
+        "NumFrames is the third header value"
+    );
+    let with_num_frames = |v: &str, lines: &mut Vec<String>, values: &mut Vec<String>| {
+        values[2] = v.to_string();
+        lines[2] = values.join("\t");
+        lines.join("\n")
+    };
+    let more_trc = with_num_frames(&short.to_string(), &mut lines, &mut values);
+    let bad_trc = with_num_frames("12.5", &mut lines, &mut values);
+    let exact_trc = with_num_frames(&n.to_string(), &mut lines, &mut values);
+    let motive = write_motive(&trial, MotiveLayout::V1_22);
+    let key = format!("Total Exported Frames,{n},");
+    assert!(motive.contains(&key));
+    let more_motive = motive.replace(&key, &format!("Total Exported Frames,{short},"));
+    for (name, text, field) in [
+        ("more.trc", &more_trc, "header NumFrames"),
+        ("more.csv", &more_motive, "Total Exported Frames"),
+    ] {
+        let p = temp(name, text.as_bytes());
+        let e = read_trial(&p, None, None).unwrap_err().to_string();
+        assert!(e.contains(name) && e.contains(field), "{e}");
+        assert!(
+            e.contains(&n.to_string()) && e.contains(&short.to_string()),
+            "{e}"
+        );
+    }
+    let p = temp("bad.trc", bad_trc.as_bytes());
+    let e = read_trial(&p, None, None).unwrap_err().to_string();
+    assert!(e.contains("NumFrames") && e.contains("12.5"), "{e}");
+    let p = temp("exact.trc", exact_trc.as_bytes());
+    assert_eq!(read_trial(&p, None, None).unwrap().0.frame_count(), n);
+}
+
 /// C3D events of the EVENT group are read.
 #[test]
 fn c3d_events_are_read() {

@@ -18,7 +18,8 @@
 //! asset prefix (`BODY:RKNE`, `BOX:FARDL`), matched by [`super::names`]. Rigid bodies give a
 //! position column block of their own (named as the rigid body) besides rotation columns
 //! (quaternion X Y Z W or Euler X Y Z), which are skipped. A file with fewer frame rows than
-//! its "Total Exported Frames" is an error naming both counts. Only "Position" columns are read (rotations, marker quality and errors are skipped);
+//! its "Total Exported Frames" (truncated), or more (metadata of another take), is an error
+//! naming both counts. Only "Position" columns are read (rotations, marker quality and errors are skipped);
 //! a name that appears under several types (e.g. a rigid-body marker and a marker) is read from
 //! its first "Marker" columns; a name repeated under one type is an error. Empty cells are
 //! missing samples. The metadata's "Export Frame Rate" (else "Capture Frame Rate") must agree
@@ -332,6 +333,18 @@ pub fn read_motive_csv(text: &str, source: &str) -> Result<(MarkerTrial, Option<
                 format!(
                     "the file is truncated: it holds {} frame rows but its metadata promises {p} \
                      (Total Exported Frames)",
+                    times.len()
+                ),
+            ));
+        }
+        if times.len() > p {
+            return Err(Error::input(
+                source,
+                "Total Exported Frames",
+                format!(
+                    "the metadata says {p} frames but the file holds {} frame rows: the metadata \
+                     and the data disagree (two takes joined in one file, or rows added by \
+                     hand?); export the take again",
                     times.len()
                 ),
             ));

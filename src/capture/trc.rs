@@ -10,7 +10,8 @@
 //! ```
 //!
 //! Missing samples are empty fields (or "NaN"; an infinite coordinate is an error); a data line
-//! cut short leaves its last markers missing. Fields are split at tabs when the line has any,
+//! cut short leaves its last markers missing. The header's `NumFrames`, when given, must be
+//! the number of frame lines (fewer: a truncated file; more: a header of another take). Fields are split at tabs when the line has any,
 //! else at runs of spaces. The header's
 //! `DataRate` (else `CameraRate`) must agree with the Time column's median step within 1 %
 //! ([`super::MarkerTrial::check_rate_against_times`]).
@@ -166,10 +167,14 @@ pub fn read_trc(text: &str, source: &str) -> Result<(MarkerTrial, Option<LengthU
             track.push(p);
         }
     }
-    if let Some(n) = header
-        .get("numframes")
-        .and_then(|v| v.parse::<usize>().ok())
-    {
+    if let Some(v) = header.get("numframes").filter(|v| !v.is_empty()) {
+        let n: usize = v.parse().map_err(|_| {
+            Error::input(
+                source,
+                "header NumFrames",
+                format!("\"{v}\" is not a frame count (a whole number ≥ 0)"),
+            )
+        })?;
         if times.len() < n {
             return Err(Error::input(
                 source,
@@ -177,6 +182,20 @@ pub fn read_trc(text: &str, source: &str) -> Result<(MarkerTrial, Option<LengthU
                 format!(
                     "the file is truncated: it holds {} frame lines but its header promises {n} \
                      (NumFrames)",
+                    times.len()
+                ),
+            ));
+        }
+        // More frames than promised: the header is of another take (two files joined, or
+        // frames added by hand), so neither count can be trusted.
+        if times.len() > n {
+            return Err(Error::input(
+                source,
+                "header NumFrames",
+                format!(
+                    "says {n} frames but the file holds {} frame lines: the header and the data \
+                     disagree (two takes joined in one file, or frames added or removed by hand?); \
+                     correct NumFrames or export the take again",
                     times.len()
                 ),
             ));
