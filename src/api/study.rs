@@ -77,8 +77,8 @@ pub struct StudyDirRequest {
     #[serde(default)]
     pub force: bool,
     /// Strength database for every task (built-in name, or a file relative to the working
-    /// directory: [`super::resolve_database_for_tasks`]), replacing each task's own; checked
-    /// before any work.
+    /// directory: [`super::resolve_database_for_tasks`]), replacing each task's own; read and
+    /// checked once, before any work (errors name it as `--db`, the CLI's flag).
     #[serde(default)]
     pub database: Option<String>,
     /// Strength population for every task (`female`, `male`: each subject's own age group,
@@ -312,14 +312,17 @@ pub fn study_dir(
     let database = request
         .database
         .as_deref()
-        .map(|db| super::resolve_database_for_tasks(db, "database"))
+        .map(|db| super::resolve_database_for_tasks(db, "--db"))
         .transpose()?;
     let (mut study, mut broken) = read_study_tasks(&request.dir, method, database.as_deref())?;
     check_names_clear_of_study_files(&study)?;
     if let Some(p) = &request.population {
         apply_population(&mut study, p, method)?;
     }
-    set_aside_tasks_without_database(&mut study, &mut broken);
+    // With `database` every task has that one, read and checked just above.
+    if database.is_none() {
+        set_aside_tasks_without_database(&mut study, &mut broken);
+    }
     if request.fail_fast && !broken.is_empty() {
         return Err(broken.swap_remove(0).error);
     }

@@ -70,12 +70,9 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
         jobs: args.jobs,
         fail_fast: args.fail_fast,
         force: args.force,
-        // Relative to the working directory (as `percentile --db`), checked before any work.
-        database: args
-            .db
-            .as_deref()
-            .map(|db| dynlift::api::resolve_database_for_tasks(db, "--db"))
-            .transpose()?,
+        // Relative to the working directory (as `percentile --db`): resolved, read and checked
+        // by `study_dir` before any work, once.
+        database: args.db.clone(),
         population: args.population.clone(),
     };
     // The study's files are recomputable and each cache entry lists its files' sizes, so they
