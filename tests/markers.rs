@@ -873,6 +873,46 @@ fn unknown_markers_and_map_file() {
     assert_eq!(left.candidates[&Landmark::Hip][0], "LGTR");
 }
 
+/// Two markers that match one candidate only without case or prefix (two subjects of one take,
+/// `S1:RKNE` and `S2:RKNE`; `RKNe` and `Rkne`) were resolved to the first in name order,
+/// silently; now an error naming both, and a map naming one exactly picks it (audit of
+/// session 19).
+#[test]
+fn markers_matching_one_candidate_only_loosely_are_ambiguous() {
+    let model = model();
+    let s = synthetic_lift(&model);
+    for (a, b) in [("S1:RKNE", "S2:RKNE"), ("RKNe", "Rkne")] {
+        let mut trial = to_trial(&s, &LAB_Z_UP);
+        let knee = trial.markers.remove("RKNE").unwrap();
+        let other: Vec<[f64; 3]> = knee.iter().map(|p| [p[0] + 300.0, p[1], p[2]]).collect();
+        trial.markers.insert(a.into(), knee);
+        trial.markers.insert(b.into(), other);
+        let path = temp_file(
+            "two_knees.trc",
+            write_trc(&trial, "two_knees.trc").as_bytes(),
+        );
+        let err = import_trial(&path, &options(&model)).unwrap_err();
+        let msg = err.to_string();
+        assert!(err.is_input(), "{msg}");
+        assert!(
+            msg.contains("knee") && msg.contains(a) && msg.contains(b),
+            "{msg}"
+        );
+        let mut o = options(&model);
+        o.marker_map = Some(
+            MarkerMap::from_toml(
+                &format!("[markers]\nknee = \"{a}\"\n"),
+                "map.toml",
+                Side::Right,
+            )
+            .unwrap(),
+        );
+        let im = import_trial(&path, &o).unwrap();
+        assert_eq!(im.markers_used[&Landmark::Knee], a);
+        assert!(max_angle_error(&im, &s) < 1e-6);
+    }
+}
+
 #[test]
 fn wrong_format_and_corrupt_files_are_input_errors() {
     let model = model();

@@ -5,7 +5,9 @@
 //! ankle RANK | RLMAL, heel RHEE | RHEEL, toe RTOE | RMT2, back C7 | CV7 (optional, no side),
 //! pelvis RASI | RASIS and RPSI | RPSIS (optional; together they give the pelvis rotation β).
 //! The first candidate present in the file wins. Names match case-insensitively and ignore a
-//! "Subject:" prefix (Vicon, Motive). A TOML map file overrides the candidates per landmark:
+//! "Subject:" prefix (Vicon, Motive); a marker of exactly the candidate's name is taken before
+//! those, and two markers that match a candidate only so (`BODY1:RKNE` and `BODY2:RKNE`, two
+//! subjects of one take; `RKNE` and `rkne`) are an error naming both. A TOML map file overrides the candidates per landmark:
 //!
 //! ```toml
 //! side = "left"            # optional, default from the caller
@@ -194,13 +196,46 @@ impl MarkerMap {
         };
         let mut out = BTreeMap::new();
         for (&landmark, names) in &self.candidates {
-            let found = names.iter().find_map(|want| {
-                trial
+            // The first candidate with a marker: the one of exactly its name, else the only one
+            // of its name without case and prefix. Two of those (`BODY1:RKNE` and
+            // `BODY2:RKNE`, two subjects of one take; `RKNE` and `rkne`) are ambiguous: which
+            // is the subject's is not for dynlift to guess.
+            let mut found = None;
+            for want in names {
+                if trial.markers.contains_key(want) {
+                    found = Some(want.clone());
+                    break;
+                }
+                let matches: Vec<&String> = trial
                     .markers
                     .keys()
-                    .find(|have| normal(have) == normal(want))
-                    .cloned()
-            });
+                    .filter(|have| normal(have) == normal(want))
+                    .collect();
+                match matches.as_slice() {
+                    [] => continue,
+                    [one] => found = Some((*one).clone()),
+                    several => {
+                        return Err(Error::input(
+                            &trial.source,
+                            format!("marker for the {}", landmark.key()),
+                            format!(
+                                "{} markers match {want} (names are compared without case and \
+                                 without a \"Subject:\" prefix): {}; give a marker map naming the \
+                                 one to use (e.g. {} = \"{}\")",
+                                several.len(),
+                                several
+                                    .iter()
+                                    .map(|n| n.as_str())
+                                    .collect::<Vec<_>>()
+                                    .join(", "),
+                                landmark.key(),
+                                several[0]
+                            ),
+                        ));
+                    }
+                }
+                break;
+            }
             match found {
                 Some(name) => {
                     out.insert(landmark, name);
