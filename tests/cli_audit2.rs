@@ -182,3 +182,51 @@ fn a_study_task_that_no_longer_has_a_motion_keeps_no_files_of_the_one_it_had() {
     let o = run(&["report", s(&out)]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
+
+/// A result directory whose summary.json is of another task with the same sampling (a copy
+/// mixed up: same duration and grid, so torques.csv and ground.csv still match motion.csv's
+/// times) was exported and reported silently under the other task's name, subject and box:
+/// `cp B/summary.json A/; dynlift export opensim A` wrote `B.mot` holding A's motion. Now the
+/// motion is checked to be the summary task's (its span, and a feasible prediction's hands at
+/// the task's hand positions), an input error naming summary.json.
+#[test]
+fn a_result_directory_whose_summary_is_another_tasks_is_refused() {
+    let dir = scratch("mixed-summary");
+    let other_hands = light_task("b", 100.0, 1.0).replace("z_m = 0.40", "z_m = 0.45");
+    let other_duration = light_task("c", 100.0, 1.2);
+    for (n, text) in [
+        ("a", light_task("a", 100.0, 1.0)),
+        ("b", other_hands),
+        ("c", other_duration),
+    ] {
+        let task = dir.join(format!("{n}.toml"));
+        std::fs::write(&task, text).unwrap();
+        let o = run(&[
+            "percentile",
+            s(&task),
+            "--no-per-joint",
+            "--out",
+            s(&dir.join(n)),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    }
+    let a = dir.join("a");
+    let o = run(&["export", "opensim", s(&a)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    for (other, field) in [("b", "task.lift.hand_start"), ("c", "task.lift.duration_s")] {
+        std::fs::copy(dir.join(other).join("summary.json"), a.join("summary.json")).unwrap();
+        for args in [
+            vec!["export", "opensim", s(&a), "--out", s(&dir.join("mot"))],
+            vec!["report", s(&a)],
+        ] {
+            let o = run(&args);
+            let err = stderr(&o);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+            assert!(
+                err.contains("a/summary.json") && err.contains(field) && err.contains("motion.csv"),
+                "{args:?}: {err}"
+            );
+        }
+    }
+    assert!(!dir.join("mot").exists(), "nothing exported");
+}
