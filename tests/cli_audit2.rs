@@ -230,3 +230,62 @@ fn a_result_directory_whose_summary_is_another_tasks_is_refused() {
     }
     assert!(!dir.join("mot").exists(), "nothing exported");
 }
+
+/// A plain plate CSV (lab Z up, as the fixture trial) of body weight over `from_s`…`to_s` at
+/// 100 Hz.
+fn partial_plate(dir: &Path, name: &str, from_s: f64, to_s: f64) -> PathBuf {
+    let mut text = String::from("time,fx,fy,fz\n");
+    let n = ((to_s - from_s) / 0.01).round() as usize;
+    for i in 0..=n {
+        text += &format!("{:.3},0,0,784.8\n", from_s + i as f64 * 0.01);
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// `dynlift analyze lift.trc --window 0.5..2 --plates plate.csv` with a plate file covering only
+/// part of the trial compared the plates over the frames it covered, saying only "plates (26
+/// frames)", and a lift it did not cover at all got "no frame of the lift has a loaded plate"
+/// (the plate was not unloaded: it had no sample). Now the plate's coverage is warned about, the
+/// lift's line says how many of its frames have no plate sample, and a lift without any sample
+/// says so.
+#[test]
+fn analyze_says_when_the_plates_do_not_cover_the_lift() {
+    let dir = scratch("partial-plate");
+    let trial = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/markers/lift.trc");
+    let analyze = |plate: &Path| {
+        let o = run(&[
+            "analyze",
+            s(&trial),
+            "--mass",
+            "80",
+            "--box-weight",
+            "0",
+            "--window",
+            "0.5..2",
+            "--plates",
+            s(plate),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let out = analyze(&partial_plate(&dir, "first_second.csv", 0.0, 1.0));
+    assert!(
+        out.contains("plates (26 frames; 50 of the lift's 76 have no plate sample)"),
+        "{out}"
+    );
+    assert!(
+        out.contains("first_second.csv (plate 1): its samples span 0.000–1.000 s")
+            && out.contains("80 of the trial's 131 frames have no plate sample"),
+        "{out}"
+    );
+    let out = analyze(&partial_plate(&dir, "after.csv", 2.2, 2.3));
+    assert!(
+        out.contains("plates (0 frames): the plate files have no sample in the lift's 76 frames"),
+        "{out}"
+    );
+    let out = analyze(&partial_plate(&dir, "all.csv", 0.0, 2.6));
+    assert!(out.contains("plates (76 frames): "), "{out}");
+    assert!(!out.contains("no plate sample"), "{out}");
+}

@@ -198,6 +198,9 @@ impl Serialize for Correlation {
 pub struct PlateComparison {
     /// Frames compared (loaded plate, inside the lift).
     pub frames: usize,
+    /// Frames of the lift without a plate sample (the plate files end before them or begin
+    /// after them, or a sample is missing): not compared.
+    pub frames_without_sample: usize,
     /// RMS of measured − model vertical GRF, N.
     pub rms_vertical_n: Option<f64>,
     /// The same, % body weight.
@@ -498,6 +501,7 @@ fn compare_plates(
     let finite = |x: f64| x.is_finite().then_some(x);
     PlateComparison {
         frames: ok.len(),
+        frames_without_sample: measured.iter().filter(|m| !m[1].is_finite()).count(),
         rms_vertical_n: rms_v,
         rms_vertical_pct_bw: rms_v.map(|r| 100.0 * r / bw),
         rms_vertical_pct_of_measured: rms_v.zip(mrms).and_then(|(r, m)| finite(100.0 * r / m)),

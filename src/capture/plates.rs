@@ -659,6 +659,25 @@ pub fn plates_in_frame(
                 ),
             ));
         }
+        // A plate file that covers part of the trial: the frames beyond its samples are not
+        // compared, which a lift's plate line alone (its frame count) would not make plain.
+        if let (Some(&a), Some(&b)) = (p.times_s.first(), p.times_s.last()) {
+            let outside = frame_times_s
+                .iter()
+                .filter(|&&t| t < a - 1e-9 || t > b + 1e-9)
+                .count();
+            if outside > 0 {
+                warnings.push(format!(
+                    "{} ({}): its samples span {a:.3}–{b:.3} s, the trial's frames {:.3}–{:.3} s: \
+                     {outside} of the trial's {n} frames have no plate sample and are not \
+                     compared",
+                    p.source,
+                    p.name,
+                    frame_times_s[0],
+                    frame_times_s[n - 1]
+                ));
+            }
+        }
     }
     let cop_z_m = (0..n)
         .map(|i| {

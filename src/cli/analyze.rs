@@ -458,6 +458,13 @@ pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
 /// The plates' line of the text output: what each number is, or why there is none (a
 /// correlation of a constant force, no loaded frame), never "NaN".
 fn plate_line(p: &dynlift::capture::analysis::PlateComparison) -> String {
+    let lift_frames = p.measured_grf_n.len();
+    if p.frames == 0 && p.frames_without_sample == lift_frames {
+        return format!(
+            "plates (0 frames): the plate files have no sample in the lift's {lift_frames} \
+             frames: nothing to compare"
+        );
+    }
     if p.frames == 0 {
         return format!(
             "plates ({} frames): no frame of the lift has a loaded plate (vertical force > 0): \
@@ -482,10 +489,16 @@ fn plate_line(p: &dynlift::capture::analysis::PlateComparison) -> String {
         || "lag undefined (no shift has a correlation)".to_string(),
         |l| format!("lag {l:+.3} s"),
     );
+    let frames = match p.frames_without_sample {
+        0 => format!("{} frames", p.frames),
+        k => format!(
+            "{} frames; {k} of the lift's {lift_frames} have no plate sample",
+            p.frames
+        ),
+    };
     format!(
-        "plates ({} frames): vertical GRF RMS error {rms_v} ({} % BW, {} % of measured), {}; \
+        "plates ({frames}): vertical GRF RMS error {rms_v} ({} % BW, {} % of measured), {}; \
          horizontal {rms_h} ({} % BW), {}; {cop}; {lag}",
-        p.frames,
         pct(p.rms_vertical_pct_bw),
         pct(p.rms_vertical_pct_of_measured),
         p.correlation_vertical,
