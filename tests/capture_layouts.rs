@@ -640,6 +640,53 @@ fn an_infinite_trc_coordinate_is_an_error_not_a_missing_sample() {
     assert!(trial.markers["RANK"][2][1].is_nan());
 }
 
+/// The same for a Motive CSV: "inf" in a position cell was read as a missing sample (audit of
+/// session 19); NaN and an empty cell still are one.
+#[test]
+fn an_infinite_motive_coordinate_is_an_error_not_a_missing_sample() {
+    let text = std::fs::read_to_string(fixture("lift_motive.csv")).unwrap();
+    let with = |value: &str| -> String {
+        let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+        let k = lines
+            .iter()
+            .position(|l| l.starts_with("3,"))
+            .expect("frame 3");
+        let mut f: Vec<&str> = lines[k].split(',').collect();
+        f[10] = value; // Skeleton:RANK's Y (after frame, time and the Box rigid body's 7)
+        lines[k] = f.join(",");
+        lines.join("\n") + "\n"
+    };
+    for bad in ["inf", "-inf", "Infinity"] {
+        let e = read_trial_bytes(
+            with(bad).as_bytes(),
+            "lift_motive.csv",
+            MarkerFormat::MotiveCsv,
+            None,
+        )
+        .err()
+        .unwrap_or_else(|| panic!("{bad} was read"))
+        .to_string();
+        assert!(
+            e.contains("lift_motive.csv") && e.contains("RANK Y") && e.contains("not a finite"),
+            "{bad}: {e}"
+        );
+    }
+    for missing in ["NaN", ""] {
+        let (trial, ..) = read_trial_bytes(
+            with(missing).as_bytes(),
+            "lift_motive.csv",
+            MarkerFormat::MotiveCsv,
+            None,
+        )
+        .unwrap();
+        let rank = trial.markers.keys().find(|k| k.ends_with("RANK")).unwrap();
+        assert!(
+            trial.markers[rank][3].iter().all(|c| c.is_nan()),
+            "{missing:?}"
+        );
+    }
+}
+
 /// A plain plate CSV column the reader does not read is an error naming it: `cop_x_mm` (or
 /// moments) was passed over, and the analysis ran without the centre of pressure. A frame
 /// column and a spreadsheet's trailing comma are still read as before.

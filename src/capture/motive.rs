@@ -21,8 +21,8 @@
 //! its "Total Exported Frames" (truncated), or more (metadata of another take), is an error
 //! naming both counts. Only "Position" columns are read (rotations, marker quality and errors are skipped);
 //! a name that appears under several types (e.g. a rigid-body marker and a marker) is read from
-//! its first "Marker" columns; a name repeated under one type is an error. Empty cells are
-//! missing samples. The metadata's "Export Frame Rate" (else "Capture Frame Rate") must agree
+//! its first "Marker" columns; a name repeated under one type is an error. Empty cells (or NaN) are
+//! missing samples; an infinite coordinate is an error. The metadata's "Export Frame Rate" (else "Capture Frame Rate") must agree
 //! with the Time column's median step within 1 %
 //! ([`super::MarkerTrial::check_rate_against_times`]); without either, the rate is the Time
 //! column's.
@@ -306,13 +306,19 @@ pub fn read_motive_csv(text: &str, source: &str) -> Result<(MarkerTrial, Option<
                 match f.get(cols[k]).map(String::as_str) {
                     None | Some("") => {}
                     Some(s) => {
+                        let field = || format!("marker {name} {}", ["X", "Y", "Z"][k]);
                         p[k] = s.parse().map_err(|_| {
-                            Error::input(
-                                source,
-                                at(&format!("marker {name} {}", ["X", "Y", "Z"][k])),
-                                format!("\"{s}\" is not a number"),
-                            )
+                            Error::input(source, at(&field()), format!("\"{s}\" is not a number"))
                         })?;
+                        // A missing sample is an empty cell (or NaN); an infinite coordinate
+                        // is no position (as in a TRC file).
+                        if p[k].is_infinite() {
+                            return Err(Error::input(
+                                source,
+                                at(&field()),
+                                format!("\"{s}\" is not a finite coordinate (a missing sample is an empty cell)"),
+                            ));
+                        }
                     }
                 }
             }
