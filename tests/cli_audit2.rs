@@ -289,3 +289,48 @@ fn analyze_says_when_the_plates_do_not_cover_the_lift() {
     assert!(out.contains("plates (76 frames): "), "{out}");
     assert!(!out.contains("no plate sample"), "{out}");
 }
+
+/// `posture from-markers lift.trc --all-reps --task-out DIR` (an existing directory) wrote
+/// `DIR_rep1.toml` beside the directory, and `--task-out DIR/` failed after the search with the
+/// OS's "Not a directory" (os error 20). Now both are refused before any search, naming the
+/// flag and what to give.
+#[test]
+fn a_task_out_that_names_a_directory_is_refused_before_any_search() {
+    let dir = scratch("task-out-dir");
+    let trial = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/markers/lift.trc");
+    let existing = dir.join("tasks");
+    std::fs::create_dir_all(&existing).unwrap();
+    let missing = format!("{}/", dir.join("new").display());
+    for (out, reps) in [
+        (s(&existing), "--all-reps"),
+        (s(&existing), "--rep=1"),
+        (missing.as_str(), "--all-reps"),
+        (missing.as_str(), "--rep=1"),
+    ] {
+        let o = run(&[
+            "posture",
+            "from-markers",
+            s(&trial),
+            reps,
+            "--stature",
+            "1.8",
+            "--mass",
+            "80",
+            "--task-out",
+            out,
+            "--no-check",
+        ]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{out} {reps}: {err}");
+        assert!(
+            err.contains("--task-out") && err.contains("names a directory"),
+            "{out} {reps}: {err}"
+        );
+    }
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left, ["tasks"], "nothing written beside the directory");
+    assert_eq!(std::fs::read_dir(&existing).unwrap().count(), 0);
+}

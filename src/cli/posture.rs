@@ -294,6 +294,18 @@ fn run_from_markers(a: FromMarkersArgs) -> anyhow::Result<()> {
             dynlift::lifting::task::MAX_BOX_WEIGHT_N,
             "N",
         )?;
+        // Refused before any search: a directory (or a path ending in a separator, which names
+        // one) would get its tasks beside it (`DIR_rep1.toml`) or a file named as it.
+        let text = path.as_os_str().to_string_lossy();
+        if path.is_dir() || text.ends_with(std::path::is_separator) {
+            return Err(Error::input(
+                text.into_owned(),
+                "--task-out",
+                "names a directory; give a file name (with --all-reps, NAME.toml gives \
+                 NAME_rep1.toml, NAME_rep2.toml, … beside it)",
+            )
+            .into());
+        }
         let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
