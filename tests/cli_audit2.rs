@@ -334,3 +334,49 @@ fn a_task_out_that_names_a_directory_is_refused_before_any_search() {
     assert_eq!(left, ["tasks"], "nothing written beside the directory");
     assert_eq!(std::fs::read_dir(&existing).unwrap().count(), 0);
 }
+
+/// `dynlift report task.toml --out task.toml` replaced the task file with the HTML report (after
+/// its search), and `report RESULT_DIR --out RESULT_DIR/summary.json` (or a study's
+/// `results.json`) the file the report was read from, exit 0. Now an input error naming
+/// `--out`, before any search; the files are kept.
+#[test]
+fn a_report_never_replaces_the_file_it_is_made_from() {
+    let dir = scratch("report-over-input");
+    let task = dir.join("a.toml");
+    let text = light_task("a", 100.0, 1.0);
+    std::fs::write(&task, &text).unwrap();
+    let o = run(&[
+        "report",
+        s(&task),
+        "--out",
+        s(&dir.join(".").join("a.toml")),
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--out") && err.contains("a file the report reads"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&task).unwrap(), text);
+
+    let (_, out) = two_task_study(&dir);
+    for victim in [
+        out.join("a/summary.json"),
+        out.join("results.json"),
+        out.join("b/motion.csv"),
+    ] {
+        let input = if victim.ends_with("a/summary.json") {
+            out.join("a")
+        } else {
+            out.clone()
+        };
+        let before = std::fs::read(&victim).unwrap();
+        let o = run(&["report", s(&input), "--out", s(&victim)]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{}: {err}", victim.display());
+        assert!(err.contains("a file the report reads"), "{err}");
+        assert_eq!(std::fs::read(&victim).unwrap(), before);
+    }
+    let o = run(&["report", s(&out.join("a")), "--out", s(&dir.join("a.html"))]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}

@@ -171,3 +171,11 @@ pub fn describe_prediction(p: &Prediction) -> String {
     }
     s
 }
+
+/// Whether `a` and `b` name the same existing file (after links and `..`).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
+}

@@ -3,10 +3,13 @@
 //! a result directory is read back without solving; a study's output directory (it has
 //! `results.json`) gives the study report.
 
+use super::common::same_file;
 use super::common::{load_task, OptimisationOverrides};
 use super::output::NoFeasibleAnswer;
 use dynlift::api;
-use dynlift::files::result_dir::{is_study_dir, read_result_dir, read_study_dir};
+use dynlift::files::result_dir::{
+    is_study_dir, read_result_dir, read_study_dir, result_file_names, STUDY_RESULTS_JSON,
+};
 use dynlift::files::results::write_atomic;
 use dynlift::report::html::prediction_html;
 use std::path::{Path, PathBuf};
@@ -34,6 +37,10 @@ pub struct ReportArgs {
 
 pub fn run(args: ReportArgs) -> anyhow::Result<()> {
     let input = &args.input;
+    // Before any search: the report must not replace what it is made from.
+    if let Some(out) = &args.out {
+        refuse_an_input_as_out(out, input)?;
+    }
     let (html, default_out) = if input.is_dir() {
         let out = input.join("report.html");
         if is_study_dir(input) {
@@ -46,6 +53,7 @@ pub fn run(args: ReportArgs) -> anyhow::Result<()> {
         report_task(&args)?
     };
     let out = args.out.clone().unwrap_or(default_out);
+    refuse_an_input_as_out(&out, input)?;
     write_atomic(&out, html.as_bytes())?;
     if args.json {
         let files = dynlift::api::FilesWritten {
@@ -56,6 +64,52 @@ pub fn run(args: ReportArgs) -> anyhow::Result<()> {
         outln!("{}", out.display());
     }
     Ok(())
+}
+
+/// An input error when `out` is one of the files the report of `input` reads.
+fn refuse_an_input_as_out(out: &Path, input: &Path) -> anyhow::Result<()> {
+    match files_read(input).iter().find(|f| same_file(out, f)) {
+        Some(read) => {
+            let what = if read.as_path() == out {
+                String::new()
+            } else {
+                format!(" ({})", read.display())
+            };
+            Err(dynlift::Error::input(
+                "--out",
+                "out",
+                format!(
+                    "{} is a file the report reads{what}: writing the report there would \
+                     replace it; give another --out",
+                    out.display()
+                ),
+            )
+            .into())
+        }
+        None => Ok(()),
+    }
+}
+
+/// The files `dynlift report INPUT` reads, which its report must not replace: the task file,
+/// or a result directory's result files, or a study's tables and its task directories' files.
+fn files_read(input: &Path) -> Vec<PathBuf> {
+    if !input.is_dir() {
+        return vec![input.to_path_buf()];
+    }
+    let in_dir =
+        |d: &Path| -> Vec<PathBuf> { result_file_names().iter().map(|f| d.join(f)).collect() };
+    let mut files = in_dir(input);
+    if is_study_dir(input) {
+        files.push(input.join(STUDY_RESULTS_JSON));
+        if let Ok(entries) = std::fs::read_dir(input) {
+            for e in entries.flatten() {
+                if e.path().is_dir() {
+                    files.extend(in_dir(&e.path()));
+                }
+            }
+        }
+    }
+    files
 }
 
 fn dir_report(dir: &Path) -> anyhow::Result<String> {

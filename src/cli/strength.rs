@@ -337,20 +337,12 @@ fn plot(a: PlotArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Whether `a` and `b` name the same existing file (after links and `..`).
-fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
-    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => false,
-    }
-}
-
 fn fit(a: FitArgs) -> anyhow::Result<()> {
     let data_name = a.data.display().to_string();
     // The database written must not replace the data it was fitted to, or the base it extends.
     let base = std::path::Path::new(&a.base);
     for (flag, input) in [("--data", a.data.as_path()), ("--base", base)] {
-        if same_file(&a.out, input) {
+        if super::common::same_file(&a.out, input) {
             return Err(dynlift::Error::input(
                 "--out",
                 "out",
