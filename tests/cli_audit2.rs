@@ -380,3 +380,40 @@ fn a_report_never_replaces_the_file_it_is_made_from() {
     let o = run(&["report", s(&out.join("a")), "--out", s(&dir.join("a.html"))]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
+
+/// `posture from-markers lift.trc --out lift.trc` (or `--task-out lift.trc`) replaced the lab's
+/// trial with the motion CSV (the task file), exit 0. Now an input error naming the flag, before
+/// any work; the trial is kept.
+#[test]
+fn from_markers_never_replaces_the_trial_it_reads() {
+    let dir = scratch("over-trial");
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/markers/lift.trc");
+    let trial = dir.join("lift.trc");
+    std::fs::copy(&fixture, &trial).unwrap();
+    let before = std::fs::read(&trial).unwrap();
+    let same = dir.join(".").join("lift.trc");
+    for (flag, extra) in [("--out", vec![]), ("--task-out", vec!["--no-check"])] {
+        let mut args = vec![
+            "posture",
+            "from-markers",
+            s(&trial),
+            "--window",
+            "0.5..2",
+            "--stature",
+            "1.8",
+            "--mass",
+            "80",
+            flag,
+            s(&same),
+        ];
+        args.extend(extra);
+        let o = run(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{flag}: {err}");
+        assert!(
+            err.contains(flag) && err.contains("is the trial"),
+            "{flag}: {err}"
+        );
+        assert_eq!(std::fs::read(&trial).unwrap(), before, "{flag}");
+    }
+}

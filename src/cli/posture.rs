@@ -276,7 +276,35 @@ fn parse_frames(text: &str) -> dynlift::Result<EventRequest> {
     })
 }
 
+/// An input error, before any work, when `--out` or `--task-out` is one of the files read:
+/// the trial, the static trial or the marker map (a lab's recording replaced by a CSV).
+fn refuse_an_input_as_output(a: &FromMarkersArgs) -> anyhow::Result<()> {
+    let inputs = [
+        ("the trial", Some(&a.trial.file)),
+        ("the --static trial", a.trial.static_trial.as_ref()),
+        ("the --markers map", a.trial.markers.as_ref()),
+    ];
+    for (flag, out) in [("--out", &a.out), ("--task-out", &a.task_out)] {
+        let Some(out) = out else { continue };
+        for (what, input) in inputs {
+            if input.is_some_and(|i| super::common::same_file(out, i)) {
+                return Err(Error::input(
+                    flag,
+                    flag.trim_start_matches('-').replace('-', "_"),
+                    format!(
+                        "{} is {what}: writing there would replace it; give another {flag}",
+                        out.display()
+                    ),
+                )
+                .into());
+            }
+        }
+    }
+    Ok(())
+}
+
 fn run_from_markers(a: FromMarkersArgs) -> anyhow::Result<()> {
+    refuse_an_input_as_output(&a)?;
     // Mass does not enter the kinematics; it is only written to the task file.
     let mass = a.mass.unwrap_or(75.0);
     let events = event_request(&a.trial, a.task_out.is_some(), parse_frames)?;
