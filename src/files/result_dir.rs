@@ -443,8 +443,9 @@ fn check_motion_of_task(
 }
 
 /// Read a prediction's result directory (its `torques.csv` and `ground.csv` checked to hold
-/// the samples of its `motion.csv`, and its motion checked to be its summary's task's:
-/// [`check_motion_of_task`]).
+/// the samples of its `motion.csv`, and its motion checked to be its summary's task's: it
+/// spans the task's duration and, for a feasible prediction, its hands are within
+/// [`MOTION_HAND_TOLERANCE_M`] of the task's at both ends).
 pub fn read_result_dir(dir: &Path) -> Result<ResultDir> {
     // Say what was given instead of the operating system's "Not a directory" on
     // `FILE/summary.json`, or "No such file" on a study's `summary.json`.
