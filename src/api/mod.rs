@@ -43,8 +43,9 @@ pub use model::{
 pub use niosh::{check_niosh_hands, niosh, NioshRequest, NioshResponse};
 pub use posture::{posture, PostureRequest};
 pub use report::{
-    motion_body, prediction_report, prediction_series, report_html, report_search, result_dir_body,
-    result_dir_in_memory, study_report_html, task_report, write_prediction_dir, ReportRequest,
+    check_result_dir_motion, motion_body, prediction_report, prediction_series, report_html,
+    report_search, result_dir_body, result_dir_in_memory, study_report_html, task_report,
+    write_prediction_dir, ReportRequest,
 };
 pub use strength::{
     body_for, joint_named, load_database, resolve_database_for_tasks, strength_fit,

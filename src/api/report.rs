@@ -6,7 +6,10 @@
 use crate::dynamics::body_series::{body_series, BodySeries};
 use crate::error::{Error, Result};
 use crate::files::motion_csv::MotionSamples;
-use crate::files::result_dir::{write_result_files, ResultDir, StudyDir, Summary};
+use crate::files::result_dir::{
+    write_result_files, ResultDir, StudyDir, Summary, MOTION_FILE, MOTION_HAND_TOLERANCE_M,
+    SUMMARY_FILE,
+};
 use crate::lifting::formulation::problem_for_task;
 use crate::lifting::predict::{time_series, TimeSeries};
 use crate::lifting::{Goal, Prediction, Task};
@@ -122,9 +125,54 @@ pub fn report_html(task: &Task, result: &ResultDir) -> Result<String> {
     prediction_html(&report)
 }
 
+/// Check that a result directory's motion is its `summary.json`'s task's: for a feasible
+/// prediction (whose hand rows hold), the hand at the first and last motion sample within
+/// [`MOTION_HAND_TOLERANCE_M`] of the task's `hand_start` and `hand_end`. A `summary.json` of
+/// another task beside the motion (a copy mixed up, the same sampling) is an input error naming
+/// both files, so a report or an export never shows one task's motion under another's name,
+/// subject and box. (`read_result_dir` checks the files' samples and the duration.)
+pub fn check_result_dir_motion(r: &ResultDir) -> Result<()> {
+    if r.summary.prediction.status.kind != "feasible" || r.motion.states.is_empty() {
+        return Ok(());
+    }
+    let name = r.dir.join(SUMMARY_FILE).display().to_string();
+    let motion_path = r.dir.join(MOTION_FILE);
+    let model = Model::new(&r.task.subject)?;
+    let (t, states) = (&r.motion.time_s, &r.motion.states);
+    let last = states.len() - 1;
+    let ends = [
+        ("hand_start", r.task.lift.hand_start, &states[0], t[0]),
+        ("hand_end", r.task.lift.hand_end, &states[last], t[last]),
+    ];
+    for (field, target, state, t) in ends {
+        let hand = crate::dynamics::kinematics::body_points(&model, &state.q).hand;
+        let off = (hand[0] - target.z_m).hypot(hand[1] - target.y_m);
+        if off > MOTION_HAND_TOLERANCE_M {
+            return Err(Error::input(
+                &name,
+                format!("task.lift.{field}"),
+                format!(
+                    "z {} m, y {} m, but the hand of {} is at z {:.4} m, y {:.4} m at {t} s \
+                     ({off:.3} m away; a feasible prediction's hand is within \
+                     {MOTION_HAND_TOLERANCE_M} m): the files are not of one prediction (a copy \
+                     mixed up?); write the result directory again",
+                    target.z_m,
+                    target.y_m,
+                    motion_path.display(),
+                    hand[0],
+                    hand[1]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The report of a result directory read back (nothing solved): its figures, animation and
-/// the NIOSH equation of its task beside the strength answer.
+/// the NIOSH equation of its task beside the strength answer (its motion checked to be its
+/// task's: [`check_result_dir_motion`]).
 pub fn prediction_report(result: &ResultDir) -> Result<PredictionReport> {
+    check_result_dir_motion(result)?;
     let mut report = PredictionReport::from_result_dir(result, &result_dir_body(result)?)?;
     report.niosh = task_niosh(&result.task).ok();
     Ok(report)
@@ -132,6 +180,9 @@ pub fn prediction_report(result: &ResultDir) -> Result<PredictionReport> {
 
 /// The HTML report of a study's output directory read back, with NIOSH beside each subject.
 pub fn study_report_html(study: &StudyDir) -> Result<String> {
+    for task in study.tasks.iter().flatten() {
+        check_result_dir_motion(task)?;
+    }
     let mut report = StudyReport::from_study_dir(study);
     for (subject, task) in report.subjects.iter_mut().zip(&study.tasks) {
         subject.niosh = task.as_ref().and_then(|t| task_niosh(&t.task).ok());

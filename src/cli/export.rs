@@ -38,6 +38,7 @@ pub fn run(args: ExportArgs) -> anyhow::Result<()> {
         json,
     } = args.format;
     let r = read_result_dir(&result_dir)?;
+    dynlift::api::check_result_dir_motion(&r)?;
     let model = Model::new(&r.task.subject)?;
     let out = out.unwrap_or_else(|| result_dir.join("opensim"));
     let name = &r.task.name;

@@ -372,16 +372,15 @@ fn check_same_samples(
 }
 
 /// The largest distance, m, between a feasible prediction's hand at its first (last) sample
-/// and the task's `hand_start` (`hand_end`) that [`read_result_dir`] accepts: the hand rows
-/// hold within 1e-5 m at a feasible point, so more is another task's motion.
+/// and the task's `hand_start` (`hand_end`) that a report or an export accepts
+/// (`crate::api::check_result_dir_motion`): the hand rows hold within 1e-5 m at a feasible
+/// point, so more is another task's motion.
 pub const MOTION_HAND_TOLERANCE_M: f64 = 1e-3;
 
-/// Check that a result directory's `motion.csv` (at `motion_path`) is the motion of its
-/// `summary.json`'s task (at `summary_path`): it spans the lift's duration, and, when the
-/// prediction is feasible (its hand rows then hold), its hand starts and ends at the task's
-/// hand positions. A `summary.json` of another task beside the motion (a copy mixed up) is an
-/// input error naming both files, so a report or an export never draws one task's motion
-/// under another task's name, subject and box.
+/// Check that a result directory's `motion.csv` (at `motion_path`) spans the lift's duration
+/// of its `summary.json`'s task (at `summary_path`): a `summary.json` of another task beside
+/// the motion (a copy mixed up) is an input error naming both files. (That its hands are the
+/// task's needs the subject's model: `crate::api::check_result_dir_motion`.)
 fn check_motion_of_task(
     summary_path: &Path,
     summary: &Summary,
@@ -406,46 +405,12 @@ fn check_motion_of_task(
             ),
         ));
     }
-    if summary.prediction.status.kind != "feasible" {
-        return Ok(());
-    }
-    let model = crate::model::Model::new(&task.subject)?;
-    let ends = [
-        ("hand_start", task.lift.hand_start, &motion.states[0], t0),
-        (
-            "hand_end",
-            task.lift.hand_end,
-            &motion.states[motion.states.len() - 1],
-            t1,
-        ),
-    ];
-    for (field, target, state, t) in ends {
-        let hand = crate::dynamics::kinematics::body_points(&model, &state.q).hand;
-        let off = (hand[0] - target.z_m).hypot(hand[1] - target.y_m);
-        if off > MOTION_HAND_TOLERANCE_M {
-            return Err(Error::input(
-                &name,
-                format!("task.lift.{field}"),
-                format!(
-                    "z {} m, y {} m, but the hand of {} is at z {:.4} m, y {:.4} m at {t} s \
-                     ({off:.3} m away; a feasible prediction's hand is within \
-                     {MOTION_HAND_TOLERANCE_M} m): {again}",
-                    target.z_m,
-                    target.y_m,
-                    motion_path.display(),
-                    hand[0],
-                    hand[1]
-                ),
-            ));
-        }
-    }
     Ok(())
 }
 
 /// Read a prediction's result directory (its `torques.csv` and `ground.csv` checked to hold
-/// the samples of its `motion.csv`, and its motion checked to be its summary's task's: it
-/// spans the task's duration and, for a feasible prediction, its hands are within
-/// [`MOTION_HAND_TOLERANCE_M`] of the task's at both ends).
+/// the samples of its `motion.csv`, and its motion checked to span its summary's task's
+/// duration).
 pub fn read_result_dir(dir: &Path) -> Result<ResultDir> {
     // Say what was given instead of the operating system's "Not a directory" on
     // `FILE/summary.json`, or "No such file" on a study's `summary.json`.
