@@ -4,32 +4,13 @@
 //! bounds, a backend not compiled in, and the study policy (keep going, report every failure).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dynlift"))
-}
+use std::process::Stdio;
 
 mod common;
-use common::{example, fixture, root};
+use common::{bin, example, fixture, root, run, stderr, stdout};
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dynlift-hard-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(args: &[&str]) -> Output {
-    bin().args(args).output().expect("run dynlift")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
+    common::scratch("hard", name)
 }
 
 fn copy_study_tasks(to: &Path, names: &[&str]) {

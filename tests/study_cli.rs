@@ -2,17 +2,12 @@
 //! complete files and resumes, and a second process cannot write into the same directory.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dynlift"))
-}
+mod common;
+use common::bin;
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dynlift-study-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch("study", name)
 }
 
 fn study_dir() -> PathBuf {
