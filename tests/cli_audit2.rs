@@ -404,3 +404,15 @@ fn from_markers_never_replaces_the_trial_it_reads() {
         assert_eq!(std::fs::read(&trial).unwrap(), before, "{flag}");
     }
 }
+
+/// `max-weight --percentile 90` stated its bracket at "z = 1.2815515655446004": every z of the
+/// certainty line is now given to four places.
+#[test]
+fn the_max_weight_bracket_gives_its_z_to_four_places() {
+    let o = run(&["max-weight", &common::example(), "--percentile", "90"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let line = text.lines().nth(1).unwrap_or_default();
+    assert!(line.contains("feasible at z = 1.2816 "), "{line}");
+    assert!(!line.contains("1.28155"), "{line}");
+}

@@ -248,6 +248,12 @@ fn with_weight(task: &Task, w: f64) -> Task {
     t
 }
 
+/// z rounded to four places, for text: `0`, `1.2816`, not `1.2815515655446004` (the z of
+/// `--percentile 90`).
+fn z_text(z: f64) -> f64 {
+    (z * 1e4).round() / 1e4
+}
+
 /// The certainty line of a bracket.
 fn statement(method: MaxWeightMethod, z: f64, bracket: &WeightBracket, effort: bool) -> String {
     let motion = if effort {
@@ -257,19 +263,24 @@ fn statement(method: MaxWeightMethod, z: f64, bracket: &WeightBracket, effort: b
     };
     match (bracket.infeasible_n, bracket.infeasible_z_star) {
         (None, _) => format!(
-            "{:.2} N, the top of the search range: {motion} at z = {z} (dynlift's own check)",
-            bracket.feasible_n
+            "{:.2} N, the top of the search range: {motion} at z = {} (dynlift's own check)",
+            bracket.feasible_n,
+            z_text(z)
         ),
         (Some(hi), Some(zs)) => format!(
-            "bracketed by the {} search: at {:.2} N {motion} at z = {z} (dynlift's own check); at {:.2} N the lowest z found is {zs:.3} > {z}. The search is local: a heavier box is not excluded, only not found.",
+            "bracketed by the {} search: at {:.2} N {motion} at z = {} (dynlift's own check); at {:.2} N the lowest z found is {} > {}. The search is local: a heavier box is not excluded, only not found.",
             method.name(),
             bracket.feasible_n,
-            hi
+            z_text(z),
+            hi,
+            z_text(zs),
+            z_text(z)
         ),
         (Some(hi), None) => format!(
-            "bracketed by the {} search: at {:.2} N {motion} at z = {z} (dynlift's own check); at {:.2} N no start found a motion feasible at z. The search is local: a heavier box is not excluded, only not found.",
+            "bracketed by the {} search: at {:.2} N {motion} at z = {} (dynlift's own check); at {:.2} N no start found a motion feasible at z. The search is local: a heavier box is not excluded, only not found.",
             method.name(),
             bracket.feasible_n,
+            z_text(z),
             hi
         ),
     }
@@ -290,7 +301,8 @@ fn none_feasible(
         max_weight_n: None,
         bracket: None,
         certainty: format!(
-            "no motion feasible at z = {z} was found even without a box ({} violated by {violation:.3e}); the search is local",
+            "no motion feasible at z = {} was found even without a box ({} violated by {violation:.3e}); the search is local",
+            z_text(z),
             blocking.name()
         ),
         blocking_without_box: Some((blocking, violation)),
