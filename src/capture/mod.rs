@@ -58,6 +58,29 @@ pub const MAX_FRAME_NUMBER: u64 = 1_000_000_000_000_000;
 /// kept, a rate typed by hand).
 pub const RATE_TOLERANCE: f64 = 0.01;
 
+/// A marker coordinate cell of a text export (TRC, Motive CSV), not empty: a number, NaN for
+/// a missing sample. Not a number, or infinite (no position, and no convention for one), is an
+/// input error at `field()` of `source` (a line and a marker's column); `missing` says how the
+/// format writes a missing sample.
+pub(crate) fn parse_coordinate(
+    text: &str,
+    source: &str,
+    field: impl Fn() -> String,
+    missing: &str,
+) -> crate::Result<f64> {
+    let v: f64 = text
+        .parse()
+        .map_err(|_| crate::Error::input(source, field(), format!("\"{text}\" is not a number")))?;
+    if v.is_infinite() {
+        return Err(crate::Error::input(
+            source,
+            field(),
+            format!("\"{text}\" is not a finite coordinate (a missing sample is {missing})"),
+        ));
+    }
+    Ok(v)
+}
+
 /// A marker trial as read from a file: a uniform frame rate, one time per frame and, per marker
 /// name, one 3-D position per frame (NaN where the marker was not seen).
 #[derive(Clone, Debug, PartialEq)]

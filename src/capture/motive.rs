@@ -306,19 +306,12 @@ pub fn read_motive_csv(text: &str, source: &str) -> Result<(MarkerTrial, Option<
                 match f.get(cols[k]).map(String::as_str) {
                     None | Some("") => {}
                     Some(s) => {
-                        let field = || format!("marker {name} {}", ["X", "Y", "Z"][k]);
-                        p[k] = s.parse().map_err(|_| {
-                            Error::input(source, at(&field()), format!("\"{s}\" is not a number"))
-                        })?;
-                        // A missing sample is an empty cell (or NaN); an infinite coordinate
-                        // is no position (as in a TRC file).
-                        if p[k].is_infinite() {
-                            return Err(Error::input(
-                                source,
-                                at(&field()),
-                                format!("\"{s}\" is not a finite coordinate (a missing sample is an empty cell)"),
-                            ));
-                        }
+                        p[k] = super::parse_coordinate(
+                            s,
+                            source,
+                            || at(&format!("marker {name} {}", ["X", "Y", "Z"][k])),
+                            "an empty cell",
+                        )?;
                     }
                 }
             }

@@ -141,23 +141,12 @@ pub fn read_trc(text: &str, source: &str) -> Result<(MarkerTrial, Option<LengthU
                 match f.get(col).copied() {
                     None | Some("") => {}
                     Some(s) => {
-                        let v: f64 = s.parse().map_err(|_| {
-                            Error::input(
-                                source,
-                                at(&format!("marker {} {}", names[m], ["X", "Y", "Z"][k])),
-                                format!("\"{s}\" is not a number"),
-                            )
-                        })?;
-                        // A missing sample is an empty field or NaN; an infinite coordinate
-                        // is no position and no convention for one.
-                        if v.is_infinite() {
-                            return Err(Error::input(
-                                source,
-                                at(&format!("marker {} {}", names[m], ["X", "Y", "Z"][k])),
-                                format!("\"{s}\" is not a finite coordinate (a missing sample is an empty field or NaN)"),
-                            ));
-                        }
-                        *c = v;
+                        *c = super::parse_coordinate(
+                            s,
+                            source,
+                            || at(&format!("marker {} {}", names[m], ["X", "Y", "Z"][k])),
+                            "an empty field or NaN",
+                        )?;
                     }
                 }
             }
