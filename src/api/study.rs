@@ -244,19 +244,6 @@ fn save_task(
     Ok(frames)
 }
 
-/// Whether `task_dir`'s cache entry lists no result files (its search gave no motion) while
-/// some are there: an earlier run's, left by a dynlift that did not remove them. Such a task is
-/// not reused, so that its run removes them.
-fn stale_result_files(task_dir: &Path) -> bool {
-    let Ok(text) = std::fs::read_to_string(task_dir.join(CACHE_FILE)) else {
-        return false;
-    };
-    serde_json::from_str::<CachedRow>(&text).is_ok_and(|c| c.files.is_empty())
-        && result_file_names()
-            .iter()
-            .any(|f| task_dir.join(f).exists())
-}
-
 /// The files a study writes into its output directory beside one directory per task, and the
 /// `report.html` that `dynlift report OUT` adds: a task of one of these names would have its
 /// result directory where the study's own file goes.
@@ -339,10 +326,11 @@ pub fn study_dir(
     let mut rows: Vec<Option<StudyRow>> = if request.force {
         vec![None; study.len()]
     } else {
+        let result_files = result_file_names();
         study
             .iter()
             .zip(&task_dirs)
-            .map(|(t, d)| reuse_cached(d, &t.key).filter(|_| !stale_result_files(d)))
+            .map(|(t, d)| reuse_cached(d, &t.key, &result_files))
             .collect()
     };
     let todo: Vec<usize> = (0..study.len()).filter(|i| rows[*i].is_none()).collect();

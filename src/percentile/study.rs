@@ -431,12 +431,15 @@ impl CachedFile {
 
 /// The row cached in `task_dir` for inputs of key `key`, if there is one and every file it
 /// lists is there at its size: its derived fields are recomputed, so it equals a fresh run's
-/// row to the bit.
-pub fn reuse_cached(task_dir: &Path, key: &str) -> Option<StudyRow> {
+/// row to the bit. An entry that lists no files (its search gave no motion) is not reused while
+/// any of `result_files` is in `task_dir`: an earlier run's, left by a dynlift that did not
+/// remove them, which the task's new run removes.
+pub fn reuse_cached(task_dir: &Path, key: &str, result_files: &[String]) -> Option<StudyRow> {
     let text = std::fs::read_to_string(task_dir.join(CACHE_FILE)).ok()?;
     let cached: CachedRow = serde_json::from_str(&text).ok()?;
     let complete = cached.files.iter().all(|f| f.present(task_dir));
-    (complete && cached.key == key && cached.row.status != RowStatus::Error).then(|| {
+    let stale = cached.files.is_empty() && result_files.iter().any(|f| task_dir.join(f).exists());
+    (complete && !stale && cached.key == key && cached.row.status != RowStatus::Error).then(|| {
         let mut row = cached.row;
         row.recompute_derived();
         row
