@@ -52,8 +52,13 @@ pub fn run(args: ReportArgs) -> anyhow::Result<()> {
     } else {
         report_task(&args)?
     };
-    let out = args.out.clone().unwrap_or(default_out);
-    refuse_an_input_as_out(&out, input)?;
+    let out = match &args.out {
+        Some(out) => out.clone(),
+        None => {
+            refuse_an_input_as_out(&default_out, input)?;
+            default_out
+        }
+    };
     write_atomic(&out, html.as_bytes())?;
     if args.json {
         let files = dynlift::api::FilesWritten {
